@@ -1,0 +1,449 @@
+//! The mobility stage of quasistatic: Grübler's count and a rank-based analysis.
+//!
+//! Grübler's formula counts freedoms and constraints, `MO = 6n - 5f1 - 4f2 - 3f3 - 2f4 - f5`
+//! (planar `3n - 2f1 - f2`), and is blind to geometry: a parallelogram, whose constraints are
+//! dependent, fools it. The rank analysis builds the equilibrium matrix `A` of all joint
+//! reactions at one state (6 rows a part, one column per constrained axis) and reads
+//!
+//! - the true infinitesimal mobility `m = rows - rank(A)` (the motions compatible with every joint),
+//! - the degree of hyperstatism `h = columns - rank(A)` (the self-stress states: reactions that
+//!   balance with no load, which statics cannot determine),
+//! - `MO = m - h`, Grübler's count, as an identity,
+//! - which joints take part in a redundancy (the support of a basis of self-stresses), and
+//! - whether the internal joint forces are determined by the ground forces and torques.
+//!
+//! ```
+//! let model = quasistatic_model::load_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/three_wheels.ron"))?;
+//! let report = quasistatic_mobility::analyse(&model, &model.default_state(), &Default::default())?;
+//! assert_eq!(report.grubler.mobility, 1);
+//! assert_eq!(report.grubler.formula, "MO = 3*5 - 2*7 = 1");
+//! assert_eq!((report.rank.mobility, report.rank.hyperstatism), (1, 0));
+//! # Ok::<(), quasistatic_mobility::MobilityError>(())
+//! ```
+
+use quasistatic_model::{Body, Dof, Model, ModelError, PoseEvaluator, Space, State};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Errors of the mobility stage.
+#[derive(Debug, thiserror::Error)]
+pub enum MobilityError {
+    /// The state is unusable.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The singular value decomposition did not converge.
+    #[error(
+        "the singular value decomposition of the {rows}x{cols} equilibrium matrix did not converge"
+    )]
+    Decomposition {
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+    },
+    /// Invalid settings.
+    #[error("invalid mobility settings: {0}")]
+    Settings(String),
+}
+
+/// Knobs of the rank analysis.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct MobilitySettings {
+    /// A singular value counts as zero below this fraction of the largest (default 1e-9).
+    pub rank_tolerance: f64,
+}
+
+impl Default for MobilitySettings {
+    fn default() -> Self {
+        MobilitySettings {
+            rank_tolerance: 1e-9,
+        }
+    }
+}
+
+impl MobilitySettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), MobilityError> {
+        if !(self.rank_tolerance > 0.0 && self.rank_tolerance < 1.0) {
+            return Err(MobilityError::Settings(format!(
+                "rank_tolerance is {}, it must lie strictly between 0 and 1",
+                self.rank_tolerance
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Grübler's count.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct GrublerCount {
+    /// Moving parts `n`.
+    pub parts: usize,
+    /// Number of joints by number of freedoms (0 to 5; 6-freedom joints constrain nothing).
+    pub joints_by_dof: BTreeMap<usize, usize>,
+    /// `MO`.
+    pub mobility: i64,
+    /// The formula with the numbers, as the paper prints it.
+    pub formula: String,
+}
+
+/// The rank-based analysis at one state.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct RankAnalysis {
+    /// Rows of the equilibrium matrix (equations).
+    pub equations: usize,
+    /// Columns (constrained joint axes).
+    pub constraints: usize,
+    /// Rank.
+    pub rank: usize,
+    /// Infinitesimal mobility, `equations - rank`.
+    pub mobility: usize,
+    /// Degree of hyperstatism, `constraints - rank`.
+    pub hyperstatism: usize,
+    /// Joints that take part in a redundancy (carry a self-stress).
+    pub redundant_joints: Vec<String>,
+    /// Parts that move in some mechanism mode.
+    pub moving_parts: Vec<String>,
+    /// True when the internal joint forces follow uniquely from the ground forces and torques.
+    pub internal_forces_determinate: bool,
+    /// Smallest singular value counted as non-zero, relative to the largest.
+    pub smallest_relative_singular_value: f64,
+}
+
+/// Counts of equations and unknowns.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct UnknownCounts {
+    /// Ground contact and ground joint reactions.
+    pub external: usize,
+    /// Motor torques.
+    pub actuators: usize,
+    /// Internal joint reactions.
+    pub internal: usize,
+}
+
+/// The mobility report.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct MobilityReport {
+    /// Model name.
+    pub model: String,
+    /// Grübler's count.
+    pub grubler: GrublerCount,
+    /// The rank analysis.
+    pub rank: RankAnalysis,
+    /// Equations (6 or 3 a part).
+    pub equations: usize,
+    /// Unknowns.
+    pub unknowns: UnknownCounts,
+    /// Plain-language findings (where Grübler is wrong, what is hyperstatic).
+    pub findings: Vec<String>,
+}
+
+/// Grübler's count for `model`.
+///
+/// Complexity: O(joints).
+pub fn grubler(model: &Model) -> GrublerCount {
+    let dim = model.equations_per_part();
+    let mut joints_by_dof = BTreeMap::new();
+    let mut constraints = 0usize;
+    for j in &model.joints {
+        let f = j
+            .dofs
+            .free()
+            .filter(|d| model.space_dofs().contains(d))
+            .count();
+        *joints_by_dof.entry(f).or_insert(0) += 1;
+        constraints += dim - f;
+    }
+    let n = model.parts.len();
+    let mobility = (dim * n) as i64 - constraints as i64;
+    let mut formula = format!("MO = {dim}*{n}");
+    for (&f, &count) in &joints_by_dof {
+        if f < dim {
+            formula.push_str(&format!(" - {}*{count}", dim - f));
+        }
+    }
+    formula.push_str(&format!(" = {mobility}"));
+    GrublerCount {
+        parts: n,
+        joints_by_dof,
+        mobility,
+        formula,
+    }
+}
+
+/// The row indices of a part's equations among the six (fx fy fz mx my mz).
+pub fn active_rows(space: Space) -> &'static [usize] {
+    match space {
+        Space::Spatial => &[0, 1, 2, 3, 4, 5],
+        Space::Planar => &[0, 2, 4],
+    }
+}
+
+/// The wrench (force; moment about the body origin) of a unit reaction along `dof` of a joint
+/// with origin `o` and axes `axes`.
+pub fn unit_wrench(dof: Dof, o: [f64; 3], axes: &[[f64; 3]; 3]) -> [f64; 6] {
+    let e = axes[dof.axis()];
+    if dof.is_rotation() {
+        [0.0, 0.0, 0.0, e[0], e[1], e[2]]
+    } else {
+        let m = [
+            o[1] * e[2] - o[2] * e[1],
+            o[2] * e[0] - o[0] * e[2],
+            o[0] * e[1] - o[1] * e[0],
+        ];
+        [e[0], e[1], e[2], m[0], m[1], m[2]]
+    }
+}
+
+/// Analyses `model` at `state`: Grübler's count and the rank analysis.
+///
+/// Complexity: one singular value decomposition of the `6n x c` equilibrium matrix,
+/// O(n c²), and one of its internal columns.
+pub fn analyse(
+    model: &Model,
+    state: &State,
+    settings: &MobilitySettings,
+) -> Result<MobilityReport, MobilityError> {
+    settings.validate()?;
+    faer::set_global_parallelism(faer::Par::Seq);
+    let pose = PoseEvaluator::new(model, &model.kinematics).pose(model, state)?;
+    let rows_of = active_rows(model.space);
+    let dim = rows_of.len();
+    let n = model.parts.len();
+    let equations = dim * n;
+    // Columns: every constrained axis of every joint.
+    let mut columns: Vec<(usize, [f64; 6])> = Vec::new();
+    let mut external = 0;
+    let mut internal = 0;
+    for (ji, j) in model.joints.iter().enumerate() {
+        for d in j.dofs.constrained(model.space_dofs()) {
+            columns.push((
+                ji,
+                unit_wrench(d, pose.joint_origin[ji], &pose.joint_axes[ji]),
+            ));
+            if j.is_ground() {
+                external += 1;
+            } else {
+                internal += 1;
+            }
+        }
+    }
+    let c = columns.len();
+    let mut a = faer::Mat::<f64>::zeros(equations, c);
+    for (col, (ji, w)) in columns.iter().enumerate() {
+        let j = &model.joints[*ji];
+        let norm = w
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt()
+            .max(f64::MIN_POSITIVE);
+        for (body, sign) in [(j.child, 1.0), (j.parent, -1.0)] {
+            if let Body::Part(p) = body {
+                for (r, &k) in rows_of.iter().enumerate() {
+                    a[(p.0 * dim + r, col)] += sign * w[k] / norm;
+                }
+            }
+        }
+    }
+    let (rank, left_null, right_null, smallest) = rank_and_nulls(&a, settings.rank_tolerance)?;
+    let mobility = equations - rank;
+    let hyperstatism = c - rank;
+
+    let mut redundant = vec![false; model.joints.len()];
+    for v in &right_null {
+        for (col, x) in v.iter().enumerate() {
+            if x.abs() > 1e-7 {
+                redundant[columns[col].0] = true;
+            }
+        }
+    }
+    let redundant_joints: Vec<String> = model
+        .joints
+        .iter()
+        .zip(&redundant)
+        .filter(|(_, r)| **r)
+        .map(|(j, _)| j.name.clone())
+        .collect();
+    let mut moving = vec![false; n];
+    for v in &left_null {
+        for (row, x) in v.iter().enumerate() {
+            if x.abs() > 1e-7 {
+                moving[row / dim] = true;
+            }
+        }
+    }
+    let moving_parts: Vec<String> = model
+        .parts
+        .iter()
+        .zip(&moving)
+        .filter(|(_, m)| **m)
+        .map(|(p, _)| p.name.clone())
+        .collect();
+
+    // Internal determinacy: the internal columns alone have full column rank.
+    let internal_cols: Vec<usize> = (0..c)
+        .filter(|&k| !model.joints[columns[k].0].is_ground())
+        .collect();
+    let a_int = faer::Mat::<f64>::from_fn(equations, internal_cols.len(), |i, k| {
+        a[(i, internal_cols[k])]
+    });
+    let internal_rank = if internal_cols.is_empty() {
+        0
+    } else {
+        rank_and_nulls(&a_int, settings.rank_tolerance)?.0
+    };
+    let internal_forces_determinate = internal_rank == internal_cols.len();
+
+    let grubler = grubler(model);
+    let mut findings = Vec::new();
+    if hyperstatism > 0 {
+        findings.push(format!(
+            "hyperstatic: {hyperstatism} redundant constraint(s); the reactions of {} cannot all be found from equilibrium alone",
+            redundant_joints.join(", ")
+        ));
+    }
+    if grubler.mobility != mobility as i64 {
+        findings.push(format!(
+            "Grübler's count (MO = {}) differs from the true mobility {mobility}: the constraints are not independent (hyperstatism {hyperstatism}), as in a parallelogram; MO = mobility - hyperstatism = {mobility} - {hyperstatism}",
+            grubler.mobility
+        ));
+    }
+    if hyperstatism == 0 && mobility == 1 {
+        findings.push("mobility 1 and no redundant constraint: the model is isostatic, as the paper's reduction requires".into());
+    }
+    if !internal_forces_determinate {
+        findings.push(
+            "the internal joint forces are not determined by the ground forces and torques".into(),
+        );
+    }
+    Ok(MobilityReport {
+        model: model.name.clone(),
+        grubler,
+        rank: RankAnalysis {
+            equations,
+            constraints: c,
+            rank,
+            mobility,
+            hyperstatism,
+            redundant_joints,
+            moving_parts,
+            internal_forces_determinate,
+            smallest_relative_singular_value: smallest,
+        },
+        equations,
+        unknowns: UnknownCounts {
+            external,
+            actuators: model.motors().count(),
+            internal,
+        },
+        findings,
+    })
+}
+
+type Nulls = (usize, Vec<Vec<f64>>, Vec<Vec<f64>>, f64);
+
+/// Rank, a basis of the left null space, a basis of the null space, and the smallest relative
+/// singular value counted in the rank.
+fn rank_and_nulls(a: &faer::Mat<f64>, tol: f64) -> Result<Nulls, MobilityError> {
+    let (m, n) = (a.nrows(), a.ncols());
+    if m == 0 || n == 0 {
+        let left = (0..m)
+            .map(|i| (0..m).map(|k| if k == i { 1.0 } else { 0.0 }).collect())
+            .collect();
+        let right = (0..n)
+            .map(|i| (0..n).map(|k| if k == i { 1.0 } else { 0.0 }).collect())
+            .collect();
+        return Ok((0, left, right, 1.0));
+    }
+    let svd = a
+        .svd()
+        .map_err(|_| MobilityError::Decomposition { rows: m, cols: n })?;
+    let s = svd.S().column_vector();
+    let k = m.min(n);
+    let smax = (0..k).map(|i| s[i]).fold(0.0f64, f64::max);
+    let rank = (0..k).filter(|&i| s[i] > tol * smax).count();
+    let smallest = (0..k)
+        .map(|i| s[i])
+        .filter(|&x| x > tol * smax)
+        .fold(f64::INFINITY, f64::min)
+        / smax.max(f64::MIN_POSITIVE);
+    let u = svd.U();
+    let v = svd.V();
+    let left = (rank..m)
+        .map(|c| (0..m).map(|r| u[(r, c)]).collect())
+        .collect();
+    let right = (rank..n)
+        .map(|c| (0..n).map(|r| v[(r, c)]).collect())
+        .collect();
+    Ok((rank, left, right, smallest))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quasistatic_model::schema::{Axis, DofSpec};
+    use quasistatic_model::{ModelBuilder, Space};
+
+    /// A planar double parallelogram (three parallel cranks): Grübler says 0 (rigid), the rank
+    /// says mobility 1 and hyperstatism 1.
+    #[test]
+    fn parallelogram_fools_grubler() {
+        let pin = || DofSpec::Revolute(Axis::Y);
+        let model = ModelBuilder::new("parallelogram", Space::Planar)
+            .part("crank_a", 1.0, &[0.0.into(), 0.5.into()])
+            .part("crank_b", 1.0, &[1.0.into(), 0.5.into()])
+            .part("coupler", 1.0, &[0.5.into(), 1.0.into()])
+            .part("crank_c", 1.0, &[2.0.into(), 0.5.into()])
+            .joint(
+                "ground_a",
+                "ground",
+                "crank_a",
+                &[0.0.into(), 0.0.into()],
+                pin(),
+            )
+            .joint(
+                "ground_b",
+                "ground",
+                "crank_b",
+                &[1.0.into(), 0.0.into()],
+                pin(),
+            )
+            .joint(
+                "ground_c",
+                "ground",
+                "crank_c",
+                &[2.0.into(), 0.0.into()],
+                pin(),
+            )
+            .joint(
+                "top_a",
+                "crank_a",
+                "coupler",
+                &[0.0.into(), 1.0.into()],
+                pin(),
+            )
+            .joint(
+                "top_b",
+                "crank_b",
+                "coupler",
+                &[1.0.into(), 1.0.into()],
+                pin(),
+            )
+            .joint(
+                "top_c",
+                "crank_c",
+                "coupler",
+                &[2.0.into(), 1.0.into()],
+                pin(),
+            )
+            .build()
+            .unwrap();
+        let report = analyse(&model, &model.default_state(), &MobilitySettings::default()).unwrap();
+        assert_eq!(report.grubler.mobility, 0);
+        assert_eq!(report.rank.mobility, 1);
+        assert_eq!(report.rank.hyperstatism, 1);
+        assert!(report.findings.iter().any(|f| f.contains("parallelogram")));
+    }
+}

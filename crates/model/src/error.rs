@@ -1,0 +1,189 @@
+//! Errors of the model stage, with file, line and column and a hint, rendered by miette.
+
+use miette::{Diagnostic, NamedSource, SourceSpan};
+use thiserror::Error;
+
+/// Where in a model file something is: the file, the 1-based line and column, and the span.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Location {
+    /// File name as given to the loader (`<memory>` for strings and builders).
+    pub file: String,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column (in characters).
+    pub column: usize,
+    /// Byte offset of the start.
+    pub offset: usize,
+    /// Length in bytes.
+    pub len: usize,
+}
+
+impl std::fmt::Display for Location {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}:{}", self.file, self.line, self.column)
+    }
+}
+
+/// An error of the model stage.
+#[derive(Debug, Error, Diagnostic)]
+pub enum ModelError {
+    /// The file could not be read.
+    #[error("cannot read model file {path}: {source}")]
+    #[diagnostic(
+        code(quasistatic::model::io),
+        help("check the path and the file's permissions")
+    )]
+    Io {
+        /// The path.
+        path: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// The file is not valid RON for the schema (a syntax error, an unknown field or variant).
+    #[error("{location}: {message}")]
+    #[diagnostic(code(quasistatic::model::syntax))]
+    Syntax {
+        /// Where.
+        location: Location,
+        /// What.
+        message: String,
+        /// How to fix it.
+        #[help]
+        help: Option<String>,
+        /// The file, for the excerpt.
+        #[source_code]
+        src: NamedSource<String>,
+        /// The span to underline.
+        #[label("here")]
+        span: SourceSpan,
+    },
+
+    /// The file is well-formed but the model is inconsistent (unknown names, bad joints ...).
+    #[error("{}{message}", location.as_ref().map(|l| format!("{l}: ")).unwrap_or_default())]
+    #[diagnostic(code(quasistatic::model::invalid))]
+    Invalid {
+        /// Where, when the model came from a file.
+        location: Option<Location>,
+        /// What, naming the part, joint or variable.
+        message: String,
+        /// How to fix it.
+        #[help]
+        help: Option<String>,
+        /// The file, for the excerpt.
+        #[source_code]
+        src: Option<NamedSource<String>>,
+        /// The span to underline.
+        #[label("here")]
+        span: Option<SourceSpan>,
+    },
+
+    /// A state is unusable: an unknown variable, a value that is not a finite number, or a
+    /// configuration whose geometry is degenerate.
+    #[error("invalid state: {message}")]
+    #[diagnostic(code(quasistatic::model::state))]
+    State {
+        /// What, naming the variable, part or joint.
+        message: String,
+        /// How to fix it.
+        #[help]
+        help: Option<String>,
+    },
+}
+
+impl ModelError {
+    /// A state error with a hint.
+    pub fn state(message: impl Into<String>, help: impl Into<String>) -> Self {
+        ModelError::State {
+            message: message.into(),
+            help: Some(help.into()),
+        }
+    }
+
+    /// The location, when the error has one.
+    pub fn location(&self) -> Option<&Location> {
+        match self {
+            ModelError::Syntax { location, .. } => Some(location),
+            ModelError::Invalid { location, .. } => location.as_ref(),
+            _ => None,
+        }
+    }
+}
+
+/// The text of a model file with its name, to turn byte offsets into locations.
+#[derive(Debug, Clone)]
+pub struct SourceFile {
+    /// File name.
+    pub name: String,
+    /// Contents.
+    pub text: String,
+}
+
+impl SourceFile {
+    /// Line and column of a byte offset.
+    pub fn location(&self, offset: usize, len: usize) -> Location {
+        let offset = offset.min(self.text.len());
+        let before = &self.text[..offset];
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+        let column = before[line_start..].chars().count() + 1;
+        Location {
+            file: self.name.clone(),
+            line,
+            column,
+            offset,
+            len: len.max(1),
+        }
+    }
+
+    /// Byte offset of a 1-based line and column.
+    pub fn offset_of(&self, line: usize, column: usize) -> usize {
+        let mut offset = 0;
+        for (i, l) in self.text.split_inclusive('\n').enumerate() {
+            if i + 1 == line {
+                return offset
+                    + l.char_indices()
+                        .nth(column.saturating_sub(1))
+                        .map(|(b, _)| b)
+                        .unwrap_or(l.len());
+            }
+            offset += l.len();
+        }
+        self.text.len()
+    }
+
+    /// The first quoted occurrence of `text` at or after byte `from`, as the span of the
+    /// string's contents.
+    pub fn find_quoted(&self, text: &str, from: usize) -> Option<(usize, usize)> {
+        let needle = format!("\"{text}\"");
+        let from = from.min(self.text.len());
+        self.text[from..]
+            .find(&needle)
+            .map(|i| (from + i + 1, text.len()))
+    }
+
+    /// The first occurrence of `key:` at or after byte `from`.
+    pub fn find_key(&self, key: &str, from: usize) -> Option<(usize, usize)> {
+        let from = from.min(self.text.len());
+        let hay = &self.text[from..];
+        let mut start = 0;
+        while let Some(i) = hay[start..].find(key) {
+            let at = start + i;
+            let before_ok = at == 0
+                || !hay.as_bytes()[at - 1].is_ascii_alphanumeric()
+                    && hay.as_bytes()[at - 1] != b'_';
+            let after = hay[at + key.len()..].trim_start();
+            if before_ok && after.starts_with(':') {
+                return Some((from + at, key.len()));
+            }
+            start = at + key.len();
+        }
+        None
+    }
+
+    /// A named source for miette excerpts.
+    pub fn named(&self) -> NamedSource<String> {
+        NamedSource::new(&self.name, self.text.clone())
+    }
+}

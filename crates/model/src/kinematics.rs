@@ -1,0 +1,332 @@
+//! Symbolic forward kinematics over the spanning tree, written in the root part's frame.
+//!
+//! Everything is expressed in the frame of the root part (the body): a part's pose follows from
+//! the joint coordinates on its tree path, and the body's attitude enters only through the
+//! directions of gravity and of the downward vertical. So for a rover whose only state is its
+//! attitude and its contact angles, the whole linkage geometry folds to constants at compile
+//! time and only gravity and the contact frames are evaluated per state.
+
+use crate::error::ModelError;
+use crate::expr::{ExprId, ExprPool, Func, Tape};
+use crate::model::{Body, JointId, Model, PartId, State, Vec3, cross, dot, norm};
+
+/// A 3x3 matrix of expressions, row-major.
+pub type Mat3 = [[ExprId; 3]; 3];
+
+/// Symbolic poses of every part, joint frame and contact frame, in the root part's frame.
+#[derive(Debug, Clone, Default)]
+pub struct Kinematics {
+    /// Rotation of each part relative to its nominal pose.
+    pub part_rotation: Vec<Mat3>,
+    /// Translation of each part relative to its nominal pose.
+    pub part_translation: Vec<Vec3>,
+    /// Centre of mass of each part.
+    pub com: Vec<Vec3>,
+    /// Origin of each joint; for contacts the contact point.
+    pub joint_origin: Vec<Vec3>,
+    /// Frame axes (x, y, z) of each joint; for contacts (tangent, lateral, normal).
+    pub joint_axes: Vec<[Vec3; 3]>,
+    /// Gravity acceleration.
+    pub gravity: Vec3,
+    /// Unit downward vertical.
+    pub down: Vec3,
+}
+
+fn mat_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
+    [0, 1, 2].map(|i| {
+        let a = pool.mul(m[i][0], v[0]);
+        let b = pool.mul(m[i][1], v[1]);
+        let c = pool.mul(m[i][2], v[2]);
+        let ab = pool.add(a, b);
+        pool.add(ab, c)
+    })
+}
+
+fn mat_t_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
+    let t = [0, 1, 2].map(|i| [m[0][i], m[1][i], m[2][i]]);
+    mat_vec(pool, &t, v)
+}
+
+fn mat_mul(pool: &mut ExprPool, a: &Mat3, b: &Mat3) -> Mat3 {
+    let mut out = [[a[0][0]; 3]; 3];
+    for (i, row) in out.iter_mut().enumerate() {
+        for (j, cell) in row.iter_mut().enumerate() {
+            let x = pool.mul(a[i][0], b[0][j]);
+            let y = pool.mul(a[i][1], b[1][j]);
+            let z = pool.mul(a[i][2], b[2][j]);
+            let xy = pool.add(x, y);
+            *cell = pool.add(xy, z);
+        }
+    }
+    out
+}
+
+fn identity(pool: &mut ExprPool) -> Mat3 {
+    let (z, o) = (pool.zero(), pool.one());
+    [[o, z, z], [z, o, z], [z, z, o]]
+}
+
+/// Rodrigues' rotation by `angle` about the unit axis `u`.
+fn rotation(pool: &mut ExprPool, u: Vec3, angle: ExprId) -> Mat3 {
+    let c = pool.call(Func::Cos, angle);
+    let s = pool.call(Func::Sin, angle);
+    let one = pool.one();
+    let omc = pool.sub(one, c);
+    let mut m = identity(pool);
+    let skew = |pool: &mut ExprPool, i: usize, j: usize| -> ExprId {
+        // [u]x entries: (0,1) = -u2, (0,2) = u1, (1,0) = u2, (1,2) = -u0, (2,0) = -u1, (2,1) = u0.
+        match (i, j) {
+            (0, 1) => pool.neg(u[2]),
+            (0, 2) => u[1],
+            (1, 0) => u[2],
+            (1, 2) => pool.neg(u[0]),
+            (2, 0) => pool.neg(u[1]),
+            (2, 1) => u[0],
+            _ => pool.zero(),
+        }
+    };
+    for (i, row) in m.iter_mut().enumerate() {
+        for (j, cell) in row.iter_mut().enumerate() {
+            let diag = if i == j { c } else { pool.zero() };
+            let k = skew(pool, i, j);
+            let sk = pool.mul(s, k);
+            let uu = pool.mul(u[i], u[j]);
+            let outer = pool.mul(omc, uu);
+            let a = pool.add(diag, sk);
+            *cell = pool.add(a, outer);
+        }
+    }
+    m
+}
+
+fn add3(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
+    [0, 1, 2].map(|i| pool.add(a[i], b[i]))
+}
+
+fn sub3(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
+    [0, 1, 2].map(|i| pool.sub(a[i], b[i]))
+}
+
+fn scale3(pool: &mut ExprPool, s: ExprId, a: Vec3) -> Vec3 {
+    a.map(|x| pool.mul(s, x))
+}
+
+impl Kinematics {
+    /// Builds the symbolic kinematics of `model` into its pool.
+    pub fn build(model: &mut Model) -> Kinematics {
+        let pool = &mut model.pool;
+        let n = model.parts.len();
+        let id = identity(pool);
+        let zero = pool.zero();
+        let mut rot = vec![id; n];
+        let mut trans = vec![[zero; 3]; n];
+        // Attitude: body-frame gravity and vertical.
+        let mut att = identity(pool);
+        for &(axis, angle) in &model.attitude {
+            let r = rotation(pool, axis, angle);
+            att = mat_mul(pool, &att, &r);
+        }
+        let gravity = mat_t_vec(pool, &att, model.gravity);
+        let one = pool.one();
+        let minus_one = pool.neg(one);
+        let down = mat_t_vec(pool, &att, [zero, zero, minus_one]);
+
+        for &p in model.tree.order.iter().skip(1) {
+            let (Some(j), Some(parent)) = (model.tree.parent_joint[p.0], model.tree.parent[p.0])
+            else {
+                continue;
+            };
+            let joint = &model.joints[j.0];
+            let (rp, tp) = (rot[parent.0], trans[parent.0]);
+            let (r, t) = match &joint.coordinate {
+                None => (rp, tp),
+                Some(c) => {
+                    let u = joint.frame[c.axis.axis()];
+                    // The child's side moves by +q relative to the parent (and by -q when the
+                    // tree runs from the joint's second part to its first).
+                    let q = if joint.child == Body::Part(p) {
+                        c.value
+                    } else {
+                        pool.neg(c.value)
+                    };
+                    if c.axis.is_rotation() {
+                        let rq = rotation(pool, u, q);
+                        let rq_o = mat_vec(pool, &rq, joint.origin);
+                        let o_minus = sub3(pool, joint.origin, rq_o);
+                        let shift = mat_vec(pool, &rp, o_minus);
+                        (mat_mul(pool, &rp, &rq), add3(pool, tp, shift))
+                    } else {
+                        let d = scale3(pool, q, u);
+                        let shift = mat_vec(pool, &rp, d);
+                        (rp, add3(pool, tp, shift))
+                    }
+                }
+            };
+            rot[p.0] = r;
+            trans[p.0] = t;
+        }
+        let transform = |pool: &mut ExprPool, p: PartId, x: Vec3| -> Vec3 {
+            let rx = mat_vec(pool, &rot[p.0], x);
+            add3(pool, rx, trans[p.0])
+        };
+        let com: Vec<Vec3> = (0..n)
+            .map(|i| transform(pool, PartId(i), model.parts[i].com))
+            .collect();
+        let mut joint_origin = Vec::with_capacity(model.joints.len());
+        let mut joint_axes = Vec::with_capacity(model.joints.len());
+        for joint in &model.joints {
+            let carrier = joint.carrier().unwrap_or(model.root);
+            if let Some(contact) = &joint.contact {
+                let c = transform(pool, contact.wheel, contact.center);
+                let a_raw = mat_vec(pool, &rot[contact.wheel.0], contact.axis);
+                let na = norm(pool, a_raw);
+                let a = a_raw.map(|x| pool.div(x, na));
+                // The vertical projected into the wheel plane; when the axis is orthogonal to
+                // the vertical by construction the projection is the vertical itself.
+                let da = dot(pool, down, a);
+                let dp_n = if pool.as_const(da) == Some(0.0) {
+                    down
+                } else {
+                    let proj = scale3(pool, da, a);
+                    let dp = sub3(pool, down, proj);
+                    let ndp = norm(pool, dp);
+                    dp.map(|x| pool.div(x, ndp))
+                };
+                let fwd = cross(pool, dp_n, a);
+                let s = pool.call(Func::Sin, contact.angle);
+                let co = pool.call(Func::Cos, contact.angle);
+                let sf = scale3(pool, s, fwd);
+                let cd = scale3(pool, co, dp_n);
+                let radial = add3(pool, sf, cd);
+                let rr = scale3(pool, contact.radius, radial);
+                let point = add3(pool, c, rr);
+                let cf = scale3(pool, co, fwd);
+                let sd = scale3(pool, s, dp_n);
+                let tangent = sub3(pool, cf, sd);
+                let normal = radial.map(|x| pool.neg(x));
+                joint_origin.push(point);
+                joint_axes.push([tangent, a, normal]);
+            } else {
+                joint_origin.push(transform(pool, carrier, joint.origin));
+                let r = rot[carrier.0];
+                joint_axes.push(joint.frame.map(|axis| mat_vec(pool, &r, axis)));
+            }
+        }
+        Kinematics {
+            part_rotation: rot,
+            part_translation: trans,
+            com,
+            joint_origin,
+            joint_axes,
+            gravity,
+            down,
+        }
+    }
+}
+
+/// Numeric poses at one state, in the root part's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pose {
+    /// Centre of mass of each part.
+    pub com: Vec<[f64; 3]>,
+    /// Origin of each joint (contact point for contacts).
+    pub joint_origin: Vec<[f64; 3]>,
+    /// Frame axes of each joint.
+    pub joint_axes: Vec<[[f64; 3]; 3]>,
+    /// Gravity acceleration.
+    pub gravity: [f64; 3],
+}
+
+/// The compiled kinematics: evaluates [`Pose`]s per state.
+#[derive(Debug, Clone)]
+pub struct PoseEvaluator {
+    tape: Tape,
+    parts: usize,
+    joints: usize,
+}
+
+impl PoseEvaluator {
+    /// Compiles the kinematics of `model`.
+    pub fn new(model: &Model, kin: &Kinematics) -> Self {
+        let mut outputs = Vec::new();
+        for c in &kin.com {
+            outputs.extend_from_slice(c);
+        }
+        for o in &kin.joint_origin {
+            outputs.extend_from_slice(o);
+        }
+        for a in &kin.joint_axes {
+            for v in a {
+                outputs.extend_from_slice(v);
+            }
+        }
+        outputs.extend_from_slice(&kin.gravity);
+        let tape = Tape::compile(&model.pool, &outputs, &model.parameter_values());
+        PoseEvaluator {
+            tape,
+            parts: kin.com.len(),
+            joints: kin.joint_origin.len(),
+        }
+    }
+
+    /// The pose at `state`; a degenerate geometry (a non-finite coordinate) is an error that
+    /// names the part or joint.
+    pub fn pose(&self, model: &Model, state: &State) -> Result<Pose, ModelError> {
+        model.check_state(state)?;
+        let v = self.tape.eval(&state.values);
+        let v3 = |i: usize| [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
+        let com: Vec<[f64; 3]> = (0..self.parts).map(v3).collect();
+        let joint_origin: Vec<[f64; 3]> = (0..self.joints).map(|j| v3(self.parts + j)).collect();
+        let base = self.parts + self.joints;
+        let joint_axes: Vec<[[f64; 3]; 3]> = (0..self.joints)
+            .map(|j| [v3(base + 3 * j), v3(base + 3 * j + 1), v3(base + 3 * j + 2)])
+            .collect();
+        let gravity = v3(base + 3 * self.joints);
+        if let Some(p) = com.iter().position(|c| c.iter().any(|x| !x.is_finite())) {
+            return Err(ModelError::state(
+                format!(
+                    "the centre of mass of part `{}` is not finite in this state",
+                    model.parts[p].name
+                ),
+                "check the expressions of the part and the joint angles on its path",
+            ));
+        }
+        for j in 0..self.joints {
+            if joint_origin[j]
+                .iter()
+                .chain(joint_axes[j].iter().flatten())
+                .any(|x| !x.is_finite())
+            {
+                return Err(degenerate(model, JointId(j)));
+            }
+        }
+        Ok(Pose {
+            com,
+            joint_origin,
+            joint_axes,
+            gravity,
+        })
+    }
+}
+
+/// The error for a joint whose frame is not defined in a state.
+pub fn degenerate(model: &Model, j: JointId) -> ModelError {
+    let joint = &model.joints[j.0];
+    if joint.contact.is_some() {
+        ModelError::state(
+            format!(
+                "the geometry of contact `{}` is degenerate in this state: its wheel axis is vertical",
+                joint.name
+            ),
+            "the contact frame needs a wheel axis that is not vertical: check the attitude (pitch, roll)",
+        )
+    } else {
+        ModelError::state(
+            format!(
+                "the frame of joint `{}` is degenerate in this state",
+                joint.name
+            ),
+            "check the joint's frame and the expressions it uses",
+        )
+    }
+}

@@ -1,0 +1,114 @@
+//! The model stage of quasistatic: a passively suspended wheeled robot described as data.
+//!
+//! A model is a graph of rigid parts connected by joints, each joint with its free degrees of
+//! freedom; the ground is the implicit fixed part and wheel-ground contacts are joints to it.
+//! This crate reads the RON model format ([`schema`]), parses every expression once into a
+//! shared symbolic graph ([`expr`]), validates names, joints and geometry with errors that point
+//! at the file, line and column ([`ModelError`]), and builds the symbolic kinematics in the
+//! body frame ([`kinematics`]).
+//!
+//! ```
+//! let text = r#"
+//! Model(
+//!     name: "pendulum-free wheel",
+//!     space: Planar,
+//!     parameters: { "r": 0.1, "m": 1.0 },
+//!     state: { "delta": (default: 0.0) },
+//!     parts: [
+//!         (name: "body", mass: "m", com: [0, 0.3]),
+//!         (name: "wheel", mass: 0.5, com: [0, "r"]),
+//!     ],
+//!     joints: [
+//!         (name: "axle", parts: ("body", "wheel"), origin: [0, "r"], dofs: Revolute(Y),
+//!          motor: (limit: 2.0)),
+//!     ],
+//!     contacts: [ (name: "contact", wheel: "wheel", radius: "r", angle: "delta") ],
+//! )"#;
+//! let model = quasistatic_model::load_str(text, "wheel.ron")?;
+//! assert_eq!(model.parts.len(), 2);
+//! assert_eq!(model.joints.len(), 2);
+//! # Ok::<(), quasistatic_model::ModelError>(())
+//! ```
+
+pub mod builder;
+pub mod dofs;
+pub mod error;
+pub mod expr;
+pub mod kinematics;
+pub mod model;
+pub mod schema;
+
+pub use builder::ModelBuilder;
+pub use dofs::{Dof, JointDofs};
+pub use error::{Location, ModelError, SourceFile};
+pub use expr::{ExprId, ExprPool, Tape};
+pub use kinematics::{Kinematics, Pose, PoseEvaluator};
+pub use model::{
+    Body, Contact, Joint, JointId, Model, Motor, Part, PartId, Scenario, Spring, State,
+    StateVariable,
+};
+pub use schema::{ModelFile, Space};
+
+use model::Validator;
+
+/// Reads and validates a model file.
+pub fn load_file(path: impl AsRef<std::path::Path>) -> Result<Model, ModelError> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    load_str(&text, &path.display().to_string())
+}
+
+/// Parses and validates a model given as text; `file` names it in errors.
+pub fn load_str(text: &str, file: &str) -> Result<Model, ModelError> {
+    let source = SourceFile {
+        name: file.to_string(),
+        text: text.to_string(),
+    };
+    let spec = parse_spec(&source)?;
+    Validator::new(&spec, Some(&source)).validate()
+}
+
+/// Validates a model given in schema form (a builder's output); errors carry no file location.
+pub fn from_spec(spec: &ModelFile) -> Result<Model, ModelError> {
+    Validator::new(spec, None).validate()
+}
+
+fn parse_spec(source: &SourceFile) -> Result<ModelFile, ModelError> {
+    let options =
+        ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    options.from_str::<ModelFile>(&source.text).map_err(|e| {
+        let pos = e.span.start;
+        let offset = source.offset_of(pos.line, pos.col);
+        let end = source
+            .offset_of(e.span.end.line, e.span.end.col)
+            .max(offset + 1);
+        let message = e.code.to_string();
+        let help = syntax_help(&message);
+        let location = source.location(offset, end - offset);
+        ModelError::Syntax {
+            location,
+            message: message.trim_end_matches('.').to_string(),
+            help,
+            src: source.named(),
+            span: (offset, (end - offset).max(1)).into(),
+        }
+    })
+}
+
+fn syntax_help(message: &str) -> Option<String> {
+    if message.contains("Unexpected field") || message.contains("unknown field") {
+        Some(
+            "check the spelling of the field; the schema is in the README's model format section"
+                .into(),
+        )
+    } else if message.contains("variant") {
+        Some("check the spelling: degrees of freedom are Tx Ty Tz Rx Ry Rz; joint kinds are Revolute(Y), Spherical, Universal(Y, Z), ...".into())
+    } else if message.contains("missing field") || message.contains("Unexpected missing field") {
+        Some("add the field; see the README's model format section".into())
+    } else {
+        None
+    }
+}
