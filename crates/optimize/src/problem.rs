@@ -1,0 +1,262 @@
+//! The torque problem at one state, in the coordinates of the solution space.
+//!
+//! With `U = p + Z z` (see `SolutionSpace`), every contact force and motor torque is an affine
+//! function of `z`, the constraints `N_i >= N_min` and `|m_k| <= limit_k` are half-spaces, and
+//! the slip measure `f(z) = max_i |T_i| / N_i` is a maximum of linear-fractional functions: it
+//! is quasi-convex, so its sublevel sets are polytopes (or second-order cones, for the friction
+//! cone measure) and its global minimum can be certified with linear feasibility problems.
+
+use quasistatic_statics::{SolutionSpace, Unknown, UnknownKind};
+use serde::{Deserialize, Serialize};
+
+/// `c0 + g · z`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Affine {
+    /// Constant.
+    pub c0: f64,
+    /// Gradient.
+    pub g: Vec<f64>,
+}
+
+impl Affine {
+    /// Value at `z`.
+    pub fn at(&self, z: &[f64]) -> f64 {
+        self.c0 + self.g.iter().zip(z).map(|(a, b)| a * b).sum::<f64>()
+    }
+}
+
+/// Which slip measure to minimise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum SlipMeasure {
+    /// The paper's `|T_i| / N_i`.
+    #[default]
+    Traction,
+    /// `sqrt(T_i^2 + L_i^2) / N_i` on contacts that carry a lateral force, `|T_i| / N_i` elsewhere.
+    FrictionCone,
+}
+
+/// A wheel: its contact forces as affine functions.
+#[derive(Debug, Clone)]
+pub struct Wheel {
+    /// Wheel part name.
+    pub part: String,
+    /// Contact name.
+    pub contact: String,
+    /// Normal force.
+    pub normal: Affine,
+    /// Traction.
+    pub tangential: Affine,
+    /// Lateral force, where the contact carries one.
+    pub lateral: Option<Affine>,
+    /// Column of the normal force in `U`.
+    pub normal_col: usize,
+}
+
+/// A motor: its torque as an affine function and its limit.
+#[derive(Debug, Clone)]
+pub struct MotorVar {
+    /// Joint name.
+    pub joint: String,
+    /// Torque.
+    pub torque: Affine,
+    /// Limit.
+    pub limit: f64,
+}
+
+/// A linear constraint `a · z <= b`, named for reports.
+#[derive(Debug, Clone)]
+pub struct Constraint {
+    /// What it is, such as `N_contact_front >= 0.01` or `|m_axle_rear| <= 2`.
+    pub name: String,
+    /// Normal.
+    pub a: Vec<f64>,
+    /// Bound.
+    pub b: f64,
+    /// Scale for relative violation (the limit or force scale).
+    pub scale: f64,
+}
+
+/// The problem at one state.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// Dimension of `z`.
+    pub dim: usize,
+    /// Wheels.
+    pub wheels: Vec<Wheel>,
+    /// Motors.
+    pub motors: Vec<MotorVar>,
+    /// Smallest admissible normal force.
+    pub n_min: f64,
+    /// Measure.
+    pub measure: SlipMeasure,
+    /// The solution space behind `z`.
+    pub space: SolutionSpace,
+    /// All constraints `a z <= b`.
+    pub constraints: Vec<Constraint>,
+}
+
+impl Problem {
+    /// Builds the problem from a solution space; `limits[k]` is the limit of the k-th motor
+    /// column among `unknowns`.
+    pub fn new(
+        space: SolutionSpace,
+        unknowns: &[Unknown],
+        limits: &[f64],
+        n_min: f64,
+        measure: SlipMeasure,
+    ) -> Problem {
+        let dim = space.dimension;
+        let affine = |col: usize| Affine {
+            c0: space.particular[col],
+            g: space.basis.iter().map(|b| b[col]).collect(),
+        };
+        let mut wheels = Vec::new();
+        let mut motors = Vec::new();
+        let mut limit_iter = limits.iter();
+        for (col, u) in unknowns.iter().enumerate().filter(|(_, u)| u.of_interest) {
+            match u.kind {
+                UnknownKind::Normal => {
+                    let find = |kind: UnknownKind| {
+                        unknowns
+                            .iter()
+                            .position(|v| v.joint == u.joint && v.kind == kind)
+                    };
+                    let (Some(t),) = (find(UnknownKind::Tangential),) else {
+                        continue;
+                    };
+                    wheels.push(Wheel {
+                        part: u.part.clone(),
+                        contact: u.joint.clone(),
+                        normal: affine(col),
+                        tangential: affine(t),
+                        lateral: find(UnknownKind::Lateral).map(affine),
+                        normal_col: col,
+                    });
+                }
+                UnknownKind::Torque => {
+                    let limit = limit_iter.next().copied().unwrap_or(f64::INFINITY);
+                    motors.push(MotorVar {
+                        joint: u.joint.clone(),
+                        torque: affine(col),
+                        limit,
+                    });
+                }
+                _ => {}
+            }
+        }
+        let mut constraints = Vec::new();
+        let force_scale = wheels
+            .iter()
+            .map(|w| w.normal.c0.abs())
+            .fold(1e-9, f64::max);
+        for w in &wheels {
+            // -N(z) <= -n_min
+            constraints.push(Constraint {
+                name: format!("N_{} >= {}", w.contact, n_min),
+                a: w.normal.g.iter().map(|x| -x).collect(),
+                b: w.normal.c0 - n_min,
+                scale: force_scale,
+            });
+        }
+        for m in &motors {
+            if m.limit.is_finite() {
+                constraints.push(Constraint {
+                    name: format!("m_{} <= {}", m.joint, m.limit),
+                    a: m.torque.g.clone(),
+                    b: m.limit - m.torque.c0,
+                    scale: m.limit,
+                });
+                constraints.push(Constraint {
+                    name: format!("m_{} >= -{}", m.joint, m.limit),
+                    a: m.torque.g.iter().map(|x| -x).collect(),
+                    b: m.limit + m.torque.c0,
+                    scale: m.limit,
+                });
+            }
+        }
+        Problem {
+            dim,
+            wheels,
+            motors,
+            n_min,
+            measure,
+            space,
+            constraints,
+        }
+    }
+
+    /// True when wheel `i` uses the friction-cone measure.
+    pub fn uses_cone(&self, i: usize) -> bool {
+        self.measure == SlipMeasure::FrictionCone && self.wheels[i].lateral.is_some()
+    }
+
+    /// The slip ratio of wheel `i` at `z` (infinite when the normal force is not positive).
+    pub fn ratio(&self, i: usize, z: &[f64]) -> f64 {
+        let w = &self.wheels[i];
+        let n = w.normal.at(z);
+        let t = w.tangential.at(z);
+        let num = if self.uses_cone(i) {
+            t.hypot(w.lateral.as_ref().map(|l| l.at(z)).unwrap_or(0.0))
+        } else {
+            t.abs()
+        };
+        if n > 0.0 { num / n } else { f64::INFINITY }
+    }
+
+    /// `f(z) = max_i ratio_i(z)`.
+    pub fn objective(&self, z: &[f64]) -> f64 {
+        (0..self.wheels.len())
+            .map(|i| self.ratio(i, z))
+            .fold(0.0, f64::max)
+    }
+
+    /// Largest relative constraint violation at `z` (0 when feasible) and the violated names.
+    pub fn violation(&self, z: &[f64]) -> (f64, Vec<String>) {
+        let mut worst = 0.0f64;
+        let mut names = Vec::new();
+        for c in &self.constraints {
+            let v = (c.a.iter().zip(z).map(|(a, b)| a * b).sum::<f64>() - c.b) / c.scale.max(1e-12);
+            if v > 1e-9 {
+                names.push(c.name.clone());
+            }
+            worst = worst.max(v);
+        }
+        (worst, names)
+    }
+
+    /// True when `z` satisfies every constraint (to a relative 1e-7).
+    pub fn is_valid(&self, z: &[f64]) -> bool {
+        z.iter().all(|x| x.is_finite()) && self.violation(z).0 <= 1e-7
+    }
+
+    /// The unknowns of interest at `z`.
+    pub fn unknowns(&self, z: &[f64]) -> Vec<f64> {
+        self.space.point(z)
+    }
+
+    /// Gradient of `ratio_i` at `z` (where it is differentiable).
+    pub fn ratio_gradient(&self, i: usize, z: &[f64]) -> Vec<f64> {
+        let w = &self.wheels[i];
+        let n = w.normal.at(z);
+        let t = w.tangential.at(z);
+        if self.uses_cone(i) {
+            let l = w.lateral.as_ref().map(|l| l.at(z)).unwrap_or(0.0);
+            let lg = w
+                .lateral
+                .as_ref()
+                .map(|l| l.g.clone())
+                .unwrap_or_else(|| vec![0.0; self.dim]);
+            let h = t.hypot(l).max(1e-300);
+            (0..self.dim)
+                .map(|k| {
+                    (t * w.tangential.g[k] + l * lg[k]) / (h * n) - h * w.normal.g[k] / (n * n)
+                })
+                .collect()
+        } else {
+            let s = if t >= 0.0 { 1.0 } else { -1.0 };
+            (0..self.dim)
+                .map(|k| s * (w.tangential.g[k] * n - t * w.normal.g[k]) / (n * n))
+                .collect()
+        }
+    }
+}

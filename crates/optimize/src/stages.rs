@@ -1,0 +1,1031 @@
+//! The optimiser stages: the paper's (equal torques, fixed point, simplex, gradient) and the
+//! certified exact optimum, minimum torque and largest slip margin.
+
+use crate::conic::{ConicProgram, ConicStatus};
+use crate::problem::Problem;
+use serde::{Deserialize, Serialize};
+
+/// How a stage ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StageStatus {
+    /// Produced a solution that satisfies every constraint.
+    Solved,
+    /// Produced a solution that violates a constraint (torque limit or positive normal force).
+    Invalid,
+    /// No torques satisfy the constraints.
+    Infeasible,
+    /// The iteration blew up or left the region where the normal forces are positive.
+    Diverged,
+    /// Stopped at its iteration limit.
+    IterationLimit,
+    /// Not run (its condition did not hold, or it had no start).
+    Skipped,
+    /// The solver failed numerically.
+    Failed,
+}
+
+/// What one stage reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageReport {
+    /// Stage name.
+    pub name: String,
+    /// Status.
+    pub status: StageStatus,
+    /// `f` at the stage's result, if it produced one.
+    pub objective: Option<f64>,
+    /// Iterations (solver calls for the conic stages).
+    pub iterations: usize,
+    /// Wall time, microseconds.
+    pub micros: f64,
+    /// A remark (why it stopped, what it measured).
+    pub note: String,
+    /// Certificate `[lower, upper]` of the global optimum, from the exact stage.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<(f64, f64)>,
+    /// The stage's point, if any.
+    #[serde(skip)]
+    pub point: Option<Vec<f64>>,
+}
+
+impl StageReport {
+    /// A report with no point.
+    pub fn new(name: &str, status: StageStatus, note: impl Into<String>) -> Self {
+        StageReport {
+            name: name.into(),
+            status,
+            objective: None,
+            iterations: 0,
+            micros: 0.0,
+            note: note.into(),
+            bounds: None,
+            point: None,
+        }
+    }
+
+    /// A report with a point, its status following from validity.
+    pub fn with_point(
+        name: &str,
+        problem: &Problem,
+        z: Vec<f64>,
+        iterations: usize,
+        note: impl Into<String>,
+    ) -> Self {
+        let valid = problem.is_valid(&z);
+        let f = problem.objective(&z);
+        StageReport {
+            name: name.into(),
+            status: if valid {
+                StageStatus::Solved
+            } else {
+                StageStatus::Invalid
+            },
+            objective: f.is_finite().then_some(f),
+            iterations,
+            micros: 0.0,
+            note: note.into(),
+            bounds: None,
+            point: Some(z),
+        }
+    }
+}
+
+/// Errors a stage raises (bad settings); "no solution" is a status, not an error.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum StageError {
+    /// Invalid settings.
+    #[error("stage `{stage}`: {message}")]
+    Settings {
+        /// Stage.
+        stage: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// What the chain carries between stages.
+#[derive(Debug, Clone, Default)]
+pub struct ChainState {
+    /// The current point `z` (the best valid one so far, or the latest when none is valid).
+    pub current: Option<Vec<f64>>,
+    /// True when `current` satisfies the constraints.
+    pub current_valid: bool,
+    /// The certified optimum `[lower, upper]`, once computed.
+    pub reference: Option<(f64, f64)>,
+}
+
+/// A stage of an optimiser chain. Implement it to add your own.
+pub trait Stage: Send + Sync {
+    /// Name shown in reports.
+    fn name(&self) -> &str;
+    /// Runs on `problem`, reading and updating `state`.
+    fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError>;
+}
+
+fn settings_error(stage: &str, message: impl Into<String>) -> StageError {
+    StageError::Settings {
+        stage: stage.into(),
+        message: message.into(),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/// Equal torques: every motor gives the same torque.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct EqualTorquesSettings {}
+
+/// Equal-torques stage.
+#[derive(Debug, Clone, Default)]
+pub struct EqualTorques(pub EqualTorquesSettings);
+
+impl Stage for EqualTorques {
+    fn name(&self) -> &str {
+        "equal_torques"
+    }
+
+    fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError> {
+        let d = problem.dim;
+        let k = problem.motors.len();
+        if k == 0 {
+            return Ok(StageReport::new(
+                self.name(),
+                StageStatus::Skipped,
+                "the model has no motors",
+            ));
+        }
+        // (m_i - m_0)(z) = 0 for i >= 1: rows g_i - g_0, rhs c0_0 - c0_i.
+        let rows: Vec<Vec<f64>> = (1..k)
+            .map(|i| {
+                (0..d)
+                    .map(|j| problem.motors[i].torque.g[j] - problem.motors[0].torque.g[j])
+                    .collect()
+            })
+            .collect();
+        let rhs: Vec<f64> = (1..k)
+            .map(|i| problem.motors[0].torque.c0 - problem.motors[i].torque.c0)
+            .collect();
+        let z = if d == 0 {
+            Vec::new()
+        } else {
+            min_norm_solve(&rows, &rhs, d)
+        };
+        let residual = rows
+            .iter()
+            .zip(&rhs)
+            .map(|(r, b)| (r.iter().zip(&z).map(|(a, x)| a * x).sum::<f64>() - b).abs())
+            .fold(0.0, f64::max);
+        let scale = problem
+            .motors
+            .iter()
+            .map(|m| m.torque.c0.abs())
+            .fold(1.0, f64::max);
+        if residual > 1e-8 * scale {
+            return Ok(StageReport::new(
+                self.name(),
+                StageStatus::Infeasible,
+                format!("no equal-torque equilibrium exists (residual {residual:.3e})"),
+            ));
+        }
+        let report = StageReport::with_point(self.name(), problem, z.clone(), 1, "");
+        let mut report = report;
+        if report.status == StageStatus::Invalid {
+            let (_, names) = problem.violation(&z);
+            report.note = format!("violates {}", names.join(", "));
+        }
+        accept(problem, state, &report);
+        Ok(report)
+    }
+}
+
+/// Accepts a stage's point into the chain state: a valid point replaces an invalid current one
+/// or a worse valid one; an invalid point is kept only while nothing valid is known.
+pub fn accept(problem: &Problem, state: &mut ChainState, report: &StageReport) {
+    let Some(z) = &report.point else { return };
+    let valid = problem.is_valid(z);
+    let better = match (&state.current, state.current_valid) {
+        (None, _) => true,
+        (Some(_), false) => {
+            valid
+                || problem.objective(z)
+                    <= state
+                        .current
+                        .as_ref()
+                        .map(|c| problem.objective(c))
+                        .unwrap_or(f64::INFINITY)
+        }
+        (Some(c), true) => valid && problem.objective(z) <= problem.objective(c),
+    };
+    if better {
+        state.current = Some(z.clone());
+        state.current_valid = valid;
+    }
+}
+
+/// Minimum-norm solution of a small (possibly under- or over-determined) system.
+fn min_norm_solve(rows: &[Vec<f64>], rhs: &[f64], d: usize) -> Vec<f64> {
+    if rows.is_empty() {
+        return vec![0.0; d];
+    }
+    let a = nalgebra::DMatrix::from_fn(rows.len(), d, |i, j| rows[i][j]);
+    let b = nalgebra::DVector::from_column_slice(rhs);
+    let svd = a.svd(true, true);
+    match svd.solve(&b, 1e-12) {
+        Ok(x) => x.iter().copied().collect(),
+        Err(_) => vec![f64::NAN; d],
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/// Settings of the fixed-point iteration (the paper's Fig. 8).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FixedPointSettings {
+    /// Iterations (the paper: twenty are sufficient).
+    pub iterations: usize,
+    /// Converged when the torques change by less than this (relative).
+    pub tolerance: f64,
+}
+
+impl Default for FixedPointSettings {
+    fn default() -> Self {
+        FixedPointSettings {
+            iterations: 20,
+            tolerance: 1e-9,
+        }
+    }
+}
+
+/// Fixed-point stage: forces from the torques, an average friction coefficient from the forces,
+/// tractions `mu N_i` from it, torques from the tractions, again.
+#[derive(Debug, Clone, Default)]
+pub struct FixedPoint(pub FixedPointSettings);
+
+impl Stage for FixedPoint {
+    fn name(&self) -> &str {
+        "fixed_point"
+    }
+
+    fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError> {
+        if self.0.iterations == 0 || !(self.0.tolerance > 0.0) {
+            return Err(settings_error(
+                self.name(),
+                "iterations must be at least 1 and tolerance positive",
+            ));
+        }
+        let Some(mut z) = state.current.clone() else {
+            return Ok(StageReport::new(
+                self.name(),
+                StageStatus::Skipped,
+                "no start point",
+            ));
+        };
+        let d = problem.dim;
+        let start = problem.objective(&z);
+        let mut iterations = 0;
+        let mut converged = false;
+        for _ in 0..self.0.iterations {
+            iterations += 1;
+            let n: Vec<f64> = problem.wheels.iter().map(|w| w.normal.at(&z)).collect();
+            let t: Vec<f64> = problem.wheels.iter().map(|w| w.tangential.at(&z)).collect();
+            let sum_n: f64 = n.iter().sum();
+            if !(sum_n > 0.0) || n.iter().any(|x| !x.is_finite()) {
+                let mut r = StageReport::with_point(
+                    self.name(),
+                    problem,
+                    z,
+                    iterations,
+                    "the normal forces lost their sign",
+                );
+                r.status = StageStatus::Diverged;
+                return Ok(r);
+            }
+            let mu = t.iter().sum::<f64>() / sum_n;
+            // Least squares: T_i(z) = mu * N_i (the previous forces).
+            let rows: Vec<Vec<f64>> = problem
+                .wheels
+                .iter()
+                .map(|w| w.tangential.g.clone())
+                .collect();
+            let rhs: Vec<f64> = problem
+                .wheels
+                .iter()
+                .zip(&n)
+                .map(|(w, ni)| mu * ni - w.tangential.c0)
+                .collect();
+            let next = min_norm_solve(&rows, &rhs, d);
+            let change = next
+                .iter()
+                .zip(&z)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            let scale = z.iter().map(|x| x.abs()).fold(1.0, f64::max);
+            z = next;
+            if z.iter().any(|x| !x.is_finite()) {
+                break;
+            }
+            if change <= self.0.tolerance * scale {
+                converged = true;
+                break;
+            }
+        }
+        let f = problem.objective(&z);
+        let mut report = StageReport::with_point(self.name(), problem, z.clone(), iterations, "");
+        if !f.is_finite() || f > start * (1.0 + 1e-9) + 1e-12 {
+            report.status = StageStatus::Diverged;
+            report.note = format!("f went from {start:.6} to {f:.6}");
+        } else if report.status == StageStatus::Invalid {
+            report.note = format!(
+                "ignores the constraints: violates {}",
+                problem.violation(&z).1.join(", ")
+            );
+        } else if !converged {
+            report.status = StageStatus::IterationLimit;
+        }
+        if report.status != StageStatus::Diverged {
+            accept(problem, state, &report);
+        }
+        Ok(report)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/// Settings of the simplex stage.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimplexSettings {}
+
+/// Simplex stage: a valid start maximising the sum of the normal forces (an LP).
+#[derive(Debug, Clone, Default)]
+pub struct Simplex(pub SimplexSettings);
+
+/// The constraints of `problem` as LP rows over `z` (plus `extra` zero columns).
+pub fn constraint_rows(problem: &Problem, extra: usize) -> Vec<(Vec<f64>, f64)> {
+    problem
+        .constraints
+        .iter()
+        .map(|c| {
+            let mut a = c.a.clone();
+            a.extend(std::iter::repeat_n(0.0, extra));
+            (a, c.b)
+        })
+        .collect()
+}
+
+/// A box `|z_k| <= bound` keeping the LPs bounded when the torques do not bound `z`.
+fn box_rows(d: usize, extra: usize, bound: f64) -> Vec<(Vec<f64>, f64)> {
+    let mut rows = Vec::new();
+    for k in 0..d {
+        for s in [1.0, -1.0] {
+            let mut a = vec![0.0; d + extra];
+            a[k] = s;
+            rows.push((a, bound));
+        }
+    }
+    rows
+}
+
+const Z_BOX: f64 = 1e6;
+
+impl Stage for Simplex {
+    fn name(&self) -> &str {
+        "simplex"
+    }
+
+    fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError> {
+        let d = problem.dim;
+        let mut q = vec![0.0; d];
+        for w in &problem.wheels {
+            for k in 0..d {
+                q[k] -= w.normal.g[k];
+            }
+        }
+        let mut lp = ConicProgram::new(d, q);
+        lp.inequalities = constraint_rows(problem, 0);
+        lp.inequalities.extend(box_rows(d, 0, Z_BOX));
+        let sol = lp.solve();
+        let report = match sol.status {
+            ConicStatus::Solved => {
+                let mut r = StageReport::with_point(self.name(), problem, sol.x, 1, "");
+                r.note = format!(
+                    "sum N = {:.6}",
+                    problem
+                        .wheels
+                        .iter()
+                        .map(|w| w.normal.at(r.point.as_deref().unwrap_or(&[])))
+                        .sum::<f64>()
+                );
+                r
+            }
+            ConicStatus::Infeasible => StageReport::new(
+                self.name(),
+                StageStatus::Infeasible,
+                "no torques satisfy the limits and positive normal forces",
+            ),
+            _ => StageReport::new(
+                self.name(),
+                StageStatus::Failed,
+                "the LP solver did not converge",
+            ),
+        };
+        accept(problem, state, &report);
+        Ok(report)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/// Settings of the gradient stage.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct GradientSettings {
+    /// Largest number of descent steps.
+    pub iterations: usize,
+    /// Ratios within this (relative) of the maximum count as active at a kink.
+    pub active_tolerance: f64,
+    /// Stop when the steepest-descent direction is shorter than this.
+    pub tolerance: f64,
+}
+
+impl Default for GradientSettings {
+    fn default() -> Self {
+        GradientSettings {
+            iterations: 200,
+            active_tolerance: 1e-3,
+            tolerance: 1e-10,
+        }
+    }
+}
+
+/// Gradient stage: steepest descent of `f = max_i ratio_i` from a valid start, inside the
+/// constraints. At a kink the direction is minus the shortest vector in the convex hull of the
+/// active ratios' gradients, projected on the active constraints; steps stop at the
+/// constraint boundary and are accepted only when `f` decreases.
+#[derive(Debug, Clone, Default)]
+pub struct Gradient(pub GradientSettings);
+
+impl Stage for Gradient {
+    fn name(&self) -> &str {
+        "gradient"
+    }
+
+    fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError> {
+        let s = &self.0;
+        if s.iterations == 0 || !(s.active_tolerance > 0.0) || !(s.tolerance > 0.0) {
+            return Err(settings_error(
+                self.name(),
+                "iterations must be at least 1, tolerances positive",
+            ));
+        }
+        let (Some(z0), true) = (state.current.clone(), state.current_valid) else {
+            return Ok(StageReport::new(
+                self.name(),
+                StageStatus::Skipped,
+                "no valid start point",
+            ));
+        };
+        let d = problem.dim;
+        let mut z = z0;
+        let mut f = problem.objective(&z);
+        let mut iterations = 0;
+        let mut status = StageStatus::IterationLimit;
+        let mut note = String::new();
+        if d == 0 || f == 0.0 {
+            let mut r = StageReport::with_point(self.name(), problem, z, 0, "already optimal");
+            r.status = StageStatus::Solved;
+            accept(problem, state, &r);
+            return Ok(r);
+        }
+        for _ in 0..s.iterations {
+            iterations += 1;
+            let ratios: Vec<f64> = (0..problem.wheels.len())
+                .map(|i| problem.ratio(i, &z))
+                .collect();
+            let active: Vec<usize> = (0..ratios.len())
+                .filter(|&i| ratios[i] >= f * (1.0 - s.active_tolerance))
+                .collect();
+            let grads: Vec<Vec<f64>> = active
+                .iter()
+                .map(|&i| problem.ratio_gradient(i, &z))
+                .collect();
+            // Active constraints (within a small relative slack) are kept as equalities.
+            let near: Vec<&Vec<f64>> = problem
+                .constraints
+                .iter()
+                .filter(|c| c.b - dot(&c.a, &z) <= 1e-9 * c.scale.max(1.0))
+                .map(|c| &c.a)
+                .collect();
+            let projected: Vec<Vec<f64>> = grads.iter().map(|g| project_out(g, &near)).collect();
+            let h = min_norm_hull(&projected);
+            let hn = norm(&h);
+            if hn <= s.tolerance * f.max(1e-12) {
+                status = StageStatus::Solved;
+                note = "stationary: no descent direction inside the constraints".into();
+                break;
+            }
+            let dir: Vec<f64> = h.iter().map(|x| -x / hn).collect();
+            // Largest feasible step.
+            let mut alpha_max = f64::INFINITY;
+            for c in &problem.constraints {
+                let rate = dot(&c.a, &dir);
+                if rate > 1e-15 {
+                    alpha_max = alpha_max.min(((c.b - dot(&c.a, &z)) / rate).max(0.0));
+                }
+            }
+            let scale = z.iter().map(|x| x.abs()).fold(1.0, f64::max);
+            let mut alpha = alpha_max.min(scale);
+            let mut moved = false;
+            for _ in 0..60 {
+                let trial: Vec<f64> = z.iter().zip(&dir).map(|(a, b)| a + alpha * b).collect();
+                let ft = problem.objective(&trial);
+                if ft < f - 1e-4 * alpha * hn && problem.is_valid(&trial) {
+                    z = trial;
+                    f = ft;
+                    moved = true;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !moved {
+                status = StageStatus::Solved;
+                note = "no decrease along the steepest-descent direction".into();
+                break;
+            }
+        }
+        let mut r = StageReport::with_point(self.name(), problem, z, iterations, note);
+        if r.status == StageStatus::Solved {
+            r.status = status;
+        }
+        accept(problem, state, &r);
+        Ok(r)
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// `g` with its components along the span of `normals` removed.
+fn project_out(g: &[f64], normals: &[&Vec<f64>]) -> Vec<f64> {
+    // Gram-Schmidt on the normals, then subtract projections.
+    let mut basis: Vec<Vec<f64>> = Vec::new();
+    for n in normals {
+        let mut v = (*n).clone();
+        for b in &basis {
+            let p = dot(&v, b);
+            for (vi, bi) in v.iter_mut().zip(b) {
+                *vi -= p * bi;
+            }
+        }
+        let nv = norm(&v);
+        if nv > 1e-12 {
+            basis.push(v.iter().map(|x| x / nv).collect());
+        }
+    }
+    let mut out = g.to_vec();
+    for b in &basis {
+        let p = dot(&out, b);
+        for (o, bi) in out.iter_mut().zip(b) {
+            *o -= p * bi;
+        }
+    }
+    out
+}
+
+/// The shortest vector in the convex hull of `vs` (projected gradient on the simplex).
+fn min_norm_hull(vs: &[Vec<f64>]) -> Vec<f64> {
+    let k = vs.len();
+    if k == 0 {
+        return Vec::new();
+    }
+    if k == 1 {
+        return vs[0].clone();
+    }
+    let gram: Vec<Vec<f64>> = (0..k)
+        .map(|i| (0..k).map(|j| dot(&vs[i], &vs[j])).collect())
+        .collect();
+    let mut w = vec![1.0 / k as f64; k];
+    let lmax = (0..k)
+        .map(|i| gram[i].iter().map(|x| x.abs()).sum::<f64>())
+        .fold(1e-300, f64::max);
+    for _ in 0..500 {
+        let grad: Vec<f64> = (0..k).map(|i| dot(&gram[i], &w)).collect();
+        let step: Vec<f64> = w.iter().zip(&grad).map(|(wi, gi)| wi - gi / lmax).collect();
+        w = project_simplex(&step);
+    }
+    let d = vs[0].len();
+    (0..d)
+        .map(|j| (0..k).map(|i| w[i] * vs[i][j]).sum())
+        .collect()
+}
+
+fn project_simplex(v: &[f64]) -> Vec<f64> {
+    let mut u = v.to_vec();
+    u.sort_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal));
+    let mut css = 0.0;
+    let mut theta = 0.0;
+    for (i, ui) in u.iter().enumerate() {
+        css += ui;
+        let t = (css - 1.0) / (i + 1) as f64;
+        if ui - t > 0.0 {
+            theta = t;
+        }
+    }
+    v.iter().map(|x| (x - theta).max(0.0)).collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/// Settings of the exact stage.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExactSettings {
+    /// Relative gap of the certificate.
+    pub tolerance: f64,
+    /// Absolute gap of the certificate.
+    pub absolute_tolerance: f64,
+    /// Largest number of conic solves.
+    pub max_solves: usize,
+}
+
+impl Default for ExactSettings {
+    fn default() -> Self {
+        ExactSettings {
+            tolerance: 1e-6,
+            absolute_tolerance: 1e-9,
+            max_solves: 30,
+        }
+    }
+}
+
+/// Exact stage: the global minimum of `f` with a certificate `[lower, upper]`.
+///
+/// A Dinkelbach-type iteration for generalised fractional programs (Crouzeix, Ferland and
+/// Schaible, 1985): with `mu_k = f(z_k)`, solve the LP (SOCP for the friction cone)
+/// `min s` subject to `|T_i| - mu_k N_i <= s N_i(z_k)` and the constraints; its solution has a
+/// smaller `f` unless `s = 0`, and convergence is superlinear. The upper bound is `f` at the
+/// best point; the lower bound comes from an infeasibility certificate of
+/// `|T_i| <= mu_lo N_i` just below it (or from `s`, when that is already tight).
+#[derive(Debug, Clone, Default)]
+pub struct Exact(pub ExactSettings);
+
+impl Exact {
+    /// Feasibility of `ratio_i <= mu` for all wheels: rows and cones over `(z, s)`.
+    fn level_program(problem: &Problem, mu: f64, weights: Option<&[f64]>) -> ConicProgram {
+        let d = problem.dim;
+        let n = d + 1;
+        let mut q = vec![0.0; n];
+        q[d] = 1.0;
+        let mut p = ConicProgram::new(n, q);
+        p.inequalities = constraint_rows(problem, 1);
+        p.inequalities.extend(box_rows(d, 1, Z_BOX));
+        // s bounded below so the LP stays bounded.
+        let mut lower = vec![0.0; n];
+        lower[d] = -1.0;
+        p.inequalities.push((lower, 1.0 + mu));
+        for (i, w) in problem.wheels.iter().enumerate() {
+            let wi = weights.map(|w| w[i]).unwrap_or(0.0);
+            // bound row: mu N_i(z) + s wi - |.| >= 0 ; written as b - a x with a = -(mu gN, wi), b = mu c0N.
+            let mut a0: Vec<f64> = w.normal.g.iter().map(|x| -mu * x).collect();
+            a0.push(-wi);
+            let b0 = mu * w.normal.c0;
+            if problem.uses_cone(i) {
+                let l = w
+                    .lateral
+                    .as_ref()
+                    .map(|l| (l.g.clone(), l.c0))
+                    .unwrap_or((vec![0.0; d], 0.0));
+                let mut a1: Vec<f64> = w.tangential.g.iter().map(|x| -x).collect();
+                a1.push(0.0);
+                let mut a2: Vec<f64> = l.0.iter().map(|x| -x).collect();
+                a2.push(0.0);
+                p.cones.push([(a0, b0), (a1, w.tangential.c0), (a2, l.1)]);
+            } else {
+                // ±T(z) - mu N(z) - s wi <= 0.
+                for sign in [1.0, -1.0] {
+                    let mut a: Vec<f64> = (0..d)
+                        .map(|k| sign * w.tangential.g[k] - mu * w.normal.g[k])
+                        .collect();
+                    a.push(-wi);
+                    p.inequalities
+                        .push((a, mu * w.normal.c0 - sign * w.tangential.c0));
+                }
+            }
+        }
+        p
+    }
+}
+
+impl Stage for Exact {
+    fn name(&self) -> &str {
+        "exact"
+    }
+
+    fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError> {
+        let s = &self.0;
+        if !(s.tolerance > 0.0) || !(s.absolute_tolerance >= 0.0) || s.max_solves < 2 {
+            return Err(settings_error(
+                self.name(),
+                "tolerance must be positive and max_solves at least 2",
+            ));
+        }
+        let d = problem.dim;
+        let mut solves = 0;
+        // A valid start: the chain's, or the simplex's.
+        let mut z = match (&state.current, state.current_valid) {
+            (Some(z), true) => z.clone(),
+            _ => {
+                let mut tmp = ChainState::default();
+                let r = Simplex::default().run(problem, &mut tmp)?;
+                solves += 1;
+                match (r.status, r.point) {
+                    (StageStatus::Solved, Some(p)) => p,
+                    (StageStatus::Infeasible, _) => {
+                        return Ok(StageReport {
+                            iterations: solves,
+                            ..StageReport::new(
+                                self.name(),
+                                StageStatus::Infeasible,
+                                "no torques satisfy the limits and positive normal forces",
+                            )
+                        });
+                    }
+                    _ => {
+                        return Ok(StageReport {
+                            iterations: solves,
+                            ..StageReport::new(
+                                self.name(),
+                                StageStatus::Failed,
+                                "no valid start found",
+                            )
+                        });
+                    }
+                }
+            }
+        };
+        let mut mu = problem.objective(&z);
+        let mut lower = 0.0f64;
+        let gap_ok = |lo: f64, hi: f64| hi - lo <= s.tolerance * hi + s.absolute_tolerance;
+        let n_min = problem.n_min.max(1e-12);
+        let mut status = StageStatus::IterationLimit;
+        while solves < s.max_solves {
+            if mu <= s.absolute_tolerance {
+                lower = 0.0;
+                status = StageStatus::Solved;
+                break;
+            }
+            let weights: Vec<f64> = problem.wheels.iter().map(|w| w.normal.at(&z)).collect();
+            let sol = Exact::level_program(problem, mu, Some(&weights)).solve();
+            solves += 1;
+            if sol.status != ConicStatus::Solved {
+                break;
+            }
+            let sk = sol.objective.min(0.0);
+            let wmax = weights.iter().copied().fold(0.0, f64::max);
+            lower = lower.max(mu + sk * wmax / n_min);
+            let candidate: Vec<f64> = sol.x[..d].to_vec();
+            let fc = problem.objective(&candidate);
+            if problem.is_valid(&candidate) && fc < mu {
+                let improvement = mu - fc;
+                z = candidate;
+                mu = fc;
+                if improvement <= s.tolerance * mu + s.absolute_tolerance {
+                    status = StageStatus::Solved;
+                    break;
+                }
+            } else {
+                status = StageStatus::Solved;
+                break;
+            }
+            if gap_ok(lower, mu) {
+                status = StageStatus::Solved;
+                break;
+            }
+        }
+        // Certify the lower bound by infeasibility just below mu, unless already tight.
+        if !gap_ok(lower, mu) && solves < s.max_solves + 1 {
+            let mu_lo = (mu * (1.0 - s.tolerance) - s.absolute_tolerance).max(0.0);
+            // With unit weights, s* is the least uniform violation of `ratio_i <= mu_lo`: a
+            // positive optimum (or infeasibility) proves that no point reaches mu_lo.
+            let ones = vec![1.0; problem.wheels.len()];
+            let sol = Exact::level_program(problem, mu_lo, Some(&ones)).solve();
+            solves += 1;
+            let force_scale = problem
+                .wheels
+                .iter()
+                .map(|w| w.normal.c0.abs())
+                .fold(1e-9, f64::max);
+            match sol.status {
+                ConicStatus::Infeasible => lower = lower.max(mu_lo),
+                ConicStatus::Solved if sol.objective > 1e-9 * force_scale => {
+                    lower = lower.max(mu_lo)
+                }
+                _ => {}
+            }
+        }
+        lower = lower.max(0.0).min(mu);
+        let mut r = StageReport::with_point(
+            self.name(),
+            problem,
+            z,
+            solves,
+            format!("certified within [{lower:.9}, {mu:.9}]"),
+        );
+        if r.status == StageStatus::Solved && !gap_ok(lower, mu) {
+            r.status = status;
+            r.note.push_str(" (gap above tolerance)");
+        }
+        r.bounds = Some((lower, mu));
+        state.reference = Some((lower, mu));
+        accept(problem, state, &r);
+        Ok(r)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/// Settings of the minimum-torque stage.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct MinTorqueSettings {
+    /// Largest admissible slip ratio; `None` uses 1.1 times the certified optimum.
+    pub mu_max: Option<f64>,
+}
+
+impl Default for MinTorqueSettings {
+    fn default() -> Self {
+        MinTorqueSettings { mu_max: None }
+    }
+}
+
+/// Minimum total torque (`sum m_i^2`, a proxy of power) with the slip ratio kept below `mu_max`.
+#[derive(Debug, Clone, Default)]
+pub struct MinTorque(pub MinTorqueSettings);
+
+impl Stage for MinTorque {
+    fn name(&self) -> &str {
+        "min_torque"
+    }
+
+    fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError> {
+        let d = problem.dim;
+        let mut solves = 0;
+        let mu_max = match self.0.mu_max {
+            Some(m) if m >= 0.0 && m.is_finite() => m,
+            Some(m) => {
+                return Err(settings_error(
+                    self.name(),
+                    format!("mu_max is {m}, it must be a non-negative number"),
+                ));
+            }
+            None => {
+                if state.reference.is_none() {
+                    let mut tmp = state.clone();
+                    let r = Exact::default().run(problem, &mut tmp)?;
+                    solves += r.iterations;
+                    state.reference = tmp.reference;
+                }
+                match state.reference {
+                    Some((_, hi)) => hi * 1.1 + 1e-9,
+                    None => {
+                        return Ok(StageReport::new(
+                            self.name(),
+                            StageStatus::Infeasible,
+                            "no feasible slip ratio",
+                        ));
+                    }
+                }
+            }
+        };
+        // Objective sum (c0 + g z)^2 = z' (sum g g') z + 2 (sum c0 g) z + const.
+        let mut p = vec![vec![0.0; d]; d];
+        let mut q = vec![0.0; d];
+        for m in &problem.motors {
+            for i in 0..d {
+                q[i] += 2.0 * m.torque.c0 * m.torque.g[i];
+                for j in 0..d {
+                    p[i][j] += 2.0 * m.torque.g[i] * m.torque.g[j];
+                }
+            }
+        }
+        let mut prog = Exact::level_program(problem, mu_max, None);
+        // Reuse the level set rows over (z, s) with s fixed to zero.
+        prog.q = q.into_iter().chain([0.0]).collect();
+        let mut pp = p
+            .into_iter()
+            .map(|row| row.into_iter().chain([0.0]).collect::<Vec<_>>())
+            .collect::<Vec<_>>();
+        pp.push(vec![0.0; d + 1]);
+        prog.p = Some(pp);
+        let mut fix = vec![0.0; d + 1];
+        fix[d] = 1.0;
+        prog.equalities.push((fix, 0.0));
+        let sol = prog.solve();
+        solves += 1;
+        let report = match sol.status {
+            ConicStatus::Solved => {
+                let z = sol.x[..d].to_vec();
+                let total: f64 = problem.motors.iter().map(|m| m.torque.at(&z).powi(2)).sum();
+                let mut r = StageReport::with_point(
+                    self.name(),
+                    problem,
+                    z,
+                    solves,
+                    format!("sum m^2 = {total:.6} with f <= {mu_max:.6}"),
+                );
+                r.iterations = solves;
+                r
+            }
+            ConicStatus::Infeasible => StageReport::new(
+                self.name(),
+                StageStatus::Infeasible,
+                format!("no torques keep f <= {mu_max}"),
+            ),
+            _ => StageReport::new(
+                self.name(),
+                StageStatus::Failed,
+                "the QP solver did not converge",
+            ),
+        };
+        // The minimum-torque point answers another question: report it, do not make it current.
+        Ok(report)
+    }
+}
+
+/// Settings of the slip-margin stage.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SlipMarginSettings {
+    /// The known friction coefficient.
+    pub mu: f64,
+}
+
+impl Default for SlipMarginSettings {
+    fn default() -> Self {
+        SlipMarginSettings { mu: 0.6 }
+    }
+}
+
+/// Largest slip margin for a known friction coefficient: maximise `min_i (mu N_i - |T_i|)`.
+#[derive(Debug, Clone, Default)]
+pub struct SlipMargin(pub SlipMarginSettings);
+
+impl Stage for SlipMargin {
+    fn name(&self) -> &str {
+        "slip_margin"
+    }
+
+    fn run(&self, problem: &Problem, _state: &mut ChainState) -> Result<StageReport, StageError> {
+        let mu = self.0.mu;
+        if !(mu > 0.0 && mu.is_finite()) {
+            return Err(settings_error(
+                self.name(),
+                format!("mu is {mu}, it must be a positive number"),
+            ));
+        }
+        let d = problem.dim;
+        // Margin e: |T_i| + e <= mu N_i; maximise e, i.e. minimise -e. Reuse the level program
+        // with unit weights: |T_i| - mu N_i <= s, minimise s, margin = -s.
+        let weights = vec![1.0; problem.wheels.len()];
+        let mut prog = Exact::level_program(problem, mu, Some(&weights));
+        // Unbounded below only if margins grow without bound; the box keeps it finite.
+        if let Some(last) = prog
+            .inequalities
+            .iter_mut()
+            .find(|(a, _)| a[d] == -1.0 && a[..d].iter().all(|x| *x == 0.0))
+        {
+            last.1 = 1e9;
+        }
+        let sol = prog.solve();
+        let report = match sol.status {
+            ConicStatus::Solved => {
+                let z = sol.x[..d].to_vec();
+                StageReport::with_point(
+                    self.name(),
+                    problem,
+                    z,
+                    1,
+                    format!("slip margin {:.6} N at mu = {mu}", -sol.objective),
+                )
+            }
+            ConicStatus::Infeasible => StageReport::new(
+                self.name(),
+                StageStatus::Infeasible,
+                "no torques satisfy the limits and positive normal forces",
+            ),
+            _ => StageReport::new(
+                self.name(),
+                StageStatus::Failed,
+                "the LP solver did not converge",
+            ),
+        };
+        Ok(report)
+    }
+}

@@ -1,0 +1,890 @@
+//! Elimination of the internal reactions: from the per-part equations to `M U = R`.
+//!
+//! The elimination follows the spanning tree of the part graph and is, in effect, the principle
+//! of virtual work. Walking from the leaves to the root, the wrench balance of each subtree is
+//! accumulated (shifting moments to the subtree root's reference point). Summing a child's
+//! balance into its parent's cancels the reactions of the joint between them exactly, and the
+//! child's balance projected on each free axis of that joint (the joint's free twists, which do
+//! no work against its reactions) is one reduced equation: for a pin, the moment of everything
+//! beyond it about its axis. The root keeps its 6 (3) equations of global balance. Joints that
+//! close loops (chords) stay as unknowns in the reduced rows; each connected group of them is
+//! removed by a small column-pivoted Householder QR, whose rank also tells whether the loop's
+//! internal forces are determinate.
+//!
+//! What depends only on the model (which columns live in which subtree, where each one lands
+//! when merged, which rows meet which chords) is the [`ReductionPlan`], built once. Per state
+//! the work is one tape evaluation, the merges and the small QRs: linear in the number of parts
+//! for rovers whose subtrees have bounded width.
+
+use crate::equations::{Equations, UnknownKind};
+use quasistatic_model::expr::{ExprId, Tape};
+use quasistatic_model::{Model, State};
+use serde::Serialize;
+
+/// Errors of the statics stage.
+#[derive(Debug, thiserror::Error)]
+pub enum StaticsError {
+    /// The state is unusable (unknown variable, NaN, degenerate geometry).
+    #[error(transparent)]
+    Model(#[from] quasistatic_model::ModelError),
+    /// A vector has the wrong length.
+    #[error("{what} has {got} entries, expected {expected}")]
+    Dimension {
+        /// What.
+        what: String,
+        /// Its length.
+        got: usize,
+        /// The expected length.
+        expected: usize,
+    },
+    /// The decomposition of the reduced matrix failed.
+    #[error(
+        "the singular value decomposition of the reduced {rows}x{cols} matrix did not converge"
+    )]
+    Decomposition {
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+    },
+    /// No torques satisfy the equations (the reduced system is inconsistent).
+    #[error("the reduced system has no solution: residual {residual:e}")]
+    Inconsistent {
+        /// Least-squares residual.
+        residual: f64,
+    },
+}
+
+/// Per part: which accumulated column each own entry and each child's slot lands in.
+#[derive(Debug, Clone)]
+struct PartPlan {
+    part: usize,
+    /// Columns of the accumulated wrench of the subtree, sorted.
+    columns: Vec<usize>,
+    /// Own entries: (index into the coefficient outputs of its first component, slot).
+    own: Vec<(usize, usize)>,
+    /// Own constant: index of its first component in the outputs.
+    constant: usize,
+    /// Children: (child position in `parts`, for each child slot the parent slot or none).
+    children: Vec<(usize, Vec<Option<usize>>)>,
+    /// The tree joint to the parent and its free axes (as Dof indices), unless root.
+    joint: Option<usize>,
+    /// Slots of the tree joint's own reaction columns (they do no work on its free twists).
+    skip: Vec<usize>,
+}
+
+/// One reduced row before chord elimination: a joint's free axis, or a global balance row.
+#[derive(Debug, Clone, Serialize)]
+pub struct RowOrigin {
+    /// The part whose subtree the row balances.
+    pub part: String,
+    /// The joint whose free axis gives the row (none for the root's global rows).
+    pub joint: Option<String>,
+    /// The free axis, or the component of the global balance.
+    pub axis: String,
+}
+
+/// The model-only structure of the elimination, built once.
+#[derive(Debug, Clone)]
+pub struct ReductionPlan {
+    tape: Tape,
+    /// Number of model state variables; then rolling coefficients.
+    n_state: usize,
+    n_rolling: usize,
+    interest: usize,
+    total: usize,
+    parts: Vec<PartPlan>,
+    /// Output indices: com of each part (3), origin and axes of each joint (12).
+    com_out: usize,
+    joint_out: usize,
+    /// Rows before chord elimination: (part position, free dof or global component).
+    rows: Vec<RowSpec>,
+    /// Chord column groups: (rows, chord columns).
+    groups: Vec<(Vec<usize>, Vec<usize>)>,
+    /// Rows that meet no chord.
+    plain_rows: Vec<usize>,
+    /// Row origins.
+    row_origins: Vec<RowOrigin>,
+    active: &'static [usize],
+    equations: Equations,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum RowSpec {
+    /// Free axis `dof` of the tree joint above part position `pos`.
+    Joint {
+        pos: usize,
+        joint: usize,
+        dof: quasistatic_model::Dof,
+    },
+    /// Global component `k` of the root.
+    Global { pos: usize, k: usize },
+}
+
+/// The reduced system at one state: `M U = R`, with what is needed to recover the internal
+/// forces.
+#[derive(Debug, Clone)]
+pub struct ReducedSystem {
+    /// Rows of `M` as dense row-major data (`rows x cols`).
+    pub m: Vec<f64>,
+    /// Right-hand side.
+    pub r: Vec<f64>,
+    /// Number of rows.
+    pub rows: usize,
+    /// Number of columns (unknowns of interest).
+    pub cols: usize,
+    /// Ranks of the chord groups (loops); a deficit means indeterminate loop forces.
+    pub loop_rank_deficit: usize,
+    /// Accumulated subtree wrenches (per part position: per slot 6 values), for recovery.
+    acc: Vec<Vec<[f64; 6]>>,
+    acc_const: Vec<[f64; 6]>,
+    /// Per chord group: the rows before elimination ([B | M0 | c0]) kept for the recovery.
+    group_blocks: Vec<GroupBlock>,
+    coefficients: Vec<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct GroupBlock {
+    /// Chord columns.
+    chords: Vec<usize>,
+    /// Dense rows over [chords..., U..., const].
+    data: Vec<Vec<f64>>,
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+impl ReductionPlan {
+    /// Builds the plan of `model` (generating its equations).
+    ///
+    /// Complexity: O(sum over parts of the accumulated columns).
+    pub fn new(model: &Model) -> ReductionPlan {
+        let equations = Equations::new(model);
+        let n = model.parts.len();
+        let total = equations.unknowns.len();
+        let interest = equations.interest;
+        // Tape outputs: coefficients block by block, then coms, then joint frames.
+        let mut outputs: Vec<ExprId> = Vec::new();
+        let mut own_index: Vec<Vec<usize>> = Vec::with_capacity(n);
+        let mut const_index = Vec::with_capacity(n);
+        for block in &equations.blocks {
+            let mut idx = Vec::new();
+            for (_, w) in &block.entries {
+                idx.push(outputs.len());
+                outputs.extend_from_slice(w);
+            }
+            own_index.push(idx);
+            const_index.push(outputs.len());
+            outputs.extend_from_slice(&block.constant);
+        }
+        let com_out = outputs.len();
+        for c in &model.kinematics.com {
+            outputs.extend_from_slice(c);
+        }
+        let joint_out = outputs.len();
+        for j in 0..model.joints.len() {
+            outputs.extend_from_slice(&model.kinematics.joint_origin[j]);
+            for a in &model.kinematics.joint_axes[j] {
+                outputs.extend_from_slice(a);
+            }
+        }
+        let tape = Tape::compile(&equations.pool, &outputs, &model.parameter_values());
+
+        // Which parts each column touches.
+        // A column on a ground joint touches the ground too (usize::MAX), so it never cancels.
+        let mut touches: Vec<Vec<usize>> = equations
+            .unknowns
+            .iter()
+            .map(|u| {
+                if model.joints[u.joint_id].is_ground() {
+                    vec![usize::MAX]
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        for (p, block) in equations.blocks.iter().enumerate() {
+            for (c, _) in &block.entries {
+                if !touches[*c].contains(&p) {
+                    touches[*c].push(p);
+                }
+            }
+        }
+        // Subtree membership via the BFS order: position of each part, children lists.
+        let order = &model.tree.order;
+        let mut pos_of = vec![0usize; n];
+        for (i, p) in order.iter().enumerate() {
+            pos_of[p.0] = i;
+        }
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for &p in order.iter().skip(1) {
+            if let Some(parent) = model.tree.parent[p.0] {
+                children[pos_of[parent.0]].push(pos_of[p.0]);
+            }
+        }
+        // Subtree sets as sorted part lists, built bottom-up.
+        let mut subtree: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut plans: Vec<Option<PartPlan>> = vec![None; n];
+        for pos in (0..n).rev() {
+            let p = order[pos].0;
+            let mut members = vec![p];
+            for &c in &children[pos] {
+                members.extend_from_slice(&subtree[c]);
+            }
+            members.sort_unstable();
+            let inside = |part: usize| members.binary_search(&part).is_ok();
+            let mut columns: Vec<usize> = Vec::new();
+            for (c, _) in &equations.blocks[p].entries {
+                columns.push(*c);
+            }
+            for &c in &children[pos] {
+                if let Some(cp) = &plans[c] {
+                    columns.extend_from_slice(&cp.columns);
+                }
+            }
+            columns.sort_unstable();
+            columns.dedup();
+            columns.retain(|&c| !touches[c].iter().all(|&t| inside(t)));
+            let slot = |c: usize| columns.binary_search(&c).ok();
+            let own: Vec<(usize, usize)> = equations.blocks[p]
+                .entries
+                .iter()
+                .zip(&own_index[p])
+                .filter_map(|((c, _), &o)| slot(*c).map(|s| (o, s)))
+                .collect();
+            let child_maps: Vec<(usize, Vec<Option<usize>>)> = children[pos]
+                .iter()
+                .map(|&c| {
+                    let map = plans[c]
+                        .as_ref()
+                        .map(|cp| cp.columns.iter().map(|&col| slot(col)).collect())
+                        .unwrap_or_default();
+                    (c, map)
+                })
+                .collect();
+            let joint = model.tree.parent_joint[p].map(|j| j.0);
+            let skip: Vec<usize> = match joint {
+                Some(j) => columns
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &c)| {
+                        let u = &equations.unknowns[c];
+                        u.joint_id == j && u.kind != UnknownKind::Torque
+                    })
+                    .map(|(s, _)| s)
+                    .collect(),
+                None => Vec::new(),
+            };
+            plans[pos] = Some(PartPlan {
+                part: p,
+                columns,
+                own,
+                constant: const_index[p],
+                children: child_maps,
+                joint,
+                skip,
+            });
+            subtree[pos] = members;
+        }
+        let parts: Vec<PartPlan> = plans.into_iter().flatten().collect();
+
+        // Rows: joints in post-order (reverse BFS), then the root's global rows.
+        let mut rows = Vec::new();
+        let mut row_origins = Vec::new();
+        let active = quasistatic_mobility::active_rows(model.space);
+        for pos in (1..n).rev() {
+            let plan = &parts[pos];
+            if let Some(j) = plan.joint {
+                for dof in model.joints[j]
+                    .dofs
+                    .free()
+                    .filter(|d| model.space_dofs().contains(d))
+                {
+                    rows.push(RowSpec::Joint { pos, joint: j, dof });
+                    row_origins.push(RowOrigin {
+                        part: model.parts[plan.part].name.clone(),
+                        joint: Some(model.joints[j].name.clone()),
+                        axis: dof.name().to_string(),
+                    });
+                }
+            }
+        }
+        for &k in active {
+            rows.push(RowSpec::Global { pos: 0, k });
+            row_origins.push(RowOrigin {
+                part: model.parts[parts[0].part].name.clone(),
+                joint: None,
+                axis: crate::equations::COMPONENTS[k].to_string(),
+            });
+        }
+        // Chord columns met by each row, grouped by union-find.
+        let row_chords: Vec<Vec<usize>> = rows
+            .iter()
+            .map(|r| {
+                let (pos, skip): (usize, &[usize]) = match r {
+                    RowSpec::Joint { pos, .. } => (*pos, &parts[*pos].skip),
+                    RowSpec::Global { pos, .. } => (*pos, &[]),
+                };
+                parts[pos]
+                    .columns
+                    .iter()
+                    .enumerate()
+                    .filter(|&(s, &c)| c >= interest && !skip.contains(&s))
+                    .map(|(_, &c)| c)
+                    .collect()
+            })
+            .collect();
+        let mut parent: Vec<usize> = (0..total).collect();
+        fn find(parent: &mut [usize], x: usize) -> usize {
+            let mut r = x;
+            while parent[r] != r {
+                r = parent[r];
+            }
+            let mut y = x;
+            while parent[y] != r {
+                let next = parent[y];
+                parent[y] = r;
+                y = next;
+            }
+            r
+        }
+        for cs in &row_chords {
+            for w in cs.windows(2) {
+                let (a, b) = (find(&mut parent, w[0]), find(&mut parent, w[1]));
+                parent[a] = b;
+            }
+        }
+        let mut group_of_root: std::collections::BTreeMap<usize, usize> = Default::default();
+        let mut groups: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
+        let mut plain_rows = Vec::new();
+        for (r, cs) in row_chords.iter().enumerate() {
+            if cs.is_empty() {
+                plain_rows.push(r);
+                continue;
+            }
+            let root = find(&mut parent, cs[0]);
+            let g = *group_of_root.entry(root).or_insert_with(|| {
+                groups.push((Vec::new(), Vec::new()));
+                groups.len() - 1
+            });
+            groups[g].0.push(r);
+            for &c in cs {
+                if !groups[g].1.contains(&c) {
+                    groups[g].1.push(c);
+                }
+            }
+        }
+        for g in &mut groups {
+            g.1.sort_unstable();
+        }
+        let n_rolling = equations.rolling_symbols.len();
+        ReductionPlan {
+            tape,
+            n_state: model.state.len(),
+            n_rolling,
+            interest,
+            total,
+            parts,
+            com_out,
+            joint_out,
+            rows,
+            groups,
+            plain_rows,
+            row_origins,
+            active,
+            equations,
+        }
+    }
+
+    /// The symbolic equations behind the plan.
+    pub fn equations(&self) -> &Equations {
+        &self.equations
+    }
+
+    /// Number of unknowns of interest (columns of `M`).
+    pub fn interest(&self) -> usize {
+        self.interest
+    }
+
+    /// Where each reduced row comes from, before the loops are eliminated.
+    pub fn row_origins(&self) -> &[RowOrigin] {
+        &self.row_origins
+    }
+
+    /// Number of instructions the tape runs per state (the rest is folded at compile time).
+    pub fn tape_instructions(&self) -> usize {
+        self.tape.instructions()
+    }
+
+    /// Number of chord (loop-closing) unknowns.
+    pub fn loop_unknowns(&self) -> usize {
+        self.groups.iter().map(|g| g.1.len()).sum()
+    }
+
+    /// Number of rolling-resistance coefficient inputs.
+    pub fn rolling_inputs(&self) -> usize {
+        self.n_rolling
+    }
+
+    /// Reduces at `state` with no rolling resistance.
+    pub fn reduce(&self, model: &Model, state: &State) -> Result<ReducedSystem, StaticsError> {
+        self.reduce_with(model, state, &vec![0.0; self.n_rolling])
+    }
+
+    /// Reduces at `state`, with linear rolling-resistance coefficients `rolling` (one per
+    /// contact with rolling data, in [`Equations::rolling_symbols`] order; torque `-rho N`).
+    pub fn reduce_with(
+        &self,
+        model: &Model,
+        state: &State,
+        rolling: &[f64],
+    ) -> Result<ReducedSystem, StaticsError> {
+        model.check_state(state)?;
+        if rolling.len() != self.n_rolling {
+            return Err(StaticsError::Dimension {
+                what: "the rolling coefficients".into(),
+                got: rolling.len(),
+                expected: self.n_rolling,
+            });
+        }
+        let mut input = Vec::with_capacity(self.n_state + self.n_rolling);
+        input.extend_from_slice(&state.values);
+        input.extend_from_slice(rolling);
+        let mut scratch = Vec::new();
+        let mut coefficients = Vec::new();
+        self.evaluate(&input, &mut scratch, &mut coefficients);
+        if let Some(bad) = coefficients.iter().position(|x| !x.is_finite()) {
+            return Err(self.degenerate(model, bad).into());
+        }
+        Ok(self.reduce_numeric(coefficients))
+    }
+
+    fn evaluate(&self, input: &[f64], scratch: &mut Vec<f64>, out: &mut Vec<f64>) {
+        if scratch.is_empty() {
+            *scratch = self.tape.scratch();
+        }
+        out.resize(self.tape.len(), 0.0);
+        self.tape.eval_into(input, scratch, out);
+    }
+
+    fn degenerate(&self, model: &Model, output: usize) -> quasistatic_model::ModelError {
+        if output >= self.joint_out {
+            let j = (output - self.joint_out) / 12;
+            return quasistatic_model::kinematics::degenerate(model, quasistatic_model::JointId(j));
+        }
+        if output >= self.com_out {
+            let p = (output - self.com_out) / 3;
+            return quasistatic_model::ModelError::state(
+                format!(
+                    "the centre of mass of part `{}` is not finite in this state",
+                    model.parts[p].name
+                ),
+                "check the part's expressions and the joint angles on its path",
+            );
+        }
+        let part = self.parts.iter().find(|pp| {
+            pp.own.iter().any(|&(o, _)| output >= o && output < o + 6)
+                || (output >= pp.constant && output < pp.constant + 6)
+        });
+        let name = part
+            .map(|pp| model.parts[pp.part].name.as_str())
+            .unwrap_or("?");
+        quasistatic_model::ModelError::state(
+            format!("an equation of part `{name}` is not finite in this state"),
+            "check the state values and the expressions of the joints of this part",
+        )
+    }
+
+    fn com(&self, v: &[f64], p: usize) -> [f64; 3] {
+        let i = self.com_out + 3 * p;
+        [v[i], v[i + 1], v[i + 2]]
+    }
+
+    fn joint_frame(&self, v: &[f64], j: usize) -> ([f64; 3], [[f64; 3]; 3]) {
+        let i = self.joint_out + 12 * j;
+        let g = |k: usize| [v[i + k], v[i + k + 1], v[i + k + 2]];
+        (g(0), [g(3), g(6), g(9)])
+    }
+
+    fn reduce_numeric(&self, v: Vec<f64>) -> ReducedSystem {
+        let n = self.parts.len();
+        let mut acc: Vec<Vec<[f64; 6]>> = Vec::with_capacity(n);
+        let mut acc_const: Vec<[f64; 6]> = vec![[0.0; 6]; n];
+        for plan in &self.parts {
+            acc.push(vec![[0.0; 6]; plan.columns.len()]);
+        }
+        for pos in (0..n).rev() {
+            let plan = &self.parts[pos];
+            let (done, rest) = acc.split_at_mut(pos + 1);
+            let mine = &mut done[pos];
+            for &(o, s) in &plan.own {
+                for k in 0..6 {
+                    mine[s][k] += v[o + k];
+                }
+            }
+            let mut cst = [0.0; 6];
+            cst.copy_from_slice(&v[plan.constant..plan.constant + 6]);
+            let cp = self.com(&v, plan.part);
+            for (child, map) in &plan.children {
+                let cc = self.com(&v, self.parts[*child].part);
+                let d = [cc[0] - cp[0], cc[1] - cp[1], cc[2] - cp[2]];
+                let child_acc = &rest[*child - pos - 1];
+                for (w, target) in child_acc.iter().zip(map) {
+                    if let Some(s) = *target {
+                        let m = cross(d, [w[0], w[1], w[2]]);
+                        let t = &mut mine[s];
+                        t[0] += w[0];
+                        t[1] += w[1];
+                        t[2] += w[2];
+                        t[3] += w[3] + m[0];
+                        t[4] += w[4] + m[1];
+                        t[5] += w[5] + m[2];
+                    }
+                }
+                let w = acc_const[*child];
+                let m = cross(d, [w[0], w[1], w[2]]);
+                cst[0] += w[0];
+                cst[1] += w[1];
+                cst[2] += w[2];
+                cst[3] += w[3] + m[0];
+                cst[4] += w[4] + m[1];
+                cst[5] += w[5] + m[2];
+            }
+            acc_const[pos] = cst;
+        }
+        // Rows before loop elimination, as sparse (col, value) lists plus a constant.
+        let row_of = |spec: &RowSpec| -> (Vec<(usize, f64)>, f64) {
+            match *spec {
+                RowSpec::Global { pos, k } => {
+                    let plan = &self.parts[pos];
+                    let entries = plan
+                        .columns
+                        .iter()
+                        .zip(&acc[pos])
+                        .map(|(&c, w)| (c, w[k]))
+                        .collect();
+                    (entries, acc_const[pos][k])
+                }
+                RowSpec::Joint { pos, joint, dof } => {
+                    let plan = &self.parts[pos];
+                    let (o, axes) = self.joint_frame(&v, joint);
+                    let e = axes[dof.axis()];
+                    let c = self.com(&v, plan.part);
+                    // Free twist about the subtree's reference point c.
+                    let (omega, vel) = if dof.is_rotation() {
+                        (e, cross(e, [c[0] - o[0], c[1] - o[1], c[2] - o[2]]))
+                    } else {
+                        ([0.0; 3], e)
+                    };
+                    let power = |w: &[f64; 6]| {
+                        omega[0] * w[3]
+                            + omega[1] * w[4]
+                            + omega[2] * w[5]
+                            + vel[0] * w[0]
+                            + vel[1] * w[1]
+                            + vel[2] * w[2]
+                    };
+                    let entries = plan
+                        .columns
+                        .iter()
+                        .zip(&acc[pos])
+                        .enumerate()
+                        .filter(|(s, _)| !plan.skip.contains(s))
+                        .map(|(_, (&col, w))| (col, power(w)))
+                        .collect();
+                    (entries, power(&acc_const[pos]))
+                }
+            }
+        };
+        let nu = self.interest;
+        let mut m_rows: Vec<Vec<f64>> = Vec::new();
+        let mut r = Vec::new();
+        for &ri in &self.plain_rows {
+            let (entries, cst) = row_of(&self.rows[ri]);
+            let mut row = vec![0.0; nu];
+            for (c, x) in entries {
+                if c < nu {
+                    row[c] += x;
+                }
+            }
+            m_rows.push(row);
+            r.push(-cst);
+        }
+        let mut group_blocks = Vec::new();
+        let mut deficit = 0;
+        for (rows, chords) in &self.groups {
+            let nc = chords.len();
+            let width = nc + nu + 1;
+            let mut data: Vec<Vec<f64>> = rows
+                .iter()
+                .map(|&ri| {
+                    let (entries, cst) = row_of(&self.rows[ri]);
+                    let mut row = vec![0.0; width];
+                    for (c, x) in entries {
+                        if c < nu {
+                            row[nc + c] += x;
+                        } else if let Ok(k) = chords.binary_search(&c) {
+                            row[k] += x;
+                        }
+                    }
+                    row[width - 1] = cst;
+                    row
+                })
+                .collect();
+            group_blocks.push(GroupBlock {
+                chords: chords.clone(),
+                data: data.clone(),
+            });
+            let rank = householder_eliminate(&mut data, nc);
+            deficit += nc - rank;
+            for row in data.iter().skip(rank) {
+                m_rows.push(row[nc..nc + nu].to_vec());
+                r.push(-row[width - 1]);
+            }
+        }
+        let rows = m_rows.len();
+        let m: Vec<f64> = m_rows.into_iter().flatten().collect();
+        ReducedSystem {
+            m,
+            r,
+            rows,
+            cols: nu,
+            loop_rank_deficit: deficit,
+            acc,
+            acc_const,
+            group_blocks,
+            coefficients: v,
+        }
+    }
+
+    /// Recovers every unknown (internal reactions included) from the unknowns of interest `u`,
+    /// which should satisfy `M u = R`. Loop forces that are indeterminate take their
+    /// least-squares (basic) values.
+    pub fn recover(&self, reduced: &ReducedSystem, u: &[f64]) -> Result<Vec<f64>, StaticsError> {
+        if u.len() != self.interest {
+            return Err(StaticsError::Dimension {
+                what: "the unknowns of interest".into(),
+                got: u.len(),
+                expected: self.interest,
+            });
+        }
+        let mut x = vec![0.0; self.total];
+        x[..self.interest].copy_from_slice(u);
+        // Loop (chord) unknowns: least squares on each group's rows.
+        for g in &reduced.group_blocks {
+            let nc = g.chords.len();
+            let nu = self.interest;
+            let a: Vec<Vec<f64>> = g.data.iter().map(|row| row[..nc].to_vec()).collect();
+            let b: Vec<f64> = g
+                .data
+                .iter()
+                .map(|row| {
+                    -(row[nc + nu]
+                        + row[nc..nc + nu]
+                            .iter()
+                            .zip(u)
+                            .map(|(p, q)| p * q)
+                            .sum::<f64>())
+                })
+                .collect();
+            let sol = least_squares(&a, &b, nc);
+            for (k, &c) in g.chords.iter().enumerate() {
+                x[c] = sol[k];
+            }
+        }
+        // Tree joints, from each subtree's accumulated balance.
+        for (pos, plan) in self.parts.iter().enumerate() {
+            if plan.joint.is_none() {
+                continue;
+            }
+            let mut s = reduced.acc_const[pos];
+            for (slot, (&c, w)) in plan.columns.iter().zip(&reduced.acc[pos]).enumerate() {
+                if plan.skip.contains(&slot) {
+                    continue;
+                }
+                for k in 0..6 {
+                    s[k] += w[k] * x[c];
+                }
+            }
+            // W lambda = -s over the active components.
+            let a: Vec<Vec<f64>> = self
+                .active
+                .iter()
+                .map(|&k| {
+                    plan.skip
+                        .iter()
+                        .map(|&sl| reduced.acc[pos][sl][k])
+                        .collect()
+                })
+                .collect();
+            let b: Vec<f64> = self.active.iter().map(|&k| -s[k]).collect();
+            let sol = least_squares(&a, &b, plan.skip.len());
+            for (i, &sl) in plan.skip.iter().enumerate() {
+                x[plan.columns[sl]] = sol[i];
+            }
+        }
+        Ok(x)
+    }
+
+    /// Residuals of every per-part equation for the full unknown vector `x`, in the order of
+    /// [`Equations::equations`], with the scale (largest term magnitude) of each.
+    pub fn residuals(&self, reduced: &ReducedSystem, x: &[f64]) -> Vec<(f64, f64)> {
+        let v = &reduced.coefficients;
+        let mut out = Vec::new();
+        // Blocks are in part order; own entries index the coefficient outputs.
+        let mut by_part: Vec<&PartPlan> = self.parts.iter().collect();
+        by_part.sort_by_key(|p| p.part);
+        for (p, block) in self.equations.blocks.iter().enumerate() {
+            let mut offset = by_part[p].constant - 6 * block.entries.len();
+            let mut sum = [0.0; 6];
+            let mut scale = [0.0f64; 6];
+            for (c, _) in &block.entries {
+                for k in 0..6 {
+                    let t = v[offset + k] * x[*c];
+                    sum[k] += t;
+                    scale[k] = scale[k].max(t.abs());
+                }
+                offset += 6;
+            }
+            let cst = by_part[p].constant;
+            for &k in self.active {
+                let total = sum[k] + v[cst + k];
+                out.push((total, scale[k].max(v[cst + k].abs())));
+            }
+        }
+        out
+    }
+}
+
+/// Column-pivoted Householder elimination of the first `nc` columns of `rows` (applied to whole
+/// rows); returns the numerical rank. Afterwards rows `rank..` have (numerically) zero entries in
+/// the first `nc` columns.
+fn householder_eliminate(rows: &mut [Vec<f64>], nc: usize) -> usize {
+    let m = rows.len();
+    if m == 0 || nc == 0 {
+        return 0;
+    }
+    let width = rows[0].len();
+    let col_norm = |rows: &[Vec<f64>], c: usize, from: usize| {
+        rows[from..].iter().map(|r| r[c] * r[c]).sum::<f64>().sqrt()
+    };
+    let mut perm: Vec<usize> = (0..nc).collect();
+    let scale = (0..nc).map(|c| col_norm(rows, c, 0)).fold(0.0f64, f64::max);
+    let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
+    let mut rank = 0;
+    for k in 0..nc.min(m) {
+        // Pivot: the remaining column of largest norm below row k.
+        let (best, norm) = (k..nc)
+            .map(|c| (c, col_norm(rows, perm[c], k)))
+            .fold((k, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+        if norm <= tol {
+            break;
+        }
+        perm.swap(k, best);
+        let c = perm[k];
+        let alpha = if rows[k][c] > 0.0 { -norm } else { norm };
+        let mut vvec: Vec<f64> = (k..m).map(|i| rows[i][c]).collect();
+        vvec[0] -= alpha;
+        let vnorm2: f64 = vvec.iter().map(|x| x * x).sum();
+        if vnorm2 > 0.0 {
+            for j in 0..width {
+                let dot: f64 = (k..m).map(|i| vvec[i - k] * rows[i][j]).sum();
+                let f = 2.0 * dot / vnorm2;
+                if f != 0.0 {
+                    for i in k..m {
+                        rows[i][j] -= f * vvec[i - k];
+                    }
+                }
+            }
+        }
+        rank += 1;
+    }
+    rank
+}
+
+/// Least squares `min |A x - b|` for a small dense `A` (rows x n) by column-pivoted Householder;
+/// rank-deficient directions are set to zero.
+fn least_squares(a: &[Vec<f64>], b: &[f64], n: usize) -> Vec<f64> {
+    if n == 0 {
+        return Vec::new();
+    }
+    let m = a.len();
+    let mut rows: Vec<Vec<f64>> = a
+        .iter()
+        .zip(b)
+        .map(|(r, &bi)| r.iter().copied().chain([bi]).collect())
+        .collect();
+    // Track the permutation by eliminating on a copy with explicit pivots.
+    let col_norm = |rows: &[Vec<f64>], c: usize, from: usize| {
+        rows[from..].iter().map(|r| r[c] * r[c]).sum::<f64>().sqrt()
+    };
+    let scale = (0..n).map(|c| col_norm(&rows, c, 0)).fold(0.0f64, f64::max);
+    let tol = 1e-12 * scale.max(f64::MIN_POSITIVE);
+    let mut perm: Vec<usize> = (0..n).collect();
+    let mut rank = 0;
+    for k in 0..n.min(m) {
+        let (best, norm) = (k..n)
+            .map(|c| (c, col_norm(&rows, perm[c], k)))
+            .fold((k, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+        if norm <= tol {
+            break;
+        }
+        perm.swap(k, best);
+        let c = perm[k];
+        let alpha = if rows[k][c] > 0.0 { -norm } else { norm };
+        let mut v: Vec<f64> = (k..m).map(|i| rows[i][c]).collect();
+        v[0] -= alpha;
+        let vn: f64 = v.iter().map(|x| x * x).sum();
+        if vn > 0.0 {
+            for j in 0..=n {
+                let dot: f64 = (k..m).map(|i| v[i - k] * rows[i][j]).sum();
+                let f = 2.0 * dot / vn;
+                for i in k..m {
+                    rows[i][j] -= f * v[i - k];
+                }
+            }
+        }
+        rank += 1;
+    }
+    let mut x = vec![0.0; n];
+    for k in (0..rank).rev() {
+        let c = perm[k];
+        let mut s = rows[k][n];
+        for kk in k + 1..rank {
+            s -= rows[k][perm[kk]] * x[perm[kk]];
+        }
+        x[c] = s / rows[k][c];
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn least_squares_solves_square_and_tall_systems() {
+        let a = vec![vec![2.0, 1.0], vec![1.0, 3.0], vec![0.0, 0.0]];
+        let b = vec![3.0, 5.0, 0.0];
+        let x = least_squares(&a, &b, 2);
+        assert!(
+            (x[0] - 0.8).abs() < 1e-12 && (x[1] - 1.4).abs() < 1e-12,
+            "{x:?}"
+        );
+    }
+
+    #[test]
+    fn householder_reports_rank_of_dependent_columns() {
+        let mut rows = vec![
+            vec![1.0, 2.0, 5.0],
+            vec![2.0, 4.0, 1.0],
+            vec![3.0, 6.0, 0.0],
+        ];
+        assert_eq!(householder_eliminate(&mut rows, 2), 1);
+    }
+}
