@@ -16,6 +16,8 @@
 //! # Ok::<(), quasistatic::Error>(())
 //! ```
 
+pub mod families;
+
 pub use quasistatic_mobility as mobility;
 pub use quasistatic_model as model;
 pub use quasistatic_optimize as optimize;

@@ -76,6 +76,15 @@ pub fn from_spec(spec: &ModelFile) -> Result<Model, ModelError> {
     Validator::new(spec, None).validate()
 }
 
+/// Parses a model file's text into its schema form without validating it (for tools that edit
+/// models in code); `file` names it in errors.
+pub fn parse_str(text: &str, file: &str) -> Result<ModelFile, ModelError> {
+    parse_spec(&SourceFile {
+        name: file.to_string(),
+        text: text.to_string(),
+    })
+}
+
 fn parse_spec(source: &SourceFile) -> Result<ModelFile, ModelError> {
     let options =
         ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);

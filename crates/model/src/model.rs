@@ -1440,6 +1440,38 @@ impl<'a> Validator<'a> {
             .filter(|(i, j)| !in_tree[*i] && !j.is_ground())
             .map(|(i, _)| JointId(i))
             .collect();
+        // A coordinate on a tree joint inside a loop would move one side of the loop only.
+        let mut depth = vec![0usize; n];
+        for &p in order.iter().skip(1) {
+            if let Some(q) = parent[p.0] {
+                depth[p.0] = depth[q.0] + 1;
+            }
+        }
+        for &c in &chords {
+            let (Some(mut a), Some(mut b)) = (joints[c.0].parent.part(), joints[c.0].child.part())
+            else {
+                continue;
+            };
+            while a != b {
+                let step = if depth[a.0] >= depth[b.0] {
+                    &mut a
+                } else {
+                    &mut b
+                };
+                let (Some(j), Some(up)) = (parent_joint[step.0], parent[step.0]) else {
+                    break;
+                };
+                if joints[j.0].coordinate.is_some() {
+                    let name = &joints[j.0].name;
+                    return Err(self.invalid(
+                        At::Item { section: "joints", name, inner: Inner::Key("angle") },
+                        format!("the angle of joint `{name}` would open the kinematic loop closed by joint `{}`", joints[c.0].name),
+                        "loops keep their nominal geometry (loop closure is not solved yet): put joint angles only on joints outside loops",
+                    ));
+                }
+                *step = up;
+            }
+        }
         for &c in &chords {
             if joints[c.0].coordinate.is_some() {
                 let name = &joints[c.0].name;

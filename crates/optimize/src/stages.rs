@@ -511,15 +511,19 @@ impl Stage for Gradient {
                 .iter()
                 .map(|&i| problem.ratio_gradient(i, &z))
                 .collect();
-            // Active constraints (within a small relative slack) are kept as equalities.
-            let near: Vec<&Vec<f64>> = problem
+            // Active constraints (within a small relative slack) bound the direction: the
+            // steepest descent direction of a max of functions inside a polyhedral cone is
+            // minus the shortest vector of conv(active gradients) + cone(active normals).
+            let near: Vec<Vec<f64>> = problem
                 .constraints
                 .iter()
                 .filter(|c| c.b - dot(&c.a, &z) <= 1e-9 * c.scale.max(1.0))
-                .map(|c| &c.a)
+                .map(|c| {
+                    let n = norm(&c.a).max(1e-300);
+                    c.a.iter().map(|x| x / n).collect()
+                })
                 .collect();
-            let projected: Vec<Vec<f64>> = grads.iter().map(|g| project_out(g, &near)).collect();
-            let h = min_norm_hull(&projected);
+            let h = min_norm_hull_plus_cone(&grads, &near);
             let hn = norm(&h);
             if hn <= s.tolerance * f.max(1e-12) {
                 status = StageStatus::Solved;
@@ -572,57 +576,50 @@ fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
-/// `g` with its components along the span of `normals` removed.
-fn project_out(g: &[f64], normals: &[&Vec<f64>]) -> Vec<f64> {
-    // Gram-Schmidt on the normals, then subtract projections.
-    let mut basis: Vec<Vec<f64>> = Vec::new();
-    for n in normals {
-        let mut v = (*n).clone();
-        for b in &basis {
-            let p = dot(&v, b);
-            for (vi, bi) in v.iter_mut().zip(b) {
-                *vi -= p * bi;
-            }
-        }
-        let nv = norm(&v);
-        if nv > 1e-12 {
-            basis.push(v.iter().map(|x| x / nv).collect());
-        }
-    }
-    let mut out = g.to_vec();
-    for b in &basis {
-        let p = dot(&out, b);
-        for (o, bi) in out.iter_mut().zip(b) {
-            *o -= p * bi;
-        }
-    }
-    out
-}
-
-/// The shortest vector in the convex hull of `vs` (projected gradient on the simplex).
-fn min_norm_hull(vs: &[Vec<f64>]) -> Vec<f64> {
-    let k = vs.len();
+/// The shortest vector `sum_i w_i g_i + sum_c u_c a_c` with `w` on the unit simplex and
+/// `u >= 0` (accelerated projected gradient on the weights).
+fn min_norm_hull_plus_cone(gs: &[Vec<f64>], cone: &[Vec<f64>]) -> Vec<f64> {
+    let k = gs.len();
+    let vs: Vec<&Vec<f64>> = gs.iter().chain(cone).collect();
+    let m = vs.len();
     if k == 0 {
         return Vec::new();
     }
-    if k == 1 {
-        return vs[0].clone();
-    }
-    let gram: Vec<Vec<f64>> = (0..k)
-        .map(|i| (0..k).map(|j| dot(&vs[i], &vs[j])).collect())
+    let d = gs[0].len();
+    let gram: Vec<Vec<f64>> = (0..m)
+        .map(|i| (0..m).map(|j| dot(vs[i], vs[j])).collect())
         .collect();
-    let mut w = vec![1.0 / k as f64; k];
-    let lmax = (0..k)
+    let lip = (0..m)
         .map(|i| gram[i].iter().map(|x| x.abs()).sum::<f64>())
         .fold(1e-300, f64::max);
-    for _ in 0..500 {
-        let grad: Vec<f64> = (0..k).map(|i| dot(&gram[i], &w)).collect();
-        let step: Vec<f64> = w.iter().zip(&grad).map(|(wi, gi)| wi - gi / lmax).collect();
-        w = project_simplex(&step);
+    let project = |w: &mut Vec<f64>| {
+        let simplex = project_simplex(&w[..k]);
+        w[..k].copy_from_slice(&simplex);
+        for x in &mut w[k..] {
+            *x = x.max(0.0);
+        }
+    };
+    let mut w = vec![0.0; m];
+    for x in &mut w[..k] {
+        *x = 1.0 / k as f64;
     }
-    let d = vs[0].len();
+    let mut y = w.clone();
+    let mut t = 1.0f64;
+    for _ in 0..400 {
+        let grad: Vec<f64> = (0..m).map(|i| dot(&gram[i], &y)).collect();
+        let mut next: Vec<f64> = y.iter().zip(&grad).map(|(yi, gi)| yi - gi / lip).collect();
+        project(&mut next);
+        let t_next = 0.5 * (1.0 + (1.0 + 4.0 * t * t).sqrt());
+        y = next
+            .iter()
+            .zip(&w)
+            .map(|(a, b)| a + (t - 1.0) / t_next * (a - b))
+            .collect();
+        w = next;
+        t = t_next;
+    }
     (0..d)
-        .map(|j| (0..k).map(|i| w[i] * vs[i][j]).sum())
+        .map(|j| (0..m).map(|i| w[i] * vs[i][j]).sum())
         .collect()
 }
 
@@ -811,7 +808,7 @@ impl Stage for Exact {
         }
         // Certify the lower bound by infeasibility just below mu, unless already tight.
         if !gap_ok(lower, mu) && solves < s.max_solves + 1 {
-            let mu_lo = (mu * (1.0 - s.tolerance) - s.absolute_tolerance).max(0.0);
+            let mu_lo = (mu * (1.0 - 0.5 * s.tolerance) - 0.5 * s.absolute_tolerance).max(0.0);
             // With unit weights, s* is the least uniform violation of `ratio_i <= mu_lo`: a
             // positive optimum (or infeasibility) proves that no point reaches mu_lo.
             let ones = vec![1.0; problem.wheels.len()];
