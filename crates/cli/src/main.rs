@@ -230,8 +230,9 @@ fn reduce(c: &Common) -> Result<()> {
     let (reduced, space) = reduced_and_space(&p, &state)?;
     let unknowns = &p.plan.equations().unknowns[..p.plan.interest()];
     let names: Vec<&str> = unknowns.iter().map(|u| u.name.as_str()).collect();
+    let dense = reduced.m();
     let m_rows: Vec<Vec<f64>> = (0..reduced.rows)
-        .map(|i| reduced.m[i * reduced.cols..(i + 1) * reduced.cols].to_vec())
+        .map(|i| dense[i * reduced.cols..(i + 1) * reduced.cols].to_vec())
         .collect();
     if c.json {
         let affine: serde_json::Map<String, Value> = unknowns

@@ -1,8 +1,5 @@
-//! Pictures of the slip measure over two free torques: a heat map of the space (like the paper's Fig. 6a) and a cross-section with the per-wheel ratios (like Fig. 6b), written as SVG or PNG.
-
-// The CLI subcommands that call these functions are wired in separately; until then the
-// non-test build would report the public API as unused.
-#![cfg_attr(not(test), allow(dead_code))]
+//! Pictures of the slip measure over two free torques: a heat map of the space (like the
+//! paper's Fig. 6a) and a cross-section with the per-wheel ratios (like Fig. 6b), as SVG or PNG.
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -172,6 +169,24 @@ fn tick_formatter(lo: f64, hi: f64, labels: usize) -> impl Fn(&f64) -> String {
             format!("{v:.decimals$}")
         }
     }
+}
+
+/// Tick values at a 1-2-5 step in `lo..=hi`, at most about `count` of them.
+fn nice_ticks(lo: f64, hi: f64, count: usize) -> Vec<f64> {
+    let span = hi - lo;
+    if !(span > 0.0 && span.is_finite()) {
+        return vec![lo];
+    }
+    let raw = span / count.max(1) as f64;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * magnitude)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * magnitude);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|k| k as f64 * step).collect()
 }
 
 /// The `p`-quantile (0..=1) of the finite values, by nearest rank.
@@ -655,77 +670,82 @@ impl Picture for SpacePicture<'_> {
         }
 
         // Optimum marker with its value.
-        if let Some((ox, oy, of)) = s.optimum {
-            if ox >= x_lo && ox <= x_hi && oy >= y_lo && oy <= y_hi {
-                let label = format!("f* = {}", fmt_num(of));
-                let style = text_style(LABEL_SIZE).pos(Pos::new(HPos::Left, VPos::Center));
-                let (tw, th) = chart
-                    .plotting_area()
-                    .estimate_text_size(&label, &style)
-                    .map_err(draw_err)?;
-                let (tw, th) = (tw as i32, th as i32);
-                // Put the label on the side with more room.
-                let left = ox > x_lo + 0.7 * (x_hi - x_lo);
-                let (bx0, bx1) = if left {
-                    (-12 - tw - 6, -12)
-                } else {
-                    (12, 12 + tw + 6)
-                };
-                let dy = if oy > y_lo + 0.85 * (y_hi - y_lo) {
-                    16
-                } else {
-                    -16
-                };
-                let marker = EmptyElement::at((ox, oy))
-                    + Rectangle::new(
-                        [(bx0, dy - th / 2 - 3), (bx1, dy + th / 2 + 3)],
-                        WHITE.mix(0.85).filled(),
-                    )
-                    + Rectangle::new(
-                        [(bx0, dy - th / 2 - 3), (bx1, dy + th / 2 + 3)],
-                        BLACK.stroke_width(1),
-                    )
-                    + Text::new(label, (bx0 + 3, dy), style)
-                    + Circle::new((0, 0), 6, WHITE.filled())
-                    + Circle::new((0, 0), 6, BLACK.stroke_width(2));
-                chart.plotting_area().draw(&marker).map_err(draw_err)?;
-            }
+        if let Some((ox, oy, of)) = s.optimum
+            && ox >= x_lo
+            && ox <= x_hi
+            && oy >= y_lo
+            && oy <= y_hi
+        {
+            let label = format!("f* = {}", fmt_num(of));
+            let style = text_style(LABEL_SIZE).pos(Pos::new(HPos::Left, VPos::Center));
+            let (tw, th) = chart
+                .plotting_area()
+                .estimate_text_size(&label, &style)
+                .map_err(draw_err)?;
+            let (tw, th) = (tw as i32, th as i32);
+            // Put the label on the side with more room.
+            let left = ox > x_lo + 0.7 * (x_hi - x_lo);
+            let (bx0, bx1) = if left {
+                (-12 - tw - 10, -12)
+            } else {
+                (12, 12 + tw + 10)
+            };
+            let dy = if oy > y_lo + 0.85 * (y_hi - y_lo) {
+                16
+            } else {
+                -16
+            };
+            let marker = EmptyElement::at((ox, oy))
+                + Rectangle::new(
+                    [(bx0, dy - th / 2 - 3), (bx1, dy + th / 2 + 3)],
+                    WHITE.mix(0.85).filled(),
+                )
+                + Rectangle::new(
+                    [(bx0, dy - th / 2 - 3), (bx1, dy + th / 2 + 3)],
+                    BLACK.stroke_width(1),
+                )
+                + Text::new(label, (bx0 + 4, dy), style)
+                + Circle::new((0, 0), 6, WHITE.filled())
+                + Circle::new((0, 0), 6, BLACK.stroke_width(2));
+            chart.plotting_area().draw(&marker).map_err(draw_err)?;
         }
 
-        // Colour bar, aligned with the main plotting area.
+        // Colour bar, aligned with the main plotting area; its labels are drawn left-anchored
+        // to the right of the bar so that they can never overlap it.
         let fbar = tick_formatter(c_lo, c_hi, BAR_TICKS);
-        let mut bar = ChartBuilder::on(&bar_area)
+        let bar = ChartBuilder::on(&bar_area)
             .caption("f", text_style(TITLE_SIZE))
             .margin(10)
-            .margin_right(20)
+            .margin_left(15)
+            .margin_right(55)
             .x_label_area_size(45)
-            .y_label_area_size(55)
             .build_cartesian_2d(0.0..1.0, c_lo..c_hi)
-            .map_err(draw_err)?;
-        bar.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_labels(BAR_TICKS)
-            .y_label_formatter(&fbar)
-            .label_style(text_style(LABEL_SIZE - 2))
-            .draw()
             .map_err(draw_err)?;
         let n_steps = 128;
         let dv = (c_hi - c_lo) / f64::from(n_steps);
-        bar.draw_series((0..n_steps).map(|k| {
+        let bar_area = bar.plotting_area();
+        for k in 0..n_steps {
             let v0 = c_lo + f64::from(k) * dv;
-            Rectangle::new(
-                [(0.0, v0), (1.0, v0 + dv)],
-                viridis((f64::from(k) + 0.5) / f64::from(n_steps)).filled(),
-            )
-        }))
-        .map_err(draw_err)?;
-        bar.plotting_area()
+            bar_area
+                .draw(&Rectangle::new(
+                    [(0.0, v0), (1.0, v0 + dv)],
+                    viridis((f64::from(k) + 0.5) / f64::from(n_steps)).filled(),
+                ))
+                .map_err(draw_err)?;
+        }
+        bar_area
             .draw(&Rectangle::new(
                 [(0.0, c_lo), (1.0, c_hi)],
                 BLACK.stroke_width(1),
             ))
             .map_err(draw_err)?;
+        let tick_style = text_style(LABEL_SIZE - 1).pos(Pos::new(HPos::Left, VPos::Center));
+        for v in nice_ticks(c_lo, c_hi, BAR_TICKS) {
+            let tick = EmptyElement::at((1.0, v))
+                + PathElement::new(vec![(0, 0), (5, 0)], BLACK.stroke_width(1))
+                + Text::new(fbar(&v), (8, 0), tick_style.clone());
+            bar_area.draw(&tick).map_err(draw_err)?;
+        }
 
         draw_legend(&legend_area, &entries, &positions)
     }
@@ -950,6 +970,7 @@ impl Picture for SectionPicture<'_> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
 

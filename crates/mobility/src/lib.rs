@@ -381,6 +381,7 @@ fn rank_and_nulls(a: &faer::Mat<f64>, tol: f64) -> Result<Nulls, MobilityError> 
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
     use quasistatic_model::schema::{Axis, DofSpec};

@@ -123,7 +123,10 @@ pub struct SourceFile {
 impl SourceFile {
     /// Line and column of a byte offset.
     pub fn location(&self, offset: usize, len: usize) -> Location {
-        let offset = offset.min(self.text.len());
+        let mut offset = offset.min(self.text.len());
+        while !self.text.is_char_boundary(offset) {
+            offset -= 1;
+        }
         let before = &self.text[..offset];
         let line = before.matches('\n').count() + 1;
         let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);

@@ -6,6 +6,10 @@
 //! set of outputs once: every node that depends only on parameters is evaluated at compile time,
 //! the rest becomes a flat instruction list evaluated per state.
 
+// Folding rules match on constants with guards (`x == 0.0`), which reads clearer than float
+// patterns.
+#![allow(clippy::redundant_guards)]
+
 use std::collections::HashMap;
 use std::fmt::Write as _;
 
@@ -1098,6 +1102,7 @@ impl Tape {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
 

@@ -6,7 +6,6 @@ use crate::error::{Location, ModelError, SourceFile};
 use crate::expr::{self, ExprError, ExprId, ExprPool, SymbolKind, did_you_mean};
 use crate::kinematics::Kinematics;
 use crate::schema::{DofSpec, ExprSrc, ModelFile, Space, SpringSpec};
-use petgraph::graph::{NodeIndex, UnGraph};
 use std::collections::{HashMap, VecDeque};
 
 /// A point or direction: three expressions (x, y, z) in the root part's nominal frame.
@@ -908,17 +907,17 @@ impl<'a> Validator<'a> {
                     "name two different axes",
                 ));
             }
-            if spec.space == Space::Planar {
-                if let Some(d) = dofs.free().find(|d| !Dof::PLANAR.contains(d)) {
-                    return Err(self.invalid(
-                        dat,
-                        format!(
-                            "joint `{name}` frees {}, which does not exist in a planar model",
-                            d.name()
-                        ),
-                        "planar models move in the x-z plane: use Tx, Tz and Ry",
-                    ));
-                }
+            if spec.space == Space::Planar
+                && let Some(d) = dofs.free().find(|d| !Dof::PLANAR.contains(d))
+            {
+                return Err(self.invalid(
+                    dat,
+                    format!(
+                        "joint `{name}` frees {}, which does not exist in a planar model",
+                        d.name()
+                    ),
+                    "planar models move in the x-z plane: use Tx, Tz and Ry",
+                ));
             }
             let axis_for = |v: &Validator,
                             given: Option<Dof>,
@@ -1353,28 +1352,20 @@ impl<'a> Validator<'a> {
             .or(Some((first, len)))
     }
 
-    /// Breadth-first spanning tree over internal joints, preferring joints with a coordinate so
-    /// that coordinates move parts rather than close loops.
+    /// Spanning tree over internal joints (Kruskal, then breadth-first from the root).
     fn spanning_tree(
         &self,
         parts: &[Part],
         joints: &[Joint],
         root: PartId,
     ) -> Result<SpanningTree, ModelError> {
-        let mut graph: UnGraph<PartId, JointId> = UnGraph::default();
-        let nodes: Vec<NodeIndex> = (0..parts.len())
-            .map(|i| graph.add_node(PartId(i)))
-            .collect();
         let mut touched = vec![false; parts.len()];
-        for (i, j) in joints.iter().enumerate() {
+        for j in joints {
             if let Some(p) = j.parent.part() {
                 touched[p.0] = true;
             }
             if let Some(c) = j.child.part() {
                 touched[c.0] = true;
-            }
-            if let (Body::Part(a), Body::Part(b)) = (j.parent, j.child) {
-                graph.add_edge(nodes[a.0], nodes[b.0], JointId(i));
             }
         }
         if let Some(p) = touched.iter().position(|t| !t) {
@@ -1390,41 +1381,53 @@ impl<'a> Validator<'a> {
             ));
         }
         let n = parts.len();
+        // Kruskal: joints with a coordinate first (they must move parts, so they must be tree
+        // edges), then the most constrained joints, so that the loop-closing joints (chords)
+        // carry as few reaction unknowns as possible.
+        let space_dims = self.spec.space;
+        let constrained = |j: &Joint| match space_dims {
+            Space::Spatial => 6 - j.dofs.count(),
+            Space::Planar => 3 - j.dofs.free().filter(|d| Dof::PLANAR.contains(d)).count(),
+        };
+        let mut edges: Vec<usize> = (0..joints.len())
+            .filter(|&i| !joints[i].is_ground())
+            .collect();
+        edges.sort_by_key(|&i| {
+            (
+                joints[i].coordinate.is_none(),
+                std::cmp::Reverse(constrained(&joints[i])),
+                i,
+            )
+        });
+        let mut sets = petgraph::unionfind::UnionFind::<usize>::new(n);
+        let mut in_tree = vec![false; joints.len()];
+        let mut adjacency: Vec<Vec<(usize, PartId)>> = vec![Vec::new(); n];
+        for i in edges {
+            let (Some(a), Some(b)) = (joints[i].parent.part(), joints[i].child.part()) else {
+                continue;
+            };
+            if sets.union(a.0, b.0) {
+                in_tree[i] = true;
+                adjacency[a.0].push((i, b));
+                adjacency[b.0].push((i, a));
+            }
+        }
         let mut parent_joint = vec![None; n];
         let mut parent = vec![None; n];
         let mut seen = vec![false; n];
         let mut order = vec![root];
-        let mut in_tree = vec![false; joints.len()];
         seen[root.0] = true;
-        // A two-level queue: coordinate joints are explored first so they become tree edges.
         let mut queue: VecDeque<PartId> = VecDeque::from([root]);
-        let mut frontier: Vec<(bool, usize, PartId, PartId)> = Vec::new();
-        loop {
-            while let Some(p) = queue.pop_front() {
-                for e in graph.edges(nodes[p.0]) {
-                    let j = *e.weight();
-                    let other = if graph[petgraph::visit::EdgeRef::source(&e)] == p {
-                        graph[petgraph::visit::EdgeRef::target(&e)]
-                    } else {
-                        graph[petgraph::visit::EdgeRef::source(&e)]
-                    };
-                    if !seen[other.0] {
-                        frontier.push((joints[j.0].coordinate.is_none(), j.0, p, other));
-                    }
+        while let Some(p) = queue.pop_front() {
+            for &(j, other) in &adjacency[p.0] {
+                if !seen[other.0] {
+                    seen[other.0] = true;
+                    parent_joint[other.0] = Some(JointId(j));
+                    parent[other.0] = Some(p);
+                    order.push(other);
+                    queue.push_back(other);
                 }
             }
-            frontier.retain(|&(_, _, _, o)| !seen[o.0]);
-            if frontier.is_empty() {
-                break;
-            }
-            frontier.sort_unstable();
-            let (_, j, p, other) = frontier.remove(0);
-            seen[other.0] = true;
-            parent_joint[other.0] = Some(JointId(j));
-            parent[other.0] = Some(p);
-            in_tree[j] = true;
-            order.push(other);
-            queue.push_back(other);
         }
         if let Some(p) = seen.iter().position(|s| !s) {
             let name = &parts[p].name;

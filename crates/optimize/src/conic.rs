@@ -64,6 +64,23 @@ impl ConicProgram {
 
     /// Solves with clarabel.
     pub fn solve(&self) -> ConicSolution {
+        let finite = |rows: &[(Vec<f64>, f64)]| {
+            rows.iter()
+                .all(|(a, b)| b.is_finite() && a.iter().all(|x| x.is_finite()))
+        };
+        if !(finite(&self.equalities)
+            && finite(&self.inequalities)
+            && self.cones.iter().all(|c| finite(c))
+            && self.q.iter().all(|x| x.is_finite()))
+        {
+            return ConicSolution {
+                status: ConicStatus::Failed,
+                x: vec![f64::NAN; self.n],
+                objective: f64::NAN,
+                inequality_duals: Vec::new(),
+                iterations: 0,
+            };
+        }
         let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
         let mut b = Vec::new();
         let mut r = 0;
@@ -168,6 +185,7 @@ impl ConicProgram {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
 

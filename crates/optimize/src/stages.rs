@@ -228,9 +228,14 @@ fn min_norm_solve(rows: &[Vec<f64>], rhs: &[f64], d: usize) -> Vec<f64> {
     if rows.is_empty() {
         return vec![0.0; d];
     }
+    if rows.iter().flatten().chain(rhs).any(|x| !x.is_finite()) {
+        return vec![f64::NAN; d];
+    }
     let a = nalgebra::DMatrix::from_fn(rows.len(), d, |i, j| rows[i][j]);
     let b = nalgebra::DVector::from_column_slice(rhs);
-    let svd = a.svd(true, true);
+    let Some(svd) = nalgebra::linalg::SVD::try_new(a, true, true, 1e-15, 10_000) else {
+        return vec![f64::NAN; d];
+    };
     match svd.solve(&b, 1e-12) {
         Ok(x) => x.iter().copied().collect(),
         Err(_) => vec![f64::NAN; d],
@@ -851,15 +856,10 @@ impl Stage for Exact {
 /// Settings of the minimum-torque stage.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
+#[derive(Default)]
 pub struct MinTorqueSettings {
     /// Largest admissible slip ratio; `None` uses 1.1 times the certified optimum.
     pub mu_max: Option<f64>,
-}
-
-impl Default for MinTorqueSettings {
-    fn default() -> Self {
-        MinTorqueSettings { mu_max: None }
-    }
 }
 
 /// Minimum total torque (`sum m_i^2`, a proxy of power) with the slip ratio kept below `mu_max`.

@@ -99,14 +99,22 @@ pub struct ReductionPlan {
     joint_out: usize,
     /// Rows before chord elimination: (part position, free dof or global component).
     rows: Vec<RowSpec>,
-    /// Chord column groups: (rows, chord columns).
-    groups: Vec<(Vec<usize>, Vec<usize>)>,
+    /// Loop groups: rows that meet a connected set of chord columns.
+    groups: Vec<LoopGroup>,
     /// Rows that meet no chord.
     plain_rows: Vec<usize>,
     /// Row origins.
     row_origins: Vec<RowOrigin>,
     active: &'static [usize],
     equations: Equations,
+}
+
+/// Rows that share chord (loop-closing) unknowns, with the unknowns of interest they touch.
+#[derive(Debug, Clone)]
+struct LoopGroup {
+    rows: Vec<usize>,
+    chords: Vec<usize>,
+    ucols: Vec<usize>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -125,30 +133,51 @@ enum RowSpec {
 /// forces.
 #[derive(Debug, Clone)]
 pub struct ReducedSystem {
-    /// Rows of `M` as dense row-major data (`rows x cols`).
-    pub m: Vec<f64>,
-    /// Right-hand side.
-    pub r: Vec<f64>,
     /// Number of rows.
     pub rows: usize,
     /// Number of columns (unknowns of interest).
     pub cols: usize,
+    /// Right-hand side.
+    pub r: Vec<f64>,
+    /// Sparse rows of `M`: `row_start[i]..row_start[i + 1]` index `entries`.
+    pub row_start: Vec<usize>,
+    /// (column, value) pairs of `M`, row by row.
+    pub entries: Vec<(usize, f64)>,
     /// Ranks of the chord groups (loops); a deficit means indeterminate loop forces.
     pub loop_rank_deficit: usize,
     /// Accumulated subtree wrenches (per part position: per slot 6 values), for recovery.
     acc: Vec<Vec<[f64; 6]>>,
     acc_const: Vec<[f64; 6]>,
-    /// Per chord group: the rows before elimination ([B | M0 | c0]) kept for the recovery.
+    /// Per chord group: its rows before elimination, kept for the recovery.
     group_blocks: Vec<GroupBlock>,
     coefficients: Vec<f64>,
 }
 
+/// A loop group's rows before elimination, column-major over [chords | its U columns | const].
 #[derive(Debug, Clone)]
 struct GroupBlock {
-    /// Chord columns.
-    chords: Vec<usize>,
-    /// Dense rows over [chords..., U..., const].
-    data: Vec<Vec<f64>>,
+    rows: usize,
+    chords: usize,
+    ucols: Vec<usize>,
+    data: Vec<f64>,
+}
+
+impl ReducedSystem {
+    /// `M` as dense row-major data (`rows x cols`).
+    pub fn m(&self) -> Vec<f64> {
+        let mut m = vec![0.0; self.rows * self.cols];
+        for i in 0..self.rows {
+            for &(c, v) in &self.entries[self.row_start[i]..self.row_start[i + 1]] {
+                m[i * self.cols + c] += v;
+            }
+        }
+        m
+    }
+
+    /// The (column, value) entries of row `i` of `M`.
+    pub fn row(&self, i: usize) -> &[(usize, f64)] {
+        &self.entries[self.row_start[i]..self.row_start[i + 1]]
+    }
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -360,7 +389,7 @@ impl ReductionPlan {
             }
         }
         let mut group_of_root: std::collections::BTreeMap<usize, usize> = Default::default();
-        let mut groups: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
+        let mut groups: Vec<LoopGroup> = Vec::new();
         let mut plain_rows = Vec::new();
         for (r, cs) in row_chords.iter().enumerate() {
             if cs.is_empty() {
@@ -369,18 +398,28 @@ impl ReductionPlan {
             }
             let root = find(&mut parent, cs[0]);
             let g = *group_of_root.entry(root).or_insert_with(|| {
-                groups.push((Vec::new(), Vec::new()));
+                groups.push(LoopGroup {
+                    rows: Vec::new(),
+                    chords: Vec::new(),
+                    ucols: Vec::new(),
+                });
                 groups.len() - 1
             });
-            groups[g].0.push(r);
-            for &c in cs {
-                if !groups[g].1.contains(&c) {
-                    groups[g].1.push(c);
-                }
-            }
+            groups[g].rows.push(r);
+            groups[g].chords.extend_from_slice(cs);
+            // The unknowns of interest this row touches.
+            let pos = match rows[r] {
+                RowSpec::Joint { pos, .. } | RowSpec::Global { pos, .. } => pos,
+            };
+            groups[g]
+                .ucols
+                .extend(parts[pos].columns.iter().copied().filter(|&c| c < interest));
         }
         for g in &mut groups {
-            g.1.sort_unstable();
+            g.chords.sort_unstable();
+            g.chords.dedup();
+            g.ucols.sort_unstable();
+            g.ucols.dedup();
         }
         let n_rolling = equations.rolling_symbols.len();
         ReductionPlan {
@@ -423,7 +462,7 @@ impl ReductionPlan {
 
     /// Number of chord (loop-closing) unknowns.
     pub fn loop_unknowns(&self) -> usize {
-        self.groups.iter().map(|g| g.1.len()).sum()
+        self.groups.iter().map(|g| g.chords.len()).sum()
     }
 
     /// Number of rolling-resistance coefficient inputs.
@@ -602,58 +641,61 @@ impl ReductionPlan {
             }
         };
         let nu = self.interest;
-        let mut m_rows: Vec<Vec<f64>> = Vec::new();
+        let mut entries: Vec<(usize, f64)> = Vec::new();
+        let mut row_start = vec![0];
         let mut r = Vec::new();
         for &ri in &self.plain_rows {
-            let (entries, cst) = row_of(&self.rows[ri]);
-            let mut row = vec![0.0; nu];
-            for (c, x) in entries {
-                if c < nu {
-                    row[c] += x;
-                }
-            }
-            m_rows.push(row);
+            let (row, cst) = row_of(&self.rows[ri]);
+            entries.extend(row.into_iter().filter(|&(c, _)| c < nu));
+            row_start.push(entries.len());
             r.push(-cst);
         }
-        let mut group_blocks = Vec::new();
+        let mut group_blocks = Vec::with_capacity(self.groups.len());
         let mut deficit = 0;
-        for (rows, chords) in &self.groups {
-            let nc = chords.len();
-            let width = nc + nu + 1;
-            let mut data: Vec<Vec<f64>> = rows
-                .iter()
-                .map(|&ri| {
-                    let (entries, cst) = row_of(&self.rows[ri]);
-                    let mut row = vec![0.0; width];
-                    for (c, x) in entries {
-                        if c < nu {
-                            row[nc + c] += x;
-                        } else if let Ok(k) = chords.binary_search(&c) {
-                            row[k] += x;
-                        }
+        for group in &self.groups {
+            let (m, nc, nk) = (group.rows.len(), group.chords.len(), group.ucols.len());
+            let width = nc + nk + 1;
+            let mut data = vec![0.0; width * m];
+            for (i, &ri) in group.rows.iter().enumerate() {
+                let (row, cst) = row_of(&self.rows[ri]);
+                for (c, x) in row {
+                    let col = if c < nu {
+                        group.ucols.binary_search(&c).map(|k| nc + k)
+                    } else {
+                        group.chords.binary_search(&c)
+                    };
+                    if let Ok(col) = col {
+                        data[col * m + i] += x;
                     }
-                    row[width - 1] = cst;
-                    row
-                })
-                .collect();
+                }
+                data[(width - 1) * m + i] = cst;
+            }
             group_blocks.push(GroupBlock {
-                chords: chords.clone(),
+                rows: m,
+                chords: nc,
+                ucols: group.ucols.clone(),
                 data: data.clone(),
             });
-            let rank = householder_eliminate(&mut data, nc);
+            let rank = householder_eliminate(&mut data, m, width, nc);
             deficit += nc - rank;
-            for row in data.iter().skip(rank) {
-                m_rows.push(row[nc..nc + nu].to_vec());
-                r.push(-row[width - 1]);
+            for i in rank..m {
+                entries.extend(
+                    group
+                        .ucols
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &c)| (c, data[(nc + k) * m + i])),
+                );
+                row_start.push(entries.len());
+                r.push(-data[(width - 1) * m + i]);
             }
         }
-        let rows = m_rows.len();
-        let m: Vec<f64> = m_rows.into_iter().flatten().collect();
         ReducedSystem {
-            m,
-            r,
-            rows,
+            rows: r.len(),
             cols: nu,
+            r,
+            row_start,
+            entries,
             loop_rank_deficit: deficit,
             acc,
             acc_const,
@@ -676,24 +718,25 @@ impl ReductionPlan {
         let mut x = vec![0.0; self.total];
         x[..self.interest].copy_from_slice(u);
         // Loop (chord) unknowns: least squares on each group's rows.
-        for g in &reduced.group_blocks {
-            let nc = g.chords.len();
-            let nu = self.interest;
-            let a: Vec<Vec<f64>> = g.data.iter().map(|row| row[..nc].to_vec()).collect();
-            let b: Vec<f64> = g
-                .data
-                .iter()
-                .map(|row| {
-                    -(row[nc + nu]
-                        + row[nc..nc + nu]
-                            .iter()
-                            .zip(u)
-                            .map(|(p, q)| p * q)
-                            .sum::<f64>())
+        for (g, group) in reduced.group_blocks.iter().zip(&self.groups) {
+            let (m, nc) = (g.rows, g.chords);
+            let width = nc + g.ucols.len() + 1;
+            let a: Vec<Vec<f64>> = (0..m)
+                .map(|i| (0..nc).map(|k| g.data[k * m + i]).collect())
+                .collect();
+            let b: Vec<f64> = (0..m)
+                .map(|i| {
+                    let known: f64 = g
+                        .ucols
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &c)| g.data[(nc + k) * m + i] * u[c])
+                        .sum();
+                    -(g.data[(width - 1) * m + i] + known)
                 })
                 .collect();
             let sol = least_squares(&a, &b, nc);
-            for (k, &c) in g.chords.iter().enumerate() {
+            for (k, &c) in group.chords.iter().enumerate() {
                 x[c] = sol[k];
             }
         }
@@ -761,43 +804,50 @@ impl ReductionPlan {
     }
 }
 
-/// Column-pivoted Householder elimination of the first `nc` columns of `rows` (applied to whole
-/// rows); returns the numerical rank. Afterwards rows `rank..` have (numerically) zero entries in
-/// the first `nc` columns.
-fn householder_eliminate(rows: &mut [Vec<f64>], nc: usize) -> usize {
-    let m = rows.len();
+/// Column-pivoted Householder elimination of the first `nc` columns of the column-major
+/// `m x width` block `data` (applied to every column); returns the numerical rank. Afterwards
+/// rows `rank..` have (numerically) zero entries in the first `nc` columns.
+fn householder_eliminate(data: &mut [f64], m: usize, width: usize, nc: usize) -> usize {
     if m == 0 || nc == 0 {
         return 0;
     }
-    let width = rows[0].len();
-    let col_norm = |rows: &[Vec<f64>], c: usize, from: usize| {
-        rows[from..].iter().map(|r| r[c] * r[c]).sum::<f64>().sqrt()
-    };
     let mut perm: Vec<usize> = (0..nc).collect();
-    let scale = (0..nc).map(|c| col_norm(rows, c, 0)).fold(0.0f64, f64::max);
+    let col_norm2 = |data: &[f64], c: usize, from: usize| {
+        data[c * m + from..(c + 1) * m]
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+    };
+    let scale = (0..nc)
+        .map(|c| col_norm2(data, c, 0))
+        .fold(0.0f64, f64::max)
+        .sqrt();
     let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
+    let mut v = vec![0.0; m];
     let mut rank = 0;
     for k in 0..nc.min(m) {
-        // Pivot: the remaining column of largest norm below row k.
-        let (best, norm) = (k..nc)
-            .map(|c| (c, col_norm(rows, perm[c], k)))
+        let (best, norm2) = (k..nc)
+            .map(|c| (c, col_norm2(data, perm[c], k)))
             .fold((k, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+        let norm = norm2.max(0.0).sqrt();
         if norm <= tol {
             break;
         }
         perm.swap(k, best);
         let c = perm[k];
-        let alpha = if rows[k][c] > 0.0 { -norm } else { norm };
-        let mut vvec: Vec<f64> = (k..m).map(|i| rows[i][c]).collect();
-        vvec[0] -= alpha;
-        let vnorm2: f64 = vvec.iter().map(|x| x * x).sum();
+        let head = data[c * m + k];
+        let alpha = if head > 0.0 { -norm } else { norm };
+        v[k..m].copy_from_slice(&data[c * m + k..(c + 1) * m]);
+        v[k] -= alpha;
+        let vnorm2: f64 = v[k..m].iter().map(|x| x * x).sum();
         if vnorm2 > 0.0 {
             for j in 0..width {
-                let dot: f64 = (k..m).map(|i| vvec[i - k] * rows[i][j]).sum();
+                let col = &mut data[j * m + k..(j + 1) * m];
+                let dot: f64 = col.iter().zip(&v[k..m]).map(|(a, b)| a * b).sum();
                 let f = 2.0 * dot / vnorm2;
                 if f != 0.0 {
-                    for i in k..m {
-                        rows[i][j] -= f * vvec[i - k];
+                    for (a, b) in col.iter_mut().zip(&v[k..m]) {
+                        *a -= f * b;
                     }
                 }
             }
@@ -864,6 +914,7 @@ fn least_squares(a: &[Vec<f64>], b: &[f64], n: usize) -> Vec<f64> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
 
@@ -880,11 +931,8 @@ mod tests {
 
     #[test]
     fn householder_reports_rank_of_dependent_columns() {
-        let mut rows = vec![
-            vec![1.0, 2.0, 5.0],
-            vec![2.0, 4.0, 1.0],
-            vec![3.0, 6.0, 0.0],
-        ];
-        assert_eq!(householder_eliminate(&mut rows, 2), 1);
+        // Column-major 3x3: columns (1,2,3), (2,4,6), (5,1,0).
+        let mut data = vec![1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 5.0, 1.0, 0.0];
+        assert_eq!(householder_eliminate(&mut data, 3, 3, 2), 1);
     }
 }

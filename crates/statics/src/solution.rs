@@ -39,7 +39,7 @@ pub struct AffineForm {
 impl ReducedSystem {
     /// `M` as a matrix.
     pub fn m_matrix(&self) -> DMatrix<f64> {
-        DMatrix::from_row_slice(self.rows, self.cols, &self.m)
+        DMatrix::from_row_slice(self.rows, self.cols, &self.m())
     }
 
     /// `R` as a vector.
@@ -51,8 +51,12 @@ impl ReducedSystem {
     pub fn residual(&self, u: &[f64]) -> f64 {
         (0..self.rows)
             .map(|i| {
-                let row = &self.m[i * self.cols..(i + 1) * self.cols];
-                let s: f64 = row.iter().zip(u).map(|(a, b)| a * b).sum::<f64>() - self.r[i];
+                let s: f64 = self
+                    .row(i)
+                    .iter()
+                    .map(|&(c, a)| a * u.get(c).copied().unwrap_or(f64::NAN))
+                    .sum::<f64>()
+                    - self.r[i];
                 s * s
             })
             .sum::<f64>()
@@ -133,6 +137,15 @@ impl ReducedSystem {
             let nr = row.norm();
             if nr > 1e-8 {
                 ortho.push(row / nr);
+                free.push(c);
+            }
+        }
+        // Rounding can leave the greedy pass short: complete with any unused unknowns.
+        for &c in &candidates {
+            if free.len() >= d {
+                break;
+            }
+            if !free.contains(&c) {
                 free.push(c);
             }
         }
