@@ -533,7 +533,8 @@ fn space(c: &Common, output: &Path, resolution: usize) -> Result<()> {
     let mut over = Vec::with_capacity(n * n);
     let eval = |x: f64, y: f64| -> (f64, bool, Vec<(String, f64)>) {
         let u = space.at(&[x, y]);
-        let z = to_z(space, &u);
+        // The solution-space coordinates are the free unknowns themselves.
+        let z = [x, y];
         let ratios: Vec<(String, f64)> = (0..problem.wheels.len())
             .map(|i| {
                 (
@@ -614,18 +615,4 @@ fn space(c: &Common, output: &Path, resolution: usize) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// The solution-space coordinates `z` of a point `u` (the basis is orthonormal).
-fn to_z(space: &SolutionSpace, u: &[f64]) -> Vec<f64> {
-    space
-        .basis
-        .iter()
-        .map(|b| {
-            b.iter()
-                .zip(u.iter().zip(&space.particular))
-                .map(|(bi, (ui, pi))| bi * (ui - pi))
-                .sum()
-        })
-        .collect()
 }

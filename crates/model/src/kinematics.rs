@@ -30,7 +30,13 @@ pub struct Kinematics {
     pub gravity: Vec3,
     /// Unit downward vertical.
     pub down: Vec3,
+    /// Quantities that must stay clear of zero for the geometry to be defined: for each contact
+    /// whose wheel axis may tilt, the length of the vertical projected into the wheel plane.
+    pub conditions: Vec<(JointId, ExprId)>,
 }
+
+/// Smallest admissible value of a [`Kinematics::conditions`] entry.
+pub const DEGENERACY_LIMIT: f64 = 1e-6;
 
 fn mat_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
     [0, 1, 2].map(|i| {
@@ -172,9 +178,10 @@ impl Kinematics {
         let com: Vec<Vec3> = (0..n)
             .map(|i| transform(pool, PartId(i), model.parts[i].com))
             .collect();
+        let mut conditions = Vec::new();
         let mut joint_origin = Vec::with_capacity(model.joints.len());
         let mut joint_axes = Vec::with_capacity(model.joints.len());
-        for joint in &model.joints {
+        for (joint_index, joint) in model.joints.iter().enumerate() {
             let carrier = joint.carrier().unwrap_or(model.root);
             if let Some(contact) = &joint.contact {
                 let c = transform(pool, contact.wheel, contact.center);
@@ -190,6 +197,7 @@ impl Kinematics {
                     let proj = scale3(pool, da, a);
                     let dp = sub3(pool, down, proj);
                     let ndp = norm(pool, dp);
+                    conditions.push((JointId(joint_index), ndp));
                     dp.map(|x| pool.div(x, ndp))
                 };
                 let fwd = cross(pool, dp_n, a);
@@ -220,6 +228,7 @@ impl Kinematics {
             joint_axes,
             gravity,
             down,
+            conditions,
         }
     }
 }
@@ -261,6 +270,7 @@ impl PoseEvaluator {
             }
         }
         outputs.extend_from_slice(&kin.gravity);
+        outputs.extend(kin.conditions.iter().map(|(_, e)| *e));
         let tape = Tape::compile(&model.pool, &outputs, &model.parameter_values());
         PoseEvaluator {
             tape,
@@ -298,6 +308,12 @@ impl PoseEvaluator {
                 .any(|x| !x.is_finite())
             {
                 return Err(degenerate(model, JointId(j)));
+            }
+        }
+        for (k, (j, _)) in model.kinematics.conditions.iter().enumerate() {
+            let value = v[3 * (base + 3 * self.joints) + 3 + k];
+            if !(value >= DEGENERACY_LIMIT) {
+                return Err(degenerate(model, *j));
             }
         }
         Ok(Pose {

@@ -454,6 +454,13 @@ pub fn problem_at(
     let reduced = plan.reduce_with(model, state, rolling)?;
     let unknowns = &plan.equations().unknowns[..plan.interest()];
     let space = reduced.solution_space(unknowns)?;
+    if !space.consistent {
+        // No torques balance the robot: the state is not a static equilibrium.
+        return Err(StaticsError::Inconsistent {
+            residual: space.residual,
+        }
+        .into());
+    }
     let limits: Vec<f64> = model
         .motors()
         .map(|(_, m)| model.constant_value(m.limit))

@@ -228,6 +228,9 @@ fn min_norm_solve(rows: &[Vec<f64>], rhs: &[f64], d: usize) -> Vec<f64> {
     if rows.is_empty() {
         return vec![0.0; d];
     }
+    if d == 0 {
+        return Vec::new();
+    }
     if rows.iter().flatten().chain(rhs).any(|x| !x.is_finite()) {
         return vec![f64::NAN; d];
     }
@@ -585,7 +588,19 @@ fn norm(a: &[f64]) -> f64 {
 /// `u >= 0` (accelerated projected gradient on the weights).
 fn min_norm_hull_plus_cone(gs: &[Vec<f64>], cone: &[Vec<f64>]) -> Vec<f64> {
     let k = gs.len();
-    let vs: Vec<&Vec<f64>> = gs.iter().chain(cone).collect();
+    // Unit vectors: the cone is scale-free, and unit gradients keep the problem well
+    // conditioned when one ratio is much steeper than another (near N_i = N_min); the result
+    // still decreases every active ratio.
+    let unit = |v: &Vec<f64>| {
+        let n = norm(v);
+        if n > 0.0 {
+            v.iter().map(|x| x / n).collect()
+        } else {
+            v.clone()
+        }
+    };
+    let owned: Vec<Vec<f64>> = gs.iter().chain(cone).map(unit).collect();
+    let vs: Vec<&Vec<f64>> = owned.iter().collect();
     let m = vs.len();
     if k == 0 {
         return Vec::new();
@@ -610,11 +625,16 @@ fn min_norm_hull_plus_cone(gs: &[Vec<f64>], cone: &[Vec<f64>]) -> Vec<f64> {
     }
     let mut y = w.clone();
     let mut t = 1.0f64;
-    for _ in 0..400 {
+    for _ in 0..2000 {
         let grad: Vec<f64> = (0..m).map(|i| dot(&gram[i], &y)).collect();
         let mut next: Vec<f64> = y.iter().zip(&grad).map(|(yi, gi)| yi - gi / lip).collect();
         project(&mut next);
         let t_next = 0.5 * (1.0 + (1.0 + 4.0 * t * t).sqrt());
+        let change = next
+            .iter()
+            .zip(&w)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         y = next
             .iter()
             .zip(&w)
@@ -622,6 +642,9 @@ fn min_norm_hull_plus_cone(gs: &[Vec<f64>], cone: &[Vec<f64>]) -> Vec<f64> {
             .collect();
         w = next;
         t = t_next;
+        if change <= 1e-12 {
+            break;
+        }
     }
     (0..d)
         .map(|j| (0..m).map(|i| w[i] * vs[i][j]).sum())
@@ -661,7 +684,7 @@ impl Default for ExactSettings {
     fn default() -> Self {
         ExactSettings {
             tolerance: 1e-6,
-            absolute_tolerance: 1e-9,
+            absolute_tolerance: 1e-7,
             max_solves: 30,
         }
     }
@@ -841,7 +864,12 @@ impl Stage for Exact {
             format!("certified within [{lower:.9}, {mu:.9}]"),
         );
         if r.status == StageStatus::Solved && !gap_ok(lower, mu) {
-            r.status = status;
+            // The point is valid but the bounds do not meet the tolerance: say so.
+            r.status = if status == StageStatus::Solved {
+                StageStatus::IterationLimit
+            } else {
+                status
+            };
             r.note.push_str(" (gap above tolerance)");
         }
         r.bounds = Some((lower, mu));

@@ -48,7 +48,9 @@ pub enum StaticsError {
         cols: usize,
     },
     /// No torques satisfy the equations (the reduced system is inconsistent).
-    #[error("the reduced system has no solution: residual {residual:e}")]
+    #[error(
+        "no torques balance the robot in this state (|M U - R| = {residual:.3e}): it is not a static equilibrium, for instance a part that would tip or roll away; check the state and the model's springs and contacts"
+    )]
     Inconsistent {
         /// Least-squares residual.
         residual: f64,
@@ -97,6 +99,8 @@ pub struct ReductionPlan {
     /// Output indices: com of each part (3), origin and axes of each joint (12).
     com_out: usize,
     joint_out: usize,
+    /// Output index of the first geometric condition.
+    cond_out: usize,
     /// Rows before chord elimination: (part position, free dof or global component).
     rows: Vec<RowSpec>,
     /// Loop groups: rows that meet a connected set of chord columns.
@@ -222,6 +226,8 @@ impl ReductionPlan {
                 outputs.extend_from_slice(a);
             }
         }
+        let cond_out = outputs.len();
+        outputs.extend(model.kinematics.conditions.iter().map(|(_, e)| *e));
         let tape = Tape::compile(&equations.pool, &outputs, &model.parameter_values());
 
         // Which parts each column touches.
@@ -431,6 +437,7 @@ impl ReductionPlan {
             parts,
             com_out,
             joint_out,
+            cond_out,
             rows,
             groups,
             plain_rows,
@@ -497,6 +504,12 @@ impl ReductionPlan {
         let mut scratch = Vec::new();
         let mut coefficients = Vec::new();
         self.evaluate(&input, &mut scratch, &mut coefficients);
+        for (k, (j, _)) in model.kinematics.conditions.iter().enumerate() {
+            if !(coefficients[self.cond_out + k] >= quasistatic_model::kinematics::DEGENERACY_LIMIT)
+            {
+                return Err(quasistatic_model::kinematics::degenerate(model, *j).into());
+            }
+        }
         if let Some(bad) = coefficients.iter().position(|x| !x.is_finite()) {
             return Err(self.degenerate(model, bad).into());
         }
@@ -512,6 +525,10 @@ impl ReductionPlan {
     }
 
     fn degenerate(&self, model: &Model, output: usize) -> quasistatic_model::ModelError {
+        if output >= self.cond_out {
+            let (j, _) = model.kinematics.conditions[output - self.cond_out];
+            return quasistatic_model::kinematics::degenerate(model, j);
+        }
         if output >= self.joint_out {
             let j = (output - self.joint_out) / 12;
             return quasistatic_model::kinematics::degenerate(model, quasistatic_model::JointId(j));

@@ -13,11 +13,13 @@ pub struct SolutionSpace {
     pub rank: usize,
     /// Dimension of the solution space, `cols - rank`.
     pub dimension: usize,
-    /// The minimum-norm solution.
+    /// The solution with every free unknown at zero.
     pub particular: Vec<f64>,
-    /// An orthonormal basis of the null space of `M` (`dimension` vectors of length `cols`).
+    /// A basis of the null space of `M` (`dimension` vectors of length `cols`): vector `k` is 1
+    /// at the free unknown `free[k]` and 0 at the other free unknowns, so the coordinates `z`
+    /// of a point are the values of its free unknowns.
     pub basis: Vec<Vec<f64>>,
-    /// Least-squares residual `|M U - R|` of the particular solution (zero when consistent).
+    /// Residual of the rows that the elimination left without a pivot (zero when consistent).
     pub residual: f64,
     /// True when `M U = R` has a solution (to the tolerance).
     pub consistent: bool,
@@ -63,110 +65,112 @@ impl ReducedSystem {
             .sqrt()
     }
 
-    /// The solution space, with free unknowns chosen among `unknowns` (motor torques first,
-    /// the last motors preferred, as the paper writes m1 in terms of m2 and m3).
+    /// The solution space, with free unknowns chosen among `unknowns`: motor torques, the last
+    /// motors preferred (the paper writes m1 in terms of m2 and m3), then other unknowns only if
+    /// the torques do not span the space.
     ///
-    /// Complexity: one SVD of the `cols x cols` padded matrix, O(cols³).
+    /// Gauss-Jordan elimination with partial pivoting over the columns in that order: the
+    /// pivot columns are the dependent unknowns, the others the free ones, and the reduced rows
+    /// give every unknown as an affine function of the free ones directly.
+    ///
+    /// Complexity: O(rows² cols).
     pub fn solution_space(&self, unknowns: &[Unknown]) -> Result<SolutionSpace, StaticsError> {
-        let n = self.cols;
-        let m = self.m_matrix();
-        // Pad to at least square so that the SVD yields the full right singular basis.
-        let rows = self.rows.max(n);
-        let mut padded = DMatrix::<f64>::zeros(rows, n);
-        padded.view_mut((0, 0), (self.rows, n)).copy_from(&m);
-        let svd = nalgebra::linalg::SVD::try_new(padded, true, true, 1e-14, 10_000).ok_or(
-            StaticsError::Decomposition {
-                rows: self.rows,
-                cols: n,
-            },
-        )?;
-        let (Some(u), Some(vt)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
-            return Err(StaticsError::Decomposition {
-                rows: self.rows,
-                cols: n,
-            });
-        };
-        let s = &svd.singular_values;
-        let smax = s.iter().copied().fold(0.0f64, f64::max);
-        let tol = 1e-10 * smax.max(f64::MIN_POSITIVE);
-        let mut r_p = DVector::<f64>::zeros(rows);
-        r_p.rows_mut(0, self.rows).copy_from(&self.r_vector());
-        // Particular solution: V S^+ U^T R.
-        let mut particular = DVector::<f64>::zeros(n);
-        let mut null = Vec::new();
-        for k in 0..s.len() {
-            let v_k = vt.row(k).transpose();
-            if s[k] > tol {
-                let coef = u.column(k).dot(&r_p) / s[k];
-                particular += v_k * coef;
-            } else {
-                null.push(v_k.iter().copied().collect::<Vec<f64>>());
-            }
-        }
-        let rank = s.iter().filter(|&&x| x > tol).count();
-        let residual = (&m * &particular - self.r_vector()).norm();
-        let scale = self.r_vector().norm().max(1.0);
-        let consistent = residual <= 1e-8 * scale;
-        let d = null.len();
-        // Choose free unknowns: motors from the last, then the rest.
-        let mut candidates: Vec<usize> = (0..n)
-            .filter(|&i| {
-                unknowns
-                    .get(i)
-                    .is_some_and(|u| u.kind == UnknownKind::Torque)
-            })
-            .collect();
-        candidates.reverse();
-        candidates.extend((0..n).filter(|&i| {
+        let (m, n) = (self.rows, self.cols);
+        let is_torque = |i: usize| {
             unknowns
                 .get(i)
-                .is_none_or(|u| u.kind != UnknownKind::Torque)
-        }));
-        let z = DMatrix::from_fn(n, d, |i, k| null[k][i]);
-        let mut free: Vec<usize> = Vec::new();
-        let mut ortho: Vec<DVector<f64>> = Vec::new();
-        for &c in &candidates {
-            if free.len() == d {
+                .is_some_and(|u| u.kind == UnknownKind::Torque)
+        };
+        let order: Vec<usize> = (0..n)
+            .filter(|&i| !is_torque(i))
+            .chain((0..n).filter(|&i| is_torque(i)))
+            .collect();
+        let w = n + 1;
+        let mut a = vec![0.0; m * w];
+        for i in 0..m {
+            for &(c, v) in self.row(i) {
+                a[i * w + c] += v;
+            }
+            a[i * w + n] = self.r[i];
+        }
+        if a.iter().any(|x| !x.is_finite()) {
+            return Err(StaticsError::Decomposition { rows: m, cols: n });
+        }
+        let scale = a
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| k % w != n)
+            .map(|(_, x)| x.abs())
+            .fold(0.0f64, f64::max);
+        let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
+        let mut pivots: Vec<(usize, usize)> = Vec::new();
+        let mut row = 0;
+        for &c in &order {
+            if row == m {
                 break;
             }
-            let mut row = z.row(c).transpose();
-            for q in &ortho {
-                let proj = q.dot(&row);
-                row -= q * proj;
+            let (p, best) = (row..m)
+                .map(|i| (i, a[i * w + c].abs()))
+                .fold((row, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+            if best <= tol {
+                continue;
             }
-            let nr = row.norm();
-            if nr > 1e-8 {
-                ortho.push(row / nr);
-                free.push(c);
+            if p != row {
+                for k in 0..w {
+                    a.swap(p * w + k, row * w + k);
+                }
             }
+            let inv = 1.0 / a[row * w + c];
+            for k in 0..w {
+                a[row * w + k] *= inv;
+            }
+            for i in 0..m {
+                if i != row {
+                    let f = a[i * w + c];
+                    if f != 0.0 {
+                        for k in 0..w {
+                            a[i * w + k] -= f * a[row * w + k];
+                        }
+                    }
+                }
+            }
+            pivots.push((row, c));
+            row += 1;
         }
-        // Rounding can leave the greedy pass short: complete with any unused unknowns.
-        for &c in &candidates {
-            if free.len() >= d {
-                break;
-            }
-            if !free.contains(&c) {
-                free.push(c);
-            }
+        let rank = pivots.len();
+        let residual = (rank..m).map(|i| a[i * w + n].powi(2)).sum::<f64>().sqrt();
+        let r_scale = self.r.iter().map(|x| x.abs()).fold(1.0, f64::max);
+        let consistent = residual <= 1e-8 * r_scale;
+        let mut is_pivot = vec![None; n];
+        for &(i, c) in &pivots {
+            is_pivot[c] = Some(i);
         }
-        free.sort_unstable();
-        let zs = DMatrix::from_fn(d, d, |a, k| z[(free[a], k)]);
-        let inv = zs.try_inverse().unwrap_or_else(|| DMatrix::zeros(d, d));
-        // U = U0 + Z inv (u_sel - U0_sel).
-        let zinv = &z * &inv;
-        let u0_sel = DVector::from_fn(d, |a, _| particular[free[a]]);
-        let offset = &particular - &zinv * u0_sel;
-        let affine = (0..n)
-            .map(|i| AffineForm {
-                offset: offset[i],
-                coefficients: (0..d).map(|k| zinv[(i, k)]).collect(),
+        let free: Vec<usize> = (0..n).filter(|&c| is_pivot[c].is_none()).collect();
+        let d = free.len();
+        let affine: Vec<AffineForm> = (0..n)
+            .map(|c| match is_pivot[c] {
+                Some(i) => AffineForm {
+                    offset: a[i * w + n],
+                    coefficients: free.iter().map(|&f| -a[i * w + f]).collect(),
+                },
+                None => AffineForm {
+                    offset: 0.0,
+                    coefficients: free
+                        .iter()
+                        .map(|&f| if f == c { 1.0 } else { 0.0 })
+                        .collect(),
+                },
             })
+            .collect();
+        let particular: Vec<f64> = affine.iter().map(|f| f.offset).collect();
+        let basis: Vec<Vec<f64>> = (0..d)
+            .map(|k| affine.iter().map(|f| f.coefficients[k]).collect())
             .collect();
         Ok(SolutionSpace {
             rank,
             dimension: d,
-            particular: particular.iter().copied().collect(),
-            basis: null,
+            particular,
+            basis,
             residual,
             consistent,
             free,

@@ -1,0 +1,641 @@
+//! Guards the reduction of the per-part equilibrium equations to `M U = R` on the four shipped
+//! models: the published counts (paper sections IV-V), the recovery of the internal forces, the
+//! weight balance on flat ground, invariance to the order of the model file, and the printing
+//! of the equations.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use quasistatic::Pipeline;
+use quasistatic::model::{Model, State};
+use quasistatic::statics::{ReducedSystem, ReductionPlan, SolutionSpace, Unknown, UnknownKind};
+use std::collections::HashMap;
+
+/// What one shipped model must give.
+struct Expected {
+    /// File name under `models/`, without `.ron`.
+    name: &'static str,
+    /// Per-part equations (6 or 3 a part).
+    equations: usize,
+    /// All unknowns.
+    unknowns: usize,
+    /// Ground forces (contact forces and other ground reactions).
+    ground: usize,
+    /// Motor torques.
+    torques: usize,
+    /// Internal reactions.
+    internal: usize,
+    /// Reduced system `(rows, cols)`, its rank and the solution space dimension, where the
+    /// model is isostatic (the same at every state).
+    reduced: Option<((usize, usize), usize, usize)>,
+    /// Grübler's count.
+    grubler: i64,
+    /// Grübler's formula as printed.
+    formula: &'static str,
+    /// True when the model has redundant constraints.
+    hyperstatic: bool,
+}
+
+const MODELS: [Expected; 4] = [
+    // Section V: 15 equations, 17 unknowns, M 7x9, a 2-dimensional torque space (m2, m3).
+    Expected {
+        name: "three_wheels",
+        equations: 15,
+        unknowns: 17,
+        ground: 6,
+        torques: 3,
+        internal: 8,
+        reduced: Some(((7, 9), 7, 2)),
+        grubler: 1,
+        formula: "MO = 3*5 - 2*7 = 1",
+        hyperstatic: false,
+    },
+    // Section IV: 108 equations, 113 unknowns = 14 ground forces + 6 torques + 93 internal,
+    // M 15x20 of rank 15, a 5-dimensional solution space (wheels - 1), equation (10).
+    Expected {
+        name: "shrimp",
+        equations: 108,
+        unknowns: 113,
+        ground: 14,
+        torques: 6,
+        internal: 93,
+        reduced: Some(((15, 20), 15, 5)),
+        grubler: 1,
+        formula: "MO = 6*18 - 5*14 - 4*1 - 3*7 - 2*6 = 1",
+        hyperstatic: false,
+    },
+    // Section IV's first, hyperstatic model: every pin 1-DOF, every contact spherical.
+    Expected {
+        name: "shrimp_rigid",
+        equations: 108,
+        unknowns: 134,
+        ground: 18,
+        torques: 6,
+        internal: 110,
+        reduced: None,
+        grubler: -20,
+        formula: "MO = 6*18 - 5*22 - 3*6 = -20",
+        hyperstatic: true,
+    },
+    // An isostatic six-wheeler like the Shrimp: 20 unknowns of interest, 5 free torques.
+    Expected {
+        name: "rocker_bogie",
+        equations: 84,
+        unknowns: 89,
+        ground: 14,
+        torques: 6,
+        internal: 69,
+        reduced: Some(((15, 20), 15, 5)),
+        grubler: 1,
+        formula: "MO = 6*14 - 5*11 - 4*2 - 3*4 - 2*4 = 1",
+        hyperstatic: false,
+    },
+];
+
+fn load(name: &str) -> Pipeline {
+    let path = format!("{}/models/{name}.ron", env!("CARGO_MANIFEST_DIR"));
+    Pipeline::load(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// A small xorshift generator: uniform in [0, 1).
+struct XorShift(u64);
+
+impl XorShift {
+    fn new(seed: u64) -> Self {
+        XorShift(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+
+    fn next(&mut self) -> f64 {
+        let mut x = self.0;
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        self.0 = x;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in [-a, a].
+    fn symmetric(&mut self, a: f64) -> f64 {
+        a * (2.0 * self.next() - 1.0)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        ((self.next() * n as f64) as usize).min(n - 1)
+    }
+
+    fn shuffle<T>(&mut self, v: &mut [T]) {
+        for i in (1..v.len()).rev() {
+            let j = self.below(i + 1);
+            v.swap(i, j);
+        }
+    }
+}
+
+/// A random state over the variables the model has: contact angles in [-0.6, 0.6], pitch and
+/// roll in [-0.3, 0.3], joint angles (the ThreeWheels fork) in [-0.3, 0.3].
+fn random_state(model: &Model, rng: &mut XorShift) -> State {
+    let mut state = model.default_state();
+    for var in &model.state {
+        let range = match var.name.as_str() {
+            "pitch" | "roll" => 0.3,
+            name if name.starts_with("delta") => 0.6,
+            _ => 0.3,
+        };
+        model
+            .set(&mut state, &var.name, rng.symmetric(range))
+            .unwrap_or_else(|e| panic!("{}: {e}", var.name));
+    }
+    state
+}
+
+fn interest(plan: &ReductionPlan) -> &[Unknown] {
+    &plan.equations().unknowns[..plan.interest()]
+}
+
+fn space_of(plan: &ReductionPlan, reduced: &ReducedSystem) -> SolutionSpace {
+    reduced
+        .solution_space(interest(plan))
+        .expect("solution space")
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// `|M u - R|` and the scale it is measured against: `max(1, |R|, |M|_F |u|)`.
+fn system_residual(reduced: &ReducedSystem, u: &[f64]) -> (f64, f64) {
+    let m_norm = norm(&reduced.m());
+    let scale = 1.0f64.max(norm(&reduced.r)).max(m_norm * norm(u));
+    (reduced.residual(u), scale)
+}
+
+/// `|M z|` for a null-space vector and its scale `max(1, |M|_F |z|)`.
+fn null_residual(reduced: &ReducedSystem, z: &[f64]) -> (f64, f64) {
+    let m = reduced.m();
+    let mz: Vec<f64> = (0..reduced.rows)
+        .map(|i| {
+            m[i * reduced.cols..(i + 1) * reduced.cols]
+                .iter()
+                .zip(z)
+                .map(|(a, b)| a * b)
+                .sum()
+        })
+        .collect();
+    (norm(&mz), 1.0f64.max(norm(&m) * norm(z)))
+}
+
+/// Least squares `min |A x - b|` (A is `rows x n`, row-major) by column-pivoted Householder QR;
+/// rank-deficient directions get zero (a basic solution).
+fn least_squares(a: &[Vec<f64>], b: &[f64], n: usize) -> Vec<f64> {
+    let m = a.len();
+    let mut rows: Vec<Vec<f64>> = a
+        .iter()
+        .zip(b)
+        .map(|(r, &bi)| r.iter().copied().chain([bi]).collect())
+        .collect();
+    let col_norm = |rows: &[Vec<f64>], c: usize, from: usize| {
+        rows[from..].iter().map(|r| r[c] * r[c]).sum::<f64>().sqrt()
+    };
+    let scale = (0..n).map(|c| col_norm(&rows, c, 0)).fold(0.0f64, f64::max);
+    let tol = 1e-12 * scale.max(f64::MIN_POSITIVE);
+    let mut perm: Vec<usize> = (0..n).collect();
+    let mut rank = 0;
+    for k in 0..n.min(m) {
+        let (best, best_norm) = (k..n)
+            .map(|c| (c, col_norm(&rows, perm[c], k)))
+            .fold((k, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+        if best_norm <= tol {
+            break;
+        }
+        perm.swap(k, best);
+        let c = perm[k];
+        let alpha = if rows[k][c] > 0.0 {
+            -best_norm
+        } else {
+            best_norm
+        };
+        let mut v: Vec<f64> = (k..m).map(|i| rows[i][c]).collect();
+        v[0] -= alpha;
+        let vn: f64 = v.iter().map(|x| x * x).sum();
+        if vn > 0.0 {
+            for j in 0..=n {
+                let dot: f64 = (k..m).map(|i| v[i - k] * rows[i][j]).sum();
+                let f = 2.0 * dot / vn;
+                for i in k..m {
+                    rows[i][j] -= f * v[i - k];
+                }
+            }
+        }
+        rank += 1;
+    }
+    let mut x = vec![0.0; n];
+    for k in (0..rank).rev() {
+        let c = perm[k];
+        let mut s = rows[k][n];
+        for kk in k + 1..rank {
+            s -= rows[k][perm[kk]] * x[perm[kk]];
+        }
+        x[c] = s / rows[k][c];
+    }
+    x
+}
+
+#[test]
+fn published_counts_of_the_shipped_models() {
+    for e in &MODELS {
+        let p = load(e.name);
+        let eqs = p.plan.equations();
+        assert_eq!(eqs.equations.len(), e.equations, "{}: equations", e.name);
+        assert_eq!(eqs.unknowns.len(), e.unknowns, "{}: unknowns", e.name);
+        let torques = eqs
+            .unknowns
+            .iter()
+            .filter(|u| u.kind == UnknownKind::Torque)
+            .count();
+        let ground = eqs
+            .unknowns
+            .iter()
+            .filter(|u| u.of_interest && u.kind != UnknownKind::Torque)
+            .count();
+        let internal = eqs.unknowns.iter().filter(|u| !u.of_interest).count();
+        assert_eq!(
+            (ground, torques, internal),
+            (e.ground, e.torques, e.internal),
+            "{}: (ground forces, torques, internal)",
+            e.name
+        );
+        assert_eq!(eqs.interest, e.ground + e.torques, "{}: interest", e.name);
+        assert_eq!(eqs.internal(), e.internal, "{}: internal()", e.name);
+        assert!(
+            eqs.unknowns[..eqs.interest].iter().all(|u| u.of_interest)
+                && eqs.unknowns[eqs.interest..].iter().all(|u| !u.of_interest),
+            "{}: the unknowns of interest come first",
+            e.name
+        );
+
+        let state = p.state(None, &[]).unwrap();
+        let mobility = p.mobility(&state).unwrap();
+        assert_eq!(mobility.grubler.mobility, e.grubler, "{}: MO", e.name);
+        assert_eq!(mobility.grubler.formula, e.formula, "{}: formula", e.name);
+        assert_eq!(
+            mobility.rank.hyperstatism > 0,
+            e.hyperstatic,
+            "{}: hyperstatism {}",
+            e.name,
+            mobility.rank.hyperstatism
+        );
+
+        let reduced = p.reduce(&state).unwrap();
+        assert_eq!(reduced.cols, eqs.interest, "{}: columns of M", e.name);
+        let space = space_of(&p.plan, &reduced);
+        assert!(space.consistent, "{}: M U = R is solvable", e.name);
+        assert_eq!(
+            space.dimension,
+            reduced.cols - space.rank,
+            "{}: dimension = cols - rank",
+            e.name
+        );
+        if let Some(((rows, cols), rank, dimension)) = e.reduced {
+            assert_eq!((reduced.rows, reduced.cols), (rows, cols), "{}: M", e.name);
+            assert_eq!(space.rank, rank, "{}: rank of M", e.name);
+            assert_eq!(space.dimension, dimension, "{}: solution space", e.name);
+            // The free unknowns are motor torques (the paper writes m1 in terms of m2, m3).
+            assert!(
+                space
+                    .free
+                    .iter()
+                    .all(|&k| eqs.unknowns[k].kind == UnknownKind::Torque),
+                "{}: free unknowns are torques",
+                e.name
+            );
+        }
+    }
+}
+
+#[test]
+fn isostatic_counts_hold_at_every_state() {
+    for (m, e) in MODELS.iter().enumerate() {
+        let Some(((rows, cols), rank, dimension)) = e.reduced else {
+            continue;
+        };
+        let p = load(e.name);
+        let mut rng = XorShift::new(100 + m as u64);
+        let named: Vec<State> = p
+            .model
+            .scenarios
+            .iter()
+            .map(|s| p.model.state(Some(&s.name)).unwrap())
+            .collect();
+        let random: Vec<State> = (0..10).map(|_| random_state(&p.model, &mut rng)).collect();
+        for state in named.iter().chain(&random) {
+            let reduced = p.reduce(state).unwrap();
+            let space = space_of(&p.plan, &reduced);
+            assert_eq!(
+                ((reduced.rows, reduced.cols), space.rank, space.dimension),
+                ((rows, cols), rank, dimension),
+                "{} at {:?}",
+                e.name,
+                state.values
+            );
+        }
+    }
+}
+
+#[test]
+fn recovered_internal_forces_balance_every_part() {
+    for (m, e) in MODELS.iter().enumerate() {
+        let p = load(e.name);
+        let mut rng = XorShift::new(1 + m as u64);
+        for _ in 0..20 {
+            let state = random_state(&p.model, &mut rng);
+            let reduced = p.reduce(&state).unwrap();
+            let space = space_of(&p.plan, &reduced);
+            assert!(
+                space.consistent,
+                "{} at {:?}: M U = R is solvable",
+                e.name, state.values
+            );
+            // A random point of the solution space, spread over the scale of the forces.
+            let spread = norm(&space.particular).max(1.0);
+            let z: Vec<f64> = (0..space.dimension)
+                .map(|_| rng.symmetric(spread))
+                .collect();
+            let u = space.point(&z);
+            let (res, scale) = system_residual(&reduced, &u);
+            assert!(
+                res <= 1e-9 * scale,
+                "{} at {:?}: |M U - R| = {res:e} > 1e-9 * {scale:e}",
+                e.name,
+                state.values
+            );
+            let x = p.plan.recover(&reduced, &u).unwrap();
+            assert_eq!(x.len(), e.unknowns, "{}: recovered unknowns", e.name);
+            assert_eq!(&x[..u.len()], &u[..], "{}: recover keeps U", e.name);
+            assert!(x.iter().all(|v| v.is_finite()), "{}: finite forces", e.name);
+            let residuals = p.plan.residuals(&reduced, &x);
+            assert_eq!(
+                residuals.len(),
+                e.equations,
+                "{}: one residual an equation",
+                e.name
+            );
+            let eqs = p.plan.equations();
+            for (k, (r, s)) in residuals.iter().enumerate() {
+                assert!(
+                    r.abs() <= 1e-9 * s.max(1.0),
+                    "{} at {:?}: equation {} has residual {r:e} (scale {s:e}, tolerance 1e-9 relative)",
+                    e.name,
+                    state.values,
+                    eqs.equation_name(&eqs.equations[k])
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn flat_ground_without_torques_carries_the_weight() {
+    for e in &MODELS {
+        let p = load(e.name);
+        let model = &p.model;
+        // Flat ground: every state variable zero.
+        let mut state = model.default_state();
+        for var in &model.state {
+            model.set(&mut state, &var.name, 0.0).unwrap();
+        }
+        let reduced = p.reduce(&state).unwrap();
+        let space = space_of(&p.plan, &reduced);
+        let unknowns = interest(&p.plan);
+        // The point of the space whose torques are zero: least squares over z of
+        // particular[t] + sum_k basis[k][t] z_k = 0 for every torque column t.
+        let torque_cols: Vec<usize> = unknowns
+            .iter()
+            .enumerate()
+            .filter(|(_, u)| u.kind == UnknownKind::Torque)
+            .map(|(i, _)| i)
+            .collect();
+        let a: Vec<Vec<f64>> = torque_cols
+            .iter()
+            .map(|&t| space.basis.iter().map(|b| b[t]).collect())
+            .collect();
+        let b: Vec<f64> = torque_cols.iter().map(|&t| -space.particular[t]).collect();
+        let z = least_squares(&a, &b, space.dimension);
+        let u = space.point(&z);
+        let (res, scale) = system_residual(&reduced, &u);
+        assert!(
+            res <= 1e-9 * scale,
+            "{}: |M U - R| = {res:e} > 1e-9 * {scale:e}",
+            e.name
+        );
+        let g = model
+            .gravity
+            .iter()
+            .map(|&c| model.constant_value(c).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            (g - 9.81).abs() <= 1e-12,
+            "{}: g = {g} (tolerance 1e-12)",
+            e.name
+        );
+        let weight: f64 = model
+            .parts
+            .iter()
+            .map(|part| model.constant_value(part.mass))
+            .sum::<f64>()
+            * g;
+        assert!(weight > 0.0, "{}", e.name);
+        for &t in &torque_cols {
+            assert!(
+                u[t].abs() <= 1e-9 * weight,
+                "{}: {} = {:e} is not zero (tolerance 1e-9 * weight)",
+                e.name,
+                unknowns[t].name,
+                u[t]
+            );
+        }
+        let normals: f64 = unknowns
+            .iter()
+            .zip(&u)
+            .filter(|(un, _)| un.kind == UnknownKind::Normal)
+            .map(|(_, v)| v)
+            .sum();
+        assert!(
+            (normals - weight).abs() <= 1e-9 * weight,
+            "{}: sum of normal forces {normals} != weight {weight} (tolerance 1e-9 relative)",
+            e.name
+        );
+        // With zero torques the tractions vanish where the statics determines them (isostatic
+        // models); the hyperstatic model admits self-balanced tractions, so only their sum is
+        // zero.
+        let tractions: Vec<(&str, f64)> = unknowns
+            .iter()
+            .zip(&u)
+            .filter(|(un, _)| un.kind == UnknownKind::Tangential)
+            .map(|(un, v)| (un.name.as_str(), *v))
+            .collect();
+        assert!(!tractions.is_empty(), "{}", e.name);
+        let total: f64 = tractions.iter().map(|t| t.1).sum();
+        assert!(
+            total.abs() <= 1e-9 * weight,
+            "{}: sum of tractions {total:e} (tolerance 1e-9 * weight)",
+            e.name
+        );
+        if !e.hyperstatic {
+            for (name, t) in &tractions {
+                assert!(
+                    t.abs() <= 1e-9 * weight,
+                    "{}: traction {name} = {t:e} (tolerance 1e-9 * weight)",
+                    e.name
+                );
+            }
+            // The affine form over the free torques gives the same point at zero torques.
+            let at = space.at(&vec![0.0; space.dimension]);
+            for (k, (a, b)) in at.iter().zip(&u).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-9 * weight,
+                    "{}: at(0) and the least-squares point differ at {} ({a} vs {b}, tolerance 1e-9 * weight)",
+                    e.name,
+                    unknowns[k].name
+                );
+            }
+        }
+    }
+}
+
+/// Column `j` of `to`'s unknowns of interest taken from `from` by name.
+fn reorder(from: &[Unknown], to: &[Unknown], values: &[f64]) -> Vec<f64> {
+    let index: HashMap<&str, usize> = from
+        .iter()
+        .enumerate()
+        .map(|(i, u)| (u.name.as_str(), i))
+        .collect();
+    to.iter().map(|u| values[index[u.name.as_str()]]).collect()
+}
+
+#[test]
+fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
+    for (m, e) in MODELS.iter().enumerate() {
+        let a = load(e.name);
+        let mut rng = XorShift::new(50 + m as u64);
+        let mut spec = a.model.spec.clone();
+        spec.root = Some("body".into());
+        rng.shuffle(&mut spec.parts);
+        rng.shuffle(&mut spec.joints);
+        rng.shuffle(&mut spec.contacts);
+        assert!(
+            spec.parts
+                .iter()
+                .map(|p| &p.name)
+                .ne(a.model.spec.parts.iter().map(|p| &p.name)),
+            "{}: the shuffle changed the part order",
+            e.name
+        );
+        let b = Pipeline::new(quasistatic::model::from_spec(&spec).unwrap());
+        assert_eq!(b.model.part(b.model.root).name, "body", "{}: root", e.name);
+        // Same unknowns by name (in another order).
+        let mut names_a: Vec<&str> = a
+            .plan
+            .equations()
+            .unknowns
+            .iter()
+            .map(|u| u.name.as_str())
+            .collect();
+        let mut names_b: Vec<&str> = b
+            .plan
+            .equations()
+            .unknowns
+            .iter()
+            .map(|u| u.name.as_str())
+            .collect();
+        names_a.sort_unstable();
+        names_b.sort_unstable();
+        assert_eq!(names_a, names_b, "{}: unknown names", e.name);
+        let (ua, ub) = (interest(&a.plan), interest(&b.plan));
+        let mut states = vec![a.model.default_state()];
+        states.extend((0..3).map(|_| random_state(&a.model, &mut rng)));
+        for state in &states {
+            let ra = a.reduce(state).unwrap();
+            let rb = b.reduce(state).unwrap();
+            let sa = space_of(&a.plan, &ra);
+            let sb = space_of(&b.plan, &rb);
+            assert_eq!(
+                sa.dimension, sb.dimension,
+                "{} at {:?}: null space dimensions",
+                e.name, state.values
+            );
+            for (label, (from, to), (s_from, r_to)) in [
+                ("original into shuffled", (ua, ub), (&sa, &rb)),
+                ("shuffled into original", (ub, ua), (&sb, &ra)),
+            ] {
+                let u = reorder(from, to, &s_from.particular);
+                let (res, scale) = system_residual(r_to, &u);
+                assert!(
+                    res <= 1e-9 * scale,
+                    "{} at {:?}, {label}: particular solution gives |M U - R| = {res:e} > 1e-9 * {scale:e}",
+                    e.name,
+                    state.values
+                );
+                for (k, basis) in s_from.basis.iter().enumerate() {
+                    let z = reorder(from, to, basis);
+                    let (res, scale) = null_residual(r_to, &z);
+                    assert!(
+                        res <= 1e-9 * scale,
+                        "{} at {:?}, {label}: basis vector {k} gives |M z| = {res:e} > 1e-9 * {scale:e}",
+                        e.name,
+                        state.values
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn equations_print_as_text_and_latex() {
+    for e in &MODELS {
+        let p = load(e.name);
+        let eqs = p.plan.equations();
+        let text = eqs.to_text();
+        let latex = eqs.to_latex();
+        assert!(!text.trim().is_empty(), "{}: text", e.name);
+        assert_eq!(
+            text.lines().count(),
+            e.equations,
+            "{}: one line an equation",
+            e.name
+        );
+        assert!(
+            text.lines().all(|l| l.ends_with(" = 0")),
+            "{}: text lines",
+            e.name
+        );
+        assert!(latex.starts_with("\\begin{align*}"), "{}: LaTeX", e.name);
+        assert!(
+            latex.trim_end().ends_with("\\end{align*}"),
+            "{}: LaTeX",
+            e.name
+        );
+        for part in &p.model.parts {
+            assert!(
+                text.contains(&format!("{}.F", part.name)),
+                "{}: the text names part {}",
+                e.name,
+                part.name
+            );
+            assert!(
+                latex.contains(&part.name.replace('_', "\\_")),
+                "{}: the LaTeX names part {}",
+                e.name,
+                part.name
+            );
+        }
+        // Every unknown appears somewhere.
+        for u in &eqs.unknowns {
+            assert!(
+                text.contains(&u.name),
+                "{}: the text names {}",
+                e.name,
+                u.name
+            );
+        }
+    }
+}
