@@ -103,6 +103,32 @@ impl Pipeline {
         )?)
     }
 
+    /// Every unknown (internal joint forces included) of an optimisation result, with the
+    /// largest relative per-part residual: the full equilibrium check of the solution.
+    pub fn internal_forces(
+        &self,
+        state: &State,
+        report: &quasistatic_optimize::ChainReport,
+    ) -> Result<(Vec<(String, f64)>, f64), Error> {
+        let reduced = self
+            .plan
+            .reduce_with(&self.model, state, &report.rolling_coefficients)?;
+        let x = self.plan.recover(&reduced, &report.unknowns)?;
+        let worst = self
+            .plan
+            .residuals(&reduced, &x)
+            .iter()
+            .map(|(r, s)| r.abs() / s.max(1.0))
+            .fold(0.0, f64::max);
+        let names = self
+            .plan
+            .equations()
+            .unknowns
+            .iter()
+            .map(|u| u.name.clone());
+        Ok((names.zip(x).collect(), worst))
+    }
+
     /// Runs a chain over many states in parallel (all cores); results keep the input order.
     pub fn optimize_batch(
         &self,

@@ -623,3 +623,22 @@ fn infeasible_torque_limits_are_a_result() {
         );
     }
 }
+
+#[test]
+fn chain_file_with_a_bad_stage_setting_is_rejected_at_load() {
+    let text = "Chain(stages: [(stage: EqualTorques(())), (stage: FixedPoint((iterations: 0)))])";
+    let err = Chain::from_ron(text, "bad_chain.ron").unwrap_err();
+    let message = err.to_string();
+    assert!(
+        message.contains("FixedPoint") && message.contains("iterations"),
+        "{message}"
+    );
+    let text = "Chain(stages: [(stage: SlipMargin((mu: -0.5)))])";
+    let message = Chain::from_ron(text, "bad_chain.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        message.contains("SlipMargin") && message.contains("mu"),
+        "{message}"
+    );
+}

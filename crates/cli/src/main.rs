@@ -458,30 +458,9 @@ fn internal_table(
     state: &quasistatic::model::State,
     report: &ChainReport,
 ) -> Result<InternalTable> {
-    let reduced = p
-        .plan
-        .reduce_with(&p.model, state, &report.rolling_coefficients)
-        .map_err(Error::from)?;
-    let x = p
-        .plan
-        .recover(&reduced, &report.unknowns)
-        .map_err(Error::from)?;
-    let worst = p
-        .plan
-        .residuals(&reduced, &x)
-        .iter()
-        .map(|(r, s)| r.abs() / s.max(1.0))
-        .fold(0.0, f64::max);
-    let eqs = p.plan.equations();
-    Ok((
-        eqs.unknowns
-            .iter()
-            .zip(&x)
-            .skip(eqs.interest)
-            .map(|(u, v)| (u.name.clone(), *v))
-            .collect(),
-        worst,
-    ))
+    let (all, worst) = p.internal_forces(state, report)?;
+    let interest = p.plan.interest();
+    Ok((all.into_iter().skip(interest).collect(), worst))
 }
 
 fn space(c: &Common, output: &Path, resolution: usize) -> Result<()> {

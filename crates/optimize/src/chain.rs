@@ -75,6 +75,19 @@ pub enum StageSpec {
 }
 
 impl StageSpec {
+    /// Checks the stage's settings.
+    pub fn validate(&self) -> Result<(), OptimizeError> {
+        let (name, result) = match self {
+            StageSpec::EqualTorques(_) | StageSpec::Simplex(_) => return Ok(()),
+            StageSpec::FixedPoint(s) => ("FixedPoint", s.validate()),
+            StageSpec::Gradient(s) => ("Gradient", s.validate()),
+            StageSpec::Exact(s) => ("Exact", s.validate()),
+            StageSpec::MinTorque(s) => ("MinTorque", s.validate()),
+            StageSpec::SlipMargin(s) => ("SlipMargin", s.validate()),
+        };
+        result.map_err(|m| OptimizeError::Settings(format!("stage {name}: {m}")))
+    }
+
     fn build(&self) -> Box<dyn Stage> {
         match self {
             StageSpec::EqualTorques(s) => Box::new(EqualTorques(s.clone())),
@@ -244,6 +257,9 @@ impl Chain {
             });
         }
         spec.settings.validate()?;
+        for step in &spec.stages {
+            step.stage.validate()?;
+        }
         Ok(Chain::from_spec(&spec))
     }
 

@@ -93,6 +93,9 @@ pub struct Problem {
     pub space: SolutionSpace,
     /// All constraints `a z <= b`.
     pub constraints: Vec<Constraint>,
+    /// True when every coordinate of `z` is a motor torque with a finite limit, so that the
+    /// constraints bound `z` (no artificial box is needed in the LPs).
+    pub coordinates_bounded: bool,
 }
 
 impl Problem {
@@ -174,6 +177,16 @@ impl Problem {
                 });
             }
         }
+        let coordinates_bounded = (0..dim).all(|k| {
+            motors.iter().any(|m| {
+                m.limit.is_finite()
+                    && m.torque
+                        .g
+                        .iter()
+                        .enumerate()
+                        .all(|(j, &g)| if j == k { g == 1.0 } else { g == 0.0 })
+            })
+        });
         Problem {
             dim,
             wheels,
@@ -182,6 +195,7 @@ impl Problem {
             measure,
             space,
             constraints,
+            coordinates_bounded,
         }
     }
 

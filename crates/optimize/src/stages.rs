@@ -266,6 +266,19 @@ impl Default for FixedPointSettings {
     }
 }
 
+impl FixedPointSettings {
+    /// Checks the settings: at least one iteration, a positive tolerance.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.iterations == 0 || !(self.tolerance > 0.0) {
+            return Err(format!(
+                "iterations is {} and tolerance {}: iterations must be at least 1 and tolerance positive",
+                self.iterations, self.tolerance
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Fixed-point stage: forces from the torques, an average friction coefficient from the forces,
 /// tractions `mu N_i` from it, torques from the tractions, again.
 #[derive(Debug, Clone, Default)]
@@ -277,12 +290,9 @@ impl Stage for FixedPoint {
     }
 
     fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError> {
-        if self.0.iterations == 0 || !(self.0.tolerance > 0.0) {
-            return Err(settings_error(
-                self.name(),
-                "iterations must be at least 1 and tolerance positive",
-            ));
-        }
+        self.0
+            .validate()
+            .map_err(|m| settings_error(self.name(), m))?;
         let Some(mut z) = state.current.clone() else {
             return Ok(StageReport::new(
                 self.name(),
@@ -384,8 +394,12 @@ pub fn constraint_rows(problem: &Problem, extra: usize) -> Vec<(Vec<f64>, f64)> 
 }
 
 /// A box `|z_k| <= bound` keeping the LPs bounded when the torques do not bound `z`.
-fn box_rows(d: usize, extra: usize, bound: f64) -> Vec<(Vec<f64>, f64)> {
+fn box_rows(problem: &Problem, extra: usize, bound: f64) -> Vec<(Vec<f64>, f64)> {
+    let d = problem.dim;
     let mut rows = Vec::new();
+    if problem.coordinates_bounded {
+        return rows;
+    }
     for k in 0..d {
         for s in [1.0, -1.0] {
             let mut a = vec![0.0; d + extra];
@@ -413,7 +427,7 @@ impl Stage for Simplex {
         }
         let mut lp = ConicProgram::new(d, q);
         lp.inequalities = constraint_rows(problem, 0);
-        lp.inequalities.extend(box_rows(d, 0, Z_BOX));
+        lp.inequalities.extend(box_rows(problem, 0, Z_BOX));
         let sol = lp.solve();
         let report = match sol.status {
             ConicStatus::Solved => {
@@ -468,6 +482,18 @@ impl Default for GradientSettings {
     }
 }
 
+impl GradientSettings {
+    /// Checks the settings: at least one iteration, positive tolerances.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.iterations == 0 || !(self.active_tolerance > 0.0) || !(self.tolerance > 0.0) {
+            return Err(
+                "iterations must be at least 1, active_tolerance and tolerance positive".into(),
+            );
+        }
+        Ok(())
+    }
+}
+
 /// Gradient stage: steepest descent of `f = max_i ratio_i` from a valid start, inside the
 /// constraints. At a kink the direction is minus the shortest vector in the convex hull of the
 /// active ratios' gradients, projected on the active constraints; steps stop at the
@@ -482,12 +508,7 @@ impl Stage for Gradient {
 
     fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError> {
         let s = &self.0;
-        if s.iterations == 0 || !(s.active_tolerance > 0.0) || !(s.tolerance > 0.0) {
-            return Err(settings_error(
-                self.name(),
-                "iterations must be at least 1, tolerances positive",
-            ));
-        }
+        s.validate().map_err(|m| settings_error(self.name(), m))?;
         let (Some(z0), true) = (state.current.clone(), state.current_valid) else {
             return Ok(StageReport::new(
                 self.name(),
@@ -690,6 +711,17 @@ impl Default for ExactSettings {
     }
 }
 
+impl ExactSettings {
+    /// Checks the settings: a positive relative tolerance, a non-negative absolute one, and at
+    /// least two solves.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.tolerance > 0.0) || !(self.absolute_tolerance >= 0.0) || self.max_solves < 2 {
+            return Err("tolerance must be positive, absolute_tolerance non-negative and max_solves at least 2".into());
+        }
+        Ok(())
+    }
+}
+
 /// Exact stage: the global minimum of `f` with a certificate `[lower, upper]`.
 ///
 /// A Dinkelbach-type iteration for generalised fractional programs (Crouzeix, Ferland and
@@ -710,7 +742,7 @@ impl Exact {
         q[d] = 1.0;
         let mut p = ConicProgram::new(n, q);
         p.inequalities = constraint_rows(problem, 1);
-        p.inequalities.extend(box_rows(d, 1, Z_BOX));
+        p.inequalities.extend(box_rows(problem, 1, Z_BOX));
         // s bounded below so the LP stays bounded.
         let mut lower = vec![0.0; n];
         lower[d] = -1.0;
@@ -755,17 +787,22 @@ impl Stage for Exact {
 
     fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError> {
         let s = &self.0;
-        if !(s.tolerance > 0.0) || !(s.absolute_tolerance >= 0.0) || s.max_solves < 2 {
-            return Err(settings_error(
-                self.name(),
-                "tolerance must be positive and max_solves at least 2",
-            ));
-        }
+        s.validate().map_err(|m| settings_error(self.name(), m))?;
         let d = problem.dim;
         let mut solves = 0;
-        // A valid start: the chain's, or the simplex's.
+        // A valid start: the chain's; else the cheap equal-torques and fixed-point pair when
+        // it is valid (it usually lands close to the optimum); else the simplex's.
+        let cheap = || -> Option<Vec<f64>> {
+            let mut tmp = ChainState::default();
+            EqualTorques::default().run(problem, &mut tmp).ok()?;
+            if tmp.current_valid {
+                FixedPoint::default().run(problem, &mut tmp).ok()?;
+            }
+            tmp.current.filter(|_| tmp.current_valid)
+        };
         let mut z = match (&state.current, state.current_valid) {
             (Some(z), true) => z.clone(),
+            _ if let Some(z) = cheap() => z,
             _ => {
                 let mut tmp = ChainState::default();
                 let r = Simplex::default().run(problem, &mut tmp)?;
@@ -806,7 +843,10 @@ impl Stage for Exact {
                 status = StageStatus::Solved;
                 break;
             }
-            let weights: Vec<f64> = problem.wheels.iter().map(|w| w.normal.at(&z)).collect();
+            // Normalising by the current normal forces makes the iteration superlinear near the
+            // optimum (Crouzeix-Ferland-Schaible); any positive weights keep it correct.
+            let normals: Vec<f64> = problem.wheels.iter().map(|w| w.normal.at(&z)).collect();
+            let weights = normals;
             let sol = Exact::level_program(problem, mu, Some(&weights)).solve();
             solves += 1;
             if sol.status != ConicStatus::Solved {
@@ -890,6 +930,18 @@ pub struct MinTorqueSettings {
     pub mu_max: Option<f64>,
 }
 
+impl MinTorqueSettings {
+    /// Checks the settings: `mu_max`, when given, is a non-negative number.
+    pub fn validate(&self) -> Result<(), String> {
+        match self.mu_max {
+            Some(m) if !(m >= 0.0 && m.is_finite()) => {
+                Err(format!("mu_max is {m}, it must be a non-negative number"))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 /// Minimum total torque (`sum m_i^2`, a proxy of power) with the slip ratio kept below `mu_max`.
 #[derive(Debug, Clone, Default)]
 pub struct MinTorque(pub MinTorqueSettings);
@@ -902,14 +954,11 @@ impl Stage for MinTorque {
     fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError> {
         let d = problem.dim;
         let mut solves = 0;
+        self.0
+            .validate()
+            .map_err(|m| settings_error(self.name(), m))?;
         let mu_max = match self.0.mu_max {
-            Some(m) if m >= 0.0 && m.is_finite() => m,
-            Some(m) => {
-                return Err(settings_error(
-                    self.name(),
-                    format!("mu_max is {m}, it must be a non-negative number"),
-                ));
-            }
+            Some(m) => m,
             None => {
                 if state.reference.is_none() {
                     let mut tmp = state.clone();
@@ -998,6 +1047,16 @@ impl Default for SlipMarginSettings {
     }
 }
 
+impl SlipMarginSettings {
+    /// Checks the settings: `mu` is a positive number.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.mu > 0.0 && self.mu.is_finite()) {
+            return Err(format!("mu is {}, it must be a positive number", self.mu));
+        }
+        Ok(())
+    }
+}
+
 /// Largest slip margin for a known friction coefficient: maximise `min_i (mu N_i - |T_i|)`.
 #[derive(Debug, Clone, Default)]
 pub struct SlipMargin(pub SlipMarginSettings);
@@ -1008,13 +1067,10 @@ impl Stage for SlipMargin {
     }
 
     fn run(&self, problem: &Problem, _state: &mut ChainState) -> Result<StageReport, StageError> {
+        self.0
+            .validate()
+            .map_err(|m| settings_error(self.name(), m))?;
         let mu = self.0.mu;
-        if !(mu > 0.0 && mu.is_finite()) {
-            return Err(settings_error(
-                self.name(),
-                format!("mu is {mu}, it must be a positive number"),
-            ));
-        }
         let d = problem.dim;
         // Margin e: |T_i| + e <= mu N_i; maximise e, i.e. minimise -e. Reuse the level program
         // with unit weights: |T_i| - mu N_i <= s, minimise s, margin = -s.
