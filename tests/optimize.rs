@@ -28,33 +28,8 @@ const SHRIMP: Case = Case {
     limit: 0.5,
 };
 
-fn load(name: &str) -> Pipeline {
-    let path = format!("{}/models/{name}.ron", env!("CARGO_MANIFEST_DIR"));
-    Pipeline::load(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-/// A small xorshift generator: uniform in [0, 1).
-struct XorShift(u64);
-
-impl XorShift {
-    fn new(seed: u64) -> Self {
-        XorShift(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-
-    fn next(&mut self) -> f64 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.0 = x;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in [-a, a].
-    fn symmetric(&mut self, a: f64) -> f64 {
-        a * (2.0 * self.next() - 1.0)
-    }
-}
+mod common;
+use common::{XorShift, load};
 
 /// A random valid state: contact angles within [-0.4, 0.4], attitude within [-0.2, 0.2], joint
 /// angles (the ThreeWheels fork) within [-0.2, 0.2].

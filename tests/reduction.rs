@@ -90,44 +90,8 @@ const MODELS: [Expected; 4] = [
     },
 ];
 
-fn load(name: &str) -> Pipeline {
-    let path = format!("{}/models/{name}.ron", env!("CARGO_MANIFEST_DIR"));
-    Pipeline::load(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-/// A small xorshift generator: uniform in [0, 1).
-struct XorShift(u64);
-
-impl XorShift {
-    fn new(seed: u64) -> Self {
-        XorShift(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-
-    fn next(&mut self) -> f64 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.0 = x;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in [-a, a].
-    fn symmetric(&mut self, a: f64) -> f64 {
-        a * (2.0 * self.next() - 1.0)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        ((self.next() * n as f64) as usize).min(n - 1)
-    }
-
-    fn shuffle<T>(&mut self, v: &mut [T]) {
-        for i in (1..v.len()).rev() {
-            let j = self.below(i + 1);
-            v.swap(i, j);
-        }
-    }
-}
+mod common;
+use common::{XorShift, load};
 
 /// A random state over the variables the model has: contact angles in [-0.6, 0.6], pitch and
 /// roll in [-0.3, 0.3], joint angles (the ThreeWheels fork) in [-0.3, 0.3].
@@ -180,62 +144,6 @@ fn null_residual(reduced: &ReducedSystem, z: &[f64]) -> (f64, f64) {
         })
         .collect();
     (norm(&mz), 1.0f64.max(norm(&m) * norm(z)))
-}
-
-/// Least squares `min |A x - b|` (A is `rows x n`, row-major) by column-pivoted Householder QR;
-/// rank-deficient directions get zero (a basic solution).
-fn least_squares(a: &[Vec<f64>], b: &[f64], n: usize) -> Vec<f64> {
-    let m = a.len();
-    let mut rows: Vec<Vec<f64>> = a
-        .iter()
-        .zip(b)
-        .map(|(r, &bi)| r.iter().copied().chain([bi]).collect())
-        .collect();
-    let col_norm = |rows: &[Vec<f64>], c: usize, from: usize| {
-        rows[from..].iter().map(|r| r[c] * r[c]).sum::<f64>().sqrt()
-    };
-    let scale = (0..n).map(|c| col_norm(&rows, c, 0)).fold(0.0f64, f64::max);
-    let tol = 1e-12 * scale.max(f64::MIN_POSITIVE);
-    let mut perm: Vec<usize> = (0..n).collect();
-    let mut rank = 0;
-    for k in 0..n.min(m) {
-        let (best, best_norm) = (k..n)
-            .map(|c| (c, col_norm(&rows, perm[c], k)))
-            .fold((k, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
-        if best_norm <= tol {
-            break;
-        }
-        perm.swap(k, best);
-        let c = perm[k];
-        let alpha = if rows[k][c] > 0.0 {
-            -best_norm
-        } else {
-            best_norm
-        };
-        let mut v: Vec<f64> = (k..m).map(|i| rows[i][c]).collect();
-        v[0] -= alpha;
-        let vn: f64 = v.iter().map(|x| x * x).sum();
-        if vn > 0.0 {
-            for j in 0..=n {
-                let dot: f64 = (k..m).map(|i| v[i - k] * rows[i][j]).sum();
-                let f = 2.0 * dot / vn;
-                for i in k..m {
-                    rows[i][j] -= f * v[i - k];
-                }
-            }
-        }
-        rank += 1;
-    }
-    let mut x = vec![0.0; n];
-    for k in (0..rank).rev() {
-        let c = perm[k];
-        let mut s = rows[k][n];
-        for kk in k + 1..rank {
-            s -= rows[k][perm[kk]] * x[perm[kk]];
-        }
-        x[c] = s / rows[k][c];
-    }
-    x
 }
 
 #[test]
@@ -417,7 +325,8 @@ fn flat_ground_without_torques_carries_the_weight() {
             .map(|&t| space.basis.iter().map(|b| b[t]).collect())
             .collect();
         let b: Vec<f64> = torque_cols.iter().map(|&t| -space.particular[t]).collect();
-        let z = least_squares(&a, &b, space.dimension);
+        // The library's least squares; the result is checked against M U = R below.
+        let z = quasistatic::statics::least_squares(&a, &b, space.dimension);
         let u = space.point(&z);
         let (res, scale) = system_residual(&reduced, &u);
         assert!(

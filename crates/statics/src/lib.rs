@@ -27,5 +27,5 @@ pub mod reduction;
 pub mod solution;
 
 pub use equations::{Equation, Equations, Unknown, UnknownKind};
-pub use reduction::{ReducedSystem, ReductionPlan, RowOrigin, StaticsError};
+pub use reduction::{ReducedSystem, ReductionPlan, RowOrigin, StaticsError, least_squares};
 pub use solution::{AffineForm, SolutionSpace};

@@ -693,7 +693,7 @@ impl ReductionPlan {
                 ucols: group.ucols.clone(),
                 data: data.clone(),
             });
-            let rank = householder_eliminate(&mut data, m, width, nc);
+            let (rank, _) = householder_eliminate(&mut data, m, width, nc);
             deficit += nc - rank;
             for i in rank..m {
                 entries.extend(
@@ -824,9 +824,14 @@ impl ReductionPlan {
 /// Column-pivoted Householder elimination of the first `nc` columns of the column-major
 /// `m x width` block `data` (applied to every column); returns the numerical rank. Afterwards
 /// rows `rank..` have (numerically) zero entries in the first `nc` columns.
-fn householder_eliminate(data: &mut [f64], m: usize, width: usize, nc: usize) -> usize {
+fn householder_eliminate(
+    data: &mut [f64],
+    m: usize,
+    width: usize,
+    nc: usize,
+) -> (usize, Vec<usize>) {
     if m == 0 || nc == 0 {
-        return 0;
+        return (0, (0..nc).collect());
     }
     let mut perm: Vec<usize> = (0..nc).collect();
     let col_norm2 = |data: &[f64], c: usize, from: usize| {
@@ -871,61 +876,35 @@ fn householder_eliminate(data: &mut [f64], m: usize, width: usize, nc: usize) ->
         }
         rank += 1;
     }
-    rank
+    (rank, perm)
 }
 
-/// Least squares `min |A x - b|` for a small dense `A` (rows x n) by column-pivoted Householder;
-/// rank-deficient directions are set to zero.
-fn least_squares(a: &[Vec<f64>], b: &[f64], n: usize) -> Vec<f64> {
+/// Least squares `min |A x - b|` for a small dense `A` (rows x n, row-major) by
+/// column-pivoted Householder QR; rank-deficient directions are set to zero (a basic solution).
+///
+/// Complexity: O(rows n²).
+pub fn least_squares(a: &[Vec<f64>], b: &[f64], n: usize) -> Vec<f64> {
     if n == 0 {
         return Vec::new();
     }
     let m = a.len();
-    let mut rows: Vec<Vec<f64>> = a
-        .iter()
-        .zip(b)
-        .map(|(r, &bi)| r.iter().copied().chain([bi]).collect())
-        .collect();
-    // Track the permutation by eliminating on a copy with explicit pivots.
-    let col_norm = |rows: &[Vec<f64>], c: usize, from: usize| {
-        rows[from..].iter().map(|r| r[c] * r[c]).sum::<f64>().sqrt()
-    };
-    let scale = (0..n).map(|c| col_norm(&rows, c, 0)).fold(0.0f64, f64::max);
-    let tol = 1e-12 * scale.max(f64::MIN_POSITIVE);
-    let mut perm: Vec<usize> = (0..n).collect();
-    let mut rank = 0;
-    for k in 0..n.min(m) {
-        let (best, norm) = (k..n)
-            .map(|c| (c, col_norm(&rows, perm[c], k)))
-            .fold((k, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
-        if norm <= tol {
-            break;
+    // Column-major [A | b].
+    let mut data = vec![0.0; m * (n + 1)];
+    for (i, (row, &bi)) in a.iter().zip(b).enumerate() {
+        for (j, &x) in row.iter().take(n).enumerate() {
+            data[j * m + i] = x;
         }
-        perm.swap(k, best);
-        let c = perm[k];
-        let alpha = if rows[k][c] > 0.0 { -norm } else { norm };
-        let mut v: Vec<f64> = (k..m).map(|i| rows[i][c]).collect();
-        v[0] -= alpha;
-        let vn: f64 = v.iter().map(|x| x * x).sum();
-        if vn > 0.0 {
-            for j in 0..=n {
-                let dot: f64 = (k..m).map(|i| v[i - k] * rows[i][j]).sum();
-                let f = 2.0 * dot / vn;
-                for i in k..m {
-                    rows[i][j] -= f * v[i - k];
-                }
-            }
-        }
-        rank += 1;
+        data[n * m + i] = bi;
     }
+    let (rank, perm) = householder_eliminate(&mut data, m, n + 1, n);
     let mut x = vec![0.0; n];
     for k in (0..rank).rev() {
         let c = perm[k];
-        let mut s = rows[k][n];
-        for kk in k + 1..rank {
-            s -= rows[k][perm[kk]] * x[perm[kk]];
+        let mut s = data[n * m + k];
+        for &cc in &perm[k + 1..rank] {
+            s -= data[cc * m + k] * x[cc];
         }
-        x[c] = s / rows[k][c];
+        x[c] = s / data[c * m + k];
     }
     x
 }
@@ -950,6 +929,6 @@ mod tests {
     fn householder_reports_rank_of_dependent_columns() {
         // Column-major 3x3: columns (1,2,3), (2,4,6), (5,1,0).
         let mut data = vec![1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 5.0, 1.0, 0.0];
-        assert_eq!(householder_eliminate(&mut data, 3, 3, 2), 1);
+        assert_eq!(householder_eliminate(&mut data, 3, 3, 2).0, 1);
     }
 }
