@@ -269,10 +269,74 @@ impl ExprPool {
             (_, Node::Neg(nb)) if nb == a => self.zero(),
             (Node::Neg(na), _) if na == b => self.zero(),
             _ => {
+                if let Some(combined) = self.combine_sum(a, b) {
+                    return combined;
+                }
                 let (a, b) = if a <= b { (a, b) } else { (b, a) };
                 self.intern(Node::Add(a, b))
             }
         }
+    }
+
+    /// Collects the terms of a sum as (base, coefficient) pairs and a constant.
+    fn sum_terms(
+        &self,
+        e: ExprId,
+        sign: f64,
+        terms: &mut Vec<(ExprId, f64)>,
+        constant: &mut (f64, usize),
+    ) {
+        match self.node(e) {
+            Node::Add(x, y) => {
+                self.sum_terms(x, sign, terms, constant);
+                self.sum_terms(y, sign, terms, constant);
+            }
+            Node::Neg(x) => self.sum_terms(x, -sign, terms, constant),
+            Node::Const(v) => {
+                constant.0 += sign * v;
+                constant.1 += 1;
+            }
+            Node::Mul(x, y) => match (self.node(x), self.node(y)) {
+                (Node::Const(c), _) => terms.push((y, sign * c)),
+                (_, Node::Const(c)) => terms.push((x, sign * c)),
+                _ => terms.push((e, sign)),
+            },
+            _ => terms.push((e, sign)),
+        }
+    }
+
+    /// `a + b` with like terms collected (`c + 1 - c = 1`), when that shortens the sum.
+    fn combine_sum(&mut self, a: ExprId, b: ExprId) -> Option<ExprId> {
+        let mut terms = Vec::new();
+        let mut constant = (0.0, 0);
+        self.sum_terms(a, 1.0, &mut terms, &mut constant);
+        self.sum_terms(b, 1.0, &mut terms, &mut constant);
+        let (constant, constants) = constant;
+        let before = terms.len();
+        let mut merged: Vec<(ExprId, f64)> = Vec::with_capacity(before);
+        for (base, c) in terms {
+            match merged.iter_mut().find(|(b, _)| *b == base) {
+                Some(slot) => slot.1 += c,
+                None => merged.push((base, c)),
+            }
+        }
+        merged.retain(|(_, c)| *c != 0.0);
+        if merged.len() == before && constants < 2 {
+            return None;
+        }
+        let mut out = self.constant(constant);
+        for (base, c) in merged {
+            let term = if c == 1.0 {
+                base
+            } else if c == -1.0 {
+                self.neg(base)
+            } else {
+                let k = self.constant(c);
+                self.mul(k, base)
+            };
+            out = self.add(out, term);
+        }
+        Some(out)
     }
 
     /// `a - b`, folded.
@@ -584,10 +648,14 @@ impl ExprPool {
 /// Shortest round-tripping decimal form of a number.
 pub fn format_number(v: f64) -> String {
     if v == v.trunc() && v.abs() < 1e15 {
-        format!("{}", v as i64)
-    } else {
-        format!("{v}")
+        return format!("{}", v as i64);
     }
+    // Twelve significant digits hide the rounding noise of folded constants (0.15, not
+    // 0.14999999999999997); the tape keeps the exact values.
+    let short = format!("{:.*e}", 11, v);
+    let parsed: f64 = short.parse().unwrap_or(v);
+    let plain = format!("{parsed}");
+    if plain.len() <= 18 { plain } else { short }
 }
 
 fn latex_name(name: &str) -> String {
