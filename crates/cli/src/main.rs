@@ -298,7 +298,8 @@ fn reduce(c: &Common) -> Result<()> {
         if space.free.contains(&k) {
             continue;
         }
-        let mut s = format!("{:.6}", a.offset);
+        let offset = if a.offset.abs() < 5e-7 { 0.0 } else { a.offset };
+        let mut s = format!("{offset:.6}");
         for (f, coef) in free.iter().zip(&a.coefficients) {
             if coef.abs() > 1e-12 {
                 s.push_str(&format!(
