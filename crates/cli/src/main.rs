@@ -483,11 +483,7 @@ fn space(c: &Common, output: &Path, resolution: usize) -> Result<()> {
     }
     let unknowns = &p.plan.equations().unknowns[..p.plan.interest()];
     let (fx, fy) = (space.free[0], space.free[1]);
-    let limits: Vec<f64> = p
-        .model
-        .motors()
-        .map(|(_, m)| p.model.constant_value(m.limit))
-        .collect();
+    let limits: Vec<f64> = p.plan.motor_limits().to_vec();
     let motor_cols: Vec<usize> = (0..unknowns.len())
         .filter(|&k| unknowns[k].kind == UnknownKind::Torque)
         .collect();

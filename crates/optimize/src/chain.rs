@@ -8,7 +8,7 @@ use crate::stages::{
     SimplexSettings, SlipMargin, SlipMarginSettings, Stage, StageError, StageReport, StageStatus,
 };
 use quasistatic_model::{Model, State};
-use quasistatic_statics::{ReductionPlan, StaticsError, UnknownKind};
+use quasistatic_statics::{ReductionPlan, StaticsError};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -477,14 +477,10 @@ pub fn problem_at(
         }
         .into());
     }
-    let limits: Vec<f64> = model
-        .motors()
-        .map(|(_, m)| model.constant_value(m.limit))
-        .collect();
     Ok(Problem::new(
         space,
         unknowns,
-        &limits,
+        plan.motor_limits(),
         settings.n_min,
         settings.measure,
     ))
@@ -506,28 +502,17 @@ pub fn optimize(
     if model.motors().next().is_none() {
         return Err(OptimizeError::NoMotors(model.name.clone()));
     }
-    // Rolling data: per contact with rolling, its base coefficient 0.15 sqrt(R / (l E)).
+    // Per contact with rolling, its base coefficient 0.15 sqrt(R / (l E)), E = 2 E1 E2 / (E1 + E2).
     let rolling_base: Vec<(String, f64, usize)> = plan
-        .equations()
-        .rolling_symbols
+        .rolling_data()
         .iter()
-        .filter_map(|(j, _)| {
-            let joint = model.joint(*j);
-            let c = joint.contact.as_ref()?;
-            let r = c.rolling.as_ref()?;
-            let radius = model.constant_value(c.radius);
-            let l = model.constant_value(r.contact_length);
-            let (e1, e2) = (
-                model.constant_value(r.wheel_modulus),
-                model.constant_value(r.ground_modulus),
-            );
-            let e = 2.0 * e1 * e2 / (e1 + e2);
-            let col = plan
-                .equations()
-                .unknowns
-                .iter()
-                .position(|u| u.joint_id() == *j && u.kind == UnknownKind::Normal)?;
-            Some((joint.name.clone(), 0.15 * (radius / (l * e)).sqrt(), col))
+        .map(|r| {
+            let e = 2.0 * r.wheel_modulus * r.ground_modulus / (r.wheel_modulus + r.ground_modulus);
+            (
+                r.contact.clone(),
+                0.15 * (r.radius / (r.contact_length * e)).sqrt(),
+                r.normal_col,
+            )
         })
         .collect();
     let mut rho = vec![0.0; rolling_base.len()];

@@ -86,9 +86,30 @@ pub struct RowOrigin {
     pub axis: String,
 }
 
+/// The material data of a contact with rolling resistance, evaluated once per model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RollingData {
+    /// Contact name.
+    pub contact: String,
+    /// Column of its normal force in `U`.
+    pub normal_col: usize,
+    /// Wheel radius `R`.
+    pub radius: f64,
+    /// Contact patch length `l`.
+    pub contact_length: f64,
+    /// Wheel modulus `E1`.
+    pub wheel_modulus: f64,
+    /// Ground modulus `E2`.
+    pub ground_modulus: f64,
+}
+
 /// The model-only structure of the elimination, built once.
 #[derive(Debug, Clone)]
 pub struct ReductionPlan {
+    /// Torque limit of each motor column, in column order.
+    motor_limits: Vec<f64>,
+    /// Rolling data, in the order of the rolling coefficients.
+    rolling: Vec<RollingData>,
     tape: Tape,
     /// Number of model state variables; then rolling coefficients.
     n_state: usize,
@@ -428,7 +449,32 @@ impl ReductionPlan {
             g.ucols.dedup();
         }
         let n_rolling = equations.rolling_symbols.len();
+        let motor_limits = model
+            .motors()
+            .map(|(_, m)| model.constant_value(m.limit))
+            .collect();
+        let rolling = equations
+            .rolling_symbols
+            .iter()
+            .filter_map(|(j, _)| {
+                let contact = model.joint(*j).contact.as_ref()?;
+                let r = contact.rolling.as_ref()?;
+                Some(RollingData {
+                    contact: model.joint(*j).name.clone(),
+                    normal_col: equations
+                        .unknowns
+                        .iter()
+                        .position(|u| u.joint_id == j.0 && u.kind == UnknownKind::Normal)?,
+                    radius: model.constant_value(contact.radius),
+                    contact_length: model.constant_value(r.contact_length),
+                    wheel_modulus: model.constant_value(r.wheel_modulus),
+                    ground_modulus: model.constant_value(r.ground_modulus),
+                })
+            })
+            .collect();
         ReductionPlan {
+            motor_limits,
+            rolling,
             tape,
             n_state: model.state.len(),
             n_rolling,
@@ -445,6 +491,16 @@ impl ReductionPlan {
             active,
             equations,
         }
+    }
+
+    /// Torque limit of each motor, in the order of the motor columns.
+    pub fn motor_limits(&self) -> &[f64] {
+        &self.motor_limits
+    }
+
+    /// Rolling data of the contacts that have it, in the order of the rolling coefficients.
+    pub fn rolling_data(&self) -> &[RollingData] {
+        &self.rolling
     }
 
     /// The symbolic equations behind the plan.
