@@ -562,3 +562,50 @@ fn gradient_descends_from_the_simplex_vertex_to_near_the_optimum() {
         );
     }
 }
+
+/// Rolling resistance (Hertz-Foeppl, section II): after the re-linearisation settles, each
+/// motor balances its wheel's traction and the nonlinear resistance torque
+/// `M_r = 0.15 sqrt(R N^3 / (l E))`, `E = 2 E1 E2 / (E1 + E2)`, and the solution still satisfies
+/// the full per-part equilibrium with the linearised coefficients.
+#[test]
+fn rolling_resistance_torque_follows_hertz_foeppl() {
+    let p = load("rocker_bogie");
+    let (r, l, e1, e2) = (0.10, 0.12, 7.0e10, 2.0e5);
+    let e = 2.0 * e1 * e2 / (e1 + e2);
+    for name in ["flat", "slope10"] {
+        let state = p.state(Some(name), &[]).unwrap();
+        let report = p.optimize(&state, &Chain::paper()).unwrap();
+        assert_eq!(report.status, ChainStatus::Solved, "{name}");
+        let rolling = report
+            .rolling
+            .as_ref()
+            .expect("the rocker-bogie has rolling data");
+        assert!(
+            rolling.change <= 1e-8,
+            "{name}: the linearisation settled ({})",
+            rolling.change
+        );
+        for w in &report.contacts {
+            let joint = w.wheel.replace("wheel_", "axle_");
+            let torque = report
+                .torques
+                .iter()
+                .find(|(j, _)| *j == joint)
+                .map(|(_, t)| *t)
+                .unwrap();
+            let m_r = 0.15 * (r * w.normal.powi(3) / (l * e)).sqrt();
+            let expected = r * w.tangential + m_r;
+            assert!(
+                (torque - expected).abs() <= 1e-6 * expected.abs().max(1e-3),
+                "{name}, {}: motor {torque} vs r T + M_r = {expected} (tolerance 1e-6 relative)",
+                w.wheel
+            );
+            assert!(m_r > 0.0, "{name}: the resistance is not zero");
+        }
+        let (_, worst) = p.internal_forces(&state, &report).unwrap();
+        assert!(
+            worst <= 1e-9,
+            "{name}: per-part residual {worst} (tolerance 1e-9 relative)"
+        );
+    }
+}
