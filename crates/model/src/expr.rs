@@ -851,7 +851,7 @@ impl Parser<'_> {
         }
     }
 
-    fn expect(&mut self, c: char) -> Result<(), ExprError> {
+    fn expect_op(&mut self, c: char) -> Result<(), ExprError> {
         if self.peek_op() == Some(c) {
             self.pos += 1;
             Ok(())
@@ -925,7 +925,7 @@ impl Parser<'_> {
             Tok::Op('(') => {
                 self.pos += 1;
                 let e = self.expr()?;
-                self.expect(')')?;
+                self.expect_op(')')?;
                 Ok(e)
             }
             Tok::Op(_) => Err(self.end_error("a number, a name or `(`")),
@@ -935,12 +935,12 @@ impl Parser<'_> {
                     self.pos += 1;
                     let a = self.expr()?;
                     if name == "atan2" {
-                        self.expect(',')?;
+                        self.expect_op(',')?;
                         let b = self.expr()?;
-                        self.expect(')')?;
+                        self.expect_op(')')?;
                         return Ok(self.pool.atan2(a, b));
                     }
-                    self.expect(')')?;
+                    self.expect_op(')')?;
                     let Some(&(_, f)) = Func::ALL.iter().find(|(n, _)| *n == name) else {
                         let mut known: Vec<&str> = Func::ALL.iter().map(|(n, _)| *n).collect();
                         known.push("atan2");
