@@ -64,6 +64,13 @@ impl ConicProgram {
 
     /// Solves with clarabel.
     pub fn solve(&self) -> ConicSolution {
+        let failed = |n: usize| ConicSolution {
+            status: ConicStatus::Failed,
+            x: vec![f64::NAN; n],
+            objective: f64::NAN,
+            inequality_duals: Vec::new(),
+            iterations: 0,
+        };
         let finite = |rows: &[(Vec<f64>, f64)]| {
             rows.iter()
                 .all(|(a, b)| b.is_finite() && a.iter().all(|x| x.is_finite()))
@@ -73,13 +80,7 @@ impl ConicProgram {
             && self.cones.iter().all(|c| finite(c))
             && self.q.iter().all(|x| x.is_finite()))
         {
-            return ConicSolution {
-                status: ConicStatus::Failed,
-                x: vec![f64::NAN; self.n],
-                objective: f64::NAN,
-                inequality_duals: Vec::new(),
-                iterations: 0,
-            };
+            return failed(self.n);
         }
         let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
         let mut b = Vec::new();
@@ -139,13 +140,6 @@ impl ConicProgram {
         for _ in &self.cones {
             cones.push(SecondOrderConeT(3));
         }
-        let failed = |n: usize| ConicSolution {
-            status: ConicStatus::Failed,
-            x: vec![f64::NAN; n],
-            objective: f64::NAN,
-            inequality_duals: Vec::new(),
-            iterations: 0,
-        };
         let Ok(settings) = DefaultSettingsBuilder::default()
             .verbose(false)
             .max_iter(200)

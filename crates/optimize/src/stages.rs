@@ -188,8 +188,7 @@ impl Stage for EqualTorques {
                 format!("no equal-torque equilibrium exists (residual {residual:.3e})"),
             ));
         }
-        let report = StageReport::with_point(self.name(), problem, z.clone(), 1, "");
-        let mut report = report;
+        let mut report = StageReport::with_point(self.name(), problem, z.clone(), 1, "");
         if report.status == StageStatus::Invalid {
             let (_, names) = problem.violation(&z);
             report.note = format!("violates {}", names.join(", "));
