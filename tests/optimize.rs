@@ -609,3 +609,118 @@ fn rolling_resistance_torque_follows_hertz_foeppl() {
         );
     }
 }
+
+fn stage_chain(stages: Vec<quasistatic::optimize::StageSpec>) -> Chain {
+    use quasistatic::optimize::{ChainSpec, Condition, StepSpec};
+    Chain::from_spec(&ChainSpec {
+        stages: stages
+            .into_iter()
+            .map(|stage| StepSpec {
+                stage,
+                when: Condition::Always,
+            })
+            .collect(),
+        settings: Default::default(),
+    })
+}
+
+/// The other criteria: the minimum-torque point keeps f within its bound and needs no more
+/// torque than the certified optimum's point (which is feasible for it); the slip-margin point
+/// has a margin at least that of the optimum's point.
+#[test]
+fn min_torque_and_slip_margin_beat_the_optimum_point_on_their_own_criteria() {
+    use quasistatic::optimize::stages::{MinTorqueSettings, SlipMarginSettings};
+    use quasistatic::optimize::{ChainSettings, StageSpec, problem_at};
+    let p = load("shrimp");
+    for name in ["slope10", "step_front"] {
+        let state = p.state(Some(name), &[]).unwrap();
+        let problem =
+            problem_at(&p.model, &p.plan, &state, &[], &ChainSettings::default()).unwrap();
+        let exact = p.optimize(&state, &Chain::exact()).unwrap();
+        let z_opt = exact
+            .stages
+            .iter()
+            .find(|s| s.name == "exact")
+            .unwrap()
+            .point
+            .clone()
+            .unwrap();
+        let f_opt = exact.max_ratio;
+        let mu_max = 1.5 * f_opt;
+        let mu = 0.6;
+        let chain = stage_chain(vec![
+            StageSpec::MinTorque(MinTorqueSettings {
+                mu_max: Some(mu_max),
+            }),
+            StageSpec::SlipMargin(SlipMarginSettings { mu }),
+        ]);
+        let r = p.optimize(&state, &chain).unwrap();
+        let torque2 = |z: &[f64]| {
+            problem
+                .motors
+                .iter()
+                .map(|m| m.torque.at(z).powi(2))
+                .sum::<f64>()
+        };
+        let margin = |z: &[f64]| {
+            problem
+                .wheels
+                .iter()
+                .map(|w| mu * w.normal.at(z) - w.tangential.at(z).abs())
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mt = r.stages.iter().find(|s| s.name == "min_torque").unwrap();
+        assert_eq!(mt.status, StageStatus::Solved, "{name}: {}", mt.note);
+        let z = mt.point.as_ref().unwrap();
+        assert!(
+            problem.objective(z) <= mu_max * (1.0 + 1e-6),
+            "{name}: f within mu_max (1e-6 relative)"
+        );
+        assert!(
+            torque2(z) <= torque2(&z_opt) * (1.0 + 1e-6) + 1e-9,
+            "{name}: sum m^2 {} vs {}",
+            torque2(z),
+            torque2(&z_opt)
+        );
+        let sm = r.stages.iter().find(|s| s.name == "slip_margin").unwrap();
+        assert_eq!(sm.status, StageStatus::Solved, "{name}: {}", sm.note);
+        let z = sm.point.as_ref().unwrap();
+        assert!(
+            problem.is_valid(z),
+            "{name}: the slip-margin point satisfies the constraints"
+        );
+        assert!(
+            margin(z) >= margin(&z_opt) - 1e-7,
+            "{name}: margin {} vs {}",
+            margin(z),
+            margin(&z_opt)
+        );
+    }
+}
+
+/// The friction-cone measure counts the lateral force too, so its certified optimum is never
+/// below the traction measure's, and its solution is valid.
+#[test]
+fn friction_cone_optimum_is_never_below_the_traction_optimum() {
+    use quasistatic::optimize::SlipMeasure;
+    let p = load("shrimp");
+    for name in ["flat", "slope10", "side_slope10", "step_front"] {
+        let state = p.state(Some(name), &[]).unwrap();
+        let traction = p.optimize(&state, &Chain::exact()).unwrap();
+        let mut chain = Chain::exact();
+        chain.settings.measure = SlipMeasure::FrictionCone;
+        let cone = p.optimize(&state, &chain).unwrap();
+        assert_eq!(cone.status, ChainStatus::Solved, "{name}");
+        assert!(
+            cone.max_ratio >= traction.reference.unwrap().0 - 1e-7,
+            "{name}: cone optimum {} below the traction optimum {:?} (tolerance 1e-7)",
+            cone.max_ratio,
+            traction.reference
+        );
+        let (lo, hi) = cone.reference.unwrap();
+        assert!(
+            lo <= hi && hi <= cone.max_ratio + 1e-12,
+            "{name}: certificate [{lo}, {hi}]"
+        );
+    }
+}
