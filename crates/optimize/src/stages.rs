@@ -625,6 +625,9 @@ fn min_norm_hull_plus_cone(gs: &[Vec<f64>], cone: &[Vec<f64>]) -> Vec<f64> {
     if k == 0 {
         return Vec::new();
     }
+    if let Some(h) = min_norm_by_supports(&vs, k) {
+        return h;
+    }
     let d = gs[0].len();
     let gram: Vec<Vec<f64>> = (0..m)
         .map(|i| (0..m).map(|j| dot(vs[i], vs[j])).collect())
@@ -669,6 +672,90 @@ fn min_norm_hull_plus_cone(gs: &[Vec<f64>], cone: &[Vec<f64>]) -> Vec<f64> {
     (0..d)
         .map(|j| (0..m).map(|i| w[i] * vs[i][j]).sum())
         .collect()
+}
+
+/// The exact shortest vector of conv(vs[..k]) + cone(vs[k..]) for small sets: tries supports
+/// by increasing size, solves the equality-constrained least-norm problem on each, and returns
+/// the first non-negative solution that meets the optimality conditions
+/// (`v_j · h >= |h|²` for the hull, `v_j · h >= 0` for the cone). None for large sets.
+fn min_norm_by_supports(vs: &[&Vec<f64>], k: usize) -> Option<Vec<f64>> {
+    let m = vs.len();
+    if m > 10 || k == 0 {
+        return None;
+    }
+    let d = vs[0].len();
+    let gram: Vec<Vec<f64>> = (0..m)
+        .map(|i| (0..m).map(|j| dot(vs[i], vs[j])).collect())
+        .collect();
+    let hull_mask = (1u32 << k) - 1;
+    let mut supports: Vec<u32> = (1..(1u32 << m)).filter(|s| s & hull_mask != 0).collect();
+    supports.sort_by_key(|s| s.count_ones());
+    for support in supports {
+        let idx: Vec<usize> = (0..m).filter(|j| support >> j & 1 == 1).collect();
+        let n = idx.len();
+        // KKT system [G e; e' 0] [w; lambda] = [0; 1], e = 1 on hull members.
+        let mut a = vec![vec![0.0; n + 2]; n + 1];
+        for (r, &i) in idx.iter().enumerate() {
+            for (c, &j) in idx.iter().enumerate() {
+                a[r][c] = gram[i][j];
+            }
+            let e = if i < k { 1.0 } else { 0.0 };
+            a[r][n] = e;
+            a[n][r] = e;
+        }
+        a[n][n + 1] = 1.0;
+        let Some(sol) = solve_dense(a) else { continue };
+        let w = &sol[..n];
+        if w.iter().any(|x| *x < -1e-12) {
+            continue;
+        }
+        let h: Vec<f64> = (0..d)
+            .map(|c| idx.iter().zip(w).map(|(&j, wj)| wj * vs[j][c]).sum())
+            .collect();
+        let hh = dot(&h, &h);
+        let slack = 1e-10 * (1.0 + hh);
+        let optimal = (0..m).all(|j| {
+            let vh = dot(vs[j], &h);
+            if j < k {
+                vh >= hh - slack
+            } else {
+                vh >= -slack
+            }
+        });
+        if optimal {
+            return Some(h);
+        }
+    }
+    None
+}
+
+/// Solves the square system given as rows `[A | b]` by Gaussian elimination with partial
+/// pivoting; None when it is (numerically) singular.
+fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
+    let n = a.len();
+    let scale = a
+        .iter()
+        .flat_map(|r| r[..n].iter())
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(f64::MIN_POSITIVE);
+    for col in 0..n {
+        let p = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[p][col].abs() <= 1e-12 * scale {
+            return None;
+        }
+        a.swap(col, p);
+        for r in 0..n {
+            if r != col {
+                let f = a[r][col] / a[col][col];
+                if f != 0.0 {
+                    for c in col..=n {
+                        a[r][c] -= f * a[col][c];
+                    }
+                }
+            }
+        }
+    }
+    Some((0..n).map(|i| a[i][n] / a[i][i]).collect())
 }
 
 fn project_simplex(v: &[f64]) -> Vec<f64> {
@@ -807,7 +894,28 @@ impl Stage for Exact {
                 let r = Simplex::default().run(problem, &mut tmp)?;
                 solves += 1;
                 match (r.status, r.point) {
-                    (StageStatus::Solved, Some(p)) => p,
+                    (StageStatus::Solved, Some(p)) => {
+                        // A simplex vertex can be far from the optimum (a wheel at N_min);
+                        // a few cheap descent steps save Dinkelbach iterations.
+                        let mut warm = ChainState {
+                            current: Some(p.clone()),
+                            current_valid: true,
+                            reference: None,
+                        };
+                        let descended = Gradient::default()
+                            .run(problem, &mut warm)
+                            .ok()
+                            .and_then(|r| r.point);
+                        match descended {
+                            Some(q)
+                                if problem.is_valid(&q)
+                                    && problem.objective(&q) <= problem.objective(&p) =>
+                            {
+                                q
+                            }
+                            _ => p,
+                        }
+                    }
                     (StageStatus::Infeasible, _) => {
                         return Ok(StageReport {
                             iterations: solves,
