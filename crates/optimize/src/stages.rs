@@ -222,26 +222,19 @@ pub fn accept(problem: &Problem, state: &mut ChainState, report: &StageReport) {
     }
 }
 
-/// Minimum-norm solution of a small (possibly under- or over-determined) system.
+/// Least-squares solution of a small (possibly under- or over-determined) system; NaN when
+/// the data are not finite.
 fn min_norm_solve(rows: &[Vec<f64>], rhs: &[f64], d: usize) -> Vec<f64> {
-    if rows.is_empty() {
-        return vec![0.0; d];
-    }
     if d == 0 {
         return Vec::new();
+    }
+    if rows.is_empty() {
+        return vec![0.0; d];
     }
     if rows.iter().flatten().chain(rhs).any(|x| !x.is_finite()) {
         return vec![f64::NAN; d];
     }
-    let a = nalgebra::DMatrix::from_fn(rows.len(), d, |i, j| rows[i][j]);
-    let b = nalgebra::DVector::from_column_slice(rhs);
-    let Some(svd) = nalgebra::linalg::SVD::try_new(a, true, true, 1e-15, 10_000) else {
-        return vec![f64::NAN; d];
-    };
-    match svd.solve(&b, 1e-12) {
-        Ok(x) => x.iter().copied().collect(),
-        Err(_) => vec![f64::NAN; d],
-    }
+    quasistatic_statics::least_squares(rows, rhs, d)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -689,7 +682,8 @@ fn min_norm_by_supports(vs: &[&Vec<f64>], k: usize) -> Option<Vec<f64>> {
         .collect();
     let hull_mask = (1u32 << k) - 1;
     let mut supports: Vec<u32> = (1..(1u32 << m)).filter(|s| s & hull_mask != 0).collect();
-    supports.sort_by_key(|s| s.count_ones());
+    // At a stationary point every vector is in the support: try the full set first.
+    supports.sort_by_key(|s| (*s != (1u32 << m) - 1, s.count_ones()));
     for support in supports {
         let idx: Vec<usize> = (0..m).filter(|j| support >> j & 1 == 1).collect();
         let n = idx.len();
