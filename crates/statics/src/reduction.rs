@@ -122,6 +122,8 @@ pub struct ReductionPlan {
     joint_out: usize,
     /// Output index of the first geometric condition.
     cond_out: usize,
+    /// Start of each part position's slots in the flat accumulator (`parts + 1` entries).
+    acc_offset: Vec<usize>,
     /// Rows before chord elimination: (part position, free dof or global component).
     rows: Vec<RowSpec>,
     /// Loop groups: rows that meet a connected set of chord columns.
@@ -171,7 +173,7 @@ pub struct ReducedSystem {
     /// Ranks of the chord groups (loops); a deficit means indeterminate loop forces.
     pub loop_rank_deficit: usize,
     /// Accumulated subtree wrenches (per part position: per slot 6 values), for recovery.
-    acc: Vec<Vec<[f64; 6]>>,
+    acc: Vec<[f64; 6]>,
     acc_const: Vec<[f64; 6]>,
     /// Per chord group: its rows before elimination, kept for the recovery.
     group_blocks: Vec<GroupBlock>,
@@ -449,6 +451,10 @@ impl ReductionPlan {
             g.ucols.dedup();
         }
         let n_rolling = equations.rolling_symbols.len();
+        let mut acc_offset = vec![0];
+        for plan in &parts {
+            acc_offset.push(acc_offset[acc_offset.len() - 1] + plan.columns.len());
+        }
         let motor_limits = model
             .motors()
             .map(|(_, m)| model.constant_value(m.limit))
@@ -484,6 +490,7 @@ impl ReductionPlan {
             com_out,
             joint_out,
             cond_out,
+            acc_offset,
             rows,
             groups,
             plain_rows,
@@ -625,15 +632,13 @@ impl ReductionPlan {
 
     fn reduce_numeric(&self, v: Vec<f64>) -> ReducedSystem {
         let n = self.parts.len();
-        let mut acc: Vec<Vec<[f64; 6]>> = Vec::with_capacity(n);
+        let off = &self.acc_offset;
+        let mut acc: Vec<[f64; 6]> = vec![[0.0; 6]; off[n]];
         let mut acc_const: Vec<[f64; 6]> = vec![[0.0; 6]; n];
-        for plan in &self.parts {
-            acc.push(vec![[0.0; 6]; plan.columns.len()]);
-        }
         for pos in (0..n).rev() {
             let plan = &self.parts[pos];
-            let (done, rest) = acc.split_at_mut(pos + 1);
-            let mine = &mut done[pos];
+            let (done, rest) = acc.split_at_mut(off[pos + 1]);
+            let mine = &mut done[off[pos]..];
             for &(o, s) in &plan.own {
                 for k in 0..6 {
                     mine[s][k] += v[o + k];
@@ -645,7 +650,7 @@ impl ReductionPlan {
             for (child, map) in &plan.children {
                 let cc = self.com(&v, self.parts[*child].part);
                 let d = [cc[0] - cp[0], cc[1] - cp[1], cc[2] - cp[2]];
-                let child_acc = &rest[*child - pos - 1];
+                let child_acc = &rest[off[*child] - off[pos + 1]..off[*child + 1] - off[pos + 1]];
                 for (w, target) in child_acc.iter().zip(map) {
                     if let Some(s) = *target {
                         let m = cross(d, [w[0], w[1], w[2]]);
@@ -669,18 +674,20 @@ impl ReductionPlan {
             }
             acc_const[pos] = cst;
         }
-        // Rows before loop elimination, as sparse (col, value) lists plus a constant.
-        let row_of = |spec: &RowSpec| -> (Vec<(usize, f64)>, f64) {
+        // One row before loop elimination, written into `out` as (col, value) pairs; returns
+        // its constant.
+        let row_into = |spec: &RowSpec, out: &mut Vec<(usize, f64)>| -> f64 {
+            out.clear();
             match *spec {
                 RowSpec::Global { pos, k } => {
                     let plan = &self.parts[pos];
-                    let entries = plan
-                        .columns
-                        .iter()
-                        .zip(&acc[pos])
-                        .map(|(&c, w)| (c, w[k]))
-                        .collect();
-                    (entries, acc_const[pos][k])
+                    out.extend(
+                        plan.columns
+                            .iter()
+                            .zip(&acc[off[pos]..off[pos + 1]])
+                            .map(|(&c, w)| (c, w[k])),
+                    );
+                    acc_const[pos][k]
                 }
                 RowSpec::Joint { pos, joint, dof } => {
                     let plan = &self.parts[pos];
@@ -701,25 +708,27 @@ impl ReductionPlan {
                             + vel[1] * w[1]
                             + vel[2] * w[2]
                     };
-                    let entries = plan
-                        .columns
-                        .iter()
-                        .zip(&acc[pos])
-                        .enumerate()
-                        .filter(|(s, _)| !plan.skip.contains(s))
-                        .map(|(_, (&col, w))| (col, power(w)))
-                        .collect();
-                    (entries, power(&acc_const[pos]))
+                    out.extend(
+                        plan.columns
+                            .iter()
+                            .zip(&acc[off[pos]..off[pos + 1]])
+                            .enumerate()
+                            .filter(|(s, _)| !plan.skip.contains(s))
+                            .map(|(_, (&col, w))| (col, power(w))),
+                    );
+                    power(&acc_const[pos])
                 }
             }
         };
+        let mut row = Vec::with_capacity(64);
         let nu = self.interest;
-        let mut entries: Vec<(usize, f64)> = Vec::new();
-        let mut row_start = vec![0];
-        let mut r = Vec::new();
+        let mut entries: Vec<(usize, f64)> = Vec::with_capacity(4 * self.rows.len() + 8 * nu);
+        let mut row_start = Vec::with_capacity(self.rows.len() + 1);
+        row_start.push(0);
+        let mut r = Vec::with_capacity(self.rows.len());
         for &ri in &self.plain_rows {
-            let (row, cst) = row_of(&self.rows[ri]);
-            entries.extend(row.into_iter().filter(|&(c, _)| c < nu));
+            let cst = row_into(&self.rows[ri], &mut row);
+            entries.extend(row.iter().copied().filter(|&(c, _)| c < nu));
             row_start.push(entries.len());
             r.push(-cst);
         }
@@ -730,8 +739,8 @@ impl ReductionPlan {
             let width = nc + nk + 1;
             let mut data = vec![0.0; width * m];
             for (i, &ri) in group.rows.iter().enumerate() {
-                let (row, cst) = row_of(&self.rows[ri]);
-                for (c, x) in row {
+                let cst = row_into(&self.rows[ri], &mut row);
+                for &(c, x) in &row {
                     let col = if c < nu {
                         group.ucols.binary_search(&c).map(|k| nc + k)
                     } else {
@@ -819,7 +828,8 @@ impl ReductionPlan {
                 continue;
             }
             let mut s = reduced.acc_const[pos];
-            for (slot, (&c, w)) in plan.columns.iter().zip(&reduced.acc[pos]).enumerate() {
+            let acc = &reduced.acc[self.acc_offset[pos]..self.acc_offset[pos + 1]];
+            for (slot, (&c, w)) in plan.columns.iter().zip(acc).enumerate() {
                 if plan.skip.contains(&slot) {
                     continue;
                 }
@@ -831,12 +841,7 @@ impl ReductionPlan {
             let a: Vec<Vec<f64>> = self
                 .active
                 .iter()
-                .map(|&k| {
-                    plan.skip
-                        .iter()
-                        .map(|&sl| reduced.acc[pos][sl][k])
-                        .collect()
-                })
+                .map(|&k| plan.skip.iter().map(|&sl| acc[sl][k]).collect())
                 .collect();
             let b: Vec<f64> = self.active.iter().map(|&k| -s[k]).collect();
             let sol = least_squares(&a, &b, plan.skip.len());
