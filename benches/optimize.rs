@@ -5,22 +5,13 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use quasistatic::Pipeline;
-use quasistatic::optimize::{Chain, ChainSpec, Condition, StageSpec, StepSpec};
+use quasistatic::optimize::{Chain, StageSpec};
 use std::hint::black_box;
 
 fn chain_of(stages: Vec<StageSpec>) -> Chain {
-    let mut spec = ChainSpec {
-        stages: stages
-            .into_iter()
-            .map(|stage| StepSpec {
-                stage,
-                when: Condition::Always,
-            })
-            .collect(),
-        settings: Default::default(),
-    };
-    spec.settings.reference = false;
-    Chain::from_spec(&spec)
+    let mut chain = Chain::of(stages);
+    chain.settings.reference = false;
+    chain
 }
 
 fn per_model(c: &mut Criterion) {

@@ -610,20 +610,6 @@ fn rolling_resistance_torque_follows_hertz_foeppl() {
     }
 }
 
-fn stage_chain(stages: Vec<quasistatic::optimize::StageSpec>) -> Chain {
-    use quasistatic::optimize::{ChainSpec, Condition, StepSpec};
-    Chain::from_spec(&ChainSpec {
-        stages: stages
-            .into_iter()
-            .map(|stage| StepSpec {
-                stage,
-                when: Condition::Always,
-            })
-            .collect(),
-        settings: Default::default(),
-    })
-}
-
 /// The other criteria: the minimum-torque point keeps f within its bound and needs no more
 /// torque than the certified optimum's point (which is feasible for it); the slip-margin point
 /// has a margin at least that of the optimum's point.
@@ -648,7 +634,7 @@ fn min_torque_and_slip_margin_beat_the_optimum_point_on_their_own_criteria() {
         let f_opt = exact.max_ratio;
         let mu_max = 1.5 * f_opt;
         let mu = 0.6;
-        let chain = stage_chain(vec![
+        let chain = Chain::of(vec![
             StageSpec::MinTorque(MinTorqueSettings {
                 mu_max: Some(mu_max),
             }),

@@ -225,6 +225,20 @@ impl Chain {
         })
     }
 
+    /// A chain that runs `stages` one after the other, each always, with default settings.
+    pub fn of(stages: Vec<StageSpec>) -> Chain {
+        Chain::from_spec(&ChainSpec {
+            stages: stages
+                .into_iter()
+                .map(|stage| StepSpec {
+                    stage,
+                    when: Condition::Always,
+                })
+                .collect(),
+            settings: ChainSettings::default(),
+        })
+    }
+
     /// Builds a chain from its file form.
     pub fn from_spec(spec: &ChainSpec) -> Chain {
         Chain {
