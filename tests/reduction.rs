@@ -548,3 +548,35 @@ fn equations_print_as_text_and_latex() {
         }
     }
 }
+
+/// Writing a shipped model back to RON and loading it again gives the same model: the same
+/// unknowns and the same reduced system at a state (to 1e-12 relative).
+#[test]
+fn shipped_models_round_trip_through_ron() {
+    for name in ["three_wheels", "shrimp", "shrimp_rigid", "rocker_bogie"] {
+        let p = load(name);
+        let text = p.model.spec.to_ron().unwrap();
+        let again = quasistatic::Pipeline::new(
+            quasistatic::model::load_str(&text, "roundtrip.ron").unwrap(),
+        );
+        let names = |q: &quasistatic::Pipeline| {
+            q.plan
+                .equations()
+                .unknowns
+                .iter()
+                .map(|u| u.name.clone())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(names(&p), names(&again), "{name}: same unknowns");
+        let state = p.state(None, &[]).unwrap();
+        let (a, b) = (p.reduce(&state).unwrap(), again.reduce(&state).unwrap());
+        assert_eq!((a.rows, a.cols), (b.rows, b.cols), "{name}");
+        let scale = a.m().iter().chain(&a.r).fold(1.0f64, |m, x| m.max(x.abs()));
+        for (x, y) in a.m().iter().chain(&a.r).zip(b.m().iter().chain(&b.r)) {
+            assert!(
+                (x - y).abs() <= 1e-12 * scale,
+                "{name}: {x} vs {y} (tolerance 1e-12 relative)"
+            );
+        }
+    }
+}
