@@ -815,7 +815,14 @@ pub struct Exact(pub ExactSettings);
 
 impl Exact {
     /// Feasibility of `ratio_i <= mu` for all wheels: rows and cones over `(z, s)`.
-    fn level_program(problem: &Problem, mu: f64, weights: Option<&[f64]>) -> ConicProgram {
+    /// `min s` subject to the constraints and `ratio_i <= mu` relaxed by `s * weights_i`
+    /// (no relaxation without weights), with `s >= s_lower` to keep the program bounded.
+    fn level_program(
+        problem: &Problem,
+        mu: f64,
+        weights: Option<&[f64]>,
+        s_lower: f64,
+    ) -> ConicProgram {
         let d = problem.dim;
         let n = d + 1;
         let mut q = vec![0.0; n];
@@ -823,10 +830,9 @@ impl Exact {
         let mut p = ConicProgram::new(n, q);
         p.inequalities = constraint_rows(problem, 1);
         p.inequalities.extend(box_rows(problem, 1, Z_BOX));
-        // s bounded below so the LP stays bounded.
         let mut lower = vec![0.0; n];
         lower[d] = -1.0;
-        p.inequalities.push((lower, 1.0 + mu));
+        p.inequalities.push((lower, -s_lower));
         for (i, w) in problem.wheels.iter().enumerate() {
             let wi = weights.map(|w| w[i]).unwrap_or(0.0);
             // bound row: mu N_i(z) + s wi - |.| >= 0 ; written as b - a x with a = -(mu gN, wi), b = mu c0N.
@@ -948,7 +954,7 @@ impl Stage for Exact {
             // optimum (Crouzeix-Ferland-Schaible); any positive weights keep it correct.
             let normals: Vec<f64> = problem.wheels.iter().map(|w| w.normal.at(&z)).collect();
             let weights = normals;
-            let sol = Exact::level_program(problem, mu, Some(&weights)).solve();
+            let sol = Exact::level_program(problem, mu, Some(&weights), -(1.0 + mu)).solve();
             solves += 1;
             if sol.status != ConicStatus::Solved {
                 break;
@@ -981,7 +987,7 @@ impl Stage for Exact {
             // With unit weights, s* is the least uniform violation of `ratio_i <= mu_lo`: a
             // positive optimum (or infeasibility) proves that no point reaches mu_lo.
             let ones = vec![1.0; problem.wheels.len()];
-            let sol = Exact::level_program(problem, mu_lo, Some(&ones)).solve();
+            let sol = Exact::level_program(problem, mu_lo, Some(&ones), -(1.0 + mu_lo)).solve();
             solves += 1;
             let force_scale = problem
                 .wheels
@@ -1090,7 +1096,7 @@ impl Stage for MinTorque {
                 }
             }
         }
-        let mut prog = Exact::level_program(problem, mu_max, None);
+        let mut prog = Exact::level_program(problem, mu_max, None, -1.0);
         // Reuse the level set rows over (z, s) with s fixed to zero.
         prog.q = q.into_iter().chain([0.0]).collect();
         let mut pp = p
@@ -1176,15 +1182,9 @@ impl Stage for SlipMargin {
         // Margin e: |T_i| + e <= mu N_i; maximise e, i.e. minimise -e. Reuse the level program
         // with unit weights: |T_i| - mu N_i <= s, minimise s, margin = -s.
         let weights = vec![1.0; problem.wheels.len()];
-        let mut prog = Exact::level_program(problem, mu, Some(&weights));
-        // Unbounded below only if margins grow without bound; the box keeps it finite.
-        if let Some(last) = prog
-            .inequalities
-            .iter_mut()
-            .find(|(a, _)| a[d] == -1.0 && a[..d].iter().all(|x| *x == 0.0))
-        {
-            last.1 = 1e9;
-        }
+        // The margin is bounded by the largest normal force; the bound on s only keeps the
+        // program bounded when the torques do not bound the space.
+        let prog = Exact::level_program(problem, mu, Some(&weights), -1e9);
         let sol = prog.solve();
         let report = match sol.status {
             ConicStatus::Solved => {
