@@ -441,22 +441,18 @@ fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
         let b = Pipeline::new(quasistatic::model::from_spec(&spec).unwrap());
         assert_eq!(b.model.part(b.model.root).name, "body", "{}: root", e.name);
         // Same unknowns by name (in another order).
-        let mut names_a: Vec<&str> = a
-            .plan
-            .equations()
-            .unknowns
-            .iter()
-            .map(|u| u.name.as_str())
-            .collect();
-        let mut names_b: Vec<&str> = b
-            .plan
-            .equations()
-            .unknowns
-            .iter()
-            .map(|u| u.name.as_str())
-            .collect();
-        names_a.sort_unstable();
-        names_b.sort_unstable();
+        let sorted_names = |p: &Pipeline| {
+            let mut names: Vec<String> = p
+                .plan
+                .equations()
+                .unknowns
+                .iter()
+                .map(|u| u.name.clone())
+                .collect();
+            names.sort_unstable();
+            names
+        };
+        let (names_a, names_b) = (sorted_names(&a), sorted_names(&b));
         assert_eq!(names_a, names_b, "{}: unknown names", e.name);
         let (ua, ub) = (interest(&a.plan), interest(&b.plan));
         let mut states = vec![a.model.default_state()];

@@ -310,12 +310,7 @@ impl PoseEvaluator {
                 return Err(degenerate(model, JointId(j)));
             }
         }
-        for (k, (j, _)) in model.kinematics.conditions.iter().enumerate() {
-            let value = v[3 * (base + 3 * self.joints) + 3 + k];
-            if !(value >= DEGENERACY_LIMIT) {
-                return Err(degenerate(model, *j));
-            }
-        }
+        check_conditions(model, &v[3 * (base + 3 * self.joints) + 3..])?;
         Ok(Pose {
             com,
             joint_origin,
@@ -323,6 +318,17 @@ impl PoseEvaluator {
             gravity,
         })
     }
+}
+
+/// Checks the evaluated [`Kinematics::conditions`] of `model` (in their order, at the start of
+/// `values`): each must be at least [`DEGENERACY_LIMIT`], else the geometry is degenerate.
+pub fn check_conditions(model: &Model, values: &[f64]) -> Result<(), ModelError> {
+    for ((j, _), value) in model.kinematics.conditions.iter().zip(values) {
+        if !(*value >= DEGENERACY_LIMIT) {
+            return Err(degenerate(model, *j));
+        }
+    }
+    Ok(())
 }
 
 /// The error for a joint whose frame is not defined in a state.

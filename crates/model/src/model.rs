@@ -2,7 +2,7 @@
 //! pool, the spanning tree of the part graph, and states.
 
 use crate::dofs::{Dof, JointDofs};
-use crate::error::{Location, ModelError, SourceFile};
+use crate::error::{ModelError, SourceFile};
 use crate::expr::{self, ExprError, ExprId, ExprPool, SymbolKind, did_you_mean};
 use crate::kinematics::Kinematics;
 use crate::schema::{DofSpec, ExprSrc, ModelFile, Space, SpringSpec};
@@ -1562,17 +1562,4 @@ pub fn orthonormal_frame(pool: &mut ExprPool, x: Vec3, y: Vec3) -> [Vec3; 3] {
     let ey = yo.map(|c| pool.div(c, ny));
     let ez = cross(pool, ex, ey);
     [ex, ey, ez]
-}
-
-impl Location {
-    /// A location pointing at nothing in particular of a file.
-    pub fn file_start(file: &str) -> Self {
-        Location {
-            file: file.to_string(),
-            line: 1,
-            column: 1,
-            offset: 0,
-            len: 1,
-        }
-    }
 }

@@ -581,7 +581,6 @@ pub fn optimize(
         rho = next;
     }
     let (problem, cs, reports) = outcome;
-    let rho_used = rho;
     let (status, z, infeasible) = match (&cs.current, cs.current_valid) {
         (Some(z), true) => (ChainStatus::Solved, Some(z.clone()), None),
         _ => {
@@ -611,7 +610,7 @@ pub fn optimize(
             rolling_coefficient: rolling_base
                 .iter()
                 .position(|(n, _, _)| *n == w.contact)
-                .map(|k| rho_used[k]),
+                .map(|k| rho[k]),
         })
         .collect();
     Ok(ChainReport {
@@ -628,6 +627,6 @@ pub fn optimize(
         unknowns: u,
         infeasibility: infeasible,
         rolling: rolling_report,
-        rolling_coefficients: rho_used,
+        rolling_coefficients: rho,
     })
 }

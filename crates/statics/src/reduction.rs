@@ -567,12 +567,7 @@ impl ReductionPlan {
         let mut scratch = Vec::new();
         let mut coefficients = Vec::new();
         self.evaluate(&input, &mut scratch, &mut coefficients);
-        for (k, (j, _)) in model.kinematics.conditions.iter().enumerate() {
-            if !(coefficients[self.cond_out + k] >= quasistatic_model::kinematics::DEGENERACY_LIMIT)
-            {
-                return Err(quasistatic_model::kinematics::degenerate(model, *j).into());
-            }
-        }
+        quasistatic_model::kinematics::check_conditions(model, &coefficients[self.cond_out..])?;
         if let Some(bad) = coefficients.iter().position(|x| !x.is_finite()) {
             return Err(self.degenerate(model, bad).into());
         }
