@@ -9,7 +9,7 @@ use quasistatic::optimize::{Chain, StageSpec};
 use std::hint::black_box;
 
 fn chain_of(stages: Vec<StageSpec>) -> Chain {
-    let mut chain = Chain::of(stages);
+    let mut chain = Chain::of(stages).expect("default stage settings are valid");
     chain.settings.reference = false;
     chain
 }

@@ -16,9 +16,11 @@ impl Stage for Report {
         "report"
     }
 
-    fn run(&self, problem: &Problem, state: &mut ChainState) -> Result<StageReport, StageError> {
-        Ok(match &state.current {
-            Some(z) => StageReport::with_point(self.name(), problem, z.clone(), 0, "current point"),
+    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
+        Ok(match state.current() {
+            Some(z) => {
+                StageReport::with_point(self.name(), problem, z.to_vec(), 0, "current point")
+            }
             None => StageReport::new(self.name(), StageStatus::Skipped, "no point yet"),
         })
     }
@@ -28,14 +30,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let p = Pipeline::load("models/shrimp.ron")?;
     let state = p.state(Some("step_front"), &["pitch=0.1"])?;
     let mut chain = Chain::paper();
-    chain.push(Box::new(Report), Condition::Always);
+    chain.push(Report, Condition::Always);
     let report = p.optimize(&state, &chain)?;
     println!(
         "status {:?}, max |T|/N = {:.6}",
         report.status, report.max_ratio
     );
-    if let Some((lo, hi)) = report.reference {
-        println!("certified optimum in [{lo:.6}, {hi:.6}]");
+    if let Some(c) = &report.reference {
+        let word = if c.certified {
+            "certified"
+        } else {
+            "uncertified"
+        };
+        println!("{word} optimum in [{:.6}, {:.6}]", c.lower, c.upper);
     }
     for s in &report.stages {
         println!(

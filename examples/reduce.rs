@@ -42,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let x = pipeline.plan.recover(&reduced, &u)?;
     let worst = pipeline
         .plan
-        .residuals(&reduced, &x)
+        .residuals(&reduced, &x)?
         .iter()
         .map(|(r, s)| r.abs() / s.max(1.0))
         .fold(0.0, f64::max);

@@ -116,7 +116,7 @@ impl Pipeline {
         let x = self.plan.recover(&reduced, &report.unknowns)?;
         let worst = self
             .plan
-            .residuals(&reduced, &x)
+            .residuals(&reduced, &x)?
             .iter()
             .map(|(r, s)| r.abs() / s.max(1.0))
             .fold(0.0, f64::max);

@@ -548,10 +548,24 @@ fn chain_file_with_a_bad_setting() {
         "bad_chain.ron",
     )
     .unwrap_err();
-    assert!(matches!(e, OptimizeError::Settings(_)), "{e:?}");
+    // The error names the file and points at the settings.
+    assert!(
+        matches!(
+            e,
+            OptimizeError::ChainFile {
+                line: 1,
+                column: 37,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
     let msg = e.to_string();
     assert!(
-        msg.contains("n_min") && msg.contains("-1") && msg.contains("positive"),
+        msg.starts_with("bad_chain.ron:1:37: ")
+            && msg.contains("n_min")
+            && msg.contains("-1")
+            && msg.contains("positive"),
         "{msg}"
     );
     // An empty chain and a misspelt setting are errors too.

@@ -172,7 +172,7 @@ fn paper_chain_over_random_states(case: &Case, seed: u64) {
         }
         solved += 1;
         check_solution(&p, case, &state, &r);
-        let (lower, upper) = r.reference.expect("the reference is on");
+        let (lower, upper) = r.reference.as_ref().expect("the reference is on").bounds();
         assert!(lower <= upper, "{what}: certificate [{lower}, {upper}]");
         assert!(
             lower <= r.max_ratio + 1e-9,
@@ -242,7 +242,7 @@ fn flat_ground_needs_no_traction() {
                 case.name,
                 r.max_ratio
             );
-            let (lower, upper) = r.reference.expect("reference");
+            let (lower, upper) = r.reference.as_ref().expect("reference").bounds();
             assert!(
                 lower.abs() <= 1e-9 && upper.abs() <= 1e-9,
                 "{} {label}: certificate [{lower}, {upper}] (tolerance 1e-9)",
@@ -381,8 +381,8 @@ fn exact_over_random_states(check: impl Fn(&str, &ChainReport, (f64, f64))) {
             }
             certified += 1;
             check_solution(&p, case, &state, &r);
-            let bounds = r.reference.expect("the exact chain certifies");
-            check(&what, &r, bounds);
+            let bounds = r.reference.clone().expect("the exact chain certifies");
+            check(&what, &r, bounds.bounds());
         }
         assert!(
             certified >= 8,
@@ -410,7 +410,7 @@ fn exact_chain_solutions_are_valid_and_bounded() {
             .find(|s| s.name == "exact")
             .expect("the exact stage");
         assert_eq!(
-            exact.bounds,
+            exact.certificate.as_ref().map(|c| c.bounds()),
             Some((lower, upper)),
             "{what}: the stage's bounds are the reference"
         );
@@ -488,8 +488,12 @@ fn batch_runs_equal_single_runs_in_input_order() {
                 "{what}: U"
             );
             assert_eq!(
-                b.reference.map(|(l, u)| (l.to_bits(), u.to_bits())),
-                s.reference.map(|(l, u)| (l.to_bits(), u.to_bits())),
+                b.reference
+                    .as_ref()
+                    .map(|c| (c.lower.to_bits(), c.upper.to_bits())),
+                s.reference
+                    .as_ref()
+                    .map(|c| (c.lower.to_bits(), c.upper.to_bits())),
                 "{what}: reference"
             );
             let trace = |r: &ChainReport| -> Vec<(String, StageStatus)> {
@@ -554,7 +558,7 @@ fn gradient_descends_from_the_simplex_vertex_to_near_the_optimum() {
             StageStatus::Solved,
             "state {k}: the simplex branch runs"
         );
-        let (_, best) = r.reference.unwrap();
+        let (_, best) = r.reference.as_ref().unwrap().bounds();
         assert!(
             r.max_ratio <= best * (1.0 + 1e-3) + 1e-9,
             "state {k}: the chain ends at {} against the optimum {best} (tolerance 0.1 %)",
@@ -639,7 +643,8 @@ fn min_torque_and_slip_margin_beat_the_optimum_point_on_their_own_criteria() {
                 mu_max: Some(mu_max),
             }),
             StageSpec::SlipMargin(SlipMarginSettings { mu }),
-        ]);
+        ])
+        .unwrap();
         let r = p.optimize(&state, &chain).unwrap();
         let torque2 = |z: &[f64]| {
             problem
@@ -698,12 +703,12 @@ fn friction_cone_optimum_is_never_below_the_traction_optimum() {
         let cone = p.optimize(&state, &chain).unwrap();
         assert_eq!(cone.status, ChainStatus::Solved, "{name}");
         assert!(
-            cone.max_ratio >= traction.reference.unwrap().0 - 1e-7,
+            cone.max_ratio >= traction.reference.as_ref().unwrap().lower - 1e-7,
             "{name}: cone optimum {} below the traction optimum {:?} (tolerance 1e-7)",
             cone.max_ratio,
             traction.reference
         );
-        let (lo, hi) = cone.reference.unwrap();
+        let (lo, hi) = cone.reference.as_ref().unwrap().bounds();
         assert!(
             lo <= hi && hi <= cone.max_ratio + 1e-12,
             "{name}: certificate [{lo}, {hi}]"

@@ -339,7 +339,7 @@ proptest! {
                 .map_err(|e| TestCaseError::fail(format!("recover: {e}")))?;
             prop_assert_eq!(x.len(), plan.equations().unknowns.len());
             let eqs = plan.equations();
-            for (k, (r, s)) in plan.residuals(&reduced, &x).iter().enumerate() {
+            for (k, (r, s)) in plan.residuals(&reduced, &x).unwrap().iter().enumerate() {
                 prop_assert!(
                     r.abs() <= 1e-8 * s.max(1.0),
                     "equation {}: residual {:e}, scale {:e} (tolerance 1e-8 relative)",

@@ -35,5 +35,5 @@ fn readme_chain_example_parses() {
         .expect("a chain example");
     let chain = quasistatic::optimize::Chain::from_ron(&block, "README.md")
         .unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(chain.steps.len(), 5);
+    assert_eq!(chain.stage_names().len(), 5);
 }

@@ -278,7 +278,7 @@ fn recovered_internal_forces_balance_every_part() {
             assert_eq!(x.len(), e.unknowns, "{}: recovered unknowns", e.name);
             assert_eq!(&x[..u.len()], &u[..], "{}: recover keeps U", e.name);
             assert!(x.iter().all(|v| v.is_finite()), "{}: finite forces", e.name);
-            let residuals = p.plan.residuals(&reduced, &x);
+            let residuals = p.plan.residuals(&reduced, &x).unwrap();
             assert_eq!(
                 residuals.len(),
                 e.equations,

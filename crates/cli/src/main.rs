@@ -366,7 +366,7 @@ fn optimize(c: &Common, chain: &str, internal: bool) -> Result<()> {
             "torques": torques,
             "contacts": contacts,
             "stages": report.stages,
-            "reference": report.reference.map(|(lo, hi)| json!({"lower": lo, "upper": hi})),
+            "reference": report.reference,
             "infeasibility": report.infeasibility,
             "rolling": report.rolling,
         });
@@ -387,12 +387,27 @@ fn optimize(c: &Common, chain: &str, internal: bool) -> Result<()> {
         match report.status {
             ChainStatus::Solved => "solved",
             ChainStatus::Infeasible => "infeasible",
-            ChainStatus::Failed => "failed",
+            ChainStatus::NotConverged => "not converged",
+            _ => "failed",
         }
     );
     println!("max |T|/N = {:.6}", report.max_ratio);
-    if let Some((lo, hi)) = report.reference {
-        println!("certified optimum in [{lo:.6}, {hi:.6}]");
+    if let Some(c) = &report.reference {
+        println!(
+            "{} optimum in [{:.6}, {:.6}]{}",
+            if c.certified {
+                "certified"
+            } else {
+                "uncertified bounds on the"
+            },
+            c.lower,
+            c.upper,
+            if c.note.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", c.note)
+            }
+        );
     }
     println!(
         "{:<20} {:>10} {:>10} {:>10} {:>9}",

@@ -44,7 +44,28 @@ pub enum MobilityError {
     /// Invalid settings.
     #[error("invalid mobility settings: {0}")]
     Settings(String),
+    /// The dense rank analysis would not fit in memory or finish in reasonable time.
+    #[error(
+        "the rank analysis of `{model}` needs a dense {rows}x{cols} equilibrium matrix ({megabytes} MB for the matrix and its factors), more than the limit of {limit} entries: it is refused rather than left to exhaust the memory; Grübler's count and the reduction (`reduce`, `optimize`) still work on this model"
+    )]
+    TooLarge {
+        /// Model name.
+        model: String,
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+        /// Memory estimate.
+        megabytes: usize,
+        /// The limit on `rows * cols`.
+        limit: usize,
+    },
 }
+
+/// Largest `rows * cols` of the dense equilibrium matrix the rank analysis takes on (about a
+/// 400-part spatial rover): its SVD needs about five such matrices of memory and grows as the
+/// cube of the size.
+pub const MAX_DENSE_ENTRIES: usize = 6_000_000;
 
 /// Knobs of the rank analysis.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -107,6 +128,10 @@ pub struct RankAnalysis {
     pub moving_parts: Vec<String>,
     /// True when the internal joint forces follow uniquely from the ground forces and torques.
     pub internal_forces_determinate: bool,
+    /// True when every reaction, ground forces included, follows from equilibrium (no
+    /// hyperstatism); the joints in [`RankAnalysis::redundant_joints`] are those whose
+    /// reactions cannot be found otherwise.
+    pub all_reactions_determinate: bool,
     /// Smallest singular value counted as non-zero, relative to the largest.
     pub smallest_relative_singular_value: f64,
 }
@@ -206,7 +231,6 @@ pub fn analyse(
     settings: &MobilitySettings,
 ) -> Result<MobilityReport, MobilityError> {
     settings.validate()?;
-    faer::set_global_parallelism(faer::Par::Seq);
     let pose = PoseEvaluator::new(model, &model.kinematics).pose(model, state)?;
     let rows_of = active_rows(model.space);
     let dim = rows_of.len();
@@ -214,6 +238,7 @@ pub fn analyse(
     let equations = dim * n;
     // Columns: every constrained axis of every joint.
     let mut columns: Vec<(usize, [f64; 6])> = Vec::new();
+    let mut column_dofs: Vec<Dof> = Vec::new();
     let mut external = 0;
     let mut internal = 0;
     for (ji, j) in model.joints.iter().enumerate() {
@@ -222,6 +247,7 @@ pub fn analyse(
                 ji,
                 unit_wrench(d, pose.joint_origin[ji], &pose.joint_axes[ji]),
             ));
+            column_dofs.push(d);
             if j.is_ground() {
                 external += 1;
             } else {
@@ -230,6 +256,15 @@ pub fn analyse(
         }
     }
     let c = columns.len();
+    if equations.saturating_mul(c) > MAX_DENSE_ENTRIES {
+        return Err(MobilityError::TooLarge {
+            model: model.name.clone(),
+            rows: equations,
+            cols: c,
+            megabytes: equations.saturating_mul(c).saturating_mul(5 * 8) >> 20,
+            limit: MAX_DENSE_ENTRIES,
+        });
+    }
     let mut a = faer::Mat::<f64>::zeros(equations, c);
     for (col, (ji, w)) in columns.iter().enumerate() {
         let j = &model.joints[*ji];
@@ -252,10 +287,13 @@ pub fn analyse(
     let hyperstatism = c - rank;
 
     let mut redundant = vec![false; model.joints.len()];
+    // The columns that carry a self-stress, for explaining its cause.
+    let mut stressed = vec![false; c];
     for v in &right_null {
         for (col, x) in v.iter().enumerate() {
             if x.abs() > 1e-7 {
                 redundant[columns[col].0] = true;
+                stressed[col] = true;
             }
         }
     }
@@ -298,15 +336,16 @@ pub fn analyse(
 
     let grubler = grubler(model);
     let mut findings = Vec::new();
+    let cause = redundancy_cause(model, &columns, &stressed, &column_dofs);
     if hyperstatism > 0 {
         findings.push(format!(
-            "hyperstatic: {hyperstatism} redundant constraint(s); the reactions of {} cannot all be found from equilibrium alone",
+            "hyperstatic: {hyperstatism} redundant constraint(s); the reactions of {} cannot all be found from equilibrium alone: {cause}",
             redundant_joints.join(", ")
         ));
     }
     if grubler.mobility != mobility as i64 {
         findings.push(format!(
-            "Grübler's count (MO = {}) differs from the true mobility {mobility}: the constraints are not independent (hyperstatism {hyperstatism}), as in a parallelogram; MO = mobility - hyperstatism = {mobility} - {hyperstatism}",
+            "Grübler's count (MO = {}) differs from the true mobility {mobility}: the constraints are not independent (hyperstatism {hyperstatism}; {cause}); MO = mobility - hyperstatism = {mobility} - {hyperstatism}",
             grubler.mobility
         ));
     }
@@ -330,6 +369,7 @@ pub fn analyse(
             redundant_joints,
             moving_parts,
             internal_forces_determinate,
+            all_reactions_determinate: hyperstatism == 0,
             smallest_relative_singular_value: smallest,
         },
         equations,
@@ -340,6 +380,60 @@ pub fn analyse(
         },
         findings,
     })
+}
+
+/// Says in words what the self-stresses run through: lateral contact forces only (wheels whose
+/// lateral forces act along one line, which equilibrium cannot split), other ground reactions,
+/// or closed loops of internal joints (as in a parallelogram).
+fn redundancy_cause(
+    model: &Model,
+    columns: &[(usize, [f64; 6])],
+    stressed: &[bool],
+    dofs: &[Dof],
+) -> String {
+    let mut lateral = Vec::new();
+    let mut ground = Vec::new();
+    let mut internal = Vec::new();
+    for (k, &(j, _)) in columns.iter().enumerate() {
+        if !stressed[k] {
+            continue;
+        }
+        let joint = &model.joints[j];
+        let list = if joint.contact.is_some() && dofs[k] == Dof::Ty {
+            &mut lateral
+        } else if joint.is_ground() {
+            &mut ground
+        } else {
+            &mut internal
+        };
+        if !list.contains(&joint.name) {
+            list.push(joint.name.clone());
+        }
+    }
+    let mut parts = Vec::new();
+    if !lateral.is_empty() {
+        parts.push(format!(
+            "the lateral forces of contacts {} act along one line, and equilibrium cannot split them between the wheels: keep `lateral: true` on one wheel of each such line and set `lateral: false` on the others",
+            lateral.join(", ")
+        ));
+    }
+    if !ground.is_empty() {
+        parts.push(format!(
+            "the ground reactions of {} are redundant",
+            ground.join(", ")
+        ));
+    }
+    if !internal.is_empty() {
+        parts.push(format!(
+            "the closed loop(s) through joints {} constrain the same motions twice, as in a parallelogram: give one joint of each loop more freedom",
+            internal.join(", ")
+        ));
+    }
+    if parts.is_empty() {
+        "the constraints are dependent".into()
+    } else {
+        parts.join("; ")
+    }
 }
 
 type Nulls = (usize, Vec<Vec<f64>>, Vec<Vec<f64>>, f64);
@@ -357,11 +451,33 @@ fn rank_and_nulls(a: &faer::Mat<f64>, tol: f64) -> Result<Nulls, MobilityError> 
             .collect();
         return Ok((0, left, right, 1.0));
     }
-    let svd = a
-        .svd()
-        .map_err(|_| MobilityError::Decomposition { rows: m, cols: n })?;
-    let s = svd.S().column_vector();
+    // The full SVD, sequential: at these sizes threads only slow it down, and a library must
+    // not change faer's global parallelism for its users.
     let k = m.min(n);
+    let mut s = faer::diag::Diag::<f64>::zeros(k);
+    let mut u = faer::Mat::<f64>::zeros(m, m);
+    let mut v = faer::Mat::<f64>::zeros(n, n);
+    let par = faer::Par::Seq;
+    let full = faer::linalg::svd::ComputeSvdVectors::Full;
+    let mut buffer = faer::dyn_stack::MemBuffer::new(faer::linalg::svd::svd_scratch::<f64>(
+        m,
+        n,
+        full,
+        full,
+        par,
+        Default::default(),
+    ));
+    faer::linalg::svd::svd(
+        a.as_ref(),
+        s.as_mut(),
+        Some(u.as_mut()),
+        Some(v.as_mut()),
+        par,
+        faer::dyn_stack::MemStack::new(&mut buffer),
+        Default::default(),
+    )
+    .map_err(|_| MobilityError::Decomposition { rows: m, cols: n })?;
+    let s = s.column_vector();
     let smax = (0..k).map(|i| s[i]).fold(0.0f64, f64::max);
     let rank = (0..k).filter(|&i| s[i] > tol * smax).count();
     let smallest = (0..k)
@@ -369,8 +485,6 @@ fn rank_and_nulls(a: &faer::Mat<f64>, tol: f64) -> Result<Nulls, MobilityError> 
         .filter(|&x| x > tol * smax)
         .fold(f64::INFINITY, f64::min)
         / smax.max(f64::MIN_POSITIVE);
-    let u = svd.U();
-    let v = svd.V();
     let left = (rank..m)
         .map(|c| (0..m).map(|r| u[(r, c)]).collect())
         .collect();

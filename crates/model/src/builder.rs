@@ -28,6 +28,8 @@ use crate::schema::{
 #[derive(Debug, Clone)]
 pub struct ModelBuilder {
     spec: ModelFile,
+    /// The first misuse (a call naming a joint that does not exist), reported by `build`.
+    error: Option<String>,
 }
 
 impl ModelBuilder {
@@ -48,6 +50,7 @@ impl ModelBuilder {
                 joints: Vec::new(),
                 contacts: Vec::new(),
             },
+            error: None,
         }
     }
 
@@ -119,13 +122,26 @@ impl ModelBuilder {
         self
     }
 
-    fn last_joint(&mut self, name: &str) -> Option<&mut JointSpec> {
-        self.spec.joints.iter_mut().find(|j| j.name == name)
+    /// The joint `name`, or none after recording the misuse for [`ModelBuilder::build`].
+    fn joint_named(&mut self, name: &str, call: &str) -> Option<&mut JointSpec> {
+        let found = self.spec.joints.iter().position(|j| j.name == name);
+        if found.is_none() && self.error.is_none() {
+            let known: Vec<&str> = self.spec.joints.iter().map(|j| j.name.as_str()).collect();
+            self.error = Some(format!(
+                "ModelBuilder::{call}(\"{name}\", ..) names no joint; the joints so far are: {}",
+                if known.is_empty() {
+                    "none".to_string()
+                } else {
+                    known.join(", ")
+                }
+            ));
+        }
+        found.map(|i| &mut self.spec.joints[i])
     }
 
     /// Gives the joint `name` a frame (its x and y axes).
     pub fn frame(mut self, name: &str, x: [f64; 3], y: [f64; 3]) -> Self {
-        if let Some(j) = self.last_joint(name) {
+        if let Some(j) = self.joint_named(name, "frame") {
             j.frame = Some(FrameSpec {
                 x: x.iter().map(|&v| v.into()).collect(),
                 y: y.iter().map(|&v| v.into()).collect(),
@@ -136,7 +152,7 @@ impl ModelBuilder {
 
     /// Puts a motor with a torque limit on the only free rotation of joint `name`.
     pub fn motor(mut self, name: &str, limit: impl Into<ExprSrc>) -> Self {
-        if let Some(j) = self.last_joint(name) {
+        if let Some(j) = self.joint_named(name, "motor") {
             j.motor = Some(MotorSpec {
                 axis: None,
                 limit: limit.into(),
@@ -147,7 +163,7 @@ impl ModelBuilder {
 
     /// Puts a spring on joint `name`.
     pub fn spring(mut self, name: &str, spring: SpringSpec) -> Self {
-        if let Some(j) = self.last_joint(name) {
+        if let Some(j) = self.joint_named(name, "spring") {
             j.spring = Some(spring);
         }
         self
@@ -155,7 +171,7 @@ impl ModelBuilder {
 
     /// Gives joint `name` a coordinate that moves the parts beyond it.
     pub fn angle(mut self, name: &str, angle: impl Into<ExprSrc>) -> Self {
-        if let Some(j) = self.last_joint(name) {
+        if let Some(j) = self.joint_named(name, "angle") {
             j.angle = Some(angle.into());
         }
         self
@@ -199,8 +215,20 @@ impl ModelBuilder {
         &self.spec
     }
 
-    /// Validates the model.
+    /// Validates the model. A call that named a joint that does not exist (for example
+    /// `.motor("axel", 2.0)`) is reported here, before the model itself is checked.
     pub fn build(self) -> Result<Model, ModelError> {
+        if let Some(message) = self.error {
+            return Err(ModelError::Invalid {
+                location: None,
+                message,
+                help: Some(
+                    "add the joint with `.joint(..)` before naming it, or fix the name".into(),
+                ),
+                src: None,
+                span: None,
+            });
+        }
         crate::from_spec(&self.spec)
     }
 }

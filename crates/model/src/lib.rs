@@ -51,24 +51,75 @@ pub use schema::{ModelFile, Space};
 
 use model::Validator;
 
+/// Largest model file read, in bytes (64 MiB): a device or a multi-gigabyte file is refused
+/// rather than read into memory.
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+
 /// Reads and validates a model file.
+///
+/// The file must be a regular file of at most [`MAX_FILE_BYTES`] of UTF-8 text; a leading
+/// byte-order mark is accepted.
 pub fn load_file(path: impl AsRef<std::path::Path>) -> Result<Model, ModelError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let text = read_text(path)?;
     load_str(&text, &path.display().to_string())
 }
 
-/// Parses and validates a model given as text; `file` names it in errors.
+/// Reads a text file of at most [`MAX_FILE_BYTES`], refusing anything that is not a regular file.
+fn read_text(path: &std::path::Path) -> Result<String, ModelError> {
+    use std::io::Read;
+    let io = |source: std::io::Error| ModelError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let invalid = |message: String| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            message,
+        ))
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(invalid("it is not a regular file".into()));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(invalid(format!(
+            "it has {} bytes, more than the {MAX_FILE_BYTES} a model file may have",
+            meta.len()
+        )));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .map_err(io)?
+        .take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(invalid(format!(
+            "it has more than the {MAX_FILE_BYTES} bytes a model file may have"
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        invalid(format!(
+            "it is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
+/// Parses and validates a model given as text; `file` names it in errors. A leading UTF-8
+/// byte-order mark is ignored.
 pub fn load_str(text: &str, file: &str) -> Result<Model, ModelError> {
     let source = SourceFile {
         name: file.to_string(),
-        text: text.to_string(),
+        text: strip_bom(text).to_string(),
     };
     let spec = parse_spec(&source)?;
     Validator::new(&spec, Some(&source)).validate()
+}
+
+fn strip_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 
 /// Validates a model given in schema form (a builder's output); errors carry no file location.
@@ -81,7 +132,7 @@ pub fn from_spec(spec: &ModelFile) -> Result<Model, ModelError> {
 pub fn parse_str(text: &str, file: &str) -> Result<ModelFile, ModelError> {
     parse_spec(&SourceFile {
         name: file.to_string(),
-        text: text.to_string(),
+        text: strip_bom(text).to_string(),
     })
 }
 

@@ -233,9 +233,18 @@ pub struct Model {
     pub spec: ModelFile,
     /// The file it came from, for error locations.
     pub source: Option<SourceFile>,
+    /// A hash of the schema this model was validated from (see [`Model::fingerprint`]).
+    fingerprint: u64,
 }
 
 impl Model {
+    /// A hash of the model's schema, identical for two loads of the same text. Structures built
+    /// once per model (a reduction plan) keep it, so that using them with another model is an
+    /// error rather than silently wrong numbers.
+    pub fn fingerprint(&self) -> u64 {
+        self.fingerprint
+    }
+
     /// The axes that exist in this model's space.
     pub fn space_dofs(&self) -> &'static [Dof] {
         match self.space {
@@ -441,6 +450,32 @@ pub(crate) struct Validator<'a> {
     source: Option<&'a SourceFile>,
     pool: ExprPool,
     names: HashMap<String, ExprId>,
+    /// Values of the symbols validated so far: parameters at their values, state variables at
+    /// their defaults (NaN until declared).
+    symbol_values: Vec<f64>,
+}
+
+/// Largest magnitude of a coordinate (m), so that lever arms, moments and their squares stay far
+/// inside floating-point range.
+pub const MAX_COORDINATE: f64 = 1e6;
+
+/// Largest magnitude of a mass (kg) or of a motor limit (N m), for the same reason.
+pub const MAX_MAGNITUDE: f64 = 1e9;
+
+/// Smallest length of a direction (a joint frame axis, an attitude or wheel axis) before it is
+/// normalised.
+pub const MIN_DIRECTION: f64 = 1e-9;
+
+/// Largest cosine of the angle between a joint frame's x and y axes: they must be perpendicular.
+pub const MAX_FRAME_COSINE: f64 = 1e-6;
+
+/// What a constant scalar must be.
+#[derive(Clone, Copy, PartialEq)]
+enum Rule {
+    /// A positive number (radius, motor limit, material data).
+    Positive,
+    /// Zero or more (mass).
+    NonNegative,
 }
 
 /// What an error points at in the file.
@@ -472,6 +507,7 @@ impl<'a> Validator<'a> {
             source,
             pool: ExprPool::new(),
             names: HashMap::new(),
+            symbol_values: Vec::new(),
         }
     }
 
@@ -529,21 +565,72 @@ impl<'a> Validator<'a> {
         }
     }
 
-    /// Parses one scalar; `at` locates the item the scalar belongs to, `what` names it.
+    /// Parses one scalar; `at` locates the item the scalar belongs to, `what` names it. The
+    /// value at the parameters and the state defaults must be a finite number: a constant
+    /// `acos(2)` or `0/0` is an error here, with its location, rather than a NaN later.
     fn scalar(&mut self, src: &ExprSrc, at: At, what: &str) -> Result<ExprId, ModelError> {
-        match src {
+        let e = match src {
             ExprSrc::Number(v) => {
                 if !v.is_finite() {
                     return Err(self.invalid(at, format!("{what} is {v}"), "give a finite number"));
                 }
-                Ok(self.pool.constant(*v))
+                return Ok(self.pool.constant(*v));
             }
             ExprSrc::Text(text) => {
                 let names = self.names.clone();
                 expr::parse(text, &mut self.pool, &names)
-                    .map_err(|e| self.expr_error(text, &e, at, what))
+                    .map_err(|e| self.expr_error(text, &e, at, what))?
             }
+        };
+        let v = self.value(e);
+        if !v.is_finite() {
+            let when = if self.pool.depends_on_state(e) {
+                " at the default state"
+            } else {
+                ""
+            };
+            return Err(self.invalid(
+                at,
+                format!("{what} evaluates to {v}{when}"),
+                "the value must be a finite number: look for a division by zero, the square root or logarithm of a negative number, asin or acos outside [-1, 1], or a number too large",
+            ));
         }
+        Ok(e)
+    }
+
+    /// A scalar made of numbers and parameters only, checked by `rule`; returns it and its value.
+    fn constant_scalar(
+        &mut self,
+        src: &ExprSrc,
+        at: At,
+        what: &str,
+        rule: Rule,
+    ) -> Result<(ExprId, f64), ModelError> {
+        let e = self.scalar(src, at, what)?;
+        if self.pool.depends_on_state(e) {
+            return Err(self.invalid(
+                at,
+                format!("{what} depends on the state"),
+                "it is a property of the robot: write it with numbers and parameters only",
+            ));
+        }
+        let v = self.value(e);
+        let ok = match rule {
+            Rule::Positive => v > 0.0,
+            Rule::NonNegative => v >= 0.0,
+        };
+        if !ok || v > MAX_MAGNITUDE {
+            let expected = match rule {
+                Rule::Positive => "a positive number",
+                Rule::NonNegative => "zero or more",
+            };
+            return Err(self.invalid(
+                at,
+                format!("{what} is {v}"),
+                format!("give {expected} (SI units), at most {MAX_MAGNITUDE:e}"),
+            ));
+        }
+        Ok((e, v))
     }
 
     fn expr_error(&self, text: &str, e: &ExprError, at: At, what: &str) -> ModelError {
@@ -573,17 +660,29 @@ impl<'a> Validator<'a> {
                 format!("write it as {form}"),
             ));
         }
-        if planar {
+        let v = if planar {
             let x = self.scalar(&src[0], at, what)?;
             let z = self.scalar(&src[1], at, what)?;
-            Ok([x, self.pool.zero(), z])
+            [x, self.pool.zero(), z]
         } else {
-            Ok([
+            [
                 self.scalar(&src[0], at, what)?,
                 self.scalar(&src[1], at, what)?,
                 self.scalar(&src[2], at, what)?,
-            ])
+            ]
+        };
+        if let Some(big) = v
+            .iter()
+            .map(|&e| self.value(e))
+            .find(|x| x.abs() > MAX_COORDINATE)
+        {
+            return Err(self.invalid(
+                at,
+                format!("{what} has a component of {big}"),
+                format!("coordinates are limited to {MAX_COORDINATE:e} (SI units), which keeps the equilibrium inside floating-point range"),
+            ));
         }
+        Ok(v)
     }
 
     /// A direction: always three components, also in planar models.
@@ -595,21 +694,30 @@ impl<'a> Validator<'a> {
                 "write a direction as [x, y, z], also in planar models",
             ));
         }
-        Ok([
+        let v = [
             self.scalar(&src[0], at, what)?,
             self.scalar(&src[1], at, what)?,
             self.scalar(&src[2], at, what)?,
-        ])
+        ];
+        let length = self.values(v).iter().map(|x| x * x).sum::<f64>().sqrt();
+        if !(MIN_DIRECTION..=MAX_COORDINATE).contains(&length) {
+            return Err(self.invalid(
+                at,
+                format!("{what} has length {length}"),
+                "give a direction with a length between 1e-9 and 1e6, such as [0, 1, 0]",
+            ));
+        }
+        Ok(v)
     }
 
-    fn constant(&self, e: ExprId, params: &[Parameter]) -> f64 {
-        let mut values = vec![f64::NAN; self.pool.symbols().len()];
-        for (i, s) in self.pool.symbols().iter().enumerate() {
-            if let SymbolKind::Parameter(p) = s.kind {
-                values[i] = params.get(p).map(|p| p.value).unwrap_or(f64::NAN);
-            }
-        }
-        self.pool.eval(e, &values)
+    /// Value of `e` at the parameters and the state defaults (NaN for symbols not yet declared).
+    fn value(&self, e: ExprId) -> f64 {
+        self.pool.eval(e, &self.symbol_values)
+    }
+
+    /// Values of a vector of expressions, see [`Validator::value`].
+    fn values(&self, v: Vec3) -> [f64; 3] {
+        v.map(|e| self.value(e))
     }
 
     fn check_name(&self, name: &str, at: At, what: &str) -> Result<(), ModelError> {
@@ -647,15 +755,9 @@ impl<'a> Validator<'a> {
                 ));
             }
             let definition = self.scalar(src, at, &format!("parameter `{name}`"))?;
-            let value = self.constant(definition, &parameters);
-            if !value.is_finite() {
-                return Err(self.invalid(
-                    at,
-                    format!("parameter `{name}` evaluates to {value}"),
-                    "check the expression",
-                ));
-            }
+            let value = self.value(definition);
             let symbol = self.pool.symbol(name, SymbolKind::Parameter(i));
+            self.symbol_values.push(value);
             self.names.insert(name.clone(), symbol);
             parameters.push(Parameter {
                 name: name.clone(),
@@ -686,6 +788,7 @@ impl<'a> Validator<'a> {
                 ));
             }
             let symbol = self.pool.symbol(name, SymbolKind::State(k));
+            self.symbol_values.push(var.default);
             self.names.insert(name.clone(), symbol);
             state.push(StateVariable {
                 name: name.clone(),
@@ -873,12 +976,24 @@ impl<'a> Validator<'a> {
                     let what = format!("the frame of joint `{name}`");
                     let x = self.direction(&f.x, fat, &what)?;
                     let y = self.direction(&f.y, fat, &what)?;
+                    // Both are non-zero (checked by `direction`); they must be perpendicular:
+                    // a frame is not silently made orthogonal, since a typo such as
+                    // `y: [1, 0, 0]` next to `x: [1, 0, 0]` would otherwise give some frame.
+                    let (xv, yv) = (self.values(x), self.values(y));
+                    let cosine =
+                        (xv[0] * yv[0] + xv[1] * yv[1] + xv[2] * yv[2]) / (norm3(xv) * norm3(yv));
+                    if !(cosine.abs() <= MAX_FRAME_COSINE) {
+                        return Err(self.invalid(
+                            fat,
+                            format!(
+                                "{what} is not orthogonal: its x and y make an angle of {:.4} degrees",
+                                cosine.clamp(-1.0, 1.0).acos().to_degrees()
+                            ),
+                            "give a y perpendicular to x, for example x: [1, 0, 0], y: [0, 1, 0]",
+                        ));
+                    }
                     let frame = orthonormal_frame(&mut self.pool, x, y);
-                    let values: Vec<f64> = frame
-                        .iter()
-                        .flatten()
-                        .map(|&e| self.constant(e, &parameters))
-                        .collect();
+                    let values: Vec<f64> = frame.iter().flatten().map(|&e| self.value(e)).collect();
                     if values.iter().any(|v| !v.is_finite()) {
                         return Err(self.invalid(
                             fat,
@@ -961,7 +1076,7 @@ impl<'a> Validator<'a> {
                 None => None,
                 Some(m) => {
                     let axis = axis_for(&self, m.axis, "motor", "motor")?;
-                    let limit = self.scalar(
+                    let (limit, _) = self.constant_scalar(
                         &m.limit,
                         At::Item {
                             section: "joints",
@@ -969,19 +1084,8 @@ impl<'a> Validator<'a> {
                             inner: Inner::Key("motor"),
                         },
                         &format!("the motor limit of joint `{name}`"),
+                        Rule::Positive,
                     )?;
-                    let v = self.constant(limit, &parameters);
-                    if !(v.is_finite() && v > 0.0) {
-                        return Err(self.invalid(
-                            At::Item {
-                                section: "joints",
-                                name,
-                                inner: Inner::Key("motor"),
-                            },
-                            format!("the motor limit of joint `{name}` is {v}"),
-                            "a torque limit is a positive number",
-                        ));
-                    }
                     Some(Motor { axis, limit })
                 }
             };
@@ -1056,7 +1160,7 @@ impl<'a> Validator<'a> {
                 name: &p.name,
                 inner: Inner::None,
             };
-            let mass = self.scalar(
+            let (mass, m) = self.constant_scalar(
                 &p.mass,
                 At::Item {
                     section: "parts",
@@ -1064,26 +1168,8 @@ impl<'a> Validator<'a> {
                     inner: Inner::Key("mass"),
                 },
                 &format!("the mass of part `{}`", p.name),
+                Rule::NonNegative,
             )?;
-            let m = self.constant(mass, &parameters);
-            if self.pool.depends_on_state(mass) {
-                return Err(self.invalid(
-                    at,
-                    format!("the mass of part `{}` depends on the state", p.name),
-                    "a mass is made of numbers and parameters",
-                ));
-            }
-            if !m.is_finite() || m < 0.0 {
-                return Err(self.invalid(
-                    At::Item {
-                        section: "parts",
-                        name: &p.name,
-                        inner: Inner::Key("mass"),
-                    },
-                    format!("part `{}` has mass {m}", p.name),
-                    "a mass is a finite number of kg, zero or more",
-                ));
-            }
             let com = match &p.com {
                 Some(c) => self.vector(
                     c,
@@ -1146,7 +1232,7 @@ impl<'a> Validator<'a> {
                     ));
                 }
             };
-            let radius = self.scalar(
+            let (radius, r) = self.constant_scalar(
                 &cs.radius,
                 At::Item {
                     section: "contacts",
@@ -1154,9 +1240,9 @@ impl<'a> Validator<'a> {
                     inner: Inner::Key("radius"),
                 },
                 &format!("the radius of contact `{name}`"),
+                Rule::Positive,
             )?;
-            let r = self.constant(radius, &parameters);
-            if !(r.is_finite() && r > 0.0) {
+            if r > MAX_COORDINATE {
                 return Err(self.invalid(
                     At::Item {
                         section: "contacts",
@@ -1164,7 +1250,9 @@ impl<'a> Validator<'a> {
                         inner: Inner::Key("radius"),
                     },
                     format!("contact `{name}` has radius {r}"),
-                    "a wheel radius is a positive number of metres",
+                    format!(
+                        "a wheel radius is a positive number of metres, at most {MAX_COORDINATE:e}"
+                    ),
                 ));
             }
             let angle = self.scalar(
@@ -1221,27 +1309,25 @@ impl<'a> Validator<'a> {
                         name,
                         inner: Inner::Key("rolling"),
                     };
-                    let what = format!("the rolling resistance of `{name}`");
-                    let rolling = Rolling {
-                        contact_length: self.scalar(&r.contact_length, rat, &what)?,
-                        wheel_modulus: self.scalar(&r.wheel_modulus, rat, &what)?,
-                        ground_modulus: self.scalar(&r.ground_modulus, rat, &what)?,
-                    };
-                    for (e, label) in [
-                        (rolling.contact_length, "contact_length"),
-                        (rolling.wheel_modulus, "wheel_modulus"),
-                        (rolling.ground_modulus, "ground_modulus"),
-                    ] {
-                        let v = self.constant(e, &parameters);
-                        if !(v.is_finite() && v > 0.0) {
-                            return Err(self.invalid(
+                    let data = |v: &mut Self, src: &ExprSrc, label: &str| {
+                        let what = format!("the rolling resistance of `{name}`: {label}");
+                        // Moduli are in Pa: allow them past the general magnitude bound.
+                        let e = v.scalar(src, rat, &what)?;
+                        let x = v.value(e);
+                        if v.pool.depends_on_state(e) || !(x > 0.0) {
+                            return Err(v.invalid(
                                 rat,
-                                format!("{what}: {label} is {v}"),
-                                "give a positive number (SI units)",
+                                format!("{what} is {x}"),
+                                "give a positive number (SI units) made of numbers and parameters",
                             ));
                         }
-                    }
-                    Some(rolling)
+                        Ok::<_, ModelError>(e)
+                    };
+                    Some(Rolling {
+                        contact_length: data(&mut self, &r.contact_length, "contact_length")?,
+                        wheel_modulus: data(&mut self, &r.wheel_modulus, "wheel_modulus")?,
+                        ground_modulus: data(&mut self, &r.ground_modulus, "ground_modulus")?,
+                    })
                 }
             };
             let dofs = match (spec.space, cs.lateral) {
@@ -1283,21 +1369,17 @@ impl<'a> Validator<'a> {
         for r in &spec.attitude {
             let axis = self.direction(&r.axis, At::Key("attitude"), "an attitude axis")?;
             let angle = self.scalar(&r.angle, At::Key("attitude"), "an attitude angle")?;
-            let n = norm(&mut self.pool, axis);
-            let axis = axis.map(|a| self.pool.div(a, n));
-            if axis
-                .iter()
-                .any(|&a| !self.constant(a, &parameters).is_finite())
-            {
+            // `direction` has checked its length; it must not move with the state.
+            if axis.iter().any(|&a| self.pool.depends_on_state(a)) {
                 return Err(self.invalid(
                     At::Key("attitude"),
-                    "an attitude axis is zero",
-                    "give a non-zero direction",
+                    "an attitude axis depends on the state",
+                    "give the axis with numbers and parameters; the angle carries the state",
                 ));
             }
-            if spec.space == Space::Planar
-                && (self.constant(axis[1], &parameters).abs() - 1.0).abs() > 1e-9
-            {
+            let n = norm(&mut self.pool, axis);
+            let axis = axis.map(|a| self.pool.div(a, n));
+            if spec.space == Space::Planar && (self.value(axis[1]).abs() - 1.0).abs() > 1e-9 {
                 return Err(self.invalid(
                     At::Key("attitude"),
                     "a planar model can only rotate about the y axis",
@@ -1339,6 +1421,7 @@ impl<'a> Validator<'a> {
             kinematics: Kinematics::default(),
             spec: spec.clone(),
             source: self.source.cloned(),
+            fingerprint: schema_fingerprint(spec),
         };
         model.kinematics = Kinematics::build(&mut model);
         Ok(model)
@@ -1522,6 +1605,18 @@ pub fn dof_set(spec: &DofSpec) -> JointDofs {
         DofSpec::Fixed => JointDofs::FIXED,
         DofSpec::Dofs(d) => JointDofs::from_dofs(d),
     }
+}
+
+/// A deterministic hash of a schema (its debug form covers every field and number).
+fn schema_fingerprint(spec: &ModelFile) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    format!("{spec:?}").hash(&mut h);
+    h.finish()
+}
+
+fn norm3(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
 /// `|v|` symbolically.

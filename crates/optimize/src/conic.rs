@@ -24,13 +24,18 @@ pub struct ConicProgram {
     pub cones: Vec<[(Vec<f64>, f64); 3]>,
 }
 
-/// What clarabel said.
+/// What clarabel said. The "almost" outcomes (reduced accuracy) are kept apart: a point from
+/// them is usable but certifies nothing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ConicStatus {
-    /// Optimal.
+    /// Optimal to full accuracy.
     Solved,
+    /// Optimal to reduced accuracy only.
+    AlmostSolved,
     /// No feasible point (with a certificate).
     Infeasible,
+    /// Probably no feasible point (a certificate of reduced accuracy).
+    AlmostInfeasible,
     /// Unbounded objective.
     Unbounded,
     /// Anything else (iteration limit, numerical trouble).
@@ -50,6 +55,13 @@ pub struct ConicSolution {
     pub inequality_duals: Vec<f64>,
     /// Interior-point iterations.
     pub iterations: u32,
+}
+
+impl ConicStatus {
+    /// True when the solution has a usable point (solved, possibly to reduced accuracy).
+    pub fn has_point(self) -> bool {
+        matches!(self, ConicStatus::Solved | ConicStatus::AlmostSolved)
+    }
 }
 
 impl ConicProgram {
@@ -153,10 +165,10 @@ impl ConicProgram {
         solver.solve();
         let sol = &solver.solution;
         let status = match sol.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => ConicStatus::Solved,
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                ConicStatus::Infeasible
-            }
+            SolverStatus::Solved => ConicStatus::Solved,
+            SolverStatus::AlmostSolved => ConicStatus::AlmostSolved,
+            SolverStatus::PrimalInfeasible => ConicStatus::Infeasible,
+            SolverStatus::AlmostPrimalInfeasible => ConicStatus::AlmostInfeasible,
             SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
                 ConicStatus::Unbounded
             }

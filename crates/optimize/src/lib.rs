@@ -12,20 +12,25 @@
 //! let plan = quasistatic_statics::ReductionPlan::new(&model);
 //! let report = optimize(&model, &plan, &model.state(Some("slope10"))?, &Chain::paper())?;
 //! assert_eq!(report.status, ChainStatus::Solved);
-//! let (lower, upper) = report.reference.expect("the paper chain computes the reference");
-//! assert!(lower <= report.max_ratio + 1e-9 && upper <= report.max_ratio + 1e-9);
+//! let reference = report.reference.expect("the paper chain computes the reference");
+//! assert!(reference.certified);
+//! assert!(reference.lower <= report.max_ratio + 1e-9 && reference.upper <= report.max_ratio + 1e-9);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 pub mod chain;
 pub mod conic;
 pub mod problem;
+pub mod run;
 pub mod stages;
+pub mod violation;
 
 pub use chain::{
-    Chain, ChainReport, ChainSettings, ChainSpec, ChainStatus, Condition, ContactReport,
-    Infeasibility, OptimizeError, RollingReport, RollingSettings, StageSpec, StepSpec, optimize,
-    problem_at,
+    Chain, ChainSettings, ChainSpec, Condition, OptimizeError, RollingSettings, StageSpec, StepSpec,
 };
 pub use problem::{Problem, SlipMeasure};
-pub use stages::{ChainState, Stage, StageError, StageReport, StageStatus};
+pub use run::{
+    ChainReport, ChainStatus, ContactReport, Infeasibility, ReportedPoint, RollingReport,
+    Verification, optimize, problem_at,
+};
+pub use stages::{Certificate, ChainState, Stage, StageError, StageReport, StageStatus};

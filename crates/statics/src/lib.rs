@@ -18,7 +18,7 @@
 //! // Any point of the space balances every part once the internal forces are recovered.
 //! let u = space.point(&[0.3, -0.2]);
 //! let x = plan.recover(&reduced, &u)?;
-//! assert!(plan.residuals(&reduced, &x).iter().all(|(r, scale)| r.abs() <= 1e-9 * scale.max(1.0)));
+//! assert!(plan.residuals(&reduced, &x)?.iter().all(|(r, scale)| r.abs() <= 1e-9 * scale.max(1.0)));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 

@@ -47,6 +47,18 @@ pub enum StaticsError {
         /// Columns.
         cols: usize,
     },
+    /// A plan or reduced system was used with a model other than the one it was built for.
+    #[error(
+        "this {what} was built for model `{planned}`, not for model `{given}` (or for another version of it)"
+    )]
+    WrongModel {
+        /// What was misused.
+        what: &'static str,
+        /// The model it was built for.
+        planned: String,
+        /// The model it was used with.
+        given: String,
+    },
     /// No torques satisfy the equations (the reduced system is inconsistent).
     #[error(
         "no torques balance the robot in this state (|M U - R| = {residual:.3e}): it is not a static equilibrium, for instance a part that would tip or roll away; check the state and the model's springs and contacts"
@@ -106,6 +118,11 @@ pub struct RollingData {
 /// The model-only structure of the elimination, built once.
 #[derive(Debug, Clone)]
 pub struct ReductionPlan {
+    /// The model's name and fingerprint: the plan refuses other models.
+    model_name: String,
+    fingerprint: u64,
+    /// Per part (by part index): the range of its coefficient outputs, entries then constants.
+    block_ranges: Vec<(usize, usize)>,
     /// Torque limit of each motor column, in column order.
     motor_limits: Vec<f64>,
     /// Rolling data, in the order of the rolling coefficients.
@@ -172,6 +189,8 @@ pub struct ReducedSystem {
     pub entries: Vec<(usize, f64)>,
     /// Ranks of the chord groups (loops); a deficit means indeterminate loop forces.
     pub loop_rank_deficit: usize,
+    /// Fingerprint of the model it was reduced for.
+    fingerprint: u64,
     /// Accumulated subtree wrenches (per part position: per slot 6 values), for recovery.
     acc: Vec<[f64; 6]>,
     acc_const: Vec<[f64; 6]>,
@@ -228,7 +247,9 @@ impl ReductionPlan {
         let mut outputs: Vec<ExprId> = Vec::new();
         let mut own_index: Vec<Vec<usize>> = Vec::with_capacity(n);
         let mut const_index = Vec::with_capacity(n);
+        let mut block_ranges = Vec::with_capacity(n);
         for block in &equations.blocks {
+            block_ranges.push((outputs.len(), outputs.len() + 6 * (block.entries.len() + 1)));
             let mut idx = Vec::new();
             for (_, w) in &block.entries {
                 idx.push(outputs.len());
@@ -479,6 +500,9 @@ impl ReductionPlan {
             })
             .collect();
         ReductionPlan {
+            model_name: model.name.clone(),
+            fingerprint: model.fingerprint(),
+            block_ranges,
             motor_limits,
             rolling,
             tape,
@@ -553,6 +577,7 @@ impl ReductionPlan {
         state: &State,
         rolling: &[f64],
     ) -> Result<ReducedSystem, StaticsError> {
+        self.check_model(model)?;
         model.check_state(state)?;
         if rolling.len() != self.n_rolling {
             return Err(StaticsError::Dimension {
@@ -572,6 +597,29 @@ impl ReductionPlan {
             return Err(self.degenerate(model, bad).into());
         }
         Ok(self.reduce_numeric(coefficients))
+    }
+
+    /// Checks that `model` is the model this plan was built for.
+    pub fn check_model(&self, model: &Model) -> Result<(), StaticsError> {
+        if model.fingerprint() != self.fingerprint {
+            return Err(StaticsError::WrongModel {
+                what: "reduction plan",
+                planned: self.model_name.clone(),
+                given: model.name.clone(),
+            });
+        }
+        Ok(())
+    }
+
+    fn check_reduced(&self, reduced: &ReducedSystem) -> Result<(), StaticsError> {
+        if reduced.fingerprint != self.fingerprint {
+            return Err(StaticsError::WrongModel {
+                what: "reduced system",
+                planned: "another model".into(),
+                given: self.model_name.clone(),
+            });
+        }
+        Ok(())
     }
 
     fn evaluate(&self, input: &[f64], scratch: &mut Vec<f64>, out: &mut Vec<f64>) {
@@ -601,16 +649,33 @@ impl ReductionPlan {
                 "check the part's expressions and the joint angles on its path",
             );
         }
-        let part = self.parts.iter().find(|pp| {
-            pp.own.iter().any(|&(o, _)| output >= o && output < o + 6)
-                || (output >= pp.constant && output < pp.constant + 6)
-        });
-        let name = part
-            .map(|pp| model.parts[pp.part].name.as_str())
-            .unwrap_or("?");
+        let Some(p) = self
+            .block_ranges
+            .iter()
+            .position(|&(start, end)| output >= start && output < end)
+        else {
+            return quasistatic_model::ModelError::state(
+                "a coefficient of the equilibrium equations is not finite in this state",
+                "check the state values",
+            );
+        };
+        let (start, _) = self.block_ranges[p];
+        let entries = &self.equations.blocks[p].entries;
+        let k = (output - start) / 6;
+        let component = crate::equations::COMPONENTS[(output - start) % 6];
+        let name = &model.parts[p].name;
+        let what = match entries.get(k) {
+            Some((col, _)) => format!(
+                "the coefficient of `{}` in equation {name}.{component}",
+                self.equations.unknowns[*col].name
+            ),
+            None => format!("the known term (weight, springs) of equation {name}.{component}"),
+        };
         quasistatic_model::ModelError::state(
-            format!("an equation of part `{name}` is not finite in this state"),
-            "check the state values and the expressions of the joints of this part",
+            format!("{what} is not finite in this state"),
+            format!(
+                "check the state values and the expressions of part `{name}` and of the joints and springs acting on it"
+            ),
         )
     }
 
@@ -774,6 +839,7 @@ impl ReductionPlan {
             row_start,
             entries,
             loop_rank_deficit: deficit,
+            fingerprint: self.fingerprint,
             acc,
             acc_const,
             group_blocks,
@@ -785,6 +851,7 @@ impl ReductionPlan {
     /// which should satisfy `M u = R`. Loop forces that are indeterminate take their
     /// least-squares (basic) values.
     pub fn recover(&self, reduced: &ReducedSystem, u: &[f64]) -> Result<Vec<f64>, StaticsError> {
+        self.check_reduced(reduced)?;
         if u.len() != self.interest {
             return Err(StaticsError::Dimension {
                 what: "the unknowns of interest".into(),
@@ -849,7 +916,21 @@ impl ReductionPlan {
 
     /// Residuals of every per-part equation for the full unknown vector `x`, in the order of
     /// [`Equations::equations`], with the scale (largest term magnitude) of each.
-    pub fn residuals(&self, reduced: &ReducedSystem, x: &[f64]) -> Vec<(f64, f64)> {
+    ///
+    /// Errors when `reduced` comes from another model's plan or `x` has the wrong length.
+    pub fn residuals(
+        &self,
+        reduced: &ReducedSystem,
+        x: &[f64],
+    ) -> Result<Vec<(f64, f64)>, StaticsError> {
+        self.check_reduced(reduced)?;
+        if x.len() != self.total {
+            return Err(StaticsError::Dimension {
+                what: "the unknowns".into(),
+                got: x.len(),
+                expected: self.total,
+            });
+        }
         let v = &reduced.coefficients;
         let mut out = Vec::new();
         // Blocks are in part order; own entries index the coefficient outputs.
@@ -873,7 +954,7 @@ impl ReductionPlan {
                 out.push((total, scale[k].max(v[cst + k].abs())));
             }
         }
-        out
+        Ok(out)
     }
 }
 

@@ -1,0 +1,325 @@
+//! The exact stage: the global minimum of the slip measure with a certificate `[lower, upper]`.
+
+use super::simplex::{Z_BOX, box_rows};
+use super::{
+    Certificate, ChainState, EqualTorques, FixedPoint, Gradient, Simplex, Stage, StageError,
+    StageReport, StageStatus, constraint_rows, settings_error,
+};
+use crate::conic::{ConicProgram, ConicStatus};
+use crate::problem::Problem;
+use serde::{Deserialize, Serialize};
+
+/// Settings of the exact stage.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExactSettings {
+    /// Relative gap of the certificate.
+    pub tolerance: f64,
+    /// Absolute gap of the certificate.
+    pub absolute_tolerance: f64,
+    /// Largest number of conic solves.
+    pub max_solves: usize,
+}
+
+impl Default for ExactSettings {
+    fn default() -> Self {
+        ExactSettings {
+            tolerance: 1e-6,
+            absolute_tolerance: 1e-7,
+            max_solves: 30,
+        }
+    }
+}
+
+impl ExactSettings {
+    /// Checks the settings: a positive relative tolerance, a non-negative absolute one, and at
+    /// least two solves.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.tolerance > 0.0) || !(self.absolute_tolerance >= 0.0) || self.max_solves < 2 {
+            return Err("tolerance must be positive, absolute_tolerance non-negative and max_solves at least 2".into());
+        }
+        Ok(())
+    }
+}
+
+/// Exact stage: the global minimum of `f` with a certificate `[lower, upper]`.
+///
+/// A Dinkelbach-type iteration for generalised fractional programs (Crouzeix, Ferland and
+/// Schaible, 1985): with `mu_k = f(z_k)`, solve the LP (SOCP for the friction cone)
+/// `min s` subject to `|T_i| - mu_k N_i <= s N_i(z_k)` and the constraints; its solution has a
+/// smaller `f` unless `s = 0`, and convergence is superlinear. The upper bound is `f` at the
+/// best point; the lower bound comes from an infeasibility certificate of
+/// `|T_i| <= mu_lo N_i` just below it (or from `s`, when that is already tight).
+#[derive(Debug, Clone, Default)]
+pub struct Exact(pub ExactSettings);
+
+impl Exact {
+    /// Feasibility of `ratio_i <= mu` for all wheels: rows and cones over `(z, s)`.
+    /// `min s` subject to the constraints and `ratio_i <= mu` relaxed by `s * weights_i`
+    /// (no relaxation without weights), with `s >= s_lower` to keep the program bounded.
+    pub(crate) fn level_program(
+        problem: &Problem,
+        mu: f64,
+        weights: Option<&[f64]>,
+        s_lower: f64,
+    ) -> ConicProgram {
+        let d = problem.dim;
+        let n = d + 1;
+        let mut q = vec![0.0; n];
+        q[d] = 1.0;
+        let mut p = ConicProgram::new(n, q);
+        p.inequalities = constraint_rows(problem, 1);
+        p.inequalities.extend(box_rows(problem, 1, Z_BOX));
+        let mut lower = vec![0.0; n];
+        lower[d] = -1.0;
+        p.inequalities.push((lower, -s_lower));
+        for (i, w) in problem.wheels.iter().enumerate() {
+            let wi = weights.map(|w| w[i]).unwrap_or(0.0);
+            // bound row: mu N_i(z) + s wi - |.| >= 0 ; written as b - a x with a = -(mu gN, wi), b = mu c0N.
+            let mut a0: Vec<f64> = w.normal.g.iter().map(|x| -mu * x).collect();
+            a0.push(-wi);
+            let b0 = mu * w.normal.c0;
+            if problem.uses_cone(i) {
+                let l = w
+                    .lateral
+                    .as_ref()
+                    .map(|l| (l.g.clone(), l.c0))
+                    .unwrap_or((vec![0.0; d], 0.0));
+                let mut a1: Vec<f64> = w.tangential.g.iter().map(|x| -x).collect();
+                a1.push(0.0);
+                let mut a2: Vec<f64> = l.0.iter().map(|x| -x).collect();
+                a2.push(0.0);
+                p.cones.push([(a0, b0), (a1, w.tangential.c0), (a2, l.1)]);
+            } else {
+                // ±T(z) - mu N(z) - s wi <= 0.
+                for sign in [1.0, -1.0] {
+                    let mut a: Vec<f64> = (0..d)
+                        .map(|k| sign * w.tangential.g[k] - mu * w.normal.g[k])
+                        .collect();
+                    a.push(-wi);
+                    p.inequalities
+                        .push((a, mu * w.normal.c0 - sign * w.tangential.c0));
+                }
+            }
+        }
+        p
+    }
+}
+
+/// Where the exact stage starts, or why it cannot.
+enum Start {
+    /// A valid point.
+    Point(Vec<f64>),
+    /// No point satisfies the constraints (certified by the solver).
+    Infeasible(String),
+    /// No valid point was found, and infeasibility is not certified either.
+    None(String),
+}
+
+impl Exact {
+    /// A valid start: the chain's; else the cheap equal-torques and fixed-point pair when it is
+    /// valid (it usually lands close to the optimum); else the simplex vertex after a few
+    /// descent steps; else the least-violation point, which is valid whenever any point is.
+    fn start(
+        problem: &Problem,
+        state: &ChainState,
+        solves: &mut usize,
+    ) -> Result<Start, StageError> {
+        if let Some(z) = state.valid_point() {
+            return Ok(Start::Point(z.to_vec()));
+        }
+        let equal = EqualTorques::default().run(problem, &ChainState::default())?;
+        if let Some(p) = equal.point.filter(|p| problem.is_valid(p)) {
+            let fixed =
+                FixedPoint::default().run(problem, &ChainState::starting_at(problem, p.clone()))?;
+            let best = match fixed.point {
+                Some(q)
+                    if problem.is_valid(&q) && problem.objective(&q) <= problem.objective(&p) =>
+                {
+                    q
+                }
+                _ => p,
+            };
+            return Ok(Start::Point(best));
+        }
+        let simplex = Simplex::default().run(problem, &ChainState::default())?;
+        *solves += 1;
+        match (simplex.status, simplex.point) {
+            (StageStatus::Solved, Some(p)) => {
+                // A simplex vertex can be far from the optimum (a wheel at N_min); a few cheap
+                // descent steps save Dinkelbach iterations.
+                let descended = Gradient::default()
+                    .run(problem, &ChainState::starting_at(problem, p.clone()))?
+                    .point;
+                return Ok(Start::Point(match descended {
+                    Some(q)
+                        if problem.is_valid(&q)
+                            && problem.objective(&q) <= problem.objective(&p) =>
+                    {
+                        q
+                    }
+                    _ => p,
+                }));
+            }
+            (StageStatus::Infeasible, _) => {
+                return Ok(Start::Infeasible(
+                    "no torques satisfy the limits and positive normal forces".into(),
+                ));
+            }
+            _ => {}
+        }
+        // The simplex LP failed numerically: the least-violation LP is better conditioned and
+        // lands inside the constraints (with the largest uniform margin) whenever they admit
+        // a point.
+        *solves += 1;
+        Ok(match crate::violation::least_violation(problem) {
+            Some(lv) if lv.status == ConicStatus::Solved && lv.violation > 1e-9 => {
+                Start::Infeasible(format!(
+                    "the least relative violation is {:.3e}",
+                    lv.violation
+                ))
+            }
+            Some(lv) if problem.is_valid(&lv.z) => Start::Point(lv.z),
+            Some(lv) => Start::None(format!(
+                "no valid start found (the least-violation point still violates by {:.3e})",
+                lv.violation
+            )),
+            None => Start::None("no valid start found: the LP solver failed".into()),
+        })
+    }
+}
+
+impl Stage for Exact {
+    fn name(&self) -> &str {
+        "exact"
+    }
+
+    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
+        let s = &self.0;
+        s.validate().map_err(|m| settings_error(self.name(), m))?;
+        let d = problem.dim;
+        let mut solves = 0;
+        let mut z = match Exact::start(problem, state, &mut solves)? {
+            Start::Point(z) => z,
+            Start::Infeasible(note) => {
+                return Ok(StageReport {
+                    iterations: solves,
+                    ..StageReport::new(self.name(), StageStatus::Infeasible, note)
+                });
+            }
+            Start::None(note) => {
+                return Ok(StageReport {
+                    iterations: solves,
+                    ..StageReport::new(self.name(), StageStatus::Failed, note)
+                });
+            }
+        };
+        // True while every solve behind the bounds reached full accuracy.
+        let mut accurate = true;
+        let mut mu = problem.objective(&z);
+        let mut lower = 0.0f64;
+        let gap_ok = |lo: f64, hi: f64| hi - lo <= s.tolerance * hi + s.absolute_tolerance;
+        let n_min = problem.n_min.max(1e-12);
+        let mut status = StageStatus::IterationLimit;
+        while solves < s.max_solves {
+            if mu <= s.absolute_tolerance {
+                lower = 0.0;
+                status = StageStatus::Solved;
+                break;
+            }
+            // Normalising by the current normal forces makes the iteration superlinear near the
+            // optimum (Crouzeix-Ferland-Schaible); any positive weights keep it correct.
+            let weights: Vec<f64> = problem.wheels.iter().map(|w| w.normal.at(&z)).collect();
+            let s_lower = -(1.0 + mu);
+            let sol = Exact::level_program(problem, mu, Some(&weights), s_lower).solve();
+            solves += 1;
+            if !sol.status.has_point() {
+                break;
+            }
+            let sk = sol.objective.min(0.0);
+            // `mu + s wmax / n_min` bounds the optimum from below, but only when `s` is the true
+            // minimum: not when the artificial bound `s >= s_lower` is active, nor when the
+            // solve reached reduced accuracy only.
+            if sol.status == ConicStatus::Solved && sk > s_lower * (1.0 - 1e-9) {
+                let wmax = weights.iter().copied().fold(0.0, f64::max);
+                lower = lower.max(mu + sk * wmax / n_min);
+            }
+            let candidate: Vec<f64> = sol.x[..d].to_vec();
+            let fc = problem.objective(&candidate);
+            if problem.is_valid(&candidate) && fc < mu {
+                let improvement = mu - fc;
+                z = candidate;
+                mu = fc;
+                if improvement <= s.tolerance * mu + s.absolute_tolerance {
+                    status = StageStatus::Solved;
+                    break;
+                }
+            } else {
+                status = StageStatus::Solved;
+                break;
+            }
+            if gap_ok(lower, mu) {
+                status = StageStatus::Solved;
+                break;
+            }
+        }
+        // Certify the lower bound by infeasibility just below mu, unless already tight.
+        if !gap_ok(lower, mu) && solves < s.max_solves + 1 {
+            let mu_lo = (mu * (1.0 - 0.5 * s.tolerance) - 0.5 * s.absolute_tolerance).max(0.0);
+            // With unit weights, s* is the least uniform violation of `ratio_i <= mu_lo`: a
+            // positive optimum (or infeasibility) proves that no point reaches mu_lo.
+            let ones = vec![1.0; problem.wheels.len()];
+            let sol = Exact::level_program(problem, mu_lo, Some(&ones), -(1.0 + mu_lo)).solve();
+            solves += 1;
+            let force_scale = problem
+                .wheels
+                .iter()
+                .map(|w| w.normal.c0.abs())
+                .fold(1e-9, f64::max);
+            let proves = match sol.status {
+                ConicStatus::Infeasible | ConicStatus::AlmostInfeasible => true,
+                ConicStatus::Solved | ConicStatus::AlmostSolved => {
+                    sol.objective > 1e-9 * force_scale
+                }
+                _ => false,
+            };
+            if proves {
+                lower = lower.max(mu_lo);
+                accurate &= matches!(sol.status, ConicStatus::Solved | ConicStatus::Infeasible);
+            }
+        }
+        lower = lower.max(0.0).min(mu);
+        let gap = gap_ok(lower, mu);
+        let mut r = StageReport::with_point(
+            self.name(),
+            problem,
+            z,
+            solves,
+            format!("certified within [{lower:.9}, {mu:.9}]"),
+        );
+        let mut note = String::new();
+        if !accurate {
+            r.note = format!("bounds [{lower:.9}, {mu:.9}], not certified");
+            note = "a solve behind the bounds reached reduced accuracy only".into();
+        }
+        if r.status == StageStatus::Solved && !gap {
+            // The point is valid but the bounds do not meet the tolerance: say so.
+            r.status = if status == StageStatus::Solved {
+                StageStatus::IterationLimit
+            } else {
+                status
+            };
+            r.note = format!("bounds [{lower:.9}, {mu:.9}], gap above tolerance");
+            if note.is_empty() {
+                note = "the gap is above the tolerance".into();
+            }
+        }
+        r.certificate = Some(Certificate {
+            lower,
+            upper: mu,
+            certified: accurate && gap,
+            note,
+        });
+        Ok(r)
+    }
+}

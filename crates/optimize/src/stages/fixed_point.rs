@@ -1,0 +1,127 @@
+//! The fixed-point stage (the paper's Fig. 8): forces from the torques, an average friction
+//! coefficient from the forces, tractions from it, torques from the tractions, again.
+
+use super::{
+    ChainState, Stage, StageError, StageReport, StageStatus, min_norm_solve, settings_error,
+};
+use crate::problem::Problem;
+use serde::{Deserialize, Serialize};
+
+/// Settings of the fixed-point iteration (the paper's Fig. 8).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FixedPointSettings {
+    /// Iterations (the paper: twenty are sufficient).
+    pub iterations: usize,
+    /// Converged when the torques change by less than this (relative).
+    pub tolerance: f64,
+}
+
+impl Default for FixedPointSettings {
+    fn default() -> Self {
+        FixedPointSettings {
+            iterations: 20,
+            tolerance: 1e-9,
+        }
+    }
+}
+
+impl FixedPointSettings {
+    /// Checks the settings: at least one iteration, a positive tolerance.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.iterations == 0 || !(self.tolerance > 0.0) {
+            return Err(format!(
+                "iterations is {} and tolerance {}: iterations must be at least 1 and tolerance positive",
+                self.iterations, self.tolerance
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Fixed-point stage: forces from the torques, an average friction coefficient from the forces,
+/// tractions `mu N_i` from it, torques from the tractions, again.
+#[derive(Debug, Clone, Default)]
+pub struct FixedPoint(pub FixedPointSettings);
+
+impl Stage for FixedPoint {
+    fn name(&self) -> &str {
+        "fixed_point"
+    }
+
+    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
+        self.0
+            .validate()
+            .map_err(|m| settings_error(self.name(), m))?;
+        let Some(mut z) = state.current().map(<[f64]>::to_vec) else {
+            return Ok(StageReport::new(
+                self.name(),
+                StageStatus::Skipped,
+                "no start point",
+            ));
+        };
+        let d = problem.dim;
+        let start = problem.objective(&z);
+        let mut iterations = 0;
+        let mut converged = false;
+        for _ in 0..self.0.iterations {
+            iterations += 1;
+            let n: Vec<f64> = problem.wheels.iter().map(|w| w.normal.at(&z)).collect();
+            let t: Vec<f64> = problem.wheels.iter().map(|w| w.tangential.at(&z)).collect();
+            let sum_n: f64 = n.iter().sum();
+            if !(sum_n > 0.0) || n.iter().any(|x| !x.is_finite()) {
+                let mut r = StageReport::with_point(
+                    self.name(),
+                    problem,
+                    z,
+                    iterations,
+                    "the normal forces lost their sign",
+                );
+                r.status = StageStatus::Diverged;
+                return Ok(r);
+            }
+            let mu = t.iter().sum::<f64>() / sum_n;
+            // Least squares: T_i(z) = mu * N_i (the previous forces).
+            let rows: Vec<Vec<f64>> = problem
+                .wheels
+                .iter()
+                .map(|w| w.tangential.g.clone())
+                .collect();
+            let rhs: Vec<f64> = problem
+                .wheels
+                .iter()
+                .zip(&n)
+                .map(|(w, ni)| mu * ni - w.tangential.c0)
+                .collect();
+            let next = min_norm_solve(&rows, &rhs, d);
+            let change = next
+                .iter()
+                .zip(&z)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            let scale = z.iter().map(|x| x.abs()).fold(1.0, f64::max);
+            z = next;
+            if z.iter().any(|x| !x.is_finite()) {
+                break;
+            }
+            if change <= self.0.tolerance * scale {
+                converged = true;
+                break;
+            }
+        }
+        let f = problem.objective(&z);
+        let mut report = StageReport::with_point(self.name(), problem, z.clone(), iterations, "");
+        if !f.is_finite() || f > start * (1.0 + 1e-9) + 1e-12 {
+            report.status = StageStatus::Diverged;
+            report.note = format!("f went from {start:.6} to {f:.6}");
+        } else if report.status == StageStatus::Invalid {
+            report.note = format!(
+                "ignores the constraints: violates {}",
+                problem.violation(&z).1.join(", ")
+            );
+        } else if !converged {
+            report.status = StageStatus::IterationLimit;
+        }
+        Ok(report)
+    }
+}

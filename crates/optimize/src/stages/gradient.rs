@@ -1,0 +1,319 @@
+//! The gradient stage: steepest descent of the slip measure from a valid start, inside the
+//! constraints, with the exact descent direction at kinks.
+
+use super::{ChainState, Stage, StageError, StageReport, StageStatus, settings_error};
+use crate::problem::Problem;
+use serde::{Deserialize, Serialize};
+
+/// Settings of the gradient stage.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct GradientSettings {
+    /// Largest number of descent steps.
+    pub iterations: usize,
+    /// Ratios within this (relative) of the maximum count as active at a kink.
+    pub active_tolerance: f64,
+    /// Stop when the steepest-descent direction is shorter than this.
+    pub tolerance: f64,
+}
+
+impl Default for GradientSettings {
+    fn default() -> Self {
+        GradientSettings {
+            iterations: 200,
+            active_tolerance: 1e-3,
+            tolerance: 1e-10,
+        }
+    }
+}
+
+impl GradientSettings {
+    /// Checks the settings: at least one iteration, positive tolerances.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.iterations == 0 || !(self.active_tolerance > 0.0) || !(self.tolerance > 0.0) {
+            return Err(
+                "iterations must be at least 1, active_tolerance and tolerance positive".into(),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Gradient stage: steepest descent of `f = max_i ratio_i` from a valid start, inside the
+/// constraints. At a kink the direction is minus the shortest vector in the convex hull of the
+/// active ratios' gradients, projected on the active constraints; steps stop at the
+/// constraint boundary and are accepted only when `f` decreases.
+#[derive(Debug, Clone, Default)]
+pub struct Gradient(pub GradientSettings);
+
+impl Stage for Gradient {
+    fn name(&self) -> &str {
+        "gradient"
+    }
+
+    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
+        let s = &self.0;
+        s.validate().map_err(|m| settings_error(self.name(), m))?;
+        let Some(z0) = state.valid_point().map(<[f64]>::to_vec) else {
+            return Ok(StageReport::new(
+                self.name(),
+                StageStatus::Skipped,
+                "no valid start point",
+            ));
+        };
+        let d = problem.dim;
+        let mut z = z0;
+        let mut f = problem.objective(&z);
+        let mut iterations = 0;
+        let mut status = StageStatus::IterationLimit;
+        let mut note = String::new();
+        if d == 0 || f == 0.0 {
+            let mut r = StageReport::with_point(self.name(), problem, z, 0, "already optimal");
+            r.status = StageStatus::Solved;
+            return Ok(r);
+        }
+        for _ in 0..s.iterations {
+            iterations += 1;
+            let ratios: Vec<f64> = (0..problem.wheels.len())
+                .map(|i| problem.ratio(i, &z))
+                .collect();
+            let active: Vec<usize> = (0..ratios.len())
+                .filter(|&i| ratios[i] >= f * (1.0 - s.active_tolerance))
+                .collect();
+            let grads: Vec<Vec<f64>> = active
+                .iter()
+                .map(|&i| problem.ratio_gradient(i, &z))
+                .collect();
+            // Active constraints (within a small relative slack) bound the direction: the
+            // steepest descent direction of a max of functions inside a polyhedral cone is
+            // minus the shortest vector of conv(active gradients) + cone(active normals).
+            let near: Vec<Vec<f64>> = problem
+                .constraints
+                .iter()
+                .filter(|c| c.b - dot(&c.a, &z) <= 1e-9 * c.scale.max(1.0))
+                .map(|c| {
+                    let n = norm(&c.a).max(1e-300);
+                    c.a.iter().map(|x| x / n).collect()
+                })
+                .collect();
+            let h = min_norm_hull_plus_cone(&grads, &near);
+            let hn = norm(&h);
+            if hn <= s.tolerance * f.max(1e-12) {
+                status = StageStatus::Solved;
+                note = "stationary: no descent direction inside the constraints".into();
+                break;
+            }
+            let dir: Vec<f64> = h.iter().map(|x| -x / hn).collect();
+            // Largest feasible step.
+            let mut alpha_max = f64::INFINITY;
+            for c in &problem.constraints {
+                let rate = dot(&c.a, &dir);
+                if rate > 1e-15 {
+                    alpha_max = alpha_max.min(((c.b - dot(&c.a, &z)) / rate).max(0.0));
+                }
+            }
+            let scale = z.iter().map(|x| x.abs()).fold(1.0, f64::max);
+            let mut alpha = alpha_max.min(scale);
+            let mut moved = false;
+            for _ in 0..60 {
+                let trial: Vec<f64> = z.iter().zip(&dir).map(|(a, b)| a + alpha * b).collect();
+                let ft = problem.objective(&trial);
+                if ft < f - 1e-4 * alpha * hn && problem.is_valid(&trial) {
+                    z = trial;
+                    f = ft;
+                    moved = true;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !moved {
+                status = StageStatus::Solved;
+                note = "no decrease along the steepest-descent direction".into();
+                break;
+            }
+        }
+        let mut r = StageReport::with_point(self.name(), problem, z, iterations, note);
+        if r.status == StageStatus::Solved {
+            r.status = status;
+        }
+        Ok(r)
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// The shortest vector `sum_i w_i g_i + sum_c u_c a_c` with `w` on the unit simplex and
+/// `u >= 0` (accelerated projected gradient on the weights).
+fn min_norm_hull_plus_cone(gs: &[Vec<f64>], cone: &[Vec<f64>]) -> Vec<f64> {
+    let k = gs.len();
+    // Unit vectors: the cone is scale-free, and unit gradients keep the problem well
+    // conditioned when one ratio is much steeper than another (near N_i = N_min); the result
+    // still decreases every active ratio.
+    let unit = |v: &Vec<f64>| {
+        let n = norm(v);
+        if n > 0.0 {
+            v.iter().map(|x| x / n).collect()
+        } else {
+            v.clone()
+        }
+    };
+    let owned: Vec<Vec<f64>> = gs.iter().chain(cone).map(unit).collect();
+    let vs: Vec<&Vec<f64>> = owned.iter().collect();
+    let m = vs.len();
+    if k == 0 {
+        return Vec::new();
+    }
+    if let Some(h) = min_norm_by_supports(&vs, k) {
+        return h;
+    }
+    let d = gs[0].len();
+    let gram: Vec<Vec<f64>> = (0..m)
+        .map(|i| (0..m).map(|j| dot(vs[i], vs[j])).collect())
+        .collect();
+    let lip = (0..m)
+        .map(|i| gram[i].iter().map(|x| x.abs()).sum::<f64>())
+        .fold(1e-300, f64::max);
+    let project = |w: &mut Vec<f64>| {
+        let simplex = project_simplex(&w[..k]);
+        w[..k].copy_from_slice(&simplex);
+        for x in &mut w[k..] {
+            *x = x.max(0.0);
+        }
+    };
+    let mut w = vec![0.0; m];
+    for x in &mut w[..k] {
+        *x = 1.0 / k as f64;
+    }
+    let mut y = w.clone();
+    let mut t = 1.0f64;
+    for _ in 0..2000 {
+        let grad: Vec<f64> = (0..m).map(|i| dot(&gram[i], &y)).collect();
+        let mut next: Vec<f64> = y.iter().zip(&grad).map(|(yi, gi)| yi - gi / lip).collect();
+        project(&mut next);
+        let t_next = 0.5 * (1.0 + (1.0 + 4.0 * t * t).sqrt());
+        let change = next
+            .iter()
+            .zip(&w)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        y = next
+            .iter()
+            .zip(&w)
+            .map(|(a, b)| a + (t - 1.0) / t_next * (a - b))
+            .collect();
+        w = next;
+        t = t_next;
+        if change <= 1e-12 {
+            break;
+        }
+    }
+    (0..d)
+        .map(|j| (0..m).map(|i| w[i] * vs[i][j]).sum())
+        .collect()
+}
+
+/// The exact shortest vector of conv(vs[..k]) + cone(vs[k..]) for small sets: tries supports
+/// by increasing size, solves the equality-constrained least-norm problem on each, and returns
+/// the first non-negative solution that meets the optimality conditions
+/// (`v_j · h >= |h|²` for the hull, `v_j · h >= 0` for the cone). None for large sets.
+fn min_norm_by_supports(vs: &[&Vec<f64>], k: usize) -> Option<Vec<f64>> {
+    let m = vs.len();
+    if m > 10 || k == 0 {
+        return None;
+    }
+    let d = vs[0].len();
+    let gram: Vec<Vec<f64>> = (0..m)
+        .map(|i| (0..m).map(|j| dot(vs[i], vs[j])).collect())
+        .collect();
+    let hull_mask = (1u32 << k) - 1;
+    let mut supports: Vec<u32> = (1..(1u32 << m)).filter(|s| s & hull_mask != 0).collect();
+    // At a stationary point every vector is in the support: try the full set first.
+    supports.sort_by_key(|s| (*s != (1u32 << m) - 1, s.count_ones()));
+    for support in supports {
+        let idx: Vec<usize> = (0..m).filter(|j| support >> j & 1 == 1).collect();
+        let n = idx.len();
+        // KKT system [G e; e' 0] [w; lambda] = [0; 1], e = 1 on hull members.
+        let mut a = vec![vec![0.0; n + 2]; n + 1];
+        for (r, &i) in idx.iter().enumerate() {
+            for (c, &j) in idx.iter().enumerate() {
+                a[r][c] = gram[i][j];
+            }
+            let e = if i < k { 1.0 } else { 0.0 };
+            a[r][n] = e;
+            a[n][r] = e;
+        }
+        a[n][n + 1] = 1.0;
+        let Some(sol) = solve_dense(a) else { continue };
+        let w = &sol[..n];
+        if w.iter().any(|x| *x < -1e-12) {
+            continue;
+        }
+        let h: Vec<f64> = (0..d)
+            .map(|c| idx.iter().zip(w).map(|(&j, wj)| wj * vs[j][c]).sum())
+            .collect();
+        let hh = dot(&h, &h);
+        let slack = 1e-10 * (1.0 + hh);
+        let optimal = (0..m).all(|j| {
+            let vh = dot(vs[j], &h);
+            if j < k {
+                vh >= hh - slack
+            } else {
+                vh >= -slack
+            }
+        });
+        if optimal {
+            return Some(h);
+        }
+    }
+    None
+}
+
+/// Solves the square system given as rows `[A | b]` by Gaussian elimination with partial
+/// pivoting; None when it is (numerically) singular.
+fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
+    let n = a.len();
+    let scale = a
+        .iter()
+        .flat_map(|r| r[..n].iter())
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(f64::MIN_POSITIVE);
+    for col in 0..n {
+        let p = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[p][col].abs() <= 1e-12 * scale {
+            return None;
+        }
+        a.swap(col, p);
+        for r in 0..n {
+            if r != col {
+                let f = a[r][col] / a[col][col];
+                if f != 0.0 {
+                    for c in col..=n {
+                        a[r][c] -= f * a[col][c];
+                    }
+                }
+            }
+        }
+    }
+    Some((0..n).map(|i| a[i][n] / a[i][i]).collect())
+}
+
+fn project_simplex(v: &[f64]) -> Vec<f64> {
+    let mut u = v.to_vec();
+    u.sort_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal));
+    let mut css = 0.0;
+    let mut theta = 0.0;
+    for (i, ui) in u.iter().enumerate() {
+        css += ui;
+        let t = (css - 1.0) / (i + 1) as f64;
+        if ui - t > 0.0 {
+            theta = t;
+        }
+    }
+    v.iter().map(|x| (x - theta).max(0.0)).collect()
+}

@@ -1,0 +1,293 @@
+//! The optimiser stages: the paper's (equal torques, fixed point, simplex, gradient) and the
+//! certified exact optimum, minimum torque and largest slip margin, one file each; this file
+//! holds what they share (reports, the chain state, the [`Stage`] contract).
+
+mod equal_torques;
+mod exact;
+mod fixed_point;
+mod gradient;
+mod min_torque;
+mod simplex;
+mod slip_margin;
+
+pub use equal_torques::{EqualTorques, EqualTorquesSettings};
+pub use exact::{Exact, ExactSettings};
+pub use fixed_point::{FixedPoint, FixedPointSettings};
+pub use gradient::{Gradient, GradientSettings};
+pub use min_torque::{MinTorque, MinTorqueSettings};
+pub(crate) use simplex::Z_BOX;
+pub use simplex::{Simplex, SimplexSettings, constraint_rows};
+pub use slip_margin::{SlipMargin, SlipMarginSettings};
+
+use crate::problem::Problem;
+use serde::{Deserialize, Serialize};
+
+/// How a stage ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StageStatus {
+    /// Produced a solution that satisfies every constraint.
+    Solved,
+    /// Produced a solution that violates a constraint (torque limit or positive normal force).
+    Invalid,
+    /// No torques satisfy the constraints.
+    Infeasible,
+    /// The iteration blew up or left the region where the normal forces are positive.
+    Diverged,
+    /// Stopped at its iteration limit.
+    IterationLimit,
+    /// Not run (its condition did not hold, or it had no start).
+    Skipped,
+    /// The solver failed numerically.
+    Failed,
+}
+
+/// What one stage reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageReport {
+    /// Stage name.
+    pub name: String,
+    /// Status.
+    pub status: StageStatus,
+    /// `f` at the stage's result, if it produced one.
+    pub objective: Option<f64>,
+    /// Iterations (solver calls for the conic stages).
+    pub iterations: usize,
+    /// Wall time, microseconds.
+    pub micros: f64,
+    /// A remark (why it stopped, what it measured).
+    pub note: String,
+    /// Certificate of the global optimum, from the exact stage.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Certificate>,
+    /// The stage's point, if any.
+    #[serde(skip)]
+    pub point: Option<Vec<f64>>,
+}
+
+impl StageReport {
+    /// A report with no point.
+    pub fn new(name: &str, status: StageStatus, note: impl Into<String>) -> Self {
+        StageReport {
+            name: name.into(),
+            status,
+            objective: None,
+            iterations: 0,
+            micros: 0.0,
+            note: note.into(),
+            certificate: None,
+            point: None,
+        }
+    }
+
+    /// A report with a point, its status following from validity.
+    pub fn with_point(
+        name: &str,
+        problem: &Problem,
+        z: Vec<f64>,
+        iterations: usize,
+        note: impl Into<String>,
+    ) -> Self {
+        let valid = problem.is_valid(&z);
+        let f = problem.objective(&z);
+        StageReport {
+            name: name.into(),
+            status: if valid {
+                StageStatus::Solved
+            } else {
+                StageStatus::Invalid
+            },
+            objective: f.is_finite().then_some(f),
+            iterations,
+            micros: 0.0,
+            note: note.into(),
+            certificate: None,
+            point: Some(z),
+        }
+    }
+}
+
+/// Errors a stage raises (bad settings); "no solution" is a status, not an error.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum StageError {
+    /// Invalid settings.
+    #[error("stage `{stage}`: {message}")]
+    Settings {
+        /// Stage.
+        stage: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Bounds on the global optimum of the slip measure: `lower <= min f <= upper`, with `upper` the
+/// value at a valid point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Certificate {
+    /// A value no point can go below.
+    pub lower: f64,
+    /// The value at the best valid point found.
+    pub upper: f64,
+    /// True only when every solve behind the bounds succeeded to full accuracy and the gap meets
+    /// the tolerance; a bound from a reduced-accuracy solve ("almost solved") or an unconverged
+    /// linearisation is reported with `certified: false` and says why in `note`.
+    pub certified: bool,
+    /// Why it is not certified, or what it certifies (for example the problem linearised at
+    /// the solution's normal forces, with rolling resistance).
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub note: String,
+}
+
+impl Certificate {
+    /// `(lower, upper)`.
+    pub fn bounds(&self) -> (f64, f64) {
+        (self.lower, self.upper)
+    }
+
+    /// True when `value` lies within the bounds, up to `tolerance` (relative to the bounds).
+    pub fn brackets(&self, value: f64, tolerance: f64) -> bool {
+        let slack = tolerance * self.upper.abs().max(1.0);
+        value >= self.lower - slack && value <= self.upper + slack
+    }
+}
+
+/// What the chain carries between stages: the current point and the certificate.
+///
+/// A stage reads it and returns its own point in [`StageReport::point`]; the chain, not the
+/// stage, checks that point against the constraints and decides whether it becomes current.
+/// So a stage cannot make an invalid point current or call it valid.
+#[derive(Debug, Clone, Default)]
+pub struct ChainState {
+    pub(crate) current: Option<Vec<f64>>,
+    pub(crate) current_valid: bool,
+    pub(crate) reference: Option<Certificate>,
+}
+
+impl ChainState {
+    /// The current point `z` (the best valid one so far, or the latest when none is valid).
+    pub fn current(&self) -> Option<&[f64]> {
+        self.current.as_deref()
+    }
+
+    /// True when the current point satisfies the constraints (checked by the chain).
+    pub fn current_valid(&self) -> bool {
+        self.current_valid
+    }
+
+    /// The valid current point, if there is one.
+    pub fn valid_point(&self) -> Option<&[f64]> {
+        self.current.as_deref().filter(|_| self.current_valid)
+    }
+
+    /// The certificate of the global optimum, once the exact stage has run.
+    pub fn reference(&self) -> Option<&Certificate> {
+        self.reference.as_ref()
+    }
+
+    /// A state whose current point is `z`, its validity checked against `problem`.
+    pub fn starting_at(problem: &Problem, z: Vec<f64>) -> ChainState {
+        let current_valid = problem.is_valid(&z);
+        ChainState {
+            current: Some(z),
+            current_valid,
+            reference: None,
+        }
+    }
+}
+
+/// A stage of an optimiser chain. Implement it to add your own.
+///
+/// The contract: `run` reads the chain's [`ChainState`] (its current point, the certificate)
+/// and returns a [`StageReport`]; a stage that found a point puts it in
+/// [`StageReport::point`] (build the report with [`StageReport::with_point`], which sets the
+/// status from the point's validity). The chain then re-checks the point itself: a point that
+/// violates a constraint is never made current as valid, whatever status the stage claimed,
+/// and a claimed `solved` with an invalid point is reported as `invalid`. "No solution" is a
+/// [`StageStatus`], not an error; return `Err` only for bad settings.
+///
+/// ```
+/// use quasistatic_optimize::{Chain, ChainState, Condition, Problem, Stage, StageError, StageReport};
+///
+/// /// Starts from zero torque perturbation: `z = 0`.
+/// struct Zero;
+///
+/// impl Stage for Zero {
+///     fn name(&self) -> &str {
+///         "zero"
+///     }
+///     fn run(&self, problem: &Problem, _state: &ChainState) -> Result<StageReport, StageError> {
+///         Ok(StageReport::with_point(self.name(), problem, vec![0.0; problem.dim], 0, "z = 0"))
+///     }
+/// }
+///
+/// let mut chain = Chain::paper();
+/// chain.push(Zero, Condition::Always);
+/// # let _ = chain;
+/// ```
+pub trait Stage: Send + Sync {
+    /// Name shown in reports.
+    fn name(&self) -> &str;
+    /// Runs on `problem`, reading `state`; returns the stage's report with its point, if any.
+    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError>;
+}
+
+/// Accepts a stage's point into the chain state, after checking it: a valid point replaces an
+/// invalid current one or a worse valid one; an invalid point is kept only while nothing valid
+/// is known. The report's status is corrected when the stage claimed more than its point is.
+pub(crate) fn accept(problem: &Problem, state: &mut ChainState, report: &mut StageReport) {
+    let Some(z) = &report.point else { return };
+    let valid = problem.is_valid(z);
+    if !valid && report.status == StageStatus::Solved {
+        report.status = StageStatus::Invalid;
+        if !report.note.is_empty() {
+            report.note.push_str("; ");
+        }
+        let (_, names) = problem.violation(z);
+        report.note.push_str(&format!(
+            "the chain found its point invalid: violates {}",
+            if names.is_empty() {
+                "a constraint (non-finite value)".to_string()
+            } else {
+                names.join(", ")
+            }
+        ));
+    }
+    if matches!(
+        report.status,
+        StageStatus::Diverged | StageStatus::Failed | StageStatus::Skipped
+    ) {
+        return;
+    }
+    let f = problem.objective(z);
+    let better = match (&state.current, state.current_valid) {
+        (None, _) => true,
+        (Some(c), false) => valid || f <= problem.objective(c),
+        (Some(c), true) => valid && f <= problem.objective(c),
+    };
+    if better {
+        state.current = Some(z.clone());
+        state.current_valid = valid;
+    }
+}
+
+/// Least-squares solution of a small (possibly under- or over-determined) system; NaN when
+/// the data are not finite.
+pub(crate) fn min_norm_solve(rows: &[Vec<f64>], rhs: &[f64], d: usize) -> Vec<f64> {
+    if d == 0 {
+        return Vec::new();
+    }
+    if rows.is_empty() {
+        return vec![0.0; d];
+    }
+    if rows.iter().flatten().chain(rhs).any(|x| !x.is_finite()) {
+        return vec![f64::NAN; d];
+    }
+    quasistatic_statics::least_squares(rows, rhs, d)
+}
+
+pub(crate) fn settings_error(stage: &str, message: impl Into<String>) -> StageError {
+    StageError::Settings {
+        stage: stage.into(),
+        message: message.into(),
+    }
+}
