@@ -105,17 +105,17 @@ fn render_to<P: Picture>(picture: &P, path: &Path) -> Result<(), String> {
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    let context = |e: String| format!("cannot write {}: {e}", path.display());
+    // The errors do not name `path`: the caller says which file they are about.
     match ext.as_deref() {
         Some("svg") => {
             let root = SVGBackend::new(path, SIZE).into_drawing_area();
-            picture.draw(&root).map_err(context)?;
-            root.present().map_err(draw_err).map_err(context)
+            picture.draw(&root)?;
+            root.present().map_err(draw_err)
         }
         Some("png") => {
             let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-            picture.draw(&root).map_err(context)?;
-            root.present().map_err(draw_err).map_err(context)
+            picture.draw(&root)?;
+            root.present().map_err(draw_err)
         }
         Some(other) => Err(format!(
             "unsupported plot file extension \".{other}\" in {}: expected .svg or .png",

@@ -137,6 +137,8 @@ fn optimize_json_has_status_torques_contacts_and_stages() {
 #[test]
 fn space_writes_both_pictures_in_both_formats() {
     let dir = std::env::temp_dir().join(format!("quasistatic_cli_space_{}", std::process::id()));
+    // `space` does not overwrite pictures without --force: start from an empty directory.
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let prefix = dir.join("fig6");
     let v = json(&[

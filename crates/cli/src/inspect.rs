@@ -1,0 +1,240 @@
+//! The commands that show the model's structure: `mobility` (Grübler's count and the rank
+//! analysis), `equations` (the per-part equilibrium, symbolically) and `reduce` (`M U = R` at a
+//! state and its solution space).
+
+use miette::{IntoDiagnostic, Result};
+use quasistatic::statics::{ReducedSystem, SolutionSpace, UnknownKind};
+use quasistatic::{Error, Pipeline};
+use serde_json::{Value, json};
+
+use crate::out::{Out, outln};
+use crate::{Common, load};
+
+pub fn mobility(c: &Common, out: &mut Out) -> Result<()> {
+    let (p, state) = load(c)?;
+    let report = p.mobility(&state)?;
+    if c.json {
+        return out.json(&serde_json::to_value(&report).into_diagnostic()?);
+    }
+    outln!(out, "model {}", report.model);
+    outln!(out, "Grübler: {}", report.grubler.formula);
+    let by_dof: Vec<String> = report
+        .grubler
+        .joints_by_dof
+        .iter()
+        .map(|(f, n)| format!("f{f} = {n}"))
+        .collect();
+    outln!(
+        out,
+        "  parts n = {}, joints: {}",
+        report.grubler.parts,
+        by_dof.join(", ")
+    );
+    let r = &report.rank;
+    outln!(
+        out,
+        "rank analysis: {} equations, {} constraint components, rank {}",
+        r.equations,
+        r.constraints,
+        r.rank
+    );
+    outln!(out, "  mobility     {} (equations - rank)", r.mobility);
+    outln!(
+        out,
+        "  hyperstatism {} (constraints - rank)",
+        r.hyperstatism
+    );
+    outln!(
+        out,
+        "  MO = mobility - hyperstatism = {} - {} = {}",
+        r.mobility,
+        r.hyperstatism,
+        r.mobility as i64 - r.hyperstatism as i64
+    );
+    outln!(
+        out,
+        "  internal forces determinate: {}",
+        if r.internal_forces_determinate {
+            "yes"
+        } else {
+            "no"
+        }
+    );
+    if !r.redundant_joints.is_empty() {
+        outln!(
+            out,
+            "  joints in a redundancy: {}",
+            r.redundant_joints.join(", ")
+        );
+    }
+    outln!(
+        out,
+        "unknowns: {} external, {} actuators, {} internal ({} in all)",
+        report.unknowns.external,
+        report.unknowns.actuators,
+        report.unknowns.internal,
+        report.unknowns.external + report.unknowns.actuators + report.unknowns.internal
+    );
+    for f in &report.findings {
+        outln!(out, "- {f}");
+    }
+    Ok(())
+}
+
+pub fn equations(c: &Common, latex: bool, out: &mut Out) -> Result<()> {
+    let (p, state) = load(c)?;
+    let eqs = p.plan.equations();
+    // The equations are symbolic; a state is still checked so that --set typos are reported.
+    let _ = state;
+    if c.json {
+        let list: Vec<Value> = eqs
+            .equations
+            .iter()
+            .map(|e| {
+                json!({
+                    "name": eqs.equation_name(e),
+                    "terms": e.terms.iter().map(|(col, coef)| json!({"unknown": eqs.unknowns[*col].name, "coefficient": eqs.pool.to_text(*coef)})).collect::<Vec<_>>(),
+                    "constant": eqs.pool.to_text(e.constant),
+                })
+            })
+            .collect();
+        return out.json(&json!({
+            "model": p.model.name,
+            "equations": list,
+            "unknowns": eqs.unknowns,
+            "interest": eqs.interest,
+        }));
+    }
+    if latex {
+        out.raw(&eqs.to_latex());
+    } else {
+        outln!(
+            out,
+            "{} equations, {} unknowns ({} of interest, {} internal); moments about each part's centre of mass, in the body frame",
+            eqs.equations.len(),
+            eqs.unknowns.len(),
+            eqs.interest,
+            eqs.internal()
+        );
+        out.raw(&eqs.to_text());
+    }
+    Ok(())
+}
+
+fn kind_name(k: UnknownKind) -> &'static str {
+    match k {
+        UnknownKind::Normal => "normal",
+        UnknownKind::Tangential => "tangential",
+        UnknownKind::Lateral => "lateral",
+        UnknownKind::Torque => "torque",
+        UnknownKind::Force => "force",
+        UnknownKind::Moment => "moment",
+    }
+}
+
+fn reduced_and_space(
+    p: &Pipeline,
+    state: &quasistatic::model::State,
+) -> Result<(ReducedSystem, SolutionSpace)> {
+    let reduced = p.reduce(state)?;
+    let unknowns = &p.plan.equations().unknowns[..p.plan.interest()];
+    let space = reduced.solution_space(unknowns).map_err(Error::from)?;
+    Ok((reduced, space))
+}
+
+pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
+    let (p, state) = load(c)?;
+    let (reduced, space) = reduced_and_space(&p, &state)?;
+    let unknowns = &p.plan.equations().unknowns[..p.plan.interest()];
+    let names: Vec<&str> = unknowns.iter().map(|u| u.name.as_str()).collect();
+    let dense = reduced.m();
+    let m_rows: Vec<Vec<f64>> = (0..reduced.rows)
+        .map(|i| dense[i * reduced.cols..(i + 1) * reduced.cols].to_vec())
+        .collect();
+    if c.json {
+        let affine: serde_json::Map<String, Value> = unknowns
+            .iter()
+            .zip(&space.affine)
+            .map(|(u, a)| {
+                let coefs: serde_json::Map<String, Value> = space
+                    .free
+                    .iter()
+                    .zip(&a.coefficients)
+                    .map(|(&f, &v)| (names[f].to_string(), json!(v)))
+                    .collect();
+                (
+                    u.name.clone(),
+                    json!({"offset": a.offset, "coefficients": coefs}),
+                )
+            })
+            .collect();
+        return out.json(&json!({
+            "model": p.model.name,
+            "rows": reduced.rows,
+            "cols": reduced.cols,
+            "rank": space.rank,
+            "solution_dim": space.dimension,
+            "consistent": space.consistent,
+            "unknowns": unknowns.iter().map(|u| json!({"name": u.name, "part": u.part, "joint": u.joint, "kind": kind_name(u.kind)})).collect::<Vec<_>>(),
+            "M": m_rows,
+            "R": reduced.r,
+            "free": space.free.iter().map(|&f| names[f]).collect::<Vec<_>>(),
+            "affine": affine,
+        }));
+    }
+    outln!(
+        out,
+        "model {}: M is {}x{} of rank {}; the solution space has dimension {}",
+        p.model.name,
+        reduced.rows,
+        reduced.cols,
+        space.rank,
+        space.dimension
+    );
+    if !space.consistent {
+        outln!(
+            out,
+            "warning: M U = R has no exact solution here (residual {:.3e})",
+            space.residual
+        );
+    }
+    outln!(out, "columns:");
+    for (k, u) in unknowns.iter().enumerate() {
+        outln!(
+            out,
+            "  {k:>3} {:<28} {:<10} part {}",
+            u.name,
+            kind_name(u.kind),
+            u.part
+        );
+    }
+    outln!(out, "M | R:");
+    for (row, r) in m_rows.iter().zip(&reduced.r) {
+        let cells: Vec<String> = row.iter().map(|x| format!("{x:>9.4}")).collect();
+        outln!(out, "  {} | {r:>10.4}", cells.join(" "));
+    }
+    let free: Vec<&str> = space.free.iter().map(|&f| names[f]).collect();
+    outln!(
+        out,
+        "U in terms of the free unknowns {} (the paper's eqs. 12-13):",
+        free.join(", ")
+    );
+    for (k, (u, a)) in unknowns.iter().zip(&space.affine).enumerate() {
+        if space.free.contains(&k) {
+            continue;
+        }
+        let offset = if a.offset.abs() < 5e-7 { 0.0 } else { a.offset };
+        let mut s = format!("{offset:.6}");
+        for (f, coef) in free.iter().zip(&a.coefficients) {
+            if coef.abs() > 1e-12 {
+                s.push_str(&format!(
+                    " {} {:.6}*{f}",
+                    if *coef < 0.0 { "-" } else { "+" },
+                    coef.abs()
+                ));
+            }
+        }
+        outln!(out, "  {} = {s}", u.name);
+    }
+    Ok(())
+}

@@ -1,0 +1,137 @@
+//! Command output: every command writes its text into one [`Out`] buffer, and [`finish`]
+//! writes it to standard output once, so that a closed pipe or a full disk ends the program
+//! with a clean message and exit status instead of a panic.
+
+use std::fmt::{self, Write as _};
+use std::io::{self, ErrorKind, Write};
+use std::process::ExitCode;
+
+use miette::{IntoDiagnostic, Result};
+use serde_json::Value;
+
+use crate::Exit;
+
+/// The text a command prints, written to standard output at the end.
+#[derive(Debug, Default)]
+pub struct Out {
+    text: String,
+}
+
+impl Out {
+    /// Appends one formatted line (see [`outln!`]).
+    pub fn line(&mut self, args: fmt::Arguments<'_>) {
+        // Writing into a `String` cannot fail (only a broken `Display` impl could make it).
+        let _ = self.text.write_fmt(args);
+        self.text.push('\n');
+    }
+
+    /// Appends text as it is, without a newline.
+    pub fn raw(&mut self, text: &str) {
+        self.text.push_str(text);
+    }
+
+    /// Appends a value as pretty-printed JSON and a newline.
+    pub fn json(&mut self, v: &Value) -> Result<()> {
+        let text = serde_json::to_string_pretty(v).into_diagnostic()?;
+        self.raw(&text);
+        self.text.push('\n');
+        Ok(())
+    }
+
+    /// The text so far.
+    #[cfg(test)]
+    pub fn as_str(&self) -> &str {
+        &self.text
+    }
+}
+
+/// `outln!(out, "format", args...)`: appends a formatted line to an [`Out`].
+macro_rules! outln {
+    ($out:expr) => {
+        $out.line(format_args!(""))
+    };
+    ($out:expr, $($arg:tt)+) => {
+        $out.line(format_args!($($arg)+))
+    };
+}
+pub(crate) use outln;
+
+/// Writes the text to `w` and flushes it.
+fn write_to(text: &str, w: &mut impl Write) -> io::Result<()> {
+    w.write_all(text.as_bytes())?;
+    w.flush()
+}
+
+/// Writes the output to `w`. A reader that went away (`ErrorKind::BrokenPipe`, as in
+/// `quasistatic ... | head -1`) is not an error: nothing more is said and the command's own
+/// exit status stands. Any other write error (a full disk, a closed descriptor) is returned.
+fn end(out: &Out, code: Exit, w: &mut impl Write) -> io::Result<Exit> {
+    match write_to(&out.text, w) {
+        Err(e) if e.kind() == ErrorKind::BrokenPipe => Ok(code),
+        r => r.map(|()| code),
+    }
+}
+
+/// Writes the output to standard output and returns the process exit status: the command's,
+/// or 1 after one line on standard error when the output cannot be written.
+pub fn finish(out: &Out, code: Exit) -> ExitCode {
+    match end(out, code, &mut io::stdout().lock()) {
+        Ok(code) => code.into(),
+        Err(e) => {
+            error_line(format_args!("cannot write to standard output: {e}"));
+            Exit::Error.into()
+        }
+    }
+}
+
+/// Writes one line to standard error; a standard error that cannot be written to is ignored
+/// (there is nowhere left to report it, and `eprintln!` would panic).
+pub fn error_line(args: fmt::Arguments<'_>) {
+    let mut stderr = io::stderr().lock();
+    let _ = stderr.write_fmt(args);
+    let _ = stderr.write_all(b"\n");
+    let _ = stderr.flush();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A writer that fails with a given error kind.
+    struct Failing(ErrorKind);
+
+    impl Write for Failing {
+        fn write(&mut self, _: &[u8]) -> io::Result<usize> {
+            Err(io::Error::from(self.0))
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Err(io::Error::from(self.0))
+        }
+    }
+
+    #[test]
+    fn lines_and_json_are_buffered() {
+        let mut out = Out::default();
+        outln!(out, "a {}", 1);
+        outln!(out);
+        out.raw("b");
+        assert!(out.json(&serde_json::json!({"k": 2})).is_ok());
+        assert_eq!(out.as_str(), "a 1\n\nb{\n  \"k\": 2\n}\n");
+        let mut sink = Vec::new();
+        assert_eq!(
+            end(&out, Exit::Infeasible, &mut sink).ok(),
+            Some(Exit::Infeasible)
+        );
+        assert_eq!(sink, out.as_str().as_bytes());
+    }
+
+    #[test]
+    fn a_closed_pipe_keeps_the_status_and_other_errors_are_returned() {
+        let mut out = Out::default();
+        outln!(out, "x");
+        let r = end(&out, Exit::Infeasible, &mut Failing(ErrorKind::BrokenPipe));
+        assert_eq!(r.ok(), Some(Exit::Infeasible));
+        let r = end(&out, Exit::Success, &mut Failing(ErrorKind::StorageFull));
+        assert_eq!(r.map_err(|e| e.kind()), Err(ErrorKind::StorageFull));
+    }
+}
