@@ -287,13 +287,10 @@ pub fn analyse(
     let hyperstatism = c - rank;
 
     let mut redundant = vec![false; model.joints.len()];
-    // The columns that carry a self-stress, for explaining its cause.
-    let mut stressed = vec![false; c];
     for v in &right_null {
         for (col, x) in v.iter().enumerate() {
             if x.abs() > 1e-7 {
                 redundant[columns[col].0] = true;
-                stressed[col] = true;
             }
         }
     }
@@ -324,19 +321,52 @@ pub fn analyse(
     let internal_cols: Vec<usize> = (0..c)
         .filter(|&k| !model.joints[columns[k].0].is_ground())
         .collect();
-    let a_int = faer::Mat::<f64>::from_fn(equations, internal_cols.len(), |i, k| {
-        a[(i, internal_cols[k])]
-    });
     let internal_rank = if internal_cols.is_empty() {
         0
     } else {
-        rank_and_nulls(&a_int, settings.rank_tolerance)?.0
+        let sub = faer::Mat::<f64>::from_fn(equations, internal_cols.len(), |i, k| {
+            a[(i, internal_cols[k])]
+        });
+        rank_and_nulls(&sub, settings.rank_tolerance)?.0
     };
     let internal_forces_determinate = internal_rank == internal_cols.len();
+    // Self-stresses through joints alone (not contacts): closed loops, the ground included.
+    let joint_cols: Vec<usize> = (0..c)
+        .filter(|&k| model.joints[columns[k].0].contact.is_none())
+        .collect();
+    let loops = Redundancy::of(&a, &joint_cols, &columns, model, settings)?;
+    // Lateral contact forces alone: two wheels whose lateral forces act along one line.
+    let lateral_cols: Vec<usize> = (0..c)
+        .filter(|&k| model.joints[columns[k].0].contact.is_some() && column_dofs[k] == Dof::Ty)
+        .collect();
+    // How many redundancies freeing the lateral contact forces would remove.
+    let lateral = if lateral_cols.is_empty() || hyperstatism == 0 {
+        Redundancy {
+            deficit: 0,
+            joints: Vec::new(),
+        }
+    } else {
+        let others: Vec<usize> = (0..c).filter(|k| !lateral_cols.contains(k)).collect();
+        let rest = faer::Mat::<f64>::from_fn(equations, others.len(), |i, k| a[(i, others[k])]);
+        let h_rest = others.len() - rank_and_nulls(&rest, settings.rank_tolerance)?.0;
+        let mut joints: Vec<String> = Vec::new();
+        for v in &right_null {
+            for &k in &lateral_cols {
+                let name = &model.joints[columns[k].0].name;
+                if v[k].abs() > 1e-7 && !joints.contains(name) {
+                    joints.push(name.clone());
+                }
+            }
+        }
+        Redundancy {
+            deficit: hyperstatism.saturating_sub(h_rest),
+            joints,
+        }
+    };
 
     let grubler = grubler(model);
     let mut findings = Vec::new();
-    let cause = redundancy_cause(model, &columns, &stressed, &column_dofs);
+    let cause = redundancy_cause(hyperstatism, &lateral, &loops, &redundant_joints);
     if hyperstatism > 0 {
         findings.push(format!(
             "hyperstatic: {hyperstatism} redundant constraint(s); the reactions of {} cannot all be found from equilibrium alone: {cause}",
@@ -382,51 +412,74 @@ pub fn analyse(
     })
 }
 
-/// Says in words what the self-stresses run through: lateral contact forces only (wheels whose
-/// lateral forces act along one line, which equilibrium cannot split), other ground reactions,
-/// or closed loops of internal joints (as in a parallelogram).
+/// The self-stresses within a subset of the columns: how many, and which joints carry them.
+struct Redundancy {
+    deficit: usize,
+    joints: Vec<String>,
+}
+
+impl Redundancy {
+    fn of(
+        a: &faer::Mat<f64>,
+        cols: &[usize],
+        columns: &[(usize, [f64; 6])],
+        model: &Model,
+        settings: &MobilitySettings,
+    ) -> Result<Redundancy, MobilityError> {
+        if cols.is_empty() {
+            return Ok(Redundancy {
+                deficit: 0,
+                joints: Vec::new(),
+            });
+        }
+        let sub = faer::Mat::<f64>::from_fn(a.nrows(), cols.len(), |i, k| a[(i, cols[k])]);
+        let (rank, _, right, _) = rank_and_nulls(&sub, settings.rank_tolerance)?;
+        let mut joints: Vec<String> = Vec::new();
+        for v in &right {
+            for (k, x) in v.iter().enumerate() {
+                let name = &model.joints[columns[cols[k]].0].name;
+                if x.abs() > 1e-7 && !joints.contains(name) {
+                    joints.push(name.clone());
+                }
+            }
+        }
+        Ok(Redundancy {
+            deficit: cols.len() - rank,
+            joints,
+        })
+    }
+}
+
+/// Says in words what the self-stresses run through: lateral contact forces along one line
+/// (which equilibrium cannot split between the wheels), closed loops of internal joints (as in
+/// a parallelogram), or the ground contacts together with the joints.
 fn redundancy_cause(
-    model: &Model,
-    columns: &[(usize, [f64; 6])],
-    stressed: &[bool],
-    dofs: &[Dof],
+    hyperstatism: usize,
+    lateral: &Redundancy,
+    loops: &Redundancy,
+    redundant: &[String],
 ) -> String {
-    let mut lateral = Vec::new();
-    let mut ground = Vec::new();
-    let mut internal = Vec::new();
-    for (k, &(j, _)) in columns.iter().enumerate() {
-        if !stressed[k] {
-            continue;
-        }
-        let joint = &model.joints[j];
-        let list = if joint.contact.is_some() && dofs[k] == Dof::Ty {
-            &mut lateral
-        } else if joint.is_ground() {
-            &mut ground
-        } else {
-            &mut internal
-        };
-        if !list.contains(&joint.name) {
-            list.push(joint.name.clone());
-        }
-    }
     let mut parts = Vec::new();
-    if !lateral.is_empty() {
+    if lateral.deficit > 0 {
         parts.push(format!(
-            "the lateral forces of contacts {} act along one line, and equilibrium cannot split them between the wheels: keep `lateral: true` on one wheel of each such line and set `lateral: false` on the others",
-            lateral.join(", ")
+            "{} that freeing the lateral forces of contacts {} would remove: lateral forces of wheels on one line cannot be split between the wheels by equilibrium, so keep `lateral: true` on one wheel of each such line and set `lateral: false` on the others",
+            lateral.deficit,
+            lateral.joints.join(", ")
         ));
     }
-    if !ground.is_empty() {
+    if loops.deficit > 0 {
         parts.push(format!(
-            "the ground reactions of {} are redundant",
-            ground.join(", ")
+            "{} in closed loops of joints {}, which constrain the same motions twice, as in a parallelogram: give one joint of each loop more freedom",
+            loops.deficit,
+            loops.joints.join(", ")
         ));
     }
-    if !internal.is_empty() {
+    // Pure loop self-stresses involve no lateral force, so the two counts do not overlap.
+    let rest = hyperstatism.saturating_sub(lateral.deficit + loops.deficit);
+    if rest > 0 {
         parts.push(format!(
-            "the closed loop(s) through joints {} constrain the same motions twice, as in a parallelogram: give one joint of each loop more freedom",
-            internal.join(", ")
+            "{rest} between the ground contacts and the joints ({}): the contacts constrain motions that the joints already constrain",
+            redundant.join(", ")
         ));
     }
     if parts.is_empty() {

@@ -444,13 +444,14 @@ fn report(
     if !bases.is_empty()
         && let Some(c) = &mut reference
     {
+        // A reference from `rolling_reference` carries its own note already.
         if !converged && from_chain {
             c.certified = false;
             c.note = join(
                 &c.note,
                 "the rolling-resistance linearisation did not converge",
             );
-        } else {
+        } else if from_chain {
             c.note = join(
                 &c.note,
                 "bounds the optimum with rolling resistance linearised at the optimum's own normal forces",
