@@ -33,7 +33,16 @@ pub fn optimize(
     }
     let mut warnings = structure_warnings(&p, &state);
     let report = p.optimize(&state, &chain)?;
-    warnings.extend(report.warnings.iter().cloned());
+    // The rank analysis already says when the model is hyperstatic; the library's own note on
+    // indeterminate loop forces would repeat it.
+    let hyperstatic = warnings.iter().any(|w| w.contains("hyperstatic"));
+    warnings.extend(
+        report
+            .warnings
+            .iter()
+            .filter(|w| !(hyperstatic && w.contains("indeterminate")))
+            .cloned(),
+    );
     let code = exit_of(report.status);
     let internal_forces = if internal {
         Some(internal_table(&p, &state, &report)?)
