@@ -13,7 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "models/rocker_bogie.ron",
     ] {
         let p = Pipeline::load(file)?;
-        let report = p.mobility(&p.model.default_state())?;
+        let report = p.mobility(&p.model().default_state())?;
         println!("{}: {}", report.model, report.grubler.formula);
         println!(
             "  rank analysis: mobility {}, hyperstatism {}, internal forces determinate: {}",

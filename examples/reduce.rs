@@ -13,10 +13,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or("models/shrimp.ron");
     let pipeline = Pipeline::load(path)?;
     let state = pipeline.state(args.get(2).map(String::as_str), &[])?;
-    let eqs = pipeline.plan.equations();
+    let eqs = pipeline.plan().equations();
     println!(
         "{}: {} equations, {} unknowns ({} of interest, {} internal)",
-        pipeline.model.name,
+        pipeline.model().name,
         eqs.equations.len(),
         eqs.unknowns.len(),
         eqs.interest,
@@ -39,9 +39,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|k| 0.1 * (k as f64 + 1.0))
         .collect();
     let u = space.point(&z);
-    let x = pipeline.plan.recover(&reduced, &u)?;
+    let x = pipeline.plan().recover(&reduced, &u)?;
     let worst = pipeline
-        .plan
+        .plan()
         .residuals(&reduced, &x)?
         .iter()
         .map(|(r, s)| r.abs() / s.max(1.0))

@@ -16,6 +16,7 @@
 //! # Ok::<(), quasistatic::Error>(())
 //! ```
 
+#[cfg(feature = "families")]
 pub mod families;
 
 pub use quasistatic_mobility as mobility;
@@ -45,13 +46,86 @@ pub enum Error {
     Optimize(#[from] quasistatic_optimize::OptimizeError),
 }
 
-/// A loaded model with its once-per-model structure (the reduction plan).
+/// A loaded model with its once-per-model structure (the reduction plan): the entry point of
+/// the library. Build it once per model; every call then takes a [`State`] and only feeds
+/// numbers through the plan.
+///
+/// ```
+/// use quasistatic::Pipeline;
+/// use quasistatic::optimize::{Chain, ChainStatus};
+///
+/// let text = r#"
+/// Model(
+///     name: "OneWheel",
+///     space: Planar,
+///     parameters: { "r": 0.1 },
+///     state: { "pitch": (default: 0.0), "delta": (default: 0.0) },
+///     states: { "slope": { "pitch": 0.1, "delta": 0.1 } },
+///     attitude: [ (axis: [0, -1, 0], angle: "pitch") ],
+///     parts: [
+///         (name: "body", mass: 10.0, com: [0.0, 0.2]),
+///         (name: "wheel", mass: 0.5, com: [0.0, "r"]),
+///     ],
+///     joints: [
+///         (name: "axle", parts: ("body", "wheel"), origin: [0.0, "r"], dofs: Revolute(Y),
+///          motor: (limit: 2.0)),
+///     ],
+///     contacts: [ (name: "contact", wheel: "wheel", radius: "r", angle: "delta") ],
+/// )"#;
+/// let pipeline = Pipeline::from_str(text, "one_wheel.ron")?;
+/// let state = pipeline.state(Some("slope"), &["pitch=0.1"])?;
+/// let report = pipeline.optimize(&state, &Chain::exact())?;
+/// assert_eq!(report.status, ChainStatus::Solved);
+/// // On a slope of angle a with every wheel driven, the optimum is tan(a).
+/// assert!((report.max_ratio - 0.1f64.tan()).abs() < 1e-6);
+/// let forces = pipeline.internal_forces(&state, &report)?;
+/// assert!(forces.max_relative_residual < 1e-9);
+/// assert!(forces.get("Fx_axle").is_some());
+/// # Ok::<(), quasistatic::Error>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct Pipeline {
-    /// The model.
-    pub model: Model,
-    /// The reduction plan.
-    pub plan: ReductionPlan,
+    model: Model,
+    plan: ReductionPlan,
+}
+
+/// One recovered unknown: a contact force, a motor torque or an internal joint reaction.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Force {
+    /// Its name, such as `Fx_fork_pivot` or `N_contact_front`.
+    pub name: String,
+    /// What it is.
+    pub kind: quasistatic_statics::UnknownKind,
+    /// The joint it belongs to.
+    pub joint: String,
+    /// The part it acts on.
+    pub part: String,
+    /// Its value (N or N m).
+    pub value: f64,
+}
+
+/// Every unknown of a solution, internal joint forces included, with the full equilibrium
+/// check.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct InternalForces {
+    /// All unknowns in the equations' order: ground forces and torques, then internal ones.
+    pub forces: Vec<Force>,
+    /// Number of unknowns of interest at the start of `forces` (ground forces and torques).
+    pub interest: usize,
+    /// The largest per-part residual relative to its equation's largest term (and to 1).
+    pub max_relative_residual: f64,
+}
+
+impl InternalForces {
+    /// The unknown named `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.forces.iter().find(|f| f.name == name).map(|f| f.value)
+    }
+
+    /// The internal joint reactions only.
+    pub fn internal(&self) -> &[Force] {
+        &self.forces[self.interest..]
+    }
 }
 
 impl Pipeline {
@@ -60,10 +134,26 @@ impl Pipeline {
         Ok(Pipeline::new(quasistatic_model::load_file(path)?))
     }
 
+    /// Parses a model given as text (`file` names it in errors) and builds its plan.
+    #[allow(clippy::should_implement_trait)]
+    pub fn from_str(text: &str, file: &str) -> Result<Pipeline, Error> {
+        Ok(Pipeline::new(quasistatic_model::load_str(text, file)?))
+    }
+
     /// Builds the plan of a model.
     pub fn new(model: Model) -> Pipeline {
         let plan = ReductionPlan::new(&model);
         Pipeline { model, plan }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The reduction plan (the once-per-model structure).
+    pub fn plan(&self) -> &ReductionPlan {
+        &self.plan
     }
 
     /// A state: the named one (or the defaults), then `VAR=VALUE` assignments.
@@ -73,6 +163,11 @@ impl Pipeline {
             self.model.assign(&mut state, a)?;
         }
         Ok(state)
+    }
+
+    /// Sets one state variable by name (checked: the name exists and the value is finite).
+    pub fn set(&self, state: &mut State, name: &str, value: f64) -> Result<(), Error> {
+        Ok(self.model.set(state, name, value)?)
     }
 
     /// Mobility analysis at a state.
@@ -109,24 +204,36 @@ impl Pipeline {
         &self,
         state: &State,
         report: &quasistatic_optimize::ChainReport,
-    ) -> Result<(Vec<(String, f64)>, f64), Error> {
+    ) -> Result<InternalForces, Error> {
         let reduced = self
             .plan
             .reduce_with(&self.model, state, &report.rolling_coefficients)?;
         let x = self.plan.recover(&reduced, &report.unknowns)?;
-        let worst = self
+        let max_relative_residual = self
             .plan
             .residuals(&reduced, &x)?
             .iter()
             .map(|(r, s)| r.abs() / s.max(1.0))
-            .fold(0.0, f64::max);
-        let names = self
+            .fold(0.0, |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) });
+        let forces = self
             .plan
             .equations()
             .unknowns
             .iter()
-            .map(|u| u.name.clone());
-        Ok((names.zip(x).collect(), worst))
+            .zip(x)
+            .map(|(u, value)| Force {
+                name: u.name.clone(),
+                kind: u.kind,
+                joint: u.joint.clone(),
+                part: u.part.clone(),
+                value,
+            })
+            .collect();
+        Ok(InternalForces {
+            forces,
+            interest: self.plan.interest(),
+            max_relative_residual,
+        })
     }
 
     /// Runs a chain over many states in parallel (all cores); results keep the input order.

@@ -140,7 +140,7 @@ fn the_base_model_is_valid() {
     let p = Pipeline::new(model);
     let reduced = p.reduce(&p.state(None, &[]).unwrap()).unwrap();
     let space = reduced
-        .solution_space(&p.plan.equations().unknowns[..p.plan.interest()])
+        .solution_space(&p.plan().equations().unknowns[..p.plan().interest()])
         .unwrap();
     // N, T and the motor torque are determined: a 0-dimensional, consistent torque space.
     assert_eq!((reduced.rows, reduced.cols), (4, 3));
@@ -179,7 +179,7 @@ fn inconsistent_equilibrium_is_not_reported_solved() {
     let state = p.state(None, &["pitch=0.1"]).unwrap();
     let reduced = p.reduce(&state).unwrap();
     let space = reduced
-        .solution_space(&p.plan.equations().unknowns[..p.plan.interest()])
+        .solution_space(&p.plan().equations().unknowns[..p.plan().interest()])
         .unwrap();
     assert!(
         !space.consistent,
@@ -465,9 +465,9 @@ fn assignments_check_the_variable_and_the_value() {
 #[test]
 fn nan_state_is_an_error_in_every_stage() {
     let p = Pipeline::new(load_str(BASE, "bad.ron").unwrap());
-    let mut state = p.model.default_state();
+    let mut state = p.model().default_state();
     state.values[1] = f64::NAN;
-    let e = p.plan.reduce(&p.model, &state).unwrap_err();
+    let e = p.plan().reduce(&p.model(), &state).unwrap_err();
     assert!(e.to_string().contains("`delta`"), "reduce: {e}");
     let e = p.mobility(&state).unwrap_err();
     assert!(e.to_string().contains("`delta`"), "mobility: {e}");
@@ -479,7 +479,7 @@ fn nan_state_is_an_error_in_every_stage() {
     assert!(e.to_string().contains("`delta`"), "optimize: {e}");
     // A state of the wrong length is an error too.
     let short = quasistatic::model::State { values: vec![0.0] };
-    let e = p.plan.reduce(&p.model, &short).unwrap_err();
+    let e = p.plan().reduce(&p.model(), &short).unwrap_err();
     assert!(e.to_string().contains("state"), "reduce: {e}");
 }
 
@@ -591,7 +591,7 @@ fn model_without_motors() {
     let p = Pipeline::new(load_str(&text, "bad.ron").unwrap());
     let state = p.state(None, &[]).unwrap();
     for chain in [Chain::paper(), Chain::exact()] {
-        let e = quasistatic::optimize::optimize(&p.model, &p.plan, &state, &chain).unwrap_err();
+        let e = quasistatic::optimize::optimize(&p.model(), &p.plan(), &state, &chain).unwrap_err();
         assert!(
             matches!(&e, OptimizeError::NoMotors(name) if name == "OneWheel"),
             "{e:?}"

@@ -85,7 +85,7 @@ fn check_solution(p: &Pipeline, case: &Case, state: &State, r: &ChainReport) {
         res <= 1e-7 * scale,
         "{what}: |M U - R| = {res:e} > 1e-7 * {scale:e}"
     );
-    let unknowns = &p.plan.equations().unknowns[..p.plan.interest()];
+    let unknowns = &p.plan().equations().unknowns[..p.plan().interest()];
     let value_of = |name: &str| {
         let k = unknowns
             .iter()
@@ -135,7 +135,7 @@ fn check_solution(p: &Pipeline, case: &Case, state: &State, r: &ChainReport) {
         "{what}: max_ratio {} is the largest ratio {max} (tolerance 1e-12)",
         r.max_ratio
     );
-    assert_eq!(r.torques.len(), p.model.motors().count(), "{what}: torques");
+    assert_eq!(r.torques.len(), p.model().motors().count(), "{what}: torques");
     for (joint, m) in &r.torques {
         assert!(
             m.abs() <= case.limit + 1e-9,
@@ -163,7 +163,7 @@ fn paper_chain_over_random_states(case: &Case, seed: u64) {
     assert_eq!(chain.settings.n_min, N_MIN);
     let mut solved = 0;
     for _ in 0..15 {
-        let state = random_state(&p.model, &mut rng);
+        let state = random_state(&p.model(), &mut rng);
         let what = format!("{} at {:?}", case.name, state.values);
         let r = p.optimize(&state, &chain).unwrap();
         if r.status != ChainStatus::Solved {
@@ -288,7 +288,7 @@ fn slope10_trace_follows_the_simplex_branch() {
     assert_eq!(r.stages[2].status, StageStatus::Solved, "trace {trace:?}");
     // The equal-torques point violates exactly the front wheel's normal force constraint.
     let problem =
-        quasistatic::optimize::problem_at(&p.model, &p.plan, &state, &[], &chain.settings).unwrap();
+        quasistatic::optimize::problem_at(&p.model(), &p.plan(), &state, &[], &chain.settings).unwrap();
     let z = equal.point.as_ref().expect("the equal-torques point");
     let (_, violated) = problem.violation(z);
     assert_eq!(
@@ -322,11 +322,11 @@ fn unconstrained_optimum_equalises_the_slip_ratios() {
     for (case, seed) in [(&THREE_WHEELS, 21), (&SHRIMP, 22)] {
         let p = load(case.name);
         let mut rng = XorShift::new(seed);
-        let mut states = vec![slope_state(&p.model, 0.05, 0.0, &mut rng)];
+        let mut states = vec![slope_state(&p.model(), 0.05, 0.0, &mut rng)];
         for k in 0..11 {
             let s = 0.02 + 0.1 * rng.next();
             let noise = if k < 4 { 0.0 } else { 0.05 };
-            states.push(slope_state(&p.model, s, noise, &mut rng));
+            states.push(slope_state(&p.model(), s, noise, &mut rng));
         }
         let mut found = 0;
         for state in &states {
@@ -372,7 +372,7 @@ fn exact_over_random_states(check: impl Fn(&str, &ChainReport, (f64, f64))) {
         let mut rng = XorShift::new(seed);
         let mut certified = 0;
         for _ in 0..12 {
-            let state = random_state(&p.model, &mut rng);
+            let state = random_state(&p.model(), &mut rng);
             let what = format!("{} at {:?}", case.name, state.values);
             let r = p.optimize(&state, &Chain::exact()).unwrap();
             if r.status != ChainStatus::Solved {
@@ -449,7 +449,7 @@ fn batch_runs_equal_single_runs_in_input_order() {
     for (case, seed) in [(&THREE_WHEELS, 41), (&SHRIMP, 42)] {
         let p = load(case.name);
         let mut rng = XorShift::new(seed);
-        let mut states: Vec<State> = (0..6).map(|_| random_state(&p.model, &mut rng)).collect();
+        let mut states: Vec<State> = (0..6).map(|_| random_state(&p.model(), &mut rng)).collect();
         states.push(p.state(Some("slope10"), &[]).unwrap());
         states.push(p.state(Some("flat"), &[]).unwrap());
         let chain = Chain::paper();
@@ -606,7 +606,7 @@ fn rolling_resistance_torque_follows_hertz_foeppl() {
             );
             assert!(m_r > 0.0, "{name}: the resistance is not zero");
         }
-        let (_, worst) = p.internal_forces(&state, &report).unwrap();
+        let worst = p.internal_forces(&state, &report).unwrap().max_relative_residual;
         assert!(
             worst <= 1e-9,
             "{name}: per-part residual {worst} (tolerance 1e-9 relative)"
@@ -625,7 +625,7 @@ fn min_torque_and_slip_margin_beat_the_optimum_point_on_their_own_criteria() {
     for name in ["slope10", "step_front"] {
         let state = p.state(Some(name), &[]).unwrap();
         let problem =
-            problem_at(&p.model, &p.plan, &state, &[], &ChainSettings::default()).unwrap();
+            problem_at(&p.model(), &p.plan(), &state, &[], &ChainSettings::default()).unwrap();
         let exact = p.optimize(&state, &Chain::exact()).unwrap();
         let z_opt = exact
             .stages

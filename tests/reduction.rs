@@ -150,7 +150,7 @@ fn null_residual(reduced: &ReducedSystem, z: &[f64]) -> (f64, f64) {
 fn published_counts_of_the_shipped_models() {
     for e in &MODELS {
         let p = load(e.name);
-        let eqs = p.plan.equations();
+        let eqs = p.plan().equations();
         assert_eq!(eqs.equations.len(), e.equations, "{}: equations", e.name);
         assert_eq!(eqs.unknowns.len(), e.unknowns, "{}: unknowns", e.name);
         let torques = eqs
@@ -193,7 +193,7 @@ fn published_counts_of_the_shipped_models() {
 
         let reduced = p.reduce(&state).unwrap();
         assert_eq!(reduced.cols, eqs.interest, "{}: columns of M", e.name);
-        let space = space_of(&p.plan, &reduced);
+        let space = space_of(&p.plan(), &reduced);
         assert!(space.consistent, "{}: M U = R is solvable", e.name);
         assert_eq!(
             space.dimension,
@@ -227,15 +227,15 @@ fn isostatic_counts_hold_at_every_state() {
         let p = load(e.name);
         let mut rng = XorShift::new(100 + m as u64);
         let named: Vec<State> = p
-            .model
+            .model()
             .scenarios
             .iter()
-            .map(|s| p.model.state(Some(&s.name)).unwrap())
+            .map(|s| p.model().state(Some(&s.name)).unwrap())
             .collect();
-        let random: Vec<State> = (0..10).map(|_| random_state(&p.model, &mut rng)).collect();
+        let random: Vec<State> = (0..10).map(|_| random_state(&p.model(), &mut rng)).collect();
         for state in named.iter().chain(&random) {
             let reduced = p.reduce(state).unwrap();
-            let space = space_of(&p.plan, &reduced);
+            let space = space_of(&p.plan(), &reduced);
             assert_eq!(
                 ((reduced.rows, reduced.cols), space.rank, space.dimension),
                 ((rows, cols), rank, dimension),
@@ -253,9 +253,9 @@ fn recovered_internal_forces_balance_every_part() {
         let p = load(e.name);
         let mut rng = XorShift::new(1 + m as u64);
         for _ in 0..20 {
-            let state = random_state(&p.model, &mut rng);
+            let state = random_state(&p.model(), &mut rng);
             let reduced = p.reduce(&state).unwrap();
-            let space = space_of(&p.plan, &reduced);
+            let space = space_of(&p.plan(), &reduced);
             assert!(
                 space.consistent,
                 "{} at {:?}: M U = R is solvable",
@@ -274,18 +274,18 @@ fn recovered_internal_forces_balance_every_part() {
                 e.name,
                 state.values
             );
-            let x = p.plan.recover(&reduced, &u).unwrap();
+            let x = p.plan().recover(&reduced, &u).unwrap();
             assert_eq!(x.len(), e.unknowns, "{}: recovered unknowns", e.name);
             assert_eq!(&x[..u.len()], &u[..], "{}: recover keeps U", e.name);
             assert!(x.iter().all(|v| v.is_finite()), "{}: finite forces", e.name);
-            let residuals = p.plan.residuals(&reduced, &x).unwrap();
+            let residuals = p.plan().residuals(&reduced, &x).unwrap();
             assert_eq!(
                 residuals.len(),
                 e.equations,
                 "{}: one residual an equation",
                 e.name
             );
-            let eqs = p.plan.equations();
+            let eqs = p.plan().equations();
             for (k, (r, s)) in residuals.iter().enumerate() {
                 assert!(
                     r.abs() <= 1e-9 * s.max(1.0),
@@ -303,15 +303,15 @@ fn recovered_internal_forces_balance_every_part() {
 fn flat_ground_without_torques_carries_the_weight() {
     for e in &MODELS {
         let p = load(e.name);
-        let model = &p.model;
+        let model = &p.model();
         // Flat ground: every state variable zero.
         let mut state = model.default_state();
         for var in &model.state {
             model.set(&mut state, &var.name, 0.0).unwrap();
         }
         let reduced = p.reduce(&state).unwrap();
-        let space = space_of(&p.plan, &reduced);
-        let unknowns = interest(&p.plan);
+        let space = space_of(&p.plan(), &reduced);
+        let unknowns = interest(&p.plan());
         // The point of the space whose torques are zero: least squares over z of
         // particular[t] + sum_k basis[k][t] z_k = 0 for every torque column t.
         let torque_cols: Vec<usize> = unknowns
@@ -425,7 +425,7 @@ fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
     for (m, e) in MODELS.iter().enumerate() {
         let a = load(e.name);
         let mut rng = XorShift::new(50 + m as u64);
-        let mut spec = a.model.spec.clone();
+        let mut spec = a.model().spec.clone();
         spec.root = Some("body".into());
         rng.shuffle(&mut spec.parts);
         rng.shuffle(&mut spec.joints);
@@ -434,16 +434,16 @@ fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
             spec.parts
                 .iter()
                 .map(|p| &p.name)
-                .ne(a.model.spec.parts.iter().map(|p| &p.name)),
+                .ne(a.model().spec.parts.iter().map(|p| &p.name)),
             "{}: the shuffle changed the part order",
             e.name
         );
         let b = Pipeline::new(quasistatic::model::from_spec(&spec).unwrap());
-        assert_eq!(b.model.part(b.model.root).name, "body", "{}: root", e.name);
+        assert_eq!(b.model().part(b.model().root).name, "body", "{}: root", e.name);
         // Same unknowns by name (in another order).
         let sorted_names = |p: &Pipeline| {
             let mut names: Vec<String> = p
-                .plan
+                .plan()
                 .equations()
                 .unknowns
                 .iter()
@@ -454,14 +454,14 @@ fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
         };
         let (names_a, names_b) = (sorted_names(&a), sorted_names(&b));
         assert_eq!(names_a, names_b, "{}: unknown names", e.name);
-        let (ua, ub) = (interest(&a.plan), interest(&b.plan));
-        let mut states = vec![a.model.default_state()];
-        states.extend((0..3).map(|_| random_state(&a.model, &mut rng)));
+        let (ua, ub) = (interest(&a.plan()), interest(&b.plan()));
+        let mut states = vec![a.model().default_state()];
+        states.extend((0..3).map(|_| random_state(&a.model(), &mut rng)));
         for state in &states {
             let ra = a.reduce(state).unwrap();
             let rb = b.reduce(state).unwrap();
-            let sa = space_of(&a.plan, &ra);
-            let sb = space_of(&b.plan, &rb);
+            let sa = space_of(&a.plan(), &ra);
+            let sb = space_of(&b.plan(), &rb);
             assert_eq!(
                 sa.dimension, sb.dimension,
                 "{} at {:?}: null space dimensions",
@@ -498,7 +498,7 @@ fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
 fn equations_print_as_text_and_latex() {
     for e in &MODELS {
         let p = load(e.name);
-        let eqs = p.plan.equations();
+        let eqs = p.plan().equations();
         let text = eqs.to_text();
         let latex = eqs.to_latex();
         assert!(!text.trim().is_empty(), "{}: text", e.name);
@@ -519,7 +519,7 @@ fn equations_print_as_text_and_latex() {
             "{}: LaTeX",
             e.name
         );
-        for part in &p.model.parts {
+        for part in &p.model().parts {
             assert!(
                 text.contains(&format!("{}.F", part.name)),
                 "{}: the text names part {}",
@@ -551,12 +551,12 @@ fn equations_print_as_text_and_latex() {
 fn shipped_models_round_trip_through_ron() {
     for name in ["three_wheels", "shrimp", "shrimp_rigid", "rocker_bogie"] {
         let p = load(name);
-        let text = p.model.spec.to_ron().unwrap();
+        let text = p.model().spec.to_ron().unwrap();
         let again = quasistatic::Pipeline::new(
             quasistatic::model::load_str(&text, "roundtrip.ron").unwrap(),
         );
         let names = |q: &quasistatic::Pipeline| {
-            q.plan
+            q.plan()
                 .equations()
                 .unknowns
                 .iter()

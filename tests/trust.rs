@@ -148,10 +148,10 @@ fn byte_order_mark_is_accepted_and_odd_files_are_refused() {
 fn a_plan_refuses_another_model() {
     let three = load("three_wheels");
     let shrimp = load("shrimp");
-    let state = shrimp.model.default_state();
+    let state = shrimp.model().default_state();
     let e = three
-        .plan
-        .reduce(&shrimp.model, &state)
+        .plan()
+        .reduce(&shrimp.model(), &state)
         .expect_err("a plan of another model");
     assert!(
         e.to_string().contains("three_wheels") || e.to_string().contains("ThreeWheels"),
@@ -159,13 +159,13 @@ fn a_plan_refuses_another_model() {
     );
     // A reduced system of one plan is refused by another's recovery and residuals.
     let reduced = shrimp.reduce(&state).unwrap();
-    let u = vec![0.0; three.plan.interest()];
-    assert!(three.plan.recover(&reduced, &u).is_err());
-    let x = vec![0.0; three.plan.equations().unknowns.len()];
-    assert!(three.plan.residuals(&reduced, &x).is_err());
+    let u = vec![0.0; three.plan().interest()];
+    assert!(three.plan().recover(&reduced, &u).is_err());
+    let x = vec![0.0; three.plan().equations().unknowns.len()];
+    assert!(three.plan().residuals(&reduced, &x).is_err());
     // The same file loaded twice is the same model.
     let again = load("shrimp");
-    assert!(again.plan.reduce(&shrimp.model, &state).is_ok());
+    assert!(again.plan().reduce(&shrimp.model(), &state).is_ok());
 }
 
 #[test]
@@ -338,7 +338,7 @@ fn every_solution_is_verified_against_the_full_equilibrium() {
             assert_eq!(r.status, ChainStatus::Solved, "{name}");
             let v = r.verification.as_ref().expect("a solution is verified");
             assert!(v.passed && v.max_relative_residual < 1e-9, "{name}: {v:?}");
-            let (_, worst) = p.internal_forces(&state, &r).unwrap();
+            let worst = p.internal_forces(&state, &r).unwrap().max_relative_residual;
             assert!(worst < 1e-9, "{name}: residual {worst}");
         }
     }
@@ -373,7 +373,7 @@ fn collinear_lateral_forces_are_named_as_the_cause() {
         r#"angle: "delta_left_front", lateral: true"#,
     );
     let p = Pipeline::new(load_str(&text, "lateral.ron").unwrap());
-    let report = p.mobility(&p.model.default_state()).unwrap();
+    let report = p.mobility(&p.model().default_state()).unwrap();
     assert_eq!(report.rank.hyperstatism, 1);
     assert!(!report.rank.all_reactions_determinate);
     let findings = report.findings.join("\n");

@@ -85,7 +85,7 @@ pub fn mobility(c: &Common, out: &mut Out) -> Result<()> {
 
 pub fn equations(c: &Common, latex: bool, out: &mut Out) -> Result<()> {
     let (p, state) = load(c)?;
-    let eqs = p.plan.equations();
+    let eqs = p.plan().equations();
     // The equations are symbolic; a state is still checked so that --set typos are reported.
     let _ = state;
     if c.json {
@@ -101,7 +101,7 @@ pub fn equations(c: &Common, latex: bool, out: &mut Out) -> Result<()> {
             })
             .collect();
         return out.json(&json!({
-            "model": p.model.name,
+            "model": p.model().name,
             "equations": list,
             "unknowns": eqs.unknowns,
             "interest": eqs.interest,
@@ -139,7 +139,7 @@ fn reduced_and_space(
     state: &quasistatic::model::State,
 ) -> Result<(ReducedSystem, SolutionSpace)> {
     let reduced = p.reduce(state)?;
-    let unknowns = &p.plan.equations().unknowns[..p.plan.interest()];
+    let unknowns = &p.plan().equations().unknowns[..p.plan().interest()];
     let space = reduced.solution_space(unknowns).map_err(Error::from)?;
     Ok((reduced, space))
 }
@@ -147,7 +147,7 @@ fn reduced_and_space(
 pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
     let (p, state) = load(c)?;
     let (reduced, space) = reduced_and_space(&p, &state)?;
-    let unknowns = &p.plan.equations().unknowns[..p.plan.interest()];
+    let unknowns = &p.plan().equations().unknowns[..p.plan().interest()];
     let names: Vec<&str> = unknowns.iter().map(|u| u.name.as_str()).collect();
     let dense = reduced.m();
     let m_rows: Vec<Vec<f64>> = (0..reduced.rows)
@@ -171,7 +171,7 @@ pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
             })
             .collect();
         return out.json(&json!({
-            "model": p.model.name,
+            "model": p.model().name,
             "rows": reduced.rows,
             "cols": reduced.cols,
             "rank": space.rank,
@@ -187,7 +187,7 @@ pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
     outln!(
         out,
         "model {}: M is {}x{} of rank {}; the solution space has dimension {}",
-        p.model.name,
+        p.model().name,
         reduced.rows,
         reduced.cols,
         space.rank,

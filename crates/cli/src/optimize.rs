@@ -50,7 +50,7 @@ pub fn optimize(
         None
     };
     let view = View {
-        model: &p.model.name,
+        model: &p.model().name,
         measure: chain.settings.measure,
         report: &report,
         warnings: &warnings,
@@ -191,9 +191,13 @@ fn cell(v: f64, width: usize, prec: usize) -> String {
 type InternalTable = (Vec<(String, f64)>, f64);
 
 fn internal_table(p: &Pipeline, state: &State, report: &ChainReport) -> Result<InternalTable> {
-    let (all, worst) = p.internal_forces(state, report)?;
-    let interest = p.plan.interest();
-    Ok((all.into_iter().skip(interest).collect(), worst))
+    let forces = p.internal_forces(state, report)?;
+    let internal = forces
+        .internal()
+        .iter()
+        .map(|f| (f.name.clone(), f.value))
+        .collect();
+    Ok((internal, forces.max_relative_residual))
 }
 
 fn load_chain(spec: &str) -> Result<Chain> {

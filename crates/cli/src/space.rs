@@ -52,20 +52,20 @@ pub fn space(
     let written = targets(output);
     files::check(&written, force).map_err(|e| miette::miette!("{e}"))?;
     let (p, state) = load(c)?;
-    let problem = problem_at(&p.model, &p.plan, &state, &[], &ChainSettings::default())
+    let problem = problem_at(&p.model(), &p.plan(), &state, &[], &ChainSettings::default())
         .map_err(Error::from)?;
     let space = &problem.space;
     if space.dimension != 2 {
         return Err(miette::miette!(
             help = "`space` draws a plane: use a model whose torques have two degrees of freedom, such as models/three_wheels.ron",
             "the solution space of {} has dimension {}, not 2",
-            p.model.name,
+            p.model().name,
             space.dimension
         ));
     }
-    let unknowns = &p.plan.equations().unknowns[..p.plan.interest()];
+    let unknowns = &p.plan().equations().unknowns[..p.plan().interest()];
     let (fx, fy) = (space.free[0], space.free[1]);
-    let limits: Vec<f64> = p.plan.motor_limits().to_vec();
+    let limits: Vec<f64> = p.plan().motor_limits().to_vec();
     let motor_cols: Vec<usize> = (0..unknowns.len())
         .filter(|&k| unknowns[k].kind == UnknownKind::Torque)
         .collect();
@@ -125,7 +125,7 @@ pub fn space(
     let sample = plot::SpaceSample {
         title: format!(
             "{}: max |T_i|/N_i over the solution space{}",
-            p.model.name,
+            p.model().name,
             c.state
                 .as_ref()
                 .map(|s| format!(" (state {s})"))

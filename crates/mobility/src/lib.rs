@@ -21,6 +21,7 @@
 //! # Ok::<(), quasistatic_mobility::MobilityError>(())
 //! ```
 
+use nalgebra::Vector3;
 use quasistatic_model::{Body, Dof, Model, ModelError, PoseEvaluator, Space, State};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -199,26 +200,18 @@ pub fn grubler(model: &Model) -> GrublerCount {
 
 /// The row indices of a part's equations among the six (fx fy fz mx my mz).
 pub fn active_rows(space: Space) -> &'static [usize] {
-    match space {
-        Space::Spatial => &[0, 1, 2, 3, 4, 5],
-        Space::Planar => &[0, 2, 4],
-    }
+    space.active_rows()
 }
 
 /// The wrench (force; moment about the body origin) of a unit reaction along `dof` of a joint
 /// with origin `o` and axes `axes`.
 pub fn unit_wrench(dof: Dof, o: [f64; 3], axes: &[[f64; 3]; 3]) -> [f64; 6] {
-    let e = axes[dof.axis()];
+    let e = Vector3::from(axes[dof.axis()]);
     if dof.is_rotation() {
-        [0.0, 0.0, 0.0, e[0], e[1], e[2]]
-    } else {
-        let m = [
-            o[1] * e[2] - o[2] * e[1],
-            o[2] * e[0] - o[0] * e[2],
-            o[0] * e[1] - o[1] * e[0],
-        ];
-        [e[0], e[1], e[2], m[0], m[1], m[2]]
+        return [0.0, 0.0, 0.0, e[0], e[1], e[2]];
     }
+    let m = Vector3::from(o).cross(&e);
+    [e[0], e[1], e[2], m[0], m[1], m[2]]
 }
 
 /// Analyses `model` at `state`: Grübler's count and the rank analysis.

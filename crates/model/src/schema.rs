@@ -163,6 +163,17 @@ pub enum Space {
     Planar,
 }
 
+impl Space {
+    /// The indices of a part's equations among the six wrench components
+    /// (`Fx Fy Fz Mx My Mz`): all six in space, `Fx Fz My` in the x-z plane.
+    pub fn active_rows(self) -> &'static [usize] {
+        match self {
+            Space::Spatial => &[0, 1, 2, 3, 4, 5],
+            Space::Planar => &[0, 2, 4],
+        }
+    }
+}
+
 /// One axis of a joint frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Axis {

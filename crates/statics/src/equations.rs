@@ -295,7 +295,7 @@ impl Equations {
                 }
             }
         }
-        let rows = quasistatic_mobility::active_rows(model.space);
+        let rows = model.space.active_rows();
         let mut equations = Vec::new();
         for (p, block) in blocks.iter().enumerate() {
             for &k in rows {

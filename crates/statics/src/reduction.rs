@@ -17,6 +17,7 @@
 //! for rovers whose subtrees have bounded width.
 
 use crate::equations::{Equations, UnknownKind};
+use nalgebra::Vector3;
 use quasistatic_model::expr::{ExprId, Tape};
 use quasistatic_model::{Model, State};
 use serde::Serialize;
@@ -226,12 +227,15 @@ impl ReducedSystem {
     }
 }
 
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+/// Adds the wrench `w` (force; moment about a point at `d` from the target's reference point)
+/// to `target`, moving its moment to the target's reference point.
+#[inline]
+fn add_shifted(target: &mut [f64; 6], w: &[f64; 6], d: &Vector3<f64>) {
+    let m = d.cross(&Vector3::new(w[0], w[1], w[2]));
+    for k in 0..3 {
+        target[k] += w[k];
+        target[k + 3] += w[k + 3] + m[k];
+    }
 }
 
 impl ReductionPlan {
@@ -375,7 +379,7 @@ impl ReductionPlan {
         // Rows: joints in post-order (reverse BFS), then the root's global rows.
         let mut rows = Vec::new();
         let mut row_origins = Vec::new();
-        let active = quasistatic_mobility::active_rows(model.space);
+        let active = model.space.active_rows();
         for pos in (1..n).rev() {
             let plan = &parts[pos];
             if let Some(j) = plan.joint {
@@ -418,24 +422,10 @@ impl ReductionPlan {
                     .collect()
             })
             .collect();
-        let mut parent: Vec<usize> = (0..total).collect();
-        fn find(parent: &mut [usize], x: usize) -> usize {
-            let mut r = x;
-            while parent[r] != r {
-                r = parent[r];
-            }
-            let mut y = x;
-            while parent[y] != r {
-                let next = parent[y];
-                parent[y] = r;
-                y = next;
-            }
-            r
-        }
+        let mut sets = petgraph::unionfind::UnionFind::<usize>::new(total);
         for cs in &row_chords {
             for w in cs.windows(2) {
-                let (a, b) = (find(&mut parent, w[0]), find(&mut parent, w[1]));
-                parent[a] = b;
+                sets.union(w[0], w[1]);
             }
         }
         let mut group_of_root: std::collections::BTreeMap<usize, usize> = Default::default();
@@ -446,7 +436,7 @@ impl ReductionPlan {
                 plain_rows.push(r);
                 continue;
             }
-            let root = find(&mut parent, cs[0]);
+            let root = sets.find_mut(cs[0]);
             let g = *group_of_root.entry(root).or_insert_with(|| {
                 groups.push(LoopGroup {
                     rows: Vec::new(),
@@ -679,14 +669,14 @@ impl ReductionPlan {
         )
     }
 
-    fn com(&self, v: &[f64], p: usize) -> [f64; 3] {
+    fn com(&self, v: &[f64], p: usize) -> Vector3<f64> {
         let i = self.com_out + 3 * p;
-        [v[i], v[i + 1], v[i + 2]]
+        Vector3::new(v[i], v[i + 1], v[i + 2])
     }
 
-    fn joint_frame(&self, v: &[f64], j: usize) -> ([f64; 3], [[f64; 3]; 3]) {
+    fn joint_frame(&self, v: &[f64], j: usize) -> (Vector3<f64>, [Vector3<f64>; 3]) {
         let i = self.joint_out + 12 * j;
-        let g = |k: usize| [v[i + k], v[i + k + 1], v[i + k + 2]];
+        let g = |k: usize| Vector3::new(v[i + k], v[i + k + 1], v[i + k + 2]);
         (g(0), [g(3), g(6), g(9)])
     }
 
@@ -708,29 +698,14 @@ impl ReductionPlan {
             cst.copy_from_slice(&v[plan.constant..plan.constant + 6]);
             let cp = self.com(&v, plan.part);
             for (child, map) in &plan.children {
-                let cc = self.com(&v, self.parts[*child].part);
-                let d = [cc[0] - cp[0], cc[1] - cp[1], cc[2] - cp[2]];
+                let d = self.com(&v, self.parts[*child].part) - cp;
                 let child_acc = &rest[off[*child] - off[pos + 1]..off[*child + 1] - off[pos + 1]];
                 for (w, target) in child_acc.iter().zip(map) {
                     if let Some(s) = *target {
-                        let m = cross(d, [w[0], w[1], w[2]]);
-                        let t = &mut mine[s];
-                        t[0] += w[0];
-                        t[1] += w[1];
-                        t[2] += w[2];
-                        t[3] += w[3] + m[0];
-                        t[4] += w[4] + m[1];
-                        t[5] += w[5] + m[2];
+                        add_shifted(&mut mine[s], w, &d);
                     }
                 }
-                let w = acc_const[*child];
-                let m = cross(d, [w[0], w[1], w[2]]);
-                cst[0] += w[0];
-                cst[1] += w[1];
-                cst[2] += w[2];
-                cst[3] += w[3] + m[0];
-                cst[4] += w[4] + m[1];
-                cst[5] += w[5] + m[2];
+                add_shifted(&mut cst, &acc_const[*child], &d);
             }
             acc_const[pos] = cst;
         }
@@ -756,17 +731,13 @@ impl ReductionPlan {
                     let c = self.com(&v, plan.part);
                     // Free twist about the subtree's reference point c.
                     let (omega, vel) = if dof.is_rotation() {
-                        (e, cross(e, [c[0] - o[0], c[1] - o[1], c[2] - o[2]]))
+                        (e, e.cross(&(c - o)))
                     } else {
-                        ([0.0; 3], e)
+                        (Vector3::zeros(), e)
                     };
                     let power = |w: &[f64; 6]| {
-                        omega[0] * w[3]
-                            + omega[1] * w[4]
-                            + omega[2] * w[5]
-                            + vel[0] * w[0]
-                            + vel[1] * w[1]
-                            + vel[2] * w[2]
+                        omega.dot(&Vector3::new(w[3], w[4], w[5]))
+                            + vel.dot(&Vector3::new(w[0], w[1], w[2]))
                     };
                     out.extend(
                         plan.columns

@@ -274,33 +274,25 @@ fn min_norm_by_supports(vs: &[&Vec<f64>], k: usize) -> Option<Vec<f64>> {
     None
 }
 
-/// Solves the square system given as rows `[A | b]` by Gaussian elimination with partial
-/// pivoting; None when it is (numerically) singular.
-fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
+/// Solves the square system given as rows `[A | b]` by faer's LU with partial pivoting; None
+/// when it is (numerically) singular.
+fn solve_dense(a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
+    use faer::linalg::solvers::Solve;
     let n = a.len();
+    let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[i][j]);
+    let b = faer::Mat::<f64>::from_fn(n, 1, |i, _| a[i][n]);
     let scale = a
         .iter()
         .flat_map(|r| r[..n].iter())
         .fold(0.0f64, |m, x| m.max(x.abs()))
         .max(f64::MIN_POSITIVE);
-    for col in 0..n {
-        let p = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[p][col].abs() <= 1e-12 * scale {
-            return None;
-        }
-        a.swap(col, p);
-        for r in 0..n {
-            if r != col {
-                let f = a[r][col] / a[col][col];
-                if f != 0.0 {
-                    for c in col..=n {
-                        a[r][c] -= f * a[col][c];
-                    }
-                }
-            }
-        }
+    let lu = m.partial_piv_lu();
+    let u = lu.U();
+    if (0..n).any(|i| !(u[(i, i)].abs() > 1e-12 * scale)) {
+        return None;
     }
-    Some((0..n).map(|i| a[i][n] / a[i][i]).collect())
+    let x = lu.solve(&b);
+    Some((0..n).map(|i| x[(i, 0)]).collect())
 }
 
 fn project_simplex(v: &[f64]) -> Vec<f64> {

@@ -25,6 +25,7 @@ use serde::{Deserialize, Serialize};
 /// How a stage ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum StageStatus {
     /// Produced a solution that satisfies every constraint.
     Solved,
@@ -44,6 +45,7 @@ pub enum StageStatus {
 
 /// What one stage reports.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct StageReport {
     /// Stage name.
     pub name: String,
@@ -107,8 +109,10 @@ impl StageReport {
     }
 }
 
-/// Errors a stage raises (bad settings); "no solution" is a status, not an error.
-#[derive(Debug, Clone, thiserror::Error)]
+/// Errors a stage raises (bad settings, or a failure of a user stage's own machinery); "no
+/// solution" is a status, not an error.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum StageError {
     /// Invalid settings.
     #[error("stage `{stage}`: {message}")]
@@ -118,6 +122,28 @@ pub enum StageError {
         /// What is wrong.
         message: String,
     },
+    /// Any other error of a stage (for stages of your own: an I/O error, a solver of yours).
+    #[error("stage `{stage}`: {source}")]
+    Other {
+        /// Stage.
+        stage: String,
+        /// The cause.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+}
+
+impl StageError {
+    /// Wraps an error of a stage of your own.
+    pub fn other(
+        stage: impl Into<String>,
+        source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
+    ) -> Self {
+        StageError::Other {
+            stage: stage.into(),
+            source: source.into(),
+        }
+    }
 }
 
 /// Bounds on the global optimum of the slip measure: `lower <= min f <= upper`, with `upper` the
