@@ -40,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &[("pitch", 0.1), ("delta_front", 0.1), ("delta_rear", 0.1)],
         )
         .build()?;
-    let text = model.spec.to_ron()?;
+    let text = model.spec().to_ron()?;
     let again = quasistatic::model::load_str(&text, "two_wheels.ron")?;
     let pipeline = quasistatic::Pipeline::new(again);
     let state = pipeline.state(Some("slope"), &[])?;

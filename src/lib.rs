@@ -7,17 +7,23 @@
 //! stages together: structure once per model, numbers per state.
 //!
 //! ```
-//! let pipeline = quasistatic::Pipeline::load(concat!(env!("CARGO_MANIFEST_DIR"), "/models/three_wheels.ron"))?;
-//! let state = pipeline.state(Some("slope10"), &["fork=0.05"])?;
+//! use quasistatic::model::examples::TWO_WHEELS;
+//! let pipeline = quasistatic::Pipeline::from_str(TWO_WHEELS, "two_wheels.ron")?;
+//! let state = pipeline.state(Some("slope"), &["pitch=0.12"])?;
 //! let mobility = pipeline.mobility(&state)?;
-//! assert_eq!(mobility.grubler.mobility, 1);
+//! assert_eq!(mobility.grubler.formula, "MO = 3*3 - 2*4 = 1");
 //! let reduced = pipeline.reduce(&state)?;
-//! assert_eq!((reduced.rows, reduced.cols), (7, 9));
+//! assert_eq!((reduced.rows, reduced.cols), (5, 6));
 //! # Ok::<(), quasistatic::Error>(())
 //! ```
 
 #[cfg(feature = "families")]
 pub mod families;
+
+/// The README's Rust examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
 
 pub use quasistatic_mobility as mobility;
 pub use quasistatic_model as model;
@@ -54,25 +60,9 @@ pub enum Error {
 /// use quasistatic::Pipeline;
 /// use quasistatic::optimize::{Chain, ChainStatus};
 ///
-/// let text = r#"
-/// Model(
-///     name: "OneWheel",
-///     space: Planar,
-///     parameters: { "r": 0.1 },
-///     state: { "pitch": (default: 0.0), "delta": (default: 0.0) },
-///     states: { "slope": { "pitch": 0.1, "delta": 0.1 } },
-///     attitude: [ (axis: [0, -1, 0], angle: "pitch") ],
-///     parts: [
-///         (name: "body", mass: 10.0, com: [0.0, 0.2]),
-///         (name: "wheel", mass: 0.5, com: [0.0, "r"]),
-///     ],
-///     joints: [
-///         (name: "axle", parts: ("body", "wheel"), origin: [0.0, "r"], dofs: Revolute(Y),
-///          motor: (limit: 2.0)),
-///     ],
-///     contacts: [ (name: "contact", wheel: "wheel", radius: "r", angle: "delta") ],
-/// )"#;
-/// let pipeline = Pipeline::from_str(text, "one_wheel.ron")?;
+/// // A model is text (or a file, with `Pipeline::load`); this one ships with the library.
+/// let text = quasistatic::model::examples::TWO_WHEELS;
+/// let pipeline = Pipeline::from_str(text, "two_wheels.ron")?;
 /// let state = pipeline.state(Some("slope"), &["pitch=0.1"])?;
 /// let report = pipeline.optimize(&state, &Chain::exact())?;
 /// assert_eq!(report.status, ChainStatus::Solved);
@@ -80,7 +70,7 @@ pub enum Error {
 /// assert!((report.max_ratio - 0.1f64.tan()).abs() < 1e-6);
 /// let forces = pipeline.internal_forces(&state, &report)?;
 /// assert!(forces.max_relative_residual < 1e-9);
-/// assert!(forces.get("Fx_axle").is_some());
+/// assert!(forces.get("Fx_axle_front").is_some());
 /// # Ok::<(), quasistatic::Error>(())
 /// ```
 #[derive(Debug, Clone)]
@@ -214,7 +204,10 @@ impl Pipeline {
             .residuals(&reduced, &x)?
             .iter()
             .map(|(r, s)| r.abs() / s.max(1.0))
-            .fold(0.0, |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) });
+            .fold(
+                0.0,
+                |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) },
+            );
         let forces = self
             .plan
             .equations()

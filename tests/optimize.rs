@@ -135,7 +135,11 @@ fn check_solution(p: &Pipeline, case: &Case, state: &State, r: &ChainReport) {
         "{what}: max_ratio {} is the largest ratio {max} (tolerance 1e-12)",
         r.max_ratio
     );
-    assert_eq!(r.torques.len(), p.model().motors().count(), "{what}: torques");
+    assert_eq!(
+        r.torques.len(),
+        p.model().motors().count(),
+        "{what}: torques"
+    );
     for (joint, m) in &r.torques {
         assert!(
             m.abs() <= case.limit + 1e-9,
@@ -288,7 +292,8 @@ fn slope10_trace_follows_the_simplex_branch() {
     assert_eq!(r.stages[2].status, StageStatus::Solved, "trace {trace:?}");
     // The equal-torques point violates exactly the front wheel's normal force constraint.
     let problem =
-        quasistatic::optimize::problem_at(&p.model(), &p.plan(), &state, &[], &chain.settings).unwrap();
+        quasistatic::optimize::problem_at(&p.model(), &p.plan(), &state, &[], &chain.settings)
+            .unwrap();
     let z = equal.point.as_ref().expect("the equal-torques point");
     let (_, violated) = problem.violation(z);
     assert_eq!(
@@ -606,7 +611,10 @@ fn rolling_resistance_torque_follows_hertz_foeppl() {
             );
             assert!(m_r > 0.0, "{name}: the resistance is not zero");
         }
-        let worst = p.internal_forces(&state, &report).unwrap().max_relative_residual;
+        let worst = p
+            .internal_forces(&state, &report)
+            .unwrap()
+            .max_relative_residual;
         assert!(
             worst <= 1e-9,
             "{name}: per-part residual {worst} (tolerance 1e-9 relative)"
@@ -624,8 +632,14 @@ fn min_torque_and_slip_margin_beat_the_optimum_point_on_their_own_criteria() {
     let p = load("shrimp");
     for name in ["slope10", "step_front"] {
         let state = p.state(Some(name), &[]).unwrap();
-        let problem =
-            problem_at(&p.model(), &p.plan(), &state, &[], &ChainSettings::default()).unwrap();
+        let problem = problem_at(
+            &p.model(),
+            &p.plan(),
+            &state,
+            &[],
+            &ChainSettings::default(),
+        )
+        .unwrap();
         let exact = p.optimize(&state, &Chain::exact()).unwrap();
         let z_opt = exact
             .stages

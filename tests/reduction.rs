@@ -232,7 +232,9 @@ fn isostatic_counts_hold_at_every_state() {
             .iter()
             .map(|s| p.model().state(Some(&s.name)).unwrap())
             .collect();
-        let random: Vec<State> = (0..10).map(|_| random_state(&p.model(), &mut rng)).collect();
+        let random: Vec<State> = (0..10)
+            .map(|_| random_state(&p.model(), &mut rng))
+            .collect();
         for state in named.iter().chain(&random) {
             let reduced = p.reduce(state).unwrap();
             let space = space_of(&p.plan(), &reduced);
@@ -425,7 +427,7 @@ fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
     for (m, e) in MODELS.iter().enumerate() {
         let a = load(e.name);
         let mut rng = XorShift::new(50 + m as u64);
-        let mut spec = a.model().spec.clone();
+        let mut spec = a.model().spec().clone();
         spec.root = Some("body".into());
         rng.shuffle(&mut spec.parts);
         rng.shuffle(&mut spec.joints);
@@ -434,12 +436,17 @@ fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
             spec.parts
                 .iter()
                 .map(|p| &p.name)
-                .ne(a.model().spec.parts.iter().map(|p| &p.name)),
+                .ne(a.model().spec().parts.iter().map(|p| &p.name)),
             "{}: the shuffle changed the part order",
             e.name
         );
         let b = Pipeline::new(quasistatic::model::from_spec(&spec).unwrap());
-        assert_eq!(b.model().part(b.model().root).name, "body", "{}: root", e.name);
+        assert_eq!(
+            b.model().part(b.model().root).name,
+            "body",
+            "{}: root",
+            e.name
+        );
         // Same unknowns by name (in another order).
         let sorted_names = |p: &Pipeline| {
             let mut names: Vec<String> = p
@@ -551,7 +558,7 @@ fn equations_print_as_text_and_latex() {
 fn shipped_models_round_trip_through_ron() {
     for name in ["three_wheels", "shrimp", "shrimp_rigid", "rocker_bogie"] {
         let p = load(name);
-        let text = p.model().spec.to_ron().unwrap();
+        let text = p.model().spec().to_ron().unwrap();
         let again = quasistatic::Pipeline::new(
             quasistatic::model::load_str(&text, "roundtrip.ron").unwrap(),
         );

@@ -13,12 +13,13 @@
 //! - whether the internal joint forces are determined by the ground forces and torques.
 //!
 //! ```
-//! let model = quasistatic_model::load_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/three_wheels.ron"))?;
+//! use quasistatic_model::examples::TWO_WHEELS;
+//! let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
 //! let report = quasistatic_mobility::analyse(&model, &model.default_state(), &Default::default())?;
 //! assert_eq!(report.grubler.mobility, 1);
-//! assert_eq!(report.grubler.formula, "MO = 3*5 - 2*7 = 1");
+//! assert_eq!(report.grubler.formula, "MO = 3*3 - 2*4 = 1");
 //! assert_eq!((report.rank.mobility, report.rank.hyperstatism), (1, 0));
-//! # Ok::<(), quasistatic_mobility::MobilityError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 use nalgebra::Vector3;

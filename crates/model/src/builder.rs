@@ -11,7 +11,7 @@
 //!     .motor("axle", 2.0)
 //!     .contact("contact", "wheel", "r", "delta", false)
 //!     .build()?;
-//! let text = model.spec.to_ron().expect("serialisable");
+//! let text = model.spec().to_ron().expect("serialisable");
 //! let again = quasistatic_model::load_str(&text, "roundtrip.ron")?;
 //! assert_eq!(again.joints.len(), model.joints.len());
 //! # Ok::<(), quasistatic_model::ModelError>(())

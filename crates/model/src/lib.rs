@@ -33,6 +33,7 @@
 pub mod builder;
 pub mod dofs;
 pub mod error;
+pub mod examples;
 pub mod expr;
 pub mod kinematics;
 pub mod model;

@@ -229,8 +229,9 @@ pub struct Model {
     pub tree: SpanningTree,
     /// Symbolic poses, in the root part's frame.
     pub kinematics: Kinematics,
-    /// The schema form, for writing back.
-    pub spec: ModelFile,
+    /// The schema form it was validated from (read it with [`Model::spec`]); private, so that
+    /// it cannot drift from the validated model.
+    spec: ModelFile,
     /// The file it came from, for error locations.
     pub source: Option<SourceFile>,
     /// A hash of the schema this model was validated from (see [`Model::fingerprint`]).
@@ -243,6 +244,13 @@ impl Model {
     /// error rather than silently wrong numbers.
     pub fn fingerprint(&self) -> u64 {
         self.fingerprint
+    }
+
+    /// The schema form the model was validated from: edit a copy and validate it again
+    /// ([`crate::from_spec`]) to change the model, or write it back with
+    /// [`ModelFile::to_ron`].
+    pub fn spec(&self) -> &ModelFile {
+        &self.spec
     }
 
     /// The axes that exist in this model's space.

@@ -432,11 +432,21 @@ pub struct ModelFile {
 }
 
 impl ModelFile {
-    /// Writes the model back as RON, in the form [`crate::load_str`] reads.
+    /// Writes the model back as RON, in the form [`crate::load_str`] reads and a person would
+    /// write: `Model(` at the top, one line per part, joint, contact and state variable, short
+    /// arrays such as coordinates on one line, no struct names and no `Some(..)`.
     pub fn to_ron(&self) -> Result<String, ron::Error> {
         let pretty = ron::ser::PrettyConfig::new()
-            .struct_names(true)
+            .struct_names(false)
+            .depth_limit(2)
             .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
-        ron::ser::to_string_pretty(self, pretty)
+        let text = ron::ser::to_string_pretty(self, pretty)?;
+        // The loader enables implicit `Some` itself, so the extension header is not needed;
+        // the top-level struct gets its name back.
+        let body = text
+            .strip_prefix("#![enable(implicit_some)]")
+            .unwrap_or(&text)
+            .trim_start();
+        Ok(format!("Model{body}\n"))
     }
 }

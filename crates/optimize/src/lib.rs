@@ -8,10 +8,13 @@
 //!
 //! ```
 //! use quasistatic_optimize::{optimize, Chain, ChainStatus};
-//! let model = quasistatic_model::load_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/three_wheels.ron"))?;
+//! use quasistatic_model::examples::TWO_WHEELS;
+//! let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
 //! let plan = quasistatic_statics::ReductionPlan::new(&model);
-//! let report = optimize(&model, &plan, &model.state(Some("slope10"))?, &Chain::paper())?;
+//! let report = optimize(&model, &plan, &model.state(Some("slope"))?, &Chain::paper())?;
 //! assert_eq!(report.status, ChainStatus::Solved);
+//! assert!(report.verification.as_ref().is_some_and(|v| v.passed));
+//! println!("front wheel torque {:?}", report.torque("axle_front"));
 //! let reference = report.reference.expect("the paper chain computes the reference");
 //! assert!(reference.certified);
 //! assert!(reference.lower <= report.max_ratio + 1e-9 && reference.upper <= report.max_ratio + 1e-9);

@@ -106,7 +106,22 @@ pub struct Verification {
     pub passed: bool,
 }
 
-/// The result of a chain run.
+/// The result of a chain run: the outcome, the torques and forces of the reported point, the
+/// stage trace, the certificate and the verification.
+///
+/// ```
+/// use quasistatic_model::examples::TWO_WHEELS;
+/// use quasistatic_optimize::{Chain, ChainStatus, ReportedPoint, optimize};
+/// let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
+/// let plan = quasistatic_statics::ReductionPlan::new(&model);
+/// let report = optimize(&model, &plan, &model.state(Some("slope"))?, &Chain::exact())?;
+/// assert_eq!((report.status, report.point), (ChainStatus::Solved, ReportedPoint::Solution));
+/// let front = report.contact("wheel_front").expect("a wheel of the model");
+/// assert!(front.normal > 0.0 && front.ratio <= report.max_ratio + 1e-12);
+/// let torque = report.torque("axle_rear").expect("a motor of the model");
+/// assert!(torque.abs() <= 2.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, Serialize)]
 #[non_exhaustive]
 pub struct ChainReport {

@@ -9,14 +9,15 @@
 //!
 //! ```
 //! use quasistatic_statics::ReductionPlan;
-//! let model = quasistatic_model::load_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/three_wheels.ron"))?;
-//! let plan = ReductionPlan::new(&model);
-//! let reduced = plan.reduce(&model, &model.state(Some("slope10"))?)?;
-//! assert_eq!((reduced.rows, reduced.cols), (7, 9));
+//! use quasistatic_model::examples::TWO_WHEELS;
+//! let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
+//! let plan = ReductionPlan::new(&model); // once per model
+//! let reduced = plan.reduce(&model, &model.state(Some("slope"))?)?; // per state
+//! assert_eq!((reduced.rows, reduced.cols), (5, 6));
 //! let space = reduced.solution_space(&plan.equations().unknowns)?;
-//! assert_eq!(space.dimension, 2);
+//! assert_eq!(space.dimension, 1);
 //! // Any point of the space balances every part once the internal forces are recovered.
-//! let u = space.point(&[0.3, -0.2]);
+//! let u = space.point(&[0.3]);
 //! let x = plan.recover(&reduced, &u)?;
 //! assert!(plan.residuals(&reduced, &x)?.iter().all(|(r, scale)| r.abs() <= 1e-9 * scale.max(1.0)));
 //! # Ok::<(), Box<dyn std::error::Error>>(())

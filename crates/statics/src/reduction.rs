@@ -116,7 +116,23 @@ pub struct RollingData {
     pub ground_modulus: f64,
 }
 
-/// The model-only structure of the elimination, built once.
+/// The model-only structure of the elimination, built once per model; [`ReductionPlan::reduce`]
+/// then turns a state into `M U = R`. A plan refuses a model other than its own.
+///
+/// ```
+/// use quasistatic_model::examples::TWO_WHEELS;
+/// use quasistatic_statics::ReductionPlan;
+/// let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
+/// let plan = ReductionPlan::new(&model);
+/// for pitch in [0.0, 0.05, 0.1] {
+///     let mut state = model.default_state();
+///     model.set(&mut state, "pitch", pitch)?;
+///     let reduced = plan.reduce(&model, &state)?;
+///     // Two wheels on a body: five reduced equations over N, T of each wheel and two torques.
+///     assert_eq!((reduced.rows, reduced.cols), (5, 6));
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct ReductionPlan {
     /// The model's name and fingerprint: the plan refuses other models.
