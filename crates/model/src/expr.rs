@@ -2,16 +2,24 @@
 //!
 //! Every coordinate and scalar of a model is an [`ExprId`] in one [`ExprPool`]. The pool folds
 //! constants and simple identities as nodes are made (`0*x = 0`, `1*x = x`, `x+0 = x`) and shares
-//! equal subexpressions, so the symbolic kinematics of a rover stays small. A [`Tape`] compiles a
-//! set of outputs once: every node that depends only on parameters is evaluated at compile time,
-//! the rest becomes a flat instruction list evaluated per state.
+//! equal subexpressions, so the symbolic kinematics of a rover stays small. A fold never hides a
+//! NaN or an infinity: `0*x = 0` and `x - x = 0` are only applied when `x` is finite whenever its
+//! symbols are (see [`ExprPool::stays_finite`]), so `0/0` or `0*sqrt(-1)` still evaluate to NaN.
+//! Divisions are only known to be finite when the divisor is a non-zero number, or a quantity
+//! the caller checks, such as the length of a vector it normalises
+//! ([`ExprPool::assume_nonzero`]).
+//! A [`Tape`] compiles a set of outputs once: every node that depends only on parameters is
+//! evaluated at compile time, the rest becomes a flat instruction list evaluated per state.
+//!
+//! Nothing here recurses on the depth of an expression: the graph is walked with explicit
+//! stacks or in id order (children are always made before their parents), and the parser limits
+//! the nesting of parentheses and function calls, so a deep expression cannot overflow the stack.
 
 // Folding rules match on constants with guards (`x == 0.0`), which reads clearer than float
 // patterns.
 #![allow(clippy::redundant_guards)]
 
-use std::collections::HashMap;
-use std::fmt::Write as _;
+use std::collections::{HashMap, HashSet, VecDeque};
 
 /// Identifier of a node in an [`ExprPool`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
@@ -88,6 +96,12 @@ impl Func {
         }
     }
 
+    /// True when the function is finite for every finite argument. The others have domain
+    /// errors (`sqrt`, `ln`, `asin`, `acos`), poles (`tan`) or overflow (`exp`).
+    fn keeps_finite(self) -> bool {
+        matches!(self, Func::Sin | Func::Cos | Func::Atan | Func::Abs)
+    }
+
     /// The name used in expressions.
     pub fn name(self) -> &'static str {
         Func::ALL
@@ -121,6 +135,39 @@ pub enum Node {
     Atan2(ExprId, ExprId),
 }
 
+impl Node {
+    /// The operands of the node, in order.
+    fn children(self) -> impl Iterator<Item = ExprId> {
+        let (a, b) = match self {
+            Node::Const(_) | Node::Symbol(_) => (None, None),
+            Node::Neg(a) | Node::Call(_, a) => (Some(a), None),
+            Node::Add(a, b)
+            | Node::Mul(a, b)
+            | Node::Div(a, b)
+            | Node::Pow(a, b)
+            | Node::Atan2(a, b) => (Some(a), Some(b)),
+        };
+        a.into_iter().chain(b)
+    }
+
+    /// The value of the node given the values of its operands (`values`, indexed by node) and,
+    /// for a symbol, `symbol`.
+    fn value(self, values: &[f64], symbol: impl FnOnce(u32) -> f64) -> f64 {
+        let v = |e: ExprId| values[e.index()];
+        match self {
+            Node::Const(c) => c,
+            Node::Symbol(s) => symbol(s),
+            Node::Neg(a) => -v(a),
+            Node::Add(a, b) => v(a) + v(b),
+            Node::Mul(a, b) => v(a) * v(b),
+            Node::Div(a, b) => v(a) / v(b),
+            Node::Pow(a, b) => v(a).powf(v(b)),
+            Node::Call(f, a) => f.apply(v(a)),
+            Node::Atan2(a, b) => v(a).atan2(v(b)),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 enum Key {
     Const(u64),
@@ -151,6 +198,62 @@ pub struct ExprPool {
     lookup: HashMap<Key, ExprId>,
     symbols: Vec<Symbol>,
     state_dependent: Vec<bool>,
+    /// Per node: finite whenever its symbols are (see [`ExprPool::stays_finite`]).
+    finite: Vec<bool>,
+    /// Per node: known to be finite and non-zero where it is used, on the caller's word (see
+    /// [`ExprPool::assume_nonzero`]).
+    nonzero: Vec<bool>,
+}
+
+/// How many terms a sum may have for [`ExprPool::sum`] (and the parser) to merge each new item
+/// into it as [`ExprPool::add`] does. Merging costs time in the length of the sum, so longer
+/// sums collect their remaining items and merge them all at once.
+pub const SHORT_SUM: usize = 32;
+
+/// A sum being built one item at a time, by [`ExprPool::sum`] and the parser.
+#[derive(Debug, Default)]
+struct PartialSum {
+    /// The sum of the items so far, as pairwise `add` builds it; `None` before the first item.
+    head: Option<ExprId>,
+    /// The bases and the number of constants of `head`, to see whether the next item merges.
+    bases: HashSet<ExprId>,
+    constants: usize,
+    /// The items after `head` grew too long to merge into pairwise, to be merged at once.
+    tail: Vec<ExprId>,
+}
+
+/// The terms of a sum being collected: a constant part and `(base, coefficient)` pairs, like
+/// bases merged in the order they are first seen (so the rebuilt sum is deterministic).
+#[derive(Debug, Default)]
+struct Terms {
+    /// Sum of the constants.
+    constant: f64,
+    /// Number of constants seen.
+    constants: usize,
+    /// Number of non-constant terms seen, before merging.
+    raw: usize,
+    /// Merged terms, in first-seen order of their bases.
+    entries: Vec<(ExprId, f64)>,
+    /// Position of each base in `entries`.
+    index: HashMap<ExprId, usize>,
+}
+
+impl Terms {
+    fn push(&mut self, base: ExprId, coefficient: f64) {
+        self.raw += 1;
+        match self.index.get(&base) {
+            Some(&i) => self.entries[i].1 += coefficient,
+            None => {
+                self.index.insert(base, self.entries.len());
+                self.entries.push((base, coefficient));
+            }
+        }
+    }
+
+    fn push_constant(&mut self, value: f64) {
+        self.constant += value;
+        self.constants += 1;
+    }
 }
 
 impl ExprPool {
@@ -184,6 +287,31 @@ impl ExprPool {
         self.state_dependent[id.index()]
     }
 
+    /// True when `id` is finite whenever its symbols are (model parameters and state variables
+    /// are checked finite where they are given). Only such nodes may be folded away by
+    /// `0*x = 0` or `x - x = 0`; the others may be NaN or infinite (a division by anything but
+    /// a non-zero number or an [assumed non-zero](ExprPool::assume_nonzero) quantity, a power,
+    /// `sqrt`, `ln`, `asin`, `acos`, `tan`, `exp`, or a non-finite number), and folding them
+    /// away would hide that.
+    pub fn stays_finite(&self, id: ExprId) -> bool {
+        self.finite[id.index()]
+    }
+
+    /// Records the caller's guarantee that `id` is finite and non-zero wherever the expressions
+    /// made from it are evaluated, because the caller checks it: typically the length of a
+    /// vector it normalises, which is either checked at every state (a geometric condition) or
+    /// follows from a direction checked when the model is loaded. Quotients by `id` made
+    /// afterwards [stay finite](ExprPool::stays_finite) when their numerator does, and `0/id`
+    /// folds to zero. A vector whose components are all the number zero has the constant
+    /// length zero, which this does not affect, so a zero vector still normalises to NaN.
+    /// Nodes made before the call keep their flags.
+    pub fn assume_nonzero(&mut self, id: ExprId) {
+        if self.as_const(id).is_none() {
+            self.finite[id.index()] = true;
+            self.nonzero[id.index()] = true;
+        }
+    }
+
     /// The constant value of `id`, if it is a number.
     pub fn as_const(&self, id: ExprId) -> Option<f64> {
         match self.node(id) {
@@ -208,20 +336,30 @@ impl ExprPool {
             return id;
         }
         let dependent = match node {
-            Node::Const(_) => false,
             Node::Symbol(s) => matches!(self.symbols[s as usize].kind, SymbolKind::State(_)),
-            Node::Neg(a) | Node::Call(_, a) => self.state_dependent[a.index()],
-            Node::Add(a, b)
-            | Node::Mul(a, b)
-            | Node::Div(a, b)
-            | Node::Pow(a, b)
-            | Node::Atan2(a, b) => {
-                self.state_dependent[a.index()] || self.state_dependent[b.index()]
+            _ => node.children().any(|c| self.state_dependent[c.index()]),
+        };
+        let finite = match node {
+            Node::Const(v) => v.is_finite(),
+            Node::Symbol(_) => true,
+            Node::Neg(_) | Node::Add(..) | Node::Mul(..) | Node::Atan2(..) => {
+                node.children().all(|c| self.finite[c.index()])
             }
+            Node::Call(f, a) => f.keeps_finite() && self.finite[a.index()],
+            // A quotient is only known to be finite when it divides by a non-zero number, or by
+            // something the caller vouches for.
+            Node::Div(a, b) => {
+                self.finite[a.index()]
+                    && (self.nonzero[b.index()]
+                        || matches!(self.node(b), Node::Const(c) if c != 0.0 && c.is_finite()))
+            }
+            Node::Pow(..) => false,
         };
         let id = ExprId(self.nodes.len() as u32);
         self.nodes.push(node);
         self.state_dependent.push(dependent);
+        self.finite.push(finite);
+        self.nonzero.push(false);
         self.lookup.insert(key, id);
         id
     }
@@ -260,99 +398,239 @@ impl ExprPool {
         }
     }
 
-    /// `a + b`, folded.
+    /// `a + b`, folded: constants are summed and like terms collected (`c + 1 - c = 1`). A term
+    /// whose coefficient sums to zero is dropped only when its base
+    /// [stays finite](ExprPool::stays_finite): `(1/0) - (1/0)` is kept, and evaluates to NaN.
     pub fn add(&mut self, a: ExprId, b: ExprId) -> ExprId {
-        match (self.node(a), self.node(b)) {
-            (Node::Const(x), Node::Const(y)) => self.constant(x + y),
-            (Node::Const(x), _) if x == 0.0 => b,
-            (_, Node::Const(y)) if y == 0.0 => a,
-            (_, Node::Neg(nb)) if nb == a => self.zero(),
-            (Node::Neg(na), _) if na == b => self.zero(),
+        self.merge_sum(&[a, b])
+    }
+
+    /// `items[0] + items[1] + ...`, folded, in time about linear in the number of terms.
+    ///
+    /// While the sum is short this is exactly the fold of [`ExprPool::add`] over the items.
+    /// Once an item would merge into a sum of more than [`SHORT_SUM`] terms, the remaining
+    /// items are collected and merged with it at once: like terms are merged, in the order
+    /// their bases were first seen, and the constants summed.
+    pub fn sum(&mut self, items: &[ExprId]) -> ExprId {
+        let mut partial = PartialSum::default();
+        for &item in items {
+            self.push_sum_item(&mut partial, item, false);
+        }
+        self.finish_sum(partial)
+    }
+
+    /// Adds `item` (negated when `negate`) to the sum being built in `partial`.
+    fn push_sum_item(&mut self, partial: &mut PartialSum, item: ExprId, negate: bool) {
+        if !partial.tail.is_empty() {
+            let item = if negate { self.neg(item) } else { item };
+            partial.tail.push(item);
+            return;
+        }
+        let head = match partial.head {
+            // `0 + b` is `b`, as in `add`.
+            Some(head) if self.as_const(head) != Some(0.0) => head,
             _ => {
-                if let Some(combined) = self.combine_sum(a, b) {
-                    return combined;
+                let item = if negate { self.neg(item) } else { item };
+                partial.head = Some(item);
+                self.index_sum(partial, item);
+                return;
+            }
+        };
+        // `x - x` with the same node, as in `sub`.
+        if negate && head == item && self.stays_finite(item) {
+            partial.head = Some(self.zero());
+            partial.bases.clear();
+            partial.constants = 0;
+            return;
+        }
+        let item = if negate { self.neg(item) } else { item };
+        if self.as_const(item) == Some(0.0) {
+            return;
+        }
+        let mut parts = Terms::default();
+        self.collect_terms(item, &mut parts);
+        let merges = parts.raw != parts.entries.len()
+            || partial.constants + parts.constants >= 2
+            || parts.entries.iter().any(|(b, _)| partial.bases.contains(b));
+        if !merges {
+            partial.head = Some(self.join(head, item));
+            partial.bases.extend(parts.entries.iter().map(|&(b, _)| b));
+            partial.constants += parts.constants;
+        } else if partial.bases.len() <= SHORT_SUM {
+            let out = self.add(head, item);
+            partial.head = Some(out);
+            self.index_sum(partial, out);
+        } else {
+            partial.tail.push(item);
+        }
+    }
+
+    /// Records the bases and the number of constants of `head`, the sum built so far.
+    fn index_sum(&self, partial: &mut PartialSum, head: ExprId) {
+        let mut terms = Terms::default();
+        self.collect_terms(head, &mut terms);
+        partial.bases = terms.entries.iter().map(|&(b, _)| b).collect();
+        partial.constants = terms.constants;
+    }
+
+    /// The sum built in `partial`.
+    fn finish_sum(&mut self, partial: PartialSum) -> ExprId {
+        match partial.head {
+            None => self.zero(),
+            Some(head) if partial.tail.is_empty() => head,
+            Some(head) => {
+                let mut items = Vec::with_capacity(partial.tail.len() + 1);
+                items.push(head);
+                items.extend(partial.tail);
+                self.merge_sum(&items)
+            }
+        }
+    }
+
+    /// The sum of `items` with all their terms collected and merged at once (`add` is the case
+    /// of two items). When nothing merges the result is the plain sum of the items; otherwise
+    /// it is rebuilt from its constant and its terms, in the order their bases were first
+    /// seen.
+    fn merge_sum(&mut self, items: &[ExprId]) -> ExprId {
+        let mut terms = Terms::default();
+        for &item in items {
+            // `0 + b` is `b`: a zero item is skipped rather than counted as a constant.
+            if self.as_const(item) != Some(0.0) {
+                self.collect_terms(item, &mut terms);
+            }
+        }
+        let kept = self.kept_terms(&terms);
+        if kept.len() == terms.raw && terms.constants < 2 {
+            let mut out: Option<ExprId> = None;
+            for &item in items {
+                out = Some(match out {
+                    None => item,
+                    Some(o) => self.join(o, item),
+                });
+            }
+            return out.unwrap_or_else(|| self.zero());
+        }
+        self.rebuild_sum(terms.constant, kept)
+    }
+
+    /// Collects the terms of the sum `e` into `terms`, left to right.
+    fn collect_terms(&self, e: ExprId, terms: &mut Terms) {
+        // An explicit stack (right operand pushed first) visits the terms in the same order as
+        // a recursive walk would, without recursing on the depth of the sum.
+        let mut stack = vec![(e, 1.0)];
+        while let Some((e, sign)) = stack.pop() {
+            match self.node(e) {
+                Node::Add(x, y) => {
+                    stack.push((y, sign));
+                    stack.push((x, sign));
                 }
-                let (a, b) = if a <= b { (a, b) } else { (b, a) };
-                self.intern(Node::Add(a, b))
+                Node::Neg(x) => stack.push((x, -sign)),
+                Node::Const(v) => terms.push_constant(sign * v),
+                Node::Mul(x, y) => match (self.node(x), self.node(y)) {
+                    (Node::Const(c), _) => terms.push(y, sign * c),
+                    (_, Node::Const(c)) => terms.push(x, sign * c),
+                    _ => terms.push(e, sign),
+                },
+                _ => terms.push(e, sign),
             }
         }
     }
 
-    /// Collects the terms of a sum as (base, coefficient) pairs and a constant.
-    fn sum_terms(
-        &self,
-        e: ExprId,
-        sign: f64,
-        terms: &mut Vec<(ExprId, f64)>,
-        constant: &mut (f64, usize),
-    ) {
-        match self.node(e) {
-            Node::Add(x, y) => {
-                self.sum_terms(x, sign, terms, constant);
-                self.sum_terms(y, sign, terms, constant);
-            }
-            Node::Neg(x) => self.sum_terms(x, -sign, terms, constant),
-            Node::Const(v) => {
-                constant.0 += sign * v;
-                constant.1 += 1;
-            }
-            Node::Mul(x, y) => match (self.node(x), self.node(y)) {
-                (Node::Const(c), _) => terms.push((y, sign * c)),
-                (_, Node::Const(c)) => terms.push((x, sign * c)),
-                _ => terms.push((e, sign)),
-            },
-            _ => terms.push((e, sign)),
+    /// The merged terms of `terms` that remain: a zero coefficient drops its term only when the
+    /// base stays finite, because `0*x` is not zero when `x` is NaN or infinite.
+    fn kept_terms(&self, terms: &Terms) -> Vec<(ExprId, f64)> {
+        terms
+            .entries
+            .iter()
+            .copied()
+            .filter(|&(base, c)| c != 0.0 || !self.stays_finite(base))
+            .collect()
+    }
+
+    /// `a + b` without collecting like terms, for operands known not to share any.
+    fn join(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        if self.as_const(a) == Some(0.0) {
+            return b;
+        }
+        if self.as_const(b) == Some(0.0) {
+            return a;
+        }
+        let (a, b) = if a <= b { (a, b) } else { (b, a) };
+        self.intern(Node::Add(a, b))
+    }
+
+    /// `coefficient * base` as a term of a sum.
+    fn term_node(&mut self, base: ExprId, coefficient: f64) -> ExprId {
+        if coefficient == 1.0 {
+            base
+        } else if coefficient == -1.0 {
+            self.neg(base)
+        } else {
+            let k = self.constant(coefficient);
+            self.mul(k, base)
         }
     }
 
-    /// `a + b` with like terms collected (`c + 1 - c = 1`), when that shortens the sum.
-    fn combine_sum(&mut self, a: ExprId, b: ExprId) -> Option<ExprId> {
-        let mut terms = Vec::new();
-        let mut constant = (0.0, 0);
-        self.sum_terms(a, 1.0, &mut terms, &mut constant);
-        self.sum_terms(b, 1.0, &mut terms, &mut constant);
-        let (constant, constants) = constant;
-        let before = terms.len();
-        let mut merged: Vec<(ExprId, f64)> = Vec::with_capacity(before);
-        for (base, c) in terms {
-            match merged.iter_mut().find(|(b, _)| *b == base) {
-                Some(slot) => slot.1 += c,
-                None => merged.push((base, c)),
-            }
-        }
-        merged.retain(|(_, c)| *c != 0.0);
-        if merged.len() == before && constants < 2 {
-            return None;
-        }
+    /// The sum `constant + terms[0] + terms[1] + ...`, added term by term onto the constant.
+    ///
+    /// A term made from its base and coefficient may spread into several, which may merge with
+    /// the sum built so far: the base of `2*(a + b)` is `a + b`, and with a coefficient of 1
+    /// the term is that sum itself. The sum is then collected again, and its merged terms are
+    /// added before the remaining ones, as adding the term with [`ExprPool::add`] would. This
+    /// is a work queue rather than a recursion, so its depth does not grow with the
+    /// expression.
+    fn rebuild_sum(&mut self, constant: f64, terms: Vec<(ExprId, f64)>) -> ExprId {
+        let mut queue: VecDeque<(ExprId, f64)> = terms.into();
         let mut out = self.constant(constant);
-        for (base, c) in merged {
-            let term = if c == 1.0 {
-                base
-            } else if c == -1.0 {
-                self.neg(base)
-            } else {
-                let k = self.constant(c);
-                self.mul(k, base)
-            };
-            out = self.add(out, term);
+        // The bases and the number of constants in `out`, to see whether the next term merges.
+        let mut bases: HashSet<ExprId> = HashSet::new();
+        let mut constants = usize::from(constant != 0.0);
+        while let Some((base, c)) = queue.pop_front() {
+            let term = self.term_node(base, c);
+            let mut parts = Terms::default();
+            self.collect_terms(term, &mut parts);
+            if self.as_const(out) == Some(0.0) {
+                out = term;
+                bases = parts.entries.iter().map(|&(b, _)| b).collect();
+                constants = parts.constants;
+                continue;
+            }
+            let merges = parts.entries.iter().any(|(b, _)| bases.contains(b));
+            if !merges && constants + parts.constants < 2 {
+                bases.extend(parts.entries.iter().map(|&(b, _)| b));
+                constants += parts.constants;
+                out = self.join(out, term);
+                continue;
+            }
+            let mut all = Terms::default();
+            self.collect_terms(out, &mut all);
+            self.collect_terms(term, &mut all);
+            let kept = self.kept_terms(&all);
+            let rest: Vec<(ExprId, f64)> = queue.drain(..).collect();
+            queue.extend(kept);
+            queue.extend(rest);
+            out = self.constant(all.constant);
+            bases.clear();
+            constants = usize::from(all.constant != 0.0);
         }
-        Some(out)
+        out
     }
 
     /// `a - b`, folded.
     pub fn sub(&mut self, a: ExprId, b: ExprId) -> ExprId {
-        if a == b {
+        if a == b && self.stays_finite(a) {
             return self.zero();
         }
         let nb = self.neg(b);
         self.add(a, nb)
     }
 
-    /// `a * b`, folded.
+    /// `a * b`, folded (`0*x = 0` only when `x` [stays finite](ExprPool::stays_finite)).
     pub fn mul(&mut self, a: ExprId, b: ExprId) -> ExprId {
         match (self.node(a), self.node(b)) {
             (Node::Const(x), Node::Const(y)) => self.constant(x * y),
-            (Node::Const(x), _) | (_, Node::Const(x)) if x == 0.0 => self.zero(),
+            (Node::Const(x), _) if x == 0.0 && self.stays_finite(b) => self.zero(),
+            (_, Node::Const(y)) if y == 0.0 && self.stays_finite(a) => self.zero(),
             (Node::Const(x), _) if x == 1.0 => b,
             (_, Node::Const(y)) if y == 1.0 => a,
             (Node::Const(x), _) if x == -1.0 => self.neg(b),
@@ -373,11 +651,13 @@ impl ExprPool {
         }
     }
 
-    /// `a / b`, folded (a division by the constant zero is kept, and evaluates to infinity).
+    /// `a / b`, folded. A quotient of numbers is folded unless it divides by zero (`1/0` and
+    /// `0/0` are kept, and evaluate to infinity and NaN); `0/x` is folded to zero only when `x`
+    /// is [known to be non-zero](ExprPool::assume_nonzero).
     pub fn div(&mut self, a: ExprId, b: ExprId) -> ExprId {
         match (self.node(a), self.node(b)) {
             (Node::Const(x), Node::Const(y)) if y != 0.0 => self.constant(x / y),
-            (Node::Const(x), _) if x == 0.0 => self.zero(),
+            (Node::Const(x), _) if x == 0.0 && self.nonzero[b.index()] => self.zero(),
             (_, Node::Const(y)) if y == 1.0 => a,
             _ => self.intern(Node::Div(a, b)),
         }
@@ -412,173 +692,155 @@ impl ExprPool {
         self.intern(Node::Atan2(y, x))
     }
 
+    /// Marks the nodes reachable from `roots`; the vector covers the nodes up to the largest
+    /// root, as children have smaller ids than their parents.
+    fn reachable(&self, roots: &[ExprId]) -> Vec<bool> {
+        let len = roots.iter().map(|r| r.index() + 1).max().unwrap_or(0);
+        let mut needed = vec![false; len];
+        let mut stack: Vec<ExprId> = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            if needed[id.index()] {
+                continue;
+            }
+            needed[id.index()] = true;
+            stack.extend(self.node(id).children());
+        }
+        needed
+    }
+
     /// Evaluates `id` directly, with `values[i]` the value of symbol `i`. Meant for checks and
     /// one-off values; use a [`Tape`] for repeated evaluation.
     pub fn eval(&self, id: ExprId, values: &[f64]) -> f64 {
-        let mut cache: HashMap<ExprId, f64> = HashMap::new();
-        self.eval_cached(id, values, &mut cache)
-    }
-
-    fn eval_cached(&self, id: ExprId, values: &[f64], cache: &mut HashMap<ExprId, f64>) -> f64 {
-        if let Some(&v) = cache.get(&id) {
-            return v;
+        // Children have smaller ids than their parents: evaluating the reachable nodes in
+        // increasing id order finds every operand already computed, without recursion.
+        let needed = self.reachable(&[id]);
+        let mut computed = vec![0.0; needed.len()];
+        for (i, _) in needed.iter().enumerate().filter(|(_, n)| **n) {
+            computed[i] = self.nodes[i].value(&computed, |s| {
+                values.get(s as usize).copied().unwrap_or(f64::NAN)
+            });
         }
-        let v = match self.node(id) {
-            Node::Const(v) => v,
-            Node::Symbol(s) => values.get(s as usize).copied().unwrap_or(f64::NAN),
-            Node::Neg(a) => -self.eval_cached(a, values, cache),
-            Node::Add(a, b) => {
-                self.eval_cached(a, values, cache) + self.eval_cached(b, values, cache)
-            }
-            Node::Mul(a, b) => {
-                self.eval_cached(a, values, cache) * self.eval_cached(b, values, cache)
-            }
-            Node::Div(a, b) => {
-                self.eval_cached(a, values, cache) / self.eval_cached(b, values, cache)
-            }
-            Node::Pow(a, b) => self
-                .eval_cached(a, values, cache)
-                .powf(self.eval_cached(b, values, cache)),
-            Node::Call(f, a) => f.apply(self.eval_cached(a, values, cache)),
-            Node::Atan2(a, b) => self
-                .eval_cached(a, values, cache)
-                .atan2(self.eval_cached(b, values, cache)),
-        };
-        cache.insert(id, v);
-        v
+        computed[id.index()]
     }
 
     /// Plain-text form of `id`, with the usual operator precedence.
     pub fn to_text(&self, id: ExprId) -> String {
-        let mut out = String::new();
-        self.write(id, 0, false, &mut out);
-        out
+        self.print(id, false)
     }
 
     /// LaTeX form of `id`.
     pub fn to_latex(&self, id: ExprId) -> String {
+        self.print(id, true)
+    }
+
+    /// Prints `root` with an explicit stack of pieces, so a deep expression cannot overflow the
+    /// call stack: a node is replaced on the stack by its pieces (text and operands, each
+    /// operand with the precedence of its context), which are then printed in order.
+    fn print(&self, root: ExprId, latex: bool) -> String {
         let mut out = String::new();
-        self.write(id, 0, true, &mut out);
+        let mut stack = vec![Piece::Node(root, 0)];
+        let mut pieces = Vec::new();
+        while let Some(piece) = stack.pop() {
+            match piece {
+                Piece::Text(s) => out.push_str(s),
+                Piece::Number(v) => out.push_str(&format_number(v)),
+                Piece::Symbol(s) => {
+                    let name = &self.symbols[s as usize].name;
+                    if latex {
+                        out.push_str(&latex_name(name));
+                    } else {
+                        out.push_str(name);
+                    }
+                }
+                Piece::Node(id, parent_prec) => {
+                    self.pieces(id, parent_prec, latex, &mut pieces);
+                    stack.extend(pieces.drain(..).rev());
+                }
+            }
+        }
         out
     }
 
-    fn write(&self, id: ExprId, parent_prec: u8, latex: bool, out: &mut String) {
-        // Precedences: 1 sum, 2 product, 3 unary minus, 4 power, 5 atom.
-        let (prec, body) = match self.node(id) {
-            Node::Const(v) => {
-                let s = format_number(v);
-                (if v < 0.0 { 3 } else { 5 }, s)
-            }
-            Node::Symbol(s) => {
-                let name = &self.symbols[s as usize].name;
-                (
-                    5,
-                    if latex {
-                        latex_name(name)
-                    } else {
-                        name.clone()
-                    },
-                )
-            }
-            Node::Neg(a) => {
-                let mut s = String::from("-");
-                self.write(a, 3, latex, &mut s);
-                (3, s)
-            }
-            Node::Add(a, b) => {
-                let mut s = String::new();
-                self.write(a, 1, latex, &mut s);
-                match self.node(b) {
-                    Node::Neg(nb) => {
-                        s.push_str(" - ");
-                        self.write(nb, 2, latex, &mut s);
-                    }
-                    Node::Const(v) if v < 0.0 => {
-                        let _ = write!(s, " - {}", format_number(-v));
-                    }
-                    _ => {
-                        s.push_str(" + ");
-                        self.write(b, 1, latex, &mut s);
-                    }
+    /// The pieces that print `id` in a context of precedence `parent_prec`, parentheses
+    /// included. Precedences: 1 sum, 2 product, 3 unary minus, 4 power, 5 atom.
+    fn pieces(&self, id: ExprId, parent_prec: u8, latex: bool, out: &mut Vec<Piece>) {
+        let node = self.node(id);
+        let prec = match node {
+            Node::Const(v) if v < 0.0 => 3,
+            Node::Const(_) | Node::Symbol(_) | Node::Call(..) | Node::Atan2(..) => 5,
+            Node::Neg(_) => 3,
+            Node::Add(..) => 1,
+            Node::Mul(..) => 2,
+            Node::Div(..) => {
+                if latex {
+                    5
+                } else {
+                    2
                 }
-                (1, s)
+            }
+            Node::Pow(..) => 4,
+        };
+        // A negation inside a negation or a product's right operand is parenthesised too:
+        // `-(-2)`, `a*(-b)`.
+        let wrap = prec < parent_prec || (prec == parent_prec && prec == 3);
+        if wrap {
+            out.push(Piece::Text(if latex { "\\left(" } else { "(" }));
+        }
+        use Piece::{Node as N, Text as T};
+        match node {
+            Node::Const(v) => out.push(Piece::Number(v)),
+            Node::Symbol(s) => out.push(Piece::Symbol(s)),
+            Node::Neg(a) => out.extend([T("-"), N(a, 3)]),
+            Node::Add(a, b) => {
+                out.push(N(a, 1));
+                match self.node(b) {
+                    Node::Neg(nb) => out.extend([T(" - "), N(nb, 2)]),
+                    Node::Const(v) if v < 0.0 => out.extend([T(" - "), Piece::Number(-v)]),
+                    _ => out.extend([T(" + "), N(b, 1)]),
+                }
             }
             Node::Mul(a, b) => {
-                let mut s = String::new();
-                self.write(a, 2, latex, &mut s);
-                s.push_str(if latex { " \\cdot " } else { "*" });
-                self.write(b, 3, latex, &mut s);
-                (2, s)
+                out.extend([N(a, 2), T(if latex { " \\cdot " } else { "*" }), N(b, 3)])
             }
-            Node::Div(a, b) => {
-                let mut s = String::new();
-                if latex {
-                    let mut num = String::new();
-                    let mut den = String::new();
-                    self.write(a, 0, latex, &mut num);
-                    self.write(b, 0, latex, &mut den);
-                    let _ = write!(s, "\\frac{{{num}}}{{{den}}}");
-                    (5, s)
-                } else {
-                    self.write(a, 2, latex, &mut s);
-                    s.push('/');
-                    self.write(b, 3, latex, &mut s);
-                    (2, s)
-                }
+            Node::Div(a, b) if latex => {
+                out.extend([T("\\frac{"), N(a, 0), T("}{"), N(b, 0), T("}")])
             }
-            Node::Pow(a, b) => {
-                let mut s = String::new();
-                self.write(a, 5, latex, &mut s);
-                if latex {
-                    let mut e = String::new();
-                    self.write(b, 0, latex, &mut e);
-                    let _ = write!(s, "^{{{e}}}");
-                } else {
-                    s.push('^');
-                    self.write(b, 4, latex, &mut s);
-                }
-                (4, s)
-            }
-            Node::Call(f, a) => {
-                let mut arg = String::new();
-                self.write(a, 0, latex, &mut arg);
-                let s = if latex {
-                    match f {
-                        Func::Sqrt => format!("\\sqrt{{{arg}}}"),
-                        Func::Abs => format!("\\left|{arg}\\right|"),
-                        Func::Asin => format!("\\arcsin\\left({arg}\\right)"),
-                        Func::Acos => format!("\\arccos\\left({arg}\\right)"),
-                        Func::Atan => format!("\\arctan\\left({arg}\\right)"),
-                        _ => format!("\\{}\\left({arg}\\right)", f.name()),
-                    }
-                } else {
-                    format!("{}({arg})", f.name())
-                };
-                (5, s)
-            }
-            Node::Atan2(a, b) => {
-                let mut y = String::new();
-                let mut x = String::new();
-                self.write(a, 0, latex, &mut y);
-                self.write(b, 0, latex, &mut x);
-                let s = if latex {
-                    format!("\\operatorname{{atan2}}\\left({y}, {x}\\right)")
-                } else {
-                    format!("atan2({y}, {x})")
-                };
-                (5, s)
-            }
-        };
-        if prec < parent_prec || (prec == parent_prec && prec == 3 && parent_prec == 3) {
-            out.push_str(if latex { "\\left(" } else { "(" });
-            out.push_str(&body);
-            out.push_str(if latex { "\\right)" } else { ")" });
-        } else {
-            out.push_str(&body);
+            Node::Div(a, b) => out.extend([N(a, 2), T("/"), N(b, 3)]),
+            Node::Pow(a, b) if latex => out.extend([N(a, 5), T("^{"), N(b, 0), T("}")]),
+            Node::Pow(a, b) => out.extend([N(a, 5), T("^"), N(b, 4)]),
+            Node::Call(f, a) if latex => match f {
+                Func::Sqrt => out.extend([T("\\sqrt{"), N(a, 0), T("}")]),
+                Func::Abs => out.extend([T("\\left|"), N(a, 0), T("\\right|")]),
+                Func::Asin => out.extend([T("\\arcsin\\left("), N(a, 0), T("\\right)")]),
+                Func::Acos => out.extend([T("\\arccos\\left("), N(a, 0), T("\\right)")]),
+                Func::Atan => out.extend([T("\\arctan\\left("), N(a, 0), T("\\right)")]),
+                _ => out.extend([T("\\"), T(f.name()), T("\\left("), N(a, 0), T("\\right)")]),
+            },
+            Node::Call(f, a) => out.extend([T(f.name()), T("("), N(a, 0), T(")")]),
+            Node::Atan2(y, x) if latex => out.extend([
+                T("\\operatorname{atan2}\\left("),
+                N(y, 0),
+                T(", "),
+                N(x, 0),
+                T("\\right)"),
+            ]),
+            Node::Atan2(y, x) => out.extend([T("atan2("), N(y, 0), T(", "), N(x, 0), T(")")]),
+        }
+        if wrap {
+            out.push(Piece::Text(if latex { "\\right)" } else { ")" }));
         }
     }
 }
 
+/// One piece of printed output: literal text, a number, a symbol's name, or a node still to be
+/// printed in a context of the given precedence.
+#[derive(Debug, Clone, Copy)]
+enum Piece {
+    Text(&'static str),
+    Number(f64),
+    Symbol(u32),
+    Node(ExprId, u8),
+}
 /// Shortest round-tripping decimal form of a number.
 pub fn format_number(v: f64) -> String {
     if v == v.trunc() && v.abs() < 1e15 {
@@ -627,11 +889,16 @@ pub struct ExprError {
     pub help: Option<String>,
 }
 
+/// How deeply parentheses and function calls may be nested in one expression. Real models stay
+/// far below; the limit keeps a pathological expression from overflowing the parser's stack.
+pub const MAX_NESTING: usize = 200;
+
 /// Parses `text` into `pool`, resolving names through `names`.
 ///
 /// The grammar: numbers, names, `+ - * / ^` with the usual precedence (`^` binds tightest and
 /// is right-associative), unary minus, parentheses, the functions of [`Func::ALL`] with one
-/// argument, `atan2(y, x)` and the constant `pi`.
+/// argument, `atan2(y, x)` and the constant `pi`. Parentheses and function calls may be nested
+/// at most [`MAX_NESTING`] levels deep.
 pub fn parse(
     text: &str,
     pool: &mut ExprPool,
@@ -644,6 +911,7 @@ pub fn parse(
         pool,
         names,
         text_len: text.len(),
+        depth: 0,
     };
     let e = parser.expr()?;
     if let Some(t) = parser.tokens.get(parser.pos) {
@@ -756,6 +1024,8 @@ struct Parser<'a> {
     pool: &'a mut ExprPool,
     names: &'a HashMap<String, ExprId>,
     text_len: usize,
+    /// Parentheses and function calls open at the current token.
+    depth: usize,
 }
 
 impl Parser<'_> {
@@ -794,18 +1064,45 @@ impl Parser<'_> {
         }
     }
 
+    /// Consumes the `(` at the current token, one level deeper: the parser recurses once per
+    /// level, so the depth is limited to keep the stack bounded.
+    fn open(&mut self) -> Result<(), ExprError> {
+        if self.depth >= MAX_NESTING {
+            let (offset, len) = self
+                .tokens
+                .get(self.pos)
+                .map_or((self.text_len, 1), |t| (t.offset, t.len));
+            return Err(ExprError {
+                offset,
+                len,
+                message: format!("expression nested more than {MAX_NESTING} levels deep"),
+                help: Some("split it into parameters".into()),
+            });
+        }
+        self.depth += 1;
+        self.expect_op('(')
+    }
+
+    /// Consumes the `)` that closes the innermost level.
+    fn close(&mut self) -> Result<(), ExprError> {
+        self.expect_op(')')?;
+        self.depth -= 1;
+        Ok(())
+    }
+
     fn expr(&mut self) -> Result<ExprId, ExprError> {
-        let mut lhs = self.term()?;
+        // The terms of `a + b - c + ...` are added as they are read, exactly as pairwise `add`
+        // and `sub` would while the sum is short; a long sum merges its remaining terms at
+        // once instead of once per `+` (see `ExprPool::sum`).
+        let mut sum = PartialSum::default();
+        let first = self.term()?;
+        self.pool.push_sum_item(&mut sum, first, false);
         while let Some(op @ ('+' | '-')) = self.peek_op() {
             self.pos += 1;
             let rhs = self.term()?;
-            lhs = if op == '+' {
-                self.pool.add(lhs, rhs)
-            } else {
-                self.pool.sub(lhs, rhs)
-            };
+            self.pool.push_sum_item(&mut sum, rhs, op == '-');
         }
-        Ok(lhs)
+        Ok(self.pool.finish_sum(sum))
     }
 
     fn term(&mut self) -> Result<ExprId, ExprError> {
@@ -822,29 +1119,53 @@ impl Parser<'_> {
         Ok(lhs)
     }
 
-    fn unary(&mut self) -> Result<ExprId, ExprError> {
-        match self.peek_op() {
-            Some('-') => {
-                self.pos += 1;
-                let a = self.unary()?;
-                Ok(self.pool.neg(a))
-            }
-            Some('+') => {
-                self.pos += 1;
-                self.unary()
-            }
-            _ => self.power(),
+    /// The number of `-` in a run of unary signs (`- + - x`): the signs are counted, not
+    /// recursed on.
+    fn signs(&mut self) -> usize {
+        let mut minus = 0;
+        while let Some(op @ ('+' | '-')) = self.peek_op() {
+            self.pos += 1;
+            minus += usize::from(op == '-');
         }
+        minus
+    }
+
+    /// `e` negated `minus` times. Negating twice gives `e` back, so at most three negations
+    /// are made; making the first two even when they cancel keeps the pool's nodes (and so
+    /// the order in which later sums are printed) the same as negating once per sign.
+    fn negate(&mut self, e: ExprId, minus: usize) -> ExprId {
+        let times = if minus < 2 { minus } else { 2 + minus % 2 };
+        (0..times).fold(e, |e, _| self.pool.neg(e))
+    }
+
+    fn unary(&mut self) -> Result<ExprId, ExprError> {
+        let minus = self.signs();
+        let e = self.power()?;
+        Ok(self.negate(e, minus))
     }
 
     fn power(&mut self) -> Result<ExprId, ExprError> {
+        // `a ^ -b ^ c` is `a ^ (-(b ^ c))`: the chain of exponents, each with its signs, is
+        // read left to right and folded from the right, without recursing on its length.
         let base = self.atom()?;
-        if self.peek_op() == Some('^') {
+        let mut exponents: Vec<(ExprId, usize)> = Vec::new();
+        while self.peek_op() == Some('^') {
             self.pos += 1;
-            let exp = self.unary()?;
-            return Ok(self.pool.pow(base, exp));
+            let minus = self.signs();
+            exponents.push((self.atom()?, minus));
         }
-        Ok(base)
+        let mut exponent: Option<ExprId> = None;
+        for &(atom, minus) in exponents.iter().rev() {
+            let e = match exponent {
+                None => atom,
+                Some(inner) => self.pool.pow(atom, inner),
+            };
+            exponent = Some(self.negate(e, minus));
+        }
+        Ok(match exponent {
+            None => base,
+            Some(e) => self.pool.pow(base, e),
+        })
     }
 
     fn atom(&mut self) -> Result<ExprId, ExprError> {
@@ -857,38 +1178,16 @@ impl Parser<'_> {
                 Ok(self.pool.constant(v))
             }
             Tok::Op('(') => {
-                self.pos += 1;
+                self.open()?;
                 let e = self.expr()?;
-                self.expect_op(')')?;
+                self.close()?;
                 Ok(e)
             }
             Tok::Op(_) => Err(self.end_error("a number, a name or `(`")),
             Tok::Name(name) => {
                 self.pos += 1;
                 if self.peek_op() == Some('(') {
-                    self.pos += 1;
-                    let a = self.expr()?;
-                    if name == "atan2" {
-                        self.expect_op(',')?;
-                        let b = self.expr()?;
-                        self.expect_op(')')?;
-                        return Ok(self.pool.atan2(a, b));
-                    }
-                    self.expect_op(')')?;
-                    let Some(&(_, f)) = Func::ALL.iter().find(|(n, _)| *n == name) else {
-                        let mut known: Vec<&str> = Func::ALL.iter().map(|(n, _)| *n).collect();
-                        known.push("atan2");
-                        return Err(ExprError {
-                            offset: token.offset,
-                            len: token.len,
-                            message: format!("unknown function `{name}`"),
-                            help: Some(match did_you_mean(&name, known.iter().copied()) {
-                                Some(s) => format!("did you mean `{s}`?"),
-                                None => format!("known functions: {}", known.join(", ")),
-                            }),
-                        });
-                    };
-                    return Ok(self.pool.call(f, a));
+                    return self.call(&name, (token.offset, token.len));
                 }
                 if let Some(&id) = self.names.get(&name) {
                     return Ok(id);
@@ -908,6 +1207,33 @@ impl Parser<'_> {
                 })
             }
         }
+    }
+
+    /// The call of the function `name`, whose token is at `(offset, len)`, from its `(` on.
+    fn call(&mut self, name: &str, (offset, len): (usize, usize)) -> Result<ExprId, ExprError> {
+        self.open()?;
+        let a = self.expr()?;
+        if name == "atan2" {
+            self.expect_op(',')?;
+            let b = self.expr()?;
+            self.close()?;
+            return Ok(self.pool.atan2(a, b));
+        }
+        self.close()?;
+        let Some(&(_, f)) = Func::ALL.iter().find(|(n, _)| *n == name) else {
+            let mut known: Vec<&str> = Func::ALL.iter().map(|(n, _)| *n).collect();
+            known.push("atan2");
+            return Err(ExprError {
+                offset,
+                len,
+                message: format!("unknown function `{name}`"),
+                help: Some(match did_you_mean(name, known.iter().copied()) {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None => format!("known functions: {}", known.join(", ")),
+                }),
+            });
+        };
+        Ok(self.pool.call(f, a))
     }
 }
 
@@ -966,54 +1292,20 @@ pub struct Tape {
 impl Tape {
     /// Compiles `outputs` of `pool`. `parameters[i]` is the value of parameter `i`.
     pub fn compile(pool: &ExprPool, outputs: &[ExprId], parameters: &[f64]) -> Tape {
-        // Mark the nodes reachable from the outputs.
-        let mut needed = vec![false; pool.len()];
-        let mut stack: Vec<ExprId> = outputs.to_vec();
-        while let Some(id) = stack.pop() {
-            if needed[id.index()] {
-                continue;
-            }
-            needed[id.index()] = true;
-            match pool.node(id) {
-                Node::Neg(a) | Node::Call(_, a) => stack.push(a),
-                Node::Add(a, b)
-                | Node::Mul(a, b)
-                | Node::Div(a, b)
-                | Node::Pow(a, b)
-                | Node::Atan2(a, b) => {
-                    stack.push(a);
-                    stack.push(b);
-                }
-                Node::Const(_) | Node::Symbol(_) => {}
-            }
-        }
+        let needed = pool.reachable(outputs);
         let mut reg = vec![u32::MAX; pool.len()];
         let mut init = Vec::new();
         let mut instrs = Vec::new();
         let mut values = vec![0.0; pool.len()];
-        for i in 0..pool.len() {
-            if !needed[i] {
-                continue;
-            }
+        for (i, _) in needed.iter().enumerate().filter(|(_, n)| **n) {
             let id = ExprId(i as u32);
             let r = init.len() as u32;
             reg[i] = r;
-            let value_of = |e: ExprId| values[e.index()];
             let node = pool.node(id);
-            let value = match node {
-                Node::Const(v) => v,
-                Node::Symbol(s) => match pool.symbols[s as usize].kind {
-                    SymbolKind::Parameter(p) => parameters.get(p).copied().unwrap_or(f64::NAN),
-                    SymbolKind::State(_) => 0.0,
-                },
-                Node::Neg(a) => -value_of(a),
-                Node::Add(a, b) => value_of(a) + value_of(b),
-                Node::Mul(a, b) => value_of(a) * value_of(b),
-                Node::Div(a, b) => value_of(a) / value_of(b),
-                Node::Pow(a, b) => value_of(a).powf(value_of(b)),
-                Node::Call(f, a) => f.apply(value_of(a)),
-                Node::Atan2(a, b) => value_of(a).atan2(value_of(b)),
-            };
+            let value = node.value(&values, |s| match pool.symbols[s as usize].kind {
+                SymbolKind::Parameter(p) => parameters.get(p).copied().unwrap_or(f64::NAN),
+                SymbolKind::State(_) => 0.0,
+            });
             values[i] = value;
             init.push(value);
             if pool.depends_on_state(id) {
@@ -1177,5 +1469,241 @@ mod tests {
             pool.to_latex(e)
                 .contains("\\sin\\left(\\delta_{\\mathrm{front}}\\right)")
         );
+    }
+
+    /// Parses `text` and evaluates it both directly and through a compiled tape, with
+    /// `L = 0.6`, `r = 0.1` and `delta_front = state`.
+    fn both_evals(text: &str, state: f64) -> (f64, f64) {
+        let (mut pool, names) = setup();
+        let e = parse(text, &mut pool, &names).unwrap();
+        let direct = pool.eval(e, &[0.6, 0.1, state]);
+        let tape = Tape::compile(&pool, &[e], &[0.6, 0.1]);
+        (direct, tape.eval(&[state])[0])
+    }
+
+    #[test]
+    fn deep_parentheses_are_an_error_not_a_stack_overflow() {
+        let (mut pool, names) = setup();
+        let n = 20_000;
+        let text = format!("{}L{}", "(".repeat(n), ")".repeat(n));
+        let err = parse(&text, &mut pool, &names).unwrap_err();
+        assert_eq!((err.offset, err.len), (MAX_NESTING, 1), "{err:?}");
+        assert_eq!(err.message, "expression nested more than 200 levels deep");
+        assert_eq!(err.help.as_deref(), Some("split it into parameters"));
+        // Function calls count as nesting too; the error points at the call's `(`.
+        let text = format!("{}L{}", "sin(".repeat(n), ")".repeat(n));
+        let err = parse(&text, &mut pool, &names).unwrap_err();
+        assert_eq!(err.offset, 4 * MAX_NESTING + 3, "{err:?}");
+        // Up to the limit, nesting is fine.
+        let text = format!("{}L{}", "(".repeat(MAX_NESTING), ")".repeat(MAX_NESTING));
+        let e = parse(&text, &mut pool, &names).unwrap();
+        assert_eq!(pool.to_text(e), "L");
+        let text = format!("{}L{}", "abs(".repeat(MAX_NESTING), ")".repeat(MAX_NESTING));
+        assert!(parse(&text, &mut pool, &names).is_ok());
+    }
+
+    #[test]
+    fn long_runs_of_unary_signs_are_counted() {
+        let (mut pool, names) = setup();
+        let even = format!("{}delta_front", "- ".repeat(100_000));
+        let e = parse(&even, &mut pool, &names).unwrap();
+        assert_eq!(pool.to_text(e), "delta_front");
+        let odd = format!("{}delta_front", "- + ".repeat(100_001));
+        let e = parse(&odd, &mut pool, &names).unwrap();
+        assert_eq!(pool.to_text(e), "-delta_front");
+        let e = parse("L*-+-2^-2", &mut pool, &names).unwrap();
+        assert_eq!(pool.eval(e, &[0.6, 0.1, 0.0]), 0.6 * 0.25);
+    }
+
+    #[test]
+    fn long_power_chains_parse_print_and_evaluate() {
+        let (mut pool, names) = setup();
+        let n = 100_000;
+        let text = format!("delta_front{}", "^delta_front".repeat(n));
+        let e = parse(&text, &mut pool, &names).unwrap();
+        assert_eq!(pool.to_text(e), text);
+        // `\delta_{\mathrm{front}}` is 23 bytes; each power adds `^{` and `}`.
+        assert_eq!(pool.to_latex(e).len(), 23 * (n + 1) + 3 * n);
+        assert_eq!(pool.eval(e, &[0.6, 0.1, 1.0]), 1.0);
+        let tape = Tape::compile(&pool, &[e], &[0.6, 0.1]);
+        assert_eq!(tape.eval(&[1.0])[0], 1.0);
+        // Right-associative, with signs on the exponents: 2^-(3^2).
+        let e = parse("2^-3^2", &mut pool, &names).unwrap();
+        assert_eq!(pool.as_const(e), Some(2f64.powi(-9)));
+    }
+
+    #[test]
+    fn deep_graphs_print_and_evaluate_without_recursion() {
+        let (mut pool, names) = setup();
+        let x = names["delta_front"];
+        let l = names["L"];
+        let one = pool.one();
+        let n = 100_000;
+        // A chain of products, and one of sines of sums.
+        let mut product = x;
+        let mut sines = x;
+        let mut negations = x;
+        for _ in 0..n {
+            product = pool.mul(product, x);
+            let s = pool.add(sines, l);
+            sines = pool.call(Func::Sin, s);
+            let a = pool.add(negations, one);
+            negations = pool.neg(a);
+        }
+        let text = pool.to_text(product);
+        assert_eq!(text.len(), 11 * (n + 1) + n + 2 * (n - 1));
+        assert!(text.starts_with("delta_front*(delta_front*("));
+        assert!(pool.to_latex(product).ends_with("\\right)\\right)"));
+        assert_eq!(pool.eval(product, &[0.6, 0.1, 1.0]), 1.0);
+        let text = pool.to_text(sines);
+        assert!(text.starts_with("sin(L + sin(L + "));
+        assert!(text.ends_with(&format!("sin(L + delta_front{}", ")".repeat(n))));
+        assert!(
+            pool.to_latex(sines)
+                .starts_with("\\sin\\left(L + \\sin\\left(")
+        );
+        let mut expected = 0.3;
+        for _ in 0..n {
+            expected = (expected + 0.6f64).sin();
+        }
+        assert_eq!(pool.eval(sines, &[0.6, 0.1, 0.3]), expected);
+        let tape = Tape::compile(&pool, &[product, sines, negations], &[0.6, 0.1]);
+        let v = tape.eval(&[0.3]);
+        assert_eq!(v[1], expected);
+        assert_eq!(v[2], pool.eval(negations, &[0.6, 0.1, 0.3]));
+    }
+
+    #[test]
+    fn long_sums_merge_like_terms_in_one_pass() {
+        let mut pool = ExprPool::new();
+        let mut names = HashMap::new();
+        let x = pool.symbol("x", SymbolKind::State(0));
+        names.insert("x".to_string(), x);
+        let k = 2_500;
+        for i in 0..k {
+            let name = format!("p{i}");
+            names.insert(name.clone(), pool.symbol(&name, SymbolKind::Parameter(i)));
+        }
+        // 10,000 terms: x, 2*p_i, p_i*x and -1 for each i; the x and the constants merge.
+        let mut text = String::new();
+        for i in 0..k {
+            text.push_str(&format!("x + 2*p{i} + p{i}*x - 1 + "));
+        }
+        text.push('0');
+        let e = parse(&text, &mut pool, &names).unwrap();
+        let mut values: Vec<f64> = vec![0.5];
+        values.extend((0..k).map(|i| i as f64 / k as f64));
+        let p_sum: f64 = values[1..].iter().sum();
+        let expected = k as f64 * 0.5 + 2.0 * p_sum + p_sum * 0.5 - k as f64;
+        let v = pool.eval(e, &values);
+        assert!(
+            (v - expected).abs() < 1e-9 * expected.abs(),
+            "{v} vs {expected}"
+        );
+        let tape = Tape::compile(&pool, &[e], &values[1..]);
+        assert!((tape.eval(&[0.5])[0] - v).abs() < 1e-9 * expected.abs());
+        // One constant, one multiple of x and the 2*k other terms remain.
+        let printed = pool.to_text(e);
+        assert_eq!(
+            printed.matches(" + ").count() + printed.matches(" - ").count(),
+            2 * k + 1
+        );
+        assert!(printed.contains("x*2500") && printed.contains("2500"));
+        // Cancelling sums fold away entirely.
+        let text = format!("{text} - ({text})");
+        let e = parse(&text, &mut pool, &names).unwrap();
+        assert_eq!(pool.as_const(e), Some(0.0));
+    }
+
+    #[test]
+    fn small_sums_fold_as_pairwise_adds() {
+        let (mut pool, names) = setup();
+        let e = parse("L + r - L", &mut pool, &names).unwrap();
+        assert_eq!(pool.to_text(e), "r");
+        let e = parse("2 + L + 3", &mut pool, &names).unwrap();
+        assert_eq!(pool.to_text(e), "L + 5");
+        let e = parse("L*r + 2*L*r + delta_front", &mut pool, &names).unwrap();
+        assert_eq!(pool.eval(e, &[0.6, 0.1, 0.3]), 3.0 * 0.6 * 0.1 + 0.3);
+        let (l, r) = (names["L"], names["r"]);
+        let pairwise = pool.add(l, r);
+        assert_eq!(pool.sum(&[l, r]), pairwise);
+        let three = pool.sum(&[l, r, l]);
+        let two_l = pool.add(l, l);
+        assert_eq!(pool.to_text(three), "r + L*2");
+        assert_eq!(pool.to_text(two_l), "L*2");
+        assert_eq!(pool.sum(&[]), pool.zero());
+    }
+
+    #[test]
+    fn non_finite_values_survive_folding() {
+        for text in [
+            "0/0",
+            "0*(1/0)",
+            "0*sqrt(-1)",
+            "(1/0) - (1/0)",
+            "0*ln(0)",
+            "acos(2)*0 + L",
+            "0/(delta_front - 0.3)",
+            "0*(1/(delta_front - 0.3))",
+            "1/(delta_front - 0.3) - 1/(delta_front - 0.3)",
+            "L + 0*ln(delta_front - 0.3) - L",
+        ] {
+            let (direct, taped) = both_evals(text, 0.3);
+            assert!(!direct.is_finite(), "{text} = {direct}");
+            assert!(!taped.is_finite(), "{text} = {taped} on the tape");
+        }
+        let (mut pool, names) = setup();
+        let e = parse("0/0", &mut pool, &names).unwrap();
+        assert!(!pool.stays_finite(e));
+        let e = parse(
+            "sin(L)*abs(r) + atan2(delta_front, 2) - cos(L/2)",
+            &mut pool,
+            &names,
+        );
+        assert!(pool.stays_finite(e.unwrap()));
+    }
+
+    #[test]
+    fn finite_terms_still_fold_to_zero() {
+        let (mut pool, names) = setup();
+        for text in [
+            "0*delta_front",
+            "delta_front - delta_front",
+            "0*sin(L/2)*r",
+            "r*atan(delta_front) - atan(delta_front)*r",
+            "0/2",
+        ] {
+            let e = parse(text, &mut pool, &names).unwrap();
+            assert_eq!(pool.as_const(e), Some(0.0), "{text}");
+        }
+        let x = names["delta_front"];
+        let zero = pool.zero();
+        assert_eq!(pool.mul(zero, x), zero);
+        assert_eq!(pool.sub(x, x), zero);
+    }
+
+    #[test]
+    fn checked_lengths_let_zero_components_fold() {
+        let (mut pool, names) = setup();
+        let (l, x) = (names["L"], names["delta_front"]);
+        let zero = pool.zero();
+        // The length of [L*sin(x), 0]: dividing by it is not known to be finite...
+        let s = pool.call(Func::Sin, x);
+        let c = pool.mul(l, s);
+        let cc = pool.mul(c, c);
+        let n = pool.call(Func::Sqrt, cc);
+        let unchecked = pool.div(zero, n);
+        assert_eq!(pool.as_const(unchecked), None);
+        assert!(!pool.stays_finite(unchecked));
+        // ... until the caller vouches for it.
+        pool.assume_nonzero(n);
+        assert_eq!(pool.div(zero, n), zero);
+        let unit = pool.div(c, n);
+        assert!(pool.stays_finite(unit));
+        assert_eq!(pool.mul(zero, unit), zero);
+        // A constant length speaks for itself: a zero vector still normalises to NaN.
+        pool.assume_nonzero(zero);
+        let nan = pool.div(zero, zero);
+        assert!(pool.eval(nan, &[0.6, 0.1, 0.3]).is_nan());
     }
 }

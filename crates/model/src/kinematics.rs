@@ -187,6 +187,10 @@ impl Kinematics {
                 let c = transform(pool, contact.wheel, contact.center);
                 let a_raw = mat_vec(pool, &rot[contact.wheel.0], contact.axis);
                 let na = norm(pool, a_raw);
+                // The rotations keep the length of the model's wheel axis, which is not zero
+                // for a valid axis; a zero axis still normalises to NaN in some component,
+                // which the pose check reports, so the structural zeros may fold.
+                pool.assume_nonzero(na);
                 let a = a_raw.map(|x| pool.div(x, na));
                 // The vertical projected into the wheel plane; when the axis is orthogonal to
                 // the vertical by construction the projection is the vertical itself.
@@ -198,6 +202,8 @@ impl Kinematics {
                     let dp = sub3(pool, down, proj);
                     let ndp = norm(pool, dp);
                     conditions.push((JointId(joint_index), ndp));
+                    // A geometric condition: checked against DEGENERACY_LIMIT at every state.
+                    pool.assume_nonzero(ndp);
                     dp.map(|x| pool.div(x, ndp))
                 };
                 let fwd = cross(pool, dp_n, a);

@@ -1284,6 +1284,8 @@ impl<'a> Validator<'a> {
             let axis = self.direction(&r.axis, At::Key("attitude"), "an attitude axis")?;
             let angle = self.scalar(&r.angle, At::Key("attitude"), "an attitude angle")?;
             let n = norm(&mut self.pool, axis);
+            // The normalised axis is checked finite just below.
+            self.pool.assume_nonzero(n);
             let axis = axis.map(|a| self.pool.div(a, n));
             if axis
                 .iter()
@@ -1550,8 +1552,13 @@ pub fn cross(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
 }
 
 /// An orthonormal right-handed frame whose x is along `x` and whose y is `y` made orthogonal.
+///
+/// The two lengths it divides by are [assumed non-zero](ExprPool::assume_nonzero), so that the
+/// zero components of the axes fold: check that the frame is finite. When `x` is zero or
+/// parallel to `y`, some component is still NaN.
 pub fn orthonormal_frame(pool: &mut ExprPool, x: Vec3, y: Vec3) -> [Vec3; 3] {
     let nx = norm(pool, x);
+    pool.assume_nonzero(nx);
     let ex = x.map(|c| pool.div(c, nx));
     let d = dot(pool, y, ex);
     let yo: Vec3 = [0, 1, 2].map(|i| {
@@ -1559,6 +1566,7 @@ pub fn orthonormal_frame(pool: &mut ExprPool, x: Vec3, y: Vec3) -> [Vec3; 3] {
         pool.sub(y[i], p)
     });
     let ny = norm(pool, yo);
+    pool.assume_nonzero(ny);
     let ey = yo.map(|c| pool.div(c, ny));
     let ez = cross(pool, ex, ey);
     [ex, ey, ez]
