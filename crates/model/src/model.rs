@@ -1386,6 +1386,8 @@ impl<'a> Validator<'a> {
                 ));
             }
             let n = norm(&mut self.pool, axis);
+            // `direction` has checked that the length is finite and not zero.
+            self.pool.assume_nonzero(n);
             let axis = axis.map(|a| self.pool.div(a, n));
             if spec.space == Space::Planar && (self.value(axis[1]).abs() - 1.0).abs() > 1e-9 {
                 return Err(self.invalid(
@@ -1653,8 +1655,13 @@ pub fn cross(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
 }
 
 /// An orthonormal right-handed frame whose x is along `x` and whose y is `y` made orthogonal.
+///
+/// The two lengths it divides by are [assumed non-zero](ExprPool::assume_nonzero), so that the
+/// zero components of the axes fold: check that the frame is finite. When `x` is zero or
+/// parallel to `y`, some component is still NaN.
 pub fn orthonormal_frame(pool: &mut ExprPool, x: Vec3, y: Vec3) -> [Vec3; 3] {
     let nx = norm(pool, x);
+    pool.assume_nonzero(nx);
     let ex = x.map(|c| pool.div(c, nx));
     let d = dot(pool, y, ex);
     let yo: Vec3 = [0, 1, 2].map(|i| {
@@ -1662,6 +1669,7 @@ pub fn orthonormal_frame(pool: &mut ExprPool, x: Vec3, y: Vec3) -> [Vec3; 3] {
         pool.sub(y[i], p)
     });
     let ny = norm(pool, yo);
+    pool.assume_nonzero(ny);
     let ey = yo.map(|c| pool.div(c, ny));
     let ez = cross(pool, ex, ey);
     [ex, ey, ez]
