@@ -467,7 +467,7 @@ fn nan_state_is_an_error_in_every_stage() {
     let p = Pipeline::new(load_str(BASE, "bad.ron").unwrap());
     let mut state = p.model().default_state();
     state.values[1] = f64::NAN;
-    let e = p.plan().reduce(&p.model(), &state).unwrap_err();
+    let e = p.plan().reduce(p.model(), &state).unwrap_err();
     assert!(e.to_string().contains("`delta`"), "reduce: {e}");
     let e = p.mobility(&state).unwrap_err();
     assert!(e.to_string().contains("`delta`"), "mobility: {e}");
@@ -479,7 +479,7 @@ fn nan_state_is_an_error_in_every_stage() {
     assert!(e.to_string().contains("`delta`"), "optimize: {e}");
     // A state of the wrong length is an error too.
     let short = quasistatic::model::State { values: vec![0.0] };
-    let e = p.plan().reduce(&p.model(), &short).unwrap_err();
+    let e = p.plan().reduce(p.model(), &short).unwrap_err();
     assert!(e.to_string().contains("state"), "reduce: {e}");
 }
 
@@ -591,7 +591,7 @@ fn model_without_motors() {
     let p = Pipeline::new(load_str(&text, "bad.ron").unwrap());
     let state = p.state(None, &[]).unwrap();
     for chain in [Chain::paper(), Chain::exact()] {
-        let e = quasistatic::optimize::optimize(&p.model(), &p.plan(), &state, &chain).unwrap_err();
+        let e = quasistatic::optimize::optimize(p.model(), p.plan(), &state, &chain).unwrap_err();
         assert!(
             matches!(&e, OptimizeError::NoMotors(name) if name == "OneWheel"),
             "{e:?}"

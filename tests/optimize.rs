@@ -167,7 +167,7 @@ fn paper_chain_over_random_states(case: &Case, seed: u64) {
     assert_eq!(chain.settings.n_min, N_MIN);
     let mut solved = 0;
     for _ in 0..15 {
-        let state = random_state(&p.model(), &mut rng);
+        let state = random_state(p.model(), &mut rng);
         let what = format!("{} at {:?}", case.name, state.values);
         let r = p.optimize(&state, &chain).unwrap();
         if r.status != ChainStatus::Solved {
@@ -292,7 +292,7 @@ fn slope10_trace_follows_the_simplex_branch() {
     assert_eq!(r.stages[2].status, StageStatus::Solved, "trace {trace:?}");
     // The equal-torques point violates exactly the front wheel's normal force constraint.
     let problem =
-        quasistatic::optimize::problem_at(&p.model(), &p.plan(), &state, &[], &chain.settings)
+        quasistatic::optimize::problem_at(p.model(), p.plan(), &state, &[], &chain.settings)
             .unwrap();
     let z = equal.point.as_ref().expect("the equal-torques point");
     let (_, violated) = problem.violation(z);
@@ -327,11 +327,11 @@ fn unconstrained_optimum_equalises_the_slip_ratios() {
     for (case, seed) in [(&THREE_WHEELS, 21), (&SHRIMP, 22)] {
         let p = load(case.name);
         let mut rng = XorShift::new(seed);
-        let mut states = vec![slope_state(&p.model(), 0.05, 0.0, &mut rng)];
+        let mut states = vec![slope_state(p.model(), 0.05, 0.0, &mut rng)];
         for k in 0..11 {
             let s = 0.02 + 0.1 * rng.next();
             let noise = if k < 4 { 0.0 } else { 0.05 };
-            states.push(slope_state(&p.model(), s, noise, &mut rng));
+            states.push(slope_state(p.model(), s, noise, &mut rng));
         }
         let mut found = 0;
         for state in &states {
@@ -377,7 +377,7 @@ fn exact_over_random_states(check: impl Fn(&str, &ChainReport, (f64, f64))) {
         let mut rng = XorShift::new(seed);
         let mut certified = 0;
         for _ in 0..12 {
-            let state = random_state(&p.model(), &mut rng);
+            let state = random_state(p.model(), &mut rng);
             let what = format!("{} at {:?}", case.name, state.values);
             let r = p.optimize(&state, &Chain::exact()).unwrap();
             if r.status != ChainStatus::Solved {
@@ -454,7 +454,7 @@ fn batch_runs_equal_single_runs_in_input_order() {
     for (case, seed) in [(&THREE_WHEELS, 41), (&SHRIMP, 42)] {
         let p = load(case.name);
         let mut rng = XorShift::new(seed);
-        let mut states: Vec<State> = (0..6).map(|_| random_state(&p.model(), &mut rng)).collect();
+        let mut states: Vec<State> = (0..6).map(|_| random_state(p.model(), &mut rng)).collect();
         states.push(p.state(Some("slope10"), &[]).unwrap());
         states.push(p.state(Some("flat"), &[]).unwrap());
         let chain = Chain::paper();
@@ -632,14 +632,8 @@ fn min_torque_and_slip_margin_beat_the_optimum_point_on_their_own_criteria() {
     let p = load("shrimp");
     for name in ["slope10", "step_front"] {
         let state = p.state(Some(name), &[]).unwrap();
-        let problem = problem_at(
-            &p.model(),
-            &p.plan(),
-            &state,
-            &[],
-            &ChainSettings::default(),
-        )
-        .unwrap();
+        let problem =
+            problem_at(p.model(), p.plan(), &state, &[], &ChainSettings::default()).unwrap();
         let exact = p.optimize(&state, &Chain::exact()).unwrap();
         let z_opt = exact
             .stages

@@ -193,7 +193,7 @@ fn published_counts_of_the_shipped_models() {
 
         let reduced = p.reduce(&state).unwrap();
         assert_eq!(reduced.cols, eqs.interest, "{}: columns of M", e.name);
-        let space = space_of(&p.plan(), &reduced);
+        let space = space_of(p.plan(), &reduced);
         assert!(space.consistent, "{}: M U = R is solvable", e.name);
         assert_eq!(
             space.dimension,
@@ -232,12 +232,10 @@ fn isostatic_counts_hold_at_every_state() {
             .iter()
             .map(|s| p.model().state(Some(&s.name)).unwrap())
             .collect();
-        let random: Vec<State> = (0..10)
-            .map(|_| random_state(&p.model(), &mut rng))
-            .collect();
+        let random: Vec<State> = (0..10).map(|_| random_state(p.model(), &mut rng)).collect();
         for state in named.iter().chain(&random) {
             let reduced = p.reduce(state).unwrap();
-            let space = space_of(&p.plan(), &reduced);
+            let space = space_of(p.plan(), &reduced);
             assert_eq!(
                 ((reduced.rows, reduced.cols), space.rank, space.dimension),
                 ((rows, cols), rank, dimension),
@@ -255,9 +253,9 @@ fn recovered_internal_forces_balance_every_part() {
         let p = load(e.name);
         let mut rng = XorShift::new(1 + m as u64);
         for _ in 0..20 {
-            let state = random_state(&p.model(), &mut rng);
+            let state = random_state(p.model(), &mut rng);
             let reduced = p.reduce(&state).unwrap();
-            let space = space_of(&p.plan(), &reduced);
+            let space = space_of(p.plan(), &reduced);
             assert!(
                 space.consistent,
                 "{} at {:?}: M U = R is solvable",
@@ -312,8 +310,8 @@ fn flat_ground_without_torques_carries_the_weight() {
             model.set(&mut state, &var.name, 0.0).unwrap();
         }
         let reduced = p.reduce(&state).unwrap();
-        let space = space_of(&p.plan(), &reduced);
-        let unknowns = interest(&p.plan());
+        let space = space_of(p.plan(), &reduced);
+        let unknowns = interest(p.plan());
         // The point of the space whose torques are zero: least squares over z of
         // particular[t] + sum_k basis[k][t] z_k = 0 for every torque column t.
         let torque_cols: Vec<usize> = unknowns
@@ -461,14 +459,14 @@ fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
         };
         let (names_a, names_b) = (sorted_names(&a), sorted_names(&b));
         assert_eq!(names_a, names_b, "{}: unknown names", e.name);
-        let (ua, ub) = (interest(&a.plan()), interest(&b.plan()));
+        let (ua, ub) = (interest(a.plan()), interest(b.plan()));
         let mut states = vec![a.model().default_state()];
-        states.extend((0..3).map(|_| random_state(&a.model(), &mut rng)));
+        states.extend((0..3).map(|_| random_state(a.model(), &mut rng)));
         for state in &states {
             let ra = a.reduce(state).unwrap();
             let rb = b.reduce(state).unwrap();
-            let sa = space_of(&a.plan(), &ra);
-            let sb = space_of(&b.plan(), &rb);
+            let sa = space_of(a.plan(), &ra);
+            let sb = space_of(b.plan(), &rb);
             assert_eq!(
                 sa.dimension, sb.dimension,
                 "{} at {:?}: null space dimensions",

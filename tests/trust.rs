@@ -151,7 +151,7 @@ fn a_plan_refuses_another_model() {
     let state = shrimp.model().default_state();
     let e = three
         .plan()
-        .reduce(&shrimp.model(), &state)
+        .reduce(shrimp.model(), &state)
         .expect_err("a plan of another model");
     assert!(
         e.to_string().contains("three_wheels") || e.to_string().contains("ThreeWheels"),
@@ -165,7 +165,7 @@ fn a_plan_refuses_another_model() {
     assert!(three.plan().residuals(&reduced, &x).is_err());
     // The same file loaded twice is the same model.
     let again = load("shrimp");
-    assert!(again.plan().reduce(&shrimp.model(), &state).is_ok());
+    assert!(again.plan().reduce(shrimp.model(), &state).is_ok());
 }
 
 #[test]

@@ -52,14 +52,8 @@ pub fn space(
     let written = targets(output);
     files::check(&written, force).map_err(|e| miette::miette!("{e}"))?;
     let (p, state) = load(c)?;
-    let problem = problem_at(
-        &p.model(),
-        &p.plan(),
-        &state,
-        &[],
-        &ChainSettings::default(),
-    )
-    .map_err(Error::from)?;
+    let problem = problem_at(p.model(), p.plan(), &state, &[], &ChainSettings::default())
+        .map_err(Error::from)?;
     let space = &problem.space;
     if space.dimension != 2 {
         return Err(miette::miette!(

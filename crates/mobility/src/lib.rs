@@ -226,56 +226,17 @@ pub fn analyse(
 ) -> Result<MobilityReport, MobilityError> {
     settings.validate()?;
     let pose = PoseEvaluator::new(model, &model.kinematics).pose(model, state)?;
-    let rows_of = active_rows(model.space);
-    let dim = rows_of.len();
+    let dim = model.equations_per_part();
     let n = model.parts.len();
     let equations = dim * n;
-    // Columns: every constrained axis of every joint.
-    let mut columns: Vec<(usize, [f64; 6])> = Vec::new();
-    let mut column_dofs: Vec<Dof> = Vec::new();
-    let mut external = 0;
-    let mut internal = 0;
-    for (ji, j) in model.joints.iter().enumerate() {
-        for d in j.dofs.constrained(model.space_dofs()) {
-            columns.push((
-                ji,
-                unit_wrench(d, pose.joint_origin[ji], &pose.joint_axes[ji]),
-            ));
-            column_dofs.push(d);
-            if j.is_ground() {
-                external += 1;
-            } else {
-                internal += 1;
-            }
-        }
-    }
+    let Equilibrium {
+        a,
+        columns,
+        column_dofs,
+        external,
+        internal,
+    } = equilibrium_matrix(model, &pose)?;
     let c = columns.len();
-    if equations.saturating_mul(c) > MAX_DENSE_ENTRIES {
-        return Err(MobilityError::TooLarge {
-            model: model.name.clone(),
-            rows: equations,
-            cols: c,
-            megabytes: equations.saturating_mul(c).saturating_mul(5 * 8) >> 20,
-            limit: MAX_DENSE_ENTRIES,
-        });
-    }
-    let mut a = faer::Mat::<f64>::zeros(equations, c);
-    for (col, (ji, w)) in columns.iter().enumerate() {
-        let j = &model.joints[*ji];
-        let norm = w
-            .iter()
-            .map(|x| x * x)
-            .sum::<f64>()
-            .sqrt()
-            .max(f64::MIN_POSITIVE);
-        for (body, sign) in [(j.child, 1.0), (j.parent, -1.0)] {
-            if let Body::Part(p) = body {
-                for (r, &k) in rows_of.iter().enumerate() {
-                    a[(p.0 * dim + r, col)] += sign * w[k] / norm;
-                }
-            }
-        }
-    }
     let (rank, left_null, right_null, smallest) = rank_and_nulls(&a, settings.rank_tolerance)?;
     let mobility = equations - rank;
     let hyperstatism = c - rank;
@@ -481,6 +442,84 @@ fn redundancy_cause(
     } else {
         parts.join("; ")
     }
+}
+
+/// The equilibrium matrix of all joint reactions at a pose, with what each column is.
+struct Equilibrium {
+    /// `dim * parts` rows, one column per constrained joint axis (unit wrenches, normalised).
+    a: faer::Mat<f64>,
+    /// Per column: the joint and its unit wrench.
+    columns: Vec<(usize, [f64; 6])>,
+    /// Per column: the constrained axis.
+    column_dofs: Vec<Dof>,
+    /// Columns on ground joints and contacts.
+    external: usize,
+    /// Columns on internal joints.
+    internal: usize,
+}
+
+/// Builds the equilibrium matrix, refusing sizes the dense analysis cannot take on.
+fn equilibrium_matrix(
+    model: &Model,
+    pose: &quasistatic_model::Pose,
+) -> Result<Equilibrium, MobilityError> {
+    let rows_of = active_rows(model.space);
+    let dim = rows_of.len();
+    let n = model.parts.len();
+    let equations = dim * n;
+    // Columns: every constrained axis of every joint.
+    let mut columns: Vec<(usize, [f64; 6])> = Vec::new();
+    let mut column_dofs: Vec<Dof> = Vec::new();
+    let mut external = 0;
+    let mut internal = 0;
+    for (ji, j) in model.joints.iter().enumerate() {
+        for d in j.dofs.constrained(model.space_dofs()) {
+            columns.push((
+                ji,
+                unit_wrench(d, pose.joint_origin[ji], &pose.joint_axes[ji]),
+            ));
+            column_dofs.push(d);
+            if j.is_ground() {
+                external += 1;
+            } else {
+                internal += 1;
+            }
+        }
+    }
+    let c = columns.len();
+    if equations.saturating_mul(c) > MAX_DENSE_ENTRIES {
+        return Err(MobilityError::TooLarge {
+            model: model.name.clone(),
+            rows: equations,
+            cols: c,
+            megabytes: equations.saturating_mul(c).saturating_mul(5 * 8) >> 20,
+            limit: MAX_DENSE_ENTRIES,
+        });
+    }
+    let mut a = faer::Mat::<f64>::zeros(equations, c);
+    for (col, (ji, w)) in columns.iter().enumerate() {
+        let j = &model.joints[*ji];
+        let norm = w
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt()
+            .max(f64::MIN_POSITIVE);
+        for (body, sign) in [(j.child, 1.0), (j.parent, -1.0)] {
+            if let Body::Part(p) = body {
+                for (r, &k) in rows_of.iter().enumerate() {
+                    a[(p.0 * dim + r, col)] += sign * w[k] / norm;
+                }
+            }
+        }
+    }
+    Ok(Equilibrium {
+        a,
+        columns,
+        column_dofs,
+        external,
+        internal,
+    })
 }
 
 type Nulls = (usize, Vec<Vec<f64>>, Vec<Vec<f64>>, f64);

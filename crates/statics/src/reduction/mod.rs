@@ -1,0 +1,357 @@
+//! Elimination of the internal reactions: from the per-part equations to `M U = R`.
+//!
+//! The elimination follows the spanning tree of the part graph and is, in effect, the principle
+//! of virtual work. Walking from the leaves to the root, the wrench balance of each subtree is
+//! accumulated (shifting moments to the subtree root's reference point). Summing a child's
+//! balance into its parent's cancels the reactions of the joint between them exactly, and the
+//! child's balance projected on each free axis of that joint (the joint's free twists, which do
+//! no work against its reactions) is one reduced equation: for a pin, the moment of everything
+//! beyond it about its axis. The root keeps its 6 (3) equations of global balance. Joints that
+//! close loops (chords) stay as unknowns in the reduced rows; each connected group of them is
+//! removed by a small column-pivoted Householder QR, whose rank also tells whether the loop's
+//! internal forces are determinate.
+//!
+//! What depends only on the model (which columns live in which subtree, where each one lands
+//! when merged, which rows meet which chords) is the [`ReductionPlan`], built once. Per state
+//! the work is one tape evaluation, the merges and the small QRs: linear in the number of parts
+//! for rovers whose subtrees have bounded width.
+
+mod householder;
+mod numeric;
+mod plan;
+
+pub use householder::least_squares;
+
+use crate::equations::Equations;
+use quasistatic_model::expr::Tape;
+use quasistatic_model::{Model, State};
+use serde::Serialize;
+
+/// Errors of the statics stage.
+#[derive(Debug, thiserror::Error)]
+pub enum StaticsError {
+    /// The state is unusable (unknown variable, NaN, degenerate geometry).
+    #[error(transparent)]
+    Model(#[from] quasistatic_model::ModelError),
+    /// A vector has the wrong length.
+    #[error("{what} has {got} entries, expected {expected}")]
+    Dimension {
+        /// What.
+        what: String,
+        /// Its length.
+        got: usize,
+        /// The expected length.
+        expected: usize,
+    },
+    /// The decomposition of the reduced matrix failed.
+    #[error(
+        "the singular value decomposition of the reduced {rows}x{cols} matrix did not converge"
+    )]
+    Decomposition {
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+    },
+    /// A plan or reduced system was used with a model other than the one it was built for.
+    #[error(
+        "this {what} was built for model `{planned}`, not for model `{given}` (or for another version of it)"
+    )]
+    WrongModel {
+        /// What was misused.
+        what: &'static str,
+        /// The model it was built for.
+        planned: String,
+        /// The model it was used with.
+        given: String,
+    },
+    /// No torques satisfy the equations (the reduced system is inconsistent).
+    #[error(
+        "no torques balance the robot in this state (|M U - R| = {residual:.3e}): it is not a static equilibrium, for instance a part that would tip or roll away; check the state and the model's springs and contacts"
+    )]
+    Inconsistent {
+        /// Least-squares residual.
+        residual: f64,
+    },
+}
+
+/// Per part: which accumulated column each own entry and each child's slot lands in.
+#[derive(Debug, Clone)]
+struct PartPlan {
+    part: usize,
+    /// Columns of the accumulated wrench of the subtree, sorted.
+    columns: Vec<usize>,
+    /// Own entries: (index into the coefficient outputs of its first component, slot).
+    own: Vec<(usize, usize)>,
+    /// Own constant: index of its first component in the outputs.
+    constant: usize,
+    /// Children: (child position in `parts`, for each child slot the parent slot or none).
+    children: Vec<(usize, Vec<Option<usize>>)>,
+    /// The tree joint to the parent and its free axes (as Dof indices), unless root.
+    joint: Option<usize>,
+    /// Slots of the tree joint's own reaction columns (they do no work on its free twists).
+    skip: Vec<usize>,
+}
+
+/// One reduced row before chord elimination: a joint's free axis, or a global balance row.
+#[derive(Debug, Clone, Serialize)]
+pub struct RowOrigin {
+    /// The part whose subtree the row balances.
+    pub part: String,
+    /// The joint whose free axis gives the row (none for the root's global rows).
+    pub joint: Option<String>,
+    /// The free axis, or the component of the global balance.
+    pub axis: String,
+}
+
+/// The material data of a contact with rolling resistance, evaluated once per model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RollingData {
+    /// Contact name.
+    pub contact: String,
+    /// Column of its normal force in `U`.
+    pub normal_col: usize,
+    /// Wheel radius `R`.
+    pub radius: f64,
+    /// Contact patch length `l`.
+    pub contact_length: f64,
+    /// Wheel modulus `E1`.
+    pub wheel_modulus: f64,
+    /// Ground modulus `E2`.
+    pub ground_modulus: f64,
+}
+
+/// The model-only structure of the elimination, built once per model; [`ReductionPlan::reduce`]
+/// then turns a state into `M U = R`. A plan refuses a model other than its own.
+///
+/// ```
+/// use quasistatic_model::examples::TWO_WHEELS;
+/// use quasistatic_statics::ReductionPlan;
+/// let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
+/// let plan = ReductionPlan::new(&model);
+/// for pitch in [0.0, 0.05, 0.1] {
+///     let mut state = model.default_state();
+///     model.set(&mut state, "pitch", pitch)?;
+///     let reduced = plan.reduce(&model, &state)?;
+///     // Two wheels on a body: five reduced equations over N, T of each wheel and two torques.
+///     assert_eq!((reduced.rows, reduced.cols), (5, 6));
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct ReductionPlan {
+    /// The model's name and fingerprint: the plan refuses other models.
+    model_name: String,
+    fingerprint: u64,
+    /// Per part (by part index): the range of its coefficient outputs, entries then constants.
+    block_ranges: Vec<(usize, usize)>,
+    /// Torque limit of each motor column, in column order.
+    motor_limits: Vec<f64>,
+    /// Rolling data, in the order of the rolling coefficients.
+    rolling: Vec<RollingData>,
+    tape: Tape,
+    /// Number of model state variables; then rolling coefficients.
+    n_state: usize,
+    n_rolling: usize,
+    interest: usize,
+    total: usize,
+    parts: Vec<PartPlan>,
+    /// Output indices: com of each part (3), origin and axes of each joint (12).
+    com_out: usize,
+    joint_out: usize,
+    /// Output index of the first geometric condition.
+    cond_out: usize,
+    /// Start of each part position's slots in the flat accumulator (`parts + 1` entries).
+    acc_offset: Vec<usize>,
+    /// Rows before chord elimination: (part position, free dof or global component).
+    rows: Vec<RowSpec>,
+    /// Loop groups: rows that meet a connected set of chord columns.
+    groups: Vec<LoopGroup>,
+    /// Rows that meet no chord.
+    plain_rows: Vec<usize>,
+    /// Row origins.
+    row_origins: Vec<RowOrigin>,
+    active: &'static [usize],
+    equations: Equations,
+}
+
+/// Rows that share chord (loop-closing) unknowns, with the unknowns of interest they touch.
+#[derive(Debug, Clone)]
+struct LoopGroup {
+    rows: Vec<usize>,
+    chords: Vec<usize>,
+    ucols: Vec<usize>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum RowSpec {
+    /// Free axis `dof` of the tree joint above part position `pos`.
+    Joint {
+        pos: usize,
+        joint: usize,
+        dof: quasistatic_model::Dof,
+    },
+    /// Global component `k` of the root.
+    Global { pos: usize, k: usize },
+}
+
+/// The reduced system at one state: `M U = R`, with what is needed to recover the internal
+/// forces.
+#[derive(Debug, Clone)]
+pub struct ReducedSystem {
+    /// Number of rows.
+    pub rows: usize,
+    /// Number of columns (unknowns of interest).
+    pub cols: usize,
+    /// Right-hand side.
+    pub r: Vec<f64>,
+    /// Sparse rows of `M`: `row_start[i]..row_start[i + 1]` index `entries`.
+    pub row_start: Vec<usize>,
+    /// (column, value) pairs of `M`, row by row.
+    pub entries: Vec<(usize, f64)>,
+    /// Ranks of the chord groups (loops); a deficit means indeterminate loop forces.
+    pub loop_rank_deficit: usize,
+    /// Fingerprint of the model it was reduced for.
+    fingerprint: u64,
+    /// Accumulated subtree wrenches (per part position: per slot 6 values), for recovery.
+    acc: Vec<[f64; 6]>,
+    acc_const: Vec<[f64; 6]>,
+    /// Per chord group: its rows before elimination, kept for the recovery.
+    group_blocks: Vec<GroupBlock>,
+    coefficients: Vec<f64>,
+}
+
+/// A loop group's rows before elimination, column-major over [chords | its U columns | const].
+#[derive(Debug, Clone)]
+struct GroupBlock {
+    rows: usize,
+    chords: usize,
+    ucols: Vec<usize>,
+    data: Vec<f64>,
+}
+
+impl ReducedSystem {
+    /// `M` as dense row-major data (`rows x cols`).
+    pub fn m(&self) -> Vec<f64> {
+        let mut m = vec![0.0; self.rows * self.cols];
+        for i in 0..self.rows {
+            for &(c, v) in &self.entries[self.row_start[i]..self.row_start[i + 1]] {
+                m[i * self.cols + c] += v;
+            }
+        }
+        m
+    }
+
+    /// The (column, value) entries of row `i` of `M`.
+    pub fn row(&self, i: usize) -> &[(usize, f64)] {
+        &self.entries[self.row_start[i]..self.row_start[i + 1]]
+    }
+}
+
+impl ReductionPlan {
+    /// Torque limit of each motor, in the order of the motor columns.
+    pub fn motor_limits(&self) -> &[f64] {
+        &self.motor_limits
+    }
+
+    /// Rolling data of the contacts that have it, in the order of the rolling coefficients.
+    pub fn rolling_data(&self) -> &[RollingData] {
+        &self.rolling
+    }
+
+    /// The symbolic equations behind the plan.
+    pub fn equations(&self) -> &Equations {
+        &self.equations
+    }
+
+    /// Number of unknowns of interest (columns of `M`).
+    pub fn interest(&self) -> usize {
+        self.interest
+    }
+
+    /// Where each reduced row comes from, before the loops are eliminated.
+    pub fn row_origins(&self) -> &[RowOrigin] {
+        &self.row_origins
+    }
+
+    /// Number of instructions the tape runs per state (the rest is folded at compile time).
+    pub fn tape_instructions(&self) -> usize {
+        self.tape.instructions()
+    }
+
+    /// Number of chord (loop-closing) unknowns.
+    pub fn loop_unknowns(&self) -> usize {
+        self.groups.iter().map(|g| g.chords.len()).sum()
+    }
+
+    /// Number of rolling-resistance coefficient inputs.
+    pub fn rolling_inputs(&self) -> usize {
+        self.n_rolling
+    }
+
+    /// Reduces at `state` with no rolling resistance.
+    pub fn reduce(&self, model: &Model, state: &State) -> Result<ReducedSystem, StaticsError> {
+        self.reduce_with(model, state, &vec![0.0; self.n_rolling])
+    }
+
+    /// Reduces at `state`, with linear rolling-resistance coefficients `rolling` (one per
+    /// contact with rolling data, in [`Equations::rolling_symbols`] order; torque `-rho N`).
+    pub fn reduce_with(
+        &self,
+        model: &Model,
+        state: &State,
+        rolling: &[f64],
+    ) -> Result<ReducedSystem, StaticsError> {
+        self.check_model(model)?;
+        model.check_state(state)?;
+        if rolling.len() != self.n_rolling {
+            return Err(StaticsError::Dimension {
+                what: "the rolling coefficients".into(),
+                got: rolling.len(),
+                expected: self.n_rolling,
+            });
+        }
+        let mut input = Vec::with_capacity(self.n_state + self.n_rolling);
+        input.extend_from_slice(&state.values);
+        input.extend_from_slice(rolling);
+        let mut scratch = Vec::new();
+        let mut coefficients = Vec::new();
+        self.evaluate(&input, &mut scratch, &mut coefficients);
+        quasistatic_model::kinematics::check_conditions(model, &coefficients[self.cond_out..])?;
+        if let Some(bad) = coefficients.iter().position(|x| !x.is_finite()) {
+            return Err(self.degenerate(model, bad).into());
+        }
+        Ok(self.reduce_numeric(coefficients))
+    }
+
+    /// Checks that `model` is the model this plan was built for.
+    pub fn check_model(&self, model: &Model) -> Result<(), StaticsError> {
+        if model.fingerprint() != self.fingerprint {
+            return Err(StaticsError::WrongModel {
+                what: "reduction plan",
+                planned: self.model_name.clone(),
+                given: model.name.clone(),
+            });
+        }
+        Ok(())
+    }
+
+    fn check_reduced(&self, reduced: &ReducedSystem) -> Result<(), StaticsError> {
+        if reduced.fingerprint != self.fingerprint {
+            return Err(StaticsError::WrongModel {
+                what: "reduced system",
+                planned: "another model".into(),
+                given: self.model_name.clone(),
+            });
+        }
+        Ok(())
+    }
+
+    fn evaluate(&self, input: &[f64], scratch: &mut Vec<f64>, out: &mut Vec<f64>) {
+        if scratch.is_empty() {
+            *scratch = self.tape.scratch();
+        }
+        out.resize(self.tape.len(), 0.0);
+        self.tape.eval_into(input, scratch, out);
+    }
+}

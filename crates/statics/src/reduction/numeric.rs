@@ -1,0 +1,328 @@
+//! The numbers per state: the subtree accumulation and the reduced rows, the loop
+//! eliminations, the recovery of every internal force, and the per-part residuals.
+
+use super::householder::{householder_eliminate, least_squares};
+use super::{GroupBlock, PartPlan, ReducedSystem, ReductionPlan, RowSpec, StaticsError};
+use nalgebra::Vector3;
+use quasistatic_model::Model;
+
+/// Adds the wrench `w` (force; moment about a point at `d` from the target's reference point)
+/// to `target`, moving its moment to the target's reference point.
+#[inline]
+fn add_shifted(target: &mut [f64; 6], w: &[f64; 6], d: &Vector3<f64>) {
+    let m = d.cross(&Vector3::new(w[0], w[1], w[2]));
+    for k in 0..3 {
+        target[k] += w[k];
+        target[k + 3] += w[k + 3] + m[k];
+    }
+}
+
+impl ReductionPlan {
+    pub(super) fn degenerate(&self, model: &Model, output: usize) -> quasistatic_model::ModelError {
+        if output >= self.cond_out {
+            let (j, _) = model.kinematics.conditions[output - self.cond_out];
+            return quasistatic_model::kinematics::degenerate(model, j);
+        }
+        if output >= self.joint_out {
+            let j = (output - self.joint_out) / 12;
+            return quasistatic_model::kinematics::degenerate(model, quasistatic_model::JointId(j));
+        }
+        if output >= self.com_out {
+            let p = (output - self.com_out) / 3;
+            return quasistatic_model::ModelError::state(
+                format!(
+                    "the centre of mass of part `{}` is not finite in this state",
+                    model.parts[p].name
+                ),
+                "check the part's expressions and the joint angles on its path",
+            );
+        }
+        let Some(p) = self
+            .block_ranges
+            .iter()
+            .position(|&(start, end)| output >= start && output < end)
+        else {
+            return quasistatic_model::ModelError::state(
+                "a coefficient of the equilibrium equations is not finite in this state",
+                "check the state values",
+            );
+        };
+        let (start, _) = self.block_ranges[p];
+        let entries = &self.equations.blocks[p].entries;
+        let k = (output - start) / 6;
+        let component = crate::equations::COMPONENTS[(output - start) % 6];
+        let name = &model.parts[p].name;
+        let what = match entries.get(k) {
+            Some((col, _)) => format!(
+                "the coefficient of `{}` in equation {name}.{component}",
+                self.equations.unknowns[*col].name
+            ),
+            None => format!("the known term (weight, springs) of equation {name}.{component}"),
+        };
+        quasistatic_model::ModelError::state(
+            format!("{what} is not finite in this state"),
+            format!(
+                "check the state values and the expressions of part `{name}` and of the joints and springs acting on it"
+            ),
+        )
+    }
+
+    fn com(&self, v: &[f64], p: usize) -> Vector3<f64> {
+        let i = self.com_out + 3 * p;
+        Vector3::new(v[i], v[i + 1], v[i + 2])
+    }
+
+    fn joint_frame(&self, v: &[f64], j: usize) -> (Vector3<f64>, [Vector3<f64>; 3]) {
+        let i = self.joint_out + 12 * j;
+        let g = |k: usize| Vector3::new(v[i + k], v[i + k + 1], v[i + k + 2]);
+        (g(0), [g(3), g(6), g(9)])
+    }
+
+    pub(super) fn reduce_numeric(&self, v: Vec<f64>) -> ReducedSystem {
+        let n = self.parts.len();
+        let off = &self.acc_offset;
+        let mut acc: Vec<[f64; 6]> = vec![[0.0; 6]; off[n]];
+        let mut acc_const: Vec<[f64; 6]> = vec![[0.0; 6]; n];
+        for pos in (0..n).rev() {
+            let plan = &self.parts[pos];
+            let (done, rest) = acc.split_at_mut(off[pos + 1]);
+            let mine = &mut done[off[pos]..];
+            for &(o, s) in &plan.own {
+                for k in 0..6 {
+                    mine[s][k] += v[o + k];
+                }
+            }
+            let mut cst = [0.0; 6];
+            cst.copy_from_slice(&v[plan.constant..plan.constant + 6]);
+            let cp = self.com(&v, plan.part);
+            for (child, map) in &plan.children {
+                let d = self.com(&v, self.parts[*child].part) - cp;
+                let child_acc = &rest[off[*child] - off[pos + 1]..off[*child + 1] - off[pos + 1]];
+                for (w, target) in child_acc.iter().zip(map) {
+                    if let Some(s) = *target {
+                        add_shifted(&mut mine[s], w, &d);
+                    }
+                }
+                add_shifted(&mut cst, &acc_const[*child], &d);
+            }
+            acc_const[pos] = cst;
+        }
+        // One row before loop elimination, written into `out` as (col, value) pairs; returns
+        // its constant.
+        let row_into = |spec: &RowSpec, out: &mut Vec<(usize, f64)>| -> f64 {
+            out.clear();
+            match *spec {
+                RowSpec::Global { pos, k } => {
+                    let plan = &self.parts[pos];
+                    out.extend(
+                        plan.columns
+                            .iter()
+                            .zip(&acc[off[pos]..off[pos + 1]])
+                            .map(|(&c, w)| (c, w[k])),
+                    );
+                    acc_const[pos][k]
+                }
+                RowSpec::Joint { pos, joint, dof } => {
+                    let plan = &self.parts[pos];
+                    let (o, axes) = self.joint_frame(&v, joint);
+                    let e = axes[dof.axis()];
+                    let c = self.com(&v, plan.part);
+                    // Free twist about the subtree's reference point c.
+                    let (omega, vel) = if dof.is_rotation() {
+                        (e, e.cross(&(c - o)))
+                    } else {
+                        (Vector3::zeros(), e)
+                    };
+                    let power = |w: &[f64; 6]| {
+                        omega.dot(&Vector3::new(w[3], w[4], w[5]))
+                            + vel.dot(&Vector3::new(w[0], w[1], w[2]))
+                    };
+                    out.extend(
+                        plan.columns
+                            .iter()
+                            .zip(&acc[off[pos]..off[pos + 1]])
+                            .enumerate()
+                            .filter(|(s, _)| !plan.skip.contains(s))
+                            .map(|(_, (&col, w))| (col, power(w))),
+                    );
+                    power(&acc_const[pos])
+                }
+            }
+        };
+        let mut row = Vec::with_capacity(64);
+        let nu = self.interest;
+        let mut entries: Vec<(usize, f64)> = Vec::with_capacity(4 * self.rows.len() + 8 * nu);
+        let mut row_start = Vec::with_capacity(self.rows.len() + 1);
+        row_start.push(0);
+        let mut r = Vec::with_capacity(self.rows.len());
+        for &ri in &self.plain_rows {
+            let cst = row_into(&self.rows[ri], &mut row);
+            entries.extend(row.iter().copied().filter(|&(c, _)| c < nu));
+            row_start.push(entries.len());
+            r.push(-cst);
+        }
+        let mut group_blocks = Vec::with_capacity(self.groups.len());
+        let mut deficit = 0;
+        for group in &self.groups {
+            let (m, nc, nk) = (group.rows.len(), group.chords.len(), group.ucols.len());
+            let width = nc + nk + 1;
+            let mut data = vec![0.0; width * m];
+            for (i, &ri) in group.rows.iter().enumerate() {
+                let cst = row_into(&self.rows[ri], &mut row);
+                for &(c, x) in &row {
+                    let col = if c < nu {
+                        group.ucols.binary_search(&c).map(|k| nc + k)
+                    } else {
+                        group.chords.binary_search(&c)
+                    };
+                    if let Ok(col) = col {
+                        data[col * m + i] += x;
+                    }
+                }
+                data[(width - 1) * m + i] = cst;
+            }
+            group_blocks.push(GroupBlock {
+                rows: m,
+                chords: nc,
+                ucols: group.ucols.clone(),
+                data: data.clone(),
+            });
+            let (rank, _) = householder_eliminate(&mut data, m, width, nc);
+            deficit += nc - rank;
+            for i in rank..m {
+                entries.extend(
+                    group
+                        .ucols
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &c)| (c, data[(nc + k) * m + i])),
+                );
+                row_start.push(entries.len());
+                r.push(-data[(width - 1) * m + i]);
+            }
+        }
+        ReducedSystem {
+            rows: r.len(),
+            cols: nu,
+            r,
+            row_start,
+            entries,
+            loop_rank_deficit: deficit,
+            fingerprint: self.fingerprint,
+            acc,
+            acc_const,
+            group_blocks,
+            coefficients: v,
+        }
+    }
+
+    /// Recovers every unknown (internal reactions included) from the unknowns of interest `u`,
+    /// which should satisfy `M u = R`. Loop forces that are indeterminate take their
+    /// least-squares (basic) values.
+    pub fn recover(&self, reduced: &ReducedSystem, u: &[f64]) -> Result<Vec<f64>, StaticsError> {
+        self.check_reduced(reduced)?;
+        if u.len() != self.interest {
+            return Err(StaticsError::Dimension {
+                what: "the unknowns of interest".into(),
+                got: u.len(),
+                expected: self.interest,
+            });
+        }
+        let mut x = vec![0.0; self.total];
+        x[..self.interest].copy_from_slice(u);
+        // Loop (chord) unknowns: least squares on each group's rows.
+        for (g, group) in reduced.group_blocks.iter().zip(&self.groups) {
+            let (m, nc) = (g.rows, g.chords);
+            let width = nc + g.ucols.len() + 1;
+            let a: Vec<Vec<f64>> = (0..m)
+                .map(|i| (0..nc).map(|k| g.data[k * m + i]).collect())
+                .collect();
+            let b: Vec<f64> = (0..m)
+                .map(|i| {
+                    let known: f64 = g
+                        .ucols
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &c)| g.data[(nc + k) * m + i] * u[c])
+                        .sum();
+                    -(g.data[(width - 1) * m + i] + known)
+                })
+                .collect();
+            let sol = least_squares(&a, &b, nc);
+            for (k, &c) in group.chords.iter().enumerate() {
+                x[c] = sol[k];
+            }
+        }
+        // Tree joints, from each subtree's accumulated balance.
+        for (pos, plan) in self.parts.iter().enumerate() {
+            if plan.joint.is_none() {
+                continue;
+            }
+            let mut s = reduced.acc_const[pos];
+            let acc = &reduced.acc[self.acc_offset[pos]..self.acc_offset[pos + 1]];
+            for (slot, (&c, w)) in plan.columns.iter().zip(acc).enumerate() {
+                if plan.skip.contains(&slot) {
+                    continue;
+                }
+                for k in 0..6 {
+                    s[k] += w[k] * x[c];
+                }
+            }
+            // W lambda = -s over the active components.
+            let a: Vec<Vec<f64>> = self
+                .active
+                .iter()
+                .map(|&k| plan.skip.iter().map(|&sl| acc[sl][k]).collect())
+                .collect();
+            let b: Vec<f64> = self.active.iter().map(|&k| -s[k]).collect();
+            let sol = least_squares(&a, &b, plan.skip.len());
+            for (i, &sl) in plan.skip.iter().enumerate() {
+                x[plan.columns[sl]] = sol[i];
+            }
+        }
+        Ok(x)
+    }
+
+    /// Residuals of every per-part equation for the full unknown vector `x`, in the order of
+    /// [`Equations::equations`], with the scale (largest term magnitude) of each.
+    ///
+    /// Errors when `reduced` comes from another model's plan or `x` has the wrong length.
+    pub fn residuals(
+        &self,
+        reduced: &ReducedSystem,
+        x: &[f64],
+    ) -> Result<Vec<(f64, f64)>, StaticsError> {
+        self.check_reduced(reduced)?;
+        if x.len() != self.total {
+            return Err(StaticsError::Dimension {
+                what: "the unknowns".into(),
+                got: x.len(),
+                expected: self.total,
+            });
+        }
+        let v = &reduced.coefficients;
+        let mut out = Vec::new();
+        // Blocks are in part order; own entries index the coefficient outputs.
+        let mut by_part: Vec<&PartPlan> = self.parts.iter().collect();
+        by_part.sort_by_key(|p| p.part);
+        for (p, block) in self.equations.blocks.iter().enumerate() {
+            let mut offset = by_part[p].constant - 6 * block.entries.len();
+            let mut sum = [0.0; 6];
+            let mut scale = [0.0f64; 6];
+            for (c, _) in &block.entries {
+                for k in 0..6 {
+                    let t = v[offset + k] * x[*c];
+                    sum[k] += t;
+                    scale[k] = scale[k].max(t.abs());
+                }
+                offset += 6;
+            }
+            let cst = by_part[p].constant;
+            for &k in self.active {
+                let total = sum[k] + v[cst + k];
+                out.push((total, scale[k].max(v[cst + k].abs())));
+            }
+        }
+        Ok(out)
+    }
+}
