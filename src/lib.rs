@@ -199,15 +199,7 @@ impl Pipeline {
             .plan
             .reduce_with(&self.model, state, &report.rolling_coefficients)?;
         let x = self.plan.recover(&reduced, &report.unknowns)?;
-        let max_relative_residual = self
-            .plan
-            .residuals(&reduced, &x)?
-            .iter()
-            .map(|(r, s)| r.abs() / s.max(1.0))
-            .fold(
-                0.0,
-                |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) },
-            );
+        let max_relative_residual = self.plan.max_relative_residual(&reduced, &x)?;
         let forces = self
             .plan
             .equations()

@@ -4,7 +4,7 @@ use crate::problem::SlipMeasure;
 use crate::stages::{
     EqualTorques, EqualTorquesSettings, Exact, ExactSettings, FixedPoint, FixedPointSettings,
     Gradient, GradientSettings, MinTorque, MinTorqueSettings, Simplex, SimplexSettings, SlipMargin,
-    SlipMarginSettings, Stage, StageError,
+    SlipMarginSettings, Stage, StageError, StageSettings,
 };
 use quasistatic_statics::StaticsError;
 use serde::{Deserialize, Serialize};
@@ -87,17 +87,24 @@ impl StageSpec {
         }
     }
 
+    /// The stage's settings.
+    pub fn settings(&self) -> &dyn StageSettings {
+        match self {
+            StageSpec::EqualTorques(s) => s,
+            StageSpec::FixedPoint(s) => s,
+            StageSpec::Simplex(s) => s,
+            StageSpec::Gradient(s) => s,
+            StageSpec::Exact(s) => s,
+            StageSpec::MinTorque(s) => s,
+            StageSpec::SlipMargin(s) => s,
+        }
+    }
+
     /// Checks the stage's settings.
     pub fn validate(&self) -> Result<(), OptimizeError> {
-        let result = match self {
-            StageSpec::EqualTorques(_) | StageSpec::Simplex(_) => return Ok(()),
-            StageSpec::FixedPoint(s) => s.validate(),
-            StageSpec::Gradient(s) => s.validate(),
-            StageSpec::Exact(s) => s.validate(),
-            StageSpec::MinTorque(s) => s.validate(),
-            StageSpec::SlipMargin(s) => s.validate(),
-        };
-        result.map_err(|m| OptimizeError::Settings(format!("stage {}: {m}", self.variant_name())))
+        self.settings()
+            .validate()
+            .map_err(|m| OptimizeError::Settings(format!("stage {}: {m}", self.variant_name())))
     }
 
     fn build(&self) -> Arc<dyn Stage> {

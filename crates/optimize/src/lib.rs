@@ -36,4 +36,6 @@ pub use run::{
     ChainReport, ChainStatus, ContactReport, Infeasibility, ReportedPoint, RollingReport,
     Verification, optimize, problem_at,
 };
-pub use stages::{Certificate, ChainState, Stage, StageError, StageReport, StageStatus};
+pub use stages::{
+    Certificate, ChainState, Stage, StageError, StageReport, StageSettings, StageStatus,
+};

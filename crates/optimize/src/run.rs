@@ -603,14 +603,7 @@ fn verify(
     u: &[f64],
 ) -> Result<Verification, OptimizeError> {
     let x = plan.recover(reduced, u)?;
-    let max_relative_residual = plan
-        .residuals(reduced, &x)?
-        .iter()
-        .map(|(r, s)| r.abs() / s.max(1.0))
-        .fold(
-            0.0,
-            |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) },
-        );
+    let max_relative_residual = plan.max_relative_residual(reduced, &x)?;
     let min_normal = problem
         .wheels
         .iter()

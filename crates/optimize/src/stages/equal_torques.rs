@@ -1,6 +1,8 @@
 //! The equal-torques stage: every motor gives the same torque (the start of the paper's chain).
 
-use super::{ChainState, Stage, StageError, StageReport, StageStatus, min_norm_solve};
+use super::{
+    ChainState, Stage, StageError, StageReport, StageSettings, StageStatus, min_norm_solve,
+};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
 
@@ -8,6 +10,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct EqualTorquesSettings {}
+
+impl StageSettings for EqualTorquesSettings {}
 
 /// Equal-torques stage.
 #[derive(Debug, Clone, Default)]

@@ -3,7 +3,7 @@
 use super::simplex::{Z_BOX, box_rows};
 use super::{
     Certificate, ChainState, EqualTorques, FixedPoint, Gradient, Simplex, Stage, StageError,
-    StageReport, StageStatus, constraint_rows, settings_error,
+    StageReport, StageSettings, StageStatus, constraint_rows,
 };
 use crate::conic::{ConicProgram, ConicStatus};
 use crate::problem::Problem;
@@ -31,10 +31,10 @@ impl Default for ExactSettings {
     }
 }
 
-impl ExactSettings {
+impl StageSettings for ExactSettings {
     /// Checks the settings: a positive relative tolerance, a non-negative absolute one, and at
     /// least two solves.
-    pub fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), String> {
         if !(self.tolerance > 0.0) || !(self.absolute_tolerance >= 0.0) || self.max_solves < 2 {
             return Err("tolerance must be positive, absolute_tolerance non-negative and max_solves at least 2".into());
         }
@@ -196,7 +196,7 @@ impl Stage for Exact {
 
     fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
         let s = &self.0;
-        s.validate().map_err(|m| settings_error(self.name(), m))?;
+        s.check(self.name())?;
         let d = problem.dim;
         let mut solves = 0;
         let mut z = match Exact::start(problem, state, &mut solves)? {

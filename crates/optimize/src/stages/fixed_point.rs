@@ -2,7 +2,7 @@
 //! coefficient from the forces, tractions from it, torques from the tractions, again.
 
 use super::{
-    ChainState, Stage, StageError, StageReport, StageStatus, min_norm_solve, settings_error,
+    ChainState, Stage, StageError, StageReport, StageSettings, StageStatus, min_norm_solve,
 };
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -26,9 +26,9 @@ impl Default for FixedPointSettings {
     }
 }
 
-impl FixedPointSettings {
+impl StageSettings for FixedPointSettings {
     /// Checks the settings: at least one iteration, a positive tolerance.
-    pub fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), String> {
         if self.iterations == 0 || !(self.tolerance > 0.0) {
             return Err(format!(
                 "iterations is {} and tolerance {}: iterations must be at least 1 and tolerance positive",
@@ -50,9 +50,7 @@ impl Stage for FixedPoint {
     }
 
     fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
-        self.0
-            .validate()
-            .map_err(|m| settings_error(self.name(), m))?;
+        self.0.check(self.name())?;
         let Some(mut z) = state.current().map(<[f64]>::to_vec) else {
             return Ok(StageReport::new(
                 self.name(),

@@ -1,7 +1,7 @@
 //! The gradient stage: steepest descent of the slip measure from a valid start, inside the
 //! constraints, with the exact descent direction at kinks.
 
-use super::{ChainState, Stage, StageError, StageReport, StageStatus, settings_error};
+use super::{ChainState, Stage, StageError, StageReport, StageSettings, StageStatus};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
 
@@ -27,9 +27,9 @@ impl Default for GradientSettings {
     }
 }
 
-impl GradientSettings {
+impl StageSettings for GradientSettings {
     /// Checks the settings: at least one iteration, positive tolerances.
-    pub fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), String> {
         if self.iterations == 0 || !(self.active_tolerance > 0.0) || !(self.tolerance > 0.0) {
             return Err(
                 "iterations must be at least 1, active_tolerance and tolerance positive".into(),
@@ -53,7 +53,7 @@ impl Stage for Gradient {
 
     fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
         let s = &self.0;
-        s.validate().map_err(|m| settings_error(self.name(), m))?;
+        s.check(self.name())?;
         let Some(z0) = state.valid_point().map(<[f64]>::to_vec) else {
             return Ok(StageReport::new(
                 self.name(),

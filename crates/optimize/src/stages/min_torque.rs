@@ -1,6 +1,6 @@
 //! The minimum-torque stage: least total torque with the slip ratio kept below a bound.
 
-use super::{ChainState, Exact, Stage, StageError, StageReport, StageStatus, settings_error};
+use super::{ChainState, Exact, Stage, StageError, StageReport, StageSettings, StageStatus};
 use crate::conic::ConicStatus;
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -14,9 +14,9 @@ pub struct MinTorqueSettings {
     pub mu_max: Option<f64>,
 }
 
-impl MinTorqueSettings {
+impl StageSettings for MinTorqueSettings {
     /// Checks the settings: `mu_max`, when given, is a non-negative number.
-    pub fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), String> {
         match self.mu_max {
             Some(m) if !(m >= 0.0 && m.is_finite()) => {
                 Err(format!("mu_max is {m}, it must be a non-negative number"))
@@ -38,9 +38,7 @@ impl Stage for MinTorque {
     fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
         let d = problem.dim;
         let mut solves = 0;
-        self.0
-            .validate()
-            .map_err(|m| settings_error(self.name(), m))?;
+        self.0.check(self.name())?;
         let mu_max = match self.0.mu_max {
             Some(m) => m,
             None => {

@@ -311,9 +311,18 @@ pub(crate) fn min_norm_solve(rows: &[Vec<f64>], rhs: &[f64], d: usize) -> Vec<f6
     quasistatic_statics::least_squares(rows, rhs, d)
 }
 
-pub(crate) fn settings_error(stage: &str, message: impl Into<String>) -> StageError {
-    StageError::Settings {
-        stage: stage.into(),
-        message: message.into(),
+/// The settings of a stage: checked when a chain is built and again before the stage runs.
+pub trait StageSettings {
+    /// Checks the settings; the message says which value is wrong and what it must be.
+    fn validate(&self) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// [`StageSettings::validate`] as a stage error naming `stage`.
+    fn check(&self, stage: &str) -> Result<(), StageError> {
+        self.validate().map_err(|message| StageError::Settings {
+            stage: stage.into(),
+            message,
+        })
     }
 }

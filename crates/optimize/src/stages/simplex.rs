@@ -1,7 +1,7 @@
 //! The simplex stage: a valid start that maximises the sum of the normal forces (an LP), and
 //! the constraint rows the LP-based stages share.
 
-use super::{ChainState, Stage, StageError, StageReport, StageStatus};
+use super::{ChainState, Stage, StageError, StageReport, StageSettings, StageStatus};
 use crate::conic::{ConicProgram, ConicStatus};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -10,6 +10,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimplexSettings {}
+
+impl StageSettings for SimplexSettings {}
 
 /// Simplex stage: a valid start maximising the sum of the normal forces (an LP).
 #[derive(Debug, Clone, Default)]

@@ -1,6 +1,6 @@
 //! The slip-margin stage: the largest margin to slip for a known friction coefficient.
 
-use super::{ChainState, Exact, Stage, StageError, StageReport, StageStatus, settings_error};
+use super::{ChainState, Exact, Stage, StageError, StageReport, StageSettings, StageStatus};
 use crate::conic::ConicStatus;
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -19,9 +19,9 @@ impl Default for SlipMarginSettings {
     }
 }
 
-impl SlipMarginSettings {
+impl StageSettings for SlipMarginSettings {
     /// Checks the settings: `mu` is a positive number.
-    pub fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), String> {
         if !(self.mu > 0.0 && self.mu.is_finite()) {
             return Err(format!("mu is {}, it must be a positive number", self.mu));
         }
@@ -39,9 +39,7 @@ impl Stage for SlipMargin {
     }
 
     fn run(&self, problem: &Problem, _state: &ChainState) -> Result<StageReport, StageError> {
-        self.0
-            .validate()
-            .map_err(|m| settings_error(self.name(), m))?;
+        self.0.check(self.name())?;
         let mu = self.0.mu;
         let d = problem.dim;
         // Margin e: |T_i| + e <= mu N_i; maximise e, i.e. minimise -e. Reuse the level program

@@ -75,6 +75,18 @@ pub enum StaticsError {
     },
 }
 
+/// A dimension error unless `got == expected`.
+fn check_len(what: &str, got: usize, expected: usize) -> Result<(), StaticsError> {
+    if got != expected {
+        return Err(StaticsError::Dimension {
+            what: what.into(),
+            got,
+            expected,
+        });
+    }
+    Ok(())
+}
+
 /// Per part: which accumulated column each own entry and each child's slot lands in.
 #[derive(Debug, Clone)]
 struct PartPlan {
@@ -304,13 +316,7 @@ impl ReductionPlan {
     ) -> Result<ReducedSystem, StaticsError> {
         self.check_model(model)?;
         model.check_state(state)?;
-        if rolling.len() != self.n_rolling {
-            return Err(StaticsError::Dimension {
-                what: "the rolling coefficients".into(),
-                got: rolling.len(),
-                expected: self.n_rolling,
-            });
-        }
+        check_len("the rolling coefficients", rolling.len(), self.n_rolling)?;
         let mut input = Vec::with_capacity(self.n_state + self.n_rolling);
         input.extend_from_slice(&state.values);
         input.extend_from_slice(rolling);

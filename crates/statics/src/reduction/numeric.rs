@@ -2,7 +2,7 @@
 //! eliminations, the recovery of every internal force, and the per-part residuals.
 
 use super::householder::{householder_eliminate, least_squares};
-use super::{GroupBlock, PartPlan, ReducedSystem, ReductionPlan, RowSpec, StaticsError};
+use super::{GroupBlock, PartPlan, ReducedSystem, ReductionPlan, RowSpec, StaticsError, check_len};
 use nalgebra::Vector3;
 use quasistatic_model::Model;
 
@@ -221,13 +221,7 @@ impl ReductionPlan {
     /// least-squares (basic) values.
     pub fn recover(&self, reduced: &ReducedSystem, u: &[f64]) -> Result<Vec<f64>, StaticsError> {
         self.check_reduced(reduced)?;
-        if u.len() != self.interest {
-            return Err(StaticsError::Dimension {
-                what: "the unknowns of interest".into(),
-                got: u.len(),
-                expected: self.interest,
-            });
-        }
+        check_len("the unknowns of interest", u.len(), self.interest)?;
         let mut x = vec![0.0; self.total];
         x[..self.interest].copy_from_slice(u);
         // Loop (chord) unknowns: least squares on each group's rows.
@@ -293,13 +287,7 @@ impl ReductionPlan {
         x: &[f64],
     ) -> Result<Vec<(f64, f64)>, StaticsError> {
         self.check_reduced(reduced)?;
-        if x.len() != self.total {
-            return Err(StaticsError::Dimension {
-                what: "the unknowns".into(),
-                got: x.len(),
-                expected: self.total,
-            });
-        }
+        check_len("the unknowns", x.len(), self.total)?;
         let v = &reduced.coefficients;
         let mut out = Vec::new();
         // Blocks are in part order; own entries index the coefficient outputs.
@@ -324,5 +312,23 @@ impl ReductionPlan {
             }
         }
         Ok(out)
+    }
+
+    /// The largest per-part residual for the full unknown vector `x`, relative to its
+    /// equation's largest term (and to 1 N): the full equilibrium check of a solution. A NaN
+    /// residual counts as infinite.
+    pub fn max_relative_residual(
+        &self,
+        reduced: &ReducedSystem,
+        x: &[f64],
+    ) -> Result<f64, StaticsError> {
+        Ok(self
+            .residuals(reduced, x)?
+            .iter()
+            .map(|(r, s)| r.abs() / s.max(1.0))
+            .fold(
+                0.0,
+                |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) },
+            ))
     }
 }
