@@ -426,3 +426,19 @@ fn long_sums_parse_in_near_linear_time() {
     let big = model.parameters.iter().find(|p| p.name == "big").unwrap();
     assert!((big.value - 0.1).abs() < 1e-12, "{}", big.value);
 }
+
+#[test]
+fn a_stage_infeasible_subproblem_does_not_make_the_state_infeasible() {
+    // A slip bound below the optimum makes the minimum-torque stage's own problem infeasible;
+    // the torque problem itself is feasible, so the chain is not "infeasible".
+    let p = load("three_wheels");
+    let state = p.state(Some("slope10"), &[]).unwrap();
+    let chain = Chain::of(vec![quasistatic::optimize::StageSpec::MinTorque(
+        quasistatic::optimize::stages::MinTorqueSettings { mu_max: Some(0.01) },
+    )])
+    .unwrap();
+    let r = p.optimize(&state, &chain).unwrap();
+    assert_eq!(r.stages[0].status, StageStatus::Infeasible);
+    assert_eq!(r.status, ChainStatus::Failed, "{:?}", r.infeasibility);
+    assert!(r.infeasibility.as_ref().unwrap().least_violation < 0.0);
+}

@@ -491,10 +491,17 @@ fn report(
         ),
         None => {
             let lv = least_violation(&problem);
-            let proven = reports.iter().any(|r| r.status == StageStatus::Infeasible)
-                || lv
-                    .as_ref()
-                    .is_some_and(|l| l.status.has_point() && l.violation > 1e-9);
+            // Infeasibility is decided by the least-violation LP, whose optimum certifies it.
+            // Only when that LP fails do the simplex's and the exact stage's infeasibility
+            // certificates count: other stages' "infeasible" is about their own subproblem
+            // (equal torques, a slip bound), not about the torque problem.
+            let proven = match &lv {
+                Some(l) if l.status == crate::conic::ConicStatus::Solved => l.violation > 1e-9,
+                _ => reports.iter().any(|r| {
+                    r.status == StageStatus::Infeasible
+                        && matches!(r.name.as_str(), "simplex" | "exact")
+                }),
+            };
             let status = if proven {
                 ChainStatus::Infeasible
             } else {
