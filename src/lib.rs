@@ -36,6 +36,7 @@ use quasistatic_statics::{ReducedSystem, ReductionPlan};
 
 /// Any error of the pipeline.
 #[derive(Debug, thiserror::Error, miette::Diagnostic)]
+#[non_exhaustive]
 pub enum Error {
     /// Model file or state.
     #[error(transparent)]

@@ -29,6 +29,7 @@ use std::collections::BTreeMap;
 
 /// Errors of the mobility stage.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum MobilityError {
     /// The state is unusable.
     #[error(transparent)]
@@ -113,6 +114,7 @@ pub struct GrublerCount {
 
 /// The rank-based analysis at one state.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[non_exhaustive]
 pub struct RankAnalysis {
     /// Rows of the equilibrium matrix (equations).
     pub equations: usize,
@@ -151,6 +153,7 @@ pub struct UnknownCounts {
 
 /// The mobility report.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[non_exhaustive]
 pub struct MobilityReport {
     /// Model name.
     pub model: String,

@@ -29,6 +29,7 @@ use serde::Serialize;
 
 /// Errors of the statics stage.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum StaticsError {
     /// The state is unusable (unknown variable, NaN, degenerate geometry).
     #[error(transparent)]
