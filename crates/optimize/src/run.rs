@@ -102,7 +102,8 @@ pub struct Verification {
     pub min_normal: f64,
     /// Largest motor torque as a fraction of its limit.
     pub max_torque_fraction: f64,
-    /// True when the residual is below 1e-6, every `N_i >= n_min` and every `|m| <= limit`.
+    /// True when the residual is below 1e-6 and every `N_i >= n_min` and `|m| <= limit` holds
+    /// (to 1e-7 of the force scale or of the limit, the constraints' tolerance).
     pub passed: bool,
 }
 
@@ -630,9 +631,10 @@ fn verify(
             0.0,
             |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) },
         );
+    // The limits and `N_i >= n_min` with the constraints' own relative tolerance (1e-7 of the
+    // force scale or of the limit), so that verification and validity never disagree.
     let passed = max_relative_residual <= 1e-6
-        && min_normal >= problem.n_min * (1.0 - 1e-6) - 1e-12
-        && max_torque_fraction <= 1.0 + 1e-6
+        && problem.is_valid(z)
         && u.iter().all(|v| v.is_finite());
     Ok(Verification {
         max_relative_residual,
