@@ -1,6 +1,7 @@
 //! The expression parser: a tokenizer and a recursive-descent parser with a bounded depth.
 
-use super::{ExprId, ExprPool, Func, PartialSum};
+use super::fold::PartialSum;
+use super::{ExprId, ExprPool, Func};
 use std::collections::HashMap;
 
 /// A syntax or name error inside one expression, at a byte offset of the expression text.
@@ -364,30 +365,16 @@ impl Parser<'_> {
     }
 }
 
-/// The closest candidate to `name` by edit distance, if it is close enough to be a likely typo.
+/// The closest candidate to `name` by edit distance (Levenshtein, over characters), if it is
+/// close enough to be a likely typo.
 pub fn did_you_mean<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
     let mut best: Option<(usize, &str)> = None;
     for c in candidates {
-        let d = edit_distance(name, c);
+        let d = strsim::levenshtein(name, c);
         let limit = (name.len().max(c.len()) / 3).max(1);
         if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
             best = Some((d, c));
         }
     }
     best.map(|(_, c)| c)
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let a: Vec<char> = a.chars().collect();
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.iter().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let cost = usize::from(ca != cb);
-            cur[j + 1] = (prev[j] + cost).min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
 }
