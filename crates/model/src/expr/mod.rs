@@ -11,8 +11,9 @@
 //! A [`Tape`] compiles a set of outputs once: every node that depends only on parameters is
 //! evaluated at compile time, the rest becomes a flat instruction list evaluated per state.
 //!
-//! This file holds the pool and its folding rules; the parser is in `parse.rs`, the printers in
-//! `print.rs` and the tape in `tape.rs`.
+//! This file holds the pool and its folding rules; the folding of sums is in `fold.rs`, the
+//! parser in `parse.rs`, the printers in `print.rs`, the tape in `tape.rs` and the unit tests in
+//! `tests.rs`.
 //!
 //! Nothing here recurses on the depth of an expression: the graph is walked with explicit
 //! stacks or in id order (children are always made before their parents), and the parser limits
@@ -22,12 +23,14 @@
 // patterns.
 #![allow(clippy::redundant_guards)]
 
-use std::collections::{HashMap, HashSet, VecDeque};
+use std::collections::HashMap;
 
+mod fold;
 mod parse;
 mod print;
 mod tape;
 
+pub use fold::SHORT_SUM;
 pub use parse::{ExprError, MAX_NESTING, did_you_mean, parse};
 pub use print::format_number;
 pub use tape::Tape;
@@ -124,7 +127,7 @@ impl Func {
 }
 
 /// A node of the expression graph.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub enum Node {
     /// A number.
     Const(f64),
@@ -179,17 +182,47 @@ impl Node {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-enum Key {
-    Const(u64),
-    Symbol(u32),
-    Neg(ExprId),
-    Add(ExprId, ExprId),
-    Mul(ExprId, ExprId),
-    Div(ExprId, ExprId),
-    Pow(ExprId, ExprId),
-    Call(Func, ExprId),
-    Atan2(ExprId, ExprId),
+/// Nodes compare and hash as the pool shares them: numbers by their bit pattern, with `-0.0`
+/// the same as `0.0` (so a NaN equals itself), the other nodes by their operands.
+impl PartialEq for Node {
+    fn eq(&self, other: &Node) -> bool {
+        match (*self, *other) {
+            (Node::Const(a), Node::Const(b)) => constant_bits(a) == constant_bits(b),
+            (Node::Symbol(a), Node::Symbol(b)) => a == b,
+            (Node::Neg(a), Node::Neg(b)) => a == b,
+            (Node::Call(f, a), Node::Call(g, b)) => (f, a) == (g, b),
+            (Node::Add(a, b), Node::Add(c, d))
+            | (Node::Mul(a, b), Node::Mul(c, d))
+            | (Node::Div(a, b), Node::Div(c, d))
+            | (Node::Pow(a, b), Node::Pow(c, d))
+            | (Node::Atan2(a, b), Node::Atan2(c, d)) => (a, b) == (c, d),
+            _ => false,
+        }
+    }
+}
+
+impl Eq for Node {}
+
+impl std::hash::Hash for Node {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        std::mem::discriminant(self).hash(state);
+        match *self {
+            Node::Const(v) => constant_bits(v).hash(state),
+            Node::Symbol(s) => s.hash(state),
+            Node::Neg(a) => a.hash(state),
+            Node::Call(f, a) => (f, a).hash(state),
+            Node::Add(a, b)
+            | Node::Mul(a, b)
+            | Node::Div(a, b)
+            | Node::Pow(a, b)
+            | Node::Atan2(a, b) => (a, b).hash(state),
+        }
+    }
+}
+
+/// The bit pattern that identifies a number in the pool: `-0.0` is shared with `0.0`.
+fn constant_bits(v: f64) -> u64 {
+    if v == 0.0 { 0 } else { v.to_bits() }
 }
 
 /// A named symbol of the pool.
@@ -206,7 +239,7 @@ pub struct Symbol {
 #[derive(Debug, Clone, Default)]
 pub struct ExprPool {
     nodes: Vec<Node>,
-    lookup: HashMap<Key, ExprId>,
+    lookup: HashMap<Node, ExprId>,
     symbols: Vec<Symbol>,
     state_dependent: Vec<bool>,
     /// Per node: finite whenever its symbols are (see [`ExprPool::stays_finite`]).
@@ -214,57 +247,6 @@ pub struct ExprPool {
     /// Per node: known to be finite and non-zero where it is used, on the caller's word (see
     /// [`ExprPool::assume_nonzero`]).
     nonzero: Vec<bool>,
-}
-
-/// How many terms a sum may have for [`ExprPool::sum`] (and the parser) to merge each new item
-/// into it as [`ExprPool::add`] does. Merging costs time in the length of the sum, so longer
-/// sums collect their remaining items and merge them all at once.
-pub const SHORT_SUM: usize = 32;
-
-/// A sum being built one item at a time, by [`ExprPool::sum`] and the parser.
-#[derive(Debug, Default)]
-struct PartialSum {
-    /// The sum of the items so far, as pairwise `add` builds it; `None` before the first item.
-    head: Option<ExprId>,
-    /// The bases and the number of constants of `head`, to see whether the next item merges.
-    bases: HashSet<ExprId>,
-    constants: usize,
-    /// The items after `head` grew too long to merge into pairwise, to be merged at once.
-    tail: Vec<ExprId>,
-}
-
-/// The terms of a sum being collected: a constant part and `(base, coefficient)` pairs, like
-/// bases merged in the order they are first seen (so the rebuilt sum is deterministic).
-#[derive(Debug, Default)]
-struct Terms {
-    /// Sum of the constants.
-    constant: f64,
-    /// Number of constants seen.
-    constants: usize,
-    /// Number of non-constant terms seen, before merging.
-    raw: usize,
-    /// Merged terms, in first-seen order of their bases.
-    entries: Vec<(ExprId, f64)>,
-    /// Position of each base in `entries`.
-    index: HashMap<ExprId, usize>,
-}
-
-impl Terms {
-    fn push(&mut self, base: ExprId, coefficient: f64) {
-        self.raw += 1;
-        match self.index.get(&base) {
-            Some(&i) => self.entries[i].1 += coefficient,
-            None => {
-                self.index.insert(base, self.entries.len());
-                self.entries.push((base, coefficient));
-            }
-        }
-    }
-
-    fn push_constant(&mut self, value: f64) {
-        self.constant += value;
-        self.constants += 1;
-    }
 }
 
 impl ExprPool {
@@ -332,18 +314,7 @@ impl ExprPool {
     }
 
     fn intern(&mut self, node: Node) -> ExprId {
-        let key = match node {
-            Node::Const(v) => Key::Const(if v == 0.0 { 0 } else { v.to_bits() }),
-            Node::Symbol(s) => Key::Symbol(s),
-            Node::Neg(a) => Key::Neg(a),
-            Node::Add(a, b) => Key::Add(a, b),
-            Node::Mul(a, b) => Key::Mul(a, b),
-            Node::Div(a, b) => Key::Div(a, b),
-            Node::Pow(a, b) => Key::Pow(a, b),
-            Node::Call(f, a) => Key::Call(f, a),
-            Node::Atan2(a, b) => Key::Atan2(a, b),
-        };
-        if let Some(&id) = self.lookup.get(&key) {
+        if let Some(&id) = self.lookup.get(&node) {
             return id;
         }
         let dependent = match node {
@@ -371,7 +342,7 @@ impl ExprPool {
         self.state_dependent.push(dependent);
         self.finite.push(finite);
         self.nonzero.push(false);
-        self.lookup.insert(key, id);
+        self.lookup.insert(node, id);
         id
     }
 
@@ -407,233 +378,6 @@ impl ExprPool {
             Node::Neg(inner) => inner,
             _ => self.intern(Node::Neg(a)),
         }
-    }
-
-    /// `a + b`, folded: constants are summed and like terms collected (`c + 1 - c = 1`). A term
-    /// whose coefficient sums to zero is dropped only when its base
-    /// [stays finite](ExprPool::stays_finite): `(1/0) - (1/0)` is kept, and evaluates to NaN.
-    pub fn add(&mut self, a: ExprId, b: ExprId) -> ExprId {
-        self.merge_sum(&[a, b])
-    }
-
-    /// `items[0] + items[1] + ...`, folded, in time about linear in the number of terms.
-    ///
-    /// While the sum is short this is exactly the fold of [`ExprPool::add`] over the items.
-    /// Once an item would merge into a sum of more than [`SHORT_SUM`] terms, the remaining
-    /// items are collected and merged with it at once: like terms are merged, in the order
-    /// their bases were first seen, and the constants summed.
-    pub fn sum(&mut self, items: &[ExprId]) -> ExprId {
-        let mut partial = PartialSum::default();
-        for &item in items {
-            self.push_sum_item(&mut partial, item, false);
-        }
-        self.finish_sum(partial)
-    }
-
-    /// Adds `item` (negated when `negate`) to the sum being built in `partial`.
-    fn push_sum_item(&mut self, partial: &mut PartialSum, item: ExprId, negate: bool) {
-        if !partial.tail.is_empty() {
-            let item = if negate { self.neg(item) } else { item };
-            partial.tail.push(item);
-            return;
-        }
-        let head = match partial.head {
-            // `0 + b` is `b`, as in `add`.
-            Some(head) if self.as_const(head) != Some(0.0) => head,
-            _ => {
-                let item = if negate { self.neg(item) } else { item };
-                partial.head = Some(item);
-                self.index_sum(partial, item);
-                return;
-            }
-        };
-        // `x - x` with the same node, as in `sub`.
-        if negate && head == item && self.stays_finite(item) {
-            partial.head = Some(self.zero());
-            partial.bases.clear();
-            partial.constants = 0;
-            return;
-        }
-        let item = if negate { self.neg(item) } else { item };
-        if self.as_const(item) == Some(0.0) {
-            return;
-        }
-        let mut parts = Terms::default();
-        self.collect_terms(item, &mut parts);
-        let merges = parts.raw != parts.entries.len()
-            || partial.constants + parts.constants >= 2
-            || parts.entries.iter().any(|(b, _)| partial.bases.contains(b));
-        if !merges {
-            partial.head = Some(self.join(head, item));
-            partial.bases.extend(parts.entries.iter().map(|&(b, _)| b));
-            partial.constants += parts.constants;
-        } else if partial.bases.len() <= SHORT_SUM {
-            let out = self.add(head, item);
-            partial.head = Some(out);
-            self.index_sum(partial, out);
-        } else {
-            partial.tail.push(item);
-        }
-    }
-
-    /// Records the bases and the number of constants of `head`, the sum built so far.
-    fn index_sum(&self, partial: &mut PartialSum, head: ExprId) {
-        let mut terms = Terms::default();
-        self.collect_terms(head, &mut terms);
-        partial.bases = terms.entries.iter().map(|&(b, _)| b).collect();
-        partial.constants = terms.constants;
-    }
-
-    /// The sum built in `partial`.
-    fn finish_sum(&mut self, partial: PartialSum) -> ExprId {
-        match partial.head {
-            None => self.zero(),
-            Some(head) if partial.tail.is_empty() => head,
-            Some(head) => {
-                let mut items = Vec::with_capacity(partial.tail.len() + 1);
-                items.push(head);
-                items.extend(partial.tail);
-                self.merge_sum(&items)
-            }
-        }
-    }
-
-    /// The sum of `items` with all their terms collected and merged at once (`add` is the case
-    /// of two items). When nothing merges the result is the plain sum of the items; otherwise
-    /// it is rebuilt from its constant and its terms, in the order their bases were first
-    /// seen.
-    fn merge_sum(&mut self, items: &[ExprId]) -> ExprId {
-        let mut terms = Terms::default();
-        for &item in items {
-            // `0 + b` is `b`: a zero item is skipped rather than counted as a constant.
-            if self.as_const(item) != Some(0.0) {
-                self.collect_terms(item, &mut terms);
-            }
-        }
-        let kept = self.kept_terms(&terms);
-        if kept.len() == terms.raw && terms.constants < 2 {
-            let mut out: Option<ExprId> = None;
-            for &item in items {
-                out = Some(match out {
-                    None => item,
-                    Some(o) => self.join(o, item),
-                });
-            }
-            return out.unwrap_or_else(|| self.zero());
-        }
-        self.rebuild_sum(terms.constant, kept)
-    }
-
-    /// Collects the terms of the sum `e` into `terms`, left to right.
-    fn collect_terms(&self, e: ExprId, terms: &mut Terms) {
-        // An explicit stack (right operand pushed first) visits the terms in the same order as
-        // a recursive walk would, without recursing on the depth of the sum.
-        let mut stack = vec![(e, 1.0)];
-        while let Some((e, sign)) = stack.pop() {
-            match self.node(e) {
-                Node::Add(x, y) => {
-                    stack.push((y, sign));
-                    stack.push((x, sign));
-                }
-                Node::Neg(x) => stack.push((x, -sign)),
-                Node::Const(v) => terms.push_constant(sign * v),
-                Node::Mul(x, y) => match (self.node(x), self.node(y)) {
-                    (Node::Const(c), _) => terms.push(y, sign * c),
-                    (_, Node::Const(c)) => terms.push(x, sign * c),
-                    _ => terms.push(e, sign),
-                },
-                _ => terms.push(e, sign),
-            }
-        }
-    }
-
-    /// The merged terms of `terms` that remain: a zero coefficient drops its term only when the
-    /// base stays finite, because `0*x` is not zero when `x` is NaN or infinite.
-    fn kept_terms(&self, terms: &Terms) -> Vec<(ExprId, f64)> {
-        terms
-            .entries
-            .iter()
-            .copied()
-            .filter(|&(base, c)| c != 0.0 || !self.stays_finite(base))
-            .collect()
-    }
-
-    /// `a + b` without collecting like terms, for operands known not to share any.
-    fn join(&mut self, a: ExprId, b: ExprId) -> ExprId {
-        if self.as_const(a) == Some(0.0) {
-            return b;
-        }
-        if self.as_const(b) == Some(0.0) {
-            return a;
-        }
-        let (a, b) = if a <= b { (a, b) } else { (b, a) };
-        self.intern(Node::Add(a, b))
-    }
-
-    /// `coefficient * base` as a term of a sum.
-    fn term_node(&mut self, base: ExprId, coefficient: f64) -> ExprId {
-        if coefficient == 1.0 {
-            base
-        } else if coefficient == -1.0 {
-            self.neg(base)
-        } else {
-            let k = self.constant(coefficient);
-            self.mul(k, base)
-        }
-    }
-
-    /// The sum `constant + terms[0] + terms[1] + ...`, added term by term onto the constant.
-    ///
-    /// A term made from its base and coefficient may spread into several, which may merge with
-    /// the sum built so far: the base of `2*(a + b)` is `a + b`, and with a coefficient of 1
-    /// the term is that sum itself. The sum is then collected again, and its merged terms are
-    /// added before the remaining ones, as adding the term with [`ExprPool::add`] would. This
-    /// is a work queue rather than a recursion, so its depth does not grow with the
-    /// expression.
-    fn rebuild_sum(&mut self, constant: f64, terms: Vec<(ExprId, f64)>) -> ExprId {
-        let mut queue: VecDeque<(ExprId, f64)> = terms.into();
-        let mut out = self.constant(constant);
-        // The bases and the number of constants in `out`, to see whether the next term merges.
-        let mut bases: HashSet<ExprId> = HashSet::new();
-        let mut constants = usize::from(constant != 0.0);
-        while let Some((base, c)) = queue.pop_front() {
-            let term = self.term_node(base, c);
-            let mut parts = Terms::default();
-            self.collect_terms(term, &mut parts);
-            if self.as_const(out) == Some(0.0) {
-                out = term;
-                bases = parts.entries.iter().map(|&(b, _)| b).collect();
-                constants = parts.constants;
-                continue;
-            }
-            let merges = parts.entries.iter().any(|(b, _)| bases.contains(b));
-            if !merges && constants + parts.constants < 2 {
-                bases.extend(parts.entries.iter().map(|&(b, _)| b));
-                constants += parts.constants;
-                out = self.join(out, term);
-                continue;
-            }
-            let mut all = Terms::default();
-            self.collect_terms(out, &mut all);
-            self.collect_terms(term, &mut all);
-            let kept = self.kept_terms(&all);
-            let rest: Vec<(ExprId, f64)> = queue.drain(..).collect();
-            queue.extend(kept);
-            queue.extend(rest);
-            out = self.constant(all.constant);
-            bases.clear();
-            constants = usize::from(all.constant != 0.0);
-        }
-        out
-    }
-
-    /// `a - b`, folded.
-    pub fn sub(&mut self, a: ExprId, b: ExprId) -> ExprId {
-        if a == b && self.stays_finite(a) {
-            return self.zero();
-        }
-        let nb = self.neg(b);
-        self.add(a, nb)
     }
 
     /// `a * b`, folded (`0*x = 0` only when `x` [stays finite](ExprPool::stays_finite)).
@@ -736,314 +480,4 @@ impl ExprPool {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used, clippy::expect_used)]
-mod tests {
-    use super::*;
-
-    fn setup() -> (ExprPool, HashMap<String, ExprId>) {
-        let mut pool = ExprPool::new();
-        let mut names = HashMap::new();
-        names.insert("L".to_string(), pool.symbol("L", SymbolKind::Parameter(0)));
-        names.insert("r".to_string(), pool.symbol("r", SymbolKind::Parameter(1)));
-        names.insert(
-            "delta_front".to_string(),
-            pool.symbol("delta_front", SymbolKind::State(0)),
-        );
-        (pool, names)
-    }
-
-    #[test]
-    fn parses_and_evaluates_with_precedence() {
-        let (mut pool, names) = setup();
-        let e = parse("L/2 + r*sin(delta_front) - 2^3^0.5 * -1", &mut pool, &names).unwrap();
-        let v = pool.eval(e, &[0.6, 0.1, 0.3]);
-        let expected = 0.3 + 0.1 * 0.3f64.sin() + 2f64.powf(3f64.powf(0.5));
-        assert!((v - expected).abs() < 1e-12, "{v} vs {expected}");
-        let tape = Tape::compile(&pool, &[e], &[0.6, 0.1]);
-        assert!((tape.eval(&[0.3])[0] - expected).abs() < 1e-12);
-    }
-
-    #[test]
-    fn folds_constants_and_identities() {
-        let (mut pool, names) = setup();
-        let e = parse("0*delta_front + 1*L + 2*3 - pi*0", &mut pool, &names).unwrap();
-        assert_eq!(pool.to_text(e), "L + 6");
-        let zero = parse("delta_front - delta_front", &mut pool, &names).unwrap();
-        assert_eq!(pool.as_const(zero), Some(0.0));
-    }
-
-    #[test]
-    fn parameter_only_nodes_are_folded_at_compile_time() {
-        let (mut pool, names) = setup();
-        let e = parse("sin(L)*cos(r) + delta_front", &mut pool, &names).unwrap();
-        let tape = Tape::compile(&pool, &[e], &[0.6, 0.1]);
-        assert_eq!(
-            tape.instructions(),
-            2,
-            "only the state symbol and the sum run per state"
-        );
-    }
-
-    #[test]
-    fn reports_positions_of_errors() {
-        let (mut pool, names) = setup();
-        let err = parse("L/2 + rr*2", &mut pool, &names).unwrap_err();
-        assert_eq!((err.offset, err.len), (6, 2));
-        assert_eq!(err.help.as_deref(), Some("did you mean `r`?"));
-        let err = parse("L/2 +", &mut pool, &names).unwrap_err();
-        assert_eq!(err.offset, 5);
-        let err = parse("sinn(L)", &mut pool, &names).unwrap_err();
-        assert!(err.message.contains("unknown function"));
-        let err = parse("L $ 2", &mut pool, &names).unwrap_err();
-        assert_eq!(err.offset, 2);
-        let err = parse("(L", &mut pool, &names).unwrap_err();
-        assert!(err.message.contains("`)`"));
-    }
-
-    #[test]
-    fn prints_text_and_latex() {
-        let (mut pool, names) = setup();
-        let e = parse("-(L - r)*sin(delta_front)/2", &mut pool, &names).unwrap();
-        assert_eq!(pool.to_text(e), "-((L - r)*sin(delta_front))/2");
-        assert!(
-            pool.to_latex(e)
-                .contains("\\sin\\left(\\delta_{\\mathrm{front}}\\right)")
-        );
-    }
-
-    /// Parses `text` and evaluates it both directly and through a compiled tape, with
-    /// `L = 0.6`, `r = 0.1` and `delta_front = state`.
-    fn both_evals(text: &str, state: f64) -> (f64, f64) {
-        let (mut pool, names) = setup();
-        let e = parse(text, &mut pool, &names).unwrap();
-        let direct = pool.eval(e, &[0.6, 0.1, state]);
-        let tape = Tape::compile(&pool, &[e], &[0.6, 0.1]);
-        (direct, tape.eval(&[state])[0])
-    }
-
-    #[test]
-    fn deep_parentheses_are_an_error_not_a_stack_overflow() {
-        let (mut pool, names) = setup();
-        let n = 20_000;
-        let text = format!("{}L{}", "(".repeat(n), ")".repeat(n));
-        let err = parse(&text, &mut pool, &names).unwrap_err();
-        assert_eq!((err.offset, err.len), (MAX_NESTING, 1), "{err:?}");
-        assert_eq!(err.message, "expression nested more than 200 levels deep");
-        assert_eq!(err.help.as_deref(), Some("split it into parameters"));
-        // Function calls count as nesting too; the error points at the call's `(`.
-        let text = format!("{}L{}", "sin(".repeat(n), ")".repeat(n));
-        let err = parse(&text, &mut pool, &names).unwrap_err();
-        assert_eq!(err.offset, 4 * MAX_NESTING + 3, "{err:?}");
-        // Up to the limit, nesting is fine.
-        let text = format!("{}L{}", "(".repeat(MAX_NESTING), ")".repeat(MAX_NESTING));
-        let e = parse(&text, &mut pool, &names).unwrap();
-        assert_eq!(pool.to_text(e), "L");
-        let text = format!("{}L{}", "abs(".repeat(MAX_NESTING), ")".repeat(MAX_NESTING));
-        assert!(parse(&text, &mut pool, &names).is_ok());
-    }
-
-    #[test]
-    fn long_runs_of_unary_signs_are_counted() {
-        let (mut pool, names) = setup();
-        let even = format!("{}delta_front", "- ".repeat(100_000));
-        let e = parse(&even, &mut pool, &names).unwrap();
-        assert_eq!(pool.to_text(e), "delta_front");
-        let odd = format!("{}delta_front", "- + ".repeat(100_001));
-        let e = parse(&odd, &mut pool, &names).unwrap();
-        assert_eq!(pool.to_text(e), "-delta_front");
-        let e = parse("L*-+-2^-2", &mut pool, &names).unwrap();
-        assert_eq!(pool.eval(e, &[0.6, 0.1, 0.0]), 0.6 * 0.25);
-    }
-
-    #[test]
-    fn long_power_chains_parse_print_and_evaluate() {
-        let (mut pool, names) = setup();
-        let n = 100_000;
-        let text = format!("delta_front{}", "^delta_front".repeat(n));
-        let e = parse(&text, &mut pool, &names).unwrap();
-        assert_eq!(pool.to_text(e), text);
-        // `\delta_{\mathrm{front}}` is 23 bytes; each power adds `^{` and `}`.
-        assert_eq!(pool.to_latex(e).len(), 23 * (n + 1) + 3 * n);
-        assert_eq!(pool.eval(e, &[0.6, 0.1, 1.0]), 1.0);
-        let tape = Tape::compile(&pool, &[e], &[0.6, 0.1]);
-        assert_eq!(tape.eval(&[1.0])[0], 1.0);
-        // Right-associative, with signs on the exponents: 2^-(3^2).
-        let e = parse("2^-3^2", &mut pool, &names).unwrap();
-        assert_eq!(pool.as_const(e), Some(2f64.powi(-9)));
-    }
-
-    #[test]
-    fn deep_graphs_print_and_evaluate_without_recursion() {
-        let (mut pool, names) = setup();
-        let x = names["delta_front"];
-        let l = names["L"];
-        let one = pool.one();
-        let n = 100_000;
-        // A chain of products, and one of sines of sums.
-        let mut product = x;
-        let mut sines = x;
-        let mut negations = x;
-        for _ in 0..n {
-            product = pool.mul(product, x);
-            let s = pool.add(sines, l);
-            sines = pool.call(Func::Sin, s);
-            let a = pool.add(negations, one);
-            negations = pool.neg(a);
-        }
-        let text = pool.to_text(product);
-        assert_eq!(text.len(), 11 * (n + 1) + n + 2 * (n - 1));
-        assert!(text.starts_with("delta_front*(delta_front*("));
-        assert!(pool.to_latex(product).ends_with("\\right)\\right)"));
-        assert_eq!(pool.eval(product, &[0.6, 0.1, 1.0]), 1.0);
-        let text = pool.to_text(sines);
-        assert!(text.starts_with("sin(L + sin(L + "));
-        assert!(text.ends_with(&format!("sin(L + delta_front{}", ")".repeat(n))));
-        assert!(
-            pool.to_latex(sines)
-                .starts_with("\\sin\\left(L + \\sin\\left(")
-        );
-        let mut expected = 0.3;
-        for _ in 0..n {
-            expected = (expected + 0.6f64).sin();
-        }
-        assert_eq!(pool.eval(sines, &[0.6, 0.1, 0.3]), expected);
-        let tape = Tape::compile(&pool, &[product, sines, negations], &[0.6, 0.1]);
-        let v = tape.eval(&[0.3]);
-        assert_eq!(v[1], expected);
-        assert_eq!(v[2], pool.eval(negations, &[0.6, 0.1, 0.3]));
-    }
-
-    #[test]
-    fn long_sums_merge_like_terms_in_one_pass() {
-        let mut pool = ExprPool::new();
-        let mut names = HashMap::new();
-        let x = pool.symbol("x", SymbolKind::State(0));
-        names.insert("x".to_string(), x);
-        let k = 2_500;
-        for i in 0..k {
-            let name = format!("p{i}");
-            names.insert(name.clone(), pool.symbol(&name, SymbolKind::Parameter(i)));
-        }
-        // 10,000 terms: x, 2*p_i, p_i*x and -1 for each i; the x and the constants merge.
-        let mut text = String::new();
-        for i in 0..k {
-            text.push_str(&format!("x + 2*p{i} + p{i}*x - 1 + "));
-        }
-        text.push('0');
-        let e = parse(&text, &mut pool, &names).unwrap();
-        let mut values: Vec<f64> = vec![0.5];
-        values.extend((0..k).map(|i| i as f64 / k as f64));
-        let p_sum: f64 = values[1..].iter().sum();
-        let expected = k as f64 * 0.5 + 2.0 * p_sum + p_sum * 0.5 - k as f64;
-        let v = pool.eval(e, &values);
-        assert!(
-            (v - expected).abs() < 1e-9 * expected.abs(),
-            "{v} vs {expected}"
-        );
-        let tape = Tape::compile(&pool, &[e], &values[1..]);
-        assert!((tape.eval(&[0.5])[0] - v).abs() < 1e-9 * expected.abs());
-        // One constant, one multiple of x and the 2*k other terms remain.
-        let printed = pool.to_text(e);
-        assert_eq!(
-            printed.matches(" + ").count() + printed.matches(" - ").count(),
-            2 * k + 1
-        );
-        assert!(printed.contains("x*2500") && printed.contains("2500"));
-        // Cancelling sums fold away entirely.
-        let text = format!("{text} - ({text})");
-        let e = parse(&text, &mut pool, &names).unwrap();
-        assert_eq!(pool.as_const(e), Some(0.0));
-    }
-
-    #[test]
-    fn small_sums_fold_as_pairwise_adds() {
-        let (mut pool, names) = setup();
-        let e = parse("L + r - L", &mut pool, &names).unwrap();
-        assert_eq!(pool.to_text(e), "r");
-        let e = parse("2 + L + 3", &mut pool, &names).unwrap();
-        assert_eq!(pool.to_text(e), "L + 5");
-        let e = parse("L*r + 2*L*r + delta_front", &mut pool, &names).unwrap();
-        assert_eq!(pool.eval(e, &[0.6, 0.1, 0.3]), 3.0 * 0.6 * 0.1 + 0.3);
-        let (l, r) = (names["L"], names["r"]);
-        let pairwise = pool.add(l, r);
-        assert_eq!(pool.sum(&[l, r]), pairwise);
-        let three = pool.sum(&[l, r, l]);
-        let two_l = pool.add(l, l);
-        assert_eq!(pool.to_text(three), "r + L*2");
-        assert_eq!(pool.to_text(two_l), "L*2");
-        assert_eq!(pool.sum(&[]), pool.zero());
-    }
-
-    #[test]
-    fn non_finite_values_survive_folding() {
-        for text in [
-            "0/0",
-            "0*(1/0)",
-            "0*sqrt(-1)",
-            "(1/0) - (1/0)",
-            "0*ln(0)",
-            "acos(2)*0 + L",
-            "0/(delta_front - 0.3)",
-            "0*(1/(delta_front - 0.3))",
-            "1/(delta_front - 0.3) - 1/(delta_front - 0.3)",
-            "L + 0*ln(delta_front - 0.3) - L",
-        ] {
-            let (direct, taped) = both_evals(text, 0.3);
-            assert!(!direct.is_finite(), "{text} = {direct}");
-            assert!(!taped.is_finite(), "{text} = {taped} on the tape");
-        }
-        let (mut pool, names) = setup();
-        let e = parse("0/0", &mut pool, &names).unwrap();
-        assert!(!pool.stays_finite(e));
-        let e = parse(
-            "sin(L)*abs(r) + atan2(delta_front, 2) - cos(L/2)",
-            &mut pool,
-            &names,
-        );
-        assert!(pool.stays_finite(e.unwrap()));
-    }
-
-    #[test]
-    fn finite_terms_still_fold_to_zero() {
-        let (mut pool, names) = setup();
-        for text in [
-            "0*delta_front",
-            "delta_front - delta_front",
-            "0*sin(L/2)*r",
-            "r*atan(delta_front) - atan(delta_front)*r",
-            "0/2",
-        ] {
-            let e = parse(text, &mut pool, &names).unwrap();
-            assert_eq!(pool.as_const(e), Some(0.0), "{text}");
-        }
-        let x = names["delta_front"];
-        let zero = pool.zero();
-        assert_eq!(pool.mul(zero, x), zero);
-        assert_eq!(pool.sub(x, x), zero);
-    }
-
-    #[test]
-    fn checked_lengths_let_zero_components_fold() {
-        let (mut pool, names) = setup();
-        let (l, x) = (names["L"], names["delta_front"]);
-        let zero = pool.zero();
-        // The length of [L*sin(x), 0]: dividing by it is not known to be finite...
-        let s = pool.call(Func::Sin, x);
-        let c = pool.mul(l, s);
-        let cc = pool.mul(c, c);
-        let n = pool.call(Func::Sqrt, cc);
-        let unchecked = pool.div(zero, n);
-        assert_eq!(pool.as_const(unchecked), None);
-        assert!(!pool.stays_finite(unchecked));
-        // ... until the caller vouches for it.
-        pool.assume_nonzero(n);
-        assert_eq!(pool.div(zero, n), zero);
-        let unit = pool.div(c, n);
-        assert!(pool.stays_finite(unit));
-        assert_eq!(pool.mul(zero, unit), zero);
-        // A constant length speaks for itself: a zero vector still normalises to NaN.
-        pool.assume_nonzero(zero);
-        let nan = pool.div(zero, zero);
-        assert!(pool.eval(nan, &[0.6, 0.1, 0.3]).is_nan());
-    }
-}
+mod tests;
