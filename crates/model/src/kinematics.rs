@@ -8,7 +8,7 @@
 
 use crate::error::ModelError;
 use crate::expr::{ExprId, ExprPool, Func, Tape};
-use crate::model::{Body, JointId, Model, PartId, State, Vec3, cross, dot, norm};
+use crate::model::{Body, JointId, Model, PartId, State, Vec3};
 
 /// A 3x3 matrix of expressions, row-major.
 pub type Mat3 = [[ExprId; 3]; 3];
@@ -115,6 +115,52 @@ fn sub3(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
 
 fn scale3(pool: &mut ExprPool, s: ExprId, a: Vec3) -> Vec3 {
     a.map(|x| pool.mul(s, x))
+}
+
+/// `|v|` symbolically.
+pub fn norm(pool: &mut ExprPool, v: Vec3) -> ExprId {
+    let d = dot(pool, v, v);
+    pool.call(Func::Sqrt, d)
+}
+
+/// `a · b` symbolically.
+pub fn dot(pool: &mut ExprPool, a: Vec3, b: Vec3) -> ExprId {
+    let x = pool.mul(a[0], b[0]);
+    let y = pool.mul(a[1], b[1]);
+    let z = pool.mul(a[2], b[2]);
+    let xy = pool.add(x, y);
+    pool.add(xy, z)
+}
+
+/// `a × b` symbolically.
+pub fn cross(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
+    let c = |pool: &mut ExprPool, i: usize, j: usize| {
+        let p = pool.mul(a[i], b[j]);
+        let q = pool.mul(a[j], b[i]);
+        pool.sub(p, q)
+    };
+    [c(pool, 1, 2), c(pool, 2, 0), c(pool, 0, 1)]
+}
+
+/// An orthonormal right-handed frame whose x is along `x` and whose y is `y` made orthogonal.
+///
+/// The two lengths it divides by are [assumed non-zero](ExprPool::assume_nonzero), so that the
+/// zero components of the axes fold: check that the frame is finite. When `x` is zero or
+/// parallel to `y`, some component is still NaN.
+pub fn orthonormal_frame(pool: &mut ExprPool, x: Vec3, y: Vec3) -> [Vec3; 3] {
+    let nx = norm(pool, x);
+    pool.assume_nonzero(nx);
+    let ex = x.map(|c| pool.div(c, nx));
+    let d = dot(pool, y, ex);
+    let yo: Vec3 = [0, 1, 2].map(|i| {
+        let p = pool.mul(d, ex[i]);
+        pool.sub(y[i], p)
+    });
+    let ny = norm(pool, yo);
+    pool.assume_nonzero(ny);
+    let ey = yo.map(|c| pool.div(c, ny));
+    let ez = cross(pool, ex, ey);
+    [ex, ey, ez]
 }
 
 impl Kinematics {

@@ -5,6 +5,7 @@ use crate::dofs::{Dof, JointDofs};
 use crate::error::{ModelError, SourceFile};
 use crate::expr::{self, ExprError, ExprId, ExprPool, SymbolKind, did_you_mean};
 use crate::kinematics::Kinematics;
+use crate::kinematics::{norm, orthonormal_frame};
 use crate::schema::{DofSpec, ExprSrc, ModelFile, Space, SpringSpec};
 use std::collections::{HashMap, VecDeque};
 
@@ -1015,7 +1016,7 @@ impl<'a> Validator<'a> {
                     frame
                 }
             };
-            let dofs = dof_set(&js.dofs);
+            let dofs = JointDofs::from_spec(&js.dofs);
             let dat = At::Item {
                 section: "joints",
                 name,
@@ -1603,20 +1604,6 @@ impl<'a> Validator<'a> {
     }
 }
 
-/// The free axes of a shorthand.
-pub fn dof_set(spec: &DofSpec) -> JointDofs {
-    match spec {
-        DofSpec::Revolute(a) => JointDofs::from_dofs(&[a.rotation()]),
-        DofSpec::Prismatic(a) => JointDofs::from_dofs(&[a.translation()]),
-        DofSpec::Cylindrical(a) => JointDofs::from_dofs(&[a.rotation(), a.translation()]),
-        DofSpec::Universal(a, b) => JointDofs::from_dofs(&[a.rotation(), b.rotation()]),
-        DofSpec::Spherical => JointDofs::SPHERICAL,
-        DofSpec::SphericalSlider(a) => JointDofs::SPHERICAL.with(a.translation()),
-        DofSpec::Fixed => JointDofs::FIXED,
-        DofSpec::Dofs(d) => JointDofs::from_dofs(d),
-    }
-}
-
 /// A deterministic hash of a schema (its debug form covers every field and number).
 fn schema_fingerprint(spec: &ModelFile) -> u64 {
     use std::hash::{Hash, Hasher};
@@ -1627,50 +1614,4 @@ fn schema_fingerprint(spec: &ModelFile) -> u64 {
 
 fn norm3(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-}
-
-/// `|v|` symbolically.
-pub fn norm(pool: &mut ExprPool, v: Vec3) -> ExprId {
-    let d = dot(pool, v, v);
-    pool.call(expr::Func::Sqrt, d)
-}
-
-/// `a · b` symbolically.
-pub fn dot(pool: &mut ExprPool, a: Vec3, b: Vec3) -> ExprId {
-    let x = pool.mul(a[0], b[0]);
-    let y = pool.mul(a[1], b[1]);
-    let z = pool.mul(a[2], b[2]);
-    let xy = pool.add(x, y);
-    pool.add(xy, z)
-}
-
-/// `a × b` symbolically.
-pub fn cross(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
-    let c = |pool: &mut ExprPool, i: usize, j: usize| {
-        let p = pool.mul(a[i], b[j]);
-        let q = pool.mul(a[j], b[i]);
-        pool.sub(p, q)
-    };
-    [c(pool, 1, 2), c(pool, 2, 0), c(pool, 0, 1)]
-}
-
-/// An orthonormal right-handed frame whose x is along `x` and whose y is `y` made orthogonal.
-///
-/// The two lengths it divides by are [assumed non-zero](ExprPool::assume_nonzero), so that the
-/// zero components of the axes fold: check that the frame is finite. When `x` is zero or
-/// parallel to `y`, some component is still NaN.
-pub fn orthonormal_frame(pool: &mut ExprPool, x: Vec3, y: Vec3) -> [Vec3; 3] {
-    let nx = norm(pool, x);
-    pool.assume_nonzero(nx);
-    let ex = x.map(|c| pool.div(c, nx));
-    let d = dot(pool, y, ex);
-    let yo: Vec3 = [0, 1, 2].map(|i| {
-        let p = pool.mul(d, ex[i]);
-        pool.sub(y[i], p)
-    });
-    let ny = norm(pool, yo);
-    pool.assume_nonzero(ny);
-    let ey = yo.map(|c| pool.div(c, ny));
-    let ez = cross(pool, ex, ey);
-    [ex, ey, ez]
 }
