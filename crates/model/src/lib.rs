@@ -38,6 +38,7 @@ pub mod expr;
 pub mod kinematics;
 pub mod model;
 pub mod schema;
+mod validate;
 
 pub use builder::ModelBuilder;
 pub use dofs::{Dof, JointDofs};
@@ -50,7 +51,7 @@ pub use model::{
 };
 pub use schema::{ModelFile, Space};
 
-use model::Validator;
+use validate::Validator;
 
 /// Largest model file read, in bytes (64 MiB): a device or a multi-gigabyte file is refused
 /// rather than read into memory.

@@ -6,8 +6,8 @@
 //! constrained axes, the ground contact forces and the motor torques. Gravity and springs are
 //! the known terms.
 
-use quasistatic_model::kinematics::Kinematics;
-use quasistatic_model::model::{Vec3, cross};
+use quasistatic_model::kinematics::{Kinematics, cross};
+use quasistatic_model::model::Vec3;
 use quasistatic_model::{Body, Dof, ExprId, ExprPool, JointId, Model, PartId, Space};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;

@@ -1,0 +1,281 @@
+//! Joints with their frames, freedoms, angles, motors and springs.
+
+use super::{At, Rule, Validator, norm3};
+use crate::dofs::{Dof, JointDofs};
+use crate::error::ModelError;
+use crate::kinematics::orthonormal_frame;
+use crate::model::{Body, Coordinate, Joint, MAX_FRAME_COSINE, Motor, Spring, Vec3};
+use crate::schema::{DofSpec, FrameSpec, JointSpec, Space, SpringSpec};
+use std::collections::HashSet;
+
+impl Validator<'_> {
+    /// Checks that joints and contacts, which share one namespace, have distinct names.
+    pub(super) fn joint_names(&self) -> Result<(), ModelError> {
+        let spec = self.spec;
+        let mut joint_names: HashSet<&str> = HashSet::new();
+        for name in spec
+            .joints
+            .iter()
+            .map(|j| j.name.as_str())
+            .chain(spec.contacts.iter().map(|c| c.name.as_str()))
+        {
+            if !joint_names.insert(name) {
+                let section = if spec.joints.iter().filter(|j| j.name == name).count() > 1 {
+                    "joints"
+                } else {
+                    "contacts"
+                };
+                return Err(self.invalid_span(
+                    self.second_occurrence(section, name),
+                    format!("duplicate joint or contact name `{name}`"),
+                    "joints and contacts share one namespace: give each its own name",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The joints of the `joints` section, in file order.
+    pub(super) fn joints(&mut self) -> Result<Vec<Joint>, ModelError> {
+        // The numbers 0 and 1 enter the pool here, before any joint.
+        let identity = self.identity();
+        let spec = self.spec;
+        let mut joints = Vec::with_capacity(spec.joints.len() + spec.contacts.len());
+        for js in &spec.joints {
+            joints.push(self.joint(js, identity)?);
+        }
+        Ok(joints)
+    }
+
+    fn joint(&mut self, js: &JointSpec, identity: [Vec3; 3]) -> Result<Joint, ModelError> {
+        let name = js.name.as_str();
+        self.check_name(name, At::item("joints", name), "joint")?;
+        let parent = self.body(&js.parts.0, At::item_quoted("joints", name, &js.parts.0))?;
+        let child = self.body(&js.parts.1, At::item_quoted("joints", name, &js.parts.1))?;
+        if parent == child {
+            let what = if parent == Body::Ground {
+                "connects the ground to itself"
+            } else {
+                "connects a part to itself"
+            };
+            return Err(self.invalid(
+                At::item_key("joints", name, "parts"),
+                format!("joint `{name}` {what} (`{}`)", js.parts.0),
+                "a joint connects two different parts",
+            ));
+        }
+        let origin = self.vector(
+            &js.origin,
+            At::item_key("joints", name, "origin"),
+            &format!("the origin of joint `{name}`"),
+        )?;
+        let frame = match &js.frame {
+            None => identity,
+            Some(f) => self.frame(name, f)?,
+        };
+        let dofs = self.joint_dofs(js)?;
+        let coordinate = match &js.angle {
+            None => None,
+            Some(src) => {
+                let axis = self.free_axis(name, dofs, None, "angle")?;
+                let value = self.scalar(
+                    src,
+                    At::item_key("joints", name, "angle"),
+                    &format!("the angle of joint `{name}`"),
+                )?;
+                Some(Coordinate { axis, value })
+            }
+        };
+        let motor = match &js.motor {
+            None => None,
+            Some(m) => {
+                let axis = self.free_axis(name, dofs, m.axis, "motor")?;
+                let (limit, _) = self.constant_scalar(
+                    &m.limit,
+                    At::item_key("joints", name, "motor"),
+                    &format!("the motor limit of joint `{name}`"),
+                    Rule::Positive,
+                )?;
+                Some(Motor { axis, limit })
+            }
+        };
+        let spring = match &js.spring {
+            None => None,
+            Some(s) => Some(self.spring(name, dofs, s, coordinate.as_ref())?),
+        };
+        if let (Some(m), Some(s)) = (&motor, &spring)
+            && m.axis == s.axis
+        {
+            return Err(self.invalid(At::item_key("joints", name, "spring"), format!("joint `{name}` has a motor and a spring on the same axis {}", m.axis.name()), "a motor torque is unknown and a spring torque known: put them on different axes or different joints"));
+        }
+        Ok(Joint {
+            name: name.to_string(),
+            parent,
+            child,
+            origin,
+            frame,
+            dofs,
+            motor,
+            spring,
+            coordinate,
+            contact: None,
+            doc: js.doc.clone(),
+        })
+    }
+
+    /// The frame of joint `name`: its x and y must be non-zero and perpendicular, and in a
+    /// planar model y must be the plane's normal.
+    fn frame(&mut self, name: &str, f: &FrameSpec) -> Result<[Vec3; 3], ModelError> {
+        let fat = At::item_key("joints", name, "frame");
+        let what = format!("the frame of joint `{name}`");
+        let x = self.direction(&f.x, fat, &what)?;
+        let y = self.direction(&f.y, fat, &what)?;
+        // Both are non-zero (checked by `direction`); they must be perpendicular: a frame is
+        // not silently made orthogonal, since a typo such as `y: [1, 0, 0]` next to
+        // `x: [1, 0, 0]` would otherwise give some frame.
+        let (xv, yv) = (self.values(x), self.values(y));
+        let cosine = (xv[0] * yv[0] + xv[1] * yv[1] + xv[2] * yv[2]) / (norm3(xv) * norm3(yv));
+        if !(cosine.abs() <= MAX_FRAME_COSINE) {
+            return Err(self.invalid(
+                fat,
+                format!(
+                    "{what} is not orthogonal: its x and y make an angle of {:.4} degrees",
+                    cosine.clamp(-1.0, 1.0).acos().to_degrees()
+                ),
+                "give a y perpendicular to x, for example x: [1, 0, 0], y: [0, 1, 0]",
+            ));
+        }
+        let frame = orthonormal_frame(&mut self.pool, x, y);
+        let values: Vec<f64> = frame.iter().flatten().map(|&e| self.value(e)).collect();
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(self.invalid(
+                fat,
+                format!("{what} is degenerate: its x and y are parallel or zero"),
+                "give two independent directions",
+            ));
+        }
+        if self.spec.space == Space::Planar && (values[4].abs() - 1.0).abs() > 1e-9 {
+            return Err(self.invalid(fat, format!("{what} turns the y axis out of the normal of the x-z plane"), "in a planar model a frame's y must be [0, 1] direction or its opposite: give x in the plane and y = +-Y"));
+        }
+        Ok(frame)
+    }
+
+    /// The free axes of a joint: two different axes for a universal joint, and only the
+    /// planar freedoms in a planar model.
+    fn joint_dofs(&self, js: &JointSpec) -> Result<JointDofs, ModelError> {
+        let name = js.name.as_str();
+        let dofs = JointDofs::from_spec(&js.dofs);
+        let dat = At::item_key("joints", name, "dofs");
+        if let DofSpec::Universal(a, b) = js.dofs
+            && a == b
+        {
+            return Err(self.invalid(
+                dat,
+                format!("joint `{name}` is a universal joint about the same axis twice"),
+                "name two different axes",
+            ));
+        }
+        if self.spec.space == Space::Planar
+            && let Some(d) = dofs.free().find(|d| !Dof::PLANAR.contains(d))
+        {
+            return Err(self.invalid(
+                dat,
+                format!(
+                    "joint `{name}` frees {}, which does not exist in a planar model",
+                    d.name()
+                ),
+                "planar models move in the x-z plane: use Tx, Tz and Ry",
+            ));
+        }
+        Ok(dofs)
+    }
+
+    /// The axis of the `what` (`angle`, `motor` or `spring`, also its key) of joint `name`:
+    /// the `given` one, which must be free, or else the joint's only free axis or only free
+    /// rotation.
+    fn free_axis(
+        &self,
+        name: &str,
+        dofs: JointDofs,
+        given: Option<Dof>,
+        what: &str,
+    ) -> Result<Dof, ModelError> {
+        let at = At::item_key("joints", name, what);
+        match given {
+            Some(d) if dofs.contains(d) => Ok(d),
+            Some(d) => Err(self.invalid(
+                at,
+                format!(
+                    "the {what} of joint `{name}` acts on {}, which the joint constrains",
+                    d.name()
+                ),
+                format!("a {what} needs a free axis; joint `{name}` frees: {dofs}"),
+            )),
+            None => dofs.unique_coordinate().ok_or_else(|| {
+                if dofs.count() == 0 {
+                    self.invalid(
+                        at,
+                        format!("joint `{name}` is fixed, so it cannot carry a {what}"),
+                        "free an axis under `dofs`",
+                    )
+                } else {
+                    self.invalid(
+                        at,
+                        format!(
+                            "the {what} of joint `{name}` needs an axis: the joint frees {dofs}"
+                        ),
+                        format!(
+                            "add `axis: {}` (or another free axis) to the {what}",
+                            dofs.free().next().map(Dof::name).unwrap_or("Ry")
+                        ),
+                    )
+                }
+            }),
+        }
+    }
+
+    /// The spring of joint `name`: a given torque, or a torsion spring about the joint's
+    /// `coordinate` when it has one on the spring's axis (else about zero).
+    fn spring(
+        &mut self,
+        name: &str,
+        dofs: JointDofs,
+        spec: &SpringSpec,
+        coordinate: Option<&Coordinate>,
+    ) -> Result<Spring, ModelError> {
+        let sat = At::item_key("joints", name, "spring");
+        let what = format!("the spring of joint `{name}`");
+        match spec {
+            SpringSpec::Torque { axis, torque } => {
+                let axis = self.free_axis(name, dofs, *axis, "spring")?;
+                Ok(Spring {
+                    axis,
+                    torque: self.scalar(torque, sat, &what)?,
+                })
+            }
+            SpringSpec::Torsion {
+                axis,
+                stiffness,
+                rest,
+                preload,
+            } => {
+                let axis = self.free_axis(name, dofs, *axis, "spring")?;
+                let k = self.scalar(stiffness, sat, &what)?;
+                let q0 = self.scalar(rest, sat, &what)?;
+                let p = self.scalar(preload, sat, &what)?;
+                let zero = self.pool.zero();
+                let q = coordinate
+                    .filter(|c| c.axis == axis)
+                    .map(|c| c.value)
+                    .unwrap_or(zero);
+                let dq = self.pool.sub(q, q0);
+                let kdq = self.pool.mul(k, dq);
+                let t = self.pool.add(p, kdq);
+                Ok(Spring {
+                    axis,
+                    torque: self.pool.neg(t),
+                })
+            }
+        }
+    }
+}
