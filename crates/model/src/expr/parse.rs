@@ -323,7 +323,11 @@ impl Parser<'_> {
                 if name == "pi" {
                     return Ok(self.pool.constant(std::f64::consts::PI));
                 }
-                let help = match did_you_mean(&name, self.names.keys().map(String::as_str)) {
+                // Sorted, so that a tie between equally close names is broken the same way on
+                // every run (the map's order is random).
+                let mut known: Vec<&str> = self.names.keys().map(String::as_str).collect();
+                known.sort_unstable();
+                let help = match did_you_mean(&name, known.into_iter()) {
                     Some(s) => format!("did you mean `{s}`?"),
                     None => "declare it under `parameters` or `state`".to_string(),
                 };
