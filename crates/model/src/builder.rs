@@ -17,7 +17,7 @@
 //! # Ok::<(), quasistatic_model::ModelError>(())
 //! ```
 
-use crate::error::ModelError;
+use crate::error::{InvalidKind, ModelError};
 use crate::model::Model;
 use crate::schema::{
     ContactSpec, DofSpec, ExprSrc, FrameSpec, JointSpec, ModelFile, MotorSpec, PartSpec,
@@ -220,6 +220,7 @@ impl ModelBuilder {
     pub fn build(self) -> Result<Model, ModelError> {
         if let Some(message) = self.error {
             return Err(ModelError::Invalid {
+                kind: InvalidKind::Builder,
                 location: None,
                 message,
                 help: Some(

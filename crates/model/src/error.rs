@@ -24,8 +24,45 @@ impl std::fmt::Display for Location {
     }
 }
 
+/// What a [`ModelError::Invalid`] is about, for callers that act on the kind of mistake rather
+/// than show the message (which names the part, joint or variable).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum InvalidKind {
+    /// A name that is not declared: a part, a state variable, a name or a function in an
+    /// expression.
+    UnknownName,
+    /// A name given twice: two parts, two joints or contacts, a parameter that is also a state
+    /// variable.
+    DuplicateName,
+    /// A name that is not an identifier, or that is reserved (`ground`, `pi`, a function).
+    BadName,
+    /// A value that is not a finite number, out of its range, negative where it must not be,
+    /// missing, or a list of the wrong length.
+    BadValue,
+    /// An expression that does not parse: a syntax error, or nesting too deep.
+    Expression,
+    /// Geometry without a direction: a zero axis, parallel or non-orthogonal frame axes.
+    Degenerate,
+    /// A property of the robot (a mass, a radius, a motor limit, material data, an attitude
+    /// axis) that depends on the state.
+    StateDependent,
+    /// The shape of the part graph: no parts, a part connected to nothing or not to the root, a
+    /// joint from a part to itself, the ground as a wheel or as the root, a joint angle that
+    /// cannot move parts (on a loop or on a joint to the ground).
+    Structure,
+    /// Freedoms: a motor, spring or angle on a constrained or ambiguous axis, a motor and a
+    /// spring on one axis, a universal joint about one axis twice, or motion out of the plane
+    /// of a planar model (a joint freedom, a frame, an attitude or wheel axis).
+    Dofs,
+    /// A misuse of [`ModelBuilder`](crate::ModelBuilder), such as naming a joint that does not
+    /// exist.
+    Builder,
+}
+
 /// An error of the model stage.
 #[derive(Debug, Error, Diagnostic)]
+#[non_exhaustive]
 pub enum ModelError {
     /// The file could not be read.
     #[error("cannot read model file {path}: {source}")]
@@ -64,6 +101,8 @@ pub enum ModelError {
     #[error("{}{message}", location.as_ref().map(|l| format!("{l}: ")).unwrap_or_default())]
     #[diagnostic(code(quasistatic::model::invalid))]
     Invalid {
+        /// What kind of mistake (see also [`ModelError::invalid_kind`]).
+        kind: InvalidKind,
         /// Where, when the model came from a file.
         location: Option<Location>,
         /// What, naming the part, joint or variable.
@@ -98,6 +137,20 @@ impl ModelError {
         ModelError::State {
             message: message.into(),
             help: Some(help.into()),
+        }
+    }
+
+    /// The kind of an [`ModelError::Invalid`] error; none for the other variants.
+    ///
+    /// ```
+    /// use quasistatic_model::{InvalidKind, ModelBuilder, Space};
+    /// let e = ModelBuilder::new("m", Space::Planar).build().unwrap_err();
+    /// assert_eq!(e.invalid_kind(), Some(InvalidKind::Structure)); // no parts
+    /// ```
+    pub fn invalid_kind(&self) -> Option<InvalidKind> {
+        match self {
+            ModelError::Invalid { kind, .. } => Some(*kind),
+            _ => None,
         }
     }
 

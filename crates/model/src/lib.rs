@@ -42,7 +42,7 @@ mod validate;
 
 pub use builder::ModelBuilder;
 pub use dofs::{Dof, JointDofs};
-pub use error::{Location, ModelError, SourceFile};
+pub use error::{InvalidKind, Location, ModelError, SourceFile};
 pub use expr::{ExprId, ExprPool, Tape};
 pub use kinematics::{Kinematics, Pose, PoseEvaluator};
 pub use model::{

@@ -2,6 +2,7 @@
 
 use super::fold::PartialSum;
 use super::{ExprId, ExprPool, Func};
+use crate::error::InvalidKind;
 use std::collections::HashMap;
 
 /// A syntax or name error inside one expression, at a byte offset of the expression text.
@@ -15,6 +16,9 @@ pub struct ExprError {
     pub message: String,
     /// How to fix it, when there is something to say.
     pub help: Option<String>,
+    /// [`InvalidKind::UnknownName`] for an unknown name or function,
+    /// [`InvalidKind::Expression`] for the rest.
+    pub kind: InvalidKind,
 }
 
 /// How deeply parentheses and function calls may be nested in one expression. Real models stay
@@ -44,6 +48,7 @@ pub fn parse(
     let e = parser.expr()?;
     if let Some(t) = parser.tokens.get(parser.pos) {
         return Err(ExprError {
+            kind: InvalidKind::Expression,
             offset: t.offset,
             len: t.len,
             message: format!("unexpected `{}` after a complete expression", t.text),
@@ -97,6 +102,7 @@ fn tokenize(text: &str) -> Result<Vec<Token>, ExprError> {
             }
             let s = &text[start..i];
             let v: f64 = s.parse().map_err(|_| ExprError {
+                kind: InvalidKind::Expression,
                 offset: start,
                 len: i - start,
                 message: format!("`{s}` is not a number"),
@@ -133,6 +139,7 @@ fn tokenize(text: &str) -> Result<Vec<Token>, ExprError> {
         } else {
             let ch = text[i..].chars().next().unwrap_or('?');
             return Err(ExprError {
+                kind: InvalidKind::Expression,
                 offset: i,
                 len: ch.len_utf8(),
                 message: format!("unexpected character `{ch}`"),
@@ -169,12 +176,14 @@ impl Parser<'_> {
     fn end_error(&self, what: &str) -> ExprError {
         match self.tokens.get(self.pos) {
             Some(t) => ExprError {
+                kind: InvalidKind::Expression,
                 offset: t.offset,
                 len: t.len,
                 message: format!("expected {what}, found `{}`", t.text),
                 help: None,
             },
             None => ExprError {
+                kind: InvalidKind::Expression,
                 offset: self.text_len,
                 len: 1,
                 message: format!("expected {what}, found the end of the expression"),
@@ -201,6 +210,7 @@ impl Parser<'_> {
                 .get(self.pos)
                 .map_or((self.text_len, 1), |t| (t.offset, t.len));
             return Err(ExprError {
+                kind: InvalidKind::Expression,
                 offset,
                 len,
                 message: format!("expression nested more than {MAX_NESTING} levels deep"),
@@ -332,6 +342,7 @@ impl Parser<'_> {
                     None => "declare it under `parameters` or `state`".to_string(),
                 };
                 Err(ExprError {
+                    kind: InvalidKind::UnknownName,
                     offset: token.offset,
                     len: token.len,
                     message: format!("unknown name `{name}`"),
@@ -356,6 +367,7 @@ impl Parser<'_> {
             let mut known: Vec<&str> = Func::ALL.iter().map(|(n, _)| *n).collect();
             known.push("atan2");
             return Err(ExprError {
+                kind: InvalidKind::UnknownName,
                 offset,
                 len,
                 message: format!("unknown function `{name}`"),

@@ -2,7 +2,7 @@
 
 use super::{At, Rule, Validator};
 use crate::dofs::{Dof, JointDofs};
-use crate::error::ModelError;
+use crate::error::{InvalidKind, ModelError};
 use crate::model::{Body, Contact, Joint, MAX_COORDINATE, Part, PartId, Rolling, Vec3};
 use crate::schema::{ContactSpec, RollingSpec, Space};
 
@@ -33,6 +33,7 @@ impl Validator<'_> {
         )?;
         if r > MAX_COORDINATE {
             return Err(self.invalid(
+                InvalidKind::BadValue,
                 At::item_key("contacts", name, "radius"),
                 format!("contact `{name}` has radius {r}"),
                 format!(
@@ -93,6 +94,7 @@ impl Validator<'_> {
         match self.body(&cs.wheel, At::item_quoted("contacts", name, &cs.wheel))? {
             Body::Part(p) => Ok(p),
             Body::Ground => Err(self.invalid(
+                InvalidKind::Structure,
                 At::item("contacts", name),
                 format!("contact `{name}` names the ground as its wheel"),
                 "name the wheel part",
@@ -110,6 +112,7 @@ impl Validator<'_> {
         let at = At::item_key("contacts", name, "axis");
         if self.spec.space == Space::Planar {
             return Err(self.invalid(
+                InvalidKind::Dofs,
                 at,
                 format!("contact `{name}` gives a wheel axis in a planar model"),
                 "planar wheels turn about y: remove `axis`",

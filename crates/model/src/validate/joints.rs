@@ -2,7 +2,7 @@
 
 use super::{At, Rule, Validator, norm3};
 use crate::dofs::{Dof, JointDofs};
-use crate::error::ModelError;
+use crate::error::{InvalidKind, ModelError};
 use crate::kinematics::orthonormal_frame;
 use crate::model::{Body, Coordinate, Joint, MAX_FRAME_COSINE, Motor, Spring, Vec3};
 use crate::schema::{DofSpec, FrameSpec, JointSpec, Space, SpringSpec};
@@ -26,6 +26,7 @@ impl Validator<'_> {
                     "contacts"
                 };
                 return Err(self.invalid_span(
+                    InvalidKind::DuplicateName,
                     self.second_occurrence(section, name),
                     format!("duplicate joint or contact name `{name}`"),
                     "joints and contacts share one namespace: give each its own name",
@@ -59,6 +60,7 @@ impl Validator<'_> {
                 "connects a part to itself"
             };
             return Err(self.invalid(
+                InvalidKind::Structure,
                 At::item_key("joints", name, "parts"),
                 format!("joint `{name}` {what} (`{}`)", js.parts.0),
                 "a joint connects two different parts",
@@ -106,7 +108,15 @@ impl Validator<'_> {
         if let (Some(m), Some(s)) = (&motor, &spring)
             && m.axis == s.axis
         {
-            return Err(self.invalid(At::item_key("joints", name, "spring"), format!("joint `{name}` has a motor and a spring on the same axis {}", m.axis.name()), "a motor torque is unknown and a spring torque known: put them on different axes or different joints"));
+            return Err(self.invalid(
+                InvalidKind::Dofs,
+                At::item_key("joints", name, "spring"),
+                format!(
+                    "joint `{name}` has a motor and a spring on the same axis {}",
+                    m.axis.name()
+                ),
+                "a motor torque is unknown and a spring torque known: put them on different axes or different joints",
+            ));
         }
         Ok(Joint {
             name: name.to_string(),
@@ -137,6 +147,7 @@ impl Validator<'_> {
         let cosine = (xv[0] * yv[0] + xv[1] * yv[1] + xv[2] * yv[2]) / (norm3(xv) * norm3(yv));
         if !(cosine.abs() <= MAX_FRAME_COSINE) {
             return Err(self.invalid(
+                InvalidKind::Degenerate,
                 fat,
                 format!(
                     "{what} is not orthogonal: its x and y make an angle of {:.4} degrees",
@@ -149,13 +160,19 @@ impl Validator<'_> {
         let values: Vec<f64> = frame.iter().flatten().map(|&e| self.value(e)).collect();
         if values.iter().any(|v| !v.is_finite()) {
             return Err(self.invalid(
+                InvalidKind::Degenerate,
                 fat,
                 format!("{what} is degenerate: its x and y are parallel or zero"),
                 "give two independent directions",
             ));
         }
         if self.spec.space == Space::Planar && (values[4].abs() - 1.0).abs() > 1e-9 {
-            return Err(self.invalid(fat, format!("{what} turns the y axis out of the normal of the x-z plane"), "in a planar model a frame's y must be [0, 1] direction or its opposite: give x in the plane and y = +-Y"));
+            return Err(self.invalid(
+                InvalidKind::Dofs,
+                fat,
+                format!("{what} turns the y axis out of the normal of the x-z plane"),
+                "in a planar model a frame's y must be [0, 1] direction or its opposite: give x in the plane and y = +-Y",
+            ));
         }
         Ok(frame)
     }
@@ -170,6 +187,7 @@ impl Validator<'_> {
             && a == b
         {
             return Err(self.invalid(
+                InvalidKind::Dofs,
                 dat,
                 format!("joint `{name}` is a universal joint about the same axis twice"),
                 "name two different axes",
@@ -179,6 +197,7 @@ impl Validator<'_> {
             && let Some(d) = dofs.free().find(|d| !Dof::PLANAR.contains(d))
         {
             return Err(self.invalid(
+                InvalidKind::Dofs,
                 dat,
                 format!(
                     "joint `{name}` frees {}, which does not exist in a planar model",
@@ -204,6 +223,7 @@ impl Validator<'_> {
         match given {
             Some(d) if dofs.contains(d) => Ok(d),
             Some(d) => Err(self.invalid(
+                InvalidKind::Dofs,
                 at,
                 format!(
                     "the {what} of joint `{name}` acts on {}, which the joint constrains",
@@ -214,12 +234,14 @@ impl Validator<'_> {
             None => dofs.unique_coordinate().ok_or_else(|| {
                 if dofs.count() == 0 {
                     self.invalid(
+                        InvalidKind::Dofs,
                         at,
                         format!("joint `{name}` is fixed, so it cannot carry a {what}"),
                         "free an axis under `dofs`",
                     )
                 } else {
                     self.invalid(
+                        InvalidKind::Dofs,
                         at,
                         format!(
                             "the {what} of joint `{name}` needs an axis: the joint frees {dofs}"

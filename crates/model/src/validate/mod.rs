@@ -13,7 +13,7 @@
 //! order of floating-point operations: keep the order of the sections and of the checks in
 //! them.
 
-use crate::error::{ModelError, SourceFile};
+use crate::error::{InvalidKind, ModelError, SourceFile};
 use crate::expr::{self, ExprError, ExprId, ExprPool};
 use crate::kinematics::Kinematics;
 use crate::model::{MAX_COORDINATE, MAX_MAGNITUDE, MIN_DIRECTION, Model, PartId, Vec3};
@@ -222,12 +222,21 @@ impl<'a> Validator<'a> {
             .or(Some((first, len)))
     }
 
-    fn invalid(&self, at: At, message: impl Into<String>, help: impl Into<String>) -> ModelError {
-        self.invalid_span(self.span(at), message, help)
+    /// An error of kind `kind` at `at`; an empty `help` gives none.
+    fn invalid(
+        &self,
+        kind: InvalidKind,
+        at: At,
+        message: impl Into<String>,
+        help: impl Into<String>,
+    ) -> ModelError {
+        self.invalid_span(kind, self.span(at), message, help)
     }
 
+    /// An error of kind `kind` at a byte span of the file, if there is a file.
     fn invalid_span(
         &self,
+        kind: InvalidKind,
         span: Option<(usize, usize)>,
         message: impl Into<String>,
         help: impl Into<String>,
@@ -236,6 +245,7 @@ impl<'a> Validator<'a> {
         let help = (!help.is_empty()).then_some(help);
         match (self.source, span) {
             (Some(src), Some((off, len))) => ModelError::Invalid {
+                kind,
                 location: Some(src.location(off, len)),
                 message: message.into(),
                 help,
@@ -243,6 +253,7 @@ impl<'a> Validator<'a> {
                 span: Some((off, len.max(1)).into()),
             },
             _ => ModelError::Invalid {
+                kind,
                 location: None,
                 message: message.into(),
                 help,
@@ -259,7 +270,12 @@ impl<'a> Validator<'a> {
         let e = match src {
             ExprSrc::Number(v) => {
                 if !v.is_finite() {
-                    return Err(self.invalid(at, format!("{what} is {v}"), "give a finite number"));
+                    return Err(self.invalid(
+                        InvalidKind::BadValue,
+                        at,
+                        format!("{what} is {v}"),
+                        "give a finite number",
+                    ));
                 }
                 return Ok(self.pool.constant(*v));
             }
@@ -277,6 +293,7 @@ impl<'a> Validator<'a> {
                 ""
             };
             return Err(self.invalid(
+                InvalidKind::BadValue,
                 at,
                 format!("{what} evaluates to {v}{when}"),
                 "the value must be a finite number: look for a division by zero, the square root or logarithm of a negative number, asin or acos outside [-1, 1], or a number too large",
@@ -299,6 +316,7 @@ impl<'a> Validator<'a> {
         let dependent = self.pool.depends_on_state(e);
         if dependent && rule != Rule::Material {
             return Err(self.invalid(
+                InvalidKind::StateDependent,
                 at,
                 format!("{what} depends on the state"),
                 "it is a property of the robot: write it with numbers and parameters only",
@@ -306,7 +324,12 @@ impl<'a> Validator<'a> {
         }
         let v = self.value(e);
         if dependent || !rule.admits(v) {
-            return Err(self.invalid(at, format!("{what} is {v}"), rule.help()));
+            let kind = if dependent {
+                InvalidKind::StateDependent
+            } else {
+                InvalidKind::BadValue
+            };
+            return Err(self.invalid(kind, at, format!("{what} is {v}"), rule.help()));
         }
         Ok((e, v))
     }
@@ -320,7 +343,7 @@ impl<'a> Validator<'a> {
             .source
             .and_then(|s| s.find_quoted(text, item))
             .map(|(o, _)| (o + e.offset, e.len));
-        self.invalid_span(inside.or(self.span(at)), message, help)
+        self.invalid_span(e.kind, inside.or(self.span(at)), message, help)
     }
 
     /// A point: three components, two (x, z) in planar models.
@@ -334,6 +357,7 @@ impl<'a> Validator<'a> {
                 "[x, y, z]"
             };
             return Err(self.invalid(
+                InvalidKind::BadValue,
                 at,
                 format!("{what} has {} components", src.len()),
                 format!("write it as {form}"),
@@ -356,6 +380,7 @@ impl<'a> Validator<'a> {
             .find(|x| x.abs() > MAX_COORDINATE)
         {
             return Err(self.invalid(
+                InvalidKind::BadValue,
                 at,
                 format!("{what} has a component of {big}"),
                 format!("coordinates are limited to {MAX_COORDINATE:e} (SI units), which keeps the equilibrium inside floating-point range"),
@@ -368,6 +393,7 @@ impl<'a> Validator<'a> {
     fn direction(&mut self, src: &[ExprSrc], at: At, what: &str) -> Result<Vec3, ModelError> {
         if src.len() != 3 {
             return Err(self.invalid(
+                InvalidKind::BadValue,
                 at,
                 format!("{what} has {} components", src.len()),
                 "write a direction as [x, y, z], also in planar models",
@@ -380,7 +406,13 @@ impl<'a> Validator<'a> {
         ];
         let length = norm3(self.values(v));
         if !(MIN_DIRECTION..=MAX_COORDINATE).contains(&length) {
+            let kind = if length < MIN_DIRECTION {
+                InvalidKind::Degenerate
+            } else {
+                InvalidKind::BadValue
+            };
             return Err(self.invalid(
+                kind,
                 at,
                 format!("{what} has length {length}"),
                 "give a direction with a length between 1e-9 and 1e6, such as [0, 1, 0]",
@@ -408,6 +440,7 @@ impl<'a> Validator<'a> {
             && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
         if !ok {
             return Err(self.invalid(
+                InvalidKind::BadName,
                 at,
                 format!("{what} name `{name}` is not an identifier"),
                 "use letters, digits and underscores, starting with a letter",
@@ -428,3 +461,6 @@ fn schema_fingerprint(spec: &ModelFile) -> u64 {
 fn norm3(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
+
+#[cfg(test)]
+mod tests;

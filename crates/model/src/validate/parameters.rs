@@ -1,7 +1,7 @@
 //! Parameters, state variables and named states.
 
 use super::{At, Validator};
-use crate::error::ModelError;
+use crate::error::{InvalidKind, ModelError};
 use crate::expr::{self, SymbolKind, did_you_mean};
 use crate::model::{Parameter, Scenario, StateVariable};
 
@@ -17,6 +17,7 @@ impl Validator<'_> {
             self.check_name(name, at, "parameter")?;
             if name == "pi" || expr::Func::ALL.iter().any(|(n, _)| n == name) {
                 return Err(self.invalid(
+                    InvalidKind::BadName,
                     at,
                     format!("parameter `{name}` has the name of a built-in"),
                     "rename it",
@@ -48,6 +49,7 @@ impl Validator<'_> {
             self.check_name(name, at, "state variable")?;
             if self.names.contains_key(name) {
                 return Err(self.invalid(
+                    InvalidKind::DuplicateName,
                     at,
                     format!("`{name}` is both a parameter and a state variable"),
                     "rename one of them",
@@ -55,6 +57,7 @@ impl Validator<'_> {
             }
             if !var.default.is_finite() {
                 return Err(self.invalid(
+                    InvalidKind::BadValue,
                     at,
                     format!("state variable `{name}` has default {}", var.default),
                     "give a finite number",
@@ -90,6 +93,7 @@ impl Validator<'_> {
                         None => "declare it under `state`".to_string(),
                     };
                     return Err(self.invalid(
+                        InvalidKind::UnknownName,
                         at,
                         format!("state `{name}` sets unknown state variable `{var}`"),
                         help,
@@ -97,6 +101,7 @@ impl Validator<'_> {
                 };
                 if !value.is_finite() {
                     return Err(self.invalid(
+                        InvalidKind::BadValue,
                         at,
                         format!("state `{name}` sets `{var}` to {value}"),
                         "give a finite number",

@@ -2,7 +2,7 @@
 //! centres of mass (after the joints, which give a massless part its default centre).
 
 use super::{At, Rule, Validator};
-use crate::error::ModelError;
+use crate::error::{InvalidKind, ModelError};
 use crate::expr::did_you_mean;
 use crate::model::{Body, Joint, Part, PartId};
 
@@ -12,6 +12,7 @@ impl Validator<'_> {
         let spec = self.spec;
         if spec.parts.is_empty() {
             return Err(self.invalid(
+                InvalidKind::Structure,
                 At::Key("parts"),
                 "the model has no parts",
                 "add at least the body under `parts`",
@@ -22,6 +23,7 @@ impl Validator<'_> {
             self.check_name(&p.name, at, "part")?;
             if p.name == "ground" {
                 return Err(self.invalid(
+                    InvalidKind::BadName,
                     at,
                     "`ground` is the implicit fixed part",
                     "rename the part; joints may name `ground` directly",
@@ -29,6 +31,7 @@ impl Validator<'_> {
             }
             if self.part_index.insert(&p.name, PartId(i)).is_some() {
                 return Err(self.invalid_span(
+                    InvalidKind::DuplicateName,
                     self.second_occurrence("parts", &p.name),
                     format!("duplicate part name `{}`", p.name),
                     "every part needs its own name",
@@ -53,7 +56,12 @@ impl Validator<'_> {
                     Some(s) => format!("did you mean `{s}`?"),
                     None => format!("the parts are: {}", candidates.join(", ")),
                 };
-                Err(self.invalid(at, format!("unknown part `{name}`"), help))
+                Err(self.invalid(
+                    InvalidKind::UnknownName,
+                    at,
+                    format!("unknown part `{name}`"),
+                    help,
+                ))
             }
         }
     }
@@ -83,6 +91,7 @@ impl Validator<'_> {
                         _ if m == 0.0 => [self.pool.zero(); 3],
                         _ => {
                             return Err(self.invalid(
+                                InvalidKind::BadValue,
                                 At::item("parts", &p.name),
                                 format!("part `{}` has a mass but no centre of mass", p.name),
                                 "add `com: [x, y, z]` (planar: `[x, z]`)",

@@ -3,7 +3,7 @@
 
 use super::{At, Validator};
 use crate::dofs::Dof;
-use crate::error::ModelError;
+use crate::error::{InvalidKind, ModelError};
 use crate::model::{Body, Joint, JointId, Part, PartId, SpanningTree};
 use crate::schema::Space;
 use std::collections::VecDeque;
@@ -25,6 +25,7 @@ impl Validator<'_> {
         match self.body(name, At::Key("root"))? {
             Body::Part(p) => Ok(p),
             Body::Ground => Err(self.invalid(
+                InvalidKind::Structure,
                 At::Key("root"),
                 "the root cannot be the ground",
                 "name the main body",
@@ -68,6 +69,7 @@ impl Validator<'_> {
         if let Some(p) = touched.iter().position(|t| !t) {
             let name = &parts[p].name;
             return Err(self.invalid(
+                InvalidKind::Structure,
                 At::item("parts", name),
                 format!("part `{name}` is connected to nothing"),
                 "add a joint from it to another part, or remove it",
@@ -140,6 +142,7 @@ impl Validator<'_> {
         if let Some(p) = seen.iter().position(|s| !s) {
             let name = &parts[p].name;
             return Err(self.invalid(
+                InvalidKind::Structure,
                 At::item("parts", name),
                 format!("part `{name}` is not connected to the root part `{}` through joints", parts[root.0].name),
                 "every part must hang from the body through joints; contacts alone do not hold a part",
@@ -179,6 +182,7 @@ impl Validator<'_> {
                 if joints[j.0].coordinate.is_some() {
                     let name = &joints[j.0].name;
                     return Err(self.invalid(
+                        InvalidKind::Structure,
                         At::item_key("joints", name, "angle"),
                         format!("the angle of joint `{name}` would open the kinematic loop closed by joint `{}`", joints[c.0].name),
                         "loops keep their nominal geometry (loop closure is not solved yet): put joint angles only on joints outside loops",
@@ -191,6 +195,7 @@ impl Validator<'_> {
             if joints[c.0].coordinate.is_some() {
                 let name = &joints[c.0].name;
                 return Err(self.invalid(
+                    InvalidKind::Structure,
                     At::item_key("joints", name, "angle"),
                     format!("the angle of joint `{name}` cannot move parts: the joint closes a kinematic loop"),
                     "put the angle on another joint of the loop",
@@ -201,6 +206,7 @@ impl Validator<'_> {
             if j.coordinate.is_some() && j.is_ground() {
                 let name = &j.name;
                 return Err(self.invalid(
+                    InvalidKind::Structure,
                     At::item_key("joints", name, "angle"),
                     format!(
                         "joint `{name}` connects to the ground, so its angle cannot move parts"

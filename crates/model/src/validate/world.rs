@@ -1,7 +1,7 @@
 //! Gravity and the root part's attitude: how the robot sits in the world.
 
 use super::{At, Validator};
-use crate::error::ModelError;
+use crate::error::{InvalidKind, ModelError};
 use crate::expr::ExprId;
 use crate::kinematics::norm;
 use crate::model::Vec3;
@@ -31,6 +31,7 @@ impl Validator<'_> {
             // `direction` has checked its length; it must not move with the state.
             if axis.iter().any(|&a| self.pool.depends_on_state(a)) {
                 return Err(self.invalid(
+                    InvalidKind::StateDependent,
                     at,
                     "an attitude axis depends on the state",
                     "give the axis with numbers and parameters; the angle carries the state",
@@ -42,6 +43,7 @@ impl Validator<'_> {
             let axis = axis.map(|a| self.pool.div(a, n));
             if spec.space == Space::Planar && (self.value(axis[1]).abs() - 1.0).abs() > 1e-9 {
                 return Err(self.invalid(
+                    InvalidKind::Dofs,
                     at,
                     "a planar model can only rotate about the y axis",
                     "use `axis: [0, 1, 0]` or `axis: [0, -1, 0]`",
