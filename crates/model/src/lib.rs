@@ -38,10 +38,11 @@ pub mod expr;
 pub mod kinematics;
 pub mod model;
 pub mod schema;
+mod validate;
 
 pub use builder::ModelBuilder;
 pub use dofs::{Dof, JointDofs};
-pub use error::{Location, ModelError, SourceFile};
+pub use error::{InvalidKind, Location, ModelError, SourceFile};
 pub use expr::{ExprId, ExprPool, Tape};
 pub use kinematics::{Kinematics, Pose, PoseEvaluator};
 pub use model::{
@@ -50,7 +51,7 @@ pub use model::{
 };
 pub use schema::{ModelFile, Space};
 
-use model::Validator;
+use validate::Validator;
 
 /// Largest model file read, in bytes (64 MiB): a device or a multi-gigabyte file is refused
 /// rather than read into memory.

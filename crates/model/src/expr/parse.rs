@@ -1,6 +1,8 @@
 //! The expression parser: a tokenizer and a recursive-descent parser with a bounded depth.
 
-use super::{ExprId, ExprPool, Func, PartialSum};
+use super::fold::PartialSum;
+use super::{ExprId, ExprPool, Func};
+use crate::error::InvalidKind;
 use std::collections::HashMap;
 
 /// A syntax or name error inside one expression, at a byte offset of the expression text.
@@ -14,6 +16,9 @@ pub struct ExprError {
     pub message: String,
     /// How to fix it, when there is something to say.
     pub help: Option<String>,
+    /// [`InvalidKind::UnknownName`] for an unknown name or function,
+    /// [`InvalidKind::Expression`] for the rest.
+    pub kind: InvalidKind,
 }
 
 /// How deeply parentheses and function calls may be nested in one expression. Real models stay
@@ -43,6 +48,7 @@ pub fn parse(
     let e = parser.expr()?;
     if let Some(t) = parser.tokens.get(parser.pos) {
         return Err(ExprError {
+            kind: InvalidKind::Expression,
             offset: t.offset,
             len: t.len,
             message: format!("unexpected `{}` after a complete expression", t.text),
@@ -96,6 +102,7 @@ fn tokenize(text: &str) -> Result<Vec<Token>, ExprError> {
             }
             let s = &text[start..i];
             let v: f64 = s.parse().map_err(|_| ExprError {
+                kind: InvalidKind::Expression,
                 offset: start,
                 len: i - start,
                 message: format!("`{s}` is not a number"),
@@ -132,6 +139,7 @@ fn tokenize(text: &str) -> Result<Vec<Token>, ExprError> {
         } else {
             let ch = text[i..].chars().next().unwrap_or('?');
             return Err(ExprError {
+                kind: InvalidKind::Expression,
                 offset: i,
                 len: ch.len_utf8(),
                 message: format!("unexpected character `{ch}`"),
@@ -168,12 +176,14 @@ impl Parser<'_> {
     fn end_error(&self, what: &str) -> ExprError {
         match self.tokens.get(self.pos) {
             Some(t) => ExprError {
+                kind: InvalidKind::Expression,
                 offset: t.offset,
                 len: t.len,
                 message: format!("expected {what}, found `{}`", t.text),
                 help: None,
             },
             None => ExprError {
+                kind: InvalidKind::Expression,
                 offset: self.text_len,
                 len: 1,
                 message: format!("expected {what}, found the end of the expression"),
@@ -200,6 +210,7 @@ impl Parser<'_> {
                 .get(self.pos)
                 .map_or((self.text_len, 1), |t| (t.offset, t.len));
             return Err(ExprError {
+                kind: InvalidKind::Expression,
                 offset,
                 len,
                 message: format!("expression nested more than {MAX_NESTING} levels deep"),
@@ -322,11 +333,16 @@ impl Parser<'_> {
                 if name == "pi" {
                     return Ok(self.pool.constant(std::f64::consts::PI));
                 }
-                let help = match did_you_mean(&name, self.names.keys().map(String::as_str)) {
+                // Sorted, so that a tie between equally close names is broken the same way on
+                // every run (the map's order is random).
+                let mut known: Vec<&str> = self.names.keys().map(String::as_str).collect();
+                known.sort_unstable();
+                let help = match did_you_mean(&name, known.into_iter()) {
                     Some(s) => format!("did you mean `{s}`?"),
                     None => "declare it under `parameters` or `state`".to_string(),
                 };
                 Err(ExprError {
+                    kind: InvalidKind::UnknownName,
                     offset: token.offset,
                     len: token.len,
                     message: format!("unknown name `{name}`"),
@@ -351,6 +367,7 @@ impl Parser<'_> {
             let mut known: Vec<&str> = Func::ALL.iter().map(|(n, _)| *n).collect();
             known.push("atan2");
             return Err(ExprError {
+                kind: InvalidKind::UnknownName,
                 offset,
                 len,
                 message: format!("unknown function `{name}`"),
@@ -364,30 +381,16 @@ impl Parser<'_> {
     }
 }
 
-/// The closest candidate to `name` by edit distance, if it is close enough to be a likely typo.
+/// The closest candidate to `name` by edit distance (Levenshtein, over characters), if it is
+/// close enough to be a likely typo.
 pub fn did_you_mean<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
     let mut best: Option<(usize, &str)> = None;
     for c in candidates {
-        let d = edit_distance(name, c);
+        let d = strsim::levenshtein(name, c);
         let limit = (name.len().max(c.len()) / 3).max(1);
         if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
             best = Some((d, c));
         }
     }
     best.map(|(_, c)| c)
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let a: Vec<char> = a.chars().collect();
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.iter().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let cost = usize::from(ca != cb);
-            cur[j + 1] = (prev[j] + cost).min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
 }
