@@ -633,9 +633,8 @@ fn verify(
         );
     // The limits and `N_i >= n_min` with the constraints' own relative tolerance (1e-7 of the
     // force scale or of the limit), so that verification and validity never disagree.
-    let passed = max_relative_residual <= 1e-6
-        && problem.is_valid(z)
-        && u.iter().all(|v| v.is_finite());
+    let passed =
+        max_relative_residual <= 1e-6 && problem.is_valid(z) && u.iter().all(|v| v.is_finite());
     Ok(Verification {
         max_relative_residual,
         min_normal,
