@@ -479,7 +479,68 @@ fn report(
             "the rolling-resistance linearisation did not converge: the torques balance the last linearisation only".into(),
         );
     }
-    let (mut status, mut point, z, mut infeasibility) = match cs.valid_point() {
+    let Outcome {
+        mut status,
+        mut point,
+        z,
+        mut infeasibility,
+    } = outcome(&problem, &cs, &reports, converged, &mut warnings);
+    let u = problem.unknowns(&z);
+    let verification = if point == ReportedPoint::Solution {
+        let v = verify(plan, &reduced, &problem, &z, &u)?;
+        if !v.passed {
+            warnings.push(format!(
+                "the solution failed verification (residual {:.2e}, smallest N {:.3e}, largest torque {:.3} of its limit): not reported as solved",
+                v.max_relative_residual, v.min_normal, v.max_torque_fraction
+            ));
+            status = ChainStatus::Failed;
+            point = ReportedPoint::BestInvalid;
+            infeasibility = None;
+        }
+        Some(v)
+    } else {
+        None
+    };
+    let contacts = contact_reports(&problem, &z, bases, &rho);
+    Ok(ChainReport {
+        status,
+        point,
+        max_ratio: problem.objective(&z),
+        torques: problem
+            .motors
+            .iter()
+            .map(|m| (m.joint.clone(), m.torque.at(&z)))
+            .collect(),
+        contacts,
+        stages: reports,
+        reference,
+        unknowns: u,
+        infeasibility,
+        rolling,
+        verification,
+        warnings,
+        rolling_coefficients: rho,
+    })
+}
+
+/// The status and the point a report describes, before verification.
+struct Outcome {
+    status: ChainStatus,
+    point: ReportedPoint,
+    z: Vec<f64>,
+    infeasibility: Option<Infeasibility>,
+}
+
+/// A valid point is the solution; without one, the least-violation LP decides between
+/// infeasible and failed and gives the point to show.
+fn outcome(
+    problem: &Problem,
+    cs: &ChainState,
+    reports: &[StageReport],
+    converged: bool,
+    warnings: &mut Vec<String>,
+) -> Outcome {
+    let (status, point, z, infeasibility) = match cs.valid_point() {
         Some(z) => (
             if converged {
                 ChainStatus::Solved
@@ -491,7 +552,7 @@ fn report(
             None,
         ),
         None => {
-            let lv = least_violation(&problem);
+            let lv = least_violation(problem);
             // Infeasibility is decided by the least-violation LP, whose optimum certifies it.
             // Only when that LP fails do the simplex's and the exact stage's infeasibility
             // certificates count: other stages' "infeasible" is about their own subproblem
@@ -536,36 +597,35 @@ fn report(
             }
         }
     };
-    let u = problem.unknowns(&z);
-    let verification = if point == ReportedPoint::Solution {
-        let v = verify(plan, &reduced, &problem, &z, &u)?;
-        if !v.passed {
-            warnings.push(format!(
-                "the solution failed verification (residual {:.2e}, smallest N {:.3e}, largest torque {:.3} of its limit): not reported as solved",
-                v.max_relative_residual, v.min_normal, v.max_torque_fraction
-            ));
-            status = ChainStatus::Failed;
-            point = ReportedPoint::BestInvalid;
-            infeasibility = None;
-        }
-        Some(v)
-    } else {
-        None
-    };
-    let contacts = problem
+    Outcome {
+        status,
+        point,
+        z,
+        infeasibility,
+    }
+}
+
+/// The forces at every wheel at `z`.
+fn contact_reports(
+    problem: &Problem,
+    z: &[f64],
+    bases: &[(String, f64, usize)],
+    rho: &[f64],
+) -> Vec<ContactReport> {
+    problem
         .wheels
         .iter()
         .enumerate()
         .map(|(i, w)| {
-            let (n, t) = (w.normal.at(&z), w.tangential.at(&z));
-            let lateral = w.lateral.as_ref().map(|l| l.at(&z));
+            let (n, t) = (w.normal.at(z), w.tangential.at(z));
+            let lateral = w.lateral.as_ref().map(|l| l.at(z));
             ContactReport {
                 wheel: w.part.clone(),
                 contact: w.contact.clone(),
                 normal: n,
                 tangential: t,
                 lateral,
-                ratio: problem.ratio(i, &z),
+                ratio: problem.ratio(i, z),
                 cone_ratio: lateral.map(|l| {
                     if n > 0.0 {
                         t.hypot(l) / n
@@ -579,26 +639,7 @@ fn report(
                     .map(|k| rho[k]),
             }
         })
-        .collect();
-    Ok(ChainReport {
-        status,
-        point,
-        max_ratio: problem.objective(&z),
-        torques: problem
-            .motors
-            .iter()
-            .map(|m| (m.joint.clone(), m.torque.at(&z)))
-            .collect(),
-        contacts,
-        stages: reports,
-        reference,
-        unknowns: u,
-        infeasibility,
-        rolling,
-        verification,
-        warnings,
-        rolling_coefficients: rho,
-    })
+        .collect()
 }
 
 /// Re-checks a solution against the full model: recovers every internal force and evaluates
