@@ -476,24 +476,3 @@ fn hatch_segments(
         }
     }
 }
-
-#[cfg(test)]
-#[allow(clippy::unwrap_used, clippy::expect_used)]
-mod tests {
-    use super::super::render_space;
-    use super::super::tests::{assert_written, out, synthetic};
-
-    #[test]
-    fn plot_space_svg_and_png() {
-        let sample = synthetic();
-        let svg = out("quasistatic_plot_space.svg");
-        let png = out("quasistatic_plot_space.png");
-        assert_eq!(render_space(&sample, &svg), Ok(()));
-        assert_eq!(render_space(&sample, &png), Ok(()));
-        assert_written(&svg);
-        assert_written(&png);
-        let text = std::fs::read_to_string(&svg).unwrap_or_default();
-        assert!(text.contains(&sample.title));
-        assert!(text.contains("infeasible"));
-    }
-}

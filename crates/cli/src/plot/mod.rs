@@ -310,6 +310,29 @@ fn build_chart<'a, DB: DrawingBackend>(
 pub(super) mod tests {
     use super::*;
 
+    #[test]
+    fn both_pictures_render_as_svg_and_png() {
+        type Render = fn(&SpaceSample, &Path) -> Result<(), String>;
+        let sample = synthetic();
+        let pictures: [(&str, Render, &str); 2] = [
+            ("space", render_space, "infeasible"),
+            ("section", render_section, "Mu3"),
+        ];
+        for (name, render, needle) in pictures {
+            let svg = out(&format!("quasistatic_plot_{name}.svg"));
+            let png = out(&format!("quasistatic_plot_{name}.png"));
+            assert_eq!(render(&sample, &svg), Ok(()), "{name}");
+            assert_eq!(render(&sample, &png), Ok(()), "{name}");
+            assert_written(&svg);
+            assert_written(&png);
+            let text = std::fs::read_to_string(&svg).unwrap_or_default();
+            assert!(
+                text.contains(&sample.title) && text.contains(needle),
+                "{name}"
+            );
+        }
+    }
+
     fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
         (0..n)
             .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)

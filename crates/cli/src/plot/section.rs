@@ -331,23 +331,7 @@ fn clip_polyline(points: &[(f64, f64)], lo: f64, hi: f64) -> Vec<Vec<(f64, f64)>
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
-    use super::super::render_section;
-    use super::super::tests::{assert_written, out, synthetic};
     use super::clip_polyline;
-
-    #[test]
-    fn plot_section_svg_and_png() {
-        let sample = synthetic();
-        let svg = out("quasistatic_plot_section.svg");
-        let png = out("quasistatic_plot_section.png");
-        assert_eq!(render_section(&sample, &svg), Ok(()));
-        assert_eq!(render_section(&sample, &png), Ok(()));
-        assert_written(&svg);
-        assert_written(&png);
-        let text = std::fs::read_to_string(&svg).unwrap_or_default();
-        assert!(text.contains(&sample.title));
-        assert!(text.contains("Mu3"));
-    }
 
     #[test]
     fn plot_clip_polyline_gaps_and_bounds() {
