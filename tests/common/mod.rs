@@ -43,3 +43,148 @@ impl XorShift {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Re-checks of a `solved` chain report, shared by `tests/trust_properties.rs`,
+// `tests/mutation.rs` and the fuzz target (`fuzz/fuzz_targets/model_pipeline.rs`).
+
+use quasistatic::model::State;
+use quasistatic::optimize::ChainReport;
+
+/// Largest worst relative per-part residual of `Pipeline::internal_forces` a solved report may
+/// have (the library's own verification accepts 1e-6; the statics of a solution are exact up
+/// to rounding).
+pub const RESIDUAL_TOLERANCE: f64 = 1e-8;
+
+/// Relative slack on the torque limits and on `n_min`.
+pub const BOUND_SLACK: f64 = 1e-6;
+
+/// Every number of a chain report, with its name.
+pub fn report_numbers(r: &ChainReport) -> Vec<(String, f64)> {
+    let mut v = vec![("max_ratio".to_string(), r.max_ratio)];
+    for (j, t) in &r.torques {
+        v.push((format!("torque {j}"), *t));
+    }
+    for c in &r.contacts {
+        v.push((format!("{} normal", c.contact), c.normal));
+        v.push((format!("{} tangential", c.contact), c.tangential));
+        v.push((format!("{} ratio", c.contact), c.ratio));
+        for (what, x) in [
+            ("lateral", c.lateral),
+            ("cone_ratio", c.cone_ratio),
+            ("rolling_coefficient", c.rolling_coefficient),
+        ] {
+            if let Some(x) = x {
+                v.push((format!("{} {what}", c.contact), x));
+            }
+        }
+    }
+    for s in &r.stages {
+        if let Some(f) = s.objective {
+            v.push((format!("stage {} objective", s.name), f));
+        }
+        v.push((format!("stage {} micros", s.name), s.micros));
+        if let Some(c) = &s.certificate {
+            v.push((format!("stage {} certificate lower", s.name), c.lower));
+            v.push((format!("stage {} certificate upper", s.name), c.upper));
+        }
+    }
+    if let Some(c) = &r.reference {
+        v.push(("reference lower".into(), c.lower));
+        v.push(("reference upper".into(), c.upper));
+    }
+    for (k, u) in r.unknowns.iter().enumerate() {
+        v.push((format!("unknowns[{k}]"), *u));
+    }
+    if let Some(i) = &r.infeasibility {
+        v.push(("least_violation".into(), i.least_violation));
+        for (j, t) in &i.torques {
+            v.push((format!("least-violation torque {j}"), *t));
+        }
+    }
+    if let Some(rr) = &r.rolling {
+        v.push(("rolling change".into(), rr.change));
+        for (c, a) in &rr.alpha {
+            v.push((format!("rolling alpha {c}"), *a));
+        }
+    }
+    if let Some(ver) = &r.verification {
+        v.push((
+            "verification max_relative_residual".into(),
+            ver.max_relative_residual,
+        ));
+        v.push(("verification min_normal".into(), ver.min_normal));
+        v.push((
+            "verification max_torque_fraction".into(),
+            ver.max_torque_fraction,
+        ));
+    }
+    for (k, x) in r.rolling_coefficients.iter().enumerate() {
+        v.push((format!("rolling_coefficients[{k}]"), *x));
+    }
+    v
+}
+
+/// What is wrong with a report whose status is `Solved`, empty when nothing is: every number
+/// finite; one torque per limit (`limits` in motor order, the order of `report.torques`), each
+/// `|m| <= limit (1 + 1e-6)`; every `N_i >= n_min (1 - 1e-6)`; the full per-part equilibrium
+/// with the internal forces recovered (`Pipeline::internal_forces`) to a worst relative
+/// residual below 1e-8; the report's own verification present and passed.
+pub fn solved_defects(
+    p: &Pipeline,
+    state: &State,
+    r: &ChainReport,
+    limits: &[f64],
+    n_min: f64,
+) -> Vec<String> {
+    let mut defects = Vec::new();
+    for (name, x) in report_numbers(r) {
+        if !x.is_finite() {
+            defects.push(format!("{name} = {x} is not finite"));
+        }
+    }
+    if r.torques.len() != limits.len() {
+        defects.push(format!(
+            "{} torques for {} motor limits",
+            r.torques.len(),
+            limits.len()
+        ));
+    }
+    for ((joint, m), limit) in r.torques.iter().zip(limits) {
+        if !(m.abs() <= limit * (1.0 + BOUND_SLACK)) {
+            defects.push(format!(
+                "|m_{joint}| = {} above its limit {limit} (slack {BOUND_SLACK})",
+                m.abs()
+            ));
+        }
+    }
+    for c in &r.contacts {
+        if !(c.normal >= n_min * (1.0 - BOUND_SLACK)) {
+            defects.push(format!(
+                "N at {} = {} below n_min {n_min} (slack {BOUND_SLACK})",
+                c.contact, c.normal
+            ));
+        }
+    }
+    match p.internal_forces(state, r) {
+        Ok((forces, worst)) => {
+            if !(worst < RESIDUAL_TOLERANCE) {
+                defects.push(format!(
+                    "worst relative per-part residual {worst:e} >= {RESIDUAL_TOLERANCE:e}"
+                ));
+            }
+            for (name, f) in forces {
+                if !f.is_finite() {
+                    defects.push(format!("internal force {name} = {f}"));
+                }
+            }
+        }
+        Err(e) => defects.push(format!("internal_forces failed: {e}")),
+    }
+    match &r.verification {
+        None => defects.push("no verification".into()),
+        Some(v) if !v.passed => defects.push(format!("verification not passed: {v:?}")),
+        Some(_) => {}
+    }
+    defects
+}
