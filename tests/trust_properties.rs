@@ -40,11 +40,11 @@ fn random_state(model: &Model, rng: &mut XorShift) -> State {
 
 /// The value of the model parameter `name`.
 fn parameter(p: &Pipeline, name: &str) -> f64 {
-    p.model
+    p.model()
         .parameters
         .iter()
         .find(|q| q.name == name)
-        .unwrap_or_else(|| panic!("model `{}` has no parameter `{name}`", p.model.name))
+        .unwrap_or_else(|| panic!("model `{}` has no parameter `{name}`", p.model().name))
         .value
 }
 
@@ -99,7 +99,7 @@ fn check_chain(
     let n_min = Chain::paper().settings.n_min;
     match r.status {
         ChainStatus::Solved => {
-            let limits = vec![limit; p.model.motors().count()];
+            let limits = vec![limit; p.model().motors().count()];
             defects.extend(solved_defects(p, state, r, &limits, n_min));
             // (e) The certificate brackets the value.
             match &r.reference {
@@ -200,7 +200,7 @@ fn run_states(p: &Pipeline, label: &str, seed: u64, count: usize) -> (Tally, Vec
     let mut defects = Vec::new();
     for _ in 0..count {
         tally.states += 1;
-        let state = random_state(&p.model, &mut rng);
+        let state = random_state(p.model(), &mut rng);
         let what = format!("{label} at {:?}", state.values);
         match p.reduce(&state) {
             Ok(_) => {}
@@ -359,7 +359,6 @@ fn tight_limits_make_states_infeasible_and_never_solved_by_the_other_chain() {
 }
 
 #[test]
-#[ignore = "library bug: with a motor limit of 1e-12 N m (three_wheels.ron with \"max_trq\": 1e-12, state slope10) both chains report Infeasible with `infeasibility: None` and point BestInvalid: the least-violation LP (crates/optimize/src/violation.rs) gives no point when the relative violation is about 1e12, so the report does not say why (also with \"tau_fork\": 1e29, and with \"max_trq\": 1e-300 in shrimp and rocker_bogie)"]
 fn an_infeasible_report_says_why_even_under_tiny_limits() {
     let p = with_limit("three_wheels", "1e-12");
     let state = p.state(Some("slope10"), &[]).unwrap();
@@ -375,7 +374,6 @@ fn an_infeasible_report_says_why_even_under_tiny_limits() {
 }
 
 #[test]
-#[ignore = "library bug: on shrimp_rigid at this state the exact chain ends Failed (point BestInvalid) although the paper chain solves it: the exact optimum has N_contact_left_rear = 0.0099994 < n_min = 0.01, which the chain's validity check accepts (relative 1e-7 of the largest normal force, crates/optimize/src/problem.rs Problem::is_valid) but the verification rejects (relative 1e-6 of n_min, crates/optimize/src/run.rs verify); about 0.4% of random shrimp_rigid states"]
 fn exact_chain_solves_where_the_paper_chain_does() {
     let p = load("shrimp_rigid");
     let state = p

@@ -27,8 +27,8 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let p = Pipeline::new(model);
-    let state = p.model.default_state();
-    if p.model.parts.len() <= MOBILITY_MAX_PARTS {
+    let state = p.model().default_state();
+    if p.model().parts.len() <= MOBILITY_MAX_PARTS {
         let _ = p.mobility(&state);
     }
     if p.reduce(&state).is_err() {
@@ -44,7 +44,7 @@ fuzz_target!(|data: &[u8]| {
                 &p,
                 &state,
                 &report,
-                p.plan.motor_limits(),
+                p.plan().motor_limits(),
                 chain.settings.n_min,
             );
             assert!(

@@ -167,15 +167,16 @@ pub fn solved_defects(
         }
     }
     match p.internal_forces(state, r) {
-        Ok((forces, worst)) => {
+        Ok(forces) => {
+            let worst = forces.max_relative_residual;
             if !(worst < RESIDUAL_TOLERANCE) {
                 defects.push(format!(
                     "worst relative per-part residual {worst:e} >= {RESIDUAL_TOLERANCE:e}"
                 ));
             }
-            for (name, f) in forces {
-                if !f.is_finite() {
-                    defects.push(format!("internal force {name} = {f}"));
+            for f in &forces.forces {
+                if !f.value.is_finite() {
+                    defects.push(format!("internal force {} = {}", f.name, f.value));
                 }
             }
         }

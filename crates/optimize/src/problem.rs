@@ -9,6 +9,17 @@
 use quasistatic_statics::{SolutionSpace, Unknown, UnknownKind};
 use serde::{Deserialize, Serialize};
 
+/// How far inside its true bound every constraint row is kept (relative to the force scale for
+/// normal forces, to the limit for torques): ten times the tolerance of
+/// [`Problem::is_valid`], so that a valid point meets `N_i >= n_min` and `|m| <= limit`
+/// exactly, not only to a tolerance.
+pub const MARGIN: f64 = 1e-6;
+
+/// A number for a constraint name: 6 significant digits.
+fn short(v: f64) -> String {
+    format!("{}", format!("{v:.5e}").parse::<f64>().unwrap_or(v))
+}
+
 /// `c0 + g · z`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Affine {
@@ -153,26 +164,27 @@ impl Problem {
             .map(|w| w.normal.c0.abs())
             .fold(1e-9, f64::max);
         for w in &wheels {
-            // -N(z) <= -n_min
+            // -N(z) <= -n_min, kept MARGIN inside so that every accepted point meets the true
+            // bound although solvers and validity checks work to a tolerance.
             constraints.push(Constraint {
-                name: format!("N_{} >= {}", w.contact, n_min),
+                name: format!("N_{} >= {}", w.contact, short(n_min)),
                 a: w.normal.g.iter().map(|x| -x).collect(),
-                b: w.normal.c0 - n_min,
+                b: w.normal.c0 - n_min - MARGIN * force_scale,
                 scale: force_scale,
             });
         }
         for m in &motors {
             if m.limit.is_finite() {
                 constraints.push(Constraint {
-                    name: format!("m_{} <= {}", m.joint, m.limit),
+                    name: format!("m_{} <= {}", m.joint, short(m.limit)),
                     a: m.torque.g.clone(),
-                    b: m.limit - m.torque.c0,
+                    b: m.limit * (1.0 - MARGIN) - m.torque.c0,
                     scale: m.limit,
                 });
                 constraints.push(Constraint {
-                    name: format!("m_{} >= -{}", m.joint, m.limit),
+                    name: format!("m_{} >= -{}", m.joint, short(m.limit)),
                     a: m.torque.g.iter().map(|x| -x).collect(),
-                    b: m.limit + m.torque.c0,
+                    b: m.limit * (1.0 - MARGIN) + m.torque.c0,
                     scale: m.limit,
                 });
             }

@@ -69,8 +69,8 @@ pub struct ContactReport {
 /// Why a problem is infeasible.
 #[derive(Debug, Clone, Serialize)]
 pub struct Infeasibility {
-    /// Smallest possible largest relative violation (negative: every constraint holds with
-    /// that margin).
+    /// The largest relative violation at the least-violation point, the point that minimises
+    /// the largest violation (negative: every constraint holds with that margin).
     pub least_violation: f64,
     /// Constraints that bind at the least violation.
     pub binding: Vec<String>,
@@ -103,7 +103,7 @@ pub struct Verification {
     /// Largest motor torque as a fraction of its limit.
     pub max_torque_fraction: f64,
     /// True when the residual is below 1e-6 and every `N_i >= n_min` and `|m| <= limit` holds
-    /// (to 1e-7 of the force scale or of the limit, the constraints' tolerance).
+    /// (to rounding: the optimiser keeps its constraints a margin inside these bounds).
     pub passed: bool,
 }
 
@@ -586,14 +586,24 @@ fn outcome(
                     };
                     (status, ReportedPoint::LeastViolation, l.z, Some(inf))
                 }
-                None => (
-                    status,
-                    ReportedPoint::BestInvalid,
-                    cs.current()
+                None => {
+                    // The LP gave no point (extreme numbers): say why at the chain's best point.
+                    let z = cs
+                        .current()
                         .map(<[f64]>::to_vec)
-                        .unwrap_or_else(|| vec![0.0; problem.dim]),
-                    None,
-                ),
+                        .unwrap_or_else(|| vec![0.0; problem.dim]);
+                    let (worst, binding) = problem.violation(&z);
+                    let inf = Infeasibility {
+                        least_violation: worst,
+                        binding,
+                        torques: problem
+                            .motors
+                            .iter()
+                            .map(|m| (m.joint.clone(), m.torque.at(&z)))
+                            .collect(),
+                    };
+                    (status, ReportedPoint::BestInvalid, z, Some(inf))
+                }
             }
         }
     };
@@ -672,10 +682,13 @@ fn verify(
             0.0,
             |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) },
         );
-    // The limits and `N_i >= n_min` with the constraints' own relative tolerance (1e-7 of the
-    // force scale or of the limit), so that verification and validity never disagree.
-    let passed =
-        max_relative_residual <= 1e-6 && problem.is_valid(z) && u.iter().all(|v| v.is_finite());
+    // The constraint rows are kept a margin inside the true bounds, so a valid point meets
+    // them exactly (to rounding).
+    let passed = max_relative_residual <= 1e-6
+        && problem.is_valid(z)
+        && min_normal >= problem.n_min * (1.0 - 1e-12)
+        && max_torque_fraction <= 1.0 + 1e-12
+        && u.iter().all(|v| v.is_finite());
     Ok(Verification {
         max_relative_residual,
         min_normal,

@@ -1,6 +1,6 @@
 //! The least-violation program: the point that violates the constraints least, relatively.
 //!
-//! `min t` subject to `a_c · z - b_c <= t scale_c` for every constraint `c`: its optimum is
+//! `min t` subject to `(a_c · z - b_c) / |a_c| <= t` for every constraint `c`: its optimum is
 //! negative when the constraints admit a point with a uniform margin (the point is then the
 //! most interior one), zero on the boundary, and positive, with the binding constraints as the
 //! cause, when no point satisfies them all.
@@ -22,17 +22,28 @@ pub struct LeastViolation {
 }
 
 /// Solves the least-violation program of `problem`; `None` when the solver gives no point.
+///
+/// The program is solved over rows normalised to unit length (`t` is then a distance in `z`),
+/// which stays well conditioned when a limit is tiny or a spring huge; the reported violation is
+/// the largest relative one at the point found.
 pub fn least_violation(problem: &Problem) -> Option<LeastViolation> {
     let d = problem.dim;
     let mut q = vec![0.0; d + 1];
     q[d] = 1.0;
     let mut lp = ConicProgram::new(d + 1, q);
-    for c in &problem.constraints {
-        let mut a = c.a.clone();
-        a.push(-c.scale.max(1e-12));
-        lp.inequalities.push((a, c.b));
+    let mut rows = Vec::with_capacity(problem.constraints.len());
+    for (k, c) in problem.constraints.iter().enumerate() {
+        let length = c.a.iter().map(|x| x * x).sum::<f64>().sqrt();
+        // A row without a direction is a fact about the state, not about z.
+        if !(length > 0.0) {
+            continue;
+        }
+        let mut a: Vec<f64> = c.a.iter().map(|x| x / length).collect();
+        a.push(-1.0);
+        lp.inequalities.push((a, c.b / length));
+        rows.push(k);
     }
-    // Keep the program bounded: a box on z, and t >= -1 (a margin of the whole scale is plenty).
+    // Keep the program bounded: a box on z, and a floor on t (a margin of the box is plenty).
     for k in 0..d {
         for s in [1.0, -1.0] {
             let mut a = vec![0.0; d + 1];
@@ -42,21 +53,30 @@ pub fn least_violation(problem: &Problem) -> Option<LeastViolation> {
     }
     let mut floor = vec![0.0; d + 1];
     floor[d] = -1.0;
-    lp.inequalities.push((floor, 1.0));
+    lp.inequalities.push((floor, crate::stages::Z_BOX));
     let sol = lp.solve();
-    if !sol.status.has_point() || sol.x.iter().any(|x| !x.is_finite()) {
+    if !sol.status.has_point() || sol.x[..d].iter().any(|x| !x.is_finite()) {
         return None;
     }
-    let binding = problem
+    let z = sol.x[..d].to_vec();
+    let violation = problem
         .constraints
+        .iter()
+        .map(|c| (c.a.iter().zip(&z).map(|(a, x)| a * x).sum::<f64>() - c.b) / c.scale.max(1e-300))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let binding = rows
         .iter()
         .zip(&sol.inequality_duals)
         .filter(|&(_, &dual)| dual > 1e-7)
-        .map(|(c, _)| c.name.clone())
+        .map(|(&k, _)| problem.constraints[k].name.clone())
         .collect();
     Some(LeastViolation {
-        z: sol.x[..d].to_vec(),
-        violation: sol.x[d],
+        z,
+        violation: if violation.is_finite() {
+            violation
+        } else {
+            0.0
+        },
         binding,
         status: sol.status,
     })
