@@ -478,7 +478,7 @@ fn nan_state_is_an_error_in_every_stage() {
     );
     assert!(e.to_string().contains("`delta`"), "optimize: {e}");
     // A state of the wrong length is an error too.
-    let short = quasistatic::model::State { values: vec![0.0] };
+    let short = quasistatic::model::State::from_values(vec![0.0]);
     let e = p.plan().reduce(p.model(), &short).unwrap_err();
     assert!(e.to_string().contains("state"), "reduce: {e}");
 }

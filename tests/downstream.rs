@@ -62,7 +62,8 @@ fn a_model_built_in_code_round_trips_through_ron() -> Result<(), Error> {
     let again = Pipeline::from_str(&text, "again.ron")?;
     let built = Pipeline::new(model);
     let mut state = built.state(None, &[])?;
-    built.set(&mut state, "pitch", 0.1)?;
+    state.set("pitch", 0.1)?;
+    assert_eq!(state.get("pitch"), Some(0.1));
     let (a, b) = (
         built.optimize(&state, &Chain::exact())?,
         again.optimize(&state, &Chain::exact())?,

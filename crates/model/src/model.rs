@@ -235,6 +235,8 @@ pub struct Model {
     pub source: Option<SourceFile>,
     /// A hash of the schema this model was validated from (see [`Model::fingerprint`]).
     pub(crate) fingerprint: u64,
+    /// The state variables' names, shared by every state of the model.
+    pub(crate) state_names: std::sync::Arc<[String]>,
 }
 
 impl Model {
@@ -341,6 +343,7 @@ impl Model {
     pub fn default_state(&self) -> State {
         State {
             values: self.state.iter().map(|v| v.default).collect(),
+            names: self.state_names.clone(),
         }
     }
 
@@ -368,38 +371,19 @@ impl Model {
 
     /// Sets one state variable by name, checking the name and that the value is finite.
     pub fn set(&self, state: &mut State, name: &str, value: f64) -> Result<(), ModelError> {
-        let Some(k) = self.state.iter().position(|v| v.name == name) else {
-            let is_param = self.parameters.iter().any(|p| p.name == name);
-            let help = if is_param {
-                format!(
-                    "`{name}` is a parameter, fixed by the model file: edit the file to change it"
-                )
-            } else {
-                match did_you_mean(name, self.state.iter().map(|v| v.name.as_str())) {
-                    Some(s) => format!("did you mean `{s}`?"),
-                    None => format!(
-                        "the state variables are: {}",
-                        self.state
-                            .iter()
-                            .map(|v| v.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                }
-            };
+        let is_variable = self.state.iter().any(|v| v.name == name);
+        if !is_variable && self.parameters.iter().any(|p| p.name == name) {
             return Err(ModelError::state(
                 format!("unknown state variable `{name}`"),
-                help,
-            ));
-        };
-        if !value.is_finite() {
-            return Err(ModelError::state(
-                format!("state variable `{name}` is set to {value}"),
-                "give a finite number",
+                format!(
+                    "`{name}` is a parameter, fixed by the model file: edit the file to change it"
+                ),
             ));
         }
-        state.values[k] = value;
-        Ok(())
+        if state.names.is_empty() && state.values.len() == self.state.len() {
+            state.names = self.state_names.clone();
+        }
+        state.set(name, value)
     }
 
     /// Applies an assignment `VAR=VALUE` (as given to `--set`).
@@ -444,11 +428,77 @@ impl Model {
     }
 }
 
-/// Values of the state variables, in declaration order.
+/// Values of the state variables, in declaration order, with their names.
+///
+/// Make states with [`Model::state`] or [`Model::default_state`]; then set variables by name:
+///
+/// ```
+/// use quasistatic_model::examples::TWO_WHEELS;
+/// let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
+/// let mut state = model.state(Some("slope"))?;
+/// state.set("pitch", 0.2)?;
+/// assert_eq!(state.get("pitch"), Some(0.2));
+/// assert!(state.set("pich", 0.2).is_err()); // did you mean `pitch`?
+/// # Ok::<(), quasistatic_model::ModelError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
     /// One value per state variable.
     pub values: Vec<f64>,
+    /// The variables' names (shared with the model).
+    names: std::sync::Arc<[String]>,
+}
+
+impl State {
+    /// A state from bare values, without names (for code that manages its own layout):
+    /// [`State::set`] cannot find a variable in it, [`Model::set`] can.
+    pub fn from_values(values: Vec<f64>) -> State {
+        State {
+            values,
+            names: std::sync::Arc::from(Vec::new()),
+        }
+    }
+
+    /// The variables' names, in declaration order (empty for [`State::from_values`]).
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The value of variable `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        let k = self.names.iter().position(|n| n == name)?;
+        self.values.get(k).copied()
+    }
+
+    /// Sets variable `name`, checking that it exists and that the value is finite.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
+        let slot = self
+            .names
+            .iter()
+            .position(|n| n == name)
+            .filter(|&k| k < self.values.len());
+        let Some(k) = slot else {
+            let help = match did_you_mean(name, self.names.iter().map(String::as_str)) {
+                Some(s) => format!("did you mean `{s}`?"),
+                None if self.names.is_empty() => {
+                    "this state has no variable names: make it with Model::state".to_string()
+                }
+                None => format!("the state variables are: {}", self.names.join(", ")),
+            };
+            return Err(ModelError::state(
+                format!("unknown state variable `{name}`"),
+                help,
+            ));
+        };
+        if !value.is_finite() {
+            return Err(ModelError::state(
+                format!("state variable `{name}` is set to {value}"),
+                "give a finite number",
+            ));
+        }
+        self.values[k] = value;
+        Ok(())
+    }
 }
 
 /// Largest magnitude of a coordinate (m), so that lever arms, moments and their squares stay far

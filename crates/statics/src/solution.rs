@@ -73,6 +73,10 @@ impl ReducedSystem {
     /// pivot columns are the dependent unknowns, the others the free ones, and the reduced rows
     /// give every unknown as an affine function of the free ones directly.
     ///
+    /// Hand-written rather than a library factorisation on purpose: the column order (torques
+    /// last) decides which unknowns are free, as in the paper's eqs. 12-13, and a column-pivoting
+    /// factorisation would not keep it; the matrices are small (15x20 for the Shrimp).
+    ///
     /// Complexity: O(rows² cols).
     pub fn solution_space(&self, unknowns: &[Unknown]) -> Result<SolutionSpace, StaticsError> {
         let (m, n) = (self.rows, self.cols);

@@ -176,6 +176,7 @@ impl<'a> Validator<'a> {
             spec: spec.clone(),
             source: self.source.cloned(),
             fingerprint: schema_fingerprint(spec),
+            state_names: spec.state.iter().map(|(name, _)| name.clone()).collect(),
         };
         model.kinematics = Kinematics::build(&mut model);
         Ok(model)
