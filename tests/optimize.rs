@@ -29,24 +29,7 @@ const SHRIMP: Case = Case {
 };
 
 mod common;
-use common::{XorShift, load};
-
-/// A random valid state: contact angles within [-0.4, 0.4], attitude within [-0.2, 0.2], joint
-/// angles (the ThreeWheels fork) within [-0.2, 0.2].
-fn random_state(model: &Model, rng: &mut XorShift) -> State {
-    let mut state = model.default_state();
-    for var in &model.state {
-        let range = if var.name.starts_with("delta") {
-            0.4
-        } else {
-            0.2
-        };
-        model
-            .set(&mut state, &var.name, rng.symmetric(range))
-            .unwrap();
-    }
-    state
-}
+use common::{XorShift, load, random_state};
 
 /// A flat-ish state: a uniform slope `s` (pitch and every contact angle), contact angles
 /// perturbed by up to `noise`, the other variables (fork) within [-0.1, 0.1], no roll.

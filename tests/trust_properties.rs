@@ -6,13 +6,13 @@
 //! other chain), also under torque limits tight enough to make states infeasible.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use quasistatic::model::{Model, ModelError, State, load_str};
+use quasistatic::model::{ModelError, State, load_str};
 use quasistatic::optimize::{Chain, ChainReport, ChainStatus};
 use quasistatic::statics::StaticsError;
 use quasistatic::{Error, Pipeline};
 
 mod common;
-use common::{XorShift, load, solved_defects};
+use common::{XorShift, load, random_state, solved_defects};
 
 /// Slack of the certificate's lower bound against a chain's value.
 const LOWER_SLACK: f64 = 1e-9;
@@ -20,23 +20,6 @@ const LOWER_SLACK: f64 = 1e-9;
 const UPPER_SLACK: f64 = 1e-12;
 /// Slack of the comparisons between the two chains.
 const AGREEMENT_SLACK: f64 = 1e-7;
-
-/// A random state: contact angles (`delta*`) in [-0.4, 0.4], every other variable (the
-/// attitude `pitch`, `roll` and joint angles) in [-0.2, 0.2].
-fn random_state(model: &Model, rng: &mut XorShift) -> State {
-    let mut state = model.default_state();
-    for var in &model.state {
-        let range = if var.name.starts_with("delta") {
-            0.4
-        } else {
-            0.2
-        };
-        model
-            .set(&mut state, &var.name, rng.symmetric(range))
-            .unwrap();
-    }
-    state
-}
 
 /// The value of the model parameter `name`.
 fn parameter(p: &Pipeline, name: &str) -> f64 {

@@ -189,3 +189,23 @@ pub fn solved_defects(
     }
     defects
 }
+
+/// A random valid state: contact angles within [-0.4, 0.4], attitude within [-0.2, 0.2], joint
+/// angles (the ThreeWheels fork) within [-0.2, 0.2].
+pub fn random_state(
+    model: &quasistatic::model::Model,
+    rng: &mut XorShift,
+) -> quasistatic::model::State {
+    let mut state = model.default_state();
+    for var in &model.state {
+        let range = if var.name.starts_with("delta") {
+            0.4
+        } else {
+            0.2
+        };
+        model
+            .set(&mut state, &var.name, rng.symmetric(range))
+            .unwrap();
+    }
+    state
+}
