@@ -125,6 +125,16 @@ impl Pipeline {
         Ok(Pipeline::new(quasistatic_model::load_file(path)?))
     }
 
+    /// Loads a model file with parameters overridden (a design variant) and builds its plan.
+    pub fn load_with(
+        path: impl AsRef<std::path::Path>,
+        parameters: &[(String, f64)],
+    ) -> Result<Pipeline, Error> {
+        Ok(Pipeline::new(quasistatic_model::load_file_with(
+            path, parameters,
+        )?))
+    }
+
     /// Parses a model given as text (`file` names it in errors) and builds its plan.
     #[allow(clippy::should_implement_trait)]
     pub fn from_str(text: &str, file: &str) -> Result<Pipeline, Error> {

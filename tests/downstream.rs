@@ -171,3 +171,20 @@ fn errors_are_matchable_kinds() {
         "{e:?}"
     );
 }
+
+#[test]
+fn a_design_variant_overrides_parameters_without_editing_the_file() -> Result<(), Error> {
+    let base = Pipeline::load(SHRIMP)?;
+    let weak = Pipeline::load_with(SHRIMP, &[("max_trq".to_string(), 0.01)])?;
+    let state = base.state(Some("slope10"), &[])?;
+    assert_eq!(
+        base.optimize(&state, &Chain::paper())?.status,
+        ChainStatus::Solved
+    );
+    assert_eq!(
+        weak.optimize(&state, &Chain::paper())?.status,
+        ChainStatus::Infeasible
+    );
+    assert!(Pipeline::load_with(SHRIMP, &[("nope".to_string(), 1.0)]).is_err());
+    Ok(())
+}

@@ -49,6 +49,10 @@ struct Common {
     /// Sets a state variable, VAR=VALUE (repeatable).
     #[arg(long = "set", value_name = "VAR=VALUE")]
     set: Vec<String>,
+    /// Overrides a model parameter, NAME=VALUE (repeatable): a design variant without editing
+    /// the file.
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    param: Vec<String>,
     /// Machine-readable JSON output.
     #[arg(long)]
     json: bool,
@@ -178,8 +182,26 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
 }
 
 /// The model of `c` and its state.
+/// `NAME=VALUE` of `--param`.
+fn parse_param(assignment: &str) -> Result<(String, f64)> {
+    let parsed = assignment
+        .split_once('=')
+        .and_then(|(n, v)| Some((n.trim().to_string(), v.trim().parse::<f64>().ok()?)));
+    parsed.ok_or_else(|| {
+        miette::miette!(
+            help = "write NAME=VALUE with a number, for example --param max_trq=1.5",
+            "`--param {assignment}` is not a parameter assignment"
+        )
+    })
+}
+
 fn load(c: &Common) -> Result<(Pipeline, State)> {
-    let pipeline = Pipeline::load(&c.model)?;
+    let parameters = c
+        .param
+        .iter()
+        .map(|a| parse_param(a))
+        .collect::<Result<Vec<_>>>()?;
+    let pipeline = Pipeline::load_with(&c.model, &parameters)?;
     let sets: Vec<&str> = c.set.iter().map(String::as_str).collect();
     let state = pipeline.state(c.state.as_deref(), &sets)?;
     Ok((pipeline, state))

@@ -516,3 +516,28 @@ fn optimize_warns_about_a_hyperstatic_model() {
     );
     assert_eq!(v["warnings"], Value::Array(vec![]), "shrimp is isostatic");
 }
+
+#[test]
+fn param_overrides_a_model_parameter() {
+    // Weak motors make the slope infeasible: exit 3, without editing the file.
+    let (code, stdout, _) = run(&[
+        "optimize",
+        &model("three_wheels"),
+        "--state",
+        "slope10",
+        "--param",
+        "max_trq=0.01",
+    ]);
+    assert_eq!(code, 3, "{stdout}");
+    assert!(stdout.starts_with("status: infeasible"), "{stdout}");
+    // A typo is an error that suggests the name.
+    let (code, _, stderr) = run(&["reduce", &model("three_wheels"), "--param", "max_tq=1"]);
+    assert_eq!(code, 1);
+    assert!(
+        stderr.contains("max_tq") && stderr.contains("max_trq"),
+        "{stderr}"
+    );
+    let (code, _, stderr) = run(&["reduce", &model("three_wheels"), "--param", "max_trq"]);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("NAME=VALUE"), "{stderr}");
+}

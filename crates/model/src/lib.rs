@@ -112,12 +112,85 @@ fn read_text(path: &std::path::Path) -> Result<String, ModelError> {
 /// Parses and validates a model given as text; `file` names it in errors. A leading UTF-8
 /// byte-order mark is ignored.
 pub fn load_str(text: &str, file: &str) -> Result<Model, ModelError> {
+    load_str_with(text, file, &[])
+}
+
+/// [`load_file`] with parameters overridden: each `(name, value)` replaces the definition of a
+/// parameter of the file (a design variant without editing the file).
+pub fn load_file_with(
+    path: impl AsRef<std::path::Path>,
+    parameters: &[(String, f64)],
+) -> Result<Model, ModelError> {
+    let path = path.as_ref();
+    let text = read_text(path)?;
+    load_str_with(&text, &path.display().to_string(), parameters)
+}
+
+/// [`load_str`] with parameters overridden (see [`load_file_with`]). A name that is not a
+/// parameter of the file, or a value that is not finite, is an error; parameters defined from
+/// an overridden one follow it.
+///
+/// ```
+/// use quasistatic_model::examples::TWO_WHEELS;
+/// let weak = quasistatic_model::load_str_with(TWO_WHEELS, "two_wheels.ron", &[("max_trq".into(), 0.5)])?;
+/// let limit = weak.motors().next().map(|(_, m)| weak.constant_value(m.limit));
+/// assert_eq!(limit, Some(0.5));
+/// assert!(quasistatic_model::load_str_with(TWO_WHEELS, "two_wheels.ron", &[("max_tq".into(), 0.5)]).is_err());
+/// # Ok::<(), quasistatic_model::ModelError>(())
+/// ```
+pub fn load_str_with(
+    text: &str,
+    file: &str,
+    parameters: &[(String, f64)],
+) -> Result<Model, ModelError> {
     let source = SourceFile {
         name: file.to_string(),
         text: strip_bom(text).to_string(),
     };
-    let spec = parse_spec(&source)?;
+    let mut spec = parse_spec(&source)?;
+    override_parameters(&mut spec, parameters, file)?;
     Validator::new(&spec, Some(&source)).validate()
+}
+
+/// Replaces parameter definitions of `spec` by numbers.
+fn override_parameters(
+    spec: &mut ModelFile,
+    parameters: &[(String, f64)],
+    file: &str,
+) -> Result<(), ModelError> {
+    for (name, value) in parameters {
+        let invalid = |kind: InvalidKind, message: String, help: String| ModelError::Invalid {
+            kind,
+            location: None,
+            message,
+            help: Some(help),
+            src: None,
+            span: None,
+        };
+        if spec.parameters.get(name).is_none() {
+            let names: Vec<&str> = spec.parameters.iter().map(|(n, _)| n.as_str()).collect();
+            let help = match expr::did_you_mean(name, names.iter().copied()) {
+                Some(s) => format!("did you mean `{s}`?"),
+                None if names.is_empty() => "the model file defines no parameters".into(),
+                None => format!("the parameters are: {}", names.join(", ")),
+            };
+            return Err(invalid(
+                InvalidKind::UnknownName,
+                format!("{file}: the parameter override `{name}` names no parameter of the model"),
+                help,
+            ));
+        }
+        if !value.is_finite() {
+            return Err(invalid(
+                InvalidKind::BadValue,
+                format!("{file}: the parameter override `{name}` is {value}"),
+                "give a finite number".into(),
+            ));
+        }
+        spec.parameters
+            .insert(name, schema::ExprSrc::Number(*value));
+    }
+    Ok(())
 }
 
 fn strip_bom(text: &str) -> &str {

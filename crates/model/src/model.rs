@@ -376,7 +376,7 @@ impl Model {
             return Err(ModelError::state(
                 format!("unknown state variable `{name}`"),
                 format!(
-                    "`{name}` is a parameter, fixed by the model file: edit the file to change it"
+                    "`{name}` is a parameter, not a state variable: override it with `--param {name}=VALUE` (the library's `load_file_with`)"
                 ),
             ));
         }
