@@ -8,8 +8,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{
     CHART_HEIGHT, Chart, DESC_SIZE, ICON_W, LABEL_SIZE, Legend, Picture, SpaceSample, WIDTH,
-    X_TICKS, Y_TICKS, build_chart, caption_style, draw_err, fmt_num, legend_height, padded_range,
-    percentile, text_style, tick_formatter, viridis,
+    X_TICKS, Y_TICKS, build_chart, caption_style, draw_err, draw_paths, fmt_num, legend_height,
+    padded_range, percentile, text_style, tick_formatter, viridis,
 };
 
 const BAR_WIDTH: u32 = 105;
@@ -206,14 +206,7 @@ impl<'a> SpacePicture<'a> {
                 &mut segments,
             );
         }
-        chart
-            .draw_series(
-                segments
-                    .into_iter()
-                    .map(|seg| PathElement::new(seg, HATCH.stroke_width(2))),
-            )
-            .map_err(draw_err)?;
-        Ok(())
+        draw_paths(chart, segments, HATCH.stroke_width(2))
     }
 
     /// The cross-section line, dashed black/white so that it shows on any colour.

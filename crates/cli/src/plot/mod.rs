@@ -95,6 +95,18 @@ fn draw_err<E: std::fmt::Display>(e: E) -> String {
     format!("plotting failed: {e}")
 }
 
+/// Draws polylines in data coordinates, all in one style.
+fn draw_paths<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    paths: Vec<Vec<(f64, f64)>>,
+    style: ShapeStyle,
+) -> Result<(), String> {
+    chart
+        .draw_series(paths.into_iter().map(|p| PathElement::new(p, style)))
+        .map_err(draw_err)?;
+    Ok(())
+}
+
 /// Something that can be drawn onto any plotters backend.
 trait Picture {
     /// Size of the picture in pixels.

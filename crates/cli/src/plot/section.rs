@@ -7,8 +7,8 @@ use plotters::prelude::*;
 
 use super::{
     CHART_HEIGHT, Chart, DESC_SIZE, ICON_W, LABEL_SIZE, Legend, Picture, SpaceSample, WIDTH,
-    X_TICKS, Y_TICKS, build_chart, draw_err, fmt_num, legend_height, line_icon, padded_range,
-    percentile, text_style, tick_formatter,
+    X_TICKS, Y_TICKS, build_chart, draw_err, draw_paths, fmt_num, legend_height, line_icon,
+    padded_range, percentile, text_style, tick_formatter,
 };
 
 const OPTIMUM: RGBColor = RGBColor(200, 0, 0);
@@ -124,13 +124,8 @@ impl<'a> SectionPicture<'a> {
     fn draw_lines<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), String> {
         let (y_lo, y_hi) = self.y;
         if !self.names.is_empty() {
-            chart
-                .draw_series(
-                    clip_polyline(&self.max_line, y_lo, y_hi)
-                        .into_iter()
-                        .map(|run| PathElement::new(run, MAX_COLOR.stroke_width(MAX_WIDTH))),
-                )
-                .map_err(draw_err)?;
+            let band = clip_polyline(&self.max_line, y_lo, y_hi);
+            draw_paths(chart, band, MAX_COLOR.stroke_width(MAX_WIDTH))?;
         }
         for i in 0..self.names.len() {
             let points: Vec<(f64, f64)> = self
@@ -139,14 +134,8 @@ impl<'a> SectionPicture<'a> {
                 .iter()
                 .map(|(x, ratios)| (*x, ratios.get(i).map_or(f64::NAN, |r| r.1)))
                 .collect();
-            let colour = wheel_colour(i);
-            chart
-                .draw_series(
-                    clip_polyline(&points, y_lo, y_hi)
-                        .into_iter()
-                        .map(|run| PathElement::new(run, colour.stroke_width(2))),
-                )
-                .map_err(draw_err)?;
+            let style = wheel_colour(i).stroke_width(2);
+            draw_paths(chart, clip_polyline(&points, y_lo, y_hi), style)?;
         }
         Ok(())
     }
