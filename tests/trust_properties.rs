@@ -235,19 +235,19 @@ fn run_states(p: &Pipeline, label: &str, seed: u64, count: usize) -> (Tally, Vec
     (tally, defects)
 }
 
-/// Asserts no defect, and that most states were usable and solved.
-fn assert_clean(label: &str, tally: &Tally, defects: &[String], min_solved: f64) {
+/// Asserts no defect, showing the first five.
+fn assert_no_defects(label: &str, defects: &[String]) {
     assert!(
         defects.is_empty(),
         "{label}: {} defects, the first:\n{}",
         defects.len(),
-        defects
-            .iter()
-            .take(5)
-            .cloned()
-            .collect::<Vec<_>>()
-            .join("\n")
+        defects[..defects.len().min(5)].join("\n")
     );
+}
+
+/// Asserts no defect, and that most states were usable and solved.
+fn assert_clean(label: &str, tally: &Tally, defects: &[String], min_solved: f64) {
+    assert_no_defects(label, defects);
     let usable = tally.states - tally.skipped - tally.inconsistent;
     assert!(
         usable * 4 >= tally.states * 3,
@@ -319,17 +319,7 @@ fn tight_limits_make_states_infeasible_and_never_solved_by_the_other_chain() {
         assert_eq!(parameter(&p, "max_trq"), limit.parse::<f64>().unwrap());
         let label = format!("{name} with max_trq {limit}");
         let (tally, defects) = run_states(&p, &label, seed, 20);
-        assert!(
-            defects.is_empty(),
-            "{label}: {} defects, the first:\n{}",
-            defects.len(),
-            defects
-                .iter()
-                .take(5)
-                .cloned()
-                .collect::<Vec<_>>()
-                .join("\n")
-        );
+        assert_no_defects(&label, &defects);
         assert!(
             tally.infeasible > 0,
             "{label}: the tight limit makes some states infeasible: {tally:?}"

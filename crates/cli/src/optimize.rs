@@ -167,17 +167,6 @@ fn traction_ratio(w: &ContactReport) -> f64 {
     }
 }
 
-/// `sqrt(T^2 + L^2)/N` where the contact carries a lateral force `L`, infinite where `N <= 0`.
-fn cone_ratio(w: &ContactReport) -> Option<f64> {
-    w.lateral.map(|l| {
-        if w.normal > 0.0 {
-            w.tangential.hypot(l) / w.normal
-        } else {
-            f64::INFINITY
-        }
-    })
-}
-
 /// A number right-aligned in `width` with `prec` decimals, or `-` when it is not a result
 /// (infinite, NaN or huge).
 fn cell(v: f64, width: usize, prec: usize) -> String {
@@ -246,7 +235,7 @@ impl View<'_> {
                 if let Some(l) = w.lateral {
                     o["lateral"] = json!(l);
                 }
-                if let Some(cone) = cone_ratio(w) {
+                if let Some(cone) = w.cone_ratio {
                     o["cone_ratio"] = json!(cone);
                 }
                 if let Some(rc) = w.rolling_coefficient {
@@ -401,7 +390,9 @@ impl View<'_> {
                 .lateral
                 .map_or_else(|| format!("{:>10}", "-"), |l| cell(l, 10, 4));
             let cone_cell = if cone {
-                let c = cone_ratio(w).map_or_else(|| format!("{:>11}", "-"), |c| cell(c, 11, 5));
+                let c = w
+                    .cone_ratio
+                    .map_or_else(|| format!("{:>11}", "-"), |c| cell(c, 11, 5));
                 format!(" {c}")
             } else {
                 String::new()

@@ -7,9 +7,9 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{
-    CHART_HEIGHT, Chart, DESC_SIZE, ICON_W, LABEL_SIZE, Legend, Picture, SpaceSample, WIDTH,
-    X_TICKS, Y_TICKS, build_chart, caption_style, draw_err, draw_paths, fmt_num, legend_height,
-    padded_range, percentile, text_style, tick_formatter, viridis,
+    CHART_HEIGHT, Chart, DESC_SIZE, ICON_W, LABEL_SIZE, Legend, Picture, SpaceSample, X_TICKS,
+    Y_TICKS, build_chart, caption_style, draw_err, draw_paths, fmt_num, padded_range, percentile,
+    text_style, tick_formatter, viridis,
 };
 
 const BAR_WIDTH: u32 = 105;
@@ -83,13 +83,6 @@ impl<'a> SpacePicture<'a> {
             ],
             style,
         )
-    }
-
-    /// The legend entries, in the order of `add_legend` (sizes the picture before drawing).
-    fn legend_entries(&self) -> usize {
-        2 + usize::from(self.any_infeasible)
-            + usize::from(self.any_over)
-            + usize::from(self.section_visible)
     }
 
     /// Adds the legend entries: colour scale, infeasible, over limit, optimum, cross-section.
@@ -311,8 +304,11 @@ impl<'a> SpacePicture<'a> {
 }
 
 impl Picture for SpacePicture<'_> {
-    fn size(&self) -> (u32, u32) {
-        (WIDTH, CHART_HEIGHT + legend_height(self.legend_entries()))
+    /// The legend entries, in the order of `add_legend` (sizes the picture before drawing).
+    fn legend_entries(&self) -> usize {
+        2 + usize::from(self.any_infeasible)
+            + usize::from(self.any_over)
+            + usize::from(self.section_visible)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {

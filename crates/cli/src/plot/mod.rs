@@ -109,8 +109,12 @@ fn draw_paths<DB: DrawingBackend>(
 
 /// Something that can be drawn onto any plotters backend.
 trait Picture {
-    /// Size of the picture in pixels.
-    fn size(&self) -> (u32, u32);
+    /// Number of entries in the legend strip under the chart.
+    fn legend_entries(&self) -> usize;
+    /// Size of the picture in pixels: the chart and the legend strip.
+    fn size(&self) -> (u32, u32) {
+        (WIDTH, CHART_HEIGHT + legend_height(self.legend_entries()))
+    }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
 }
 

@@ -6,9 +6,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{
-    CHART_HEIGHT, Chart, DESC_SIZE, ICON_W, LABEL_SIZE, Legend, Picture, SpaceSample, WIDTH,
-    X_TICKS, Y_TICKS, build_chart, draw_err, draw_paths, fmt_num, legend_height, line_icon,
-    padded_range, percentile, text_style, tick_formatter,
+    CHART_HEIGHT, Chart, DESC_SIZE, ICON_W, LABEL_SIZE, Legend, Picture, SpaceSample, X_TICKS,
+    Y_TICKS, build_chart, draw_err, draw_paths, fmt_num, line_icon, padded_range, percentile,
+    text_style, tick_formatter,
 };
 
 const OPTIMUM: RGBColor = RGBColor(200, 0, 0);
@@ -82,11 +82,6 @@ impl<'a> SectionPicture<'a> {
             y: (0.0, y_hi),
             optimum_in_view,
         })
-    }
-
-    fn legend_entries(&self) -> usize {
-        let n = self.names.len();
-        n + usize::from(n > 0) + usize::from(self.optimum_in_view.is_some())
     }
 
     /// Adds the legend entries: one per wheel, the max, and the optimum if in view.
@@ -187,8 +182,9 @@ fn wheel_colour(i: usize) -> RGBColor {
 }
 
 impl Picture for SectionPicture<'_> {
-    fn size(&self) -> (u32, u32) {
-        (WIDTH, CHART_HEIGHT + legend_height(self.legend_entries()))
+    fn legend_entries(&self) -> usize {
+        let n = self.names.len();
+        n + usize::from(n > 0) + usize::from(self.optimum_in_view.is_some())
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
