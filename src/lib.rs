@@ -157,18 +157,25 @@ impl Pipeline {
         &self.plan
     }
 
-    /// A state: the named one (or the defaults), then `VAR=VALUE` assignments.
+    /// A state: the named one (or the defaults), then `VAR=VALUE` assignments, with its
+    /// kinematic loops closed (the dependent angles solved for, see [`Model::close`]).
     pub fn state(&self, name: Option<&str>, assignments: &[&str]) -> Result<State, Error> {
         let mut state = self.model.state(name)?;
         for a in assignments {
             self.model.assign(&mut state, a)?;
         }
+        self.model.close(&mut state)?;
         Ok(state)
     }
 
-    /// Sets one state variable by name (checked: the name exists and the value is finite).
+    /// Sets one state variable by name (checked: the name exists and the value is finite),
+    /// then closes the kinematic loops. A dependent angle's value is only the starting point
+    /// of the closure (it picks the loop's assembly branch); a loop that cannot close is an
+    /// error, and `state` then keeps the new value unclosed.
     pub fn set(&self, state: &mut State, name: &str, value: f64) -> Result<(), Error> {
-        Ok(self.model.set(state, name, value)?)
+        self.model.set(state, name, value)?;
+        self.model.close(state)?;
+        Ok(())
     }
 
     /// Mobility analysis at a state.

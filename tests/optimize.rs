@@ -44,6 +44,7 @@ fn slope_state(model: &Model, s: f64, noise: f64, rng: &mut XorShift) -> State {
         };
         model.set(&mut state, &var.name, value).unwrap();
     }
+    model.close(&mut state).unwrap();
     state
 }
 

@@ -107,6 +107,7 @@ fn random_state(model: &Model, rng: &mut XorShift) -> State {
             .set(&mut state, &var.name, rng.symmetric(range))
             .unwrap_or_else(|e| panic!("{}: {e}", var.name));
     }
+    model.close(&mut state).unwrap();
     state
 }
 

@@ -197,7 +197,11 @@ pub fn random_state(
     rng: &mut XorShift,
 ) -> quasistatic::model::State {
     let mut state = model.default_state();
-    for var in &model.state {
+    let dependent: Vec<usize> = model.closure.dependent().collect();
+    for (k, var) in model.state.iter().enumerate() {
+        if dependent.contains(&k) {
+            continue;
+        }
         let range = if var.name.starts_with("delta") {
             0.4
         } else {
@@ -207,5 +211,6 @@ pub fn random_state(
             .set(&mut state, &var.name, rng.symmetric(range))
             .unwrap();
     }
+    model.close(&mut state).unwrap();
     state
 }

@@ -80,6 +80,20 @@ pub fn mobility(c: &Common, out: &mut Out) -> Result<()> {
     for f in &report.findings {
         outln!(out, "- {f}");
     }
+    for l in &report.loops {
+        outln!(
+            out,
+            "loop {}: independent {}; follow from the closure: {} ({})",
+            l.name,
+            l.independent.join(", "),
+            l.dependent.join(", "),
+            if l.chosen {
+                "chosen by the framework: declare them under `loops` to choose"
+            } else {
+                "declared"
+            }
+        );
+    }
     Ok(())
 }
 

@@ -167,6 +167,51 @@ pub struct MobilityReport {
     pub unknowns: UnknownCounts,
     /// Plain-language findings (where Grübler is wrong, what is hyperstatic).
     pub findings: Vec<String>,
+    /// The groups of kinematic loops whose angles move, with their independent angles.
+    pub loops: Vec<LoopReport>,
+}
+
+/// A group of kinematic loops whose angles move together.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct LoopReport {
+    /// The `loops` entry's name, or the loop-closing joints' names.
+    pub name: String,
+    /// The joints on the loops.
+    pub joints: Vec<String>,
+    /// The given angles.
+    pub independent: Vec<String>,
+    /// The angles that follow from the closure.
+    pub dependent: Vec<String>,
+    /// True when the framework chose the independent angles (the model declares none).
+    pub chosen: bool,
+}
+
+/// The loop groups of `model`, as reported.
+pub fn loop_reports(model: &Model) -> Vec<LoopReport> {
+    let names = |vars: &[usize]| vars.iter().map(|&k| model.state[k].name.clone()).collect();
+    model
+        .closure
+        .groups
+        .iter()
+        .map(|g| LoopReport {
+            name: g.name.clone().unwrap_or_else(|| {
+                let chords: Vec<&str> = g
+                    .chords
+                    .iter()
+                    .map(|c| model.joint(*c).name.as_str())
+                    .collect();
+                format!("closed by {}", chords.join(", "))
+            }),
+            joints: g
+                .joints
+                .iter()
+                .map(|j| model.joint(*j).name.clone())
+                .collect(),
+            independent: names(&g.independent),
+            dependent: names(&g.dependent),
+            chosen: g.chosen,
+        })
+        .collect()
 }
 
 /// Grübler's count for `model`.
@@ -367,6 +412,7 @@ pub fn analyse(
             internal,
         },
         findings,
+        loops: loop_reports(model),
     })
 }
 

@@ -113,6 +113,7 @@ fn random_states(model: &Model, seed: u64, n: usize) -> Vec<State> {
                     .set(&mut state, &var.name, value)
                     .unwrap_or_else(|e| panic!("{}: {e}", var.name));
             }
+            model.close(&mut state).unwrap_or_else(|e| panic!("{e}"));
             state
         })
         .collect()

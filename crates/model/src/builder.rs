@@ -49,6 +49,7 @@ impl ModelBuilder {
                 parts: Vec::new(),
                 joints: Vec::new(),
                 contacts: Vec::new(),
+                loops: Vec::new(),
             },
             error: None,
         }
@@ -117,6 +118,7 @@ impl ModelBuilder {
             motor: None,
             spring: None,
             angle: None,
+            angle_axis: None,
             doc: String::new(),
         });
         self
@@ -195,6 +197,16 @@ impl ModelBuilder {
             center: None,
             axis: None,
             rolling: None,
+            doc: String::new(),
+        });
+        self
+    }
+
+    /// Declares the independent angles of a group of kinematic loops (the `loops` section).
+    pub fn loop_independent(mut self, name: &str, independent: &[&str]) -> Self {
+        self.spec.loops.push(crate::schema::LoopSpec {
+            name: name.into(),
+            independent: independent.iter().map(|s| s.to_string()).collect(),
             doc: String::new(),
         });
         self

@@ -38,7 +38,7 @@ pub struct Kinematics {
 /// Smallest admissible value of a [`Kinematics::conditions`] entry.
 pub const DEGENERACY_LIMIT: f64 = 1e-6;
 
-fn mat_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
+pub(crate) fn mat_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
     [0, 1, 2].map(|i| {
         let a = pool.mul(m[i][0], v[0]);
         let b = pool.mul(m[i][1], v[1]);
@@ -48,12 +48,12 @@ fn mat_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
     })
 }
 
-fn mat_t_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
+pub(crate) fn mat_t_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
     let t = [0, 1, 2].map(|i| [m[0][i], m[1][i], m[2][i]]);
     mat_vec(pool, &t, v)
 }
 
-fn mat_mul(pool: &mut ExprPool, a: &Mat3, b: &Mat3) -> Mat3 {
+pub(crate) fn mat_mul(pool: &mut ExprPool, a: &Mat3, b: &Mat3) -> Mat3 {
     let mut out = [[a[0][0]; 3]; 3];
     for (i, row) in out.iter_mut().enumerate() {
         for (j, cell) in row.iter_mut().enumerate() {
@@ -67,13 +67,13 @@ fn mat_mul(pool: &mut ExprPool, a: &Mat3, b: &Mat3) -> Mat3 {
     out
 }
 
-fn identity(pool: &mut ExprPool) -> Mat3 {
+pub(crate) fn identity(pool: &mut ExprPool) -> Mat3 {
     let (z, o) = (pool.zero(), pool.one());
     [[o, z, z], [z, o, z], [z, z, o]]
 }
 
 /// Rodrigues' rotation by `angle` about the unit axis `u`.
-fn rotation(pool: &mut ExprPool, u: Vec3, angle: ExprId) -> Mat3 {
+pub(crate) fn rotation(pool: &mut ExprPool, u: Vec3, angle: ExprId) -> Mat3 {
     let c = pool.call(Func::Cos, angle);
     let s = pool.call(Func::Sin, angle);
     let one = pool.one();
@@ -105,15 +105,15 @@ fn rotation(pool: &mut ExprPool, u: Vec3, angle: ExprId) -> Mat3 {
     m
 }
 
-fn add3(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
+pub(crate) fn add3(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
     [0, 1, 2].map(|i| pool.add(a[i], b[i]))
 }
 
-fn sub3(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
+pub(crate) fn sub3(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
     [0, 1, 2].map(|i| pool.sub(a[i], b[i]))
 }
 
-fn scale3(pool: &mut ExprPool, s: ExprId, a: Vec3) -> Vec3 {
+pub(crate) fn scale3(pool: &mut ExprPool, s: ExprId, a: Vec3) -> Vec3 {
     a.map(|x| pool.mul(s, x))
 }
 

@@ -31,6 +31,7 @@
 //! ```
 
 pub mod builder;
+pub mod closure;
 pub mod dofs;
 pub mod error;
 pub mod examples;

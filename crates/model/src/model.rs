@@ -228,6 +228,8 @@ pub struct Model {
     pub tree: SpanningTree,
     /// Symbolic poses, in the root part's frame.
     pub kinematics: Kinematics,
+    /// The closure of the kinematic loops whose angles move.
+    pub closure: crate::closure::ClosurePlan,
     /// The schema form it was validated from (read it with [`Model::spec`]); private, so that
     /// it cannot drift from the validated model.
     pub(crate) spec: ModelFile,
@@ -366,6 +368,7 @@ impl Model {
         for &(k, v) in &s.values {
             state.values[k] = v;
         }
+        self.close(&mut state)?;
         Ok(state)
     }
 
@@ -404,8 +407,21 @@ impl Model {
         self.set(state, name, v)
     }
 
-    /// Checks that every value of a state is a finite number.
+    /// Checks that every value of a state is a finite number and that its kinematic loops are
+    /// closed ([`ClosurePlan::check`](crate::closure::ClosurePlan::check)).
     pub fn check_state(&self, state: &State) -> Result<(), ModelError> {
+        self.check_values(state)?;
+        self.closure.check(self, state)
+    }
+
+    /// Solves the kinematic loops at `state` for their dependent angles (see
+    /// [`ClosurePlan::close`](crate::closure::ClosurePlan::close)).
+    pub fn close(&self, state: &mut State) -> Result<crate::closure::ClosureReport, ModelError> {
+        self.closure.close(self, state)
+    }
+
+    /// Checks that a state has one finite value per state variable.
+    pub fn check_values(&self, state: &State) -> Result<(), ModelError> {
         if state.values.len() != self.state.len() {
             return Err(ModelError::state(
                 format!(

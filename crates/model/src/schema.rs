@@ -343,6 +343,10 @@ pub struct JointSpec {
     /// about (along) its only free rotation (translation).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub angle: Option<ExprSrc>,
+    /// The axis of `angle`, needed when the joint frees several rotations (a spherical or
+    /// universal joint on a loop): `Ry`, ...
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_axis: Option<Dof>,
     /// What the joint is.
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub doc: String,
@@ -429,6 +433,26 @@ pub struct ModelFile {
     /// The wheel-ground contacts.
     #[serde(default)]
     pub contacts: Vec<ContactSpec>,
+    /// Which joint angles of each group of kinematic loops are independent; the others follow
+    /// from the loop closure. A group that no entry names gets its independent angles chosen
+    /// by the framework (the mobility report says which).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub loops: Vec<LoopSpec>,
+}
+
+/// The independent angles of one group of kinematic loops (loops that share joint angles move
+/// together and are closed together).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoopSpec {
+    /// A name for reports and errors (`front fork`).
+    pub name: String,
+    /// The state variables, all angles of joints of one loop group, that are given; the other
+    /// angles of the group are solved for.
+    pub independent: Vec<String>,
+    /// Meaning.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub doc: String,
 }
 
 impl ModelFile {

@@ -25,6 +25,7 @@
 
 use std::collections::HashMap;
 
+mod diff;
 mod fold;
 mod parse;
 mod print;

@@ -79,7 +79,7 @@ impl Validator<'_> {
         let coordinate = match &js.angle {
             None => None,
             Some(src) => {
-                let axis = self.free_axis(name, dofs, None, "angle")?;
+                let axis = self.free_axis(name, dofs, js.angle_axis, "angle")?;
                 let value = self.scalar(
                     src,
                     At::item_key("joints", name, "angle"),
@@ -246,10 +246,17 @@ impl Validator<'_> {
                         format!(
                             "the {what} of joint `{name}` needs an axis: the joint frees {dofs}"
                         ),
-                        format!(
-                            "add `axis: {}` (or another free axis) to the {what}",
-                            dofs.free().next().map(Dof::name).unwrap_or("Ry")
-                        ),
+                        if what == "angle" {
+                            format!(
+                                "add `angle_axis: {}` (or another free axis) to the joint",
+                                dofs.free().next().map(Dof::name).unwrap_or("Ry")
+                            )
+                        } else {
+                            format!(
+                                "add `axis: {}` (or another free axis) to the {what}",
+                                dofs.free().next().map(Dof::name).unwrap_or("Ry")
+                            )
+                        },
                     )
                 }
             }),

@@ -5,7 +5,8 @@
 //! named states (`parameters.rs`), part names (`parts.rs`), joints with their motors, springs
 //! and angles (`joints.rs`), the parts' masses and centres (`parts.rs`: after the joints, which
 //! give a massless part its default centre), contacts (`contacts.rs`), gravity and the root's
-//! attitude (`world.rs`), then the root and the spanning tree with its loop checks (`tree.rs`).
+//! attitude (`world.rs`), then the root and the spanning tree (`tree.rs`), and after the kinematics the loop closure
+//! (`loops.rs`).
 //! This file holds the helpers they share: error locations, scalars, vectors and directions.
 //!
 //! The order of the sections is also the order in which nodes enter the expression pool. Node
@@ -22,6 +23,7 @@ use std::collections::HashMap;
 
 mod contacts;
 mod joints;
+mod loops;
 mod parameters;
 mod parts;
 mod tree;
@@ -162,7 +164,7 @@ impl<'a> Validator<'a> {
             name: spec.name.clone(),
             description: spec.description.clone(),
             space: spec.space,
-            pool: self.pool,
+            pool: std::mem::take(&mut self.pool),
             parameters,
             state,
             scenarios,
@@ -173,12 +175,14 @@ impl<'a> Validator<'a> {
             root,
             tree,
             kinematics: Kinematics::default(),
+            closure: Default::default(),
             spec: spec.clone(),
             source: self.source.cloned(),
             fingerprint: schema_fingerprint(spec),
             state_names: spec.state.iter().map(|(name, _)| name.clone()).collect(),
         };
         model.kinematics = Kinematics::build(&mut model);
+        self.loops(&mut model)?;
         Ok(model)
     }
 

@@ -1,5 +1,5 @@
-//! The root part, the spanning tree of the part graph and the checks of joint angles against
-//! the kinematic loops.
+//! The root part, the spanning tree of the part graph and the check that joint angles move
+//! parts.
 
 use super::{At, Validator};
 use crate::dofs::Dof;
@@ -156,52 +156,9 @@ impl Validator<'_> {
         })
     }
 
-    /// Joint angles must move parts: none on a tree joint inside a loop (it would move one
-    /// side of the loop only), on a chord or on a joint to the ground.
-    fn check_coordinates(&self, joints: &[Joint], tree: &SpanningTree) -> Result<(), ModelError> {
-        let mut depth = vec![0usize; tree.parent.len()];
-        for &p in tree.order.iter().skip(1) {
-            if let Some(q) = tree.parent[p.0] {
-                depth[p.0] = depth[q.0] + 1;
-            }
-        }
-        for &c in &tree.chords {
-            let (Some(mut a), Some(mut b)) = (joints[c.0].parent.part(), joints[c.0].child.part())
-            else {
-                continue;
-            };
-            while a != b {
-                let step = if depth[a.0] >= depth[b.0] {
-                    &mut a
-                } else {
-                    &mut b
-                };
-                let (Some(j), Some(up)) = (tree.parent_joint[step.0], tree.parent[step.0]) else {
-                    break;
-                };
-                if joints[j.0].coordinate.is_some() {
-                    let name = &joints[j.0].name;
-                    return Err(self.invalid(
-                        InvalidKind::Structure,
-                        At::item_key("joints", name, "angle"),
-                        format!("the angle of joint `{name}` would open the kinematic loop closed by joint `{}`", joints[c.0].name),
-                        "loops keep their nominal geometry (loop closure is not solved yet): put joint angles only on joints outside loops",
-                    ));
-                }
-                *step = up;
-            }
-        }
-        for &c in &tree.chords {
-            if joints[c.0].coordinate.is_some() {
-                let name = &joints[c.0].name;
-                return Err(self.invalid(
-                    InvalidKind::Structure,
-                    At::item_key("joints", name, "angle"),
-                    format!("the angle of joint `{name}` cannot move parts: the joint closes a kinematic loop"),
-                    "put the angle on another joint of the loop",
-                ));
-            }
-        }
+    /// Joint angles must move parts: none on a joint to the ground. (Angles on loops are
+    /// closed by the loop closure, `loops.rs`.)
+    fn check_coordinates(&self, joints: &[Joint], _tree: &SpanningTree) -> Result<(), ModelError> {
         for j in joints {
             if j.coordinate.is_some() && j.is_ground() {
                 let name = &j.name;

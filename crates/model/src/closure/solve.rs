@@ -1,0 +1,360 @@
+//! The numbers of the loop closure: Gauss-Newton on the dependent angles, the rank that decides
+//! how many angles are independent, and the sensitivities of the dependent angles.
+
+use super::{CLOSURE_TOLERANCE, ClosurePlan, LoopGroup, RawGroup};
+use crate::error::ModelError;
+use crate::model::{Model, State};
+
+/// Residual (m, or the sine of an angle) the Newton iteration aims for; the check that a
+/// state is closed ([`CLOSURE_TOLERANCE`]) is looser, so a closed state passes it with margin.
+const TARGET: f64 = 1e-12;
+/// Iteration limit of one closure.
+const MAX_ITERATIONS: usize = 60;
+/// Smallest singular value of the dependent angles' Jacobian, relative to the largest, of a
+/// loop that is not at a dead point.
+const SINGULAR: f64 = 1e-9;
+
+/// How a closure went.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ClosureReport {
+    /// Gauss-Newton iterations over all groups.
+    pub iterations: usize,
+    /// Largest closure residual after the solve.
+    pub residual: f64,
+}
+
+/// Why a loop group does not close.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ClosureFailure {
+    /// The iteration stalled with the loop still open by `residual`: the links cannot meet at
+    /// the given independent angles.
+    OutOfReach {
+        /// The smallest residual reached.
+        residual: f64,
+    },
+    /// The dependent angles are not determined: the loop is at (or near) a dead point.
+    Singular,
+}
+
+/// Least squares by the SVD: the `n` unknowns minimising `|A x - b|` for the `m x n` matrix
+/// `a` (column-major), with singular values below `SINGULAR` times the largest dropped. Also
+/// returns the smallest singular value relative to the largest (0 when rank deficient).
+/// The systems are tiny (a few angles), so faer's SVD runs sequentially (the workspace builds
+/// faer without rayon).
+pub(crate) fn least_squares(m: usize, n: usize, a: &[f64], b: &[f64]) -> (Vec<f64>, f64) {
+    if n == 0 {
+        return (Vec::new(), 1.0);
+    }
+    let mat = faer::Mat::<f64>::from_fn(m, n, |i, k| a[k * m + i]);
+    let Ok(svd) = mat.thin_svd() else {
+        return (vec![0.0; n], 0.0);
+    };
+    let (u, s, v) = (svd.U(), svd.S().column_vector(), svd.V());
+    let k = m.min(n);
+    let smax = (0..k).map(|i| s[i]).fold(0.0f64, f64::max);
+    let mut x = vec![0.0; n];
+    let mut smin = f64::INFINITY;
+    for c in 0..k {
+        let sigma = s[c];
+        smin = smin.min(sigma);
+        if !(sigma > SINGULAR * smax) {
+            continue;
+        }
+        let ub: f64 = (0..m).map(|i| u[(i, c)] * b[i]).sum();
+        let w = ub / sigma;
+        for (r, xr) in x.iter_mut().enumerate() {
+            *xr += w * v[(r, c)];
+        }
+    }
+    let rel = if m < n || !(smax > 0.0) {
+        0.0
+    } else {
+        smin / smax
+    };
+    (x, rel)
+}
+
+/// Numerical rank of the `m x n` column-major matrix `a`.
+pub(crate) fn rank(m: usize, n: usize, a: &[f64]) -> usize {
+    if m == 0 || n == 0 {
+        return 0;
+    }
+    let mat = faer::Mat::<f64>::from_fn(m, n, |i, k| a[k * m + i]);
+    let Ok(s) = mat.singular_values() else {
+        return 0;
+    };
+    let smax = s.iter().copied().fold(0.0f64, f64::max);
+    s.iter()
+        .filter(|&&x| x > SINGULAR * smax.max(1e-300))
+        .count()
+}
+
+/// The residuals and the Jacobian (column-major, one column per variable) of a compiled group.
+struct Evaluation {
+    residuals: Vec<f64>,
+    jacobian: Vec<f64>,
+}
+
+impl LoopGroup {
+    fn evaluate(&self, values: &[f64]) -> Evaluation {
+        let out = self.tape.eval(values);
+        let m = self.equations;
+        Evaluation {
+            residuals: out[..m].to_vec(),
+            jacobian: out[m..].to_vec(),
+        }
+    }
+
+    /// The Jacobian columns of `vars` (a subset of the group's variables).
+    fn columns(&self, e: &Evaluation, vars: &[usize]) -> Vec<f64> {
+        let m = self.equations;
+        let mut out = Vec::with_capacity(m * vars.len());
+        for v in vars {
+            if let Some(k) = self.variables.iter().position(|x| x == v) {
+                out.extend_from_slice(&e.jacobian[k * m..(k + 1) * m]);
+            }
+        }
+        out
+    }
+
+    /// Largest closure residual at `values`.
+    pub fn residual(&self, values: &[f64]) -> f64 {
+        let e = self.evaluate(values);
+        max_abs(&e.residuals)
+    }
+
+    /// Solves for the dependent angles in `values` (warm-started from their values there) by
+    /// Gauss-Newton with a backtracking step; returns the iterations.
+    pub fn close(&self, values: &mut [f64]) -> Result<usize, ClosureFailure> {
+        let m = self.equations;
+        let n = self.dependent.len();
+        let mut e = self.evaluate(values);
+        let mut norm = max_abs(&e.residuals);
+        if !norm.is_finite() {
+            return Err(ClosureFailure::OutOfReach { residual: norm });
+        }
+        for it in 0..MAX_ITERATIONS {
+            let jd = self.columns(&e, &self.dependent);
+            let (step, conditioning) = least_squares(m, n, &jd, &e.residuals);
+            if norm <= TARGET {
+                if conditioning < SINGULAR {
+                    return Err(ClosureFailure::Singular);
+                }
+                return Ok(it);
+            }
+            let start: Vec<f64> = self.dependent.iter().map(|&d| values[d]).collect();
+            let mut t = 1.0;
+            let mut improved = false;
+            for _ in 0..30 {
+                for (k, &d) in self.dependent.iter().enumerate() {
+                    values[d] = start[k] - t * step[k];
+                }
+                let trial = self.evaluate(values);
+                let trial_norm = max_abs(&trial.residuals);
+                if trial_norm < norm {
+                    e = trial;
+                    norm = trial_norm;
+                    improved = true;
+                    break;
+                }
+                t *= 0.5;
+            }
+            if !improved {
+                for (k, &d) in self.dependent.iter().enumerate() {
+                    values[d] = start[k];
+                }
+                if conditioning < SINGULAR {
+                    return Err(ClosureFailure::Singular);
+                }
+                return Err(ClosureFailure::OutOfReach { residual: norm });
+            }
+        }
+        if norm <= TARGET {
+            return Ok(MAX_ITERATIONS);
+        }
+        Err(ClosureFailure::OutOfReach { residual: norm })
+    }
+
+    /// The derivatives of the dependent angles with respect to the independent ones at a closed
+    /// state: `dependent.len()` rows of `independent.len()` values,
+    /// `-J_dependent^+ J_independent`.
+    pub fn sensitivity(&self, values: &[f64]) -> Vec<Vec<f64>> {
+        let m = self.equations;
+        let n = self.dependent.len();
+        let e = self.evaluate(values);
+        let jd = self.columns(&e, &self.dependent);
+        let mut out = vec![vec![0.0; self.independent.len()]; n];
+        for (c, &ind) in self.independent.iter().enumerate() {
+            let ji = self.columns(&e, &[ind]);
+            let (x, _) = least_squares(m, n, &jd, &ji);
+            for r in 0..n {
+                out[r][c] = -x[r];
+            }
+        }
+        out
+    }
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |a, x| {
+        if x.is_nan() || a.is_nan() {
+            f64::NAN
+        } else {
+            a.max(x.abs())
+        }
+    })
+}
+
+/// The rank of a group's Jacobian at `values`, and the dependent angles: those declared
+/// (`declared_independent` given) or chosen greedily from the last declared variable back, so
+/// that the first declared angles (those nearest the body, usually) stay independent.
+pub(crate) fn choose(
+    model: &Model,
+    raw: &RawGroup,
+    group: &LoopGroup,
+    declared_independent: Option<&[usize]>,
+) -> Result<(Vec<usize>, Vec<usize>), (usize, usize)> {
+    let _ = model;
+    let mut values: Vec<f64> = model.state.iter().map(|v| v.default).collect();
+    for &v in &raw.variables {
+        values[v] = 0.0;
+    }
+    let e = group.evaluate(&values);
+    let m = group.equations;
+    let full = rank(m, raw.variables.len(), &e.jacobian);
+    match declared_independent {
+        Some(ind) => {
+            let dep: Vec<usize> = raw
+                .variables
+                .iter()
+                .copied()
+                .filter(|v| !ind.contains(v))
+                .collect();
+            let jd = group.columns(&e, &dep);
+            if dep.len() != full || rank(m, dep.len(), &jd) != full {
+                return Err((full, raw.variables.len() - full));
+            }
+            Ok((ind.to_vec(), dep))
+        }
+        None => {
+            let mut dep: Vec<usize> = Vec::new();
+            for &v in raw.variables.iter().rev() {
+                if dep.len() == full {
+                    break;
+                }
+                let mut trial = dep.clone();
+                trial.push(v);
+                let jd = group.columns(&e, &trial);
+                if rank(m, trial.len(), &jd) == trial.len() {
+                    dep = trial;
+                }
+            }
+            dep.sort();
+            let ind = raw
+                .variables
+                .iter()
+                .copied()
+                .filter(|v| !dep.contains(v))
+                .collect();
+            Ok((ind, dep))
+        }
+    }
+}
+
+impl ClosurePlan {
+    /// Closes every loop group at `state`: the dependent angles are solved for (starting from
+    /// their values in `state`), the independent ones are kept. A loop that cannot close is an
+    /// error naming the loop and its joints, and `state` keeps its values.
+    pub fn close(&self, model: &Model, state: &mut State) -> Result<ClosureReport, ModelError> {
+        model.check_values(state)?;
+        let mut report = ClosureReport::default();
+        let mut values = state.values.clone();
+        for g in &self.groups {
+            match g.close(&mut values) {
+                Ok(it) => report.iterations += it,
+                Err(failure) => return Err(failure_error(model, g, failure, &values)),
+            }
+            report.residual = report.residual.max(g.residual(&values));
+        }
+        state.values = values;
+        Ok(report)
+    }
+
+    /// The largest closure residual at `state` (0 without moving loops).
+    pub fn residual(&self, state: &State) -> f64 {
+        self.groups
+            .iter()
+            .map(|g| g.residual(&state.values))
+            .fold(
+                0.0,
+                |a: f64, x| if x.is_nan() { f64::NAN } else { a.max(x) },
+            )
+    }
+
+    /// Checks that `state` is closed (within [`CLOSURE_TOLERANCE`]).
+    pub fn check(&self, model: &Model, state: &State) -> Result<(), ModelError> {
+        for g in &self.groups {
+            let r = g.residual(&state.values);
+            if !(r <= CLOSURE_TOLERANCE) {
+                return Err(ModelError::state(
+                    format!(
+                        "{} is open by {r:.3e} in this state (joints {})",
+                        g.label(model),
+                        g.joint_names(model)
+                    ),
+                    format!(
+                        "the angles {} follow from the loop: close the state first (Pipeline::set and the command line do; in the library call Model::close)",
+                        names(model, &g.dependent)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The state variables' names, quoted and joined.
+pub(crate) fn names(model: &Model, vars: &[usize]) -> String {
+    let v: Vec<String> = vars
+        .iter()
+        .map(|&k| format!("`{}`", model.state[k].name))
+        .collect();
+    v.join(", ")
+}
+
+fn failure_error(
+    model: &Model,
+    g: &LoopGroup,
+    failure: ClosureFailure,
+    values: &[f64],
+) -> ModelError {
+    let given: Vec<String> = g
+        .independent
+        .iter()
+        .map(|&k| format!("{} = {}", model.state[k].name, values[k]))
+        .collect();
+    let given = if given.is_empty() {
+        String::new()
+    } else {
+        format!(" at {}", given.join(", "))
+    };
+    match failure {
+        ClosureFailure::OutOfReach { residual } => ModelError::state(
+            format!(
+                "{} cannot close{given}: its links stay apart by {residual:.3e} (joints {})",
+                g.label(model),
+                g.joint_names(model)
+            ),
+            "the independent angles are out of the loop's reach: choose values nearer its nominal pose",
+        ),
+        ClosureFailure::Singular => ModelError::state(
+            format!(
+                "{} is at a dead point{given}: its angles {} are not determined (joints {})",
+                g.label(model),
+                names(model, &g.dependent),
+                g.joint_names(model)
+            ),
+            "move the independent angles away from the dead point",
+        ),
+    }
+}
