@@ -28,7 +28,9 @@ pub struct ReadmeDoctests;
 pub use quasistatic_mobility as mobility;
 pub use quasistatic_model as model;
 pub use quasistatic_optimize as optimize;
+pub use quasistatic_placement as placement;
 pub use quasistatic_statics as statics;
+pub use quasistatic_terrain as terrain;
 
 use quasistatic_mobility::{MobilityReport, MobilitySettings};
 use quasistatic_model::{Model, ModelError, State};
@@ -51,6 +53,13 @@ pub enum Error {
     /// Optimisation.
     #[error(transparent)]
     Optimize(#[from] quasistatic_optimize::OptimizeError),
+    /// A terrain file or shorthand.
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Terrain(#[from] quasistatic_terrain::TerrainError),
+    /// Placement on a terrain.
+    #[error(transparent)]
+    Placement(#[from] quasistatic_placement::PlacementError),
 }
 
 /// A loaded model with its once-per-model structure (the reduction plan): the entry point of

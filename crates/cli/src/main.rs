@@ -7,6 +7,7 @@ mod optimize;
 mod out;
 mod plot;
 mod space;
+mod traverse;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -58,6 +59,25 @@ struct Common {
     json: bool,
 }
 
+/// The terrain and the path's lateral offset, heading and chains.
+#[derive(Args, Debug, Clone)]
+struct Ground {
+    /// The terrain: `flat`, `step:at=X,height=H`, `ramp:at=X,length=L,rise=H`,
+    /// `sine:at=X,length=L,amplitude=A`, `stairs:at=X,rise=H,run=D,count=N`,
+    /// `profile:FILE.csv`, `heightmap:FILE.csv,...` or a terrain file (RON).
+    #[arg(long)]
+    terrain: String,
+    /// World y of the root frame's origin, m.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    y: f64,
+    /// Heading about the world vertical, rad.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    heading: f64,
+    /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
+    #[arg(long, default_value = "equal_torques,paper,exact")]
+    chains: String,
+}
+
 /// The slip measure `optimize` minimises.
 #[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
 enum Measure {
@@ -95,6 +115,32 @@ enum Command {
         /// Also recover and print every internal joint force and the per-part residual.
         #[arg(long)]
         internal: bool,
+    },
+    /// The rover placed on a terrain at one station: pose, contacts and optimal torques.
+    Place {
+        #[command(flatten)]
+        common: Common,
+        #[command(flatten)]
+        ground: Ground,
+        /// World x of the root frame's origin, m.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        at: f64,
+    },
+    /// The rover swept over a terrain: placement, lift-off and optimal torques per position.
+    Traverse {
+        #[command(flatten)]
+        common: Common,
+        #[command(flatten)]
+        ground: Ground,
+        /// First station (world x of the root frame's origin), m.
+        #[arg(long, allow_negative_numbers = true)]
+        from: f64,
+        /// Last station, m.
+        #[arg(long, allow_negative_numbers = true)]
+        to: f64,
+        /// Distance between stations, m.
+        #[arg(long)]
+        step: f64,
     },
     /// Pictures of the slip measure over a 2-dimensional solution space (the paper's Fig. 6).
     Space {
@@ -171,6 +217,34 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             measure,
             internal,
         } => optimize::optimize(&common, &chain, measure, internal, out),
+        Command::Place { common, ground, at } => traverse::place(
+            &common,
+            &traverse::Path {
+                terrain: &ground.terrain,
+                y: ground.y,
+                heading: ground.heading,
+            },
+            at,
+            &ground.chains,
+            out,
+        ),
+        Command::Traverse {
+            common,
+            ground,
+            from,
+            to,
+            step,
+        } => traverse::traverse(
+            &common,
+            &traverse::Path {
+                terrain: &ground.terrain,
+                y: ground.y,
+                heading: ground.heading,
+            },
+            (from, to, step),
+            &ground.chains,
+            out,
+        ),
         Command::Space {
             common,
             output,

@@ -38,7 +38,8 @@ pub struct Kinematics {
 /// Smallest admissible value of a [`Kinematics::conditions`] entry.
 pub const DEGENERACY_LIMIT: f64 = 1e-6;
 
-pub(crate) fn mat_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
+/// `m v` symbolically.
+pub fn mat_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
     [0, 1, 2].map(|i| {
         let a = pool.mul(m[i][0], v[0]);
         let b = pool.mul(m[i][1], v[1]);
@@ -105,7 +106,8 @@ pub(crate) fn rotation(pool: &mut ExprPool, u: Vec3, angle: ExprId) -> Mat3 {
     m
 }
 
-pub(crate) fn add3(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
+/// `a + b` symbolically.
+pub fn add3(pool: &mut ExprPool, a: Vec3, b: Vec3) -> Vec3 {
     [0, 1, 2].map(|i| pool.add(a[i], b[i]))
 }
 

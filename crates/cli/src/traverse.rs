@@ -1,0 +1,267 @@
+//! `place` and `traverse`: the rover on a terrain, at one station or swept along a path.
+
+use crate::out::{Out, outln};
+use crate::{Common, Exit, load};
+use miette::{IntoDiagnostic, Result, miette};
+use quasistatic::optimize::{Chain, StageSpec};
+use quasistatic::placement::{
+    LiftCache, PositionReport, Rover, Station, Traversal, TraverseReport,
+};
+use quasistatic::terrain::Terrain;
+
+/// Largest number of positions of one sweep.
+const MAX_POSITIONS: usize = 1_000_000;
+
+/// Where the rover goes: the terrain argument and the station's lateral offset and heading.
+pub struct Path<'a> {
+    /// `--terrain`: a shorthand (`step:at=0.5,height=0.1`) or a terrain file.
+    pub terrain: &'a str,
+    /// `--y`.
+    pub y: f64,
+    /// `--heading`.
+    pub heading: f64,
+}
+
+fn terrain_of(arg: &str) -> Result<Terrain> {
+    Ok(Terrain::parse_arg(arg, std::path::Path::new("."))?)
+}
+
+fn chains_of(list: &str) -> Result<Vec<(String, Chain)>> {
+    let mut out = Vec::new();
+    for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let mut chain = match name {
+            "equal_torques" => Chain::of(vec![StageSpec::EqualTorques(Default::default())])
+                .map_err(quasistatic::Error::from)?,
+            "paper" => Chain::paper(),
+            "exact" => Chain::exact(),
+            file => {
+                let text = std::fs::read_to_string(file).map_err(|e| {
+                    miette!(
+                        help = "give `equal_torques`, `paper`, `exact` or the path of a chain file, separated by commas",
+                        "cannot read chain file {file}: {e}"
+                    )
+                })?;
+                Chain::from_ron(&text, file).map_err(quasistatic::Error::from)?
+            }
+        };
+        // Along a sweep the exact chain gives the certified reference; the others need not
+        // compute it again at every position.
+        if name != "exact" {
+            chain.settings.reference = false;
+        }
+        out.push((name.to_string(), chain));
+    }
+    if out.is_empty() {
+        return Err(miette!(
+            help = "for example --chains equal_torques,paper,exact",
+            "`--chains` names no chain"
+        ));
+    }
+    Ok(out)
+}
+
+fn finite(name: &str, v: f64) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(miette!(help = "give a finite number", "`--{name}` is {v}"))
+    }
+}
+
+/// The stations from `from` to `to` (inclusive) every `step`.
+fn stations(from: f64, to: f64, step: f64, path: &Path) -> Result<Vec<Station>> {
+    let (from, to, step) = (
+        finite("from", from)?,
+        finite("to", to)?,
+        finite("step", step)?,
+    );
+    if !(step > 0.0) {
+        return Err(miette!(
+            help = "give a positive step, in metres",
+            "`--step` is {step}"
+        ));
+    }
+    if to < from {
+        return Err(miette!(
+            help = "sweep forwards: give --to at or beyond --from",
+            "`--to` ({to}) is before `--from` ({from})"
+        ));
+    }
+    let count = ((to - from) / step + 1e-9).floor() + 1.0;
+    if !(count <= MAX_POSITIONS as f64) {
+        return Err(miette!(
+            help = "use a larger --step or a shorter path",
+            "the sweep would have {count} positions, more than {MAX_POSITIONS}"
+        ));
+    }
+    Ok((0..count as usize)
+        .map(|i| Station {
+            x: from + step * i as f64,
+            y: path.y,
+            heading: path.heading,
+        })
+        .collect())
+}
+
+/// `quasistatic place`.
+pub fn place(c: &Common, path: &Path, at: f64, chains: &str, out: &mut Out) -> Result<Exit> {
+    let report = sweep(c, path, &[at], chains, false)?;
+    let Some(position) = report.positions.first() else {
+        return Err(miette!("no position was placed"));
+    };
+    if c.json {
+        out.json(&serde_json::to_value(position).into_diagnostic()?)?;
+    } else {
+        print_position(position, out)?;
+    }
+    Ok(Exit::Success)
+}
+
+/// `quasistatic traverse`.
+pub fn traverse(
+    c: &Common,
+    path: &Path,
+    range: (f64, f64, f64),
+    chains: &str,
+    out: &mut Out,
+) -> Result<Exit> {
+    let (from, to, step) = range;
+    let stations = stations(from, to, step, path)?;
+    let xs: Vec<f64> = stations.iter().map(|s| s.x).collect();
+    let report = sweep(c, path, &xs, chains, true)?;
+    if c.json {
+        out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
+        return Ok(Exit::Success);
+    }
+    print_traverse(&report, out)?;
+    Ok(Exit::Success)
+}
+
+fn sweep(c: &Common, path: &Path, xs: &[f64], chains: &str, bar: bool) -> Result<TraverseReport> {
+    let (pipeline, _) = load(c)?;
+    let terrain = terrain_of(path.terrain)?;
+    let chains = chains_of(chains)?;
+    let y = finite("y", path.y)?;
+    let heading = finite("heading", path.heading)?;
+    let model = pipeline.model();
+    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
+    let lifts = LiftCache::new();
+    let traversal = Traversal {
+        model,
+        plan: pipeline.plan(),
+        rover: &rover,
+        terrain: &terrain,
+        chains: &chains,
+        lifts: &lifts,
+    };
+    let stations: Vec<Station> = xs.iter().map(|&x| Station { x, y, heading }).collect();
+    // Each position is ticked twice: once placed, once optimised.
+    let progress = if bar && xs.len() > 20 {
+        let pb = indicatif::ProgressBar::with_draw_target(
+            Some(2 * xs.len() as u64),
+            indicatif::ProgressDrawTarget::stderr(),
+        );
+        Some(pb)
+    } else {
+        None
+    };
+    let tick = || {
+        if let Some(pb) = &progress {
+            pb.inc(1);
+        }
+    };
+    let report = traversal.run(&stations, &tick);
+    if let Some(pb) = &progress {
+        pb.finish_and_clear();
+    }
+    report.map_err(|e| {
+        miette!(
+            help =
+                "sweep over the terrain's extent only, and use a height map wider than the rover",
+            "{e}"
+        )
+    })
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map_or("-".to_string(), |x| format!("{x:.4}"))
+}
+
+fn print_position(p: &PositionReport, out: &mut Out) -> Result<()> {
+    outln!(out, "status {} at s = {}", p.status, p.s);
+    if let Some(m) = &p.message {
+        outln!(out, "  {m}");
+    }
+    for e in &p.events {
+        outln!(out, "  event: {e}");
+    }
+    if let Some(z) = p.z {
+        outln!(out, "root height z = {z:.6} m");
+    }
+    if !p.state.is_empty() {
+        outln!(out, "state:");
+        for (k, v) in &p.state {
+            outln!(out, "  {k:<28} {v:>12.6}");
+        }
+    }
+    if !p.contacts.is_empty() {
+        outln!(out, "contacts:");
+        for (k, c) in &p.contacts {
+            outln!(
+                out,
+                "  {k:<24} angle {:>9.5} rad  point {:?}{}",
+                c.angle,
+                c.point
+                    .iter()
+                    .map(|x| (x * 1e6).round() / 1e6)
+                    .collect::<Vec<_>>(),
+                if c.lifted { "  lifted" } else { "" }
+            );
+        }
+    }
+    for (name, s) in &p.strategies {
+        outln!(
+            out,
+            "chain {name}: {} max_ratio {}",
+            s.status,
+            fmt_opt(s.max_ratio)
+        );
+    }
+    Ok(())
+}
+
+fn print_traverse(r: &TraverseReport, out: &mut Out) -> Result<()> {
+    outln!(out, "model {} on {}", r.model, r.terrain);
+    let names: Vec<&String> = r.summary.required_mu.keys().collect();
+    let mut header = format!("{:>10}  {:<13}", "s", "status");
+    for n in &names {
+        header.push_str(&format!(" {:>14}", n));
+    }
+    outln!(out, "{header}");
+    for p in &r.positions {
+        let mut line = format!("{:>10.4}  {:<13}", p.s, p.status);
+        for n in &names {
+            let v = p.strategies.get(*n).and_then(|s| s.max_ratio);
+            line.push_str(&format!(" {:>14}", fmt_opt(v)));
+        }
+        if !p.lifted.is_empty() {
+            line.push_str(&format!("  lifted: {}", p.lifted.join(", ")));
+        }
+        outln!(out, "{line}");
+    }
+    outln!(
+        out,
+        "required friction coefficient along the path (largest max_ratio):"
+    );
+    for (n, v) in &r.summary.required_mu {
+        outln!(
+            out,
+            "  {n:<14} {}",
+            v.map_or(
+                "- (some position has no solution)".to_string(),
+                |x| format!("{x:.4}")
+            )
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,39 @@
+//! Placement of a rover model on a terrain, lift-off and traversals.
+//!
+//! Given the root part's station along a path (world x, lateral y, heading), [`place`] solves
+//! for the root's height, its attitude and the independent joint angles so that every wheel
+//! touches the terrain (Newton's method on the wheels' gaps, with the kinematic loops closed
+//! at every step and exact derivatives from the model's expression graph); the contact angles
+//! follow from the contact points. [`Traversal`] sweeps a path: it places the rover at every
+//! station, finds the wheels that lift when no equilibrium keeps every normal force positive,
+//! settles the configuration they free, and runs the optimiser chains at every position, on
+//! all cores.
+//!
+//! Structure once, numbers per state: a [`Rover`] (the unknowns, the compiled wheel and mass
+//! positions with their derivatives) is built once per model, sub-models without lifted
+//! wheels once per set of lifted wheels ([`LiftCache`]).
+
+mod lift;
+mod place;
+mod rover;
+mod traverse;
+
+pub use lift::{LiftCache, SubModel};
+/// The matrix type of poses (nalgebra's).
+pub use nalgebra::{Matrix3, Vector3};
+pub use place::{GAP_TOLERANCE, PlaceFailure, Placement, Station, WheelPlacement, place};
+pub use rover::{Rover, WheelSlot};
+pub use traverse::{
+    ContactPose, JointPose, PartPose, PositionReport, StrategyReport, Summary, Traversal,
+    TraverseReport, status,
+};
+
+/// Why a model cannot be placed at all.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlacementError {
+    /// The model's form does not allow placement (an attitude or contact angle that is an
+    /// expression, or as many unknowns as wheels missing).
+    #[error("{0}")]
+    Model(String),
+}

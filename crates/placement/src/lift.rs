@@ -1,0 +1,353 @@
+//! Lift-off: which wheels lift when no equilibrium keeps every `N_i >= n_min`, the models
+//! without their contacts, and the settling of the motion a lifted wheel frees.
+//!
+//! The wheels that lift are those whose normal force stays below `n_min` at the least-violation
+//! point of `{M U = R, N_i >= n_min}` (motor limits set aside: lift-off is about contact, not
+//! about the motors). Their contacts are removed (a sub-model, built once per set of lifted
+//! wheels), and the configuration settles: the unknowns of the placement move so that the
+//! remaining wheels stay on the terrain and the weights and springs balance along every motion
+//! the lifted wheels free (stationary potential energy under the remaining contacts, whose
+//! multipliers are their normal forces). When no such balance exists the rover would tip over
+//! or a suspension would swing: a status, not a result.
+
+use crate::place::{
+    GAP_TOLERANCE, Placement, Snapshot, finish, gaps, limit_step, snapshot, solve_square,
+    unknowns_of,
+};
+use crate::traverse::{Traversal, status};
+use quasistatic_model::Model;
+use quasistatic_optimize::problem::{Problem, SlipMeasure};
+use quasistatic_optimize::violation::least_violation;
+use quasistatic_statics::ReductionPlan;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+/// A model without some contacts, with its plan.
+pub struct SubModel {
+    /// The model.
+    pub model: Model,
+    /// Its plan.
+    pub plan: ReductionPlan,
+}
+
+/// The sub-models by set of lifted contacts, built on first use and shared by the threads of
+/// a sweep.
+#[derive(Default)]
+pub struct LiftCache {
+    map: Mutex<HashMap<Vec<String>, Arc<SubModel>>>,
+}
+
+impl LiftCache {
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn get(&self, model: &Model, lifted: &[String]) -> Result<Arc<SubModel>, String> {
+        let mut key = lifted.to_vec();
+        key.sort();
+        if let Ok(map) = self.map.lock()
+            && let Some(s) = map.get(&key)
+        {
+            return Ok(s.clone());
+        }
+        let mut spec = model.spec().clone();
+        spec.contacts.retain(|c| !key.contains(&c.name));
+        let sub = quasistatic_model::from_spec(&spec).map_err(|e| e.to_string())?;
+        let plan = ReductionPlan::new(&sub);
+        let s = Arc::new(SubModel { model: sub, plan });
+        if let Ok(mut map) = self.map.lock() {
+            map.insert(key, s.clone());
+        }
+        Ok(s)
+    }
+}
+
+/// Largest normal force deficit (N) that still counts as `N_i >= n_min`.
+const NORMAL_TOLERANCE: f64 = 1e-9;
+
+/// The contacts whose normal force cannot reach `n_min` at `state`, or an empty list when an
+/// equilibrium with every `N_i >= n_min` exists.
+fn wheels_to_lift(
+    model: &Model,
+    plan: &ReductionPlan,
+    state: &quasistatic_model::State,
+    n_min: f64,
+) -> Result<Vec<String>, String> {
+    let reduced = plan.reduce(model, state).map_err(|e| e.to_string())?;
+    let unknowns = &plan.equations().unknowns[..plan.interest()];
+    let space = reduced
+        .solution_space(unknowns)
+        .map_err(|e| e.to_string())?;
+    if !space.consistent {
+        return Err(format!(
+            "the configuration is not a static equilibrium (residual {:.3e})",
+            space.residual
+        ));
+    }
+    let limits = vec![quasistatic_model::model::MAX_MAGNITUDE; plan.motor_limits().len()];
+    let problem = Problem::new(space, unknowns, &limits, n_min, SlipMeasure::Traction);
+    let Some(lv) = least_violation(&problem) else {
+        return Err("the least-violation program gave no point".into());
+    };
+    if lv.violation <= 0.0 {
+        return Ok(Vec::new());
+    }
+    Ok(problem
+        .wheels
+        .iter()
+        .filter(|w| w.normal.at(&lv.z) < n_min - NORMAL_TOLERANCE)
+        .map(|w| w.contact.clone())
+        .collect())
+}
+
+/// What [`lift_off`] gives: the final placement and, when wheels lift, the sub-model without
+/// their contacts.
+pub(crate) type Lifted = (Placement, Option<Arc<SubModel>>);
+
+/// Lifts the wheels that must lift and settles the rest; on failure the status word, the
+/// reason and the last placement.
+pub(crate) fn lift_off(
+    t: &Traversal,
+    mut placement: Placement,
+) -> Result<Lifted, (&'static str, String, Placement)> {
+    let n_min = t
+        .chains
+        .first()
+        .map(|(_, c)| c.settings.n_min)
+        .unwrap_or(0.01);
+    // Wheels that hang already (placed lifted because they cannot reach the terrain).
+    let mut lifted: Vec<String> = placement
+        .wheels
+        .iter()
+        .filter(|w| w.lifted)
+        .map(|w| w.contact.clone())
+        .collect();
+    let mut sub: Option<Arc<SubModel>> = if lifted.is_empty() {
+        None
+    } else {
+        Some(
+            t.lifts
+                .get(t.model, &lifted)
+                .map_err(|e| (status::NO_PLACEMENT, e, placement.clone()))?,
+        )
+    };
+    for _ in 0..t.rover.wheels.len() {
+        let (model, plan) = match &sub {
+            Some(s) => (&s.model, &s.plan),
+            None => (t.model, t.plan),
+        };
+        let more = wheels_to_lift(model, plan, &placement.state, n_min)
+            .map_err(|e| (status::NO_PLACEMENT, e, placement.clone()))?;
+        if more.is_empty() {
+            return Ok((placement, sub));
+        }
+        lifted.extend(more);
+        if lifted.len() >= t.rover.wheels.len() {
+            return Err((
+                status::TIPS,
+                "every wheel would lift: no quasi-static configuration".into(),
+                placement,
+            ));
+        }
+        let s = t
+            .lifts
+            .get(t.model, &lifted)
+            .map_err(|e| (status::NO_PLACEMENT, e, placement.clone()))?;
+        let indices: Vec<usize> = t
+            .rover
+            .wheels
+            .iter()
+            .enumerate()
+            .filter(|(_, w)| lifted.contains(&w.contact))
+            .map(|(i, _)| i)
+            .collect();
+        placement = settle(t, &placement, placement.station, &indices).map_err(|e| {
+            (
+                status::TIPS,
+                format!(
+                    "with {} lifted, {e}: the rover would tip over or a suspension would swing",
+                    lifted.join(", ")
+                ),
+                placement.clone(),
+            )
+        })?;
+        sub = Some(s);
+    }
+    Err((
+        status::TIPS,
+        "the wheels keep lifting: no quasi-static configuration".into(),
+        placement,
+    ))
+}
+
+/// The generalised forces of gravity and the springs along the unknowns.
+fn generalised_forces(t: &Traversal, snap: &Snapshot) -> Vec<f64> {
+    let n = t.rover.unknowns();
+    let mut q = vec![0.0; n];
+    for (i, (_, mass)) in t.rover.masses.iter().enumerate() {
+        let w = t.rover.gravity * *mass;
+        for (c, d) in snap.d_coms[i].iter().enumerate() {
+            q[c] += w.dot(d);
+        }
+    }
+    for (s, var) in t.rover.springs.iter().enumerate() {
+        let Some(m) = t.rover.moving.iter().position(|v| v == var) else {
+            continue;
+        };
+        let torque = snap.eval.spring_torques[s];
+        for (c, d) in snap.d_moving[m].iter().enumerate() {
+            q[c] += torque * d;
+        }
+    }
+    q
+}
+
+/// The settling residual: the remaining wheels' gaps (scaled to forces) and the balance
+/// `Q + G^T lambda` of the generalised forces.
+fn settle_residual(
+    t: &Traversal,
+    snap: &Snapshot,
+    active: &[usize],
+    lambda: &[f64],
+    scale: f64,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let (f, g) = gaps(snap, active);
+    let mut q = generalised_forces(t, snap);
+    for (j, row) in g.iter().enumerate() {
+        for (c, x) in row.iter().enumerate() {
+            q[c] += lambda[j] * x;
+        }
+    }
+    let mut out: Vec<f64> = f.iter().map(|x| x * scale).collect();
+    out.extend(q);
+    (out, g)
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(
+        0.0f64,
+        |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) },
+    )
+}
+
+/// Settles the placement with the wheels `lifted` removed (see the module documentation).
+fn settle(
+    t: &Traversal,
+    from: &Placement,
+    station: crate::Station,
+    lifted: &[usize],
+) -> Result<Placement, String> {
+    let rover = t.rover;
+    let n = rover.unknowns();
+    let active: Vec<usize> = (0..rover.wheels.len())
+        .filter(|i| !lifted.contains(i))
+        .collect();
+    let k = active.len();
+    let weight: f64 = rover.masses.iter().map(|(_, m)| m).sum::<f64>() * rover.gravity.norm();
+    let radius = rover.wheels.iter().map(|w| w.radius).sum::<f64>() / rover.wheels.len() as f64;
+    let scale = weight / radius.max(1e-9);
+    let eval = |u: &[f64]| snapshot(t.model, rover, t.terrain, station, &from.state, u);
+    let mut u = unknowns_of(rover, &from.state, from.z);
+    let mut snap = eval(&u).map_err(|e| e.to_string())?;
+    // Starting multipliers: least squares of Q + G^T lambda = 0.
+    let (_, g) = gaps(&snap, &active);
+    let q = generalised_forces(t, &snap);
+    let gg: Vec<Vec<f64>> = (0..k)
+        .map(|a| (0..k).map(|b| dotv(&g[a], &g[b])).collect())
+        .collect();
+    let gq: Vec<f64> = (0..k).map(|a| -dotv(&g[a], &q)).collect();
+    let mut lambda = solve_square(&gg, &gq).unwrap_or(vec![0.0; k]);
+    let (mut f, _) = settle_residual(t, &snap, &active, &lambda, scale);
+    let mut norm = max_abs(&f);
+    let target = 1e-10 * weight * radius.max(1e-3);
+    for _ in 0..60 {
+        if norm <= target {
+            break;
+        }
+        // Jacobian: forward differences in u, exact in lambda.
+        let mut jac = vec![vec![0.0; n + k]; k + n];
+        for c in 0..n {
+            let h = 1e-7 * (1.0 + u[c].abs());
+            let mut up = u.clone();
+            up[c] += h;
+            let sp = eval(&up).map_err(|e| e.to_string())?;
+            let (fp, _) = settle_residual(t, &sp, &active, &lambda, scale);
+            for r in 0..(k + n) {
+                jac[r][c] = (fp[r] - f[r]) / h;
+            }
+        }
+        let (_, g) = gaps(&snap, &active);
+        for (j, row) in g.iter().enumerate() {
+            for (c, x) in row.iter().enumerate() {
+                jac[k + c][n + j] = *x;
+            }
+        }
+        let Some(step) = solve_square(&jac, &f) else {
+            return Err("the balance is singular".into());
+        };
+        let (mut du, dl) = (step[..n].to_vec(), step[n..].to_vec());
+        let before = du.clone();
+        limit_step(&mut du);
+        let ratio = if before[0] != 0.0 {
+            du[0] / before[0]
+        } else {
+            du.iter()
+                .zip(&before)
+                .find(|(_, b)| **b != 0.0)
+                .map(|(a, b)| a / b)
+                .unwrap_or(1.0)
+        };
+        let mut accepted = false;
+        let mut tt = 1.0;
+        for _ in 0..20 {
+            let trial: Vec<f64> = u.iter().zip(&du).map(|(a, s)| a - tt * s).collect();
+            let tl: Vec<f64> = lambda
+                .iter()
+                .zip(&dl)
+                .map(|(a, s)| a - tt * ratio * s)
+                .collect();
+            if let Ok(s) = eval(&trial) {
+                let (tf, _) = settle_residual(t, &s, &active, &tl, scale);
+                let tn = max_abs(&tf);
+                if tn < norm {
+                    u = trial;
+                    lambda = tl;
+                    snap = s;
+                    f = tf;
+                    norm = tn;
+                    accepted = true;
+                    break;
+                }
+            }
+            tt *= 0.5;
+        }
+        if !accepted {
+            return Err("no configuration balances the weights and springs".into());
+        }
+    }
+    if !(norm <= target) {
+        return Err("no configuration balances the weights and springs".into());
+    }
+    if let Some(&i) = lifted
+        .iter()
+        .find(|&&i| !(snap.contacts[i].gap > GAP_TOLERANCE))
+    {
+        return Err(format!(
+            "the wheel of contact `{}` would sink into the terrain",
+            rover.wheels[i].contact
+        ));
+    }
+    Ok(finish(t.model, rover, station, snap, &u, 0, lifted))
+}
+
+fn dotv(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// A station where not every wheel can reach the terrain: the placement with one wheel
+/// hanging, settled from the previous placement `from`, trying the wheels in turn. `None`
+/// when no single hanging wheel gives a configuration.
+pub(crate) fn hang(t: &Traversal, from: &Placement, station: crate::Station) -> Option<Placement> {
+    (0..t.rover.wheels.len()).find_map(|i| settle(t, from, station, &[i]).ok())
+}

@@ -1,0 +1,393 @@
+//! Sweeps along a path: placement at every station (sequential, warm-started), then in
+//! parallel over the stations the lift-off check, the settling of lifted wheels and the
+//! optimiser chains; the report that `quasistatic traverse --json` prints.
+
+use crate::lift::{LiftCache, lift_off};
+use crate::place::{Placement, Station, place};
+use crate::rover::Rover;
+use quasistatic_model::{Model, State};
+use quasistatic_optimize::{Chain, ChainStatus, optimize};
+use quasistatic_statics::ReductionPlan;
+use quasistatic_terrain::Terrain;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// The status words of a position.
+pub mod status {
+    /// Every wheel on the terrain, and an equilibrium with every `N_i >= n_min` exists.
+    pub const PLACED: &str = "placed";
+    /// Some wheels lift (listed in `lifted`); the rest carry the rover, settled.
+    pub const LIFT_OFF: &str = "lift_off";
+    /// Some wheels would need a pulling normal force, and without them no quasi-static
+    /// configuration exists: the rover would tip over or a suspension would swing.
+    pub const TIPS: &str = "tips";
+    /// No configuration puts every wheel on the terrain (out of the suspension's reach, off
+    /// the terrain, a loop that cannot close): `message` says why.
+    pub const NO_PLACEMENT: &str = "no_placement";
+}
+
+/// A part's world pose: `world = rotation * nominal + translation`.
+#[derive(Debug, Clone, Serialize)]
+pub struct PartPose {
+    /// 3x3 rotation, rows.
+    pub rotation: [[f64; 3]; 3],
+    /// Translation (`[x, z]` for planar models).
+    pub translation: Vec<f64>,
+}
+
+/// A joint's world origin.
+#[derive(Debug, Clone, Serialize)]
+pub struct JointPose {
+    /// Origin (`[x, z]` for planar models).
+    pub origin: Vec<f64>,
+}
+
+/// A wheel at a position.
+#[derive(Debug, Clone, Serialize)]
+pub struct ContactPose {
+    /// Wheel centre.
+    pub centre: Vec<f64>,
+    /// Contact point (for a lifted wheel: the nearest terrain point).
+    pub point: Vec<f64>,
+    /// Contact angle, rad.
+    pub angle: f64,
+    /// True when the wheel is lifted.
+    pub lifted: bool,
+}
+
+/// One chain's result at a position.
+#[derive(Debug, Clone, Serialize)]
+pub struct StrategyReport {
+    /// `solved`, `infeasible`, `failed`, `not_converged`, or `error` (with `message`).
+    pub status: String,
+    /// The largest slip ratio `|T_i|/N_i` (the friction coefficient needed), when solved.
+    pub max_ratio: Option<f64>,
+    /// Motor torques by joint, N m.
+    pub torques: BTreeMap<String, f64>,
+    /// Normal forces by contact, N.
+    pub normals: BTreeMap<String, f64>,
+    /// Why there is no result.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+}
+
+/// One position of a sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct PositionReport {
+    /// The root's world x.
+    pub s: f64,
+    /// See [`status`].
+    pub status: String,
+    /// Why, for `no_placement` and `tips`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+    /// The contacts whose wheels lift.
+    pub lifted: Vec<String>,
+    /// Notable events (a wheel touching at several points).
+    pub events: Vec<String>,
+    /// The model's state variables.
+    pub state: BTreeMap<String, f64>,
+    /// The root's world height.
+    pub z: Option<f64>,
+    /// Part poses.
+    pub parts: BTreeMap<String, PartPose>,
+    /// Joint origins.
+    pub joints: BTreeMap<String, JointPose>,
+    /// Wheels.
+    pub contacts: BTreeMap<String, ContactPose>,
+    /// Chain results, by chain name.
+    pub strategies: BTreeMap<String, StrategyReport>,
+    /// Largest loop-closure residual.
+    pub closure_residual: Option<f64>,
+}
+
+/// Summary of a sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Per chain: the largest `max_ratio` along the path, or null where some position failed.
+    pub required_mu: BTreeMap<String, Option<f64>>,
+    /// Positions by status.
+    pub statuses: BTreeMap<String, usize>,
+}
+
+/// A whole sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct TraverseReport {
+    /// Model name.
+    pub model: String,
+    /// Terrain description.
+    pub terrain: String,
+    /// Positions in path order.
+    pub positions: Vec<PositionReport>,
+    /// Summary.
+    pub summary: Summary,
+}
+
+/// What a traversal needs: the model with its plan and placement structure, the terrain and
+/// the named chains.
+pub struct Traversal<'a> {
+    /// The model.
+    pub model: &'a Model,
+    /// Its reduction plan.
+    pub plan: &'a ReductionPlan,
+    /// Its placement structure.
+    pub rover: &'a Rover,
+    /// The terrain.
+    pub terrain: &'a Terrain,
+    /// The chains, by name.
+    pub chains: &'a [(String, Chain)],
+    /// Sub-models without lifted wheels, built once per set of lifted wheels.
+    pub lifts: &'a LiftCache,
+}
+
+fn vector(planar: bool, v: &nalgebra::Vector3<f64>) -> Vec<f64> {
+    if planar {
+        vec![v.x, v.z]
+    } else {
+        vec![v.x, v.y, v.z]
+    }
+}
+
+/// A placement at `station` from a state and height, for a settling to start from.
+fn previous_placement(t: &Traversal, state: &State, z: f64, station: Station) -> Option<Placement> {
+    let u = crate::place::unknowns_of(t.rover, state, z);
+    let snap = crate::place::snapshot(t.model, t.rover, t.terrain, station, state, &u).ok()?;
+    Some(crate::place::finish(
+        t.model,
+        t.rover,
+        station,
+        snap,
+        &u,
+        0,
+        &[],
+    ))
+}
+
+impl Traversal<'_> {
+    /// Places the rover at every station in order, each placement warm-started from the
+    /// previous one.
+    pub fn place_all(
+        &self,
+        stations: &[Station],
+        progress: &(dyn Fn() + Sync),
+    ) -> Vec<Result<Placement, crate::PlaceFailure>> {
+        let mut out = Vec::with_capacity(stations.len());
+        let mut previous: Option<(State, f64)> = None;
+        for &st in stations {
+            let warm = previous.as_ref().map(|(s, z)| (s, *z));
+            let mut result = place(self.model, self.rover, self.terrain, st, warm);
+            if result.is_err() && warm.is_some() {
+                result = place(self.model, self.rover, self.terrain, st, None);
+            }
+            // Out of the suspension's reach: a wheel may hang in the air.
+            if let (Err(crate::PlaceFailure::NoConvergence { .. }), Some((s, z))) =
+                (&result, &previous)
+            {
+                let from = previous_placement(self, s, *z, st);
+                if let Some(p) = from.and_then(|f| crate::lift::hang(self, &f, st)) {
+                    result = Ok(p);
+                }
+            }
+            match result {
+                Ok(p) => {
+                    previous = Some((p.state.clone(), p.z));
+                    out.push(Ok(p));
+                }
+                Err(e) => out.push(Err(e)),
+            }
+            progress();
+        }
+        out
+    }
+
+    /// The report of one position from its placement.
+    pub fn position(
+        &self,
+        station: Station,
+        placed: Result<Placement, crate::PlaceFailure>,
+    ) -> PositionReport {
+        let mut report = PositionReport {
+            s: station.x,
+            status: status::NO_PLACEMENT.into(),
+            message: None,
+            lifted: Vec::new(),
+            events: Vec::new(),
+            state: BTreeMap::new(),
+            z: None,
+            parts: BTreeMap::new(),
+            joints: BTreeMap::new(),
+            contacts: BTreeMap::new(),
+            strategies: BTreeMap::new(),
+            closure_residual: None,
+        };
+        let placement = match placed {
+            Ok(p) => p,
+            Err(e) => {
+                report.message = Some(e.to_string());
+                return report;
+            }
+        };
+        let (placement, sub) = match lift_off(self, placement) {
+            Ok(x) => x,
+            Err((word, message, placement)) => {
+                report.status = word.into();
+                report.message = Some(message);
+                self.describe(&mut report, &placement);
+                return report;
+            }
+        };
+        let (model, plan) = match &sub {
+            Some(s) => (&s.model, &s.plan),
+            None => (self.model, self.plan),
+        };
+        report.status = if placement.wheels.iter().any(|w| w.lifted) {
+            status::LIFT_OFF.into()
+        } else {
+            status::PLACED.into()
+        };
+        self.describe(&mut report, &placement);
+        for (name, chain) in self.chains {
+            let strategy = match optimize(model, plan, &placement.state, chain) {
+                Ok(r) => StrategyReport {
+                    status: match r.status {
+                        ChainStatus::Solved => "solved",
+                        ChainStatus::Infeasible => "infeasible",
+                        ChainStatus::NotConverged => "not_converged",
+                        _ => "failed",
+                    }
+                    .into(),
+                    max_ratio: (r.status == ChainStatus::Solved).then_some(r.max_ratio),
+                    torques: r.torques.iter().cloned().collect(),
+                    normals: r
+                        .contacts
+                        .iter()
+                        .map(|c| (c.contact.clone(), c.normal))
+                        .collect(),
+                    message: None,
+                },
+                Err(e) => StrategyReport {
+                    status: "error".into(),
+                    max_ratio: None,
+                    torques: BTreeMap::new(),
+                    normals: BTreeMap::new(),
+                    message: Some(e.to_string()),
+                },
+            };
+            report.strategies.insert(name.clone(), strategy);
+        }
+        report
+    }
+
+    /// Fills the geometry of a report from a placement.
+    fn describe(&self, report: &mut PositionReport, p: &Placement) {
+        let planar = self.rover.planar;
+        report.z = Some(p.z);
+        report.closure_residual = Some(p.closure_residual);
+        report.events = p.events.clone();
+        report.lifted = p
+            .wheels
+            .iter()
+            .filter(|w| w.lifted)
+            .map(|w| w.contact.clone())
+            .collect();
+        report.state = self
+            .model
+            .state
+            .iter()
+            .zip(&p.state.values)
+            .map(|(v, x)| (v.name.clone(), *x))
+            .collect();
+        let (parts, joints) = self.rover.poses(&p.state);
+        let t = p.translation();
+        for (part, (r, tr)) in self.model.parts.iter().zip(parts) {
+            let rot = p.rotation * r;
+            let trans = p.rotation * tr + t;
+            report.parts.insert(
+                part.name.clone(),
+                PartPose {
+                    rotation: [0, 1, 2].map(|i| [rot[(i, 0)], rot[(i, 1)], rot[(i, 2)]]),
+                    translation: vector(planar, &trans),
+                },
+            );
+        }
+        for (joint, o) in self.model.joints.iter().zip(joints) {
+            if joint.contact.is_some() {
+                continue;
+            }
+            report.joints.insert(
+                joint.name.clone(),
+                JointPose {
+                    origin: vector(planar, &(p.rotation * o + t)),
+                },
+            );
+        }
+        for w in &p.wheels {
+            report.contacts.insert(
+                w.contact.clone(),
+                ContactPose {
+                    centre: vector(planar, &w.centre),
+                    point: vector(planar, &w.point),
+                    angle: w.angle,
+                    lifted: w.lifted,
+                },
+            );
+        }
+    }
+
+    /// Sweeps `stations`: placements in order, then the positions on all cores. A station
+    /// where the terrain refuses a wheel (off the terrain, a rover wider than a height map) is
+    /// an error naming it, not a position.
+    pub fn run(
+        &self,
+        stations: &[Station],
+        progress: &(dyn Fn() + Sync),
+    ) -> Result<TraverseReport, crate::PlaceFailure> {
+        use rayon::prelude::*;
+        let placed = self.place_all(stations, progress);
+        for (st, p) in stations.iter().zip(&placed) {
+            if let Err(crate::PlaceFailure::Terrain(m)) = p {
+                return Err(crate::PlaceFailure::Terrain(format!(
+                    "at s = {}: {m}",
+                    st.x
+                )));
+            }
+        }
+        let positions: Vec<PositionReport> = stations
+            .par_iter()
+            .zip(placed.into_par_iter())
+            .map(|(st, p)| {
+                let r = self.position(*st, p);
+                progress();
+                r
+            })
+            .collect();
+        let mut required_mu = BTreeMap::new();
+        for (name, _) in self.chains {
+            let mut worst: Option<f64> = Some(0.0);
+            for p in &positions {
+                let ratio = p.strategies.get(name).and_then(|s| s.max_ratio);
+                worst = match (worst, ratio) {
+                    (Some(a), Some(b)) => Some(a.max(b)),
+                    _ => None,
+                };
+            }
+            if positions.is_empty() {
+                worst = None;
+            }
+            required_mu.insert(name.clone(), worst);
+        }
+        let mut statuses = BTreeMap::new();
+        for p in &positions {
+            *statuses.entry(p.status.clone()).or_insert(0) += 1;
+        }
+        Ok(TraverseReport {
+            model: self.model.name.clone(),
+            terrain: self.terrain.to_string(),
+            positions,
+            summary: Summary {
+                required_mu,
+                statuses,
+            },
+        })
+    }
+}

@@ -1,0 +1,307 @@
+//! Errors of the terrain crate, with file, line and column and a hint, rendered by miette.
+
+use miette::{Diagnostic, NamedSource, SourceSpan};
+use thiserror::Error;
+
+/// Where in a terrain file, CSV file or command-line argument something is: the file, the
+/// 1-based line and column, and the byte span.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Location {
+    /// File name as given to the loader (`<memory>` for strings, `--terrain` for an argument).
+    pub file: String,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column (in characters).
+    pub column: usize,
+    /// Byte offset of the start.
+    pub offset: usize,
+    /// Length in bytes (at least 1).
+    pub len: usize,
+}
+
+impl std::fmt::Display for Location {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}:{}", self.file, self.line, self.column)
+    }
+}
+
+/// An error of the terrain crate.
+#[derive(Debug, Error, Diagnostic)]
+#[non_exhaustive]
+pub enum TerrainError {
+    /// A file could not be read: missing, not a regular file, too large, not UTF-8.
+    #[error("cannot read terrain file {path}: {source}")]
+    #[diagnostic(
+        code(quasistatic::terrain::io),
+        help("check the path (paths in a terrain file are relative to that file's directory)")
+    )]
+    Io {
+        /// The path.
+        path: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// A terrain file is not valid RON for the schema (a syntax error, an unknown kind or
+    /// field, a missing field).
+    #[error("{location}: {message}")]
+    #[diagnostic(code(quasistatic::terrain::syntax))]
+    Syntax {
+        /// Where.
+        location: Location,
+        /// What.
+        message: String,
+        /// How to fix it.
+        #[help]
+        help: Option<String>,
+        /// The file, for the excerpt.
+        #[source_code]
+        src: NamedSource<String>,
+        /// The span to underline.
+        #[label("here")]
+        span: SourceSpan,
+    },
+
+    /// A terrain is well-formed but unusable: a value that is not finite or out of its range,
+    /// a ragged or non-numeric CSV row, a profile whose x decreases, a grid that is too large.
+    #[error("{}{message}", location.as_ref().map(|l| format!("{l}: ")).unwrap_or_default())]
+    #[diagnostic(code(quasistatic::terrain::invalid))]
+    Invalid {
+        /// Where, when the terrain came from a file.
+        location: Option<Location>,
+        /// What, naming the field, row or line.
+        message: String,
+        /// How to fix it.
+        #[help]
+        help: Option<String>,
+        /// The file, for the excerpt.
+        #[source_code]
+        src: Option<NamedSource<String>>,
+        /// The span to underline.
+        #[label("here")]
+        span: Option<SourceSpan>,
+    },
+
+    /// A command-line terrain shorthand (`step:at=0.5,height=0.1`) is malformed: an unknown
+    /// kind or key, a missing key, a value that is not a number.
+    #[error("invalid terrain `{arg}`: {message}")]
+    #[diagnostic(code(quasistatic::terrain::shorthand))]
+    Shorthand {
+        /// The argument as given.
+        arg: String,
+        /// What.
+        message: String,
+        /// How to fix it.
+        #[help]
+        help: Option<String>,
+        /// The argument, for the excerpt.
+        #[source_code]
+        src: NamedSource<String>,
+        /// The span to underline.
+        #[label("here")]
+        span: SourceSpan,
+    },
+
+    /// A point at which the terrain is not defined (outside a profile or a height map).
+    #[error("the point (x = {x} m, y = {y} m) is off the terrain, which is defined for {extent}")]
+    #[diagnostic(
+        code(quasistatic::terrain::off_terrain),
+        help("keep the rover on the terrain, or extend the profile or height map")
+    )]
+    OffTerrain {
+        /// x of the point, m.
+        x: f64,
+        /// y of the point, m.
+        y: f64,
+        /// The terrain's extent, e.g. `x in [0, 2] m`.
+        extent: String,
+    },
+
+    /// A wheel-terrain contact cannot be computed: a wheel input that is not finite, a zero or
+    /// vertical axle, a non-positive radius, or a wheel plane whose section of the terrain is
+    /// not a curve this crate can follow.
+    #[error("wheel contact: {message}")]
+    #[diagnostic(code(quasistatic::terrain::contact))]
+    Contact {
+        /// What.
+        message: String,
+        /// How to fix it.
+        #[help]
+        help: Option<String>,
+    },
+}
+
+impl TerrainError {
+    /// The location, when the error has one.
+    pub fn location(&self) -> Option<&Location> {
+        match self {
+            TerrainError::Syntax { location, .. } => Some(location),
+            TerrainError::Invalid { location, .. } => location.as_ref(),
+            _ => None,
+        }
+    }
+
+    /// An invalid-terrain error without a location.
+    pub(crate) fn invalid(message: impl Into<String>, help: impl Into<String>) -> Self {
+        TerrainError::Invalid {
+            location: None,
+            message: message.into(),
+            help: Some(help.into()),
+            src: None,
+            span: None,
+        }
+    }
+
+    /// A contact error with a hint.
+    pub(crate) fn contact(message: impl Into<String>, help: impl Into<String>) -> Self {
+        TerrainError::Contact {
+            message: message.into(),
+            help: Some(help.into()),
+        }
+    }
+}
+
+/// The text of a file with its name, to turn byte offsets into locations and to attach an
+/// excerpt to an error.
+#[derive(Debug, Clone)]
+pub(crate) struct SourceText<'a> {
+    /// File name.
+    pub name: &'a str,
+    /// Contents.
+    pub text: &'a str,
+}
+
+impl SourceText<'_> {
+    /// Line and column of a byte span.
+    pub fn location(&self, offset: usize, len: usize) -> Location {
+        let mut offset = offset.min(self.text.len());
+        while !self.text.is_char_boundary(offset) {
+            offset -= 1;
+        }
+        let before = &self.text[..offset];
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+        let column = before[line_start..].chars().count() + 1;
+        Location {
+            file: self.name.to_string(),
+            line,
+            column,
+            offset,
+            len: len.max(1),
+        }
+    }
+
+    /// Byte offset of a 1-based line and column (in characters).
+    pub fn offset_of(&self, line: usize, column: usize) -> usize {
+        let mut offset = 0;
+        for (i, l) in self.text.split_inclusive('\n').enumerate() {
+            if i + 1 == line {
+                return offset
+                    + l.char_indices()
+                        .nth(column.saturating_sub(1))
+                        .map(|(b, _)| b)
+                        .unwrap_or(l.len());
+            }
+            offset += l.len();
+        }
+        self.text.len()
+    }
+
+    /// The first occurrence of `key:` (as a whole word) at or after byte `from`.
+    pub fn find_key(&self, key: &str, from: usize) -> Option<(usize, usize)> {
+        let from = from.min(self.text.len());
+        let hay = &self.text[from..];
+        let mut start = 0;
+        while let Some(i) = hay[start..].find(key) {
+            let at = start + i;
+            let bytes = hay.as_bytes();
+            let before_ok =
+                at == 0 || !(bytes[at - 1].is_ascii_alphanumeric() || bytes[at - 1] == b'_');
+            let after = hay[at + key.len()..].trim_start();
+            if before_ok && after.starts_with(':') {
+                return Some((from + at, key.len()));
+            }
+            start = at + key.len();
+        }
+        None
+    }
+
+    /// An invalid-terrain error at a byte span.
+    pub fn invalid_at(
+        &self,
+        offset: usize,
+        len: usize,
+        message: impl Into<String>,
+        help: impl Into<String>,
+    ) -> TerrainError {
+        let location = self.location(offset, len);
+        TerrainError::Invalid {
+            span: Some((location.offset, location.len).into()),
+            location: Some(location),
+            message: message.into(),
+            help: Some(help.into()),
+            src: Some(self.named()),
+        }
+    }
+
+    /// A named source for miette excerpts.
+    pub fn named(&self) -> NamedSource<String> {
+        NamedSource::new(self.name, self.text.to_string())
+    }
+}
+
+/// The candidate closest to `name` in edit distance (a transposition counts as one edit), ignoring ASCII case, when it is close
+/// enough to be a likely typo (at most a third of the longer name's length, but always one
+/// edit). Ties go to the earlier candidate, so the answer is the same on every run.
+pub fn did_you_mean<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let lower = name.to_ascii_lowercase();
+    let mut best: Option<(usize, &str)> = None;
+    for c in candidates {
+        let d = strsim::osa_distance(&lower, &c.to_ascii_lowercase());
+        let limit = (name.len().max(c.len()) / 3).max(1);
+        if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, c));
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn did_you_mean_finds_typos_and_ignores_unrelated_names() {
+        let kinds = [
+            "Flat",
+            "Step",
+            "Ramp",
+            "Sine",
+            "Stairs",
+            "Profile",
+            "HeightMap",
+        ];
+        assert_eq!(did_you_mean("Stpe", kinds), Some("Step"));
+        assert_eq!(did_you_mean("heightmap", kinds), Some("HeightMap"));
+        assert_eq!(did_you_mean("Stair", kinds), Some("Stairs"));
+        assert_eq!(did_you_mean("Volcano", kinds), None);
+    }
+
+    #[test]
+    fn locations_count_lines_and_characters() {
+        let s = SourceText {
+            name: "t.ron",
+            text: "a\nbé c: 1\n",
+        };
+        let off = s.find_key("c", 0).map(|(o, _)| o);
+        assert_eq!(off, Some(6));
+        let l = s.location(6, 1);
+        assert_eq!((l.line, l.column), (2, 4));
+        assert_eq!(s.offset_of(2, 4), 6);
+        assert_eq!(l.to_string(), "t.ron:2:4");
+    }
+}

@@ -1,0 +1,270 @@
+//! Loop closure, placement on terrains and traversals: the geometric invariants of issue 8
+//! (closed loops, rigid parts, parallel bogie links, flat and ramp placements) and bad input.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use quasistatic::Pipeline;
+use quasistatic::optimize::Chain;
+use quasistatic::placement::{LiftCache, Rover, Station, Traversal, place, status};
+use quasistatic::terrain::Terrain;
+use std::path::Path;
+
+fn terrain(arg: &str) -> Terrain {
+    Terrain::parse_arg(arg, Path::new(".")).unwrap_or_else(|e| panic!("{arg}: {e}"))
+}
+
+fn pipeline(name: &str) -> Pipeline {
+    Pipeline::load(format!("models/{name}.ron")).unwrap_or_else(|e| panic!("{name}: {e:?}"))
+}
+
+/// Distances between the joints of every part stay those of the nominal model: the loops are
+/// closed and no part deforms. (A joint's origin is placed through its first part, so a part
+/// reached through a loop sees its joints where the closure puts them.)
+fn assert_rigid(p: &Pipeline, rover: &Rover, state: &quasistatic::model::State, what: &str) {
+    let model = p.model();
+    let nominal = rover.poses(&model.default_state()).1;
+    let (_, now) = rover.poses(state);
+    for (pi, _) in model.parts.iter().enumerate() {
+        let on: Vec<usize> = model
+            .joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| {
+                j.contact.is_none()
+                    && (j.parent.part().map(|x| x.0) == Some(pi)
+                        || j.child.part().map(|x| x.0) == Some(pi))
+            })
+            .map(|(k, _)| k)
+            .collect();
+        for a in 0..on.len() {
+            for b in (a + 1)..on.len() {
+                let d0 = (nominal[on[a]] - nominal[on[b]]).norm();
+                let d1 = (now[on[a]] - now[on[b]]).norm();
+                assert!(
+                    (d0 - d1).abs() < 1e-10,
+                    "{what}: part {} joints {} and {}: distance {d0} became {d1}",
+                    model.parts[pi].name,
+                    model.joints[on[a]].name,
+                    model.joints[on[b]].name
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn three_wheels_on_flat_ground_places_level_with_the_fork_at_rest() {
+    let p = pipeline("three_wheels");
+    let rover = Rover::new(p.model()).unwrap();
+    let placed = place(
+        p.model(),
+        &rover,
+        &terrain("flat"),
+        Station::default(),
+        None,
+    )
+    .unwrap();
+    for name in ["pitch", "fork", "delta_front", "delta_middle", "delta_rear"] {
+        let v = placed.state.get(name).unwrap();
+        assert!(v.abs() < 1e-9, "{name} = {v}");
+    }
+    assert!(placed.z.abs() < 1e-9, "z = {}", placed.z);
+}
+
+#[test]
+fn on_a_ramp_the_pitch_and_every_contact_angle_equal_the_slope() {
+    for (model, x) in [("three_wheels", 0.0), ("shrimp", 0.0)] {
+        let p = pipeline(model);
+        let rover = Rover::new(p.model()).unwrap();
+        let rise: f64 = 0.9;
+        let length: f64 = 4.0;
+        let ramp = terrain(&format!("ramp:at=-2,length={length},rise={rise}"));
+        let slope = (rise / length).atan();
+        let placed = place(
+            p.model(),
+            &rover,
+            &ramp,
+            Station {
+                x,
+                ..Default::default()
+            },
+            None,
+        )
+        .unwrap_or_else(|e| panic!("{model}: {e}"));
+        let pitch = placed.state.get("pitch").unwrap();
+        assert!(
+            (pitch - slope).abs() < 1e-9,
+            "{model}: pitch {pitch} vs {slope}"
+        );
+        for w in &placed.wheels {
+            assert!(
+                (w.angle - slope).abs() < 1e-9,
+                "{model}: {} angle {} vs {slope}",
+                w.contact,
+                w.angle
+            );
+            assert!(w.gap.abs() < 1e-10, "{model}: {} gap {}", w.contact, w.gap);
+        }
+        assert!(placed.closure_residual < 1e-10);
+    }
+}
+
+#[test]
+fn shrimp_bogie_links_stay_parallel_to_the_body_vertical() {
+    let p = pipeline("shrimp");
+    let rover = Rover::new(p.model()).unwrap();
+    for angle in [-0.5f64, -0.2, 0.1, 0.35, 0.6] {
+        let state = p
+            .state(
+                None,
+                &[
+                    &format!("bogie_left={angle}"),
+                    &format!("bogie_right={}", -angle),
+                ],
+            )
+            .unwrap();
+        assert!(p.model().closure.residual(&state) < 1e-10);
+        let (parts, _) = rover.poses(&state);
+        let body = p.model().part_id("body").unwrap().0;
+        for link in [
+            "bogie_left_front",
+            "bogie_left_rear",
+            "bogie_right_front",
+            "bogie_right_rear",
+        ] {
+            let k = p.model().part_id(link).unwrap().0;
+            let relative = parts[body].0.transpose() * parts[k].0;
+            let deviation = (relative - quasistatic::placement::Matrix3::identity()).norm();
+            assert!(
+                deviation < 1e-10,
+                "{link} at bogie angle {angle}: {deviation}"
+            );
+        }
+        // The bars turn by the bogie angle: the upper bar's rotation is not the identity.
+        let bar = p.model().part_id("bogie_left_upper").unwrap().0;
+        let turned = (parts[bar].0 - quasistatic::placement::Matrix3::identity()).norm();
+        assert!(
+            turned > 0.1 * angle.abs(),
+            "the upper bar did not turn at {angle}"
+        );
+        assert_rigid(&p, &rover, &state, &format!("bogie angle {angle}"));
+    }
+}
+
+#[test]
+fn a_sweep_over_a_step_keeps_the_loops_closed_and_the_parts_rigid() {
+    let p = pipeline("shrimp");
+    let model = p.model();
+    let rover = Rover::new(model).unwrap();
+    let step = terrain("step:at=0.5,height=0.05");
+    let chains = vec![("exact".to_string(), Chain::exact())];
+    let lifts = LiftCache::new();
+    let t = Traversal {
+        model,
+        plan: p.plan(),
+        rover: &rover,
+        terrain: &step,
+        chains: &chains,
+        lifts: &lifts,
+    };
+    let stations: Vec<Station> = (0..=40)
+        .map(|i| Station {
+            x: 0.02 * i as f64,
+            ..Default::default()
+        })
+        .collect();
+    let report = t.run(&stations, &|| {}).unwrap();
+    let mut placed = 0;
+    for pos in &report.positions {
+        if pos.status == status::NO_PLACEMENT {
+            continue;
+        }
+        placed += 1;
+        let residual = pos.closure_residual.unwrap();
+        assert!(
+            residual < 1e-10,
+            "s = {}: closure residual {residual}",
+            pos.s
+        );
+        let mut state = model.default_state();
+        for (k, v) in &pos.state {
+            state.set(k, *v).unwrap();
+        }
+        assert_rigid(&p, &rover, &state, &format!("s = {}", pos.s));
+        for (name, c) in &pos.contacts {
+            if !c.lifted {
+                let w = pos.state[&format!("delta_{}", name.trim_start_matches("contact_"))];
+                assert!(
+                    (w - c.angle).abs() < 1e-12,
+                    "{name}: state and contact angle differ"
+                );
+            }
+        }
+    }
+    assert!(placed >= 35, "only {placed} of 41 positions placed");
+    // Flat ground before the step: level, no torque needed.
+    let first = &report.positions[0];
+    assert_eq!(first.status, status::PLACED);
+    assert!(first.strategies["exact"].max_ratio.unwrap() < 1e-9);
+}
+
+#[test]
+fn a_loop_that_cannot_close_is_an_error_naming_it() {
+    let p = pipeline("shrimp");
+    let e = p.state(None, &["fork=2.5"]).unwrap_err();
+    let text = format!("{e}");
+    assert!(text.contains("front fork"), "{text}");
+    assert!(text.contains("fork_upper_pivot"), "{text}");
+}
+
+#[test]
+fn an_unclosed_state_is_refused_by_the_reduction() {
+    let p = pipeline("shrimp");
+    let mut state = p.model().default_state();
+    p.model().set(&mut state, "fork", 0.2).unwrap();
+    let e = p.reduce(&state).unwrap_err();
+    assert!(format!("{e}").contains("is open by"), "{e}");
+    p.model().close(&mut state).unwrap();
+    p.reduce(&state).unwrap();
+}
+
+#[test]
+fn bad_terrains_are_clear_errors() {
+    for (arg, needle) in [
+        ("stepp:at=1,height=0.1", "step"),
+        ("step:at=1,hieght=0.1", "hieght"),
+        ("step:at=1", "height"),
+        ("step:at=nan,height=0.1", "nan"),
+    ] {
+        let e = Terrain::parse_arg(arg, Path::new(".")).unwrap_err();
+        let text = format!("{e}").to_lowercase();
+        assert!(text.contains(needle), "{arg}: {text}");
+    }
+}
+
+#[test]
+fn a_station_off_the_terrain_is_an_error_not_a_position() {
+    let dir = std::env::temp_dir().join(format!("qs-profile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("short.csv");
+    std::fs::write(&csv, "x,z\n-1,0\n1,0\n").unwrap();
+    let t = terrain(&format!("profile:{}", csv.display()));
+    let p = pipeline("three_wheels");
+    let rover = Rover::new(p.model()).unwrap();
+    let e = place(
+        p.model(),
+        &rover,
+        &t,
+        Station {
+            x: 5.0,
+            ..Default::default()
+        },
+        None,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, quasistatic::placement::PlaceFailure::Terrain(_)),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
