@@ -28,6 +28,7 @@
 //! # Ok::<(), quasistatic_terrain::TerrainError>(())
 //! ```
 
+mod build;
 pub mod contact;
 pub mod error;
 mod files;

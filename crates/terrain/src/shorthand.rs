@@ -18,9 +18,10 @@ use std::path::Path;
 
 use miette::NamedSource;
 
+use crate::build::Origin;
 use crate::error::{TerrainError, did_you_mean};
 use crate::schema::{Pair, TerrainKind};
-use crate::terrain::{Origin, Terrain};
+use crate::terrain::Terrain;
 
 /// The shorthand kinds, as written on the command line.
 pub const SHORTHAND_KINDS: [&str; 7] = [

@@ -9,7 +9,7 @@
 //! segments to the part of the plane over `[y_min, y_max]` and the z = 0 ground's section to
 //! the rest (the side faces are left out: a discontinuity of the section).
 
-use super::{Candidate, Collector, Frame, TOUCH_TOLERANCE, WheelContact, extruded_gradient};
+use super::{Candidate, Collector, Frame, TOUCH_TOLERANCE, WheelContact, tangent_gradient};
 use crate::error::TerrainError;
 use crate::shape::{Polyline, Shape, YRange};
 
@@ -17,12 +17,14 @@ use crate::shape::{Polyline, Shape, YRange};
 /// y and the section degenerates into lines parallel to the wheel's rolling direction.
 const MIN_FORWARD_X: f64 = 1e-6;
 
-/// A vertex of the section: plane coordinates and world y.
+/// A vertex of the section: plane coordinates, world y, and the polyline's (x, z).
 #[derive(Debug, Clone, Copy)]
 struct Vertex {
     u: f64,
     v: f64,
     y: f64,
+    s: f64,
+    z: f64,
 }
 
 /// Which part of a segment belongs to the section.
@@ -74,6 +76,8 @@ pub(super) fn contact(
             u,
             v,
             y: cy + u * fy + v * ey,
+            s,
+            z,
         }
     };
 
@@ -132,9 +136,10 @@ pub(super) fn contact(
         0.0
     };
     let a = frame.a;
-    walk.collector.finish(frame, cz < ground, |normal, _| {
-        extruded_gradient(normal, &a)
-    })
+    walk.collector
+        .finish(frame, cz < ground, |normal, _, best| {
+            tangent_gradient(normal, &a, &best.edge)
+        })
 }
 
 /// An off-terrain error unless the bounded polyline's section covers the window.
@@ -200,28 +205,36 @@ impl<'a> Walk<'a> {
             // A repeated vertex: transparent, the chain goes on.
             return;
         }
-        let (lo, hi) = clip((0.0, 1.0), p.u, du, -self.window, self.window);
+        let window = clip((0.0, 1.0), p.u, du, -self.window, self.window);
+        let cut = |(a, b): (f64, f64)| clip(window, p.y, dy, a, b);
         match keep {
-            Keep::All => self.piece(p, (du, dv), (lo, hi)),
-            Keep::Inside(y) => self.piece(p, (du, dv), clip((lo, hi), p.y, dy, y.min, y.max)),
+            Keep::All => self.piece(p, q, window, window),
+            Keep::Inside(y) => self.piece(p, q, window, cut((y.min, y.max))),
             Keep::Outside(y) => {
-                for (a, b) in [(f64::NEG_INFINITY, y.min), (y.max, f64::INFINITY)] {
+                for range in [(f64::NEG_INFINITY, y.min), (y.max, f64::INFINITY)] {
                     self.break_chain();
-                    self.piece(p, (du, dv), clip((lo, hi), p.y, dy, a, b));
+                    self.piece(p, q, window, cut(range));
                 }
             }
         }
     }
 
-    /// The part `[lo, hi]` of the segment from p along (du, dv).
-    fn piece(&mut self, p: Vertex, (du, dv): (f64, f64), (lo, hi): (f64, f64)) {
+    /// The part `[lo, hi]` of the segment from p to q; `window` is the part inside the
+    /// window alone, so that an end of `[lo, hi]` inside it is a cut by the lateral range.
+    fn piece(&mut self, p: Vertex, q: Vertex, window: (f64, f64), (lo, hi): (f64, f64)) {
         if !(lo < hi) {
             // Empty, or a single point at the window's edge: the chain is cut here.
             self.break_chain();
             return;
         }
+        let (du, dv) = (q.u - p.u, q.v - p.v);
         let t = (-(p.u * du + p.v * dv) / (du * du + dv * dv)).clamp(lo, hi);
-        let candidate = Candidate::new(p.u + t * du, p.v + t * dv);
+        let mut candidate = Candidate::new(p.u + t * du, p.v + t * dv);
+        if (t == lo && lo > window.0) || (t == hi && hi < window.1) {
+            // At a cut, the section ends on the edge of the feature's side, along the
+            // polyline's own direction.
+            candidate.edge = [q.s - p.s, 0.0, q.z - p.z];
+        }
         self.collector.consider(candidate);
         let joined = self.open && lo == 0.0;
         if joined {

@@ -13,7 +13,9 @@
 //! The piecewise-linear kinds (flat, step, ramp, stairs, profile) have a polygonal section,
 //! whose distance to c is computed segment by segment in closed form (exact to rounding). The
 //! sine bump and the height map are sampled along u and each local minimum of the distance is
-//! refined by golden-section search to about 1e-11 m in u (the gap to well below 1e-10 m).
+//! refined by Brent's method (parabolic steps, golden-section steps at kinks) to about 1e-10
+//! m in u, which puts the gap within about 1e-10 m at a kink and far closer at a smooth
+//! minimum.
 
 mod linear;
 mod sampled;
@@ -87,9 +89,9 @@ pub struct WheelContact {
     /// vertical face ahead at the centre's height), negative behind.
     pub angle: f64,
     /// d gap / d centre, world frame: `normal` plus the effect of the plane's moving along the
-    /// axle. Exact for the kinds extruded along y (which have no y component) and for the plane;
-    /// for a height map it uses the surface normal at the contact point, which is
-    /// discontinuous across cell edges.
+    /// axle. Exact for the plane and the kinds extruded along y (which then have no y
+    /// component); for a height map it uses the surface's tangent along a grid line at the
+    /// contact point, exact inside a cell and on a kink along a grid line, not at a node.
     pub gradient: [f64; 3],
     /// The wheel plane's forward direction f, world frame.
     pub forward: [f64; 3],
@@ -242,15 +244,21 @@ pub(crate) struct Candidate {
     pub v: f64,
     /// Distance from the centre, `hypot(u, v)`.
     pub dist: f64,
+    /// A direction along the terrain at the point that leaves the wheel plane, for the
+    /// gradient: y for a terrain extruded along y, the edge where a lateral range cuts the
+    /// section at a cut.
+    pub edge: [f64; 3],
 }
 
 impl Candidate {
-    /// A candidate at (u, v).
+    /// A candidate at (u, v) on a terrain extruded along y.
     pub fn new(u: f64, v: f64) -> Candidate {
         Candidate {
             u,
             v,
-            dist: u.hypot(v),
+            // Not `hypot`, which is several times slower; these are lengths of metres.
+            dist: (u * u + v * v).sqrt(),
+            edge: [0.0, 1.0, 0.0],
         }
     }
 
@@ -316,12 +324,12 @@ impl Collector {
     }
 
     /// The contact, given whether the centre is inside the ground and the gradient's rule
-    /// (from the unit normal and the contact point's world position).
+    /// (from the unit normal, the contact point's world position and the nearest candidate).
     pub fn finish(
         self,
         frame: &Frame,
         inside: bool,
-        gradient: impl FnOnce(&[f64; 3], &[f64; 3]) -> [f64; 3],
+        gradient: impl FnOnce(&[f64; 3], &[f64; 3], &Candidate) -> [f64; 3],
     ) -> Result<WheelContact, TerrainError> {
         let Some(best) = self.best else {
             return Err(TerrainError::contact(
@@ -343,7 +351,7 @@ impl Collector {
         };
         Ok(WheelContact {
             gap: sign * best.dist - frame.r,
-            gradient: gradient(&normal, &point),
+            gradient: gradient(&normal, &point, &best),
             point,
             normal,
             angle: best.angle(),
@@ -387,11 +395,23 @@ fn plane(height: f64, frame: &Frame) -> WheelContact {
     }
 }
 
-/// The gradient of the gap for a terrain extruded along y: moving the centre along y changes
-/// nothing, so the gradient is the normal plus the multiple of the axle that cancels its y
-/// component (`a_y != 0` is checked by the caller).
-pub(crate) fn extruded_gradient(normal: &[f64; 3], a: &[f64; 3]) -> [f64; 3] {
-    let k = normal[1] / a[1];
+/// The gradient of the gap at a contact where `tangent` is a direction along the terrain that
+/// leaves the wheel plane: the in-plane normal n plus the multiple of the axle a that makes the
+/// gradient orthogonal to the tangent, `n - (n.t) / (a.t) a`. Moving the centre along t moves
+/// the plane's section along the terrain without changing the distance to first order (the
+/// envelope theorem); for a terrain extruded along y, t = y and the gradient has no y
+/// component. A tangent (nearly) in the plane falls back to y.
+pub(crate) fn tangent_gradient(normal: &[f64; 3], a: &[f64; 3], tangent: &[f64; 3]) -> [f64; 3] {
+    let along = dot(a, tangent);
+    let (t, along) = if along.abs() > 1e-9 * dot(tangent, tangent).sqrt() {
+        (*tangent, along)
+    } else {
+        ([0.0, 1.0, 0.0], a[1])
+    };
+    if along == 0.0 {
+        return *normal;
+    }
+    let k = dot(normal, &t) / along;
     std::array::from_fn(|i| normal[i] - k * a[i])
 }
 

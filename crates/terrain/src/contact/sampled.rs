@@ -1,5 +1,5 @@
 //! Contact with the smooth kinds (a sine bump, a height map) by sampling the section along u
-//! and refining each local minimum of the distance by golden-section search.
+//! and refining each local minimum of the distance by Brent's method.
 //!
 //! For a given u the section's v solves `c_z + v e_z = h(c_xy + u f_xy + v e_xy)`: explicit
 //! for a vertical plane (`e_xy = 0`), otherwise found by Newton's method safeguarded by
@@ -7,13 +7,21 @@
 //! (to the jump of a discontinuous height). The section must be a curve over u: where the
 //! terrain slopes across the plane more steeply than the plane is tilted, the contact is
 //! refused.
+//!
+//! A bump with a lateral range is handled as the polylines are: the section of the bump (as
+//! if it were everywhere) counts where the plane is over the range, and the section of the
+//! z = 0 ground (a line, exact) elsewhere; the side faces are left out.
 
-use super::{Candidate, Collector, Frame, WheelContact, dot, extruded_gradient};
+use super::{Candidate, Collector, Frame, WheelContact, dot, tangent_gradient};
 use crate::error::TerrainError;
 use crate::shape::{Grid, Shape, SineBump, YRange};
 
-/// Golden-section search stops when the bracket is this narrow in u, m.
-const GOLDEN_TOLERANCE: f64 = 1e-11;
+/// Brent's minimisation stops when the minimum is known to within this fraction of |u| plus
+/// `BRENT_ABSOLUTE`, m.
+const BRENT_RELATIVE: f64 = 1e-9;
+
+/// See [`BRENT_RELATIVE`], m.
+const BRENT_ABSOLUTE: f64 = 1e-11;
 
 /// Fewest and most samples of the window.
 const SAMPLES: (usize, usize) = (16, 512);
@@ -31,18 +39,43 @@ pub(crate) enum Surface<'a> {
 }
 
 impl Surface<'_> {
-    /// Height and slopes at (x, y); a height map is clamped to its grid.
+    /// Height and slopes at (x, y), of the bump as if it were everywhere; a height map is
+    /// clamped to its grid.
     fn eval(&self, x: f64, y: f64) -> (f64, f64, f64) {
         match self {
-            Surface::Sine(bump, range) => {
-                if range.contains(y) {
-                    let (h, slope) = bump.eval(x);
-                    (h, slope, 0.0)
-                } else {
-                    (0.0, 0.0, 0.0)
-                }
+            Surface::Sine(bump, _) => {
+                let (h, slope) = bump.eval(x);
+                (h, slope, 0.0)
             }
             Surface::Grid(grid, _) => grid.eval(x, y),
+        }
+    }
+
+    /// The lateral range of a bump that has one.
+    fn range(&self) -> Option<YRange> {
+        match self {
+            Surface::Sine(_, range) if !range.is_all() => Some(*range),
+            _ => None,
+        }
+    }
+
+    /// Whether the centre c is inside the ground.
+    fn inside(&self, c: &[f64; 3], section: &Section) -> Result<bool, TerrainError> {
+        match self {
+            Surface::Sine(bump, range) => {
+                let h = if range.contains(c[1]) {
+                    bump.eval(c[0]).0
+                } else {
+                    0.0
+                };
+                Ok(c[2] < h)
+            }
+            Surface::Grid(grid, _) if grid.contains(c[0], c[1]) => {
+                Ok(c[2] < grid.eval(c[0], c[1]).0)
+            }
+            // A tilted plane's centre may lie beyond the grid while the section is on it: the
+            // section above the centre says it is inside.
+            Surface::Grid(..) => Ok(section.v(0.0, 0.0)? > 0.0),
         }
     }
 
@@ -60,6 +93,22 @@ impl Surface<'_> {
             Surface::Grid(grid, shape) if !grid.contains(x, y) => Err(shape.off(x, y)),
             _ => Ok(()),
         }
+    }
+
+    /// A direction along the surface at `point` that leaves the plane of axle a: along a grid
+    /// line (see [`grid_tangent`]), or, where a lateral range cuts a bump's section, the edge
+    /// of the bump's side (or of the ground beside it).
+    fn tangent(&self, a: &[f64; 3], point: &[f64; 3]) -> [f64; 3] {
+        if let Surface::Sine(bump, range) = self {
+            let at_cut = (point[1] - range.min).abs() < 1e-9 || (point[1] - range.max).abs() < 1e-9;
+            if at_cut {
+                let (h, slope) = bump.eval(point[0]);
+                let on_bump = (point[2] - h).abs() <= point[2].abs();
+                return [1.0, 0.0, if on_bump { slope } else { 0.0 }];
+            }
+        }
+        let (_, hx, hy) = self.eval(point[0], point[1]);
+        grid_tangent(a, hx, hy)
     }
 
     /// The number of samples of a window of half-width w, even (so that u = 0 is one):
@@ -83,6 +132,8 @@ struct Section<'a> {
     explicit: bool,
     /// v at the lowest and highest ground: the bracket of every solve.
     bracket: (f64, f64),
+    /// The lateral range of a bump, outside which its section does not count.
+    range: Option<YRange>,
 }
 
 impl Section<'_> {
@@ -146,28 +197,100 @@ impl Section<'_> {
         )
     }
 
-    /// The point of the section at u, starting from `guess`.
+    /// The point of the section at u, starting from `guess`; at an infinite distance where a
+    /// bump's lateral range leaves it out.
     fn at(&self, u: f64, guess: f64) -> Result<Candidate, TerrainError> {
-        Ok(Candidate::new(u, self.v(u, guess)?))
-    }
-
-    /// The nearest point of the section for u in [a, b], by golden-section search.
-    fn golden(&self, mut a: f64, mut b: f64, guess: f64) -> Result<Candidate, TerrainError> {
-        const INVERSE_PHI: f64 = 0.618_033_988_749_894_9;
-        let mut p1 = self.at(b - INVERSE_PHI * (b - a), guess)?;
-        let mut p2 = self.at(a + INVERSE_PHI * (b - a), p1.v)?;
-        while b - a > GOLDEN_TOLERANCE {
-            if p1.dist <= p2.dist {
-                b = p2.u;
-                p2 = p1;
-                p1 = self.at(b - INVERSE_PHI * (b - a), p2.v)?;
-            } else {
-                a = p1.u;
-                p1 = p2;
-                p2 = self.at(a + INVERSE_PHI * (b - a), p1.v)?;
+        let v = self.v(u, guess)?;
+        let mut candidate = Candidate::new(u, v);
+        if let Some(range) = self.range {
+            let y = self.frame.c[1] + u * self.frame.f[1] + v * self.frame.e[1];
+            if !range.contains(y) {
+                candidate.dist = f64::INFINITY;
             }
         }
-        Ok(if p1.dist <= p2.dist { p1 } else { p2 })
+        Ok(candidate)
+    }
+
+    /// The nearest point of the section for u in [a, b], starting from the sample `x` inside
+    /// (no farther than the ends), by Brent's method: parabolic interpolation where the
+    /// distance is smooth, golden-section steps where it is not (a kink of a height map), so
+    /// it converges superlinearly at smooth minima and surely at kinks.
+    ///
+    /// Reference: R. P. Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 5.
+    fn brent(&self, mut a: f64, mut b: f64, x: Candidate) -> Result<Candidate, TerrainError> {
+        const GOLDEN: f64 = 0.381_966_011_250_105_1;
+        let f = |c: &Candidate| {
+            if c.dist.is_finite() {
+                c.u * c.u + c.v * c.v
+            } else {
+                f64::INFINITY
+            }
+        };
+        // x: the best point so far; w: the second best; v: the previous w.
+        let (mut x, mut fx) = (x, f(&x));
+        let (mut w, mut fw, mut v, mut fv) = (x.u, fx, x.u, fx);
+        let (mut step, mut previous) = (0.0f64, 0.0f64);
+        for _ in 0..MAX_ITERATIONS {
+            let middle = 0.5 * (a + b);
+            let tol = BRENT_RELATIVE * x.u.abs() + BRENT_ABSOLUTE;
+            if (x.u - middle).abs() <= 2.0 * tol - 0.5 * (b - a) {
+                break;
+            }
+            let mut golden = true;
+            if previous.abs() > tol {
+                // The parabola through x, w and v.
+                let r = (x.u - w) * (fx - fv);
+                let q = (x.u - v) * (fx - fw);
+                let mut p = (x.u - v) * q - (x.u - w) * r;
+                let mut q = 2.0 * (q - r);
+                if q > 0.0 {
+                    p = -p;
+                }
+                q = q.abs();
+                let before = previous;
+                previous = step;
+                if p.abs() < (0.5 * q * before).abs() && p > q * (a - x.u) && p < q * (b - x.u) {
+                    step = p / q;
+                    let u = x.u + step;
+                    if u - a < 2.0 * tol || b - u < 2.0 * tol {
+                        step = tol.copysign(middle - x.u);
+                    }
+                    golden = false;
+                }
+            }
+            if golden {
+                previous = if x.u >= middle { a - x.u } else { b - x.u };
+                step = GOLDEN * previous;
+            }
+            let u = if step.abs() >= tol {
+                x.u + step
+            } else {
+                x.u + tol.copysign(step)
+            };
+            let c = self.at(u, x.v)?;
+            let fu = f(&c);
+            if fu <= fx {
+                if u >= x.u {
+                    a = x.u;
+                } else {
+                    b = x.u;
+                }
+                (v, fv, w, fw) = (w, fw, x.u, fx);
+                (x, fx) = (c, fu);
+            } else {
+                if u < x.u {
+                    a = u;
+                } else {
+                    b = u;
+                }
+                if fu <= fw || w == x.u {
+                    (v, fv, w, fw) = (w, fw, u, fu);
+                } else if fu <= fv || v == x.u || v == w {
+                    (v, fv) = (u, fu);
+                }
+            }
+        }
+        Ok(x)
     }
 }
 
@@ -181,6 +304,7 @@ pub(super) fn contact(surface: &Surface, frame: &Frame) -> Result<WheelContact, 
         frame,
         explicit: frame.e[0].abs() + frame.e[1].abs() < 1e-15,
         bracket: ((z_lo - cz) / ez, (z_hi - cz) / ez),
+        range: surface.range(),
     };
     let w = frame.window();
     let n = surface.samples(w);
@@ -196,6 +320,7 @@ pub(super) fn contact(surface: &Surface, frame: &Frame) -> Result<WheelContact, 
         guess = p.v;
         collector.consider(p);
         if let Some(m) = middle
+            && m.dist.is_finite()
             && before.is_none_or(|b| m.dist < b.dist)
             && m.dist <= p.dist
         {
@@ -215,15 +340,44 @@ pub(super) fn contact(surface: &Surface, frame: &Frame) -> Result<WheelContact, 
     {
         refine(&section, &mut collector, b.u, m.u, m)?;
     }
-    let inside = section.v(0.0, guess)? > 0.0;
-    let a = frame.a;
-    collector.finish(frame, inside, |normal, point| match surface {
-        Surface::Sine(..) if a[1].abs() >= 1e-6 => extruded_gradient(normal, &a),
-        _ => {
-            let (_, hx, hy) = surface.eval(point[0], point[1]);
-            surface_gradient(normal, &a, [-hx, -hy, 1.0])
-        }
+    if let Some(range) = section.range {
+        ground_beside(&mut collector, frame, range);
+    }
+    let inside = surface.inside(&frame.c, &section)?;
+    collector.finish(frame, inside, |normal, point, _| {
+        let tangent = surface.tangent(&frame.a, point);
+        tangent_gradient(normal, &frame.a, &tangent)
     })
+}
+
+/// The section of the z = 0 ground beside a bump's lateral range: the line v = -c_z / e_z,
+/// where the plane is outside the range, within the window.
+fn ground_beside(collector: &mut Collector, frame: &Frame, range: YRange) {
+    let v = -frame.c[2] / frame.e[2];
+    let w = frame.window();
+    // y along the line: y0 + u dy.
+    let (y0, dy) = (frame.c[1] + v * frame.e[1], frame.f[1]);
+    let interval = |y_lo: f64, y_hi: f64| -> (f64, f64) {
+        if dy == 0.0 {
+            return if y_lo <= y0 && y0 <= y_hi {
+                (-w, w)
+            } else {
+                (w, -w)
+            };
+        }
+        let (t1, t2) = ((y_lo - y0) / dy, (y_hi - y0) / dy);
+        (t1.min(t2).max(-w), t1.max(t2).min(w))
+    };
+    for (lo, hi) in [
+        interval(f64::NEG_INFINITY, range.min),
+        interval(range.max, f64::INFINITY),
+    ] {
+        if lo <= hi {
+            let candidate = Candidate::new(0.0f64.clamp(lo, hi), v);
+            collector.consider(candidate);
+            collector.local_min(candidate, frame);
+        }
+    }
 }
 
 /// Refines the sampled minimum `sample` on [a, b] and records it.
@@ -234,7 +388,7 @@ fn refine(
     b: f64,
     sample: Candidate,
 ) -> Result<(), TerrainError> {
-    let refined = section.golden(a, b, sample.v)?;
+    let refined = section.brent(a, b, sample)?;
     let best = if refined.dist <= sample.dist {
         refined
     } else {
@@ -245,17 +399,17 @@ fn refine(
     Ok(())
 }
 
-/// The gradient of the gap at a contact on a surface of (unnormalised) normal `surface`: the
-/// in-plane normal n plus the multiple of the axle a that keeps the contact on the surface
-/// when the plane moves, `n + (N.a)(n.N) / (1 - (N.a)^2) a` with N the unit surface normal.
-fn surface_gradient(normal: &[f64; 3], a: &[f64; 3], surface: [f64; 3]) -> [f64; 3] {
-    let length = dot(&surface, &surface).sqrt();
-    let unit = surface.map(|x| x / length);
-    let na = dot(&unit, a);
-    let denominator = 1.0 - na * na;
-    if !(denominator > 1e-12) {
-        return *normal;
+/// The tangent of a surface of slopes (hx, hy) along a grid line, `(0, 1, hy)` or
+/// `(1, 0, hx)`, whichever leaves the plane of axle a more steeply: at a kink of a height map
+/// on a grid line that tangent is common to both cells, so the gradient is right there too;
+/// for a bump extruded along y it is y itself.
+fn grid_tangent(a: &[f64; 3], hx: f64, hy: f64) -> [f64; 3] {
+    let along_y = [0.0, 1.0, hy];
+    let along_x = [1.0, 0.0, hx];
+    let out = |t: &[f64; 3]| dot(a, t).abs() / dot(t, t).sqrt();
+    if out(&along_y) >= out(&along_x) {
+        along_y
+    } else {
+        along_x
     }
-    let k = na * dot(normal, &unit) / denominator;
-    std::array::from_fn(|i| normal[i] + k * a[i])
 }
