@@ -1,7 +1,8 @@
 //! The RON terrain format: `Terrain(name: "...", kind: Step(at: 1.0, height: 0.1))`.
 //!
-//! These types are the file as written, before validation; [`Terrain::from_spec`]
-//! (crate::Terrain::from_spec) checks the values and reads the CSV files they name.
+//! These types are the file as written, before validation;
+//! [`Terrain::from_spec`](crate::Terrain::from_spec) checks the values and reads the CSV files
+//! they name.
 //!
 //! Every struct and enum denies unknown fields, so that a misspelt optional field (`y_mn`) is
 //! an error rather than silently ignored. A kind without fields is still written with

@@ -114,9 +114,9 @@ impl SineBump {
         if !(0.0..=1.0).contains(&t) {
             return (0.0, 0.0);
         }
-        let w = std::f64::consts::TAU * t;
-        let h = 0.5 * self.amplitude * (1.0 - w.cos());
-        let slope = 0.5 * self.amplitude * w.sin() * std::f64::consts::TAU / self.length;
+        let (sin, cos) = (std::f64::consts::TAU * t).sin_cos();
+        let h = 0.5 * self.amplitude * (1.0 - cos);
+        let slope = 0.5 * self.amplitude * sin * std::f64::consts::TAU / self.length;
         (h, slope)
     }
 }
@@ -192,7 +192,8 @@ impl Grid {
 /// The cell index and the fraction within it along one axis, clamped to the grid.
 fn cell(x: f64, origin: f64, spacing: f64, n: usize) -> (usize, f64) {
     let s = ((x - origin) / spacing).clamp(0.0, (n - 1) as f64);
-    let i = (s.floor() as usize).min(n - 2);
+    // Truncation is the floor of a non-negative number, and cheaper than `floor`.
+    let i = (s as usize).min(n - 2);
     (i, s - i as f64)
 }
 

@@ -216,6 +216,26 @@ fn stairs_repeat_the_step() {
 }
 
 #[test]
+fn wheel_bridging_two_nosings_touches_both() {
+    // Steps of 0.1 m rise and run under a wheel of radius 0.2 m: resting on the nosings of
+    // steps 2 and 3, at (0.7, 0.2) and (0.8, 0.3), it clears the treads between them.
+    let t = terrain("stairs:at=0.6,rise=0.1,run=0.1,count=5");
+    let (p, q) = ([0.7, 0.2], [0.8, 0.3]);
+    let r: f64 = 0.2;
+    let half = 0.5 * 0.02f64.sqrt();
+    let offset = (r * r - half * half).sqrt();
+    let n = [-0.5f64.sqrt(), 0.5f64.sqrt()];
+    let centre = [0.75 + offset * n[0], 0.25 + offset * n[1]];
+    let c = contact(&t, upright(centre[0], centre[1], r));
+    assert!(c.gap.abs() <= EXACT, "{}", c.gap);
+    let touching = c.touching();
+    assert_eq!(touching.len(), 2, "{touching:?}");
+    assert!(close(&touching[0].point, &[p[0], 0.0, p[1]], EXACT));
+    assert!(close(&touching[1].point, &[q[0], 0.0, q[1]], EXACT));
+    assert!(touching[0].angle > 0.0 && touching[1].angle > touching[0].angle);
+}
+
+#[test]
 fn profile_equal_to_a_step_gives_the_step() {
     let step = terrain("step:at=0.5,height=0.08");
     let profile = Terrain::load_str(
@@ -358,6 +378,43 @@ fn sine_bump_contact_is_tangent() {
             c.point
         );
         assert!(close(&c.gradient, &n, 1e-7));
+    }
+}
+
+#[test]
+fn gap_is_continuous_where_the_wheel_touches_or_sinks() {
+    // Swept along x (in its plane: not yawed) at a height where it touches or sinks into each
+    // terrain, a wheel's gap changes by at most the distance moved (a signed distance in a
+    // fixed plane is 1-Lipschitz): no jumps at faces, kinks or between samples.
+    let models = Path::new("../../models/terrain");
+    let terrains = [
+        terrain("step:at=0.5,height=0.1"),
+        terrain("stairs:at=0.6,rise=0.12,run=0.3,count=3"),
+        terrain("ramp:at=0.5,length=1,rise=0.36"),
+        terrain("sine:at=0.5,length=0.4,amplitude=0.06"),
+        Terrain::load_file(models.join("profile.ron")).unwrap(),
+        Terrain::load_file(models.join("mound.ron")).unwrap(),
+    ];
+    let (r, h) = (0.1, 1e-3);
+    for t in &terrains {
+        for tilt in [0.0, 0.15] {
+            let mut previous: Option<f64> = None;
+            for k in 0..2000 {
+                let x = 0.3 + k as f64 * h;
+                let z = t.height(x, 0.1).unwrap() + r - 0.005;
+                let c = contact(t, Wheel::new([x, 0.1, z], axle(0.0, tilt), r));
+                // The height moved too: allow for its change, at most the terrain's slope.
+                if let Some(g) = previous {
+                    let dz = (z - (t.height(x - h, 0.1).unwrap() + r - 0.005)).abs();
+                    assert!(
+                        (c.gap - g).abs() <= (h + dz) * (1.0 + 1e-9),
+                        "{t}: jump at x = {x}: {g} -> {}",
+                        c.gap
+                    );
+                }
+                previous = Some(c.gap);
+            }
+        }
     }
 }
 

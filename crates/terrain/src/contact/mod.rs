@@ -41,7 +41,7 @@ pub const MAX_TOUCHING: usize = 4;
 pub struct Wheel {
     /// Centre, world frame, m.
     pub centre: [f64; 3],
-    /// Axle direction, world frame (any non-zero length; not vertical).
+    /// Axle direction, world frame (any non-zero length; not within 1e-6 rad of vertical).
     pub axle: [f64; 3],
     /// Radius, m (positive).
     pub radius: f64,
@@ -78,6 +78,9 @@ pub struct WheelContact {
     /// Signed distance from the centre to the section, minus the radius, m: 0 when the rim
     /// touches, positive above the terrain, minus the depth of penetration below it (the
     /// distance counts negative when the centre is inside the ground, so the gap is continuous).
+    /// Only the section under the wheel (`|u| <= r + 2 TOUCH_TOLERANCE`) counts, so the gap is
+    /// continuous in the centre wherever it is below `2 TOUCH_TOLERANCE` (the nearest point is
+    /// then inside that window); higher up, an obstacle entering the window can make it drop.
     pub gap: f64,
     /// The nearest point of the section, world frame, m.
     pub point: [f64; 3],
@@ -105,8 +108,8 @@ pub struct WheelContact {
 impl WheelContact {
     /// The points where the rim touches the terrain: the local minima of the distance along
     /// the section whose distance is within [`TOUCH_TOLERANCE`] of the radius, at least
-    /// [`TOUCH_SEPARATION`] apart in contact angle, in the order along the section; at most
-    /// [`MAX_TOUCHING`]. Empty when the wheel is clear of the ground or deeply in it. More than
+    /// [`TOUCH_SEPARATION`] apart in contact angle, from behind to ahead (by contact angle); at
+    /// most [`MAX_TOUCHING`]. Empty when the wheel is clear of the ground or deeply in it. More than
     /// one means the wheel touches at several points at once (at the foot of a step).
     pub fn touching(&self) -> &[TouchPoint] {
         &self.touching[..self.touching_len]
@@ -133,6 +136,16 @@ impl Terrain {
     /// wheel plane tilted so far that the section is not a curve over u;
     /// [`TerrainError::OffTerrain`] when the section under the wheel leaves a profile or a
     /// height map.
+    ///
+    /// ```
+    /// use quasistatic_terrain::{Terrain, Wheel};
+    /// let flat = Terrain::flat();
+    /// // 2 cm above the ground, the axle along y.
+    /// let c = flat.contact(&Wheel::new([1.0, 0.0, 0.12], [0.0, 1.0, 0.0], 0.1))?;
+    /// assert!((c.gap - 0.02).abs() < 1e-15 && c.angle == 0.0);
+    /// assert_eq!(c.point, [1.0, 0.0, 0.0]);
+    /// # Ok::<(), quasistatic_terrain::TerrainError>(())
+    /// ```
     pub fn contact(&self, wheel: &Wheel) -> Result<WheelContact, TerrainError> {
         let frame = Frame::new(wheel)?;
         match &self.shape {
@@ -189,7 +202,7 @@ impl Frame {
             ));
         }
         let a = w.axle.map(|x| x / norm);
-        let horizontal = a[0].hypot(a[1]);
+        let horizontal = (a[0] * a[0] + a[1] * a[1]).sqrt();
         if horizontal < 1e-6 {
             return Err(TerrainError::contact(
                 format!(
@@ -344,11 +357,12 @@ impl Collector {
         } else {
             frame.e
         };
-        let (touching, len, found) = if inside {
+        let (mut touching, len, found) = if inside {
             ([TouchPoint::default(); MAX_TOUCHING], 0, 0)
         } else {
             (self.touching, self.len, self.found)
         };
+        touching[..len].sort_by(|p, q| p.angle.total_cmp(&q.angle));
         Ok(WheelContact {
             gap: sign * best.dist - frame.r,
             gradient: gradient(&normal, &point, &best),

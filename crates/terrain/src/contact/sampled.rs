@@ -18,10 +18,10 @@ use crate::shape::{Grid, Shape, SineBump, YRange};
 
 /// Brent's minimisation stops when the minimum is known to within this fraction of |u| plus
 /// `BRENT_ABSOLUTE`, m.
-const BRENT_RELATIVE: f64 = 1e-9;
+const BRENT_RELATIVE: f64 = 1e-8;
 
 /// See [`BRENT_RELATIVE`], m.
-const BRENT_ABSOLUTE: f64 = 1e-11;
+const BRENT_ABSOLUTE: f64 = 1e-10;
 
 /// Fewest and most samples of the window.
 const SAMPLES: (usize, usize) = (16, 512);
@@ -174,11 +174,17 @@ impl Section<'_> {
                 return Ok(v);
             }
             let newton = v - residual / slope;
-            v = if slope > 0.0 && newton > lo && newton < hi {
-                newton
+            if slope > 0.0 && newton > lo && newton < hi {
+                // Newton's method converges quadratically here: a step this small leaves an
+                // error far below it, so the step is taken without evaluating again.
+                if (newton - v).abs() <= 1e-12 * (1.0 + v.abs()) {
+                    self.surface.check(bx + newton * ex, by + newton * ey)?;
+                    return Ok(newton);
+                }
+                v = newton;
             } else {
-                0.5 * (lo + hi)
-            };
+                v = 0.5 * (lo + hi);
+            }
         }
         Err(TerrainError::contact(
             format!("the section of the terrain at u = {u} m did not converge"),
@@ -316,6 +322,10 @@ pub(super) fn contact(surface: &Surface, frame: &Frame) -> Result<WheelContact, 
     let mut guess = 0.5 * (section.bracket.0 + section.bracket.1);
     for k in 0..=n {
         let u = -w + 2.0 * w * k as f64 / n as f64;
+        // Start from the line through the last two samples.
+        if let (Some(b), Some(m)) = (before, middle) {
+            guess = 2.0 * m.v - b.v;
+        }
         let p = section.at(u, guess)?;
         guess = p.v;
         collector.consider(p);
