@@ -106,7 +106,7 @@ enum Command {
     Optimize {
         #[command(flatten)]
         common: Common,
-        /// `paper`, `exact` or a chain file (RON).
+        /// `paper`, `exact`, `equal_torques` or a chain file (RON).
         #[arg(long, default_value = "paper")]
         chain: String,
         /// The slip measure to minimise [default: paper, or the chain file's `measure`].

@@ -189,14 +189,21 @@ fn internal_table(p: &Pipeline, state: &State, report: &ChainReport) -> Result<I
     Ok((internal, forces.max_relative_residual))
 }
 
-fn load_chain(spec: &str) -> Result<Chain> {
+/// A chain by name: `equal_torques`, `paper`, `exact`, or the path of a chain file (RON).
+pub(crate) fn load_chain(spec: &str) -> Result<Chain> {
     match spec {
+        "equal_torques" => Ok(
+            Chain::of(vec![quasistatic::optimize::StageSpec::EqualTorques(
+                Default::default(),
+            )])
+            .map_err(Error::from)?,
+        ),
         "paper" => Ok(Chain::paper()),
         "exact" => Ok(Chain::exact()),
         file => {
             let text = std::fs::read_to_string(file).map_err(|e| {
                 miette::miette!(
-                    help = "give `paper`, `exact` or the path of a chain file",
+                    help = "give `equal_torques`, `paper`, `exact` or the path of a chain file",
                     "cannot read chain file {file}: {e}"
                 )
             })?;

@@ -3,7 +3,7 @@
 use crate::out::{Out, outln};
 use crate::{Common, Exit, load};
 use miette::{IntoDiagnostic, Result, miette};
-use quasistatic::optimize::{Chain, StageSpec};
+use quasistatic::optimize::Chain;
 use quasistatic::placement::{
     LiftCache, PositionReport, Rover, Station, Traversal, TraverseReport,
 };
@@ -29,21 +29,7 @@ fn terrain_of(arg: &str) -> Result<Terrain> {
 fn chains_of(list: &str) -> Result<Vec<(String, Chain)>> {
     let mut out = Vec::new();
     for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let mut chain = match name {
-            "equal_torques" => Chain::of(vec![StageSpec::EqualTorques(Default::default())])
-                .map_err(quasistatic::Error::from)?,
-            "paper" => Chain::paper(),
-            "exact" => Chain::exact(),
-            file => {
-                let text = std::fs::read_to_string(file).map_err(|e| {
-                    miette!(
-                        help = "give `equal_torques`, `paper`, `exact` or the path of a chain file, separated by commas",
-                        "cannot read chain file {file}: {e}"
-                    )
-                })?;
-                Chain::from_ron(&text, file).map_err(quasistatic::Error::from)?
-            }
-        };
+        let mut chain = crate::optimize::load_chain(name)?;
         // Along a sweep the exact chain gives the certified reference; the others need not
         // compute it again at every position.
         if name != "exact" {

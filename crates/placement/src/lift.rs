@@ -11,7 +11,7 @@
 //! or a suspension would swing: a status, not a result.
 
 use crate::place::{
-    GAP_TOLERANCE, Placement, Snapshot, finish, gaps, limit_step, snapshot, solve_square,
+    GAP_TOLERANCE, Placement, Snapshot, finish, gaps, limit_step, max_abs, snapshot, solve_square,
     unknowns_of,
 };
 use crate::traverse::{Traversal, status};
@@ -224,13 +224,6 @@ fn settle_residual(
     (out, g)
 }
 
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(
-        0.0f64,
-        |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) },
-    )
-}
-
 /// Settles the placement with the wheels `lifted` removed (see the module documentation).
 fn settle(
     t: &Traversal,
@@ -287,17 +280,8 @@ fn settle(
             return Err("the balance is singular".into());
         };
         let (mut du, dl) = (step[..n].to_vec(), step[n..].to_vec());
-        let before = du.clone();
-        limit_step(&mut du);
-        let ratio = if before[0] != 0.0 {
-            du[0] / before[0]
-        } else {
-            du.iter()
-                .zip(&before)
-                .find(|(_, b)| **b != 0.0)
-                .map(|(a, b)| a / b)
-                .unwrap_or(1.0)
-        };
+        // The multipliers move with the configuration: scale their step alike.
+        let ratio = limit_step(&mut du);
         let mut accepted = false;
         let mut tt = 1.0;
         for _ in 0..20 {

@@ -289,8 +289,13 @@ pub(crate) fn solve_square(j: &[Vec<f64>], b: &[f64]) -> Option<Vec<f64>> {
     out.iter().all(|v| v.is_finite()).then_some(out)
 }
 
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |a, x| a.max(x.abs()))
+/// The largest magnitude of `v`; NaN when any entry is NaN (so that a NaN iterate is never
+/// taken for a converged one).
+pub(crate) fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(
+        0.0f64,
+        |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) },
+    )
 }
 
 /// The merit of a Newton iterate: the Euclidean norm of the gaps (smooth where the gaps are,
@@ -300,8 +305,8 @@ fn merit(v: &[f64]) -> f64 {
 }
 
 /// Limits a Newton step: angles change by at most [`MAX_ANGLE_STEP`], the height by at most
-/// a tenth of a metre.
-pub(crate) fn limit_step(step: &mut [f64]) {
+/// a tenth of a metre. Returns the factor the step was scaled by (1 when it was within).
+pub(crate) fn limit_step(step: &mut [f64]) -> f64 {
     let mut scale: f64 = 1.0;
     for (k, s) in step.iter().enumerate() {
         let cap = if k == 0 { 0.1 } else { MAX_ANGLE_STEP };
@@ -312,6 +317,7 @@ pub(crate) fn limit_step(step: &mut [f64]) {
     for s in step.iter_mut() {
         *s *= scale;
     }
+    scale
 }
 
 /// The unknowns of a state: its height `z` and its attitude and coordinate values.

@@ -42,7 +42,8 @@ pub struct Rover {
     pub masses: Vec<(usize, f64)>,
     /// Gravity, world frame.
     pub gravity: Vector3<f64>,
-    /// Springs on moving angles: (state variable of the angle, output index of the torque).
+    /// The angles (state variables) of the springs on moving joints, in the order of the
+    /// spring torques of an [`Evaluation`].
     pub springs: Vec<usize>,
     /// Outputs per evaluation: block A (wheel centres, axles, centres of mass, spring torques),
     /// then its derivatives with respect to each of `moving`.

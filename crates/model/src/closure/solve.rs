@@ -214,7 +214,6 @@ pub(crate) fn choose(
     group: &LoopGroup,
     declared_independent: Option<&[usize]>,
 ) -> Result<(Vec<usize>, Vec<usize>), (usize, usize)> {
-    let _ = model;
     let mut values: Vec<f64> = model.state.iter().map(|v| v.default).collect();
     for &v in &raw.variables {
         values[v] = 0.0;
