@@ -208,13 +208,82 @@ fn a_sweep_over_a_step_keeps_the_loops_closed_and_the_parts_rigid() {
     assert!(first.strategies["exact"].max_ratio.unwrap() < 1e-9);
 }
 
+/// A planar four-bar whose crank cannot turn all the way round (a Grashof double rocker:
+/// ground 1, crank 0.6, coupler 0.3, rocker 0.92): past its reach the loop cannot close (at
+/// theta = -1.5 the crank's end is 1.6 from the rocker's pin, which the coupler and the rocker
+/// span at most 1.22).
+fn double_rocker() -> quasistatic::model::Model {
+    use quasistatic::model::ModelBuilder;
+    use quasistatic::model::schema::{Axis, DofSpec};
+    let pin = || DofSpec::Revolute(Axis::Y);
+    ModelBuilder::new("double rocker", quasistatic::model::Space::Planar)
+        .state("theta", 0.0)
+        .state("phi", 0.0)
+        .state("psi", 0.0)
+        .part("frame", 1.0, &[0.5.into(), 0.0.into()])
+        .part("crank", 1.0, &[0.0.into(), 0.3.into()])
+        .part("coupler", 1.0, &[0.15.into(), 0.6.into()])
+        .part("rocker", 1.0, &[0.65.into(), 0.3.into()])
+        .joint(
+            "crank_pin",
+            "frame",
+            "crank",
+            &[0.0.into(), 0.0.into()],
+            pin(),
+        )
+        .angle("crank_pin", "theta")
+        .joint(
+            "coupler_pin",
+            "crank",
+            "coupler",
+            &[0.0.into(), 0.6.into()],
+            pin(),
+        )
+        .angle("coupler_pin", "phi")
+        .joint(
+            "rocker_top",
+            "coupler",
+            "rocker",
+            &[0.3.into(), 0.6.into()],
+            pin(),
+        )
+        .joint(
+            "rocker_pin",
+            "frame",
+            "rocker",
+            &[1.0.into(), 0.0.into()],
+            pin(),
+        )
+        .angle("rocker_pin", "psi")
+        .build()
+        .unwrap()
+}
+
 #[test]
 fn a_loop_that_cannot_close_is_an_error_naming_it() {
-    let p = pipeline("shrimp");
-    let e = p.state(None, &["fork=2.5"]).unwrap_err();
+    let model = double_rocker();
+    let mut state = model.default_state();
+    state.set("theta", 0.1).unwrap();
+    model.close(&mut state).unwrap();
+    assert!(model.closure.residual(&state) < 1e-10);
+    let mut far = model.default_state();
+    far.set("theta", -1.5).unwrap();
+    let e = model.close(&mut far).unwrap_err();
     let text = format!("{e}");
-    assert!(text.contains("front fork"), "{text}");
-    assert!(text.contains("fork_upper_pivot"), "{text}");
+    assert!(text.contains("cannot close"), "{text}");
+    for joint in ["crank_pin", "coupler_pin", "rocker_top", "rocker_pin"] {
+        assert!(text.contains(joint), "{joint} not named: {text}");
+    }
+    assert_eq!(far.get("theta"), Some(-1.5), "the state keeps its values");
+}
+
+#[test]
+fn loops_report_the_angles_the_framework_chose() {
+    let model = double_rocker();
+    let g = &model.closure.groups[0];
+    assert!(g.chosen);
+    assert_eq!(g.independent.len(), 1);
+    assert_eq!(model.state[g.independent[0]].name, "theta");
 }
 
 #[test]
@@ -267,4 +336,21 @@ fn a_station_off_the_terrain_is_an_error_not_a_position() {
         "{e}"
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn an_angle_on_a_rigid_loop_is_a_located_error() {
+    let text = std::fs::read_to_string("models/three_wheels.ron").unwrap();
+    // Close a loop body - fork - wheel_front - body with a pin: the fork can then not turn.
+    let closed = text.replace(
+        "    ],\n    contacts: [",
+        "        (name: \"brace\", parts: (\"body\", \"wheel_front\"), origin: [0.60, 0.1], dofs: Revolute(Y)),\n    ],\n    contacts: [",
+    );
+    assert_ne!(closed, text);
+    let e = quasistatic::model::load_str(&closed, "braced.ron").unwrap_err();
+    let msg = format!("{e}");
+    assert!(
+        msg.contains("cannot move") && msg.contains("`fork`"),
+        "{msg}"
+    );
 }

@@ -91,6 +91,7 @@ fn stations(from: f64, to: f64, step: f64, path: &Path) -> Result<Vec<Station>> 
 
 /// `quasistatic place`.
 pub fn place(c: &Common, path: &Path, at: f64, chains: &str, out: &mut Out) -> Result<Exit> {
+    let at = finite("at", at)?;
     let report = sweep(c, path, &[at], chains, false)?;
     let Some(position) = report.positions.first() else {
         return Err(miette!("no position was placed"));

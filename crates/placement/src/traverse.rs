@@ -172,8 +172,20 @@ impl Traversal<'_> {
         progress: &(dyn Fn() + Sync),
     ) -> Vec<Result<Placement, crate::PlaceFailure>> {
         let mut out = Vec::with_capacity(stations.len());
+        self.place_each(stations, progress, &mut |_, p| out.push(p));
+        out
+    }
+
+    /// Places the rover at every station in order (warm-started from the previous one) and
+    /// hands each placement, with its index, to `emit` as soon as it is made.
+    fn place_each(
+        &self,
+        stations: &[Station],
+        progress: &(dyn Fn() + Sync),
+        emit: &mut dyn FnMut(usize, Result<Placement, crate::PlaceFailure>),
+    ) {
         let mut previous: Option<(State, f64)> = None;
-        for &st in stations {
+        for (i, &st) in stations.iter().enumerate() {
             let warm = previous.as_ref().map(|(s, z)| (s, *z));
             let mut result = place(self.model, self.rover, self.terrain, st, warm);
             if result.is_err() && warm.is_some() {
@@ -188,16 +200,12 @@ impl Traversal<'_> {
                     result = Ok(p);
                 }
             }
-            match result {
-                Ok(p) => {
-                    previous = Some((p.state.clone(), p.z));
-                    out.push(Ok(p));
-                }
-                Err(e) => out.push(Err(e)),
+            if let Ok(p) = &result {
+                previous = Some((p.state.clone(), p.z));
             }
+            emit(i, result);
             progress();
         }
-        out
     }
 
     /// The report of one position from its placement.
@@ -343,24 +351,50 @@ impl Traversal<'_> {
         progress: &(dyn Fn() + Sync),
     ) -> Result<TraverseReport, crate::PlaceFailure> {
         use rayon::prelude::*;
-        let placed = self.place_all(stations, progress);
-        for (st, p) in stations.iter().zip(&placed) {
-            if let Err(crate::PlaceFailure::Terrain(m)) = p {
-                return Err(crate::PlaceFailure::Terrain(format!(
+        let n = stations.len();
+        let mut results: Vec<(usize, Result<PositionReport, crate::PlaceFailure>)> =
+            Vec::with_capacity(n);
+        let finish = |i: usize, p: Result<Placement, crate::PlaceFailure>| match p {
+            Err(crate::PlaceFailure::Terrain(m)) => (
+                i,
+                Err(crate::PlaceFailure::Terrain(format!(
                     "at s = {}: {m}",
-                    st.x
-                )));
-            }
-        }
-        let positions: Vec<PositionReport> = stations
-            .par_iter()
-            .zip(placed.into_par_iter())
-            .map(|(st, p)| {
-                let r = self.position(*st, p);
+                    stations[i].x
+                ))),
+            ),
+            p => {
+                let r = self.position(stations[i], p);
                 progress();
-                r
-            })
-            .collect();
+                (i, Ok(r))
+            }
+        };
+        if rayon::current_num_threads() <= 1 {
+            // One thread: place everything, then the positions, in order.
+            let placed = self.place_all(stations, progress);
+            results.extend(placed.into_iter().enumerate().map(|(i, p)| finish(i, p)));
+        } else {
+            // The placements run in order on a thread of their own (each warm-starts the
+            // next) while the positions they hand over are optimised on the pool.
+            let (tx, rx) = std::sync::mpsc::channel();
+            std::thread::scope(|scope| {
+                scope.spawn(move || {
+                    self.place_each(stations, progress, &mut |i, p| {
+                        // The receiver lives until every placement is in.
+                        let _ = tx.send((i, p));
+                    })
+                });
+                results = rx
+                    .into_iter()
+                    .par_bridge()
+                    .map(|(i, p)| finish(i, p))
+                    .collect();
+            });
+        }
+        results.sort_by_key(|(i, _)| *i);
+        let mut positions = Vec::with_capacity(n);
+        for (_, r) in results {
+            positions.push(r?);
+        }
         let mut required_mu = BTreeMap::new();
         for (name, _) in self.chains {
             let mut worst: Option<f64> = Some(0.0);

@@ -59,6 +59,19 @@ impl Validator<'_> {
                     ));
                 }
             }
+            if group.independent.is_empty() {
+                let fixed = closure::solve::names(model, &group.dependent);
+                return Err(self.invalid(
+                    InvalidKind::Structure,
+                    At::item_key("joints", &model.joints[group.chords[0].0].name, "parts"),
+                    format!(
+                        "the angles {fixed} cannot move: {} is rigid (joints {})",
+                        group.label(model),
+                        group.joint_names(model)
+                    ),
+                    "a loop moves only when enough of its joints have angles (a four-bar needs three): give angles to more of its joints, or make these angles parameters",
+                ));
+            }
             groups.push(group);
         }
         model.closure = ClosurePlan { groups };

@@ -1,0 +1,242 @@
+//! End-to-end checks of `place` and `traverse`: the JSON fields issue 8 names, planar and
+//! spatial vectors, the summary, statuses, and bad arguments that are errors with nothing
+//! printed as a result.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use serde_json::Value;
+use std::process::Command;
+
+fn model(name: &str) -> String {
+    format!("{}/../../models/{name}.ron", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn terrain_file(name: &str) -> String {
+    format!("{}/../../models/terrain/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_quasistatic"))
+        .args(args)
+        .output()
+        .expect("the binary runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> Value {
+    let (code, stdout, stderr) = run(args);
+    assert_eq!(code, Some(0), "{args:?} failed: {stderr}");
+    serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {stdout}"))
+}
+
+#[test]
+fn place_json_is_one_position_with_the_named_fields() {
+    let m = model("shrimp");
+    let v = json(&["place", &m, "--terrain", "flat", "--at", "0.3", "--json"]);
+    assert_eq!(v["s"], 0.3);
+    assert_eq!(v["status"], "placed");
+    for var in [
+        "pitch",
+        "roll",
+        "fork",
+        "bogie_left",
+        "delta_front",
+        "fork_lower",
+    ] {
+        assert!(
+            v["state"][var].is_number(),
+            "state lacks {var}: {}",
+            v["state"]
+        );
+    }
+    let body = &v["parts"]["body"];
+    assert_eq!(body["rotation"].as_array().unwrap().len(), 3);
+    assert_eq!(body["translation"].as_array().unwrap().len(), 3);
+    assert!((body["translation"][0].as_f64().unwrap() - 0.3).abs() < 1e-12);
+    assert_eq!(
+        v["joints"]["fork_upper_pivot"]["origin"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+    let front = &v["contacts"]["contact_front"];
+    for key in ["centre", "point"] {
+        assert_eq!(front[key].as_array().unwrap().len(), 3, "{key}");
+    }
+    assert_eq!(front["lifted"], false);
+    for chain in ["equal_torques", "paper", "exact"] {
+        let s = &v["strategies"][chain];
+        assert_eq!(s["status"], "solved", "{chain}: {s}");
+        assert!(
+            s["max_ratio"].as_f64().unwrap() < 1e-9,
+            "{chain} on flat ground"
+        );
+        assert_eq!(s["torques"].as_object().unwrap().len(), 6);
+        assert_eq!(s["normals"].as_object().unwrap().len(), 6);
+    }
+}
+
+#[test]
+fn planar_models_report_x_z_vectors() {
+    let m = model("three_wheels");
+    let v = json(&[
+        "place",
+        &m,
+        "--terrain",
+        "ramp:at=-1,length=4,rise=0.4",
+        "--json",
+    ]);
+    assert_eq!(
+        v["contacts"]["contact_rear"]["point"]
+            .as_array()
+            .unwrap()
+            .len(),
+        2
+    );
+    assert_eq!(
+        v["parts"]["fork"]["translation"].as_array().unwrap().len(),
+        2
+    );
+    let slope = (0.4f64 / 4.0).atan();
+    assert!((v["state"]["pitch"].as_f64().unwrap() - slope).abs() < 1e-9);
+}
+
+#[test]
+fn traverse_json_has_positions_and_the_required_friction() {
+    let m = model("shrimp");
+    let v = json(&[
+        "traverse",
+        &m,
+        "--terrain",
+        &terrain_file("step_10cm.ron"),
+        "--from",
+        "-0.2",
+        "--to",
+        "0.2",
+        "--step",
+        "0.05",
+        "--chains",
+        "paper,exact",
+        "--json",
+    ]);
+    let positions = v["positions"].as_array().unwrap();
+    assert_eq!(positions.len(), 9);
+    let mut worst: f64 = 0.0;
+    let mut all = true;
+    for (i, p) in positions.iter().enumerate() {
+        let s = p["s"].as_f64().unwrap();
+        assert!(
+            (s - (-0.2 + 0.05 * i as f64)).abs() < 1e-12,
+            "positions in path order"
+        );
+        assert!(p["strategies"]["paper"].is_object() || p["status"] != "placed");
+        match p["strategies"]["exact"]["max_ratio"].as_f64() {
+            Some(r) => worst = worst.max(r),
+            None => all = false,
+        }
+    }
+    let required = &v["summary"]["required_mu"]["exact"];
+    if all {
+        assert!((required.as_f64().unwrap() - worst).abs() < 1e-12);
+    } else {
+        assert!(required.is_null());
+    }
+    assert!(
+        v["summary"]["required_mu"]["paper"].is_number()
+            || v["summary"]["required_mu"]["paper"].is_null()
+    );
+}
+
+#[test]
+fn bad_arguments_are_errors_with_nothing_printed() {
+    let m = model("three_wheels");
+    for args in [
+        vec!["place", &m, "--terrain", "stepp:at=1,height=0.1"],
+        vec!["place", &m, "--terrain", "step:at=1,height=0.1,widht=2"],
+        vec!["place", &m, "--terrain", "flat", "--at", "nan"],
+        vec!["place", &m, "--terrain", "flat", "--chains", "exakt"],
+        vec![
+            "traverse",
+            &m,
+            "--terrain",
+            "flat",
+            "--from",
+            "0",
+            "--to",
+            "1",
+            "--step",
+            "0",
+        ],
+        vec![
+            "traverse",
+            &m,
+            "--terrain",
+            "flat",
+            "--from",
+            "1",
+            "--to",
+            "0",
+            "--step",
+            "0.1",
+        ],
+        vec![
+            "traverse",
+            &m,
+            "--terrain",
+            "flat",
+            "--from",
+            "0",
+            "--to",
+            "1e9",
+            "--step",
+            "1e-3",
+        ],
+    ] {
+        let (code, stdout, stderr) = run(&args);
+        assert_eq!(code, Some(1), "{args:?}: {stderr}");
+        assert!(stdout.is_empty(), "{args:?} printed a result: {stdout}");
+        assert!(stderr.contains("Error"), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
+fn a_station_off_a_profile_is_an_error() {
+    let m = model("three_wheels");
+    let profile = terrain_file("profile.ron");
+    let (code, stdout, stderr) = run(&["place", &m, "--terrain", &profile, "--at", "100"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stdout.is_empty());
+    assert!(
+        stderr.contains("off") || stderr.contains("outside"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn the_progress_bar_stays_off_a_pipe() {
+    let m = model("three_wheels");
+    let (code, _, stderr) = run(&[
+        "traverse",
+        &m,
+        "--terrain",
+        "flat",
+        "--from",
+        "0",
+        "--to",
+        "0.5",
+        "--step",
+        "0.01",
+        "--chains",
+        "exact",
+    ]);
+    assert_eq!(code, Some(0));
+    assert!(
+        stderr.is_empty(),
+        "stderr is not a terminal, yet: {stderr:?}"
+    );
+}
