@@ -354,3 +354,92 @@ fn an_angle_on_a_rigid_loop_is_a_located_error() {
         "{msg}"
     );
 }
+
+/// The issue's bar for the shipped Shrimp: over a step of one wheel diameter every position
+/// is placed with all six wheels down, and the exact chain needs a friction coefficient
+/// below 1.
+#[test]
+fn shrimp_climbs_a_step_of_one_wheel_diameter_with_mu_below_one() {
+    let p = pipeline("shrimp");
+    let model = p.model();
+    let rover = Rover::new(model).unwrap();
+    let diameter = 2.0
+        * model.constant_value(
+            model
+                .parameters
+                .iter()
+                .find(|q| q.name == "r")
+                .unwrap()
+                .symbol,
+        );
+    let step = terrain(&format!("step:at=0.5,height={diameter}"));
+    let chains = vec![("exact".to_string(), Chain::exact())];
+    let lifts = LiftCache::new();
+    let t = Traversal {
+        model,
+        plan: p.plan(),
+        rover: &rover,
+        terrain: &step,
+        chains: &chains,
+        lifts: &lifts,
+    };
+    let stations: Vec<Station> = (0..=100)
+        .map(|i| Station {
+            x: 0.01 * i as f64,
+            ..Default::default()
+        })
+        .collect();
+    let report = t.run(&stations, &|| {}).unwrap();
+    for pos in &report.positions {
+        assert_eq!(
+            pos.status,
+            status::PLACED,
+            "s = {}: {:?}",
+            pos.s,
+            pos.message
+        );
+        assert!(pos.lifted.is_empty());
+        let s = &pos.strategies["exact"];
+        assert_eq!(s.status, "solved", "s = {}", pos.s);
+    }
+    let mu = report.summary.required_mu["exact"].unwrap();
+    assert!(mu < 1.0, "required friction coefficient {mu}");
+    // The front wheel really climbs: it ends on the step's top.
+    let last = report.positions.last().unwrap();
+    assert!((last.contacts["contact_front"].point[2] - diameter).abs() < 1e-9);
+}
+
+/// The rocker-bogie's differential: a step under the left side only turns the rockers in
+/// opposite directions (the bar turns), and the loop stays closed and rigid.
+#[test]
+fn rocker_bogie_differential_turns_the_rockers_oppositely() {
+    let p = pipeline("rocker_bogie");
+    let rover = Rover::new(p.model()).unwrap();
+    let step = terrain("step:at=0.3,height=0.1,y_min=0,y_max=1");
+    let placed = place(
+        p.model(),
+        &rover,
+        &step,
+        Station {
+            x: 0.2,
+            ..Default::default()
+        },
+        None,
+    )
+    .unwrap();
+    let left = placed.state.get("rocker_left").unwrap();
+    let right = placed.state.get("rocker_right").unwrap();
+    assert!(left > 0.02, "the left rocker rises: {left}");
+    assert!(right < -0.02, "the right rocker goes down: {right}");
+    assert!(placed.state.get("differential").unwrap().abs() > 0.01);
+    assert!(placed.closure_residual < 1e-10);
+    for w in &placed.wheels {
+        assert!(w.gap.abs() < 1e-10, "{} gap {}", w.contact, w.gap);
+    }
+    assert_rigid(
+        &p,
+        &rover,
+        &placed.state,
+        "rocker-bogie on a one-sided step",
+    );
+}

@@ -119,6 +119,7 @@ impl ModelBuilder {
             spring: None,
             angle: None,
             angle_axis: None,
+            angles: Vec::new(),
             doc: String::new(),
         });
         self

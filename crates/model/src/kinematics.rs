@@ -192,30 +192,33 @@ impl Kinematics {
             };
             let joint = &model.joints[j.0];
             let (rp, tp) = (rot[parent.0], trans[parent.0]);
-            let (r, t) = match &joint.coordinate {
-                None => (rp, tp),
-                Some(c) => {
-                    let u = joint.frame[c.axis.axis()];
-                    // The child's side moves by +q relative to the parent (and by -q when the
-                    // tree runs from the joint's second part to its first).
-                    let q = if joint.child == Body::Part(p) {
-                        c.value
-                    } else {
-                        pool.neg(c.value)
-                    };
-                    if c.axis.is_rotation() {
-                        let rq = rotation(pool, u, q);
-                        let rq_o = mat_vec(pool, &rq, joint.origin);
-                        let o_minus = sub3(pool, joint.origin, rq_o);
-                        let shift = mat_vec(pool, &rp, o_minus);
-                        (mat_mul(pool, &rp, &rq), add3(pool, tp, shift))
-                    } else {
-                        let d = scale3(pool, q, u);
-                        let shift = mat_vec(pool, &rp, d);
-                        (rp, add3(pool, tp, shift))
-                    }
-                }
+            // The second part moves by the joint's coordinates in order relative to the first
+            // (each a rotation about, or a translation along, its nominal axis through the
+            // nominal origin); when the tree runs from the second part to the first, the
+            // inverse motion applies: the coordinates in reverse order, negated.
+            let forward = joint.child == Body::Part(p);
+            let (mut r, mut t) = (rp, tp);
+            let order: Vec<&crate::model::Coordinate> = if forward {
+                joint.coordinates.iter().collect()
+            } else {
+                joint.coordinates.iter().rev().collect()
             };
+            for c in order {
+                let u = joint.frame[c.axis.axis()];
+                let q = if forward { c.value } else { pool.neg(c.value) };
+                if c.axis.is_rotation() {
+                    let rq = rotation(pool, u, q);
+                    let rq_o = mat_vec(pool, &rq, joint.origin);
+                    let o_minus = sub3(pool, joint.origin, rq_o);
+                    let shift = mat_vec(pool, &r, o_minus);
+                    t = add3(pool, t, shift);
+                    r = mat_mul(pool, &r, &rq);
+                } else {
+                    let d = scale3(pool, q, u);
+                    let shift = mat_vec(pool, &r, d);
+                    t = add3(pool, t, shift);
+                }
+            }
             rot[p.0] = r;
             trans[p.0] = t;
         }

@@ -164,8 +164,8 @@ pub struct Joint {
     pub motor: Option<Motor>,
     /// Spring.
     pub spring: Option<Spring>,
-    /// Coordinate.
-    pub coordinate: Option<Coordinate>,
+    /// Coordinates, applied in order from the first part to the second (usually none or one).
+    pub coordinates: Vec<Coordinate>,
     /// Contact data, for wheel-ground contacts.
     pub contact: Option<Contact>,
     /// Meaning.

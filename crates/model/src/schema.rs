@@ -347,9 +347,23 @@ pub struct JointSpec {
     /// universal joint on a loop): `Ry`, ...
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub angle_axis: Option<Dof>,
+    /// Several coordinates instead of `angle`, one per free axis, applied in order (the two
+    /// angles of a universal joint): `angles: [(axis: Ry, angle: "a"), (axis: Rz, angle: "b")]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub angles: Vec<AngleSpec>,
     /// What the joint is.
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub doc: String,
+}
+
+/// One of several coordinates of a joint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AngleSpec {
+    /// The free axis it turns about (or moves along).
+    pub axis: Dof,
+    /// Its value (usually a state variable).
+    pub angle: ExprSrc,
 }
 
 /// Hertz-Foeppl rolling resistance data of a wheel (section II of the paper).

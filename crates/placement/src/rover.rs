@@ -103,9 +103,8 @@ impl Rover {
         }
         let dependent: Vec<usize> = model.closure.dependent().collect();
         let mut moving = Vec::new();
-        for j in &model.joints {
-            if let Some(c) = &j.coordinate
-                && let Some(k) = bare(model, c.value)
+        for c in model.joints.iter().flat_map(|j| &j.coordinates) {
+            if let Some(k) = bare(model, c.value)
                 && !moving.contains(&k)
             {
                 moving.push(k);
@@ -165,8 +164,8 @@ impl Rover {
         }
         let mut springs = Vec::new();
         for j in &model.joints {
-            if let (Some(s), Some(c)) = (&j.spring, &j.coordinate)
-                && s.axis == c.axis
+            if let Some(s) = &j.spring
+                && let Some(c) = j.coordinates.iter().find(|c| c.axis == s.axis)
                 && let Some(k) = bare(model, c.value)
             {
                 springs.push(k);

@@ -160,6 +160,8 @@ pub(crate) type RigidLoop = (JointId, Vec<ExprId>);
 pub(crate) enum LoopSetupError {
     /// A joint angle on a loop is an expression of the state, not a bare state variable.
     NotVariable { joint: JointId },
+    /// A loop-closing joint with several angles.
+    ChordAngles { joint: JointId },
 }
 
 /// The groups of chords whose loops share angles, with their symbolic residuals. Loops with no
@@ -183,11 +185,14 @@ pub(crate) fn raw_groups(
         let (Some(a), Some(b)) = (joint.parent.part(), joint.child.part()) else {
             continue;
         };
+        if joint.coordinates.len() > 1 {
+            return Err(LoopSetupError::ChordAngles { joint: c });
+        }
         let mut joints = tree_path(model, &depth, a, b);
         joints.push(c);
         let mut vars = Vec::new();
         for &j in &joints {
-            if let Some(coord) = &model.joints[j.0].coordinate {
+            for coord in &model.joints[j.0].coordinates {
                 if !model.pool.depends_on_state(coord.value) {
                     continue;
                 }
@@ -276,7 +281,9 @@ fn chord_residuals(model: &mut Model, c: JointId) -> Vec<ExprId> {
     let fa: [Vec3; 3] = joint.frame.map(|f| mat_vec(pool, &ra, f));
     let fb: [Vec3; 3] = joint.frame.map(|f| mat_vec(pool, &rb, f));
     let gap = sub3(pool, pb, pa);
-    let coordinate = joint.coordinate.as_ref().map(|q| (q.axis, q.value));
+    // The tree puts joints with coordinates first, so a chord carries at most the one the
+    // validator allows (see `LoopSetupError::ChordAngles`).
+    let coordinate = joint.coordinates.first().map(|q| (q.axis, q.value));
     let exists = |d: Dof| space == Space::Spatial || Dof::PLANAR.contains(&d);
     let mut out = Vec::new();
     for (t, dof) in [(0, Dof::Tx), (1, Dof::Ty), (2, Dof::Tz)] {

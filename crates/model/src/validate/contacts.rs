@@ -74,7 +74,7 @@ impl Validator<'_> {
             dofs,
             motor: None,
             spring: None,
-            coordinate: None,
+            coordinates: Vec::new(),
             contact: Some(Contact {
                 wheel,
                 radius,

@@ -76,18 +76,7 @@ impl Validator<'_> {
             Some(f) => self.frame(name, f)?,
         };
         let dofs = self.joint_dofs(js)?;
-        let coordinate = match &js.angle {
-            None => None,
-            Some(src) => {
-                let axis = self.free_axis(name, dofs, js.angle_axis, "angle")?;
-                let value = self.scalar(
-                    src,
-                    At::item_key("joints", name, "angle"),
-                    &format!("the angle of joint `{name}`"),
-                )?;
-                Some(Coordinate { axis, value })
-            }
-        };
+        let coordinates = self.coordinates(name, dofs, js)?;
         let motor = match &js.motor {
             None => None,
             Some(m) => {
@@ -103,7 +92,7 @@ impl Validator<'_> {
         };
         let spring = match &js.spring {
             None => None,
-            Some(s) => Some(self.spring(name, dofs, s, coordinate.as_ref())?),
+            Some(s) => Some(self.spring(name, dofs, s, &coordinates)?),
         };
         if let (Some(m), Some(s)) = (&motor, &spring)
             && m.axis == s.axis
@@ -127,7 +116,7 @@ impl Validator<'_> {
             dofs,
             motor,
             spring,
-            coordinate,
+            coordinates,
             contact: None,
             doc: js.doc.clone(),
         })
@@ -263,14 +252,54 @@ impl Validator<'_> {
         }
     }
 
+    /// The coordinates of joint `js`: its `angle` (about `angle_axis` or its only free axis)
+    /// or its `angles`, each on a distinct free axis.
+    fn coordinates(
+        &mut self,
+        name: &str,
+        dofs: JointDofs,
+        js: &crate::schema::JointSpec,
+    ) -> Result<Vec<Coordinate>, ModelError> {
+        let at = At::item_key("joints", name, "angle");
+        if js.angle.is_some() && !js.angles.is_empty() {
+            return Err(self.invalid(
+                InvalidKind::Dofs,
+                at,
+                format!("joint `{name}` has both `angle` and `angles`"),
+                "give one angle with `angle`, or several with `angles`",
+            ));
+        }
+        let mut out: Vec<Coordinate> = Vec::new();
+        if let Some(src) = &js.angle {
+            let axis = self.free_axis(name, dofs, js.angle_axis, "angle")?;
+            let value = self.scalar(src, at, &format!("the angle of joint `{name}`"))?;
+            out.push(Coordinate { axis, value });
+        }
+        for a in &js.angles {
+            let at = At::item_key("joints", name, "angles");
+            let axis = self.free_axis(name, dofs, Some(a.axis), "angles")?;
+            if out.iter().any(|c| c.axis == axis) {
+                return Err(self.invalid(
+                    InvalidKind::Dofs,
+                    at,
+                    format!("joint `{name}` has two angles about {}", axis.name()),
+                    "give each free axis one angle at most",
+                ));
+            }
+            let value = self.scalar(&a.angle, at, &format!("an angle of joint `{name}`"))?;
+            out.push(Coordinate { axis, value });
+        }
+        Ok(out)
+    }
+
     /// The spring of joint `name`: a given torque, or a torsion spring about the joint's
-    /// `coordinate` when it has one on the spring's axis (else about zero).
+    /// coordinate on the spring's axis when it has one (else about zero).
     fn spring(
         &mut self,
         name: &str,
         dofs: JointDofs,
         spec: &SpringSpec,
-        coordinate: Option<&Coordinate>,
+        coordinates: &[Coordinate],
     ) -> Result<Spring, ModelError> {
         let sat = At::item_key("joints", name, "spring");
         let what = format!("the spring of joint `{name}`");
@@ -293,8 +322,9 @@ impl Validator<'_> {
                 let q0 = self.scalar(rest, sat, &what)?;
                 let p = self.scalar(preload, sat, &what)?;
                 let zero = self.pool.zero();
-                let q = coordinate
-                    .filter(|c| c.axis == axis)
+                let q = coordinates
+                    .iter()
+                    .find(|c| c.axis == axis)
                     .map(|c| c.value)
                     .unwrap_or(zero);
                 let dq = self.pool.sub(q, q0);

@@ -22,6 +22,15 @@ impl Validator<'_> {
                     "the loop closure solves for the angles of its joints: give the joint a state variable of its own as its angle",
                 )
             }
+            LoopSetupError::ChordAngles { joint } => {
+                let name = &model.joints[joint.0].name;
+                self.invalid(
+                    InvalidKind::Structure,
+                    At::item_key("joints", name, "angles"),
+                    format!("joint `{name}` closes a kinematic loop and has several angles"),
+                    "a loop-closing joint may carry one angle at most: leave one joint of the loop without angles, so that it closes the loop",
+                )
+            }
         })?;
         self.rigid_loops_closed(model, &rigid)?;
         let declared = self.declared_loops(model, &raw)?;
@@ -204,7 +213,12 @@ impl Validator<'_> {
                     spec.and_then(|s| s.spring.as_ref()),
                     Some(SpringSpec::Torsion { .. })
                 );
-                if torsion && joint.coordinate.is_none() {
+                if torsion
+                    && !joint
+                        .coordinates
+                        .iter()
+                        .any(|c| Some(c.axis) == joint.spring.as_ref().map(|s| s.axis))
+                {
                     let name = &joint.name;
                     return Err(self.invalid(
                         InvalidKind::Structure,

@@ -92,7 +92,7 @@ impl Validator<'_> {
             .collect();
         order.sort_by_key(|&i| {
             (
-                joints[i].coordinate.is_none(),
+                joints[i].coordinates.is_empty(),
                 std::cmp::Reverse(constrained(&joints[i])),
                 i,
             )
@@ -160,7 +160,7 @@ impl Validator<'_> {
     /// closed by the loop closure, `loops.rs`.)
     fn check_coordinates(&self, joints: &[Joint], _tree: &SpanningTree) -> Result<(), ModelError> {
         for j in joints {
-            if j.coordinate.is_some() && j.is_ground() {
+            if !j.coordinates.is_empty() && j.is_ground() {
                 let name = &j.name;
                 return Err(self.invalid(
                     InvalidKind::Structure,
