@@ -443,3 +443,59 @@ fn rocker_bogie_differential_turns_the_rockers_oppositely() {
         "rocker-bogie on a one-sided step",
     );
 }
+
+/// Driving off a drop deeper than the fork reaches: the front wheel lifts, the sprung fork
+/// settles where its spring balances the wheel's weight (the chain then solves, verified
+/// against every part's equilibrium in the model without the front contact), and further on
+/// the rover, balanced on a wheel at the edge, would fall: `tips`, never a `placed` result
+/// that needs a pulling normal force.
+#[test]
+fn a_deep_drop_lifts_the_front_wheel_then_tips_the_rover() {
+    let p = pipeline("three_wheels");
+    let model = p.model();
+    let rover = Rover::new(model).unwrap();
+    let drop = terrain("step:at=0.8,height=-0.5");
+    let chains = vec![("exact".to_string(), Chain::exact())];
+    let lifts = LiftCache::new();
+    let t = Traversal {
+        model,
+        plan: p.plan(),
+        rover: &rover,
+        terrain: &drop,
+        chains: &chains,
+        lifts: &lifts,
+    };
+    let stations: Vec<Station> = (0..=15)
+        .map(|i| Station {
+            x: 0.30 + 0.02 * i as f64,
+            ..Default::default()
+        })
+        .collect();
+    let report = t.run(&stations, &|| {}).unwrap();
+    let lifted = report
+        .positions
+        .iter()
+        .find(|q| q.status == status::LIFT_OFF)
+        .expect("a position with a lifted wheel");
+    assert_eq!(lifted.lifted, vec!["contact_front".to_string()]);
+    assert!(lifted.contacts["contact_front"].lifted);
+    let s = &lifted.strategies["exact"];
+    assert_eq!(s.status, "solved", "{s:?}");
+    assert!(!s.normals.contains_key("contact_front"));
+    assert!(
+        s.normals.values().all(|&n| n >= 0.01 - 1e-9),
+        "{:?}",
+        s.normals
+    );
+    assert!(
+        report.positions.iter().any(|q| q.status == status::TIPS),
+        "the rover falls past the edge"
+    );
+    for q in &report.positions {
+        if let Some(r) = q.strategies.get("exact")
+            && r.status == "solved"
+        {
+            assert!(r.normals.values().all(|&n| n >= 0.01 - 1e-9), "s = {}", q.s);
+        }
+    }
+}

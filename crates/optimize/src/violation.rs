@@ -32,10 +32,18 @@ pub fn least_violation(problem: &Problem) -> Option<LeastViolation> {
     q[d] = 1.0;
     let mut lp = ConicProgram::new(d + 1, q);
     let mut rows = Vec::with_capacity(problem.constraints.len());
+    let length_of = |a: &[f64]| a.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let longest = problem
+        .constraints
+        .iter()
+        .map(|c| length_of(&c.a))
+        .fold(0.0f64, f64::max);
     for (k, c) in problem.constraints.iter().enumerate() {
-        let length = c.a.iter().map(|x| x * x).sum::<f64>().sqrt();
-        // A row without a direction is a fact about the state, not about z.
-        if !(length > 0.0) {
+        let length = length_of(&c.a);
+        // A row without a direction is a fact about the state, not about z; so is a row whose
+        // direction is rounding noise (below 1e-9 of the longest row), which normalised would
+        // give the LP a bound of 1e10 or more. Its violation still counts in the result below.
+        if !(length > 1e-9 * longest) {
             continue;
         }
         let mut a: Vec<f64> = c.a.iter().map(|x| x / length).collect();

@@ -85,7 +85,10 @@ fn wheels_to_lift(
             space.residual
         ));
     }
-    let limits = vec![quasistatic_model::model::MAX_MAGNITUDE; plan.motor_limits().len()];
+    // Motor limits set aside: far above the real ones, yet within the scale of the problem
+    // (limits of 1e9 next to forces of a few newtons leave the LP badly conditioned).
+    let largest = plan.motor_limits().iter().copied().fold(1.0, f64::max);
+    let limits = vec![1e4 * largest; plan.motor_limits().len()];
     let problem = Problem::new(space, unknowns, &limits, n_min, SlipMeasure::Traction);
     let Some(lv) = least_violation(&problem) else {
         return Err("the least-violation program gave no point".into());
@@ -137,8 +140,16 @@ pub(crate) fn lift_off(
             Some(s) => (&s.model, &s.plan),
             None => (t.model, t.plan),
         };
-        let more = wheels_to_lift(model, plan, &placement.state, n_min)
-            .map_err(|e| (status::NO_PLACEMENT, e, placement.clone()))?;
+        let more = wheels_to_lift(model, plan, &placement.state, n_min).map_err(|e| {
+            // With wheels lifted, a configuration the statics cannot balance is a rover that
+            // would fall; with every wheel down it is a failure of the placement.
+            let word = if lifted.is_empty() {
+                status::NO_PLACEMENT
+            } else {
+                status::TIPS
+            };
+            (word, e, placement.clone())
+        })?;
         if more.is_empty() {
             return Ok((placement, sub));
         }
@@ -258,24 +269,7 @@ fn settle(
         if norm <= target {
             break;
         }
-        // Jacobian: forward differences in u, exact in lambda.
-        let mut jac = vec![vec![0.0; n + k]; k + n];
-        for c in 0..n {
-            let h = 1e-7 * (1.0 + u[c].abs());
-            let mut up = u.clone();
-            up[c] += h;
-            let sp = eval(&up).map_err(|e| e.to_string())?;
-            let (fp, _) = settle_residual(t, &sp, &active, &lambda, scale);
-            for r in 0..(k + n) {
-                jac[r][c] = (fp[r] - f[r]) / h;
-            }
-        }
-        let (_, g) = gaps(&snap, &active);
-        for (j, row) in g.iter().enumerate() {
-            for (c, x) in row.iter().enumerate() {
-                jac[k + c][n + j] = *x;
-            }
-        }
+        let jac = settle_jacobian(t, &eval, &u, &f, &lambda, &snap, &active, scale)?;
         let Some(step) = solve_square(&jac, &f) else {
             return Err("the balance is singular".into());
         };
@@ -322,7 +316,84 @@ fn settle(
             rover.wheels[i].contact
         ));
     }
+    let jac = settle_jacobian(t, &eval, &u, &f, &lambda, &snap, &active, scale)?;
+    if !stable(&jac, k, n) {
+        return Err("the balance of the weights and springs is unstable".into());
+    }
     Ok(finish(t.model, rover, station, snap, &u, 0, lifted))
+}
+
+/// The settling residual's Jacobian: forward differences in the unknowns, exact in the
+/// multipliers.
+#[allow(clippy::too_many_arguments)]
+fn settle_jacobian(
+    t: &Traversal,
+    eval: &dyn Fn(&[f64]) -> Result<Snapshot, crate::PlaceFailure>,
+    u: &[f64],
+    f: &[f64],
+    lambda: &[f64],
+    snap: &Snapshot,
+    active: &[usize],
+    scale: f64,
+) -> Result<Vec<Vec<f64>>, String> {
+    let n = u.len();
+    let k = active.len();
+    let mut jac = vec![vec![0.0; n + k]; k + n];
+    for c in 0..n {
+        let h = 1e-7 * (1.0 + u[c].abs());
+        let mut up = u.to_vec();
+        up[c] += h;
+        let sp = eval(&up).map_err(|e| e.to_string())?;
+        let (fp, _) = settle_residual(t, &sp, active, lambda, scale);
+        for r in 0..(k + n) {
+            jac[r][c] = (fp[r] - f[r]) / h;
+        }
+    }
+    let (_, g) = gaps(snap, active);
+    for (j, row) in g.iter().enumerate() {
+        for (c, x) in row.iter().enumerate() {
+            jac[k + c][n + j] = *x;
+        }
+    }
+    Ok(jac)
+}
+
+/// True when the settled configuration is a stable balance: the potential energy, restricted
+/// to the motions that keep the remaining wheels on the terrain, has a strict minimum. With
+/// `F = Q + G^T lambda` (rows `k..k+n` of `jac`, `Q = -grad V`), its derivative in the unknowns
+/// is minus the Hessian of the Lagrangian, which must be positive definite on the null space
+/// of the gaps' Jacobian `G` (rows `0..k`, scaled).
+fn stable(jac: &[Vec<f64>], k: usize, n: usize) -> bool {
+    if n == k {
+        return true;
+    }
+    let g = faer::Mat::<f64>::from_fn(k.max(1), n, |r, c| if k == 0 { 0.0 } else { jac[r][c] });
+    let Ok(svd) = g.svd() else { return false };
+    let v = svd.V();
+    // The last n - k right singular vectors span the null space of G.
+    let basis: Vec<Vec<f64>> = (k..n)
+        .map(|c| (0..n).map(|r| v[(r, c)]).collect())
+        .collect();
+    let m = basis.len();
+    let h = faer::Mat::<f64>::from_fn(m, m, |a, b| {
+        let mut sum = 0.0;
+        for r in 0..n {
+            for c in 0..n {
+                // Symmetrised: the finite differences are not exactly symmetric.
+                let d = 0.5 * (jac[k + r][c] + jac[k + c][r]);
+                sum -= basis[a][r] * d * basis[b][c];
+            }
+        }
+        sum
+    });
+    let scale = (0..m)
+        .map(|i| h[(i, i)].abs())
+        .fold(0.0f64, f64::max)
+        .max(1e-300);
+    match h.self_adjoint_eigenvalues(faer::Side::Lower) {
+        Ok(values) => values.iter().all(|&x| x > 1e-9 * scale),
+        Err(_) => false,
+    }
 }
 
 fn dotv(a: &[f64], b: &[f64]) -> f64 {
