@@ -499,3 +499,29 @@ fn a_deep_drop_lifts_the_front_wheel_then_tips_the_rover() {
         }
     }
 }
+
+/// A wheel at the foot of a low step touches the ground and the step's edge at once: the
+/// placement reports the event.
+#[test]
+fn a_wheel_at_the_foot_of_a_step_is_an_event() {
+    let p = pipeline("three_wheels");
+    let rover = Rover::new(p.model()).unwrap();
+    // Front wheel centre at x = 0.6, radius 0.1: a 5 cm edge at 0.6 + sqrt(0.1^2 - 0.05^2).
+    let edge = 0.6 + (0.01f64 - 0.0025).sqrt();
+    let step = terrain(&format!("step:at={edge},height=0.05"));
+    let placed = place(p.model(), &rover, &step, Station::default(), None).unwrap();
+    let front = placed
+        .wheels
+        .iter()
+        .find(|w| w.contact == "contact_front")
+        .unwrap();
+    assert_eq!(front.touching, 2, "{front:?}");
+    assert!(
+        placed
+            .events
+            .iter()
+            .any(|e| e.contains("contact_front") && e.contains("2 points")),
+        "{:?}",
+        placed.events
+    );
+}

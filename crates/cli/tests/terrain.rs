@@ -240,3 +240,32 @@ fn the_progress_bar_stays_off_a_pipe() {
         "stderr is not a terminal, yet: {stderr:?}"
     );
 }
+
+#[test]
+fn a_rover_wider_than_the_height_map_is_an_error_naming_the_wheel() {
+    let m = model("shrimp");
+    let map = terrain_file("mound.ron");
+    let (code, stdout, stderr) =
+        run(&["place", &m, "--terrain", &map, "--at", "1.9", "--y", "0.9"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stdout.is_empty());
+    assert!(
+        stderr.contains("contact_left") && stderr.contains("off the terrain"),
+        "{stderr}"
+    );
+    // Inside the map the rover stands on the mound, rolled and pitched.
+    let v = json(&[
+        "place",
+        &m,
+        "--terrain",
+        &map,
+        "--at",
+        "1.9",
+        "--y",
+        "0.3",
+        "--json",
+    ]);
+    assert_eq!(v["status"], "placed");
+    assert!(v["state"]["roll"].as_f64().unwrap().abs() > 0.01);
+    assert!(v["closure_residual"].as_f64().unwrap() < 1e-10);
+}
