@@ -269,3 +269,15 @@ fn a_rover_wider_than_the_height_map_is_an_error_naming_the_wheel() {
     assert!(v["state"]["roll"].as_f64().unwrap().abs() > 0.01);
     assert!(v["closure_residual"].as_f64().unwrap() < 1e-10);
 }
+
+#[test]
+fn a_hyperstatic_rover_cannot_be_placed_and_says_why() {
+    let m = model("shrimp_rigid");
+    let (code, stdout, stderr) = run(&["place", &m, "--terrain", "flat"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stdout.is_empty());
+    assert!(
+        stderr.contains("over-determined") && stderr.contains("6 wheels"),
+        "{stderr}"
+    );
+}
