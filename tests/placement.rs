@@ -5,7 +5,7 @@
 
 use quasistatic::Pipeline;
 use quasistatic::optimize::Chain;
-use quasistatic::placement::{LiftCache, Rover, Station, Traversal, place, status};
+use quasistatic::placement::{LiftCache, Rover, Station, Traversal, TraverseReport, place, status};
 use quasistatic::terrain::Terrain;
 use std::path::Path;
 
@@ -15,6 +15,29 @@ fn terrain(arg: &str) -> Terrain {
 
 fn pipeline(name: &str) -> Pipeline {
     Pipeline::load(format!("models/{name}.ron")).unwrap_or_else(|e| panic!("{name}: {e:?}"))
+}
+
+/// Sweeps `p` over `ground` at world x = `xs` with the exact chain.
+fn sweep(p: &Pipeline, ground: &Terrain, xs: impl Iterator<Item = f64>) -> TraverseReport {
+    let model = p.model();
+    let rover = Rover::new(model).unwrap();
+    let chains = vec![("exact".to_string(), Chain::exact())];
+    let lifts = LiftCache::new();
+    let t = Traversal {
+        model,
+        plan: p.plan(),
+        rover: &rover,
+        terrain: ground,
+        chains: &chains,
+        lifts: &lifts,
+    };
+    let stations: Vec<Station> = xs
+        .map(|x| Station {
+            x,
+            ..Default::default()
+        })
+        .collect();
+    t.run(&stations, &|| {}).unwrap()
 }
 
 /// Distances between the joints of every part stay those of the nominal model: the loops are
@@ -157,23 +180,7 @@ fn a_sweep_over_a_step_keeps_the_loops_closed_and_the_parts_rigid() {
     let model = p.model();
     let rover = Rover::new(model).unwrap();
     let step = terrain("step:at=0.5,height=0.05");
-    let chains = vec![("exact".to_string(), Chain::exact())];
-    let lifts = LiftCache::new();
-    let t = Traversal {
-        model,
-        plan: p.plan(),
-        rover: &rover,
-        terrain: &step,
-        chains: &chains,
-        lifts: &lifts,
-    };
-    let stations: Vec<Station> = (0..=40)
-        .map(|i| Station {
-            x: 0.02 * i as f64,
-            ..Default::default()
-        })
-        .collect();
-    let report = t.run(&stations, &|| {}).unwrap();
+    let report = sweep(&p, &step, (0..=40).map(|i| 0.02 * i as f64));
     let mut placed = 0;
     for pos in &report.positions {
         if pos.status == status::NO_PLACEMENT {
@@ -362,7 +369,6 @@ fn an_angle_on_a_rigid_loop_is_a_located_error() {
 fn shrimp_climbs_a_step_of_one_wheel_diameter_with_mu_below_one() {
     let p = pipeline("shrimp");
     let model = p.model();
-    let rover = Rover::new(model).unwrap();
     let diameter = 2.0
         * model.constant_value(
             model
@@ -373,23 +379,7 @@ fn shrimp_climbs_a_step_of_one_wheel_diameter_with_mu_below_one() {
                 .symbol,
         );
     let step = terrain(&format!("step:at=0.5,height={diameter}"));
-    let chains = vec![("exact".to_string(), Chain::exact())];
-    let lifts = LiftCache::new();
-    let t = Traversal {
-        model,
-        plan: p.plan(),
-        rover: &rover,
-        terrain: &step,
-        chains: &chains,
-        lifts: &lifts,
-    };
-    let stations: Vec<Station> = (0..=100)
-        .map(|i| Station {
-            x: 0.01 * i as f64,
-            ..Default::default()
-        })
-        .collect();
-    let report = t.run(&stations, &|| {}).unwrap();
+    let report = sweep(&p, &step, (0..=100).map(|i| 0.01 * i as f64));
     for pos in &report.positions {
         assert_eq!(
             pos.status,
@@ -452,26 +442,8 @@ fn rocker_bogie_differential_turns_the_rockers_oppositely() {
 #[test]
 fn a_deep_drop_lifts_the_front_wheel_then_tips_the_rover() {
     let p = pipeline("three_wheels");
-    let model = p.model();
-    let rover = Rover::new(model).unwrap();
     let drop = terrain("step:at=0.8,height=-0.5");
-    let chains = vec![("exact".to_string(), Chain::exact())];
-    let lifts = LiftCache::new();
-    let t = Traversal {
-        model,
-        plan: p.plan(),
-        rover: &rover,
-        terrain: &drop,
-        chains: &chains,
-        lifts: &lifts,
-    };
-    let stations: Vec<Station> = (0..=15)
-        .map(|i| Station {
-            x: 0.30 + 0.02 * i as f64,
-            ..Default::default()
-        })
-        .collect();
-    let report = t.run(&stations, &|| {}).unwrap();
+    let report = sweep(&p, &drop, (0..=15).map(|i| 0.30 + 0.02 * i as f64));
     let lifted = report
         .positions
         .iter()

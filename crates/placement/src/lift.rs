@@ -11,8 +11,8 @@
 //! or a suspension would swing: a status, not a result.
 
 use crate::place::{
-    GAP_TOLERANCE, Placement, Snapshot, finish, gaps, limit_step, max_abs, snapshot, solve_square,
-    unknowns_of,
+    GAP_TOLERANCE, Placement, Snapshot, backtrack, finish, gaps, limit_step, max_abs, snapshot,
+    solve_square, unknowns_of,
 };
 use crate::traverse::{Traversal, status};
 use quasistatic_model::Model;
@@ -276,33 +276,21 @@ fn settle(
         let (mut du, dl) = (step[..n].to_vec(), step[n..].to_vec());
         // The multipliers move with the configuration: scale their step alike.
         let ratio = limit_step(&mut du);
-        let mut accepted = false;
-        let mut tt = 1.0;
-        for _ in 0..20 {
+        let accepted = backtrack(norm, |tt| {
             let trial: Vec<f64> = u.iter().zip(&du).map(|(a, s)| a - tt * s).collect();
             let tl: Vec<f64> = lambda
                 .iter()
                 .zip(&dl)
                 .map(|(a, s)| a - tt * ratio * s)
                 .collect();
-            if let Ok(s) = eval(&trial) {
-                let (tf, _) = settle_residual(t, &s, &active, &tl, scale);
-                let tn = max_abs(&tf);
-                if tn < norm {
-                    u = trial;
-                    lambda = tl;
-                    snap = s;
-                    f = tf;
-                    norm = tn;
-                    accepted = true;
-                    break;
-                }
-            }
-            tt *= 0.5;
-        }
-        if !accepted {
+            let s = eval(&trial).ok()?;
+            let (tf, _) = settle_residual(t, &s, &active, &tl, scale);
+            Some((max_abs(&tf), (trial, tl, s, tf)))
+        });
+        let Some((tn, (trial, tl, s, tf))) = accepted else {
             return Err("no configuration balances the weights and springs".into());
-        }
+        };
+        (u, lambda, snap, f, norm) = (trial, tl, s, tf, tn);
     }
     if !(norm <= target) {
         return Err("no configuration balances the weights and springs".into());

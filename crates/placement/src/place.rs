@@ -320,6 +320,25 @@ pub(crate) fn limit_step(step: &mut [f64]) -> f64 {
     scale
 }
 
+/// Backtracking along a Newton step: `try_at(t)` evaluates the step scaled by `t` (1, 1/2,
+/// 1/4, ... twenty times) and gives its merit with what the caller keeps; the first merit
+/// below `norm` wins. `None` when no fraction improves.
+pub(crate) fn backtrack<T>(
+    norm: f64,
+    mut try_at: impl FnMut(f64) -> Option<(f64, T)>,
+) -> Option<(f64, T)> {
+    let mut t = 1.0;
+    for _ in 0..20 {
+        if let Some((merit, kept)) = try_at(t)
+            && merit < norm
+        {
+            return Some((merit, kept));
+        }
+        t *= 0.5;
+    }
+    None
+}
+
 /// The unknowns of a state: its height `z` and its attitude and coordinate values.
 pub(crate) fn unknowns_of(rover: &Rover, state: &State, z: f64) -> Vec<f64> {
     let mut u = vec![z];
@@ -409,28 +428,16 @@ fn place_from(
             return Err(PlaceFailure::NoConvergence { gap: norm });
         };
         limit_step(&mut step);
-        let mut t = 1.0;
-        let mut accepted = false;
-        for _ in 0..20 {
+        let accepted = backtrack(norm, |t| {
             let trial: Vec<f64> = u.iter().zip(&step).map(|(a, s)| a - t * s).collect();
-            if let Ok(s) = snapshot(model, rover, terrain, station, &snap.state, &trial) {
-                let (tf, tj) = gaps(&s, &all);
-                let tn = merit(&tf);
-                if tn < norm {
-                    u = trial;
-                    snap = s;
-                    f = tf;
-                    j = tj;
-                    norm = tn;
-                    accepted = true;
-                    break;
-                }
-            }
-            t *= 0.5;
-        }
-        if !accepted {
+            let s = snapshot(model, rover, terrain, station, &snap.state, &trial).ok()?;
+            let (tf, tj) = gaps(&s, &all);
+            Some((merit(&tf), (trial, s, tf, tj)))
+        });
+        let Some((tn, (trial, s, tf, tj))) = accepted else {
             return Err(PlaceFailure::NoConvergence { gap: norm });
-        }
+        };
+        (u, snap, f, j, norm) = (trial, s, tf, tj, tn);
     }
     Ok(finish(model, rover, station, snap, &u, iterations, &[]))
 }
