@@ -299,9 +299,10 @@ fn one_side_step_lies_under_one_side_only() {
     assert!(left.gap.abs() <= EXACT && (left.point[0] - 0.5).abs() <= EXACT);
     let right = contact(&t, Wheel::new([0.5 - d, -0.5, r], [0.0, 1.0, 0.0], r));
     assert!(right.gap.abs() <= EXACT && right.angle.abs() <= EXACT);
-    // A wheel yawed so that its plane crosses y = 0 under it still finds the z = 0 ground
-    // on the right and the step on the left, never the step's missing part.
-    let yawed = contact(&t, Wheel::new([0.6, 0.0, r + 0.1], axle(0.6, 0.0), r));
+    // A wheel yawed so that its plane crosses the step's side edge (y = 0.075) under it still
+    // finds the z = 0 ground on the right and the step on the left, never the step's missing
+    // part.
+    let yawed = contact(&t, Wheel::new([0.6, 0.075, r + 0.1], axle(0.6, 0.0), r));
     assert!(yawed.gap.abs() <= 1e-9, "{}", yawed.gap);
 }
 
