@@ -202,210 +202,262 @@ fn replace(text: &str, (a, b): (usize, usize), with: &str) -> String {
     format!("{}{with}{}", &text[..a], &text[b..])
 }
 
+/// An edit's new text and what was done, or why there was nothing to edit.
+type Edit = Result<(String, String), &'static str>;
+
 /// One edit of `text`; returns the new text and what was done.
 /// `deep` allows the deep-nesting edit (one per mutant, so that two do not add up).
 fn mutate_once(text: &str, rng: &mut XorShift, deep: bool) -> (String, String, bool) {
-    let lines: Vec<&str> = text.split_inclusive('\n').collect();
-    let n = lines.len().max(1);
-    let join = |v: &[&str]| v.concat();
     let op = match rng.below(18) {
         10 if !deep => 15,
         op => op,
     };
-    let (text, what) = match op {
-        0 => {
-            let k = rng.below(n);
-            let mut v = lines.clone();
-            if k < v.len() {
-                v.remove(k);
-            }
-            (join(&v), format!("delete line {}", k + 1))
-        }
-        1 => {
-            let k = rng.below(n);
-            let mut v = lines.clone();
-            if k < v.len() {
-                v.insert(k, lines[k]);
-            }
-            (join(&v), format!("duplicate line {}", k + 1))
-        }
-        2 => {
-            let (a, b) = (rng.below(n), rng.below(n));
-            let mut v = lines.clone();
-            if a < v.len() && b < v.len() {
-                v.swap(a, b);
-            }
-            (join(&v), format!("swap lines {} and {}", a + 1, b + 1))
-        }
-        3..=5 => {
-            let spans = number_spans(text);
-            let Some(&span) = pick(rng, &spans) else {
-                return (text.to_string(), "no number".into(), false);
-            };
-            let with = *pick(rng, &NUMBERS).unwrap();
-            let quoted = in_quotes(text, span.0);
-            let with = match (with, quoted) {
-                ("NAN_IN_QUOTES", true) => "0/0".to_string(),
-                ("NAN_IN_QUOTES", false) => "\"0/0\"".to_string(),
-                (w, _) => w.to_string(),
-            };
-            (
-                replace(text, span, &with),
-                format!("number `{}` -> `{with}`", &text[span.0..span.1]),
-            )
-        }
-        6 => {
-            let starts: Vec<(usize, usize)> = text
-                .match_indices("Revolute(")
-                .filter_map(|(i, _)| text[i..].find(')').map(|k| (i, i + k + 1)))
-                .collect();
-            let Some(&span) = pick(rng, &starts) else {
-                return (text.to_string(), "no revolute".into(), false);
-            };
-            let with = *pick(rng, &DOFS).unwrap();
-            (
-                replace(text, span, with),
-                format!("`{}` -> `{with}`", &text[span.0..span.1]),
-            )
-        }
-        7..=8 => {
-            // Rename an identifier or a quoted name: a typo, another name of the file, empty.
-            let ids = if rng.next() < 0.5 {
-                quoted_spans(text)
-            } else {
-                identifier_spans(text)
-            };
-            let Some(&span) = pick(rng, &ids) else {
-                return (text.to_string(), "no identifier".into(), false);
-            };
-            let old = &text[span.0..span.1];
-            let with = match rng.below(4) {
-                0 => format!("{old}x"),
-                1 => String::new(),
-                2 => old.chars().rev().collect(),
-                _ => {
-                    let &(a, b) = pick(rng, &ids).unwrap();
-                    text[a..b].to_string()
-                }
-            };
-            (
-                replace(text, span, &with),
-                format!("rename `{old}` -> `{with}`"),
-            )
-        }
-        9 => {
-            let brackets: Vec<(usize, usize)> = text
-                .char_indices()
-                .filter(|(_, c)| "()[]{}".contains(*c))
-                .map(|(i, _)| (i, i + 1))
-                .collect();
-            let Some(&span) = pick(rng, &brackets) else {
-                return (text.to_string(), "no bracket".into(), false);
-            };
-            (
-                replace(text, span, ""),
-                format!("delete `{}` at byte {}", &text[span.0..span.1], span.0),
-            )
-        }
-        10 => {
-            // Deep nesting inside a quoted expression.
-            let q = quoted_spans(text);
-            let Some(&span) = pick(rng, &q) else {
-                return (text.to_string(), "no quoted string".into(), false);
-            };
-            let old = &text[span.0..span.1];
-            let (with, what) = match rng.below(4) {
-                0 => (
-                    format!(
-                        "{}{old}{}",
-                        "(".repeat(PAREN_DEPTH),
-                        ")".repeat(PAREN_DEPTH)
-                    ),
-                    "parentheses",
-                ),
-                1 => (format!("{}{old}", "- ".repeat(DEEP)), "minus signs"),
-                2 => (
-                    format!("{}{old}", "(".repeat(PAREN_DEPTH)),
-                    "open parentheses",
-                ),
-                _ => (
-                    format!("{old}{}", "^1".repeat(DEEP)),
-                    "powers (right-associative)",
-                ),
-            };
-            (
-                replace(text, span, &with),
-                format!("deep {what} around `{old}`"),
-            )
-        }
-        11 => {
-            let g = *pick(rng, &GARBAGE).unwrap();
-            (format!("{text}{g}"), format!("append {g:?}"))
-        }
-        12 => {
-            let at = if rng.next() < 0.5 {
-                0
-            } else {
-                boundary(text, rng.below(text.len() + 1))
-            };
-            (
-                format!("{}\u{FEFF}{}", &text[..at], &text[at..]),
-                format!("BOM at byte {at}"),
-            )
-        }
-        13 => {
-            let at = boundary(text, rng.below(text.len() + 1));
-            (text[..at].to_string(), format!("truncate at byte {at}"))
-        }
-        14 => {
-            // Replace a quoted expression by another of the file (a part name by a state
-            // variable, an angle by a parameter...).
-            let q = quoted_spans(text);
-            let (Some(&a), Some(&b)) = (pick(rng, &q), pick(rng, &q)) else {
-                return (text.to_string(), "no quoted string".into(), false);
-            };
-            let with = text[b.0..b.1].to_string();
-            (
-                replace(text, a, &with),
-                format!("`{}` -> `{with}`", &text[a.0..a.1]),
-            )
-        }
-        16..=17 => {
-            // Scale a number: the model stays valid more often, in another numerical regime.
-            let spans = number_spans(text);
-            let Some(&span) = pick(rng, &spans) else {
-                return (text.to_string(), "no number".into(), false);
-            };
-            let old = &text[span.0..span.1];
-            let factor = *pick(rng, &SCALES).unwrap();
-            let with = match old.parse::<f64>() {
-                Ok(v) => format!("{:e}", v * factor),
-                Err(_) => old.to_string(),
-            };
-            (
-                replace(text, span, &with),
-                format!("number `{old}` -> `{with}` (x {factor:e})"),
-            )
-        }
-        _ => {
-            // A random byte-level edit: delete, or insert one ASCII character.
-            let at = boundary(text, rng.below(text.len() + 1));
-            if rng.next() < 0.5 && at < text.len() {
-                let end = at + text[at..].chars().next().map_or(1, char::len_utf8);
-                (
-                    replace(text, (at, end), ""),
-                    format!("delete byte {at} `{}`", &text[at..end]),
-                )
-            } else {
-                let c = (b' ' + rng.below(95) as u8) as char;
-                (
-                    format!("{}{c}{}", &text[..at], &text[at..]),
-                    format!("insert `{c}` at byte {at}"),
-                )
-            }
-        }
+    let edit = match op {
+        0..=2 => edit_lines(text, rng, op),
+        3..=5 | 16..=17 => edit_number(text, rng, op),
+        6 => edit_dofs(text, rng),
+        7..=8 | 14 => edit_name(text, rng, op),
+        10 => edit_deep(text, rng),
+        _ => edit_bytes(text, rng, op),
     };
-    (text, what, op == 10)
+    match edit {
+        Ok((text, what)) => (text, what, op == 10),
+        Err(nothing) => (text.to_string(), nothing.to_string(), false),
+    }
+}
+
+/// Delete, duplicate or swap lines.
+fn edit_lines(text: &str, rng: &mut XorShift, op: usize) -> Edit {
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    let n = lines.len().max(1);
+    let join = |v: &[&str]| v.concat();
+    Ok({
+        match op {
+            0 => {
+                let k = rng.below(n);
+                let mut v = lines.clone();
+                if k < v.len() {
+                    v.remove(k);
+                }
+                (join(&v), format!("delete line {}", k + 1))
+            }
+            1 => {
+                let k = rng.below(n);
+                let mut v = lines.clone();
+                if k < v.len() {
+                    v.insert(k, lines[k]);
+                }
+                (join(&v), format!("duplicate line {}", k + 1))
+            }
+            _ => {
+                let (a, b) = (rng.below(n), rng.below(n));
+                let mut v = lines.clone();
+                if a < v.len() && b < v.len() {
+                    v.swap(a, b);
+                }
+                (join(&v), format!("swap lines {} and {}", a + 1, b + 1))
+            }
+        }
+    })
+}
+
+/// Replace a number by an extreme one, or scale it.
+fn edit_number(text: &str, rng: &mut XorShift, op: usize) -> Edit {
+    Ok({
+        match op {
+            3..=5 => {
+                let spans = number_spans(text);
+                let Some(&span) = pick(rng, &spans) else {
+                    return Err("no number");
+                };
+                let with = *pick(rng, &NUMBERS).unwrap();
+                let quoted = in_quotes(text, span.0);
+                let with = match (with, quoted) {
+                    ("NAN_IN_QUOTES", true) => "0/0".to_string(),
+                    ("NAN_IN_QUOTES", false) => "\"0/0\"".to_string(),
+                    (w, _) => w.to_string(),
+                };
+                (
+                    replace(text, span, &with),
+                    format!("number `{}` -> `{with}`", &text[span.0..span.1]),
+                )
+            }
+            _ => {
+                // Scale a number: the model stays valid more often, in another numerical regime.
+                let spans = number_spans(text);
+                let Some(&span) = pick(rng, &spans) else {
+                    return Err("no number");
+                };
+                let old = &text[span.0..span.1];
+                let factor = *pick(rng, &SCALES).unwrap();
+                let with = match old.parse::<f64>() {
+                    Ok(v) => format!("{:e}", v * factor),
+                    Err(_) => old.to_string(),
+                };
+                (
+                    replace(text, span, &with),
+                    format!("number `{old}` -> `{with}` (x {factor:e})"),
+                )
+            }
+        }
+    })
+}
+
+/// Change a `Revolute(..)` into another degree-of-freedom shorthand.
+fn edit_dofs(text: &str, rng: &mut XorShift) -> Edit {
+    Ok({
+        let starts: Vec<(usize, usize)> = text
+            .match_indices("Revolute(")
+            .filter_map(|(i, _)| text[i..].find(')').map(|k| (i, i + k + 1)))
+            .collect();
+        let Some(&span) = pick(rng, &starts) else {
+            return Err("no revolute");
+        };
+        let with = *pick(rng, &DOFS).unwrap();
+        (
+            replace(text, span, with),
+            format!("`{}` -> `{with}`", &text[span.0..span.1]),
+        )
+    })
+}
+
+/// Rename an identifier or a quoted name, or put another quoted expression in its place.
+fn edit_name(text: &str, rng: &mut XorShift, op: usize) -> Edit {
+    Ok({
+        match op {
+            7..=8 => {
+                // Rename an identifier or a quoted name: a typo, another name of the file, empty.
+                let ids = if rng.next() < 0.5 {
+                    quoted_spans(text)
+                } else {
+                    identifier_spans(text)
+                };
+                let Some(&span) = pick(rng, &ids) else {
+                    return Err("no identifier");
+                };
+                let old = &text[span.0..span.1];
+                let with = match rng.below(4) {
+                    0 => format!("{old}x"),
+                    1 => String::new(),
+                    2 => old.chars().rev().collect(),
+                    _ => {
+                        let &(a, b) = pick(rng, &ids).unwrap();
+                        text[a..b].to_string()
+                    }
+                };
+                (
+                    replace(text, span, &with),
+                    format!("rename `{old}` -> `{with}`"),
+                )
+            }
+            _ => {
+                // Replace a quoted expression by another of the file (a part name by a state
+                // variable, an angle by a parameter...).
+                let q = quoted_spans(text);
+                let (Some(&a), Some(&b)) = (pick(rng, &q), pick(rng, &q)) else {
+                    return Err("no quoted string");
+                };
+                let with = text[b.0..b.1].to_string();
+                (
+                    replace(text, a, &with),
+                    format!("`{}` -> `{with}`", &text[a.0..a.1]),
+                )
+            }
+        }
+    })
+}
+
+/// Deep nesting inside a quoted expression.
+fn edit_deep(text: &str, rng: &mut XorShift) -> Edit {
+    Ok({
+        // Deep nesting inside a quoted expression.
+        let q = quoted_spans(text);
+        let Some(&span) = pick(rng, &q) else {
+            return Err("no quoted string");
+        };
+        let old = &text[span.0..span.1];
+        let (with, what) = match rng.below(4) {
+            0 => (
+                format!(
+                    "{}{old}{}",
+                    "(".repeat(PAREN_DEPTH),
+                    ")".repeat(PAREN_DEPTH)
+                ),
+                "parentheses",
+            ),
+            1 => (format!("{}{old}", "- ".repeat(DEEP)), "minus signs"),
+            2 => (
+                format!("{}{old}", "(".repeat(PAREN_DEPTH)),
+                "open parentheses",
+            ),
+            _ => (
+                format!("{old}{}", "^1".repeat(DEEP)),
+                "powers (right-associative)",
+            ),
+        };
+        (
+            replace(text, span, &with),
+            format!("deep {what} around `{old}`"),
+        )
+    })
+}
+
+/// Delete a bracket, append garbage, insert a byte-order mark, truncate, or edit a byte.
+fn edit_bytes(text: &str, rng: &mut XorShift, op: usize) -> Edit {
+    Ok({
+        match op {
+            9 => {
+                let brackets: Vec<(usize, usize)> = text
+                    .char_indices()
+                    .filter(|(_, c)| "()[]{}".contains(*c))
+                    .map(|(i, _)| (i, i + 1))
+                    .collect();
+                let Some(&span) = pick(rng, &brackets) else {
+                    return Err("no bracket");
+                };
+                (
+                    replace(text, span, ""),
+                    format!("delete `{}` at byte {}", &text[span.0..span.1], span.0),
+                )
+            }
+            11 => {
+                let g = *pick(rng, &GARBAGE).unwrap();
+                (format!("{text}{g}"), format!("append {g:?}"))
+            }
+            12 => {
+                let at = if rng.next() < 0.5 {
+                    0
+                } else {
+                    boundary(text, rng.below(text.len() + 1))
+                };
+                (
+                    format!("{}\u{FEFF}{}", &text[..at], &text[at..]),
+                    format!("BOM at byte {at}"),
+                )
+            }
+            13 => {
+                let at = boundary(text, rng.below(text.len() + 1));
+                (text[..at].to_string(), format!("truncate at byte {at}"))
+            }
+            _ => {
+                // A random byte-level edit: delete, or insert one ASCII character.
+                let at = boundary(text, rng.below(text.len() + 1));
+                if rng.next() < 0.5 && at < text.len() {
+                    let end = at + text[at..].chars().next().map_or(1, char::len_utf8);
+                    (
+                        replace(text, (at, end), ""),
+                        format!("delete byte {at} `{}`", &text[at..end]),
+                    )
+                } else {
+                    let c = (b' ' + rng.below(95) as u8) as char;
+                    (
+                        format!("{}{c}{}", &text[..at], &text[at..]),
+                        format!("insert `{c}` at byte {at}"),
+                    )
+                }
+            }
+        }
+    })
 }
 
 /// A mutant: one to three edits.

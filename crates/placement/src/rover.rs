@@ -191,29 +191,7 @@ impl Rover {
             pose_out.extend_from_slice(o);
         }
         let pose_tape = Tape::compile(&pool, &pose_out, &params);
-        let unknowns = 1 + attitude.len() + coordinates.len();
-        if wheels.len() != unknowns {
-            let mut names = vec!["the height z".to_string()];
-            names.extend(attitude.iter().map(|(k, _)| model.state[*k].name.clone()));
-            names.extend(coordinates.iter().map(|k| model.state[*k].name.clone()));
-            let (what, fix) = if wheels.len() > unknowns {
-                (
-                    "over-determined: the wheels cannot all touch an uneven terrain",
-                    "free a suspension joint (a joint angle) for each extra wheel",
-                )
-            } else {
-                (
-                    "under-determined: the wheels do not fix the pose",
-                    "fix the extra joint angles (make them parameters) or add wheels",
-                )
-            };
-            return Err(PlacementError::Model(format!(
-                "model `{}` has {} wheels and {unknowns} placement unknowns ({}): {what}; {fix}",
-                model.name,
-                wheels.len(),
-                names.join(", ")
-            )));
-        }
+        check_square(model, wheels.len(), &attitude, &coordinates)?;
         let g = model.gravity.map(|c| model.constant_value(c));
         Ok(Rover {
             attitude,
@@ -335,6 +313,40 @@ impl Rover {
         }
         (r, derivatives)
     }
+}
+
+/// A placement is a square system: as many wheels as unknowns (height, attitude angles,
+/// independent joint angles); otherwise it is over- or under-determined.
+fn check_square(
+    model: &Model,
+    wheels: usize,
+    attitude: &[(usize, Vector3<f64>)],
+    coordinates: &[usize],
+) -> Result<(), PlacementError> {
+    let unknowns = 1 + attitude.len() + coordinates.len();
+    if wheels != unknowns {
+        let mut names = vec!["the height z".to_string()];
+        names.extend(attitude.iter().map(|(k, _)| model.state[*k].name.clone()));
+        names.extend(coordinates.iter().map(|k| model.state[*k].name.clone()));
+        let (what, fix) = if wheels > unknowns {
+            (
+                "over-determined: the wheels cannot all touch an uneven terrain",
+                "free a suspension joint (a joint angle) for each extra wheel",
+            )
+        } else {
+            (
+                "under-determined: the wheels do not fix the pose",
+                "fix the extra joint angles (make them parameters) or add wheels",
+            )
+        };
+        return Err(PlacementError::Model(format!(
+            "model `{}` has {} wheels and {unknowns} placement unknowns ({}): {what}; {fix}",
+            model.name,
+            wheels,
+            names.join(", ")
+        )));
+    }
+    Ok(())
 }
 
 /// Rotation by `angle` about the unit axis `a`.
