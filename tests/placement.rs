@@ -497,3 +497,70 @@ fn a_wheel_at_the_foot_of_a_step_is_an_event() {
         placed.events
     );
 }
+
+/// With an angle on every joint of a planar four-bar, the loop-closing joint's angle is
+/// measured from the relative pose of its parts; the relative rotations around a closed planar
+/// loop add up to zero.
+#[test]
+fn an_angle_on_the_loop_closing_joint_follows_the_loop() {
+    use quasistatic::model::ModelBuilder;
+    use quasistatic::model::schema::{Axis, DofSpec};
+    let pin = || DofSpec::Revolute(Axis::Y);
+    let model = ModelBuilder::new("four angles", quasistatic::model::Space::Planar)
+        .state("theta", 0.0)
+        .state("phi", 0.0)
+        .state("chi", 0.0)
+        .state("psi", 0.0)
+        .part("frame", 1.0, &[0.5.into(), 0.0.into()])
+        .part("crank", 1.0, &[0.0.into(), 0.3.into()])
+        .part("coupler", 1.0, &[0.15.into(), 0.6.into()])
+        .part("rocker", 1.0, &[0.65.into(), 0.3.into()])
+        .joint(
+            "crank_pin",
+            "frame",
+            "crank",
+            &[0.0.into(), 0.0.into()],
+            pin(),
+        )
+        .angle("crank_pin", "theta")
+        .joint(
+            "coupler_pin",
+            "crank",
+            "coupler",
+            &[0.0.into(), 0.6.into()],
+            pin(),
+        )
+        .angle("coupler_pin", "phi")
+        .joint(
+            "rocker_top",
+            "coupler",
+            "rocker",
+            &[0.3.into(), 0.6.into()],
+            pin(),
+        )
+        .angle("rocker_top", "chi")
+        .joint(
+            "rocker_pin",
+            "frame",
+            "rocker",
+            &[1.0.into(), 0.0.into()],
+            pin(),
+        )
+        .angle("rocker_pin", "psi")
+        .loop_independent("four-bar", &["theta"])
+        .build()
+        .unwrap();
+    for theta in [0.1, 0.05, -0.05] {
+        let mut state = model.default_state();
+        state.set("theta", theta).unwrap();
+        model.close(&mut state).unwrap();
+        let g = |n: &str| state.get(n).unwrap();
+        assert!(model.closure.residual(&state) < 1e-10);
+        let sum = g("theta") + g("phi") + g("chi") - g("psi");
+        assert!(
+            sum.abs() < 1e-9,
+            "theta {theta}: the rotations add up to {sum}"
+        );
+        assert!(g("chi").abs() > 1e-3 || theta.abs() < 1e-3);
+    }
+}

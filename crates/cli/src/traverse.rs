@@ -132,6 +132,13 @@ fn sweep(c: &Common, path: &Path, xs: &[f64], chains: &str, bar: bool) -> Result
     let heading = finite("heading", path.heading)?;
     let model = pipeline.model();
     let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
+    if rover.planar && heading != 0.0 {
+        return Err(miette!(
+            help = "drop --heading: a planar model moves along x",
+            "model `{}` is planar, so it cannot turn: `--heading` is {heading}",
+            model.name
+        ));
+    }
     let lifts = LiftCache::new();
     let traversal = Traversal {
         model,

@@ -160,6 +160,7 @@ fn bad_arguments_are_errors_with_nothing_printed() {
         vec!["place", &m, "--terrain", "step:at=1,height=0.1,widht=2"],
         vec!["place", &m, "--terrain", "flat", "--at", "nan"],
         vec!["place", &m, "--terrain", "flat", "--chains", "exakt"],
+        vec!["place", &m, "--terrain", "flat", "--heading", "0.3"],
         vec![
             "traverse",
             &m,

@@ -357,6 +357,11 @@ pub fn place(
     station: Station,
     start: Option<(&State, f64)>,
 ) -> Result<Placement, PlaceFailure> {
+    if rover.planar && station.heading != 0.0 {
+        return Err(PlaceFailure::Geometry(
+            "a planar model moves in its x-z plane: its heading must be 0".into(),
+        ));
+    }
     let direct = place_from(model, rover, terrain, station, start);
     if start.is_some() || !matches!(direct, Err(PlaceFailure::NoConvergence { .. })) {
         return direct;
