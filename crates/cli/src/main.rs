@@ -6,6 +6,7 @@ mod inspect;
 mod optimize;
 mod out;
 mod plot;
+mod relax;
 mod space;
 mod traverse;
 
@@ -142,6 +143,33 @@ enum Command {
         #[arg(long)]
         step: f64,
     },
+    /// The joint freedoms to add so that a hyperstatic model becomes isostatic (mobility kept),
+    /// or with `--check` whether a model is isostatic with the intended mobility.
+    #[command(
+        after_help = "Exit status: 0 done (with --check: valid), 1 error, 2 usage, 4 --check: not valid"
+    )]
+    Relax {
+        #[command(flatten)]
+        common: Common,
+        /// Largest number of suggestions (1 to 50).
+        #[arg(long, default_value_t = 3)]
+        max: usize,
+        /// Write the relaxed model (suggestion --pick) to this file.
+        #[arg(long)]
+        write: Option<PathBuf>,
+        /// Which suggestion --write writes, from 1.
+        #[arg(long, default_value_t = 1)]
+        pick: usize,
+        /// Replace an existing --write file (a symbolic link is never written through).
+        #[arg(long)]
+        force: bool,
+        /// Check that the model is isostatic with mobility --mobility (and so minimal) instead.
+        #[arg(long)]
+        check: bool,
+        /// The intended mobility for --check.
+        #[arg(long, default_value_t = 1)]
+        mobility: usize,
+    },
     /// Pictures of the slip measure over a 2-dimensional solution space (the paper's Fig. 6).
     Space {
         #[command(flatten)]
@@ -243,6 +271,26 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             },
             (from, to, step),
             &ground.chains,
+            out,
+        ),
+        Command::Relax {
+            common,
+            max,
+            write,
+            pick,
+            force,
+            check,
+            mobility,
+        } => relax::relax(
+            &common,
+            &relax::Request {
+                max,
+                write,
+                pick,
+                force,
+                check,
+                mobility,
+            },
             out,
         ),
         Command::Space {

@@ -22,6 +22,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod relax;
+
 use nalgebra::Vector3;
 use quasistatic_model::{Body, Dof, Model, ModelError, PoseEvaluator, Space, State};
 use serde::{Deserialize, Serialize};
@@ -494,13 +496,13 @@ fn redundancy_cause(
 }
 
 /// The equilibrium matrix of all joint reactions at a pose, with what each column is.
-struct Equilibrium {
+pub(crate) struct Equilibrium {
     /// `dim * parts` rows, one column per constrained joint axis (unit wrenches, normalised).
-    a: faer::Mat<f64>,
+    pub(crate) a: faer::Mat<f64>,
     /// Per column: the joint and its unit wrench.
-    columns: Vec<(usize, [f64; 6])>,
+    pub(crate) columns: Vec<(usize, [f64; 6])>,
     /// Per column: the constrained axis.
-    column_dofs: Vec<Dof>,
+    pub(crate) column_dofs: Vec<Dof>,
     /// Columns on ground joints and contacts.
     external: usize,
     /// Columns on internal joints.
@@ -508,7 +510,7 @@ struct Equilibrium {
 }
 
 /// Builds the equilibrium matrix, refusing sizes the dense analysis cannot take on.
-fn equilibrium_matrix(
+pub(crate) fn equilibrium_matrix(
     model: &Model,
     pose: &quasistatic_model::Pose,
 ) -> Result<Equilibrium, MobilityError> {
@@ -575,7 +577,7 @@ type Nulls = (usize, Vec<Vec<f64>>, Vec<Vec<f64>>, f64);
 
 /// Rank, a basis of the left null space, a basis of the null space, and the smallest relative
 /// singular value counted in the rank.
-fn rank_and_nulls(a: &faer::Mat<f64>, tol: f64) -> Result<Nulls, MobilityError> {
+pub(crate) fn rank_and_nulls(a: &faer::Mat<f64>, tol: f64) -> Result<Nulls, MobilityError> {
     let (m, n) = (a.nrows(), a.ncols());
     if m == 0 || n == 0 {
         let left = (0..m)

@@ -123,6 +123,32 @@ impl ClosurePlan {
     }
 }
 
+/// The joints of the kinematic loop that `chord` closes: the spanning tree's path between its
+/// two parts, then the chord. Empty for a joint that is not a chord between two parts.
+pub fn loop_of(model: &Model, chord: JointId) -> Vec<JointId> {
+    let joint = &model.joints[chord.0];
+    let (Some(a), Some(b)) = (joint.parent.part(), joint.child.part()) else {
+        return Vec::new();
+    };
+    if !model.tree.chords.contains(&chord) {
+        return Vec::new();
+    }
+    let mut joints = tree_path(model, &depths(model), a, b);
+    joints.push(chord);
+    joints
+}
+
+/// Each part's depth in the spanning tree.
+fn depths(model: &Model) -> Vec<usize> {
+    let mut depth = vec![0usize; model.parts.len()];
+    for &p in model.tree.order.iter().skip(1) {
+        if let Some(q) = model.tree.parent[p.0] {
+            depth[p.0] = depth[q.0] + 1;
+        }
+    }
+    depth
+}
+
 /// The tree joints from `a` and from `b` up to their common ancestor.
 fn tree_path(model: &Model, depth: &[usize], mut a: PartId, mut b: PartId) -> Vec<JointId> {
     let mut path = Vec::new();
@@ -171,13 +197,7 @@ pub(crate) enum LoopSetupError {
 pub(crate) fn raw_groups(
     model: &mut Model,
 ) -> Result<(Vec<RawGroup>, Vec<RigidLoop>), LoopSetupError> {
-    let n = model.parts.len();
-    let mut depth = vec![0usize; n];
-    for &p in model.tree.order.iter().skip(1) {
-        if let Some(q) = model.tree.parent[p.0] {
-            depth[p.0] = depth[q.0] + 1;
-        }
-    }
+    let depth = depths(model);
     // Each chord's loop joints and angle variables.
     let mut loops: Vec<(JointId, Vec<JointId>, Vec<usize>)> = Vec::new();
     for &c in &model.tree.chords.clone() {
