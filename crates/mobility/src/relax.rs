@@ -230,14 +230,32 @@ fn changed_joints(model: &Model, chosen: &[Candidate]) -> Vec<(usize, JointDofs)
 }
 
 /// A copy of `model`'s schema with the joints of `changed` given their new free axes (a
-/// contact gains its lateral translation: `lateral: false`).
-fn apply_changes(model: &Model, changed: &[(usize, JointDofs)]) -> ModelFile {
+/// contact gains its lateral translation: `lateral: false`); each changed joint's `doc` says
+/// what changed and, when given, why.
+fn apply_changes(model: &Model, changed: &[(usize, JointDofs, String)]) -> ModelFile {
     let mut spec = model.spec().clone();
-    for (j, dofs) in changed {
+    for (j, dofs, why) in changed {
         let joint = &model.joints[*j];
+        let names = |d: JointDofs| d.free().map(|x| x.name()).collect::<Vec<_>>().join(" ");
+        let mut note = format!(
+            "relaxed by `quasistatic relax`: {} -> {}",
+            names(joint.dofs),
+            names(*dofs)
+        );
+        if !why.is_empty() {
+            note = format!("{note} ({why})");
+        }
+        let with_note = |doc: &mut String| {
+            *doc = if doc.is_empty() {
+                note.clone()
+            } else {
+                format!("{doc}; {note}")
+            };
+        };
         if joint.contact.is_some() {
             if let Some(cs) = spec.contacts.iter_mut().find(|c| c.name == joint.name) {
                 cs.lateral = false;
+                with_note(&mut cs.doc);
             }
         } else if let Some(js) = spec.joints.iter_mut().find(|s| s.name == joint.name) {
             js.dofs = DofSpec::Dofs(dofs.free().collect());
@@ -245,27 +263,23 @@ fn apply_changes(model: &Model, changed: &[(usize, JointDofs)]) -> ModelFile {
             if js.angle.is_some() && js.angle_axis.is_none() {
                 js.angle_axis = joint.coordinates.first().map(|c| c.axis);
             }
-            let note = "relaxed by `quasistatic relax`";
-            js.doc = if js.doc.is_empty() {
-                note.to_string()
-            } else {
-                format!("{}; {note}", js.doc)
-            };
+            with_note(&mut js.doc);
         }
     }
     spec
 }
 
-/// The schema of `model` with `suggestion` applied: write it with
+/// The schema of `model` with `suggestion` applied, each changed joint's `doc` saying what
+/// changed and why: write it with
 /// [`ModelFile::to_ron`](quasistatic_model::schema::ModelFile::to_ron), or validate it with
 /// [`quasistatic_model::from_spec`].
 pub fn apply(model: &Model, suggestion: &Suggestion) -> ModelFile {
-    let changed: Vec<(usize, JointDofs)> = suggestion
+    let changed: Vec<(usize, JointDofs, String)> = suggestion
         .changes
         .iter()
         .filter_map(|c| {
             let j = model.joint_id(&c.joint)?;
-            Some((j.0, JointDofs::from_dofs(&c.to)))
+            Some((j.0, JointDofs::from_dofs(&c.to), c.explanation.clone()))
         })
         .collect();
     apply_changes(model, &changed)
@@ -459,7 +473,11 @@ pub fn suggest(
             if let Some((j, _)) = changed.first() {
                 avoid.push(*j);
             }
-            let Ok(relaxed) = quasistatic_model::from_spec(&apply_changes(model, &changed)) else {
+            let plain: Vec<(usize, JointDofs, String)> = changed
+                .iter()
+                .map(|(j, d)| (*j, *d, String::new()))
+                .collect();
+            let Ok(relaxed) = quasistatic_model::from_spec(&apply_changes(model, &plain)) else {
                 continue;
             };
             let holds = states.iter().all(|st| {
