@@ -25,6 +25,7 @@ pub mod families;
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
 
+pub use quasistatic_capability as capability;
 pub use quasistatic_mobility as mobility;
 pub use quasistatic_model as model;
 pub use quasistatic_optimize as optimize;

@@ -1,6 +1,7 @@
 //! The `quasistatic` command: mobility, equations, reduction, optimal torques and pictures of
 //! the solution space, for a robot given as a RON model file.
 
+mod climb;
 mod files;
 mod inspect;
 mod optimize;
@@ -116,6 +117,36 @@ enum Command {
         /// Also recover and print every internal joint force and the per-part residual.
         #[arg(long)]
         internal: bool,
+    },
+    /// The climbing envelope: the friction each strategy needs over a step or stairs of each
+    /// height, and the largest height climbed for each friction coefficient.
+    Climb {
+        #[command(flatten)]
+        common: Common,
+        /// `step` or `stairs`.
+        #[arg(long, default_value = "step")]
+        obstacle: String,
+        /// Stairs: tread length, m.
+        #[arg(long, default_value_t = 0.3)]
+        run: f64,
+        /// Stairs: number of steps.
+        #[arg(long, default_value_t = 3)]
+        count: u64,
+        /// Heights H0:H1:DH (both ends included), in metres or wheel radii (`0.5r:4r:0.5r`).
+        #[arg(long, default_value = "0.5r:4r:0.5r")]
+        heights: String,
+        /// Friction coefficients for the largest height climbed.
+        #[arg(long, default_value = "0.5,0.8,1.0")]
+        mu: String,
+        /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
+        #[arg(long, default_value = "equal_torques,paper,exact")]
+        chains: String,
+        /// Distance between stations, m [default: a tenth of the wheel radius].
+        #[arg(long)]
+        spacing: Option<f64>,
+        /// Bisection steps of the search for the largest height.
+        #[arg(long, default_value_t = 6)]
+        refine: usize,
     },
     /// The rover placed on a terrain at one station: pose, contacts and optimal torques.
     Place {
@@ -245,6 +276,30 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             measure,
             internal,
         } => optimize::optimize(&common, &chain, measure, internal, out),
+        Command::Climb {
+            common,
+            obstacle,
+            run,
+            count,
+            heights,
+            mu,
+            chains,
+            spacing,
+            refine,
+        } => climb::run(
+            &common,
+            &climb::Request {
+                obstacle: &obstacle,
+                run,
+                count,
+                heights: &heights,
+                mus: &mu,
+                chains: &chains,
+                spacing,
+                refine,
+            },
+            out,
+        ),
         Command::Place { common, ground, at } => traverse::place(
             &common,
             &traverse::Path {

@@ -26,7 +26,9 @@ fn terrain_of(arg: &str) -> Result<Terrain> {
     Ok(Terrain::parse_arg(arg, std::path::Path::new("."))?)
 }
 
-fn chains_of(list: &str) -> Result<Vec<(String, Chain)>> {
+/// The chains of a comma list of `equal_torques`, `paper`, `exact` or chain files; all but
+/// `exact` without the reference (the exact chain gives it).
+pub(crate) fn chains_of(list: &str) -> Result<Vec<(String, Chain)>> {
     let mut out = Vec::new();
     for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let mut chain = crate::optimize::load_chain(name)?;

@@ -439,14 +439,9 @@ pub fn suggest(
         note: String::new(),
     };
     if hyperstatism == 0 {
-        out.note = if report.rank.moving_parts.is_empty() {
-            "nothing to relax: the model is isostatic".into()
-        } else {
-            format!(
-                "nothing to relax: the model has no redundant constraint (mobility {mobility}: parts {} move)",
-                report.rank.moving_parts.join(", ")
-            )
-        };
+        out.note = format!(
+            "nothing to relax: the model is isostatic (mobility {mobility}, no redundant constraint); `relax --check --mobility N` says whether that mobility is the intended one"
+        );
         return Ok(out);
     }
     let pose = PoseEvaluator::new(model, &model.kinematics).pose(model, state)?;

@@ -395,10 +395,21 @@ impl Traversal<'_> {
         for (_, r) in results {
             positions.push(r?);
         }
+        Ok(TraverseReport {
+            model: self.model.name.clone(),
+            terrain: self.terrain.to_string(),
+            summary: self.summary(&positions),
+            positions,
+        })
+    }
+
+    /// The summary of `positions`: per chain the largest `max_ratio` (null where a position
+    /// has none), and the positions by status.
+    pub fn summary(&self, positions: &[PositionReport]) -> Summary {
         let mut required_mu = BTreeMap::new();
         for (name, _) in self.chains {
             let mut worst: Option<f64> = Some(0.0);
-            for p in &positions {
+            for p in positions {
                 let ratio = p.strategies.get(name).and_then(|s| s.max_ratio);
                 worst = match (worst, ratio) {
                     (Some(a), Some(b)) => Some(a.max(b)),
@@ -411,17 +422,12 @@ impl Traversal<'_> {
             required_mu.insert(name.clone(), worst);
         }
         let mut statuses = BTreeMap::new();
-        for p in &positions {
+        for p in positions {
             *statuses.entry(p.status.clone()).or_insert(0) += 1;
         }
-        Ok(TraverseReport {
-            model: self.model.name.clone(),
-            terrain: self.terrain.to_string(),
-            positions,
-            summary: Summary {
-                required_mu,
-                statuses,
-            },
-        })
+        Summary {
+            required_mu,
+            statuses,
+        }
     }
 }

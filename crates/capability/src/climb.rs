@@ -1,0 +1,296 @@
+//! The climbing envelope: the friction coefficient each torque strategy needs to take the
+//! rover over an obstacle of a given height, and the largest height it climbs for a given
+//! friction coefficient.
+
+use crate::CapabilityError;
+use crate::events::sweep_with_events;
+use quasistatic_placement::{LiftCache, PlaceFailure, Rover, Station, Traversal, status};
+use quasistatic_terrain::{Terrain, TerrainKind};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// The obstacle of a climb, with its face at world x = 0.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Obstacle {
+    /// One step of the climb's height.
+    Step,
+    /// `count` steps of the climb's height every `run` metres.
+    Stairs {
+        /// Tread length, m.
+        run: f64,
+        /// Number of steps.
+        count: u64,
+    },
+}
+
+/// What a climb does.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClimbSettings {
+    /// The obstacle.
+    pub obstacle: Obstacle,
+    /// The heights, m, increasing.
+    pub heights: Vec<f64>,
+    /// The friction coefficients for which `h_max` is searched.
+    pub mus: Vec<f64>,
+    /// Distance between stations, m (default: a tenth of the largest wheel radius).
+    pub spacing: Option<f64>,
+    /// Bisection steps of the search for `h_max` between two heights of the grid.
+    pub refine: usize,
+}
+
+/// One height of a climb.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HeightRow {
+    /// Obstacle height, m.
+    pub height: f64,
+    /// The height in wheel radii.
+    pub h_over_r: f64,
+    /// Per strategy: the largest `max_i |T_i|/N_i` along the path, null where the strategy
+    /// fails somewhere on it.
+    pub required_mu: BTreeMap<String, Option<f64>>,
+    /// Per strategy: why it fails (a reason other than friction), null where it does not.
+    pub failure: BTreeMap<String, Option<String>>,
+}
+
+/// What [`climb`] finds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClimbReport {
+    /// Model name.
+    pub model: String,
+    /// The obstacle.
+    pub obstacle: Obstacle,
+    /// The largest wheel radius, m.
+    pub radius: f64,
+    /// One row per height.
+    pub heights: Vec<HeightRow>,
+    /// Per friction coefficient (as text, `"0.5"`), per strategy: the largest height climbed,
+    /// m (0 when not even the lowest; the top of the range when every height is climbed).
+    pub h_max: BTreeMap<String, BTreeMap<String, f64>>,
+}
+
+/// A climb in progress: the model, its placement structure and the strategies.
+pub struct Climb<'a> {
+    /// The model.
+    pub model: &'a quasistatic_model::Model,
+    /// Its reduction plan.
+    pub plan: &'a quasistatic_statics::ReductionPlan,
+    /// Its placement structure.
+    pub rover: &'a Rover,
+    /// The strategies, by name.
+    pub chains: &'a [(String, quasistatic_optimize::Chain)],
+}
+
+impl Climb<'_> {
+    /// The terrain of the obstacle at height `h`.
+    fn terrain(&self, obstacle: Obstacle, h: f64) -> Result<Terrain, CapabilityError> {
+        let kind = match obstacle {
+            Obstacle::Step => TerrainKind::Step {
+                at: 0.0,
+                height: h,
+                y_min: None,
+                y_max: None,
+            },
+            Obstacle::Stairs { run, count } => TerrainKind::Stairs {
+                at: 0.0,
+                rise: h,
+                run,
+                count,
+                y_min: None,
+                y_max: None,
+            },
+        };
+        Terrain::from_kind(&kind, std::path::Path::new("."))
+            .map_err(|e| CapabilityError::Settings(e.to_string()))
+    }
+
+    /// The stations from the rover wholly before the obstacle to wholly past it.
+    fn stations(&self, obstacle: Obstacle, spacing: f64) -> Vec<Station> {
+        let state = self.model.default_state();
+        let eval = self.rover.evaluate(&state);
+        let r = self
+            .rover
+            .wheels
+            .iter()
+            .map(|w| w.radius)
+            .fold(0.0f64, f64::max);
+        let front = eval
+            .centres
+            .iter()
+            .map(|c| c.x)
+            .fold(f64::NEG_INFINITY, f64::max)
+            + r;
+        let rear = eval
+            .centres
+            .iter()
+            .map(|c| c.x)
+            .fold(f64::INFINITY, f64::min)
+            - r;
+        let extent = match obstacle {
+            Obstacle::Step => 0.0,
+            Obstacle::Stairs { run, count } => run * count.saturating_sub(1) as f64,
+        };
+        let (from, to) = (-front - r, extent - rear + r);
+        let n = ((to - from) / spacing).ceil().max(1.0) as usize;
+        (0..=n)
+            .map(|i| Station {
+                x: from + spacing * i as f64,
+                ..Default::default()
+            })
+            .collect()
+    }
+
+    /// One height: per strategy its required friction or its failure.
+    fn at_height(
+        &self,
+        obstacle: Obstacle,
+        h: f64,
+        spacing: f64,
+    ) -> Result<HeightRow, CapabilityError> {
+        let terrain = self.terrain(obstacle, h)?;
+        let lifts = LiftCache::new();
+        let t = Traversal {
+            model: self.model,
+            plan: self.plan,
+            rover: self.rover,
+            terrain: &terrain,
+            chains: self.chains,
+            lifts: &lifts,
+        };
+        let stations = self.stations(obstacle, spacing);
+        let report = sweep_with_events(&t, &stations, &|| {}).map_err(|e| match e {
+            PlaceFailure::Terrain(m) | PlaceFailure::Geometry(m) => CapabilityError::Placement(m),
+            other => CapabilityError::Placement(other.to_string()),
+        })?;
+        let r = self
+            .rover
+            .wheels
+            .iter()
+            .map(|w| w.radius)
+            .fold(0.0f64, f64::max);
+        let mut row = HeightRow {
+            height: h,
+            h_over_r: h / r,
+            required_mu: BTreeMap::new(),
+            failure: BTreeMap::new(),
+        };
+        for (name, _) in self.chains {
+            let mut worst: f64 = 0.0;
+            let mut failure: Option<String> = None;
+            for p in &report.positions {
+                let reason = if p.status != status::PLACED {
+                    Some(format!(
+                        "{} at s = {:.4} m{}",
+                        p.status,
+                        p.s,
+                        p.message
+                            .as_ref()
+                            .map(|m| format!(" ({m})"))
+                            .unwrap_or_default()
+                    ))
+                } else {
+                    match p.strategies.get(name) {
+                        Some(s) if s.status == "solved" => {
+                            worst = worst.max(s.max_ratio.unwrap_or(f64::INFINITY));
+                            None
+                        }
+                        Some(s) if s.status == "infeasible" => Some(format!(
+                            "infeasible at s = {:.4} m: no torques within the motor limits keep every wheel loaded",
+                            p.s
+                        )),
+                        Some(s) => Some(format!("{} at s = {:.4} m", s.status, p.s)),
+                        None => Some(format!("no result at s = {:.4} m", p.s)),
+                    }
+                };
+                if failure.is_none() {
+                    failure = reason;
+                }
+            }
+            row.required_mu
+                .insert(name.clone(), failure.is_none().then_some(worst));
+            row.failure.insert(name.clone(), failure);
+        }
+        Ok(row)
+    }
+}
+
+/// The climbing envelope of `c` (see [`ClimbReport`]). Each height is a sweep with events;
+/// `h_max(mu)` is the last climbed height of the grid before the first one that is not,
+/// refined by bisection between the two.
+pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, CapabilityError> {
+    if settings.heights.is_empty() {
+        return Err(CapabilityError::Settings(
+            "the climb has no height: give a range H0:H1:DH with H0 <= H1".into(),
+        ));
+    }
+    if settings.heights.windows(2).any(|w| !(w[1] > w[0])) {
+        return Err(CapabilityError::Settings(
+            "the heights must increase".into(),
+        ));
+    }
+    if let Some(&h) = settings
+        .heights
+        .iter()
+        .find(|h| !h.is_finite() || **h <= 0.0)
+    {
+        return Err(CapabilityError::Settings(format!(
+            "the height {h} is not a positive number"
+        )));
+    }
+    if let Some(&m) = settings.mus.iter().find(|m| !m.is_finite() || **m <= 0.0) {
+        return Err(CapabilityError::Settings(format!(
+            "the friction coefficient {m} is not a positive number"
+        )));
+    }
+    let r = c
+        .rover
+        .wheels
+        .iter()
+        .map(|w| w.radius)
+        .fold(0.0f64, f64::max);
+    let spacing = settings.spacing.unwrap_or(0.1 * r);
+    if !(spacing > 0.0) {
+        return Err(CapabilityError::Settings(format!(
+            "the station spacing {spacing} is not positive"
+        )));
+    }
+    let rows = settings
+        .heights
+        .iter()
+        .map(|&h| c.at_height(settings.obstacle, h, spacing))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut h_max = BTreeMap::new();
+    for &mu in &settings.mus {
+        let mut per = BTreeMap::new();
+        for (name, _) in c.chains {
+            let climbs = |row: &HeightRow| row.required_mu[name].is_some_and(|m| m <= mu);
+            let first_fail = rows.iter().position(|row| !climbs(row));
+            let value = match first_fail {
+                None => settings.heights[settings.heights.len() - 1],
+                Some(0) => 0.0,
+                Some(k) => {
+                    // Bisect between the last climbed height and the first one that is not.
+                    let (mut lo, mut hi) = (settings.heights[k - 1], settings.heights[k]);
+                    for _ in 0..settings.refine {
+                        let mid = 0.5 * (lo + hi);
+                        let row = c.at_height(settings.obstacle, mid, spacing)?;
+                        if climbs(&row) {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    lo
+                }
+            };
+            per.insert(name.clone(), value);
+        }
+        h_max.insert(format!("{mu}"), per);
+    }
+    Ok(ClimbReport {
+        model: c.model.name.clone(),
+        obstacle: settings.obstacle,
+        radius: r,
+        heights: rows,
+        h_max,
+    })
+}

@@ -1,0 +1,114 @@
+//! Sweeps that do not miss a peak between samples: where a wheel's contact point jumps between
+//! two positions (it reaches a step's edge, lands on its top, leaves the ground), the jump is
+//! located by bisection on the station and the positions just after it are evaluated too.
+
+use quasistatic_placement::{
+    PlaceFailure, PositionReport, Station, Traversal, TraverseReport, place,
+};
+
+/// Bisection steps that locate an event (the interval shrinks by 2^-EVENT_STEPS).
+const EVENT_STEPS: usize = 12;
+
+/// The contact points of a placement, in wheel order.
+fn points(p: &quasistatic_placement::Placement) -> Vec<Vec<f64>> {
+    p.wheels
+        .iter()
+        .map(|w| vec![w.point.x, w.point.y, w.point.z])
+        .collect()
+}
+
+/// The contact points of a reported position (empty where it was not placed).
+fn reported_points(p: &PositionReport) -> Vec<Vec<f64>> {
+    p.contacts.values().map(|c| c.point.clone()).collect()
+}
+
+/// True when some contact point moved by more than `limit` (vectors of 2 or 3 components).
+fn jumped(a: &[Vec<f64>], b: &[Vec<f64>], limit: f64) -> bool {
+    a.len() != b.len()
+        || a.iter().zip(b).any(|(p, q)| {
+            let d = p
+                .iter()
+                .zip(q)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            d > limit
+        })
+}
+
+/// The placement warm start of a reported position: its state and height.
+fn warm_start(t: &Traversal, p: &PositionReport) -> Option<(quasistatic_model::State, f64)> {
+    let mut state = t.model.default_state();
+    for (name, v) in &p.state {
+        state.set(name, *v).ok()?;
+    }
+    Some((state, p.z?))
+}
+
+/// Sweeps `stations` (in path order, evenly spaced) with `t`, and adds, for every pair of
+/// neighbours between which a contact point moves by more than twice the spacing plus a
+/// tenth of a wheel radius, the position just after the jump, located to
+/// `spacing / 2^12`. The added positions keep the path order.
+pub fn sweep_with_events(
+    t: &Traversal,
+    stations: &[Station],
+    progress: &(dyn Fn() + Sync),
+) -> Result<TraverseReport, PlaceFailure> {
+    let mut report = t.run(stations, progress)?;
+    if stations.len() < 2 {
+        return Ok(report);
+    }
+    let spacing = (stations[1].x - stations[0].x).abs();
+    let radius = t
+        .rover
+        .wheels
+        .iter()
+        .map(|w| w.radius)
+        .fold(0.0f64, f64::max);
+    let limit = 2.0 * spacing + 0.1 * radius;
+    let mut extra: Vec<PositionReport> = Vec::new();
+    for k in 1..report.positions.len() {
+        let (a, b) = (&report.positions[k - 1], &report.positions[k]);
+        if a.contacts.is_empty()
+            || b.contacts.is_empty()
+            || !jumped(&reported_points(a), &reported_points(b), limit)
+        {
+            continue;
+        }
+        let Some((state, z)) = warm_start(t, a) else {
+            continue;
+        };
+        let station = stations[k - 1];
+        let Ok(first) = place(t.model, t.rover, t.terrain, station, Some((&state, z))) else {
+            continue;
+        };
+        // Bisect: `lo` keeps the contacts of the earlier position; `hi` is past the jump.
+        let (mut lo, mut hi_x) = (first, stations[k].x);
+        let mut hi: Option<quasistatic_placement::Placement> = None;
+        for _ in 0..EVENT_STEPS {
+            let mid = Station {
+                x: 0.5 * (lo.station.x + hi_x),
+                ..lo.station
+            };
+            let Ok(m) = place(t.model, t.rover, t.terrain, mid, Some((&lo.state, lo.z))) else {
+                hi_x = mid.x;
+                continue;
+            };
+            if jumped(&points(&lo), &points(&m), limit) {
+                hi_x = mid.x;
+                hi = Some(m);
+            } else {
+                lo = m;
+            }
+        }
+        if let Some(h) = hi {
+            extra.push(t.position(h.station, Ok(h)));
+        }
+    }
+    report.positions.extend(extra);
+    report
+        .positions
+        .sort_by(|p, q| p.s.partial_cmp(&q.s).unwrap_or(std::cmp::Ordering::Equal));
+    report.summary = t.summary(&report.positions);
+    Ok(report)
+}

@@ -1,0 +1,201 @@
+//! `climb`: the climbing envelope of a rover over a step or stairs.
+
+use crate::out::{Out, outln};
+use crate::traverse::chains_of;
+use crate::{Common, Exit, load};
+use miette::{IntoDiagnostic, Result, miette};
+use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb};
+use quasistatic::placement::Rover;
+
+/// Largest number of heights of one climb.
+const MAX_HEIGHTS: usize = 200;
+
+/// What `climb` was asked.
+pub struct Request<'a> {
+    /// `--obstacle`: `step` or `stairs`.
+    pub obstacle: &'a str,
+    /// `--run` (stairs).
+    pub run: f64,
+    /// `--count` (stairs).
+    pub count: u64,
+    /// `--heights H0:H1:DH`, each a number of metres or of wheel radii (`1.5r`).
+    pub heights: &'a str,
+    /// `--mu LIST`.
+    pub mus: &'a str,
+    /// `--chains LIST`.
+    pub chains: &'a str,
+    /// `--spacing`.
+    pub spacing: Option<f64>,
+    /// `--refine`.
+    pub refine: usize,
+}
+
+/// A length in metres, or in wheel radii with an `r` suffix.
+fn length(text: &str, radius: f64) -> Result<f64> {
+    let t = text.trim();
+    let (number, scale) = match t.strip_suffix('r') {
+        Some(n) => (n, radius),
+        None => (t, 1.0),
+    };
+    let v: f64 = number.trim().parse().map_err(|_| {
+        miette!(
+            help = "write metres (0.05) or wheel radii (1.5r)",
+            "`{t}` is not a length"
+        )
+    })?;
+    if !v.is_finite() {
+        return Err(miette!(
+            help = "give a finite number",
+            "`{t}` is not finite"
+        ));
+    }
+    Ok(v * scale)
+}
+
+/// `H0:H1:DH`, both ends included.
+fn range(text: &str, radius: f64) -> Result<Vec<f64>> {
+    let parts: Vec<&str> = text.split(':').collect();
+    let [a, b, d] = parts.as_slice() else {
+        return Err(miette!(
+            help = "write H0:H1:DH, for example 0.05:0.2:0.05 or 0.5r:4r:0.5r",
+            "`--heights {text}` is not a range"
+        ));
+    };
+    let (a, b, d) = (length(a, radius)?, length(b, radius)?, length(d, radius)?);
+    if !(d > 0.0) {
+        return Err(miette!(
+            help = "give a positive step",
+            "the step of `--heights` is {d}"
+        ));
+    }
+    if b < a {
+        return Err(miette!(
+            help = "write the lower height first",
+            "`--heights {text}` is reversed: {b} < {a}"
+        ));
+    }
+    if !(a > 0.0) {
+        return Err(miette!(
+            help = "heights start above zero",
+            "the first height is {a}"
+        ));
+    }
+    let n = ((b - a) / d + 1e-9).floor() + 1.0;
+    if !(n <= MAX_HEIGHTS as f64) {
+        return Err(miette!(
+            help = "use a larger step or a shorter range",
+            "`--heights {text}` has {n} heights, more than {MAX_HEIGHTS}"
+        ));
+    }
+    Ok((0..n as usize).map(|i| a + d * i as f64).collect())
+}
+
+fn mus(text: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            let v: f64 = s.parse().map_err(|_| {
+                miette!(
+                    help = "for example --mu 0.5,0.8,1",
+                    "`{s}` is not a friction coefficient"
+                )
+            })?;
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(miette!(
+                    help = "give positive numbers",
+                    "the friction coefficient {v} is not positive"
+                ))
+            }
+        })
+        .collect()
+}
+
+/// `quasistatic climb`.
+pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
+    let (p, _) = load(c)?;
+    let model = p.model();
+    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
+    let radius = rover.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max);
+    let obstacle = match r.obstacle {
+        "step" => Obstacle::Step,
+        "stairs" => {
+            let run = r.run;
+            if !(run.is_finite() && run > 0.0) || r.count == 0 {
+                return Err(miette!(
+                    help = "for example --run 0.3 --count 3",
+                    "stairs need a positive --run and --count"
+                ));
+            }
+            Obstacle::Stairs {
+                run,
+                count: r.count,
+            }
+        }
+        other => {
+            return Err(miette!(
+                help = "give `step` or `stairs`",
+                "unknown obstacle `{other}`"
+            ));
+        }
+    };
+    let settings = ClimbSettings {
+        obstacle,
+        heights: range(r.heights, radius)?,
+        mus: mus(r.mus)?,
+        spacing: r.spacing,
+        refine: r.refine.min(30),
+    };
+    let chains = chains_of(r.chains)?;
+    let job = Climb {
+        model,
+        plan: p.plan(),
+        rover: &rover,
+        chains: &chains,
+    };
+    let report = climb(&job, &settings).map_err(|e| miette!("{e}"))?;
+    if c.json {
+        out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
+        return Ok(Exit::Success);
+    }
+    outln!(
+        out,
+        "model {} climbing a {} (wheel radius {} m)",
+        report.model,
+        match obstacle {
+            Obstacle::Step => "step".to_string(),
+            Obstacle::Stairs { run, count } => format!("stairs of {count} steps every {run} m"),
+        },
+        report.radius
+    );
+    let names: Vec<&String> = chains.iter().map(|(n, _)| n).collect();
+    let mut header = format!("{:>9} {:>6}", "height", "h/r");
+    for n in &names {
+        header.push_str(&format!(" {n:>14}"));
+    }
+    outln!(out, "{header}");
+    for row in &report.heights {
+        let mut line = format!("{:>9.4} {:>6.2}", row.height, row.h_over_r);
+        for n in &names {
+            let cell = row.required_mu[*n].map_or("-".to_string(), |m| format!("{m:.4}"));
+            line.push_str(&format!(" {cell:>14}"));
+        }
+        outln!(out, "{line}");
+        for n in &names {
+            if let Some(f) = &row.failure[*n] {
+                outln!(out, "{:>17}{n}: {f}", "");
+            }
+        }
+    }
+    outln!(out, "largest height climbed (m):");
+    for (mu, per) in &report.h_max {
+        let cells: Vec<String> = names
+            .iter()
+            .map(|n| format!("{n} {:.4}", per[*n]))
+            .collect();
+        outln!(out, "  mu = {mu:<6} {}", cells.join(", "));
+    }
+    Ok(Exit::Success)
+}

@@ -1,0 +1,91 @@
+//! End-to-end checks of `climb`: the JSON fields issue 9 names, the ordering of the strategies
+//! (the exact optimum never needs more friction than a heuristic), `h_max` monotone in the
+//! friction coefficient, and bad ranges.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use serde_json::Value;
+use std::process::Command;
+
+fn model(name: &str) -> String {
+    format!("{}/../../models/{name}.ron", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_quasistatic"))
+        .args(args)
+        .output()
+        .expect("the binary runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn climb_json_has_heights_and_h_max_and_the_strategies_are_ordered() {
+    let (code, stdout, stderr) = run(&[
+        "climb",
+        &model("shrimp"),
+        "--heights",
+        "1r:3r:1r",
+        "--mu",
+        "0.5,0.8,1.0",
+        "--spacing",
+        "0.01",
+        "--refine",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let v: Value = serde_json::from_str(&stdout).unwrap();
+    let heights = v["heights"].as_array().unwrap();
+    assert_eq!(heights.len(), 3);
+    for (k, row) in heights.iter().enumerate() {
+        assert!((row["h_over_r"].as_f64().unwrap() - (k + 1) as f64).abs() < 1e-9);
+        assert!((row["height"].as_f64().unwrap() - 0.05 * (k + 1) as f64).abs() < 1e-9);
+        let exact = row["required_mu"]["exact"].as_f64();
+        for other in ["equal_torques", "paper"] {
+            let (mu, failure) = (&row["required_mu"][other], &row["failure"][other]);
+            assert!(
+                mu.is_null() != failure.is_null(),
+                "{other}: a value or a reason"
+            );
+            if let (Some(h), Some(e)) = (mu.as_f64(), exact) {
+                assert!(h >= e - 1e-9, "{other} {h} below the exact optimum {e}");
+            }
+        }
+    }
+    // The Shrimp climbs one wheel diameter with the exact optimum at mu < 1.
+    assert!(heights[1]["required_mu"]["exact"].as_f64().unwrap() < 1.0);
+    let h_max = &v["h_max"];
+    for strategy in ["equal_torques", "paper", "exact"] {
+        let at = |mu: &str| h_max[mu][strategy].as_f64().unwrap();
+        assert!(
+            at("0.5") <= at("0.8") && at("0.8") <= at("1"),
+            "{strategy}: {h_max}"
+        );
+    }
+    assert!(h_max["1"]["exact"].as_f64().unwrap() >= h_max["1"]["equal_torques"].as_f64().unwrap());
+}
+
+#[test]
+fn bad_climb_arguments_are_errors() {
+    let m = model("shrimp");
+    for args in [
+        vec!["climb", &m, "--heights", "0.2:0.1:0.05"],
+        vec!["climb", &m, "--heights", "0.1:0.2:0"],
+        vec!["climb", &m, "--heights", "0.1:0.2"],
+        vec!["climb", &m, "--heights", "0:0.2:0.1"],
+        vec!["climb", &m, "--heights", "1e-4:10:1e-4"],
+        vec!["climb", &m, "--obstacle", "wall"],
+        vec!["climb", &m, "--mu", "0.5,-1"],
+        vec!["climb", &m, "--obstacle", "stairs", "--count", "0"],
+    ] {
+        let (code, stdout, stderr) = run(&args);
+        assert_eq!(code, Some(1), "{args:?}: {stderr}");
+        assert!(stdout.is_empty(), "{args:?}");
+        assert!(stderr.contains("Error"), "{args:?}: {stderr}");
+    }
+}
