@@ -1,6 +1,7 @@
 //! Capability analysis of a rover model, after the locomotion performance comparisons of
 //! Thueer, Krebs and Siegwart: the friction coefficient a rover needs to climb an obstacle, per
-//! torque strategy, and the largest obstacle it climbs for a given friction (`climb`).
+//! torque strategy, and the largest obstacle it climbs for a given friction (`climb`); the
+//! steepest slopes it holds and its tip-over angles (`gradeability`).
 //!
 //! Everything here is built on [`quasistatic_placement::Traversal`]: an obstacle is a terrain,
 //! a climb is a sweep over it, and the required friction on a path is the largest optimum
@@ -10,9 +11,11 @@
 
 mod climb;
 mod events;
+mod grade;
 
 pub use climb::{Climb, ClimbReport, ClimbSettings, HeightRow, Obstacle, climb};
 pub use events::sweep_with_events;
+pub use grade::{GradeReport, Gradeability, SlopeLimit, gradeability};
 
 /// Why a capability analysis cannot run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

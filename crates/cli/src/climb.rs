@@ -90,7 +90,7 @@ fn range(text: &str, radius: f64) -> Result<Vec<f64>> {
     Ok((0..n as usize).map(|i| a + d * i as f64).collect())
 }
 
-fn mus(text: &str) -> Result<Vec<f64>> {
+pub(crate) fn mus(text: &str) -> Result<Vec<f64>> {
     text.split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())

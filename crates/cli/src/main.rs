@@ -3,6 +3,7 @@
 
 mod climb;
 mod files;
+mod grade;
 mod inspect;
 mod optimize;
 mod out;
@@ -147,6 +148,18 @@ enum Command {
         /// Bisection steps of the search for the largest height.
         #[arg(long, default_value_t = 6)]
         refine: usize,
+    },
+    /// Gradeability: the steepest uphill, downhill and cross slopes held with each friction
+    /// coefficient and the motor limits, and the tip-over angles.
+    Grade {
+        #[command(flatten)]
+        common: Common,
+        /// Friction coefficients.
+        #[arg(long, default_value = "0.5,0.8,1.0")]
+        mu: String,
+        /// `paper`, `exact`, `equal_torques` or a chain file (RON).
+        #[arg(long, default_value = "exact")]
+        chain: String,
     },
     /// The rover placed on a terrain at one station: pose, contacts and optimal torques.
     Place {
@@ -300,6 +313,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             },
             out,
         ),
+        Command::Grade { common, mu, chain } => grade::run(&common, &mu, &chain, out),
         Command::Place { common, ground, at } => traverse::place(
             &common,
             &traverse::Path {
