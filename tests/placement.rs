@@ -564,3 +564,38 @@ fn an_angle_on_the_loop_closing_joint_follows_the_loop() {
         assert!(g("chi").abs() > 1e-3 || theta.abs() < 1e-3);
     }
 }
+
+/// Stability along a path: on flat ground the Shrimp's static margin is the half track of its
+/// bogies (its centre of mass lies on the middle plane), and on a slope both the margin and
+/// the force-angle measure shrink; the load spread of a solution is at least 1.
+#[test]
+fn stability_margins_shrink_on_a_slope() {
+    let p = pipeline("shrimp");
+    let rover = Rover::new(p.model()).unwrap();
+    let flat = place(
+        p.model(),
+        &rover,
+        &terrain("flat"),
+        Station::default(),
+        None,
+    )
+    .unwrap();
+    let ramp = terrain("ramp:at=-3,length=6,rise=1.5");
+    let tilted = place(p.model(), &rover, &ramp, Station::default(), None).unwrap();
+    let s0 = quasistatic::placement::stability(&rover, &flat).unwrap();
+    let s1 = quasistatic::placement::stability(&rover, &tilted).unwrap();
+    let w = p.model().constant_value(
+        p.model()
+            .parameters
+            .iter()
+            .find(|q| q.name == "w")
+            .unwrap()
+            .symbol,
+    );
+    assert!((s0.static_margin - w).abs() < 1e-9, "{}", s0.static_margin);
+    assert!(s1.static_margin < s0.static_margin && s1.static_margin > 0.0);
+    assert!(s1.force_angle < s0.force_angle && s1.force_angle > 0.0);
+    let report = sweep(&p, &terrain("flat"), [0.0].into_iter());
+    let spread = report.positions[0].strategies["exact"].load_spread.unwrap();
+    assert!(spread >= 1.0);
+}

@@ -16,6 +16,7 @@
 mod lift;
 mod place;
 mod rover;
+mod stability;
 mod traverse;
 
 pub use lift::{LiftCache, SubModel};
@@ -23,6 +24,7 @@ pub use lift::{LiftCache, SubModel};
 pub use nalgebra::{Matrix3, Vector3};
 pub use place::{GAP_TOLERANCE, PlaceFailure, Placement, Station, WheelPlacement, place};
 pub use rover::{Rover, WheelSlot};
+pub use stability::{Stability, stability};
 pub use traverse::{
     ContactPose, JointPose, PartPose, PositionReport, StrategyReport, Summary, Traversal,
     TraverseReport, status,

@@ -66,6 +66,8 @@ pub struct StrategyReport {
     pub torques: BTreeMap<String, f64>,
     /// Normal forces by contact, N.
     pub normals: BTreeMap<String, f64>,
+    /// `N_max / N_min` over the loaded wheels, when solved.
+    pub load_spread: Option<f64>,
     /// Why there is no result.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
@@ -99,6 +101,9 @@ pub struct PositionReport {
     pub strategies: BTreeMap<String, StrategyReport>,
     /// Largest loop-closure residual.
     pub closure_residual: Option<f64>,
+    /// Static stability margin and force-angle measure (null where fewer than two wheels, or
+    /// three in space, support the rover).
+    pub stability: Option<crate::stability::Stability>,
 }
 
 /// Summary of a sweep.
@@ -227,6 +232,7 @@ impl Traversal<'_> {
             contacts: BTreeMap::new(),
             strategies: BTreeMap::new(),
             closure_residual: None,
+            stability: None,
         };
         let placement = match placed {
             Ok(p) => p,
@@ -271,6 +277,12 @@ impl Traversal<'_> {
                         .iter()
                         .map(|c| (c.contact.clone(), c.normal))
                         .collect(),
+                    load_spread: (r.status == ChainStatus::Solved).then(|| {
+                        let n = r.contacts.iter().map(|c| c.normal);
+                        let max = n.clone().fold(f64::NEG_INFINITY, f64::max);
+                        let min = n.fold(f64::INFINITY, f64::min);
+                        max / min
+                    }),
                     message: None,
                 },
                 Err(e) => StrategyReport {
@@ -278,6 +290,7 @@ impl Traversal<'_> {
                     max_ratio: None,
                     torques: BTreeMap::new(),
                     normals: BTreeMap::new(),
+                    load_spread: None,
                     message: Some(e.to_string()),
                 },
             };
@@ -291,6 +304,7 @@ impl Traversal<'_> {
         let planar = self.rover.planar;
         report.z = Some(p.z);
         report.closure_residual = Some(p.closure_residual);
+        report.stability = crate::stability::stability(self.rover, p);
         report.events = p.events.clone();
         report.lifted = p
             .wheels
