@@ -53,7 +53,7 @@ fn length(text: &str, radius: f64) -> Result<f64> {
 }
 
 /// `H0:H1:DH`, both ends included.
-fn range(text: &str, radius: f64) -> Result<Vec<f64>> {
+pub(crate) fn range(text: &str, radius: f64) -> Result<Vec<f64>> {
     let parts: Vec<&str> = text.split(':').collect();
     let [a, b, d] = parts.as_slice() else {
         return Err(miette!(
@@ -87,7 +87,9 @@ fn range(text: &str, radius: f64) -> Result<Vec<f64>> {
             "`--heights {text}` has {n} heights, more than {MAX_HEIGHTS}"
         ));
     }
-    Ok((0..n as usize).map(|i| a + d * i as f64).collect())
+    Ok((0..n as usize)
+        .map(|i| crate::sweep::tidy(a + d * i as f64))
+        .collect())
 }
 
 pub(crate) fn mus(text: &str) -> Result<Vec<f64>> {

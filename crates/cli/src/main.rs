@@ -10,6 +10,7 @@ mod out;
 mod plot;
 mod relax;
 mod space;
+mod sweep;
 mod traverse;
 
 use std::path::PathBuf;
@@ -160,6 +161,50 @@ enum Command {
         /// `paper`, `exact`, `equal_torques` or a chain file (RON).
         #[arg(long, default_value = "exact")]
         chain: String,
+    },
+    /// A grid of designs over model parameters, one row of metrics per design, on all cores.
+    Sweep {
+        /// The model file (RON).
+        model: PathBuf,
+        /// A parameter's values, NAME=A:B:STEP (both ends included) or NAME=VALUE (repeatable).
+        #[arg(long = "param", value_name = "NAME=A:B:STEP", required = true)]
+        param: Vec<String>,
+        /// `climb`, `gradeability` or `traverse`.
+        #[arg(long)]
+        metric: String,
+        /// climb: heights H0:H1:DH, in metres or wheel radii.
+        #[arg(long, default_value = "0.5r:4r:0.5r")]
+        heights: String,
+        /// climb, gradeability: friction coefficients.
+        #[arg(long, default_value = "0.5,0.8,1.0")]
+        mu: String,
+        /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
+        #[arg(long, default_value = "equal_torques,exact")]
+        chains: String,
+        /// traverse: the terrain.
+        #[arg(long)]
+        terrain: Option<String>,
+        /// traverse: first station, m.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        from: f64,
+        /// traverse: last station, m.
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        to: f64,
+        /// traverse: distance between stations, m.
+        #[arg(long, default_value_t = 0.01)]
+        step: f64,
+        /// Also write a tidy table, one row per design, to this CSV file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Replace an existing CSV file.
+        #[arg(long)]
+        force: bool,
+        /// Run a grid larger than 1,000 designs.
+        #[arg(long)]
+        yes: bool,
+        /// Machine-readable JSON output.
+        #[arg(long)]
+        json: bool,
     },
     /// The rover placed on a terrain at one station: pose, contacts and optimal torques.
     Place {
@@ -314,6 +359,38 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             out,
         ),
         Command::Grade { common, mu, chain } => grade::run(&common, &mu, &chain, out),
+        Command::Sweep {
+            model,
+            param,
+            metric,
+            heights,
+            mu,
+            chains,
+            terrain,
+            from,
+            to,
+            step,
+            csv,
+            force,
+            yes,
+            json,
+        } => sweep::run(
+            &sweep::Request {
+                model: &model,
+                params: &param,
+                metric: &metric,
+                heights: &heights,
+                mus: &mu,
+                chains: &chains,
+                terrain: terrain.as_deref(),
+                range: (from, to, step),
+                csv: csv.as_ref(),
+                force,
+                yes,
+                json,
+            },
+            out,
+        ),
         Command::Place { common, ground, at } => traverse::place(
             &common,
             &traverse::Path {

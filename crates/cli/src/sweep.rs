@@ -1,0 +1,362 @@
+//! `sweep`: a grid of designs over model parameters, one metric per design, on all cores.
+
+use crate::out::{Out, outln};
+use crate::traverse::chains_of;
+use crate::{Exit, files};
+use miette::{Result, miette};
+use quasistatic::Pipeline;
+use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb, gradeability};
+use quasistatic::placement::{LiftCache, Rover, Station, Traversal};
+use quasistatic::terrain::Terrain;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Largest grid without `--yes`.
+pub const MAX_DESIGNS: usize = 1_000;
+
+/// What `sweep` was asked.
+pub struct Request<'a> {
+    /// The model file.
+    pub model: &'a std::path::Path,
+    /// `--param NAME=A:B:STEP` (or `NAME=VALUE`), repeatable.
+    pub params: &'a [String],
+    /// `--metric`: `climb`, `gradeability` or `traverse`.
+    pub metric: &'a str,
+    /// `--heights` (climb).
+    pub heights: &'a str,
+    /// `--mu` (climb, gradeability).
+    pub mus: &'a str,
+    /// `--chains`.
+    pub chains: &'a str,
+    /// `--terrain`, `--from`, `--to`, `--step` (traverse).
+    pub terrain: Option<&'a str>,
+    /// Traverse range.
+    pub range: (f64, f64, f64),
+    /// `--csv FILE`.
+    pub csv: Option<&'a PathBuf>,
+    /// `--force` for the CSV file.
+    pub force: bool,
+    /// `--yes`: allow a grid larger than [`MAX_DESIGNS`].
+    pub yes: bool,
+    /// `--json`.
+    pub json: bool,
+}
+
+/// One axis of the grid.
+fn axis(spec: &str) -> Result<(String, Vec<f64>)> {
+    let Some((name, values)) = spec.split_once('=') else {
+        return Err(miette!(
+            help = "write NAME=A:B:STEP or NAME=VALUE, for example --param k_fork=0.1:0.5:0.1",
+            "`--param {spec}` is not a parameter range"
+        ));
+    };
+    let name = name.trim().to_string();
+    let num = |t: &str| -> Result<f64> {
+        let v: f64 = t.trim().parse().map_err(|_| {
+            miette!(
+                help = "write numbers",
+                "`{t}` in `--param {spec}` is not a number"
+            )
+        })?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(miette!(
+                help = "give finite numbers",
+                "`{t}` in `--param {spec}` is not finite"
+            ))
+        }
+    };
+    let parts: Vec<&str> = values.split(':').collect();
+    let list = match parts.as_slice() {
+        [v] => vec![num(v)?],
+        [a, b, d] => {
+            let (a, b, d) = (num(a)?, num(b)?, num(d)?);
+            if !(d > 0.0) {
+                return Err(miette!(
+                    help = "give a positive step",
+                    "the step of `--param {spec}` is {d}"
+                ));
+            }
+            if b < a {
+                return Err(miette!(
+                    help = "write the smaller value first",
+                    "`--param {spec}` is reversed: {b} < {a}"
+                ));
+            }
+            let n = ((b - a) / d + 1e-9).floor() + 1.0;
+            if !(n <= 1e6) {
+                return Err(miette!(
+                    help = "use a larger step",
+                    "`--param {spec}` has {n} values"
+                ));
+            }
+            (0..n as usize).map(|i| tidy(a + d * i as f64)).collect()
+        }
+        _ => {
+            return Err(miette!(
+                help = "write NAME=A:B:STEP (both ends included) or NAME=VALUE",
+                "`--param {spec}` is not a range"
+            ));
+        }
+    };
+    Ok((name, list))
+}
+
+/// The cartesian product of the axes.
+fn grid(axes: &[(String, Vec<f64>)]) -> Vec<Vec<(String, f64)>> {
+    let mut designs: Vec<Vec<(String, f64)>> = vec![Vec::new()];
+    for (name, values) in axes {
+        designs = designs
+            .into_iter()
+            .flat_map(|d| {
+                values.iter().map(move |v| {
+                    let mut e = d.clone();
+                    e.push((name.clone(), *v));
+                    e
+                })
+            })
+            .collect();
+    }
+    designs
+}
+
+/// One design's metrics, by column name; an error becomes the `error` column.
+fn evaluate(r: &Request, design: &[(String, f64)]) -> BTreeMap<String, serde_json::Value> {
+    let mut row = BTreeMap::new();
+    let result: std::result::Result<(), String> = (|| {
+        let p = Pipeline::load_with(r.model, design).map_err(|e| e.to_string())?;
+        let model = p.model();
+        let chains = chains_of(r.chains).map_err(|e| e.to_string())?;
+        match r.metric {
+            "gradeability" => {
+                let mus = crate::climb::mus(r.mus).map_err(|e| e.to_string())?;
+                let exact = chains
+                    .iter()
+                    .find(|(n, _)| n == "exact")
+                    .map(|(_, c)| c.clone())
+                    .unwrap_or_else(quasistatic::optimize::Chain::exact);
+                let g = gradeability(model, p.plan(), &exact, &mus).map_err(|e| e.to_string())?;
+                for (dir, a) in &g.tip_over {
+                    row.insert(format!("tip_over_{dir}"), (*a).into());
+                }
+                for per in &g.gradeability {
+                    for (dir, s) in &per.slopes {
+                        row.insert(format!("{dir}_mu{}", per.mu), s.degrees.into());
+                    }
+                }
+            }
+            "climb" | "traverse" => {
+                let rover = Rover::new(model).map_err(|e| e.to_string())?;
+                if r.metric == "climb" {
+                    let radius = rover.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max);
+                    let settings = ClimbSettings {
+                        obstacle: Obstacle::Step,
+                        heights: crate::climb::range(r.heights, radius)
+                            .map_err(|e| e.to_string())?,
+                        mus: crate::climb::mus(r.mus).map_err(|e| e.to_string())?,
+                        spacing: None,
+                        refine: 4,
+                    };
+                    let job = Climb {
+                        model,
+                        plan: p.plan(),
+                        rover: &rover,
+                        chains: &chains,
+                    };
+                    let c = climb(&job, &settings).map_err(|e| e.to_string())?;
+                    for (mu, per) in &c.h_max {
+                        for (chain, h) in per {
+                            row.insert(format!("h_max_{chain}_mu{mu}"), (*h).into());
+                        }
+                    }
+                } else {
+                    let Some(t) = r.terrain else {
+                        return Err("the traverse metric needs --terrain".into());
+                    };
+                    let terrain = Terrain::parse_arg(t, std::path::Path::new("."))
+                        .map_err(|e| e.to_string())?;
+                    let lifts = LiftCache::new();
+                    let trav = Traversal {
+                        model,
+                        plan: p.plan(),
+                        rover: &rover,
+                        terrain: &terrain,
+                        chains: &chains,
+                        lifts: &lifts,
+                    };
+                    let (from, to, step) = r.range;
+                    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+                    let stations: Vec<Station> = (0..n)
+                        .map(|i| Station {
+                            x: from + step * i as f64,
+                            ..Default::default()
+                        })
+                        .collect();
+                    let rep = trav.run(&stations, &|| {}).map_err(|e| e.to_string())?;
+                    for (chain, mu) in &rep.summary.required_mu {
+                        row.insert(format!("required_mu_{chain}"), (*mu).into());
+                    }
+                    for (status, count) in &rep.summary.statuses {
+                        row.insert(format!("positions_{status}"), (*count).into());
+                    }
+                }
+            }
+            other => return Err(format!("unknown metric `{other}`")),
+        }
+        Ok(())
+    })();
+    if let Err(e) = result {
+        row.insert("error".into(), e.into());
+    }
+    row
+}
+
+/// `quasistatic sweep`.
+pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
+    use rayon::prelude::*;
+    if !matches!(r.metric, "climb" | "gradeability" | "traverse") {
+        return Err(miette!(
+            help = "give `climb`, `gradeability` or `traverse`",
+            "unknown metric `{}`",
+            r.metric
+        ));
+    }
+    if r.metric == "traverse" {
+        let Some(t) = r.terrain else {
+            return Err(miette!(
+                help = "add --terrain T --from S0 --to S1 --step DS",
+                "the traverse metric needs a terrain"
+            ));
+        };
+        Terrain::parse_arg(t, std::path::Path::new(".")).map_err(quasistatic::Error::from)?;
+        let (a, b, d) = r.range;
+        if !(d > 0.0) || !(b >= a) || !a.is_finite() || !b.is_finite() {
+            return Err(miette!(
+                help = "give --from S0 --to S1 --step DS with S0 <= S1 and DS > 0",
+                "the traverse range is empty or reversed"
+            ));
+        }
+    }
+    // Check the model and the chains once, with their located errors.
+    Pipeline::load(r.model)?;
+    chains_of(r.chains)?;
+    if r.params.is_empty() {
+        return Err(miette!(
+            help = "for example --param k_fork=0.1:0.5:0.1",
+            "`sweep` needs at least one --param"
+        ));
+    }
+    let axes = r
+        .params
+        .iter()
+        .map(|s| axis(s))
+        .collect::<Result<Vec<_>>>()?;
+    let size: f64 = axes.iter().map(|(_, v)| v.len() as f64).product();
+    if size > MAX_DESIGNS as f64 && !r.yes {
+        return Err(miette!(
+            help = "narrow the ranges, or add --yes to run it anyway",
+            "the grid has {size} designs, more than {MAX_DESIGNS}"
+        ));
+    }
+    let designs = grid(&axes);
+    // Unknown parameter names and values the model refuses are errors before the sweep runs.
+    if let Some(first) = designs.first() {
+        Pipeline::load_with(r.model, first)?;
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(designs.len() as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    let rows: Vec<BTreeMap<String, serde_json::Value>> = designs
+        .par_iter()
+        .map(|d| {
+            let row = evaluate(r, d);
+            bar.inc(1);
+            row
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut metric_columns: Vec<String> = Vec::new();
+    for row in &rows {
+        for k in row.keys() {
+            if !metric_columns.contains(k) {
+                metric_columns.push(k.clone());
+            }
+        }
+    }
+    metric_columns.sort();
+    let param_columns: Vec<String> = axes.iter().map(|(n, _)| n.clone()).collect();
+    if let Some(path) = r.csv {
+        let mut text = param_columns
+            .iter()
+            .chain(&metric_columns)
+            .map(|c| csv_field(c))
+            .collect::<Vec<_>>()
+            .join(",");
+        text.push('\n');
+        for (d, row) in designs.iter().zip(&rows) {
+            let mut cells: Vec<String> = d.iter().map(|(_, v)| v.to_string()).collect();
+            cells.extend(metric_columns.iter().map(|c| match row.get(c) {
+                None | Some(serde_json::Value::Null) => String::new(),
+                Some(serde_json::Value::String(s)) => csv_field(s),
+                Some(v) => v.to_string(),
+            }));
+            text.push_str(&cells.join(","));
+            text.push('\n');
+        }
+        files::write_all(std::slice::from_ref(path), r.force, |_, tmp| {
+            std::fs::write(tmp, &text).map_err(|e| e.to_string())
+        })
+        .map_err(|e| miette!(help = "add --force to replace an existing file", "{e}"))?;
+    }
+    if r.json {
+        let designs_json: Vec<serde_json::Value> = designs
+            .iter()
+            .zip(&rows)
+            .map(|(d, row)| {
+                let params: serde_json::Map<String, serde_json::Value> =
+                    d.iter().map(|(n, v)| (n.clone(), (*v).into())).collect();
+                serde_json::json!({"parameters": params, "metrics": row})
+            })
+            .collect();
+        out.json(&serde_json::json!({"metric": r.metric, "designs": designs_json}))?;
+        return Ok(Exit::Success);
+    }
+    let header: Vec<String> = param_columns
+        .iter()
+        .chain(&metric_columns)
+        .cloned()
+        .collect();
+    outln!(out, "{}", header.join("  "));
+    for (d, row) in designs.iter().zip(&rows) {
+        let mut cells: Vec<String> = d.iter().map(|(_, v)| format!("{v:.4}")).collect();
+        cells.extend(metric_columns.iter().map(|c| match row.get(c) {
+            None | Some(serde_json::Value::Null) => "-".to_string(),
+            Some(serde_json::Value::Number(n)) => {
+                n.as_f64().map_or(n.to_string(), |x| format!("{x:.4}"))
+            }
+            Some(serde_json::Value::String(s)) => s.clone(),
+            Some(v) => v.to_string(),
+        }));
+        outln!(out, "{}", cells.join("  "));
+    }
+    if let Some(path) = r.csv {
+        outln!(out, "wrote {}", path.display());
+    }
+    Ok(Exit::Success)
+}
+
+/// `x` without the rounding noise of `a + d*i` (twelve decimals).
+pub(crate) fn tidy(x: f64) -> f64 {
+    (x * 1e12).round() / 1e12
+}
+
+/// A CSV field, quoted when it holds a comma, a quote or a line break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}

@@ -1,0 +1,113 @@
+//! End-to-end checks of `sweep`: one row per design of the grid (JSON and CSV), and the errors
+//! for a bad grid or metric.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use serde_json::Value;
+use std::process::Command;
+
+fn model(name: &str) -> String {
+    format!("{}/../../models/{name}.ron", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_quasistatic"))
+        .args(args)
+        .output()
+        .expect("the binary runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_sweep_gives_one_row_per_design_in_json_and_csv() {
+    let dir = std::env::temp_dir().join(format!("qs-sweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("grid.csv");
+    let (code, stdout, stderr) = run(&[
+        "sweep",
+        &model("three_wheels"),
+        "--param",
+        "max_trq=1:3:1",
+        "--param",
+        "m_body=8:10:2",
+        "--metric",
+        "gradeability",
+        "--mu",
+        "0.5",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let v: Value = serde_json::from_str(&stdout).unwrap();
+    let designs = v["designs"].as_array().unwrap();
+    assert_eq!(designs.len(), 6);
+    assert_eq!(designs[0]["parameters"]["max_trq"], 1.0);
+    assert_eq!(designs[5]["parameters"]["m_body"], 10.0);
+    // Stronger motors never hold a smaller uphill slope.
+    let up = |d: &Value| d["metrics"]["uphill_mu0.5"].as_f64().unwrap();
+    assert!(up(&designs[0]) <= up(&designs[4]) + 1e-9);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 7);
+    assert!(lines[0].starts_with("max_trq,m_body,"), "{}", lines[0]);
+    assert!(lines[1].starts_with("1,8,"), "{}", lines[1]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_sweeps_are_errors() {
+    let m = model("three_wheels");
+    for args in [
+        vec![
+            "sweep",
+            &m,
+            "--param",
+            "max_trq=3:1:1",
+            "--metric",
+            "gradeability",
+        ],
+        vec![
+            "sweep",
+            &m,
+            "--param",
+            "max_trq=1:3:0",
+            "--metric",
+            "gradeability",
+        ],
+        vec![
+            "sweep",
+            &m,
+            "--param",
+            "no_such=1:3:1",
+            "--metric",
+            "gradeability",
+        ],
+        vec!["sweep", &m, "--param", "max_trq=1:3:1", "--metric", "speed"],
+        vec![
+            "sweep",
+            &m,
+            "--param",
+            "max_trq=1:100:0.01",
+            "--metric",
+            "gradeability",
+        ],
+        vec![
+            "sweep",
+            &m,
+            "--param",
+            "max_trq=1:3:1",
+            "--metric",
+            "traverse",
+        ],
+    ] {
+        let (code, stdout, stderr) = run(&args);
+        assert_eq!(code, Some(1), "{args:?}: {stderr}");
+        assert!(stdout.is_empty(), "{args:?}");
+        assert!(stderr.contains("Error"), "{args:?}: {stderr}");
+    }
+}
