@@ -599,3 +599,39 @@ fn stability_margins_shrink_on_a_slope() {
     let spread = report.positions[0].strategies["exact"].load_spread.unwrap();
     assert!(spread >= 1.0);
 }
+
+/// A symmetric rover on a symmetric obstacle (a step across the whole path) stays level
+/// sideways: zero roll, and the exact optimum loads its left and right wheels alike.
+#[test]
+fn a_symmetric_rover_on_a_symmetric_obstacle_has_no_roll() {
+    let p = pipeline("shrimp");
+    let report = sweep(
+        &p,
+        &terrain("step:at=0.5,height=0.08"),
+        (0..=16).map(|i| 0.05 * i as f64),
+    );
+    for pos in &report.positions {
+        assert_eq!(pos.status, status::PLACED, "s = {}", pos.s);
+        assert!(
+            pos.state["roll"].abs() < 1e-9,
+            "s = {}: roll {}",
+            pos.s,
+            pos.state["roll"]
+        );
+        assert!((pos.state["bogie_left"] - pos.state["bogie_right"]).abs() < 1e-9);
+        let n = &pos.strategies["exact"].normals;
+        for (l, r) in [
+            ("contact_left_front", "contact_right_front"),
+            ("contact_left_rear", "contact_right_rear"),
+        ] {
+            let scale = n[l].abs().max(1.0);
+            assert!(
+                (n[l] - n[r]).abs() < 1e-6 * scale,
+                "s = {}: {l} {} vs {r} {}",
+                pos.s,
+                n[l],
+                n[r]
+            );
+        }
+    }
+}

@@ -1,0 +1,64 @@
+//! Benchmarks of the capability analyses: the Shrimp's climbing envelope over 30 step heights
+//! with the exact chain, and a sweep of 100 designs (gradeability) on all cores.
+
+#![allow(clippy::expect_used)]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use quasistatic::Pipeline;
+use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb, gradeability};
+use quasistatic::optimize::Chain;
+use quasistatic::placement::Rover;
+use rayon::prelude::*;
+use std::hint::black_box;
+
+fn capability(c: &mut Criterion) {
+    let path = format!("{}/models/shrimp.ron", env!("CARGO_MANIFEST_DIR"));
+    let p = Pipeline::load(&path).expect("loads");
+    let rover = Rover::new(p.model()).expect("placeable");
+    let chains = vec![("exact".to_string(), Chain::exact())];
+    let job = Climb {
+        model: p.model(),
+        plan: p.plan(),
+        rover: &rover,
+        chains: &chains,
+    };
+    let settings = ClimbSettings {
+        obstacle: Obstacle::Step,
+        heights: (1..=30).map(|k| 0.005 * k as f64).collect(),
+        mus: vec![0.8],
+        spacing: None,
+        refine: 0,
+    };
+    let mut group = c.benchmark_group("capability/shrimp");
+    group.sample_size(10);
+    group.bench_function("climb_30_heights_exact", |b| {
+        b.iter(|| black_box(climb(&job, &settings).expect("runs")))
+    });
+    let designs: Vec<Vec<(String, f64)>> = (0..10)
+        .flat_map(|i| {
+            (0..10).map(move |k| {
+                vec![
+                    ("max_trq".to_string(), 0.2 + 0.05 * i as f64),
+                    ("m_body".to_string(), 2.0 + 0.1 * k as f64),
+                ]
+            })
+        })
+        .collect();
+    let exact = Chain::exact();
+    group.bench_function("sweep_100_designs_gradeability", |b| {
+        b.iter(|| {
+            let rows: Vec<_> = designs
+                .par_iter()
+                .map(|d| {
+                    let q = Pipeline::load_with(&path, d).expect("loads");
+                    gradeability(q.model(), q.plan(), &exact, &[0.8]).expect("runs")
+                })
+                .collect();
+            black_box(rows)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, capability);
+criterion_main!(benches);
