@@ -28,6 +28,10 @@ pub struct Request<'a> {
     pub spacing: Option<f64>,
     /// `--refine`.
     pub refine: usize,
+    /// `--csv FILE`.
+    pub csv: Option<&'a std::path::Path>,
+    /// `--force` for the CSV file.
+    pub force: bool,
 }
 
 /// A length in metres, or in wheel radii with an `r` suffix.
@@ -158,6 +162,28 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         chains: &chains,
     };
     let report = climb(&job, &settings).map_err(|e| miette!("{e}"))?;
+    if let Some(file) = r.csv {
+        use crate::table::{field, number, write};
+        let header: Vec<String> = ["height", "h_over_r", "strategy", "required_mu", "failure"]
+            .map(String::from)
+            .to_vec();
+        let rows: Vec<Vec<String>> = report
+            .heights
+            .iter()
+            .flat_map(|h| {
+                chains.iter().map(move |(name, _)| {
+                    vec![
+                        number(Some(h.height)),
+                        number(Some(h.h_over_r)),
+                        name.clone(),
+                        number(h.required_mu[name]),
+                        field(h.failure[name].as_deref().unwrap_or("")),
+                    ]
+                })
+            })
+            .collect();
+        write(file, r.force, &header, &rows)?;
+    }
     if c.json {
         out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
         return Ok(Exit::Success);

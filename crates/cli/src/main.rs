@@ -11,6 +11,7 @@ mod plot;
 mod relax;
 mod space;
 mod sweep;
+mod table;
 mod traverse;
 
 use std::path::PathBuf;
@@ -149,6 +150,12 @@ enum Command {
         /// Bisection steps of the search for the largest height.
         #[arg(long, default_value_t = 6)]
         refine: usize,
+        /// Also write a tidy table, one row per height and strategy, to this CSV file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Replace an existing CSV file.
+        #[arg(long)]
+        force: bool,
     },
     /// Gradeability: the steepest uphill, downhill and cross slopes held with each friction
     /// coefficient and the motor limits, and the tip-over angles.
@@ -231,6 +238,12 @@ enum Command {
         /// Distance between stations, m.
         #[arg(long)]
         step: f64,
+        /// Also write a tidy table, one row per position, to this CSV file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Replace an existing CSV file.
+        #[arg(long)]
+        force: bool,
     },
     /// The joint freedoms to add so that a hyperstatic model becomes isostatic (mobility kept),
     /// or with `--check` whether a model is isostatic with the intended mobility.
@@ -344,6 +357,8 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             chains,
             spacing,
             refine,
+            csv,
+            force,
         } => climb::run(
             &common,
             &climb::Request {
@@ -355,6 +370,8 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
                 chains: &chains,
                 spacing,
                 refine,
+                csv: csv.as_deref(),
+                force,
             },
             out,
         ),
@@ -408,6 +425,8 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             from,
             to,
             step,
+            csv,
+            force,
         } => traverse::traverse(
             &common,
             &traverse::Path {
@@ -417,6 +436,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             },
             (from, to, step),
             &ground.chains,
+            (csv.as_deref(), force),
             out,
         ),
         Command::Relax {

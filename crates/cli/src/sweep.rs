@@ -2,7 +2,7 @@
 
 use crate::out::{Out, outln};
 use crate::traverse::chains_of;
-use crate::{Exit, files};
+use crate::{Exit, table};
 use miette::{Result, miette};
 use quasistatic::Pipeline;
 use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb, gradeability};
@@ -288,27 +288,27 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
     metric_columns.sort();
     let param_columns: Vec<String> = axes.iter().map(|(n, _)| n.clone()).collect();
     if let Some(path) = r.csv {
-        let mut text = param_columns
+        let header: Vec<String> = param_columns
             .iter()
             .chain(&metric_columns)
-            .map(|c| csv_field(c))
-            .collect::<Vec<_>>()
-            .join(",");
-        text.push('\n');
-        for (d, row) in designs.iter().zip(&rows) {
-            let mut cells: Vec<String> = d.iter().map(|(_, v)| v.to_string()).collect();
-            cells.extend(metric_columns.iter().map(|c| match row.get(c) {
-                None | Some(serde_json::Value::Null) => String::new(),
-                Some(serde_json::Value::String(s)) => csv_field(s),
-                Some(v) => v.to_string(),
-            }));
-            text.push_str(&cells.join(","));
-            text.push('\n');
-        }
-        files::write_all(std::slice::from_ref(path), r.force, |_, tmp| {
-            std::fs::write(tmp, &text).map_err(|e| e.to_string())
-        })
-        .map_err(|e| miette!(help = "add --force to replace an existing file", "{e}"))?;
+            .cloned()
+            .collect();
+        let cells: Vec<Vec<String>> = designs
+            .iter()
+            .zip(&rows)
+            .map(|(d, row)| {
+                let mut cells: Vec<String> =
+                    d.iter().map(|(_, v)| table::number(Some(*v))).collect();
+                cells.extend(metric_columns.iter().map(|c| match row.get(c) {
+                    None | Some(serde_json::Value::Null) => String::new(),
+                    Some(serde_json::Value::String(s)) => table::field(s),
+                    Some(serde_json::Value::Number(n)) => table::number(n.as_f64()),
+                    Some(v) => v.to_string(),
+                }));
+                cells
+            })
+            .collect();
+        table::write(path, r.force, &header, &cells)?;
     }
     if r.json {
         let designs_json: Vec<serde_json::Value> = designs
@@ -350,13 +350,4 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
 /// `x` without the rounding noise of `a + d*i` (twelve decimals).
 pub(crate) fn tidy(x: f64) -> f64 {
     (x * 1e12).round() / 1e12
-}
-
-/// A CSV field, quoted when it holds a comma, a quote or a line break.
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
 }

@@ -112,12 +112,16 @@ pub fn traverse(
     path: &Path,
     range: (f64, f64, f64),
     chains: &str,
+    csv: (Option<&std::path::Path>, bool),
     out: &mut Out,
 ) -> Result<Exit> {
     let (from, to, step) = range;
     let stations = stations(from, to, step, path)?;
     let xs: Vec<f64> = stations.iter().map(|s| s.x).collect();
     let report = sweep(c, path, &xs, chains, true)?;
+    if let (Some(file), force) = csv {
+        write_csv(&report, file, force)?;
+    }
     if c.json {
         out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
         return Ok(Exit::Success);
@@ -177,6 +181,50 @@ fn sweep(c: &Common, path: &Path, xs: &[f64], chains: &str, bar: bool) -> Result
             "{e}"
         )
     })
+}
+
+/// The traversal as a tidy table: one row per position.
+fn write_csv(r: &TraverseReport, file: &std::path::Path, force: bool) -> Result<()> {
+    use crate::table::{field, number, write};
+    let vars: Vec<String> = r
+        .positions
+        .iter()
+        .find(|p| !p.state.is_empty())
+        .map(|p| p.state.keys().cloned().collect())
+        .unwrap_or_default();
+    let chains: Vec<String> = r.summary.required_mu.keys().cloned().collect();
+    let mut header: Vec<String> = ["s", "status", "lifted", "z", "static_margin", "force_angle"]
+        .map(String::from)
+        .to_vec();
+    header.extend(vars.iter().cloned());
+    for c in &chains {
+        for k in ["status", "max_ratio", "load_spread"] {
+            header.push(format!("{c}_{k}"));
+        }
+    }
+    let rows: Vec<Vec<String>> = r
+        .positions
+        .iter()
+        .map(|p| {
+            let mut row = vec![
+                number(Some(p.s)),
+                p.status.clone(),
+                field(&p.lifted.join(" ")),
+                number(p.z),
+                number(p.stability.as_ref().map(|s| s.static_margin)),
+                number(p.stability.as_ref().map(|s| s.force_angle)),
+            ];
+            row.extend(vars.iter().map(|v| number(p.state.get(v).copied())));
+            for c in &chains {
+                let s = p.strategies.get(c);
+                row.push(s.map(|s| s.status.clone()).unwrap_or_default());
+                row.push(number(s.and_then(|s| s.max_ratio)));
+                row.push(number(s.and_then(|s| s.load_spread)));
+            }
+            row
+        })
+        .collect();
+    write(file, force, &header, &rows)
 }
 
 fn fmt_opt(v: Option<f64>) -> String {

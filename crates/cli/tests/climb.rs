@@ -89,3 +89,30 @@ fn bad_climb_arguments_are_errors() {
         assert!(stderr.contains("Error"), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn climb_csv_is_one_row_per_height_and_strategy() {
+    let dir = std::env::temp_dir().join(format!("qs-climb-csv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("envelope.csv");
+    let (code, _, stderr) = run(&[
+        "climb",
+        &model("shrimp"),
+        "--heights",
+        "1r:2r:1r",
+        "--chains",
+        "equal_torques,exact",
+        "--refine",
+        "0",
+        "--spacing",
+        "0.01",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "height,h_over_r,strategy,required_mu,failure");
+    assert_eq!(lines.len(), 5, "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -282,3 +282,48 @@ fn a_hyperstatic_rover_cannot_be_placed_and_says_why() {
         "{stderr}"
     );
 }
+
+#[test]
+fn traverse_csv_is_one_row_per_position() {
+    let dir = std::env::temp_dir().join(format!("qs-trav-csv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("path.csv");
+    let (code, _, stderr) = run(&[
+        "traverse",
+        &model("shrimp"),
+        "--terrain",
+        "step:at=0.5,height=0.05",
+        "--from",
+        "0",
+        "--to",
+        "0.4",
+        "--step",
+        "0.1",
+        "--chains",
+        "exact",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 6, "{text}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    for col in [
+        "s",
+        "status",
+        "static_margin",
+        "pitch",
+        "fork",
+        "exact_max_ratio",
+    ] {
+        assert!(header.contains(&col), "{col} missing: {}", lines[0]);
+    }
+    assert!(
+        lines
+            .iter()
+            .skip(1)
+            .all(|l| l.split(',').count() == header.len())
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
