@@ -2,6 +2,7 @@
 //! the solution space, for a robot given as a RON model file.
 
 mod climb;
+mod compare;
 mod files;
 mod grade;
 mod inspect;
@@ -168,6 +169,46 @@ enum Command {
         /// `paper`, `exact`, `equal_torques` or a chain file (RON).
         #[arg(long, default_value = "exact")]
         chain: String,
+    },
+    /// Several models side by side: the required friction over a terrain (`--terrain`), or
+    /// the largest step climbed per friction coefficient (`--obstacle step`).
+    Compare {
+        /// The model files (two or more).
+        #[arg(required = true, num_args = 2..)]
+        models: Vec<PathBuf>,
+        /// A terrain to traverse (else the climb over `--obstacle`).
+        #[arg(long)]
+        terrain: Option<String>,
+        /// Traverse: first station, m.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        from: f64,
+        /// Traverse: last station, m.
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        to: f64,
+        /// Traverse: distance between stations, m.
+        #[arg(long, default_value_t = 0.01)]
+        step: f64,
+        /// Climb: the obstacle (`step`).
+        #[arg(long, default_value = "step")]
+        obstacle: String,
+        /// Climb: heights H0:H1:DH, in metres or wheel radii.
+        #[arg(long, default_value = "0.5r:4r:0.5r")]
+        heights: String,
+        /// Climb: friction coefficients.
+        #[arg(long, default_value = "0.5,0.8,1.0")]
+        mu: String,
+        /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
+        #[arg(long, default_value = "equal_torques,exact")]
+        chains: String,
+        /// Also write a tidy table, one row per model, to this CSV file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Replace an existing CSV file.
+        #[arg(long)]
+        force: bool,
+        /// Machine-readable JSON output.
+        #[arg(long)]
+        json: bool,
     },
     /// A grid of designs over model parameters, one row of metrics per design, on all cores.
     Sweep {
@@ -376,6 +417,34 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             out,
         ),
         Command::Grade { common, mu, chain } => grade::run(&common, &mu, &chain, out),
+        Command::Compare {
+            models,
+            terrain,
+            from,
+            to,
+            step,
+            obstacle,
+            heights,
+            mu,
+            chains,
+            csv,
+            force,
+            json,
+        } => compare::run(
+            &compare::Request {
+                models: &models,
+                terrain: terrain.as_deref(),
+                range: (from, to, step),
+                obstacle: &obstacle,
+                heights: &heights,
+                mus: &mu,
+                chains: &chains,
+                csv: csv.as_deref(),
+                force,
+                json,
+            },
+            out,
+        ),
         Command::Sweep {
             model,
             param,

@@ -116,3 +116,38 @@ fn climb_csv_is_one_row_per_height_and_strategy() {
     assert_eq!(lines.len(), 5, "{text}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn compare_puts_models_side_by_side() {
+    let (code, stdout, stderr) = run(&[
+        "compare",
+        &model("shrimp"),
+        &model("rocker_bogie"),
+        "--terrain",
+        "ramp:at=-3,length=6,rise=1",
+        "--from",
+        "0",
+        "--to",
+        "0.1",
+        "--step",
+        "0.05",
+        "--chains",
+        "exact",
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let v: Value = serde_json::from_str(&stdout).unwrap();
+    let models = v["models"].as_array().unwrap();
+    assert_eq!(models.len(), 2);
+    let slope = (1.0f64 / 6.0).atan().tan();
+    for m in models {
+        let mu = m["metrics"]["required_mu_exact"].as_f64().unwrap();
+        assert!(
+            (mu - slope).abs() < 1e-6,
+            "{}: {mu} vs tan(a) = {slope}",
+            m["model"]
+        );
+    }
+    let (code, _, _) = run(&["compare", &model("shrimp")]);
+    assert_eq!(code, Some(2), "one model is a usage error");
+}

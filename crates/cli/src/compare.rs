@@ -1,0 +1,192 @@
+//! `compare`: the metrics of several models side by side, over one terrain or one obstacle.
+
+use crate::out::{Out, outln};
+use crate::traverse::chains_of;
+use crate::{Exit, table};
+use miette::{IntoDiagnostic, Result, miette};
+use quasistatic::Pipeline;
+use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb};
+use quasistatic::placement::{LiftCache, Rover, Station, Traversal};
+use quasistatic::terrain::Terrain;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// What `compare` was asked.
+pub struct Request<'a> {
+    /// The model files.
+    pub models: &'a [PathBuf],
+    /// `--terrain` (a traverse per model), or none for `--obstacle`.
+    pub terrain: Option<&'a str>,
+    /// Traverse range.
+    pub range: (f64, f64, f64),
+    /// `--obstacle` (a climb per model) when no terrain.
+    pub obstacle: &'a str,
+    /// `--heights`.
+    pub heights: &'a str,
+    /// `--mu`.
+    pub mus: &'a str,
+    /// `--chains`.
+    pub chains: &'a str,
+    /// `--csv FILE`.
+    pub csv: Option<&'a std::path::Path>,
+    /// `--force`.
+    pub force: bool,
+    /// `--json`.
+    pub json: bool,
+}
+
+/// One model's metrics, by column.
+fn metrics(r: &Request, path: &std::path::Path) -> Result<BTreeMap<String, Option<f64>>> {
+    let p = Pipeline::load(path)?;
+    let model = p.model();
+    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
+    let chains = chains_of(r.chains)?;
+    let mut row = BTreeMap::new();
+    if let Some(t) = r.terrain {
+        let terrain = Terrain::parse_arg(t, std::path::Path::new("."))?;
+        let lifts = LiftCache::new();
+        let trav = Traversal {
+            model,
+            plan: p.plan(),
+            rover: &rover,
+            terrain: &terrain,
+            chains: &chains,
+            lifts: &lifts,
+        };
+        let (from, to, step) = r.range;
+        if !(step > 0.0) || !(to >= from) || !from.is_finite() || !to.is_finite() {
+            return Err(miette!(
+                help = "give --from S0 --to S1 --step DS with S0 <= S1 and DS > 0",
+                "the range is empty or reversed"
+            ));
+        }
+        let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+        let stations: Vec<Station> = (0..n)
+            .map(|i| Station {
+                x: from + step * i as f64,
+                ..Default::default()
+            })
+            .collect();
+        let rep = quasistatic::capability::sweep_with_events(&trav, &stations, &|| {})
+            .map_err(|e| miette!("{}: {e}", path.display()))?;
+        for (chain, mu) in &rep.summary.required_mu {
+            row.insert(format!("required_mu_{chain}"), *mu);
+        }
+        let margin = rep
+            .positions
+            .iter()
+            .filter_map(|q| q.stability.as_ref().map(|s| s.static_margin))
+            .fold(f64::INFINITY, f64::min);
+        row.insert(
+            "min_static_margin".into(),
+            margin.is_finite().then_some(margin),
+        );
+    } else {
+        let obstacle = match r.obstacle {
+            "step" => Obstacle::Step,
+            other => {
+                return Err(miette!(
+                    help = "compare climbs over `step`; use climb for stairs",
+                    "unknown obstacle `{other}`"
+                ));
+            }
+        };
+        let radius = rover.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max);
+        let settings = ClimbSettings {
+            obstacle,
+            heights: crate::climb::range(r.heights, radius)?,
+            mus: crate::climb::mus(r.mus)?,
+            spacing: None,
+            refine: 4,
+        };
+        let job = Climb {
+            model,
+            plan: p.plan(),
+            rover: &rover,
+            chains: &chains,
+        };
+        let c = climb(&job, &settings).map_err(|e| miette!("{}: {e}", path.display()))?;
+        for (mu, per) in &c.h_max {
+            for (chain, h) in per {
+                row.insert(format!("h_max_{chain}_mu{mu}"), Some(*h));
+                row.insert(format!("h_max_over_r_{chain}_mu{mu}"), Some(*h / radius));
+            }
+        }
+    }
+    Ok(row)
+}
+
+/// `quasistatic compare`.
+pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
+    if r.models.len() < 2 {
+        return Err(miette!(
+            help = "name two or more model files",
+            "compare needs several models"
+        ));
+    }
+    let mut rows: Vec<(String, BTreeMap<String, Option<f64>>)> = Vec::new();
+    for path in r.models {
+        let name = Pipeline::load(path)?.model().name.clone();
+        rows.push((name, metrics(r, path)?));
+    }
+    let mut columns: Vec<String> = Vec::new();
+    for (_, row) in &rows {
+        for k in row.keys() {
+            if !columns.contains(k) {
+                columns.push(k.clone());
+            }
+        }
+    }
+    if let Some(file) = r.csv {
+        let mut header = vec!["model".to_string()];
+        header.extend(columns.iter().cloned());
+        let cells: Vec<Vec<String>> = rows
+            .iter()
+            .map(|(name, row)| {
+                let mut c = vec![table::field(name)];
+                c.extend(
+                    columns
+                        .iter()
+                        .map(|k| table::number(row.get(k).copied().flatten())),
+                );
+                c
+            })
+            .collect();
+        table::write(file, r.force, &header, &cells)?;
+    }
+    if r.json {
+        let models: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|(name, row)| serde_json::json!({"model": name, "metrics": row}))
+            .collect();
+        out.json(
+            &serde_json::to_value(serde_json::json!({ "models": models })).into_diagnostic()?,
+        )?;
+        return Ok(Exit::Success);
+    }
+    let width = rows.iter().map(|(n, _)| n.len()).max().unwrap_or(5).max(5);
+    let key = columns.iter().map(String::len).max().unwrap_or(6).max(6);
+    outln!(
+        out,
+        "{:<key$} {}",
+        "metric",
+        rows.iter()
+            .map(|(n, _)| format!("{n:>width$}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    for k in &columns {
+        let cells: Vec<String> = rows
+            .iter()
+            .map(|(_, row)| {
+                let v = row.get(k).copied().flatten();
+                format!(
+                    "{:>width$}",
+                    v.map_or("-".to_string(), |x| format!("{x:.4}"))
+                )
+            })
+            .collect();
+        outln!(out, "{k:<key$} {}", cells.join(" "));
+    }
+    Ok(Exit::Success)
+}
