@@ -102,7 +102,10 @@ pub fn sweep_with_events(
             }
         }
         if let Some(h) = hi {
-            extra.push(t.position(h.station, Ok(h)));
+            let mut p = t.position(h.station, Ok(h));
+            p.events
+                .push("a contact point jumps just before this position".into());
+            extra.push(p);
         }
     }
     report.positions.extend(extra);

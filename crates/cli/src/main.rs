@@ -282,7 +282,10 @@ enum Command {
         /// Also write a tidy table, one row per position, to this CSV file.
         #[arg(long)]
         csv: Option<PathBuf>,
-        /// Replace an existing CSV file.
+        /// Also draw the required friction along the path: PREFIX.svg and PREFIX.png.
+        #[arg(long, value_name = "PREFIX")]
+        plot: Option<PathBuf>,
+        /// Replace existing CSV or picture files.
         #[arg(long)]
         force: bool,
     },
@@ -495,6 +498,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             to,
             step,
             csv,
+            plot,
             force,
         } => traverse::traverse(
             &common,
@@ -505,7 +509,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             },
             (from, to, step),
             &ground.chains,
-            (csv.as_deref(), force),
+            (csv.as_deref(), plot.as_deref(), force),
             out,
         ),
         Command::Relax {

@@ -112,15 +112,20 @@ pub fn traverse(
     path: &Path,
     range: (f64, f64, f64),
     chains: &str,
-    csv: (Option<&std::path::Path>, bool),
+    files: (Option<&std::path::Path>, Option<&std::path::Path>, bool),
     out: &mut Out,
 ) -> Result<Exit> {
     let (from, to, step) = range;
     let stations = stations(from, to, step, path)?;
     let xs: Vec<f64> = stations.iter().map(|s| s.x).collect();
     let report = sweep(c, path, &xs, chains, true)?;
-    if let (Some(file), force) = csv {
+    let (csv, plot, force) = files;
+    if let Some(file) = csv {
         write_csv(&report, file, force)?;
+    }
+    if let Some(prefix) = plot {
+        let terrain = terrain_of(path.terrain)?;
+        draw_path(&report, &terrain, path.y, prefix, force)?;
     }
     if c.json {
         out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
@@ -170,7 +175,9 @@ fn sweep(c: &Common, path: &Path, xs: &[f64], chains: &str, bar: bool) -> Result
             pb.inc(1);
         }
     };
-    let report = traversal.run(&stations, &tick);
+    // The positions just after each contact event are added, so that the required friction
+    // does not miss a peak between stations.
+    let report = quasistatic::capability::sweep_with_events(&traversal, &stations, &tick);
     if let Some(pb) = &progress {
         pb.finish_and_clear();
     }
@@ -181,6 +188,64 @@ fn sweep(c: &Common, path: &Path, xs: &[f64], chains: &str, bar: bool) -> Result
             "{e}"
         )
     })
+}
+
+/// Draws the required friction along the path (PREFIX.svg, PREFIX.png).
+fn draw_path(
+    r: &TraverseReport,
+    terrain: &Terrain,
+    y: f64,
+    prefix: &std::path::Path,
+    force: bool,
+) -> Result<()> {
+    let strategies = r
+        .summary
+        .required_mu
+        .keys()
+        .map(|name| {
+            let points = r
+                .positions
+                .iter()
+                .map(|p| (p.s, p.strategies.get(name).and_then(|s| s.max_ratio)))
+                .collect();
+            (name.clone(), points)
+        })
+        .collect();
+    let events = r
+        .positions
+        .iter()
+        .filter(|p| !p.events.is_empty())
+        .map(|p| p.s)
+        .collect();
+    // The profile under every wheel along the path: from the rearmost to the foremost contact.
+    let xs = r
+        .positions
+        .iter()
+        .flat_map(|p| p.contacts.values().map(|c| c.point[0]));
+    let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    let profile: Vec<(f64, f64)> = if hi > lo {
+        (0..=400)
+            .filter_map(|i| {
+                let x = lo + (hi - lo) * i as f64 / 400.0;
+                terrain.height(x, y).ok().map(|z| (x, z))
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let sample = crate::plot::PathSample {
+        title: format!("{} on {}", r.model, r.terrain),
+        strategies,
+        events,
+        profile,
+    };
+    let targets = [prefix.with_extension("svg"), prefix.with_extension("png")];
+    crate::files::write_all(&targets, force, |_, tmp| {
+        crate::plot::render_path(&sample, tmp)
+    })
+    .map_err(|e| miette!(help = "add --force to replace existing pictures", "{e}"))
 }
 
 /// The traversal as a tidy table: one row per position.

@@ -327,3 +327,48 @@ fn traverse_csv_is_one_row_per_position() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn traverse_plot_writes_the_required_friction_along_the_path() {
+    let dir = std::env::temp_dir().join(format!("qs-trav-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let prefix = dir.join("mu");
+    let (code, _, stderr) = run(&[
+        "traverse",
+        &model("shrimp"),
+        "--terrain",
+        "step:at=0.5,height=0.1",
+        "--from",
+        "0",
+        "--to",
+        "0.4",
+        "--step",
+        "0.05",
+        "--chains",
+        "equal_torques,exact",
+        "--plot",
+        prefix.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let svg = std::fs::read_to_string(prefix.with_extension("svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("required friction"));
+    let png = std::fs::read(prefix.with_extension("png")).unwrap();
+    assert_eq!(&png[..4], b"\x89PNG");
+    // Again without --force: refused, files kept.
+    let (code, _, _) = run(&[
+        "traverse",
+        &model("shrimp"),
+        "--terrain",
+        "flat",
+        "--from",
+        "0",
+        "--to",
+        "0.1",
+        "--step",
+        "0.05",
+        "--plot",
+        prefix.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(1));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,9 +1,13 @@
 //! Pictures of the slip measure over two free torques: a heat map of the space (like the
 //! paper's Fig. 6a, in `map`) and a cross-section with the per-wheel ratios (like Fig. 6b, in
-//! `section`), as SVG or PNG; this module holds the shared font, output, axis and legend code.
+//! `section`), and the required friction along a traversal (`path`), as SVG or PNG; this module
+//! holds the shared font, output, axis and legend code.
 
 mod map;
+mod path;
 mod section;
+
+pub use path::PathSample;
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -52,6 +56,12 @@ pub fn render_space(sample: &SpaceSample, path: &Path) -> Result<(), String> {
 /// (`.svg` or `.png`).
 pub fn render_section(sample: &SpaceSample, path: &Path) -> Result<(), String> {
     render_to(&section::SectionPicture::new(sample)?, path)
+}
+
+/// Renders the required friction along a path per strategy, with the contact events and the
+/// terrain profile, to `path` (`.svg` or `.png`).
+pub fn render_path(sample: &PathSample, path: &Path) -> Result<(), String> {
+    render_to(&path::PathPicture::new(sample)?, path)
 }
 
 // ---------------------------------------------------------------------------------------------
