@@ -285,6 +285,13 @@ enum Command {
         /// Also draw the required friction along the path: PREFIX.svg and PREFIX.png.
         #[arg(long, value_name = "PREFIX")]
         plot: Option<PathBuf>,
+        /// With --plot: side views of the rover at these stations (comma list, m):
+        /// PREFIX_view_<S>.svg and .png.
+        #[arg(long, value_name = "S,S,...", requires = "plot")]
+        view: Option<String>,
+        /// Also write an animated GIF of the whole traversal (side views, at most 200 frames).
+        #[arg(long, value_name = "FILE.gif")]
+        animate: Option<PathBuf>,
         /// Replace existing CSV or picture files.
         #[arg(long)]
         force: bool,
@@ -499,6 +506,8 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             step,
             csv,
             plot,
+            view,
+            animate,
             force,
         } => traverse::traverse(
             &common,
@@ -509,7 +518,13 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             },
             (from, to, step),
             &ground.chains,
-            (csv.as_deref(), plot.as_deref(), force),
+            traverse::Outputs {
+                csv: csv.as_deref(),
+                plot: plot.as_deref(),
+                view: view.as_deref(),
+                animate: animate.as_deref(),
+                force,
+            },
             out,
         ),
         Command::Relax {

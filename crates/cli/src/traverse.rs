@@ -112,20 +112,36 @@ pub fn traverse(
     path: &Path,
     range: (f64, f64, f64),
     chains: &str,
-    files: (Option<&std::path::Path>, Option<&std::path::Path>, bool),
+    files: Outputs,
     out: &mut Out,
 ) -> Result<Exit> {
     let (from, to, step) = range;
     let stations = stations(from, to, step, path)?;
     let xs: Vec<f64> = stations.iter().map(|s| s.x).collect();
     let report = sweep(c, path, &xs, chains, true)?;
-    let (csv, plot, force) = files;
-    if let Some(file) = csv {
-        write_csv(&report, file, force)?;
+    if let Some(file) = files.csv {
+        write_csv(&report, file, files.force)?;
     }
-    if let Some(prefix) = plot {
+    if let Some(prefix) = files.plot {
         let terrain = terrain_of(path.terrain)?;
-        draw_path(&report, &terrain, path.y, prefix, force)?;
+        draw_path(&report, &terrain, path.y, prefix, files.force)?;
+        if let Some(list) = files.view {
+            let (p, _) = load(c)?;
+            draw_views(
+                &report,
+                p.model(),
+                &terrain,
+                path.y,
+                list,
+                prefix,
+                files.force,
+            )?;
+        }
+    }
+    if let Some(gif) = files.animate {
+        let terrain = terrain_of(path.terrain)?;
+        let (p, _) = load(c)?;
+        animate(&report, p.model(), &terrain, path.y, gif, files.force)?;
     }
     if c.json {
         out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
@@ -190,6 +206,186 @@ fn sweep(c: &Common, path: &Path, xs: &[f64], chains: &str, bar: bool) -> Result
     })
 }
 
+/// The files `traverse` writes besides its output.
+pub struct Outputs<'a> {
+    /// `--csv`.
+    pub csv: Option<&'a std::path::Path>,
+    /// `--plot PREFIX`.
+    pub plot: Option<&'a std::path::Path>,
+    /// `--view S,S,...`.
+    pub view: Option<&'a str>,
+    /// `--animate FILE.gif`.
+    pub animate: Option<&'a std::path::Path>,
+    /// `--force`.
+    pub force: bool,
+}
+
+/// `prefix` with `.ext` appended (a prefix may hold dots, as in `view_0.25`).
+fn appended(prefix: &std::path::Path, ext: &str) -> std::path::PathBuf {
+    let mut s = prefix.as_os_str().to_owned();
+    s.push(".");
+    s.push(ext);
+    s.into()
+}
+
+/// The terrain's profile between `lo` and `hi` at lateral `y`.
+fn profile(terrain: &Terrain, y: f64, lo: f64, hi: f64) -> Vec<(f64, f64)> {
+    if !(hi > lo) {
+        return Vec::new();
+    }
+    (0..=400)
+        .filter_map(|i| {
+            let x = lo + (hi - lo) * i as f64 / 400.0;
+            terrain.height(x, y).ok().map(|z| (x, z))
+        })
+        .collect()
+}
+
+/// The side view of position `p`.
+fn view_sample(
+    r: &TraverseReport,
+    p: &PositionReport,
+    model: &quasistatic::model::Model,
+    rover: &Rover,
+    terrain: &Terrain,
+    y: f64,
+) -> crate::plot::ViewSample {
+    let xz = |v: &[f64]| {
+        if v.len() == 3 {
+            (v[0], v[2])
+        } else {
+            (v[0], v[1])
+        }
+    };
+    let links = model
+        .parts
+        .iter()
+        .enumerate()
+        .map(|(k, _)| {
+            model
+                .joints
+                .iter()
+                .filter(|j| {
+                    j.contact.is_none()
+                        && (j.parent.part().map(|x| x.0) == Some(k)
+                            || j.child.part().map(|x| x.0) == Some(k))
+                })
+                .filter_map(|j| p.joints.get(&j.name).map(|o| xz(&o.origin)))
+                .collect::<Vec<_>>()
+        })
+        .filter(|l| l.len() >= 2)
+        .collect();
+    let strategy = p
+        .strategies
+        .get("exact")
+        .or_else(|| p.strategies.values().find(|s| s.status == "solved"));
+    let mut wheels = Vec::new();
+    let mut forces = Vec::new();
+    for w in &rover.wheels {
+        let Some(c) = p.contacts.get(&w.contact) else {
+            continue;
+        };
+        let (cx, cz) = xz(&c.centre);
+        let (px, pz) = xz(&c.point);
+        wheels.push(((cx, cz), w.radius, c.lifted));
+        if let Some(st) = strategy {
+            let n = st.normals.get(&w.contact).copied().unwrap_or(0.0);
+            let t = st.tractions.get(&w.contact).copied().unwrap_or(0.0);
+            let len = ((cx - px).powi(2) + (cz - pz).powi(2)).sqrt().max(1e-12);
+            let (nx, nz) = ((cx - px) / len, (cz - pz) / len);
+            forces.push(((px, pz), (n * nx + t * nz, n * nz - t * nx)));
+        }
+    }
+    let (lo, hi) = wheels.iter().fold(
+        (f64::INFINITY, f64::NEG_INFINITY),
+        |(a, b), ((x, _), r, _)| (a.min(x - 3.0 * r), b.max(x + 3.0 * r)),
+    );
+    crate::plot::ViewSample {
+        title: format!("{} at s = {:.3} m ({})", r.model, p.s, p.status),
+        links,
+        wheels,
+        forces,
+        profile: profile(terrain, y, lo, hi),
+    }
+}
+
+/// Side views at the positions nearest the stations of `list` (PREFIX_view_S.svg, .png).
+fn draw_views(
+    r: &TraverseReport,
+    model: &quasistatic::model::Model,
+    terrain: &Terrain,
+    y: f64,
+    list: &str,
+    prefix: &std::path::Path,
+    force: bool,
+) -> Result<()> {
+    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
+    for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let s: f64 = item.parse().map_err(|_| {
+            miette!(
+                help = "for example --view 0.2,0.5",
+                "`{item}` in --view is not a station"
+            )
+        })?;
+        let Some(p) = r
+            .positions
+            .iter()
+            .filter(|p| !p.contacts.is_empty())
+            .min_by(|a, b| (a.s - s).abs().total_cmp(&(b.s - s).abs()))
+        else {
+            return Err(miette!("no placed position to draw at s = {s}"));
+        };
+        let sample = view_sample(r, p, model, &rover, terrain, y);
+        let base = prefix.with_file_name(format!(
+            "{}_view_{}",
+            prefix
+                .file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or("view"),
+            item
+        ));
+        let targets = [appended(&base, "svg"), appended(&base, "png")];
+        crate::files::write_all(&targets, force, |_, tmp| {
+            crate::plot::render_view(&sample, tmp)
+        })
+        .map_err(|e| miette!(help = "add --force to replace existing pictures", "{e}"))?;
+    }
+    Ok(())
+}
+
+/// Largest number of frames of an animation: longer sweeps are subsampled.
+const MAX_FRAMES: usize = 200;
+
+/// An animated GIF of the whole traversal (every placed position, at most [`MAX_FRAMES`]).
+fn animate(
+    r: &TraverseReport,
+    model: &quasistatic::model::Model,
+    terrain: &Terrain,
+    y: f64,
+    file: &std::path::Path,
+    force: bool,
+) -> Result<()> {
+    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
+    let placed: Vec<&PositionReport> = r
+        .positions
+        .iter()
+        .filter(|p| !p.contacts.is_empty())
+        .collect();
+    if placed.is_empty() {
+        return Err(miette!("no placed position to animate"));
+    }
+    let every = placed.len().div_ceil(MAX_FRAMES);
+    let frames: Vec<crate::plot::ViewSample> = placed
+        .iter()
+        .step_by(every)
+        .map(|p| view_sample(r, p, model, &rover, terrain, y))
+        .collect();
+    crate::files::write_all(&[file.to_path_buf()], force, |_, tmp| {
+        crate::plot::render_animation(&frames, tmp, 80)
+    })
+    .map_err(|e| miette!(help = "add --force to replace an existing file", "{e}"))
+}
+
 /// Draws the required friction along the path (PREFIX.svg, PREFIX.png).
 fn draw_path(
     r: &TraverseReport,
@@ -225,23 +421,14 @@ fn draw_path(
     let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
         (a.min(x), b.max(x))
     });
-    let profile: Vec<(f64, f64)> = if hi > lo {
-        (0..=400)
-            .filter_map(|i| {
-                let x = lo + (hi - lo) * i as f64 / 400.0;
-                terrain.height(x, y).ok().map(|z| (x, z))
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
+    let profile = profile(terrain, y, lo, hi);
     let sample = crate::plot::PathSample {
         title: format!("{} on {}", r.model, r.terrain),
         strategies,
         events,
         profile,
     };
-    let targets = [prefix.with_extension("svg"), prefix.with_extension("png")];
+    let targets = [appended(prefix, "svg"), appended(prefix, "png")];
     crate::files::write_all(&targets, force, |_, tmp| {
         crate::plot::render_path(&sample, tmp)
     })

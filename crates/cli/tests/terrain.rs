@@ -372,3 +372,44 @@ fn traverse_plot_writes_the_required_friction_along_the_path() {
     assert_eq!(code, Some(1));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn side_views_and_an_animation_of_a_traversal_are_written() {
+    let dir = std::env::temp_dir().join(format!("qs-trav-view-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let prefix = dir.join("walk");
+    let gif = dir.join("walk.gif");
+    let (code, _, stderr) = run(&[
+        "traverse",
+        &model("rocker_bogie"),
+        "--terrain",
+        "step:at=0.8,height=0.1",
+        "--from",
+        "0",
+        "--to",
+        "0.3",
+        "--step",
+        "0.1",
+        "--chains",
+        "exact",
+        "--plot",
+        prefix.to_str().unwrap(),
+        "--view",
+        "0.1,0.25",
+        "--animate",
+        gif.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    for name in [
+        "walk_view_0.1.svg",
+        "walk_view_0.1.png",
+        "walk_view_0.25.svg",
+    ] {
+        assert!(dir.join(name).exists(), "{name} missing");
+    }
+    let svg = std::fs::read_to_string(dir.join("walk_view_0.1.svg")).unwrap();
+    assert!(svg.contains("RockerBogie at s = 0.100 m"));
+    let bytes = std::fs::read(&gif).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -66,6 +66,8 @@ pub struct StrategyReport {
     pub torques: BTreeMap<String, f64>,
     /// Normal forces by contact, N.
     pub normals: BTreeMap<String, f64>,
+    /// Traction (tangential) forces by contact, N, positive forward in the wheel plane.
+    pub tractions: BTreeMap<String, f64>,
     /// `N_max / N_min` over the loaded wheels, when solved.
     pub load_spread: Option<f64>,
     /// Why there is no result.
@@ -277,6 +279,11 @@ impl Traversal<'_> {
                         .iter()
                         .map(|c| (c.contact.clone(), c.normal))
                         .collect(),
+                    tractions: r
+                        .contacts
+                        .iter()
+                        .map(|c| (c.contact.clone(), c.tangential))
+                        .collect(),
                     load_spread: (r.status == ChainStatus::Solved).then(|| {
                         let n = r.contacts.iter().map(|c| c.normal);
                         let max = n.clone().fold(f64::NEG_INFINITY, f64::max);
@@ -290,6 +297,7 @@ impl Traversal<'_> {
                     max_ratio: None,
                     torques: BTreeMap::new(),
                     normals: BTreeMap::new(),
+                    tractions: BTreeMap::new(),
                     load_spread: None,
                     message: Some(e.to_string()),
                 },

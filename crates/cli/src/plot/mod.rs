@@ -6,8 +6,10 @@
 mod map;
 mod path;
 mod section;
+mod view;
 
 pub use path::PathSample;
+pub use view::ViewSample;
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -62,6 +64,29 @@ pub fn render_section(sample: &SpaceSample, path: &Path) -> Result<(), String> {
 /// terrain profile, to `path` (`.svg` or `.png`).
 pub fn render_path(sample: &PathSample, path: &Path) -> Result<(), String> {
     render_to(&path::PathPicture::new(sample)?, path)
+}
+
+/// Renders a side view of the rover on the terrain to `path` (`.svg` or `.png`).
+pub fn render_view(sample: &ViewSample, path: &Path) -> Result<(), String> {
+    render_to(&view::ViewPicture::new(sample)?, path)
+}
+
+/// Renders `frames` as an animated GIF, `delay_ms` between frames, all on one frame of
+/// reference.
+pub fn render_animation(frames: &[ViewSample], path: &Path, delay_ms: u32) -> Result<(), String> {
+    ensure_font()?;
+    let views = view::common_views(frames)?;
+    let Some(first) = views.first() else {
+        return Err("the animation has no frame".into());
+    };
+    let root = BitMapBackend::gif(path, first.size(), delay_ms)
+        .map_err(draw_err)?
+        .into_drawing_area();
+    for v in &views {
+        v.draw(&root)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------------
