@@ -30,6 +30,8 @@ pub struct Request<'a> {
     pub refine: usize,
     /// `--csv FILE`.
     pub csv: Option<&'a std::path::Path>,
+    /// `--plot PREFIX`.
+    pub plot: Option<&'a std::path::Path>,
     /// `--force` for the CSV file.
     pub force: bool,
 }
@@ -184,6 +186,17 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
             .collect();
         write(file, r.force, &header, &rows)?;
     }
+    if let Some(prefix) = r.plot {
+        let sample = quasistatic_plot_sample(&report, &chains);
+        let mut svg = prefix.as_os_str().to_owned();
+        svg.push(".svg");
+        let mut png = prefix.as_os_str().to_owned();
+        png.push(".png");
+        crate::files::write_all(&[svg.into(), png.into()], r.force, |_, tmp| {
+            crate::plot::render_path(&sample, tmp)
+        })
+        .map_err(|e| miette!(help = "add --force to replace existing pictures", "{e}"))?;
+    }
     if c.json {
         out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
         return Ok(Exit::Success);
@@ -226,4 +239,31 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         outln!(out, "  mu = {mu:<6} {}", cells.join(", "));
     }
     Ok(Exit::Success)
+}
+
+/// The climbing envelope as a picture: the required friction against the height, per strategy.
+fn quasistatic_plot_sample(
+    report: &quasistatic::capability::ClimbReport,
+    chains: &[(String, quasistatic::optimize::Chain)],
+) -> crate::plot::PathSample {
+    crate::plot::PathSample {
+        title: format!("{}: climbing envelope", report.model),
+        x_label: format!("obstacle height [m] (wheel radius {} m)", report.radius),
+        y_label: "required friction max |T_i|/N_i".into(),
+        strategies: chains
+            .iter()
+            .map(|(name, _)| {
+                (
+                    name.clone(),
+                    report
+                        .heights
+                        .iter()
+                        .map(|h| (h.height, h.required_mu[name]))
+                        .collect(),
+                )
+            })
+            .collect(),
+        events: Vec::new(),
+        profile: Vec::new(),
+    }
 }

@@ -154,6 +154,9 @@ enum Command {
         /// Also write a tidy table, one row per height and strategy, to this CSV file.
         #[arg(long)]
         csv: Option<PathBuf>,
+        /// Also draw the envelope (required friction against height): PREFIX.svg, PREFIX.png.
+        #[arg(long, value_name = "PREFIX")]
+        plot: Option<PathBuf>,
         /// Replace an existing CSV file.
         #[arg(long)]
         force: bool,
@@ -409,6 +412,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             spacing,
             refine,
             csv,
+            plot,
             force,
         } => climb::run(
             &common,
@@ -422,6 +426,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
                 spacing,
                 refine,
                 csv: csv.as_deref(),
+                plot: plot.as_deref(),
                 force,
             },
             out,

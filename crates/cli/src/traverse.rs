@@ -407,7 +407,7 @@ fn draw_path(
             (name.clone(), points)
         })
         .collect();
-    let events = r
+    let events: Vec<f64> = r
         .positions
         .iter()
         .filter(|p| !p.events.is_empty())
@@ -422,15 +422,42 @@ fn draw_path(
         (a.min(x), b.max(x))
     });
     let profile = profile(terrain, y, lo, hi);
+    let margins: Vec<(f64, Option<f64>)> = r
+        .positions
+        .iter()
+        .map(|p| (p.s, p.stability.as_ref().map(|s| s.static_margin)))
+        .collect();
+    let stability = crate::plot::PathSample {
+        title: format!("{} on {}: static stability margin", r.model, r.terrain),
+        x_label: "station s (root x) [m]".into(),
+        y_label: "static stability margin [m]".into(),
+        strategies: vec![("static margin".into(), margins)],
+        events: events.clone(),
+        profile: Vec::new(),
+    };
     let sample = crate::plot::PathSample {
         title: format!("{} on {}", r.model, r.terrain),
+        x_label: "station s (root x) [m]".into(),
+        y_label: "required friction max |T_i|/N_i".into(),
         strategies,
         events,
         profile,
     };
-    let targets = [appended(prefix, "svg"), appended(prefix, "png")];
-    crate::files::write_all(&targets, force, |_, tmp| {
-        crate::plot::render_path(&sample, tmp)
+    let stab = prefix.with_file_name(format!(
+        "{}_stability",
+        prefix
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("path")
+    ));
+    let targets = [
+        appended(prefix, "svg"),
+        appended(prefix, "png"),
+        appended(&stab, "svg"),
+        appended(&stab, "png"),
+    ];
+    crate::files::write_all(&targets, force, |k, tmp| {
+        crate::plot::render_path(if k < 2 { &sample } else { &stability }, tmp)
     })
     .map_err(|e| miette!(help = "add --force to replace existing pictures", "{e}"))
 }

@@ -151,3 +151,32 @@ fn compare_puts_models_side_by_side() {
     let (code, _, _) = run(&["compare", &model("shrimp")]);
     assert_eq!(code, Some(2), "one model is a usage error");
 }
+
+#[test]
+fn climb_plot_draws_the_envelope() {
+    let dir = std::env::temp_dir().join(format!("qs-climb-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let prefix = dir.join("envelope");
+    let (code, _, stderr) = run(&[
+        "climb",
+        &model("shrimp"),
+        "--heights",
+        "1r:2r:1r",
+        "--chains",
+        "exact",
+        "--refine",
+        "0",
+        "--spacing",
+        "0.01",
+        "--plot",
+        prefix.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let svg = std::fs::read_to_string(dir.join("envelope.svg")).unwrap();
+    assert!(svg.contains("climbing envelope") && svg.contains("obstacle height"));
+    assert_eq!(
+        &std::fs::read(dir.join("envelope.png")).unwrap()[..4],
+        b"\x89PNG"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

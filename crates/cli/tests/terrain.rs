@@ -354,6 +354,8 @@ fn traverse_plot_writes_the_required_friction_along_the_path() {
     assert!(svg.contains("<svg") && svg.contains("required friction"));
     let png = std::fs::read(prefix.with_extension("png")).unwrap();
     assert_eq!(&png[..4], b"\x89PNG");
+    let stability = std::fs::read_to_string(dir.join("mu_stability.svg")).unwrap();
+    assert!(stability.contains("static stability margin"));
     // Again without --force: refused, files kept.
     let (code, _, _) = run(&[
         "traverse",

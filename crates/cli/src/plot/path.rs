@@ -16,11 +16,15 @@ pub type Sample = (f64, Option<f64>);
 pub struct PathSample {
     /// Title, e.g. `"Shrimp over a step of 0.1 m"`.
     pub title: String,
+    /// Label of the x axis.
+    pub x_label: String,
+    /// Label of the y axis.
+    pub y_label: String,
     /// Per strategy: its name and `(s, max_ratio)` where it solved (gaps elsewhere).
     pub strategies: Vec<(String, Vec<Sample>)>,
     /// Stations with a contact event.
     pub events: Vec<f64>,
-    /// The terrain's profile `(x, z)` under the path, world x.
+    /// The terrain's profile `(x, z)` under the path, world x (empty: no terrain panel).
     pub profile: Vec<(f64, f64)>,
 }
 
@@ -65,7 +69,7 @@ impl<'a> PathPicture<'a> {
             .iter()
             .find(|(n, _)| n == "exact")
             .map(|(_, v)| v.iter().filter_map(|(_, r)| *r).fold(0.0f64, f64::max));
-        let cap = exact.map_or(2.0, |e| (2.0 * e).max(0.1));
+        let cap = exact.map_or(f64::INFINITY, |e| (2.0 * e).max(0.1));
         let y1 = top.min(cap).max(0.05) * 1.05;
         let (z0, z1) = s
             .profile
@@ -108,20 +112,22 @@ impl<'a> PathPicture<'a> {
 
 impl Picture for PathPicture<'_> {
     fn legend_entries(&self) -> usize {
-        self.s.strategies.len() + 1
+        self.s.strategies.len() + usize::from(!self.s.events.is_empty())
     }
 
     fn size(&self) -> (u32, u32) {
+        let bottom = if self.s.profile.is_empty() { 0 } else { BOTTOM };
         (
             WIDTH,
-            TOP + BOTTOM + super::legend_height(self.legend_entries()),
+            TOP + bottom + super::legend_height(self.legend_entries()),
         )
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(draw_err)?;
         let (upper, rest) = root.split_vertically(TOP);
-        let (lower, strip) = rest.split_vertically(BOTTOM);
+        let bottom = if self.s.profile.is_empty() { 0 } else { BOTTOM };
+        let (lower, strip) = rest.split_vertically(bottom);
         let fx = tick_formatter(self.x.0, self.x.1, X_TICKS);
         let fy = tick_formatter(self.y.0, self.y.1, Y_TICKS);
         let mut chart = build_chart(&upper, &self.s.title, self.x, self.y, 25)?;
@@ -129,8 +135,8 @@ impl Picture for PathPicture<'_> {
             .configure_mesh()
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(200, 200, 200))
-            .x_desc("station s (root x) [m]")
-            .y_desc("required friction max |T_i|/N_i")
+            .x_desc(self.s.x_label.as_str())
+            .y_desc(self.s.y_label.as_str())
             .x_labels(X_TICKS)
             .y_labels(Y_TICKS)
             .x_label_formatter(&fx)
@@ -161,6 +167,13 @@ impl Picture for PathPicture<'_> {
             draw_paths(&mut chart, runs, style)?;
             legend.entry(name.clone(), move |p| line_icon(p, style))?;
         }
+        let red = ShapeStyle::from(&RGBColor(200, 60, 60)).stroke_width(1);
+        if !self.s.events.is_empty() {
+            legend.entry("contact event", move |p| line_icon(p, red))?;
+        }
+        if self.s.profile.is_empty() {
+            return legend.draw();
+        }
         let fz = tick_formatter(self.z.0, self.z.1, 5);
         let mut ground = build_chart(&lower, "", self.x, self.z, 25)?;
         ground
@@ -180,8 +193,6 @@ impl Picture for PathPicture<'_> {
         let brown = ShapeStyle::from(&RGBColor(120, 90, 50)).stroke_width(2);
         draw_paths(&mut ground, vec![self.s.profile.clone()], brown)?;
         self.draw_events(&mut ground, self.z.0, self.z.1)?;
-        let red = ShapeStyle::from(&RGBColor(200, 60, 60)).stroke_width(1);
-        legend.entry("contact event", move |p| line_icon(p, red))?;
         legend.draw()
     }
 }
