@@ -29,6 +29,8 @@ pub struct Request<'a> {
     pub chains: &'a str,
     /// `--csv FILE`.
     pub csv: Option<&'a std::path::Path>,
+    /// `--plot PREFIX`: one curve per model.
+    pub plot: Option<&'a std::path::Path>,
     /// `--force`.
     pub force: bool,
     /// `--json`.
@@ -36,12 +38,28 @@ pub struct Request<'a> {
 }
 
 /// One model's metrics, by column.
-fn metrics(r: &Request, path: &std::path::Path) -> Result<BTreeMap<String, Option<f64>>> {
+/// A model's metrics by column, and its curve for the plot (the required friction of the
+/// exact chain, or of the last chain, along the path or against the height).
+type Metrics = (BTreeMap<String, Option<f64>>, Vec<crate::plot::Sample>);
+
+/// The chain a comparison plot follows: `exact` when it runs, else the last one.
+fn plotted(chains: &[(String, quasistatic::optimize::Chain)]) -> String {
+    chains
+        .iter()
+        .find(|(n, _)| n == "exact")
+        .or(chains.last())
+        .map(|(n, _)| n.clone())
+        .unwrap_or_default()
+}
+
+fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
     let p = Pipeline::load(path)?;
     let model = p.model();
     let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
     let chains = chains_of(r.chains)?;
     let mut row = BTreeMap::new();
+    let curve: Vec<crate::plot::Sample>;
+    let chain = plotted(&chains);
     if let Some(t) = r.terrain {
         let terrain = Terrain::parse_arg(t, std::path::Path::new("."))?;
         let lifts = LiftCache::new();
@@ -72,6 +90,11 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<BTreeMap<String, Optio
         for (chain, mu) in &rep.summary.required_mu {
             row.insert(format!("required_mu_{chain}"), *mu);
         }
+        curve = rep
+            .positions
+            .iter()
+            .map(|q| (q.s, q.strategies.get(&chain).and_then(|s| s.max_ratio)))
+            .collect();
         let margin = rep
             .positions
             .iter()
@@ -106,6 +129,11 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<BTreeMap<String, Optio
             chains: &chains,
         };
         let c = climb(&job, &settings).map_err(|e| miette!("{}: {e}", path.display()))?;
+        curve = c
+            .heights
+            .iter()
+            .map(|h| (h.height, h.required_mu.get(&chain).copied().flatten()))
+            .collect();
         for (mu, per) in &c.h_max {
             for (chain, h) in per {
                 row.insert(format!("h_max_{chain}_mu{mu}"), Some(*h));
@@ -113,7 +141,7 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<BTreeMap<String, Optio
             }
         }
     }
-    Ok(row)
+    Ok((row, curve))
 }
 
 /// `quasistatic compare`.
@@ -125,9 +153,38 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
         ));
     }
     let mut rows: Vec<(String, BTreeMap<String, Option<f64>>)> = Vec::new();
+    let mut curves: Vec<(String, Vec<crate::plot::Sample>)> = Vec::new();
     for path in r.models {
         let name = Pipeline::load(path)?.model().name.clone();
-        rows.push((name, metrics(r, path)?));
+        let (row, curve) = metrics(r, path)?;
+        rows.push((name.clone(), row));
+        curves.push((name, curve));
+    }
+    if let Some(prefix) = r.plot {
+        let chain = plotted(&chains_of(r.chains)?);
+        let sample = crate::plot::PathSample {
+            title: match r.terrain {
+                Some(t) => format!("required friction ({chain}) on {t}"),
+                None => format!("climbing envelope ({chain})"),
+            },
+            x_label: if r.terrain.is_some() {
+                "station s (root x) [m]".into()
+            } else {
+                "step height [m]".into()
+            },
+            y_label: "required friction max |T_i|/N_i".into(),
+            strategies: curves,
+            events: Vec::new(),
+            profile: Vec::new(),
+        };
+        let mut svg = prefix.as_os_str().to_owned();
+        svg.push(".svg");
+        let mut png = prefix.as_os_str().to_owned();
+        png.push(".png");
+        crate::files::write_all(&[svg.into(), png.into()], r.force, |_, tmp| {
+            crate::plot::render_path(&sample, tmp)
+        })
+        .map_err(|e| miette!(help = "add --force to replace existing pictures", "{e}"))?;
     }
     let mut columns: Vec<String> = Vec::new();
     for (_, row) in &rows {

@@ -206,6 +206,10 @@ enum Command {
         /// Also write a tidy table, one row per model, to this CSV file.
         #[arg(long)]
         csv: Option<PathBuf>,
+        /// Also draw one curve per model (required friction along the path, or the climbing
+        /// envelope): PREFIX.svg, PREFIX.png.
+        #[arg(long, value_name = "PREFIX")]
+        plot: Option<PathBuf>,
         /// Replace an existing CSV file.
         #[arg(long)]
         force: bool,
@@ -443,6 +447,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             mu,
             chains,
             csv,
+            plot,
             force,
             json,
         } => compare::run(
@@ -455,6 +460,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
                 mus: &mu,
                 chains: &chains,
                 csv: csv.as_deref(),
+                plot: plot.as_deref(),
                 force,
                 json,
             },

@@ -148,6 +148,26 @@ fn compare_puts_models_side_by_side() {
             m["model"]
         );
     }
+    let dir = std::env::temp_dir().join(format!("qs-compare-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let prefix = dir.join("both");
+    let (code, _, stderr) = run(&[
+        "compare",
+        &model("shrimp"),
+        &model("rocker_bogie"),
+        "--heights",
+        "1r:2r:1r",
+        "--chains",
+        "exact",
+        "--mu",
+        "1",
+        "--plot",
+        prefix.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let svg = std::fs::read_to_string(dir.join("both.svg")).unwrap();
+    assert!(svg.contains("Shrimp") && svg.contains("RockerBogie"));
+    std::fs::remove_dir_all(&dir).ok();
     let (code, _, _) = run(&["compare", &model("shrimp")]);
     assert_eq!(code, Some(2), "one model is a usage error");
 }

@@ -8,7 +8,7 @@ mod path;
 mod section;
 mod view;
 
-pub use path::PathSample;
+pub use path::{PathSample, Sample};
 pub use view::ViewSample;
 
 use std::path::Path;
