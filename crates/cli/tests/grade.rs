@@ -5,23 +5,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use serde_json::Value;
-use std::process::Command;
 
-fn model(name: &str) -> String {
-    format!("{}/../../models/{name}.ron", env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+use common::{model, run};
 
 fn grade(args: &[&str]) -> Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_quasistatic"))
-        .args(args)
-        .output()
-        .expect("the binary runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    common::json(args)
 }
 
 #[test]
@@ -71,11 +60,8 @@ fn slopes_grow_with_mu_and_a_symmetric_rover_tips_symmetrically() {
 #[test]
 fn bad_friction_coefficients_are_errors() {
     for mu in ["-1", "abc", "0", "0.5,nan"] {
-        let out = Command::new(env!("CARGO_BIN_EXE_quasistatic"))
-            .args(["grade", &model("shrimp"), &format!("--mu={mu}")])
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(1), "{mu}");
-        assert!(out.stdout.is_empty());
+        let (code, stdout, _) = run(&["grade", &model("shrimp"), &format!("--mu={mu}")]);
+        assert_eq!(code, Some(1), "{mu}");
+        assert!(stdout.is_empty());
     }
 }

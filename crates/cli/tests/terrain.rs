@@ -4,34 +4,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use serde_json::Value;
-use std::process::Command;
-
-fn model(name: &str) -> String {
-    format!("{}/../../models/{name}.ron", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn terrain_file(name: &str) -> String {
-    format!("{}/../../models/terrain/{name}", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn run(args: &[&str]) -> (Option<i32>, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_quasistatic"))
-        .args(args)
-        .output()
-        .expect("the binary runs");
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> Value {
-    let (code, stdout, stderr) = run(args);
-    assert_eq!(code, Some(0), "{args:?} failed: {stderr}");
-    serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {stdout}"))
-}
+mod common;
+use common::*;
 
 #[test]
 fn place_json_is_one_position_with_the_named_fields() {

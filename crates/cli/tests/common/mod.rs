@@ -1,0 +1,36 @@
+//! Helpers shared by the command-line tests: paths of the shipped files and running the binary.
+
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+
+use serde_json::Value;
+use std::process::Command;
+
+/// A shipped model file.
+pub fn model(name: &str) -> String {
+    format!("{}/../../models/{name}.ron", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A shipped terrain file.
+pub fn terrain_file(name: &str) -> String {
+    format!("{}/../../models/terrain/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs the binary: exit code, stdout, stderr.
+pub fn run(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_quasistatic"))
+        .args(args)
+        .output()
+        .expect("the binary runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Runs the binary, which must succeed, and parses its JSON output.
+pub fn json(args: &[&str]) -> Value {
+    let (code, stdout, stderr) = run(args);
+    assert_eq!(code, Some(0), "{args:?} failed: {stderr}");
+    serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {stdout}"))
+}
