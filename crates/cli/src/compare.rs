@@ -15,6 +15,8 @@ use std::path::PathBuf;
 pub struct Request<'a> {
     /// The model files.
     pub models: &'a [PathBuf],
+    /// `--param NAME=VALUE` overrides, applied to every model.
+    pub params: &'a [(String, f64)],
     /// `--terrain` (a traverse per model), or none for `--obstacle`.
     pub terrain: Option<&'a str>,
     /// Traverse range.
@@ -53,7 +55,7 @@ fn plotted(chains: &[(String, quasistatic::optimize::Chain)]) -> String {
 }
 
 fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
-    let p = Pipeline::load(path)?;
+    let p = Pipeline::load_with(path, r.params)?;
     let model = p.model();
     let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
     let chains = chains_of(r.chains)?;
@@ -155,7 +157,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
     let mut rows: Vec<(String, BTreeMap<String, Option<f64>>)> = Vec::new();
     let mut curves: Vec<(String, Vec<crate::plot::Sample>)> = Vec::new();
     for path in r.models {
-        let name = Pipeline::load(path)?.model().name.clone();
+        let name = Pipeline::load_with(path, r.params)?.model().name.clone();
         let (row, curve) = metrics(r, path)?;
         rows.push((name.clone(), row));
         curves.push((name, curve));

@@ -179,6 +179,9 @@ enum Command {
         /// The model files (two or more).
         #[arg(required = true, num_args = 2..)]
         models: Vec<PathBuf>,
+        /// Overrides a parameter in every model, NAME=VALUE (repeatable).
+        #[arg(long = "param", value_name = "NAME=VALUE")]
+        param: Vec<String>,
         /// A terrain to traverse (else the climb over `--obstacle`).
         #[arg(long)]
         terrain: Option<String>,
@@ -438,6 +441,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
         Command::Grade { common, mu, chain } => grade::run(&common, &mu, &chain, out),
         Command::Compare {
             models,
+            param,
             terrain,
             from,
             to,
@@ -453,6 +457,10 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
         } => compare::run(
             &compare::Request {
                 models: &models,
+                params: &param
+                    .iter()
+                    .map(|a| parse_param(a))
+                    .collect::<Result<Vec<_>>>()?,
                 terrain: terrain.as_deref(),
                 range: (from, to, step),
                 obstacle: &obstacle,

@@ -154,6 +154,17 @@ fn compare_puts_models_side_by_side() {
     let svg = std::fs::read_to_string(dir.join("both.svg")).unwrap();
     assert!(svg.contains("Shrimp") && svg.contains("RockerBogie"));
     std::fs::remove_dir_all(&dir).ok();
+    let (code, stdout, stderr) = run(&[
+        "compare",
+        &model("shrimp"),
+        &model("rocker_bogie"),
+        "--param",
+        "no_such=1",
+        "--terrain",
+        "flat",
+    ]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stdout.is_empty() && stderr.contains("no_such"), "{stderr}");
     let (code, _, _) = run(&["compare", &model("shrimp")]);
     assert_eq!(code, Some(2), "one model is a usage error");
 }
