@@ -241,6 +241,25 @@ fn profile(terrain: &Terrain, y: f64, lo: f64, hi: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A part's outline in the side view: its joints in order of angle round their centre, closed
+/// (two joints: the link between them).
+fn outline(mut points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    if points.len() < 3 {
+        return points;
+    }
+    let n = points.len() as f64;
+    let (cx, cz) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, z)| (a + x / n, b + z / n));
+    points.sort_by(|a, b| {
+        (a.1 - cz)
+            .atan2(a.0 - cx)
+            .total_cmp(&(b.1 - cz).atan2(b.0 - cx))
+    });
+    points.push(points[0]);
+    points
+}
+
 /// The side view of position `p`.
 fn view_sample(
     r: &TraverseReport,
@@ -274,6 +293,7 @@ fn view_sample(
                 .collect::<Vec<_>>()
         })
         .filter(|l| l.len() >= 2)
+        .map(outline)
         .collect();
     let strategy = p
         .strategies
