@@ -1,6 +1,7 @@
 //! The `quasistatic` command: mobility, equations, reduction, optimal torques and pictures of
 //! the solution space, for a robot given as a RON model file.
 
+mod bench;
 mod climb;
 mod compare;
 mod files;
@@ -160,6 +161,18 @@ enum Command {
         /// Replace an existing CSV file.
         #[arg(long)]
         force: bool,
+    },
+    /// Median microseconds per state of the reduction and of a chain, on one core (the plan
+    /// built once outside the timed loop): for sizing a rover's controller.
+    Bench {
+        #[command(flatten)]
+        common: Common,
+        /// `paper`, `exact`, `equal_torques` or a chain file (RON).
+        #[arg(long, default_value = "exact")]
+        chain: String,
+        /// Timed runs.
+        #[arg(long, default_value_t = 200)]
+        repeat: usize,
     },
     /// Gradeability: the steepest uphill, downhill and cross slopes held with each friction
     /// coefficient and the motor limits, and the tip-over angles.
@@ -438,6 +451,11 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             },
             out,
         ),
+        Command::Bench {
+            common,
+            chain,
+            repeat,
+        } => bench::run(&common, &chain, repeat, out),
         Command::Grade { common, mu, chain } => grade::run(&common, &mu, &chain, out),
         Command::Compare {
             models,

@@ -77,7 +77,8 @@ fn exit_of(status: ChainStatus) -> Exit {
 }
 
 /// The outcome's name as in the JSON output (`solved`, `infeasible`, `not_converged`, ...).
-fn status_name(status: ChainStatus) -> String {
+/// The status as the JSON writes it (`solved`, `infeasible`, ...).
+pub(crate) fn status_name(status: ChainStatus) -> String {
     match serde_json::to_value(status) {
         Ok(Value::String(s)) => s,
         _ => format!("{status:?}").to_lowercase(),

@@ -97,3 +97,24 @@ fn bad_sweeps_are_errors() {
         assert!(stderr.contains("Error"), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn bench_reports_microseconds_per_state() {
+    let v = json(&[
+        "bench",
+        &model("three_wheels"),
+        "--state",
+        "slope10",
+        "--repeat",
+        "5",
+        "--json",
+    ]);
+    assert_eq!(v["repeat"], 5);
+    assert_eq!(v["status"], "solved");
+    assert!(v["reduce_us"].as_f64().unwrap() > 0.0);
+    assert!(v["optimize_us"].as_f64().unwrap() >= v["reduce_us"].as_f64().unwrap() * 0.5);
+    assert!((v["max_ratio"].as_f64().unwrap() - 0.1745f64.tan()).abs() < 1e-3);
+    let (code, stdout, _) = run(&["bench", &model("three_wheels"), "--repeat", "0"]);
+    assert_eq!(code, Some(1));
+    assert!(stdout.is_empty());
+}
