@@ -215,11 +215,11 @@ fn a_sweep_over_a_step_keeps_the_loops_closed_and_the_parts_rigid() {
     assert!(first.strategies["exact"].max_ratio.unwrap() < 1e-9);
 }
 
-/// A planar four-bar whose crank cannot turn all the way round (a Grashof double rocker:
+/// A planar four-bar with angles on three of its pins, whose crank cannot turn all the way round (a Grashof double rocker:
 /// ground 1, crank 0.6, coupler 0.3, rocker 0.92): past its reach the loop cannot close (at
 /// theta = -1.5 the crank's end is 1.6 from the rocker's pin, which the coupler and the rocker
 /// span at most 1.22).
-fn double_rocker() -> quasistatic::model::Model {
+fn four_bar() -> quasistatic::model::ModelBuilder {
     use quasistatic::model::ModelBuilder;
     use quasistatic::model::schema::{Axis, DofSpec};
     let pin = || DofSpec::Revolute(Axis::Y);
@@ -262,8 +262,10 @@ fn double_rocker() -> quasistatic::model::Model {
             pin(),
         )
         .angle("rocker_pin", "psi")
-        .build()
-        .unwrap()
+}
+
+fn double_rocker() -> quasistatic::model::Model {
+    four_bar().build().unwrap()
 }
 
 #[test]
@@ -503,50 +505,9 @@ fn a_wheel_at_the_foot_of_a_step_is_an_event() {
 /// loop add up to zero.
 #[test]
 fn an_angle_on_the_loop_closing_joint_follows_the_loop() {
-    use quasistatic::model::ModelBuilder;
-    use quasistatic::model::schema::{Axis, DofSpec};
-    let pin = || DofSpec::Revolute(Axis::Y);
-    let model = ModelBuilder::new("four angles", quasistatic::model::Space::Planar)
-        .state("theta", 0.0)
-        .state("phi", 0.0)
+    let model = four_bar()
         .state("chi", 0.0)
-        .state("psi", 0.0)
-        .part("frame", 1.0, &[0.5.into(), 0.0.into()])
-        .part("crank", 1.0, &[0.0.into(), 0.3.into()])
-        .part("coupler", 1.0, &[0.15.into(), 0.6.into()])
-        .part("rocker", 1.0, &[0.65.into(), 0.3.into()])
-        .joint(
-            "crank_pin",
-            "frame",
-            "crank",
-            &[0.0.into(), 0.0.into()],
-            pin(),
-        )
-        .angle("crank_pin", "theta")
-        .joint(
-            "coupler_pin",
-            "crank",
-            "coupler",
-            &[0.0.into(), 0.6.into()],
-            pin(),
-        )
-        .angle("coupler_pin", "phi")
-        .joint(
-            "rocker_top",
-            "coupler",
-            "rocker",
-            &[0.3.into(), 0.6.into()],
-            pin(),
-        )
         .angle("rocker_top", "chi")
-        .joint(
-            "rocker_pin",
-            "frame",
-            "rocker",
-            &[1.0.into(), 0.0.into()],
-            pin(),
-        )
-        .angle("rocker_pin", "psi")
         .loop_independent("four-bar", &["theta"])
         .build()
         .unwrap();
