@@ -10,7 +10,7 @@
 //! bracket; nest a quoted expression deeply; append garbage; insert a byte-order mark; truncate;
 //! insert or delete a byte. One to three edits a mutant.
 //!
-//! One file on purpose (about 840 lines): the edit generator, the runner and the re-checks
+//! One file on purpose (about 890 lines): the edit generator, the runner and the re-checks
 //! serve this one test and its parentheses companion, and read best side by side.
 //!
 //! CI runs this bounded version of the fuzz target `fuzz/fuzz_targets/model_pipeline.rs`; see
