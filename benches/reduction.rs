@@ -1,5 +1,6 @@
 //! Benchmarks of the numeric reduction per state (the once-per-model plan is built outside the
-//! timed loop): ThreeWheels, Shrimp, and generated rovers of 10, 100 and 1,000 parts.
+//! timed loop): ThreeWheels, Shrimp, and generated rovers of 10, 100 and 1,000 parts; and the
+//! printing of the equations of generated rovers.
 
 #![allow(clippy::expect_used)]
 
@@ -43,9 +44,29 @@ fn plan(c: &mut Criterion) {
     });
 }
 
+/// Printing the equations of generated rovers of about 100 and 1,000 parts: the equations
+/// (simplified, as compiled) built once, then the text with its legend and per-part views.
+fn print(c: &mut Criterion) {
+    use quasistatic::statics::{Equations, equations::Names};
+    let mut group = c.benchmark_group("equations_print");
+    group.sample_size(10);
+    for modules in [33usize, 333] {
+        let model = quasistatic::families::bogie_train(modules).expect("generated model validates");
+        let parts = model.parts.len();
+        let equations = Equations::new(&model);
+        group.bench_with_input(BenchmarkId::new("text", parts), &equations, |b, e| {
+            b.iter(|| black_box(e.to_text(Names::Short)))
+        });
+        group.bench_with_input(BenchmarkId::new("build_and_text", parts), &model, |b, m| {
+            b.iter(|| black_box(Equations::new(black_box(m)).to_text(Names::Short)))
+        });
+    }
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
-    targets = shipped, generated, plan
+    targets = shipped, generated, plan, print
 }
 criterion_main!(benches);

@@ -502,33 +502,29 @@ fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
 
 #[test]
 fn equations_print_as_text_and_latex() {
+    use quasistatic::statics::equations::Names;
     for e in &MODELS {
         let p = load(e.name);
         let eqs = p.plan().equations();
-        let text = eqs.to_text();
-        let latex = eqs.to_latex();
-        assert!(!text.trim().is_empty(), "{}: text", e.name);
-        assert_eq!(
-            text.lines().count(),
-            e.equations,
-            "{}: one line an equation",
-            e.name
-        );
+        let text = eqs.to_text(Names::Full);
+        let latex = eqs.to_latex(Names::Short);
+        let lines: Vec<&str> = text
+            .lines()
+            .filter(|l| l.starts_with("  ") && l.ends_with(" = 0"))
+            .collect();
+        assert_eq!(lines.len(), e.equations, "{}: one line an equation", e.name);
+        assert!(latex.starts_with("\\documentclass"), "{}: LaTeX", e.name);
         assert!(
-            text.lines().all(|l| l.ends_with(" = 0")),
-            "{}: text lines",
-            e.name
-        );
-        assert!(latex.starts_with("\\begin{align*}"), "{}: LaTeX", e.name);
-        assert!(
-            latex.trim_end().ends_with("\\end{align*}"),
+            latex.trim_end().ends_with("\\end{document}"),
             "{}: LaTeX",
             e.name
         );
         for part in &p.model().parts {
             assert!(
-                text.contains(&format!("{}.F", part.name)),
-                "{}: the text names part {}",
+                text.lines()
+                    .any(|l| l.starts_with(&format!("{}:", part.name))
+                        || l.starts_with(&format!("{} (", part.name))),
+                "{}: the text heads part {}",
                 e.name,
                 part.name
             );
@@ -539,7 +535,9 @@ fn equations_print_as_text_and_latex() {
                 part.name
             );
         }
-        // Every unknown appears somewhere.
+        // Every unknown appears somewhere, under its full name and, with short names, in the
+        // legend.
+        let short = eqs.to_text(Names::Short);
         for u in &eqs.unknowns {
             assert!(
                 text.contains(&u.name),
@@ -547,6 +545,7 @@ fn equations_print_as_text_and_latex() {
                 e.name,
                 u.name
             );
+            assert!(short.contains(&u.short), "{}: {}", e.name, u.short);
         }
     }
 }

@@ -3,6 +3,7 @@
 //! state and its solution space).
 
 use miette::{IntoDiagnostic, Result};
+use quasistatic::statics::equations::{self, COMPONENTS, Names, PartFrame};
 use quasistatic::statics::{ReducedSystem, SolutionSpace, UnknownKind};
 use quasistatic::{Error, Pipeline};
 use serde_json::{Value, json};
@@ -97,42 +98,77 @@ pub fn mobility(c: &Common, out: &mut Out) -> Result<()> {
     Ok(())
 }
 
-pub fn equations(c: &Common, latex: bool, out: &mut Out) -> Result<()> {
+pub fn equations(c: &Common, latex: bool, full_names: bool, out: &mut Out) -> Result<()> {
     let (p, state) = load(c)?;
     let eqs = p.plan().equations();
-    // The equations are symbolic; a state is still checked so that --set typos are reported.
-    let _ = state;
+    let names = if full_names {
+        Names::Full
+    } else {
+        Names::Short
+    };
     if c.json {
-        let list: Vec<Value> = eqs
+        // The printed equations, each coefficient as text and as its value at the state (no
+        // rolling resistance).
+        let display = eqs.display();
+        let values = eqs.symbol_values(p.model(), &state.values);
+        let value = |id| display.pool.eval(id, &values);
+        let list: Vec<Value> = display
             .equations
             .iter()
             .map(|e| {
+                let terms: Vec<Value> = e
+                    .terms
+                    .iter()
+                    .map(|&(col, coef)| {
+                        json!({
+                            "unknown": eqs.unknowns[col].name,
+                            "short": eqs.unknowns[col].short,
+                            "coefficient": display.pool.to_text(coef),
+                            "value": value(coef),
+                        })
+                    })
+                    .collect();
                 json!({
-                    "name": eqs.equation_name(e),
-                    "terms": e.terms.iter().map(|(col, coef)| json!({"unknown": eqs.unknowns[*col].name, "coefficient": eqs.pool.to_text(*coef)})).collect::<Vec<_>>(),
-                    "constant": eqs.pool.to_text(e.constant),
+                    "name": format!("{}.{}", eqs.part_names[e.part.0], COMPONENTS[e.component]),
+                    "part": eqs.part_names[e.part.0],
+                    "component": COMPONENTS[e.component],
+                    "axes": match display.frames[e.part.0] {
+                        PartFrame::Body => "body",
+                        PartFrame::Own => "own",
+                    },
+                    "text": format!("{} = 0", equations::line(eqs, &display.pool, e, names)),
+                    "terms": terms,
+                    "constant": display.pool.to_text(e.constant),
+                    "constant_value": value(e.constant),
+                })
+            })
+            .collect();
+        let known: Vec<Value> = display
+            .pool
+            .aliases_in(&display.expressions())
+            .into_iter()
+            .map(|a| {
+                json!({
+                    "name": display.pool.alias(a),
+                    "definition": display.pool.definition(a, false),
+                    "value": value(a),
                 })
             })
             .collect();
         return out.json(&json!({
             "model": p.model().name,
+            "state": state.values,
             "equations": list,
+            "known": known,
             "unknowns": eqs.unknowns,
             "interest": eqs.interest,
         }));
     }
     if latex {
-        out.raw(&eqs.to_latex());
+        out.raw(&eqs.to_latex(names));
     } else {
-        outln!(
-            out,
-            "{} equations, {} unknowns ({} of interest, {} internal); moments about each part's centre of mass, in the body frame",
-            eqs.equations.len(),
-            eqs.unknowns.len(),
-            eqs.interest,
-            eqs.internal()
-        );
-        out.raw(&eqs.to_text());
+        outln!(out, "model {}", p.model().name);
+        out.raw(&eqs.to_text(names));
     }
     Ok(())
 }

@@ -102,9 +102,13 @@ enum Command {
     Equations {
         #[command(flatten)]
         common: Common,
-        /// LaTeX instead of plain text.
+        /// A LaTeX document instead of plain text.
         #[arg(long)]
         latex: bool,
+        /// Print the unknowns' full names (`N_contact_front`) instead of the short ones
+        /// (`N_cf`) explained in the legend.
+        #[arg(long)]
+        full_names: bool,
     },
     /// The reduced system M U = R at a state and its solution space.
     Reduce(Common),
@@ -411,9 +415,11 @@ fn unwrapped_errors_unless_terminal() {
 fn run(command: Command, out: &mut Out) -> Result<Exit> {
     match command {
         Command::Mobility(c) => inspect::mobility(&c, out).map(|()| Exit::Success),
-        Command::Equations { common, latex } => {
-            inspect::equations(&common, latex, out).map(|()| Exit::Success)
-        }
+        Command::Equations {
+            common,
+            latex,
+            full_names,
+        } => inspect::equations(&common, latex, full_names, out).map(|()| Exit::Success),
         Command::Reduce(c) => inspect::reduce(&c, out).map(|()| Exit::Success),
         Command::Optimize {
             common,

@@ -198,3 +198,53 @@ fn errors_name_the_file_line_and_fix() {
     ]);
     assert!(!ok && stderr.contains("no_such_chain.ron"), "{stderr}");
 }
+
+#[test]
+fn equations_json_gives_each_coefficient_as_text_and_value() {
+    let v = json(&[
+        "equations",
+        &model("three_wheels"),
+        "--state",
+        "slope10",
+        "--json",
+    ]);
+    let eqs = v["equations"].as_array().unwrap();
+    assert_eq!(eqs.len(), 15);
+    let my = eqs
+        .iter()
+        .find(|e| e["name"] == "wheel_front.My")
+        .expect("wheel_front.My");
+    assert_eq!(my["text"], "-r*T_cf + m_af = 0");
+    let t = my["terms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["unknown"] == "T_contact_front")
+        .unwrap();
+    assert_eq!(t["coefficient"], "-r");
+    assert_eq!(t["value"].as_f64(), Some(-0.1));
+    // At slope10 the body's weight along its x axis is -m g sin(pitch).
+    let fx = eqs.iter().find(|e| e["name"] == "body.Fx").unwrap();
+    let expected = -10.0 * 9.81 * 0.1745f64.sin();
+    assert!((fx["constant_value"].as_f64().unwrap() - expected).abs() < 1e-12);
+    assert!(
+        eqs.iter()
+            .all(|e| e["axes"] == "body" || e["axes"] == "own")
+    );
+    assert_eq!(v["known"][0]["name"], "s_fp");
+}
+
+#[test]
+fn equations_print_as_text_full_names_and_latex() {
+    let (ok, text, _) = run(&["equations", &model("three_wheels")]);
+    assert!(ok && text.contains("  My: -r*T_cf + m_af = 0"), "{text}");
+    assert!(text.contains("N_cf, T_cf"), "the legend: {text}");
+    let (ok, full, _) = run(&["equations", &model("three_wheels"), "--full-names"]);
+    assert!(
+        ok && full.contains("-r*T_contact_front + m_axle_front = 0"),
+        "{full}"
+    );
+    let (ok, latex, _) = run(&["equations", &model("shrimp"), "--latex"]);
+    assert!(ok && latex.starts_with("\\documentclass"), "{latex}");
+    assert!(latex.contains("\\begin{aligned}") && latex.contains("N_{\\mathrm{cf}}"));
+}

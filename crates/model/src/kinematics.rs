@@ -7,7 +7,7 @@
 //! time and only gravity and the contact frames are evaluated per state.
 
 use crate::error::ModelError;
-use crate::expr::{ExprId, ExprPool, Func, Tape};
+use crate::expr::{ExprId, ExprPool, Func, Tape, short_labels};
 use crate::model::{Body, JointId, Model, PartId, State, Vec3};
 
 /// A 3x3 matrix of expressions, row-major.
@@ -54,7 +54,8 @@ pub(crate) fn mat_t_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
     mat_vec(pool, &t, v)
 }
 
-pub(crate) fn mat_mul(pool: &mut ExprPool, a: &Mat3, b: &Mat3) -> Mat3 {
+/// `a b` symbolically.
+pub fn mat_mul(pool: &mut ExprPool, a: &Mat3, b: &Mat3) -> Mat3 {
     let mut out = [[a[0][0]; 3]; 3];
     for (i, row) in out.iter_mut().enumerate() {
         for (j, cell) in row.iter_mut().enumerate() {
@@ -165,6 +166,47 @@ pub fn orthonormal_frame(pool: &mut ExprPool, x: Vec3, y: Vec3) -> [Vec3; 3] {
     [ex, ey, ez]
 }
 
+/// Two unit vectors `[u, w]` spanning the plane of a wheel whose axis is the number vector
+/// `axis` in its own frame, rotated by `r` into the root frame: `w` is the wheel's own
+/// downward direction in that plane and `u = axis × w` (not rotated when `r` keeps the axis). `None` when the axis is not made of
+/// numbers (a parametric axis keeps the projected vertical) or is zero.
+fn wheel_plane(pool: &mut ExprPool, r: &Mat3, axis: Vec3) -> Option<[Vec3; 2]> {
+    let a = axis.map(|x| pool.as_const(x));
+    let [Some(x), Some(y), Some(z)] = a else {
+        return None;
+    };
+    let a = nalgebra::Vector3::new(x, y, z).try_normalize(1e-12)?;
+    let down = nalgebra::Vector3::new(0.0, 0.0, -1.0);
+    let forward = nalgebra::Vector3::new(1.0, 0.0, 0.0);
+    let w = (down - a * a.dot(&down))
+        .try_normalize(1e-9)
+        .or_else(|| (forward - a * a.dot(&forward)).try_normalize(1e-9))?;
+    let u = a.cross(&w);
+    let constant = |pool: &mut ExprPool, v: nalgebra::Vector3<f64>| -> Vec3 {
+        [v.x, v.y, v.z].map(|c| pool.constant(c))
+    };
+    let (u, w) = (constant(pool, u), constant(pool, w));
+    // When the part's rotations leave the axis where it is (a wheel turning about its own
+    // axis, or a bogie about a parallel one), the plane is fixed and so is its basis, and the
+    // angle is measured from the root frame's downward direction.
+    let axis_turned = mat_vec(pool, r, axis);
+    if axis_turned == axis {
+        return Some([u, w]);
+    }
+    Some([mat_vec(pool, r, u), mat_vec(pool, r, w)])
+}
+
+/// The root-frame axis normal to a wheel plane spanned by two number vectors (`y` for the
+/// x-z plane), if it is one: the angles in a fixed plane are shared by every wheel in it.
+fn plane_name(pool: &ExprPool, [u, w]: &[Vec3; 2]) -> Option<&'static str> {
+    let value = |v: &Vec3| v.map(|x| pool.as_const(x));
+    let (u, w) = (value(u), value(w));
+    let zero = |v: [Option<f64>; 3], i: usize| v[i] == Some(0.0);
+    (0..3)
+        .find(|&i| zero(u, i) && zero(w, i))
+        .map(|i| ["x", "y", "z"][i])
+}
+
 impl Kinematics {
     /// Builds the symbolic kinematics of `model` into its pool.
     pub fn build(model: &mut Model) -> Kinematics {
@@ -230,6 +272,8 @@ impl Kinematics {
             .map(|i| transform(pool, PartId(i), model.parts[i].com))
             .collect();
         let mut conditions = Vec::new();
+        let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+        let labels = short_labels(&names);
         let mut joint_origin = Vec::with_capacity(model.joints.len());
         let mut joint_axes = Vec::with_capacity(model.joints.len());
         for (joint_index, joint) in model.joints.iter().enumerate() {
@@ -255,7 +299,28 @@ impl Kinematics {
                     conditions.push((JointId(joint_index), ndp));
                     // A geometric condition: checked against DEGENERACY_LIMIT at every state.
                     pool.assume_nonzero(ndp);
-                    dp.map(|x| pool.div(x, ndp))
+                    match wheel_plane(pool, &rot[contact.wheel.0], contact.axis) {
+                        // The vertical in the wheel plane as an angle `beta` from a direction
+                        // fixed to the wheel: `cos(beta)*w + sin(beta)*u` is `dp/|dp|`, and
+                        // the contact frame is then a rotation by `delta + beta`, which the
+                        // printed equations show as such.
+                        Some([u, w]) => {
+                            let du = dot(pool, down, u);
+                            let dw = dot(pool, down, w);
+                            let beta = pool.atan2(du, dw);
+                            let name = match plane_name(pool, &[u, w]) {
+                                Some(axis) => format!("beta_{axis}"),
+                                None => format!("beta_{}", labels[joint_index]),
+                            };
+                            pool.set_alias(beta, &name);
+                            let cb = pool.call(Func::Cos, beta);
+                            let sb = pool.call(Func::Sin, beta);
+                            let cw = scale3(pool, cb, w);
+                            let su = scale3(pool, sb, u);
+                            add3(pool, cw, su)
+                        }
+                        None => dp.map(|x| pool.div(x, ndp)),
+                    }
                 };
                 let fwd = cross(pool, dp_n, a);
                 let s = pool.call(Func::Sin, contact.angle);

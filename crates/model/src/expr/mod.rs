@@ -29,11 +29,13 @@ mod diff;
 mod fold;
 mod parse;
 mod print;
+mod simplify;
 mod tape;
 
 pub use fold::SHORT_SUM;
 pub use parse::{ExprError, MAX_NESTING, did_you_mean, parse};
-pub use print::format_number;
+pub use print::{format_number, short_labels};
+pub use simplify::{MAX_TERMS, Simplifier};
 pub use tape::Tape;
 
 /// Identifier of a node in an [`ExprPool`].
@@ -248,6 +250,11 @@ pub struct ExprPool {
     /// Per node: known to be finite and non-zero where it is used, on the caller's word (see
     /// [`ExprPool::assume_nonzero`]).
     nonzero: Vec<bool>,
+    /// Names the printers use for some nodes instead of their expansion (see
+    /// [`ExprPool::set_alias`]).
+    aliases: HashMap<ExprId, String>,
+    /// The negations of aliased nodes, which print as `-name`.
+    negated_aliases: HashMap<ExprId, String>,
 }
 
 impl ExprPool {
@@ -306,6 +313,56 @@ impl ExprPool {
         }
     }
 
+    /// Gives `id` a name that the printers write instead of its expansion, such as `beta_cr`
+    /// for the angle of the vertical in a wheel's plane; [`ExprPool::aliases`] lists them
+    /// with their definitions. Evaluation is unaffected.
+    /// Its negation (`-x`, or the `x` of an aliased `-x`) prints as `-name`.
+    pub fn set_alias(&mut self, id: ExprId, name: &str) {
+        if self.as_const(id).is_none() && !matches!(self.node(id), Node::Symbol(_)) {
+            self.aliases.insert(id, name.to_string());
+            let negated = self.neg(id);
+            if !self.aliases.contains_key(&negated)
+                && !matches!(self.node(negated), Node::Symbol(_))
+            {
+                self.negated_aliases.insert(negated, name.to_string());
+            }
+        }
+    }
+
+    /// The alias of `id`, if it has one.
+    pub fn alias(&self, id: ExprId) -> Option<&str> {
+        self.aliases.get(&id).map(String::as_str)
+    }
+
+    /// True when `id` prints as a name: it has an alias or is the negation of a node that has.
+    pub fn is_named(&self, id: ExprId) -> bool {
+        self.aliases.contains_key(&id) || self.negated_aliases.contains_key(&id)
+    }
+
+    /// The aliased nodes reachable from `roots`, in id order (a definition only uses aliases
+    /// listed before it).
+    pub fn aliases_in(&self, roots: &[ExprId]) -> Vec<ExprId> {
+        if self.aliases.is_empty() {
+            return Vec::new();
+        }
+        let needed = self.reachable(roots);
+        let reached = |id: &ExprId| needed.get(id.index()).copied().unwrap_or(false);
+        let mut out: Vec<ExprId> = self.aliases.keys().copied().filter(reached).collect();
+        // A negation reached names its positive node.
+        for (negated, name) in &self.negated_aliases {
+            if reached(negated)
+                && let Some((&id, _)) = self.aliases.iter().find(|(_, n)| *n == name)
+            {
+                out.push(id);
+            }
+        }
+        // One definition a name: the first node made with it.
+        out.sort();
+        let mut names = std::collections::HashSet::new();
+        out.retain(|id| names.insert(self.aliases[id].clone()));
+        out
+    }
+
     /// The constant value of `id`, if it is a number.
     pub fn as_const(&self, id: ExprId) -> Option<f64> {
         match self.node(id) {
@@ -336,7 +393,11 @@ impl ExprPool {
                     && (self.nonzero[b.index()]
                         || matches!(self.node(b), Node::Const(c) if c != 0.0 && c.is_finite()))
             }
-            Node::Pow(..) => false,
+            // A power with a small natural exponent is a product: finite with its base.
+            Node::Pow(a, b) => {
+                self.finite[a.index()]
+                    && matches!(self.node(b), Node::Const(k) if (0.0..=64.0).contains(&k) && k == k.trunc())
+            }
         };
         let id = ExprId(self.nodes.len() as u32);
         self.nodes.push(node);
@@ -482,3 +543,6 @@ impl ExprPool {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod simplify_tests;

@@ -3,20 +3,29 @@
 use super::{ExprId, ExprPool, Func, Node};
 
 impl ExprPool {
-    /// Plain-text form of `id`, with the usual operator precedence.
+    /// Plain-text form of `id`, with the usual operator precedence; a node with an
+    /// [alias](ExprPool::set_alias) prints as its name.
     pub fn to_text(&self, id: ExprId) -> String {
-        self.print(id, false)
+        self.print(id, false, false)
     }
 
     /// LaTeX form of `id`.
     pub fn to_latex(&self, id: ExprId) -> String {
-        self.print(id, true)
+        self.print(id, true, false)
+    }
+
+    /// The definition of an aliased node: `id` expanded once (the aliases inside it print as
+    /// their names), as text or LaTeX.
+    pub fn definition(&self, id: ExprId, latex: bool) -> String {
+        self.print(id, latex, true)
     }
 
     /// Prints `root` with an explicit stack of pieces, so a deep expression cannot overflow the
     /// call stack: a node is replaced on the stack by its pieces (text and operands, each
     /// operand with the precedence of its context), which are then printed in order.
-    fn print(&self, root: ExprId, latex: bool) -> String {
+    fn print(&self, root: ExprId, latex: bool, expand_root: bool) -> String {
+        // While a definition is printed, its own name (and its negation's) is not used.
+        let expanding = if expand_root { self.alias(root) } else { None };
         let mut out = String::new();
         let mut stack = vec![Piece::Node(root, 0)];
         let mut pieces = Vec::new();
@@ -30,6 +39,25 @@ impl ExprPool {
                         out.push_str(&latex_name(name));
                     } else {
                         out.push_str(name);
+                    }
+                }
+                Piece::Node(id, parent_prec) if self.named(id, expanding).is_some() => {
+                    let (name, negated) = self.named(id, expanding).unwrap_or(("", false));
+                    let name = if latex {
+                        latex_name(name)
+                    } else {
+                        name.to_string()
+                    };
+                    // A negated name binds like a unary minus: `k*(-s)`, `-(-s)`.
+                    let wrap = negated && parent_prec >= 3;
+                    out.push_str(match (wrap, negated) {
+                        (true, _) => "(-",
+                        (false, true) => "-",
+                        _ => "",
+                    });
+                    out.push_str(&name);
+                    if wrap {
+                        out.push(')');
                     }
                 }
                 Piece::Node(id, parent_prec) => {
@@ -70,17 +98,56 @@ impl ExprPool {
         match node {
             Node::Const(v) => out.push(Piece::Number(v)),
             Node::Symbol(s) => out.push(Piece::Symbol(s)),
+            // `-a*b` reads as `-(a*b)`, which it equals.
+            Node::Neg(a) if matches!(self.node(a), Node::Mul(..)) => out.extend([T("-"), N(a, 2)]),
             Node::Neg(a) => out.extend([T("-"), N(a, 3)]),
-            Node::Add(a, b) => {
-                out.push(N(a, 1));
-                match self.node(b) {
-                    Node::Neg(nb) => out.extend([T(" - "), N(nb, 2)]),
-                    Node::Const(v) if v < 0.0 => out.extend([T(" - "), Piece::Number(-v)]),
-                    _ => out.extend([T(" + "), N(b, 1)]),
+            Node::Add(..) => {
+                // A sum is printed flat, its positive terms first: `a + c - b`, never
+                // `a + -b` or `-b + a`.
+                let mut terms = self.terms(id);
+                terms.sort_by_key(|&t| self.is_negative_term(t));
+                let times = if latex { " \\cdot " } else { "*" };
+                for (i, t) in terms.into_iter().enumerate() {
+                    if i == 0 {
+                        out.push(N(t, 1));
+                        continue;
+                    }
+                    match self.node(t) {
+                        Node::Neg(x) => out.extend([T(" - "), N(x, 2)]),
+                        Node::Const(v) if v < 0.0 => out.extend([T(" - "), Piece::Number(-v)]),
+                        Node::Mul(..) if self.is_negative_term(t) => {
+                            // `- 2*a*b`: the product's leading number printed without its sign.
+                            out.push(T(" - "));
+                            let factors = self.factors(t);
+                            let k = self.as_const(factors[0]).unwrap_or(-1.0);
+                            let mut first = true;
+                            if k != -1.0 {
+                                out.push(Piece::Number(-k));
+                                first = false;
+                            }
+                            for &f in &factors[1..] {
+                                if !first {
+                                    out.push(T(times));
+                                }
+                                out.push(N(f, if first { 2 } else { 3 }));
+                                first = false;
+                            }
+                        }
+                        _ => out.extend([T(" + "), N(t, 1)]),
+                    }
                 }
             }
-            Node::Mul(a, b) => {
-                out.extend([N(a, 2), T(if latex { " \\cdot " } else { "*" }), N(b, 3)])
+            Node::Mul(..) => {
+                // A product is printed flat, in reading order: the number, then the symbols in
+                // the order they were declared, then the rest (`2*m*g*sin(a)`).
+                let factors = self.factors(id);
+                let times = if latex { " \\cdot " } else { "*" };
+                for (i, &f) in factors.iter().enumerate() {
+                    if i > 0 {
+                        out.push(T(times));
+                    }
+                    out.push(N(f, if i == 0 { 2 } else { 3 }));
+                }
             }
             Node::Div(a, b) if latex => {
                 out.extend([T("\\frac{"), N(a, 0), T("}{"), N(b, 0), T("}")])
@@ -112,6 +179,69 @@ impl ExprPool {
     }
 }
 
+impl ExprPool {
+    /// The factors of a product, flattened and sorted for reading: numbers, symbols (in
+    /// declaration order), then the other factors in their order in the graph.
+    fn factors(&self, id: ExprId) -> Vec<ExprId> {
+        let mut out = self.flatten(id, true);
+        out.sort_by_key(|&f| match self.node(f) {
+            Node::Const(_) => (0, 0),
+            Node::Symbol(s) => (1, s as usize),
+            _ => (2, f.index()),
+        });
+        out
+    }
+
+    /// The terms of a sum, flattened, in order.
+    fn terms(&self, id: ExprId) -> Vec<ExprId> {
+        self.flatten(id, false)
+    }
+
+    /// The operands of a chain of products (`product`) or of sums, left to right.
+    fn flatten(&self, id: ExprId, product: bool) -> Vec<ExprId> {
+        let mut out = Vec::new();
+        let mut stack = vec![id];
+        while let Some(e) = stack.pop() {
+            match (self.node(e), product) {
+                (Node::Mul(a, b), true) | (Node::Add(a, b), false) => {
+                    stack.push(b);
+                    stack.push(a);
+                }
+                _ => out.push(e),
+            }
+        }
+        out
+    }
+
+    /// The name `id` prints as, and whether it is the negation of the named node, unless
+    /// that name is the one being defined.
+    fn named(&self, id: ExprId, expanding: Option<&str>) -> Option<(&str, bool)> {
+        let found = match self.aliases.get(&id) {
+            Some(name) => Some((name.as_str(), false)),
+            None => self.negated_aliases.get(&id).map(|n| (n.as_str(), true)),
+        };
+        found.filter(|(name, _)| Some(*name) != expanding)
+    }
+
+    /// True when a term of a sum prints with a leading minus.
+    fn is_negative_term(&self, t: ExprId) -> bool {
+        match self.node(t) {
+            Node::Neg(_) => true,
+            Node::Const(v) => v < 0.0,
+            Node::Mul(..) => self.negative_product(t),
+            _ => false,
+        }
+    }
+
+    /// True when a product's leading factor, once flattened, is a negative number.
+    fn negative_product(&self, id: ExprId) -> bool {
+        self.factors(id)
+            .first()
+            .and_then(|&f| self.as_const(f))
+            .is_some_and(|v| v < 0.0)
+    }
+}
+
 /// One piece of printed output: literal text, a number, a symbol's name, or a node still to be
 /// printed in a context of the given precedence.
 #[derive(Debug, Clone, Copy)]
@@ -134,6 +264,58 @@ pub fn format_number(v: f64) -> String {
     if plain.len() <= 18 { plain } else { short }
 }
 
+/// A unique short label for each name: the initials of its `_`-separated words (`axle_front`
+/// is `af`), lengthened word by word where two names would share one, the full name as the
+/// last resort.
+pub fn short_labels(names: &[&str]) -> Vec<String> {
+    let words: Vec<Vec<&str>> = names
+        .iter()
+        .map(|n| n.split('_').filter(|w| !w.is_empty()).collect())
+        .collect();
+    // Letters taken from each word of each name; a clash lengthens the last word that still
+    // has letters left, so `fork_upper_pivot` and `fork_upper_pin` become `fupiv`, `fupin`.
+    let mut letters: Vec<Vec<usize>> = words.iter().map(|w| vec![1; w.len()]).collect();
+    let label = |i: usize, letters: &[usize]| -> String {
+        if words[i].is_empty() {
+            return names[i].to_string();
+        }
+        words[i]
+            .iter()
+            .zip(letters)
+            .map(|(w, &k)| w.chars().take(k).collect::<String>())
+            .collect()
+    };
+    let mut out: Vec<String> = (0..names.len()).map(|i| label(i, &letters[i])).collect();
+    loop {
+        let mut seen: std::collections::HashMap<&str, Vec<usize>> = Default::default();
+        for (i, l) in out.iter().enumerate() {
+            seen.entry(l.as_str()).or_default().push(i);
+        }
+        let clashes: Vec<usize> = seen
+            .values()
+            .filter(|v| v.len() > 1)
+            .flatten()
+            .copied()
+            .collect();
+        if clashes.is_empty() {
+            return out;
+        }
+        for i in clashes {
+            let open = (0..words[i].len())
+                .rev()
+                .find(|&w| letters[i][w] < words[i][w].chars().count());
+            out[i] = match open {
+                Some(w) => {
+                    letters[i][w] += 1;
+                    label(i, &letters[i])
+                }
+                // Names are unique, but `a_b` and `ab` share every abbreviation.
+                None => format!("{}{i}", names[i]),
+            };
+        }
+    }
+}
+
 fn latex_name(name: &str) -> String {
     const GREEK: [&str; 19] = [
         "alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "kappa", "lambda",
@@ -153,5 +335,18 @@ fn latex_name(name: &str) -> String {
     match tail {
         Some(t) => format!("{head}_{{\\mathrm{{{}}}}}", t.replace('_', "\\_")),
         None => head,
+    }
+}
+
+#[cfg(test)]
+mod label_tests {
+    use super::*;
+
+    #[test]
+    fn labels_are_initials_made_unique() {
+        let l = short_labels(&["axle_front", "contact_front", "fork_pivot", "fork_pin"]);
+        assert_eq!(l, ["af", "cf", "fpiv", "fpin"]);
+        let l = short_labels(&["a_b", "ab"]);
+        assert_ne!(l[0], l[1]);
     }
 }

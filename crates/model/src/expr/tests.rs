@@ -68,7 +68,7 @@ fn reports_positions_of_errors() {
 fn prints_text_and_latex() {
     let (mut pool, names) = setup();
     let e = parse("-(L - r)*sin(delta_front)/2", &mut pool, &names).unwrap();
-    assert_eq!(pool.to_text(e), "-((L - r)*sin(delta_front))/2");
+    assert_eq!(pool.to_text(e), "-(L - r)*sin(delta_front)/2");
     assert!(
         pool.to_latex(e)
             .contains("\\sin\\left(\\delta_{\\mathrm{front}}\\right)")
@@ -155,9 +155,13 @@ fn deep_graphs_print_and_evaluate_without_recursion() {
         negations = pool.neg(a);
     }
     let text = pool.to_text(product);
-    assert_eq!(text.len(), 11 * (n + 1) + n + 2 * (n - 1));
-    assert!(text.starts_with("delta_front*(delta_front*("));
-    assert!(pool.to_latex(product).ends_with("\\right)\\right)"));
+    // A product prints flat: no parentheses, whatever its depth.
+    assert_eq!(text.len(), 11 * (n + 1) + n);
+    assert!(text.starts_with("delta_front*delta_front*"));
+    assert!(
+        pool.to_latex(product)
+            .ends_with("\\cdot \\delta_{\\mathrm{front}}")
+    );
     assert_eq!(pool.eval(product, &[0.6, 0.1, 1.0]), 1.0);
     let text = pool.to_text(sines);
     assert!(text.starts_with("sin(L + sin(L + "));
@@ -212,7 +216,7 @@ fn long_sums_merge_like_terms_in_one_pass() {
         printed.matches(" + ").count() + printed.matches(" - ").count(),
         2 * k + 1
     );
-    assert!(printed.contains("x*2500") && printed.contains("2500"));
+    assert!(printed.contains("2500*x") && printed.contains("2500"));
     // Cancelling sums fold away entirely.
     let text = format!("{text} - ({text})");
     let e = parse(&text, &mut pool, &names).unwrap();
@@ -233,8 +237,8 @@ fn small_sums_fold_as_pairwise_adds() {
     assert_eq!(pool.sum(&[l, r]), pairwise);
     let three = pool.sum(&[l, r, l]);
     let two_l = pool.add(l, l);
-    assert_eq!(pool.to_text(three), "r + L*2");
-    assert_eq!(pool.to_text(two_l), "L*2");
+    assert_eq!(pool.to_text(three), "r + 2*L");
+    assert_eq!(pool.to_text(two_l), "2*L");
     assert_eq!(pool.sum(&[]), pool.zero());
 }
 

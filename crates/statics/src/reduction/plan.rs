@@ -26,7 +26,12 @@ impl ReductionPlan {
     ///
     /// Complexity: O(sum over parts of the accumulated columns).
     pub fn new(model: &Model) -> ReductionPlan {
-        let equations = Equations::new(model);
+        ReductionPlan::with_equations(model, Equations::new(model))
+    }
+
+    /// Builds the plan of `model` over the given equations of it (such as
+    /// [`Equations::unsimplified`], to check that simplification changes no number).
+    pub fn with_equations(model: &Model, equations: Equations) -> ReductionPlan {
         let total = equations.unknowns.len();
         let interest = equations.interest;
         let layout = output_layout(model, &equations);

@@ -6,11 +6,17 @@
 //! constrained axes, the ground contact forces and the motor torques. Gravity and springs are
 //! the known terms.
 
+use quasistatic_model::expr::Simplifier;
 use quasistatic_model::kinematics::{Kinematics, cross};
 use quasistatic_model::model::Vec3;
 use quasistatic_model::{Body, Dof, ExprId, ExprPool, JointId, Model, PartId, Space};
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
+
+mod display;
+mod print;
+
+pub use display::{Display, DisplayEquation, MomentPoint, PartFrame};
+pub use print::{Names, line, short_labels};
 
 /// What an unknown is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -46,6 +52,12 @@ pub struct Unknown {
     /// True for ground forces and torques (the unknowns of interest `U`), false for internal
     /// reactions.
     pub of_interest: bool,
+    /// Short name for printed equations, such as `N_cf` (the kind and the initials of the
+    /// joint's name, unique in the model).
+    pub short: String,
+    /// The frame its direction is fixed in: `contact` for a contact force (normal, tangent,
+    /// wheel axis), otherwise the name of the part that carries the joint's axes.
+    pub frame: String,
     #[serde(skip)]
     pub(crate) joint_id: usize,
 }
@@ -93,6 +105,8 @@ pub struct Equations {
     pub(crate) blocks: Vec<PartBlock>,
     /// Rolling coefficient symbols, one per contact (by joint index), if it has rolling data.
     pub rolling_symbols: Vec<(JointId, ExprId)>,
+    /// What printing a part's equations along its own axes and about another point needs.
+    pub(crate) views: display::Views,
 }
 
 #[derive(Debug, Clone)]
@@ -117,16 +131,24 @@ fn unknown_name(model: &Model, j: JointId, d: Dof, kind: UnknownKind) -> String 
 /// and other ground reactions, then motor torques, then internal reactions.
 pub fn unknowns(model: &Model) -> Vec<Unknown> {
     let mut out = Vec::new();
+    let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+    let labels = short_labels(&names);
     let mk = |j: usize, d: Dof, kind: UnknownKind, interest: bool| {
         let joint = &model.joints[j];
-        let part = joint
-            .child
-            .part()
-            .or(joint.parent.part())
-            .map(|p| model.parts[p.0].name.clone())
-            .unwrap_or_default();
+        let part_name =
+            |p: Option<PartId>| p.map(|p| model.parts[p.0].name.clone()).unwrap_or_default();
+        let part = part_name(joint.child.part().or(joint.parent.part()));
+        let frame = if joint.contact.is_some() {
+            "contact".to_string()
+        } else {
+            part_name(joint.carrier())
+        };
+        let name = unknown_name(model, JointId(j), d, kind);
+        let head = name.split('_').next().unwrap_or_default();
         Unknown {
-            name: unknown_name(model, JointId(j), d, kind),
+            short: format!("{head}_{}", labels[j]),
+            frame,
+            name,
             kind,
             joint: joint.name.clone(),
             part,
@@ -213,10 +235,21 @@ fn wrench(
 }
 
 impl Equations {
-    /// Generates the equations of `model`.
+    /// Generates the equations of `model`, their coefficients
+    /// [simplified](quasistatic_model::expr::Simplifier).
     ///
-    /// Complexity: O(joints) expression constructions.
+    /// Complexity: O(joints) expression constructions, each simplified once.
     pub fn new(model: &Model) -> Equations {
+        Equations::build(model, true)
+    }
+
+    /// Generates the equations of `model` with the coefficients as the kinematics builds them,
+    /// not simplified: the same numbers, for checking the simplifier.
+    pub fn unsimplified(model: &Model) -> Equations {
+        Equations::build(model, false)
+    }
+
+    fn build(model: &Model, simplify: bool) -> Equations {
         let mut pool = model.pool.clone();
         let kin: &Kinematics = &model.kinematics;
         let unknowns = unknowns(model);
@@ -279,10 +312,14 @@ impl Equations {
                 blocks[p].constant[k] = pool.add(blocks[p].constant[k], g[k]);
             }
         }
+        let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+        let labels = short_labels(&names);
         for (j, joint) in model.joints.iter().enumerate() {
             let Some(spring) = &joint.spring else {
                 continue;
             };
+            // The spring torque is a known quantity, printed by its name like the paper's m4.
+            pool.set_alias(spring.torque, &format!("s_{}", labels[j]));
             let o = kin.joint_origin[j];
             let axes = kin.joint_axes[j];
             for (body, s) in [(joint.child, one), (joint.parent, minus)] {
@@ -295,6 +332,20 @@ impl Equations {
                 }
             }
         }
+        if simplify {
+            let mut simplifier = Simplifier::new();
+            for block in &mut blocks {
+                for (_, w) in &mut block.entries {
+                    for x in w.iter_mut() {
+                        *x = simplifier.simplify(&mut pool, *x);
+                    }
+                }
+                for x in block.constant.iter_mut() {
+                    *x = simplifier.simplify(&mut pool, *x);
+                }
+            }
+        }
+        let views = display::Views::new(model, &mut pool);
         let rows = model.space.active_rows();
         let mut equations = Vec::new();
         for (p, block) in blocks.iter().enumerate() {
@@ -322,6 +373,7 @@ impl Equations {
             part_names: model.parts.iter().map(|p| p.name.clone()).collect(),
             blocks,
             rolling_symbols,
+            views,
         }
     }
 
@@ -330,89 +382,25 @@ impl Equations {
         self.unknowns.len() - self.interest
     }
 
+    /// The value of every symbol of [`Equations::pool`], for [`ExprPool::eval`]: the model's
+    /// parameter values, the state's values, and no rolling resistance.
+    pub fn symbol_values(&self, model: &Model, state: &[f64]) -> Vec<f64> {
+        use quasistatic_model::expr::SymbolKind;
+        self.pool
+            .symbols()
+            .iter()
+            .map(|s| match s.kind {
+                SymbolKind::Parameter(p) => model.parameters.get(p).map_or(f64::NAN, |p| p.value),
+                SymbolKind::State(k) if k < model.state.len() => {
+                    state.get(k).copied().unwrap_or(f64::NAN)
+                }
+                SymbolKind::State(_) => 0.0,
+            })
+            .collect()
+    }
+
     /// The name of an equation, such as `body.Fx`.
     pub fn equation_name(&self, e: &Equation) -> String {
         format!("{}.{}", self.part_names[e.part.0], COMPONENTS[e.component])
-    }
-
-    /// The equations as text, one per line: `body.Fx: N_contact_rear*(...) + ... = 0`.
-    pub fn to_text(&self) -> String {
-        let mut out = String::new();
-        for e in &self.equations {
-            let _ = write!(out, "{}: ", self.equation_name(e));
-            let mut first = true;
-            for &(c, coef) in &self.terms_sorted(e) {
-                let name = &self.unknowns[c].name;
-                let text = match self.pool.as_const(coef) {
-                    Some(1.0) => name.clone(),
-                    Some(-1.0) => format!("-{name}"),
-                    _ => format!("({})*{name}", self.pool.to_text(coef)),
-                };
-                if first {
-                    out.push_str(&text);
-                } else if let Some(stripped) = text.strip_prefix('-') {
-                    let _ = write!(out, " - {stripped}");
-                } else {
-                    let _ = write!(out, " + {text}");
-                }
-                first = false;
-            }
-            if self.pool.as_const(e.constant) != Some(0.0) {
-                let c = self.pool.to_text(e.constant);
-                if first {
-                    out.push_str(&c);
-                } else {
-                    let _ = write!(out, " + ({c})");
-                }
-                first = false;
-            }
-            if first {
-                out.push('0');
-            }
-            out.push_str(" = 0\n");
-        }
-        out
-    }
-
-    fn terms_sorted(&self, e: &Equation) -> Vec<(usize, ExprId)> {
-        let mut t = e.terms.clone();
-        t.sort_by_key(|(c, _)| *c);
-        t
-    }
-
-    /// The equations as a LaTeX `align*` environment.
-    pub fn to_latex(&self) -> String {
-        let mut out = String::from("\\begin{align*}\n");
-        for e in &self.equations {
-            let mut line = String::new();
-            for &(c, coef) in &self.terms_sorted(e) {
-                let name = latex_unknown(&self.unknowns[c].name);
-                let term = match self.pool.as_const(coef) {
-                    Some(1.0) => format!(" + {name}"),
-                    Some(-1.0) => format!(" - {name}"),
-                    _ => format!(" + \\left({}\\right) {name}", self.pool.to_latex(coef)),
-                };
-                line.push_str(&term);
-            }
-            if self.pool.as_const(e.constant) != Some(0.0) {
-                let _ = write!(line, " + {}", self.pool.to_latex(e.constant));
-            }
-            let line = line.strip_prefix(" + ").map(str::to_string).unwrap_or(line);
-            let label = format!("\\text{{{}}}", self.equation_name(e).replace('_', "\\_"));
-            let _ = writeln!(
-                out,
-                "{label}:&\\quad {} &= 0 \\\\",
-                if line.is_empty() { "0".into() } else { line }
-            );
-        }
-        out.push_str("\\end{align*}\n");
-        out
-    }
-}
-
-fn latex_unknown(name: &str) -> String {
-    match name.split_once('_') {
-        Some((h, t)) => format!("{h}_{{\\mathrm{{{}}}}}", t.replace('_', "\\_")),
-        None => name.to_string(),
     }
 }
