@@ -61,7 +61,7 @@ impl ExprPool {
                     }
                 }
                 Piece::Node(id, parent_prec) => {
-                    self.pieces(id, parent_prec, latex, &mut pieces);
+                    self.pieces(id, parent_prec, latex, expanding, &mut pieces);
                     stack.extend(pieces.drain(..).rev());
                 }
             }
@@ -71,7 +71,16 @@ impl ExprPool {
 
     /// The pieces that print `id` in a context of precedence `parent_prec`, parentheses
     /// included. Precedences: 1 sum, 2 product, 3 unary minus, 4 power, 5 atom.
-    fn pieces(&self, id: ExprId, parent_prec: u8, latex: bool, out: &mut Vec<Piece>) {
+    fn pieces(
+        &self,
+        id: ExprId,
+        parent_prec: u8,
+        latex: bool,
+        expanding: Option<&str>,
+        out: &mut Vec<Piece>,
+    ) {
+        // A node printed as the negation of a name (while that name is not being defined).
+        let negated_name = |e: ExprId| self.named(e, expanding).is_some_and(|(_, neg)| neg);
         let node = self.node(id);
         let prec = match node {
             Node::Const(v) if v < 0.0 => 3,
@@ -98,7 +107,9 @@ impl ExprPool {
         match node {
             Node::Const(v) => out.push(Piece::Number(v)),
             Node::Symbol(s) => out.push(Piece::Symbol(s)),
-            // `-a*b` reads as `-(a*b)`, which it equals.
+            // `-a*b` reads as `-(a*b)`, which it equals; the negation of a name printed as its
+            // negation is the name.
+            Node::Neg(a) if negated_name(a) => out.push(N(self.named_node(a), prec)),
             Node::Neg(a) if matches!(self.node(a), Node::Mul(..)) => out.extend([T("-"), N(a, 2)]),
             Node::Neg(a) => out.extend([T("-"), N(a, 3)]),
             Node::Add(..) => {
@@ -112,10 +123,16 @@ impl ExprPool {
                         out.push(N(t, 1));
                         continue;
                     }
+                    if !self.is_negative_term(t) {
+                        out.extend([T(" + "), N(t, 1)]);
+                        continue;
+                    }
                     match self.node(t) {
+                        // The negation of a named node: `- name`.
+                        _ if negated_name(t) => out.extend([T(" - "), N(self.named_node(t), 2)]),
                         Node::Neg(x) => out.extend([T(" - "), N(x, 2)]),
-                        Node::Const(v) if v < 0.0 => out.extend([T(" - "), Piece::Number(-v)]),
-                        Node::Mul(..) if self.is_negative_term(t) => {
+                        Node::Const(v) => out.extend([T(" - "), Piece::Number(-v)]),
+                        Node::Mul(..) => {
                             // `- 2*a*b`: the product's leading number printed without its sign.
                             out.push(T(" - "));
                             let factors = self.factors(t);
@@ -197,6 +214,17 @@ impl ExprPool {
         self.flatten(id, false)
     }
 
+    /// The terms of `id` as a sum (`id` itself if it is not one), flattened, in the order
+    /// they print: the positive ones first.
+    pub fn sum_terms(&self, id: ExprId) -> Vec<ExprId> {
+        if self.is_named(id) {
+            return vec![id];
+        }
+        let mut terms = self.terms(id);
+        terms.sort_by_key(|&t| self.is_negative_term(t));
+        terms
+    }
+
     /// The operands of a chain of products (`product`) or of sums, left to right.
     fn flatten(&self, id: ExprId, product: bool) -> Vec<ExprId> {
         let mut out = Vec::new();
@@ -223,10 +251,27 @@ impl ExprPool {
         found.filter(|(name, _)| Some(*name) != expanding)
     }
 
+    /// The aliased node whose negation `id` is.
+    fn named_node(&self, id: ExprId) -> ExprId {
+        let name = self.negated_aliases.get(&id);
+        self.aliases
+            .iter()
+            .filter(|(_, n)| Some(*n) == name)
+            .map(|(&node, _)| node)
+            .min()
+            .unwrap_or(id)
+    }
+
     /// True when a term of a sum prints with a leading minus.
     fn is_negative_term(&self, t: ExprId) -> bool {
+        if self.aliases.contains_key(&t) {
+            return false;
+        }
+        if self.negated_aliases.contains_key(&t) {
+            return true;
+        }
         match self.node(t) {
-            Node::Neg(_) => true,
+            Node::Neg(a) => !self.negated_aliases.contains_key(&a),
             Node::Const(v) => v < 0.0,
             Node::Mul(..) => self.negative_product(t),
             _ => false,

@@ -10,7 +10,7 @@
 //! themselves (`sin(a)cos(b) - cos(a)sin(b)` is `sin(a - b)`, `sin(a)^2 + cos(a)^2` is `1`).
 //! The result is then rebuilt for reading: terms grouped by their sine or cosine, pairs such
 //! as `sin(p + r)/2 + sin(p - r)/2` written back as the product `sin(p)cos(r)`, common factors
-//! taken out, and kept only when it prints no longer than the original.
+//! taken out, and kept only when it prints no larger than the original.
 //!
 //! Soundness: the rewriting is exact for every real value of the symbols, so only expressions
 //! that [stay finite](ExprPool::stays_finite) are simplified (a term that cancels might
@@ -316,6 +316,8 @@ pub struct Simplifier {
     opaque: HashMap<ExprId, ExprId>,
     /// The simplified result of each root.
     done: HashMap<ExprId, ExprId>,
+    /// The printed size of nodes measured so far.
+    sizes: HashMap<ExprId, u64>,
 }
 
 impl Simplifier {
@@ -325,7 +327,7 @@ impl Simplifier {
     }
 
     /// The simplified form of `id`: equal to it for every value of its symbols (to rounding),
-    /// and never longer when printed. Expressions that may not stay finite are returned as
+    /// and never larger when printed (counted in printed nodes). Expressions that may not stay finite are returned as
     /// they are.
     pub fn simplify(&mut self, pool: &mut ExprPool, id: ExprId) -> ExprId {
         if let Some(&done) = self.done.get(&id) {
@@ -348,8 +350,35 @@ impl Simplifier {
         };
         let keep = built != id
             && pool.stays_finite(built)
-            && pool.to_text(built).len() <= pool.to_text(id).len();
+            && self.printed_size(pool, built) <= self.printed_size(pool, id);
         if keep { built } else { id }
+    }
+
+    /// The number of nodes `id` prints, shared subexpressions counted each time they print
+    /// (a named node as one), saturating: a measure of its printed length that costs one
+    /// step a node, remembered across calls.
+    pub(super) fn printed_size(&mut self, pool: &ExprPool, id: ExprId) -> u64 {
+        let mut stack = vec![(id, false)];
+        while let Some((e, expanded)) = stack.pop() {
+            if self.sizes.contains_key(&e) {
+                continue;
+            }
+            let node = pool.node(e);
+            if pool.is_named(e) || matches!(node, Node::Const(_) | Node::Symbol(_)) {
+                self.sizes.insert(e, 1);
+                continue;
+            }
+            if !expanded {
+                stack.push((e, true));
+                stack.extend(node.children().map(|c| (c, false)));
+                continue;
+            }
+            let size = node.children().fold(1u64, |s, c| {
+                s.saturating_add(self.sizes.get(&c).copied().unwrap_or(1))
+            });
+            self.sizes.insert(e, size);
+        }
+        self.sizes.get(&id).copied().unwrap_or(1)
     }
 
     /// Computes the canonical forms of `root` and of every node it depends on, children first

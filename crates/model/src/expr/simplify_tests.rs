@@ -140,13 +140,14 @@ fn simplified_expressions_keep_their_values() {
         let (mut pool, map) = setup(&["a", "b", "c"]);
         let symbols: Vec<ExprId> = ["a", "b", "c"].iter().map(|n| map[*n]).collect();
         let e = random_expr(&mut pool, &symbols, &mut rng, 5);
-        let s = Simplifier::new().simplify(&mut pool, e);
+        let mut simplifier = Simplifier::new();
+        let s = simplifier.simplify(&mut pool, e);
         if s != e {
             changed += 1;
         }
         assert!(
-            pool.to_text(s).len() <= pool.to_text(e).len(),
-            "case {case}: longer"
+            simplifier.printed_size(&pool, s) <= simplifier.printed_size(&pool, e),
+            "case {case}: larger"
         );
         for _ in 0..5 {
             let x: Vec<f64> = (0..3).map(|_| rng.uniform(-4.0, 4.0)).collect();

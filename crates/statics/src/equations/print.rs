@@ -275,14 +275,27 @@ pub fn line(eqs: &Equations, pool: &ExprPool, e: &DisplayEquation, names: Names)
         };
         push_term(&mut out, lead.negative, &text);
     }
-    if pool.as_const(e.constant) != Some(0.0) {
-        let (negative, text) = signed_text(&pool.to_text(e.constant), false);
-        push_term(&mut out, negative, &text);
-    }
+    push_known(&mut out, pool, e.constant, false);
     if out.is_empty() {
         out.push('0');
     }
     out
+}
+
+/// Appends the known term's terms, each with its own sign.
+fn push_known(out: &mut String, pool: &ExprPool, constant: ExprId, latex: bool) {
+    if pool.as_const(constant) == Some(0.0) {
+        return;
+    }
+    for t in pool.sum_terms(constant) {
+        let text = if latex {
+            pool.to_latex(t)
+        } else {
+            pool.to_text(t)
+        };
+        let (negative, text) = signed_text(&text, false);
+        push_term(out, negative, &text);
+    }
 }
 
 /// The sign and the unsigned text of a coefficient, `None` for 1, ready to multiply a name.
@@ -311,10 +324,7 @@ fn latex_line(eqs: &Equations, pool: &ExprPool, e: &DisplayEquation, names: Name
         };
         push_term(&mut out, negative, &text);
     }
-    if pool.as_const(e.constant) != Some(0.0) {
-        let (negative, text) = signed_text(&pool.to_latex(e.constant), false);
-        push_term(&mut out, negative, &text);
-    }
+    push_known(&mut out, pool, e.constant, true);
     if out.is_empty() {
         out.push('0');
     }
