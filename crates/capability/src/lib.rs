@@ -12,6 +12,7 @@
 mod climb;
 mod events;
 mod grade;
+pub mod sweep;
 
 pub use climb::{Climb, ClimbReport, ClimbSettings, HeightRow, Obstacle, climb};
 pub use events::sweep_with_events;

@@ -7,9 +7,6 @@ use miette::{IntoDiagnostic, Result, miette};
 use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb};
 use quasistatic::placement::Rover;
 
-/// Largest number of heights of one climb.
-const MAX_HEIGHTS: usize = 200;
-
 /// What `climb` was asked.
 pub struct Request<'a> {
     /// `--obstacle`: `step` or `stairs`.
@@ -36,66 +33,10 @@ pub struct Request<'a> {
     pub force: bool,
 }
 
-/// A length in metres, or in wheel radii with an `r` suffix.
-fn length(text: &str, radius: f64) -> Result<f64> {
-    let t = text.trim();
-    let (number, scale) = match t.strip_suffix('r') {
-        Some(n) => (n, radius),
-        None => (t, 1.0),
-    };
-    let v: f64 = number.trim().parse().map_err(|_| {
-        miette!(
-            help = "write metres (0.05) or wheel radii (1.5r)",
-            "`{t}` is not a length"
-        )
-    })?;
-    if !v.is_finite() {
-        return Err(miette!(
-            help = "give a finite number",
-            "`{t}` is not finite"
-        ));
-    }
-    Ok(v * scale)
-}
-
-/// `H0:H1:DH`, both ends included.
+/// `H0:H1:DH`, both ends included, each a number of metres or of wheel radii (`1.5r`).
 pub(crate) fn range(text: &str, radius: f64) -> Result<Vec<f64>> {
-    let parts: Vec<&str> = text.split(':').collect();
-    let [a, b, d] = parts.as_slice() else {
-        return Err(miette!(
-            help = "write H0:H1:DH, for example 0.05:0.2:0.05 or 0.5r:4r:0.5r",
-            "`--heights {text}` is not a range"
-        ));
-    };
-    let (a, b, d) = (length(a, radius)?, length(b, radius)?, length(d, radius)?);
-    if !(d > 0.0) {
-        return Err(miette!(
-            help = "give a positive step",
-            "the step of `--heights` is {d}"
-        ));
-    }
-    if b < a {
-        return Err(miette!(
-            help = "write the lower height first",
-            "`--heights {text}` is reversed: {b} < {a}"
-        ));
-    }
-    if !(a > 0.0) {
-        return Err(miette!(
-            help = "heights start above zero",
-            "the first height is {a}"
-        ));
-    }
-    let n = ((b - a) / d + 1e-9).floor() + 1.0;
-    if !(n <= MAX_HEIGHTS as f64) {
-        return Err(miette!(
-            help = "use a larger step or a shorter range",
-            "`--heights {text}` has {n} heights, more than {MAX_HEIGHTS}"
-        ));
-    }
-    Ok((0..n as usize)
-        .map(|i| crate::sweep::tidy(a + d * i as f64))
-        .collect())
+    quasistatic::capability::sweep::heights(text, radius)
+        .map_err(|e| miette!(help = e.help, "{}", e.message))
 }
 
 pub(crate) fn mus(text: &str) -> Result<Vec<f64>> {

@@ -192,16 +192,10 @@ fn internal_table(p: &Pipeline, state: &State, report: &ChainReport) -> Result<I
 
 /// A chain by name: `equal_torques`, `paper`, `exact`, or the path of a chain file (RON).
 pub(crate) fn load_chain(spec: &str) -> Result<Chain> {
-    match spec {
-        "equal_torques" => Ok(
-            Chain::of(vec![quasistatic::optimize::StageSpec::EqualTorques(
-                Default::default(),
-            )])
-            .map_err(Error::from)?,
-        ),
-        "paper" => Ok(Chain::paper()),
-        "exact" => Ok(Chain::exact()),
-        file => {
+    match quasistatic::capability::sweep::builtin_chain(spec) {
+        Some(chain) => Ok(chain.map_err(Error::from)?),
+        None => {
+            let file = spec;
             let text = std::fs::read_to_string(file).map_err(|e| {
                 miette::miette!(
                     help = "give `equal_torques`, `paper`, `exact` or the path of a chain file",

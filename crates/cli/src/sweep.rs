@@ -1,12 +1,12 @@
-//! `sweep`: a grid of designs over model parameters, one metric per design, on all cores.
+//! `sweep`: a grid of designs over model parameters, one metric per design, on all cores (the
+//! metrics are the library's, `quasistatic::capability::sweep`).
 
 use crate::out::{Out, outln};
 use crate::traverse::chains_of;
 use crate::{Exit, table};
 use miette::{Result, miette};
 use quasistatic::Pipeline;
-use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb, gradeability};
-use quasistatic::placement::{LiftCache, Rover, Station, Traversal};
+use quasistatic::capability::sweep::{self, Metric};
 use quasistatic::terrain::Terrain;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -91,7 +91,9 @@ fn axis(spec: &str) -> Result<(String, Vec<f64>)> {
                     "`--param {spec}` has {n} values"
                 ));
             }
-            (0..n as usize).map(|i| tidy(a + d * i as f64)).collect()
+            (0..n as usize)
+                .map(|i| sweep::tidy(a + d * i as f64))
+                .collect()
         }
         _ => {
             return Err(miette!(
@@ -103,113 +105,62 @@ fn axis(spec: &str) -> Result<(String, Vec<f64>)> {
     Ok((name, list))
 }
 
-/// The cartesian product of the axes.
-fn grid(axes: &[(String, Vec<f64>)]) -> Vec<Vec<(String, f64)>> {
-    let mut designs: Vec<Vec<(String, f64)>> = vec![Vec::new()];
-    for (name, values) in axes {
-        designs = designs
+/// One design's metrics, by column name; an error becomes the `error` column.
+fn evaluate(
+    r: &Request,
+    metric: &std::result::Result<Metric, String>,
+    design: &[(String, f64)],
+) -> BTreeMap<String, serde_json::Value> {
+    let result: std::result::Result<BTreeMap<String, serde_json::Value>, String> = (|| {
+        let p = Pipeline::load_with(r.model, design).map_err(|e| e.to_string())?;
+        let chains = chains_of(r.chains).map_err(|e| e.to_string())?;
+        let metric = metric.as_ref().map_err(Clone::clone)?;
+        let rows = sweep::evaluate(p.model(), p.plan(), metric, &chains);
+        Ok(rows
             .into_iter()
-            .flat_map(|d| {
-                values.iter().map(move |v| {
-                    let mut e = d.clone();
-                    e.push((name.clone(), *v));
-                    e
-                })
-            })
-            .collect();
-    }
-    designs
+            .flat_map(|row| row.values)
+            .map(|(k, v)| (k, json_of(v)))
+            .collect())
+    })();
+    result.unwrap_or_else(|e| BTreeMap::from([("error".to_string(), e.into())]))
 }
 
-/// One design's metrics, by column name; an error becomes the `error` column.
-fn evaluate(r: &Request, design: &[(String, f64)]) -> BTreeMap<String, serde_json::Value> {
-    let mut row = BTreeMap::new();
-    let result: std::result::Result<(), String> = (|| {
-        let p = Pipeline::load_with(r.model, design).map_err(|e| e.to_string())?;
-        let model = p.model();
-        let chains = chains_of(r.chains).map_err(|e| e.to_string())?;
-        match r.metric {
-            "gradeability" => {
-                let mus = crate::climb::mus(r.mus).map_err(|e| e.to_string())?;
-                let exact = chains
-                    .iter()
-                    .find(|(n, _)| n == "exact")
-                    .map(|(_, c)| c.clone())
-                    .unwrap_or_else(quasistatic::optimize::Chain::exact);
-                let g = gradeability(model, p.plan(), &exact, &mus).map_err(|e| e.to_string())?;
-                for (dir, a) in &g.tip_over {
-                    row.insert(format!("tip_over_{dir}"), (*a).into());
-                }
-                for per in &g.gradeability {
-                    for (dir, s) in &per.slopes {
-                        row.insert(format!("{dir}_mu{}", per.mu), s.degrees.into());
-                    }
-                }
-            }
-            "climb" | "traverse" => {
-                let rover = Rover::new(model).map_err(|e| e.to_string())?;
-                if r.metric == "climb" {
-                    let radius = rover.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max);
-                    let settings = ClimbSettings {
-                        obstacle: Obstacle::Step,
-                        heights: crate::climb::range(r.heights, radius)
-                            .map_err(|e| e.to_string())?,
-                        mus: crate::climb::mus(r.mus).map_err(|e| e.to_string())?,
-                        spacing: None,
-                        refine: 4,
-                    };
-                    let job = Climb {
-                        model,
-                        plan: p.plan(),
-                        rover: &rover,
-                        chains: &chains,
-                    };
-                    let c = climb(&job, &settings).map_err(|e| e.to_string())?;
-                    for (mu, per) in &c.h_max {
-                        for (chain, h) in per {
-                            row.insert(format!("h_max_{chain}_mu{mu}"), (*h).into());
-                        }
-                    }
-                } else {
-                    let Some(t) = r.terrain else {
-                        return Err("the traverse metric needs --terrain".into());
-                    };
-                    let terrain = Terrain::parse_arg(t, std::path::Path::new("."))
-                        .map_err(|e| e.to_string())?;
-                    let lifts = LiftCache::new();
-                    let trav = Traversal {
-                        model,
-                        plan: p.plan(),
-                        rover: &rover,
-                        terrain: &terrain,
-                        chains: &chains,
-                        lifts: &lifts,
-                    };
-                    let (from, to, step) = r.range;
-                    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-                    let stations: Vec<Station> = (0..n)
-                        .map(|i| Station {
-                            x: from + step * i as f64,
-                            ..Default::default()
-                        })
-                        .collect();
-                    let rep = trav.run(&stations, &|| {}).map_err(|e| e.to_string())?;
-                    for (chain, mu) in &rep.summary.required_mu {
-                        row.insert(format!("required_mu_{chain}"), (*mu).into());
-                    }
-                    for (status, count) in &rep.summary.statuses {
-                        row.insert(format!("positions_{status}"), (*count).into());
-                    }
-                }
-            }
-            other => return Err(format!("unknown metric `{other}`")),
-        }
-        Ok(())
-    })();
-    if let Err(e) = result {
-        row.insert("error".into(), e.into());
+/// A cell as JSON (a number that is not finite, or a missing one, is null).
+fn json_of(v: sweep::Value) -> serde_json::Value {
+    match v {
+        sweep::Value::Number(x) => x.into(),
+        sweep::Value::Count(n) => n.into(),
+        sweep::Value::Text(s) => s.into(),
+        sweep::Value::Missing => serde_json::Value::Null,
     }
-    row
+}
+
+/// The metric of the request; what is wrong with its settings is every design's error.
+fn metric_of(r: &Request) -> std::result::Result<Metric, String> {
+    match r.metric {
+        "gradeability" => Ok(Metric::Gradeability {
+            mus: crate::climb::mus(r.mus).map_err(|e| e.to_string())?,
+        }),
+        "climb" => Ok(Metric::Climb {
+            heights: r.heights.to_string(),
+            mus: crate::climb::mus(r.mus).map_err(|e| e.to_string())?,
+        }),
+        "traverse" => {
+            let Some(t) = r.terrain else {
+                return Err("the traverse metric needs --terrain".into());
+            };
+            let terrain =
+                Terrain::parse_arg(t, std::path::Path::new(".")).map_err(|e| e.to_string())?;
+            let (from, to, step) = r.range;
+            Ok(Metric::Traverse {
+                terrain,
+                from,
+                to,
+                step,
+            })
+        }
+        other => Err(format!("unknown metric `{other}`")),
+    }
 }
 
 /// `quasistatic sweep`.
@@ -259,7 +210,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             "the grid has {size} designs, more than {MAX_DESIGNS}"
         ));
     }
-    let designs = grid(&axes);
+    let designs = sweep::grid(&axes);
     // Unknown parameter names and values the model refuses are errors before the sweep runs.
     if let Some(first) = designs.first() {
         Pipeline::load_with(r.model, first)?;
@@ -268,10 +219,11 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
         Some(designs.len() as u64),
         indicatif::ProgressDrawTarget::stderr(),
     );
+    let metric = metric_of(r);
     let rows: Vec<BTreeMap<String, serde_json::Value>> = designs
         .par_iter()
         .map(|d| {
-            let row = evaluate(r, d);
+            let row = evaluate(r, &metric, d);
             bar.inc(1);
             row
         })
@@ -345,9 +297,4 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
         outln!(out, "wrote {}", path.display());
     }
     Ok(Exit::Success)
-}
-
-/// `x` without the rounding noise of `a + d*i` (twelve decimals).
-pub(crate) fn tidy(x: f64) -> f64 {
-    (x * 1e12).round() / 1e12
 }

@@ -31,14 +31,11 @@ fn terrain_of(arg: &str) -> Result<Terrain> {
 pub(crate) fn chains_of(list: &str) -> Result<Vec<(String, Chain)>> {
     let mut out = Vec::new();
     for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let mut chain = crate::optimize::load_chain(name)?;
-        // Along a sweep the exact chain gives the certified reference; the others need not
-        // compute it again at every position.
-        if name != "exact" {
-            chain.settings.reference = false;
-        }
-        out.push((name.to_string(), chain));
+        out.push((name.to_string(), crate::optimize::load_chain(name)?));
     }
+    // Along a sweep the exact chain gives the certified reference; the others need not
+    // compute it again at every position.
+    let out = quasistatic::capability::sweep::strategies(out);
     if out.is_empty() {
         return Err(miette!(
             help = "for example --chains equal_torques,paper,exact",
