@@ -1,0 +1,970 @@
+//! Python bindings of quasistatic (PyO3): the extension module `quasistatic._native`, wrapped
+//! by the pure-Python package `quasistatic` (`python/quasistatic`), which adds the tables
+//! (pandas when installed) and the Dask sweeps.
+//!
+//! Every call that computes releases the GIL; batches run on rayon's pool. Errors become
+//! Python exceptions (`quasistatic.ModelError` and siblings of `quasistatic.QuasistaticError`)
+//! carrying the located message and, as attributes, the file, line, column and hint.
+
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use quasistatic::capability::sweep::{self, Metric, Value};
+use quasistatic::capability::{Climb, ClimbSettings, Obstacle};
+use quasistatic::model::State;
+use quasistatic::optimize::{Chain, ChainReport, ChainStatus, SlipMeasure};
+use quasistatic::placement::{LiftCache, Rover, Station, Traversal, TraverseReport};
+use quasistatic::terrain::Terrain;
+use std::sync::Arc;
+
+pyo3::create_exception!(
+    quasistatic,
+    QuasistaticError,
+    PyException,
+    "Any error of quasistatic; `file`, `line`, `column` and `hint` say where and how to fix it (None when unknown)."
+);
+pyo3::create_exception!(
+    quasistatic,
+    ModelError,
+    QuasistaticError,
+    "A model file, parameter override or state that is wrong."
+);
+pyo3::create_exception!(
+    quasistatic,
+    TerrainError,
+    QuasistaticError,
+    "A terrain file or shorthand that is wrong."
+);
+pyo3::create_exception!(
+    quasistatic,
+    ChainError,
+    QuasistaticError,
+    "An optimiser chain (file or name) that is wrong, or an optimisation that cannot run."
+);
+pyo3::create_exception!(
+    quasistatic,
+    PlacementError,
+    QuasistaticError,
+    "A rover that cannot be placed on a terrain, or a capability analysis that cannot run."
+);
+
+/// A located Python exception from any error of the library.
+fn error(py: Python<'_>, e: &quasistatic::Error) -> PyErr {
+    use miette::Diagnostic;
+    let hint = e.help().map(|h| h.to_string());
+    let mut message = e.to_string();
+    if let Some(h) = &hint {
+        message.push_str(&format!("\nhelp: {h}"));
+    }
+    let err = match e {
+        quasistatic::Error::Model(_) => ModelError::new_err(message),
+        quasistatic::Error::Terrain(_) => TerrainError::new_err(message),
+        quasistatic::Error::Optimize(_) => ChainError::new_err(message),
+        quasistatic::Error::Placement(_) => PlacementError::new_err(message),
+        _ => QuasistaticError::new_err(message),
+    };
+    let location = match e {
+        quasistatic::Error::Model(m) => m.location().map(|l| (l.file.clone(), l.line, l.column)),
+        quasistatic::Error::Terrain(t) => terrain_location(t),
+        _ => None,
+    };
+    let value = err.value(py);
+    let (file, line, column) = match location {
+        Some((f, l, c)) => (Some(f), Some(l), Some(c)),
+        None => (None, None, None),
+    };
+    // Setting attributes on a fresh exception instance cannot fail short of memory
+    // exhaustion; if it does, the exception still carries the full message.
+    let _ = value.setattr("file", file);
+    let _ = value.setattr("line", line);
+    let _ = value.setattr("column", column);
+    let _ = value.setattr("hint", hint);
+    err
+}
+
+fn terrain_location(t: &quasistatic::terrain::TerrainError) -> Option<(String, usize, usize)> {
+    use quasistatic::terrain::TerrainError;
+    match t {
+        TerrainError::Syntax { location, .. } => {
+            Some((location.file.clone(), location.line, location.column))
+        }
+        _ => None,
+    }
+}
+
+/// Converts any library error at a call site.
+trait OrRaise<T> {
+    fn or_raise(self, py: Python<'_>) -> PyResult<T>;
+}
+
+impl<T, E: Into<quasistatic::Error>> OrRaise<T> for Result<T, E> {
+    fn or_raise(self, py: Python<'_>) -> PyResult<T> {
+        self.map_err(|e| error(py, &e.into()))
+    }
+}
+
+/// A value error with a hint, for arguments of the bindings themselves.
+fn argument(message: String, hint: &str) -> PyErr {
+    pyo3::exceptions::PyValueError::new_err(format!("{message}\nhelp: {hint}"))
+}
+
+/// A chain by name (`equal_torques`, `paper`, `exact`) or from the RON text of a chain file
+/// (`text`), or else from the file `spec` names.
+fn chain_of(py: Python<'_>, spec: &str, text: Option<&str>) -> PyResult<Chain> {
+    if let Some(text) = text {
+        return Chain::from_ron(text, spec).or_raise(py);
+    }
+    match sweep::builtin_chain(spec) {
+        Some(chain) => chain.or_raise(py),
+        None => {
+            let text = std::fs::read_to_string(spec).map_err(|e| {
+                let err = ChainError::new_err(format!(
+                    "cannot read chain file {spec}: {e}\nhelp: give `equal_torques`, `paper`, `exact` or the path of a chain file"
+                ));
+                let _ = err.value(py).setattr(
+                    "hint",
+                    "give `equal_torques`, `paper`, `exact` or the path of a chain file",
+                );
+                err
+            })?;
+            Chain::from_ron(&text, spec).or_raise(py)
+        }
+    }
+}
+
+fn with_measure(mut chain: Chain, measure: Option<&str>) -> PyResult<Chain> {
+    match measure {
+        None => {}
+        Some("paper") => chain.settings.measure = SlipMeasure::Traction,
+        Some("cone") => chain.settings.measure = SlipMeasure::FrictionCone,
+        Some(other) => {
+            return Err(argument(
+                format!("unknown slip measure `{other}`"),
+                "give \"paper\" or \"cone\"",
+            ));
+        }
+    }
+    Ok(chain)
+}
+
+/// The strategies of a comma list or a list of names (files allowed), without the reference
+/// except for `exact`, as the command line's `--chains`.
+fn strategies_of(
+    py: Python<'_>,
+    specs: &[(String, Option<String>)],
+) -> PyResult<Vec<(String, Chain)>> {
+    if specs.is_empty() {
+        return Err(argument(
+            "no chain given".into(),
+            "for example chains=[\"equal_torques\", \"paper\", \"exact\"]",
+        ));
+    }
+    let chains = specs
+        .iter()
+        .map(|(name, text)| Ok((name.clone(), chain_of(py, name, text.as_deref())?)))
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok(sweep::strategies(chains))
+}
+
+fn terrain_of(py: Python<'_>, arg: &str, text: Option<&str>) -> PyResult<Terrain> {
+    match text {
+        Some(text) => Terrain::load_str(text, arg, std::path::Path::new(".")).or_raise(py),
+        None => Terrain::parse_arg(arg, std::path::Path::new(".")).or_raise(py),
+    }
+}
+
+fn status_name(status: ChainStatus) -> String {
+    sweep::status_name(status)
+}
+
+/// A state of a model: one value per state variable, kinematic loops closed.
+#[pyclass(frozen, module = "quasistatic", name = "State")]
+#[derive(Clone)]
+struct PyState {
+    inner: State,
+    name: Option<String>,
+}
+
+#[pymethods]
+impl PyState {
+    /// The named state it started from (None for the model's defaults).
+    #[getter]
+    fn name(&self) -> Option<String> {
+        self.name.clone()
+    }
+
+    /// The values by variable name, in the model's order.
+    #[getter]
+    fn values<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (n, v) in self.inner.names().iter().zip(&self.inner.values) {
+            d.set_item(n, v)?;
+        }
+        Ok(d)
+    }
+
+    fn __getitem__(&self, name: &str) -> PyResult<f64> {
+        self.inner
+            .names()
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.inner.values[i])
+            .ok_or_else(|| {
+                pyo3::exceptions::PyKeyError::new_err(format!("no state variable `{name}`"))
+            })
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.values.len()
+    }
+
+    fn __repr__(&self) -> String {
+        let values: Vec<String> = self
+            .inner
+            .names()
+            .iter()
+            .zip(&self.inner.values)
+            .filter(|(_, v)| **v != 0.0)
+            .map(|(n, v)| format!("{n}={v}"))
+            .collect();
+        format!(
+            "State({}{})",
+            self.name
+                .as_ref()
+                .map(|n| format!("{n:?}, "))
+                .unwrap_or_default(),
+            values.join(", ")
+        )
+    }
+}
+
+/// The optimum of a chain at a state (see `Pipeline.optimize`).
+#[pyclass(frozen, module = "quasistatic", name = "OptimizeResult")]
+struct PyOptimizeResult {
+    report: ChainReport,
+}
+
+#[pymethods]
+impl PyOptimizeResult {
+    /// `solved`, `infeasible`, `failed` or `not_converged`.
+    #[getter]
+    fn status(&self) -> String {
+        status_name(self.report.status)
+    }
+
+    /// The slip measure at the optimum, `max_i |T_i|/N_i` (or the cone ratio); None unless
+    /// solved.
+    #[getter]
+    fn max_ratio(&self) -> Option<f64> {
+        self.report.solution_ratio()
+    }
+
+    /// Torque per motor joint (N m), of the reported point.
+    #[getter]
+    fn torques<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (j, t) in &self.report.torques {
+            d.set_item(j, t)?;
+        }
+        Ok(d)
+    }
+
+    /// Forces per wheel part: `contact`, `normal`, `tangential`, `ratio`, and `lateral`,
+    /// `cone_ratio`, `rolling_coefficient` where they apply (as the command line's JSON).
+    #[getter]
+    fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for w in &self.report.contacts {
+            let c = PyDict::new(py);
+            c.set_item("contact", &w.contact)?;
+            c.set_item("normal", w.normal)?;
+            c.set_item("tangential", w.tangential)?;
+            c.set_item("ratio", w.ratio)?;
+            if let Some(l) = w.lateral {
+                c.set_item("lateral", l)?;
+            }
+            if let Some(r) = w.cone_ratio {
+                c.set_item("cone_ratio", r)?;
+            }
+            if let Some(r) = w.rolling_coefficient {
+                c.set_item("rolling_coefficient", r)?;
+            }
+            d.set_item(&w.wheel, c)?;
+        }
+        Ok(d)
+    }
+
+    /// The stage trace: per stage `name`, `status`, `objective`, `iterations`, `micros`.
+    #[getter]
+    fn stages<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(pythonize::pythonize(py, &self.report.stages)?)
+    }
+
+    /// The bounds on the optimum (`lower`, `upper`, `certified`, `note`), when computed.
+    #[getter]
+    fn reference<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(pythonize::pythonize(py, &self.report.reference)?)
+    }
+
+    /// Which point the numbers describe: `solution`, `least_violation` or `best_invalid`.
+    #[getter]
+    fn point<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(pythonize::pythonize(py, &self.report.point)?)
+    }
+
+    /// The re-check of a solution against the full model, when there is one.
+    #[getter]
+    fn verification<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(pythonize::pythonize(py, &self.report.verification)?)
+    }
+
+    /// Why it is infeasible or failed, when it is.
+    #[getter]
+    fn infeasibility<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(pythonize::pythonize(py, &self.report.infeasibility)?)
+    }
+
+    /// The library's warnings about this run.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.report.warnings.clone()
+    }
+
+    /// The unknowns of interest `U` of the reported point, in the reduced system's order.
+    #[getter]
+    fn unknowns(&self) -> Vec<f64> {
+        self.report.unknowns.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        match self.report.solution_ratio() {
+            Some(r) => format!("OptimizeResult(status='solved', max_ratio={r})"),
+            None => format!(
+                "OptimizeResult(status='{}')",
+                status_name(self.report.status)
+            ),
+        }
+    }
+}
+
+/// A model and its once-per-model structure; every method takes a `State`.
+#[pyclass(frozen, module = "quasistatic", name = "Pipeline")]
+struct PyPipeline {
+    inner: Arc<quasistatic::Pipeline>,
+}
+
+fn overrides(params: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, f64)>> {
+    let Some(d) = params else {
+        return Ok(Vec::new());
+    };
+    d.iter()
+        .map(|(k, v)| Ok((k.extract::<String>()?, v.extract::<f64>()?)))
+        .collect()
+}
+
+#[pymethods]
+impl PyPipeline {
+    /// Loads a model file, with parameters overridden by `params` (a design variant).
+    #[staticmethod]
+    #[pyo3(signature = (path, params = None))]
+    fn load(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let params = overrides(params)?;
+        let p = py
+            .detach(|| quasistatic::Pipeline::load_with(&path, &params))
+            .or_raise(py)?;
+        Ok(PyPipeline { inner: Arc::new(p) })
+    }
+
+    /// Parses a model given as text; `file` names it in errors.
+    #[staticmethod]
+    #[pyo3(signature = (text, params = None, file = "<string>"))]
+    fn from_str(
+        py: Python<'_>,
+        text: &str,
+        params: Option<&Bound<'_, PyDict>>,
+        file: &str,
+    ) -> PyResult<Self> {
+        let params = overrides(params)?;
+        let model = py
+            .detach(|| quasistatic::model::load_str_with(text, file, &params))
+            .or_raise(py)?;
+        Ok(PyPipeline {
+            inner: Arc::new(quasistatic::Pipeline::new(model)),
+        })
+    }
+
+    /// The model's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.model().name.clone()
+    }
+
+    /// The model's named states.
+    #[getter]
+    fn states(&self) -> Vec<String> {
+        self.inner
+            .model()
+            .scenarios
+            .iter()
+            .map(|s| s.name.clone())
+            .collect()
+    }
+
+    /// The model's state variables.
+    #[getter]
+    fn variables(&self) -> Vec<String> {
+        self.inner.model().default_state().names().to_vec()
+    }
+
+    /// A state: the named one (or the defaults), then `set` (variable -> value), with the
+    /// kinematic loops closed.
+    #[pyo3(signature = (name = None, set = None))]
+    fn state(
+        &self,
+        py: Python<'_>,
+        name: Option<&str>,
+        set: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<PyState> {
+        let model = self.inner.model();
+        let assignments = overrides(set)?;
+        let mut state = model.state(name).or_raise(py)?;
+        for (var, value) in &assignments {
+            model.set(&mut state, var, *value).or_raise(py)?;
+        }
+        model.close(&mut state).or_raise(py)?;
+        Ok(PyState {
+            inner: state,
+            name: name.map(str::to_string),
+        })
+    }
+
+    /// The mobility analysis at a state: `grubler` (the paper's count) and `rank` (mobility,
+    /// hyperstatism, ...), as the command line's JSON.
+    fn mobility<'py>(&self, py: Python<'py>, state: &PyState) -> PyResult<Bound<'py, PyAny>> {
+        let r = py
+            .detach(|| self.inner.mobility(&state.inner))
+            .or_raise(py)?;
+        Ok(pythonize::pythonize(py, &r)?)
+    }
+
+    /// The reduced system `M U = R` at a state, as the command line's JSON but with `M`
+    /// (rows x cols) and `R` as NumPy arrays.
+    fn reduce<'py>(&self, py: Python<'py>, state: &PyState) -> PyResult<Bound<'py, PyDict>> {
+        let p = &self.inner;
+        let unknowns = &p.plan().equations().unknowns[..p.plan().interest()];
+        let (reduced, space) = py
+            .detach(|| -> Result<_, quasistatic::Error> {
+                let reduced = p.reduce(&state.inner)?;
+                let space = reduced
+                    .solution_space(unknowns)
+                    .map_err(quasistatic::Error::from)?;
+                Ok((reduced, space))
+            })
+            .or_raise(py)?;
+        let numpy = py.import("numpy")?;
+        let m = numpy
+            .call_method1("array", (reduced.m(),))?
+            .call_method1("reshape", ((reduced.rows, reduced.cols),))?;
+        let r = numpy.call_method1("array", (reduced.r.clone(),))?;
+        let names: Vec<&str> = unknowns.iter().map(|u| u.name.as_str()).collect();
+        let d = PyDict::new(py);
+        d.set_item("model", &p.model().name)?;
+        d.set_item("rows", reduced.rows)?;
+        d.set_item("cols", reduced.cols)?;
+        d.set_item("rank", space.rank)?;
+        d.set_item("solution_dim", space.dimension)?;
+        d.set_item("consistent", space.consistent)?;
+        let list = PyList::empty(py);
+        for u in unknowns {
+            let e = PyDict::new(py);
+            e.set_item("name", &u.name)?;
+            e.set_item("part", &u.part)?;
+            e.set_item("joint", &u.joint)?;
+            e.set_item("kind", pythonize::pythonize(py, &u.kind)?)?;
+            list.append(e)?;
+        }
+        d.set_item("unknowns", list)?;
+        d.set_item("M", m)?;
+        d.set_item("R", r)?;
+        let free: Vec<&str> = space.free.iter().map(|&f| names[f]).collect();
+        d.set_item("free", free)?;
+        let affine = PyDict::new(py);
+        for (u, a) in unknowns.iter().zip(&space.affine) {
+            let coefs = PyDict::new(py);
+            for (&f, &v) in space.free.iter().zip(&a.coefficients) {
+                coefs.set_item(names[f], v)?;
+            }
+            let e = PyDict::new(py);
+            e.set_item("offset", a.offset)?;
+            e.set_item("coefficients", coefs)?;
+            affine.set_item(&u.name, e)?;
+        }
+        d.set_item("affine", affine)?;
+        Ok(d)
+    }
+
+    /// Optimal wheel torques at a state with `chain` (`"paper"`, `"exact"`,
+    /// `"equal_torques"` or a chain file) and the slip `measure` (`"paper"` or `"cone"`;
+    /// default: the chain's).
+    #[pyo3(signature = (state, chain = "paper", measure = None))]
+    fn optimize(
+        &self,
+        py: Python<'_>,
+        state: &PyState,
+        chain: &str,
+        measure: Option<&str>,
+    ) -> PyResult<PyOptimizeResult> {
+        let chain = with_measure(chain_of(py, chain, None)?, measure)?;
+        let report = py
+            .detach(|| self.inner.optimize(&state.inner, &chain))
+            .or_raise(py)?;
+        Ok(PyOptimizeResult { report })
+    }
+
+    /// `optimize` over many states in parallel (all cores, the GIL released); results keep
+    /// the input order. The first state that cannot be optimised raises.
+    #[pyo3(signature = (states, chain = "paper", measure = None))]
+    fn optimize_batch(
+        &self,
+        py: Python<'_>,
+        states: Vec<PyRef<'_, PyState>>,
+        chain: &str,
+        measure: Option<&str>,
+    ) -> PyResult<Vec<PyOptimizeResult>> {
+        let chain = with_measure(chain_of(py, chain, None)?, measure)?;
+        let states: Vec<State> = states.iter().map(|s| s.inner.clone()).collect();
+        let reports = py.detach(|| self.inner.optimize_batch(&states, &chain));
+        reports
+            .into_iter()
+            .map(|r| r.map(|report| PyOptimizeResult { report }).or_raise(py))
+            .collect()
+    }
+
+    /// The rover placed on `terrain` (a shorthand such as `"step:at=0.5,height=0.1"` or a
+    /// terrain file) with its root at station `at`: the position report as the command
+    /// line's `place --json` (dict).
+    #[pyo3(signature = (terrain, at = 0.0, y = 0.0, heading = 0.0, chains = vec!["equal_torques".to_string(), "paper".to_string(), "exact".to_string()]))]
+    fn place<'py>(
+        &self,
+        py: Python<'py>,
+        terrain: &str,
+        at: f64,
+        y: f64,
+        heading: f64,
+        chains: Vec<String>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let report = self.travel(py, terrain, &[at], y, heading, &chains)?;
+        match report.positions.first() {
+            Some(p) => Ok(pythonize::pythonize(py, p)?),
+            None => Err(PlacementError::new_err("no position was placed")),
+        }
+    }
+
+    /// A traversal of `terrain` from `start` to `stop` every `step` metres (the positions
+    /// just after contact events added): the columns of the command line's `traverse --csv`
+    /// (`s`, `status`, `lifted`, `z`, `static_margin`, `force_angle`, the state variables,
+    /// then `<chain>_status`, `<chain>_max_ratio`, `<chain>_load_spread`), and the summary.
+    #[pyo3(signature = (terrain, start, stop, step, y = 0.0, heading = 0.0, chains = vec!["equal_torques".to_string(), "paper".to_string(), "exact".to_string()]))]
+    #[allow(clippy::too_many_arguments)]
+    fn traverse<'py>(
+        &self,
+        py: Python<'py>,
+        terrain: &str,
+        start: f64,
+        stop: f64,
+        step: f64,
+        y: f64,
+        heading: f64,
+        chains: Vec<String>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyAny>)> {
+        if !(step > 0.0) || !(stop >= start) || !start.is_finite() || !stop.is_finite() {
+            return Err(argument(
+                format!("the path from {start} to {stop} every {step} is empty or reversed"),
+                "give start <= stop and a positive step, in metres",
+            ));
+        }
+        let count = ((stop - start) / step + 1e-9).floor() + 1.0;
+        if !(count <= 1e6) {
+            return Err(argument(
+                format!("the traversal would have {count} positions"),
+                "use a larger step or a shorter path",
+            ));
+        }
+        let xs: Vec<f64> = (0..count as usize)
+            .map(|i| start + step * i as f64)
+            .collect();
+        let report = self.travel(py, terrain, &xs, y, heading, &chains)?;
+        let columns = traverse_columns(py, &report)?;
+        Ok((columns, pythonize::pythonize(py, &report.summary)?))
+    }
+
+    /// The climbing envelope over a step (or `stairs` of `count` steps every `run` metres):
+    /// one row per height and strategy (`height`, `h_over_r`, `strategy`, `required_mu`,
+    /// `failure`, as `climb --csv`), and `h_max` (mu -> strategy -> largest height).
+    #[pyo3(signature = (obstacle = "step", heights = "0.5r:4r:0.5r", mus = vec![0.5, 0.8, 1.0], chains = vec!["equal_torques".to_string(), "paper".to_string(), "exact".to_string()], spacing = None, refine = 4, run = 0.3, count = 3))]
+    #[allow(clippy::too_many_arguments)]
+    fn climb<'py>(
+        &self,
+        py: Python<'py>,
+        obstacle: &str,
+        heights: &str,
+        mus: Vec<f64>,
+        chains: Vec<String>,
+        spacing: Option<f64>,
+        refine: usize,
+        run: f64,
+        count: u64,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyAny>)> {
+        let p = &self.inner;
+        let model = p.model();
+        let rover = Rover::new(model).or_raise(py)?;
+        let radius = rover.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max);
+        let obstacle = match obstacle {
+            "step" => Obstacle::Step,
+            "stairs" if run.is_finite() && run > 0.0 && count > 0 => {
+                Obstacle::Stairs { run, count }
+            }
+            "stairs" => {
+                return Err(argument(
+                    "stairs need a positive run and count".into(),
+                    "for example run=0.3, count=3",
+                ));
+            }
+            other => {
+                return Err(argument(
+                    format!("unknown obstacle `{other}`"),
+                    "give \"step\" or \"stairs\"",
+                ));
+            }
+        };
+        if let Some(mu) = mus.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
+            return Err(argument(
+                format!("the friction coefficient {mu} is not positive"),
+                "give positive numbers",
+            ));
+        }
+        let heights = sweep::heights(heights, radius).map_err(|e| argument(e.message, e.help))?;
+        let settings = ClimbSettings {
+            obstacle,
+            heights,
+            mus,
+            spacing,
+            refine: refine.min(30),
+        };
+        let specs: Vec<(String, Option<String>)> =
+            chains.iter().map(|c| (c.clone(), None)).collect();
+        let chains = strategies_of(py, &specs)?;
+        let report = py
+            .detach(|| {
+                let job = Climb {
+                    model,
+                    plan: p.plan(),
+                    rover: &rover,
+                    chains: &chains,
+                };
+                quasistatic::capability::climb(&job, &settings)
+            })
+            .map_err(|e| PlacementError::new_err(e.to_string()))?;
+        let d = PyDict::new(py);
+        let mut height = Vec::new();
+        let mut h_over_r = Vec::new();
+        let mut strategy = Vec::new();
+        let mut required = Vec::new();
+        let mut failure = Vec::new();
+        for h in &report.heights {
+            for (name, _) in &chains {
+                height.push(h.height);
+                h_over_r.push(h.h_over_r);
+                strategy.push(name.clone());
+                required.push(
+                    h.required_mu
+                        .get(name)
+                        .copied()
+                        .flatten()
+                        .unwrap_or(f64::NAN),
+                );
+                failure.push(h.failure.get(name).cloned().flatten());
+            }
+        }
+        d.set_item("height", height)?;
+        d.set_item("h_over_r", h_over_r)?;
+        d.set_item("strategy", strategy)?;
+        d.set_item("required_mu", required)?;
+        d.set_item("failure", failure)?;
+        Ok((d, pythonize::pythonize(py, &report.h_max)?))
+    }
+}
+
+impl PyPipeline {
+    /// The traversal of the stations `xs` with the contact events added, as `place` and
+    /// `traverse` of the command line.
+    fn travel(
+        &self,
+        py: Python<'_>,
+        terrain: &str,
+        xs: &[f64],
+        y: f64,
+        heading: f64,
+        chains: &[String],
+    ) -> PyResult<TraverseReport> {
+        if let Some(v) = xs.iter().chain([&y, &heading]).find(|v| !v.is_finite()) {
+            return Err(argument(
+                format!("a station coordinate is {v}"),
+                "give finite numbers",
+            ));
+        }
+        let terrain = terrain_of(py, terrain, None)?;
+        let specs: Vec<(String, Option<String>)> =
+            chains.iter().map(|c| (c.clone(), None)).collect();
+        let chains = strategies_of(py, &specs)?;
+        let model = self.inner.model();
+        let rover = Rover::new(model).or_raise(py)?;
+        if rover.planar && heading != 0.0 {
+            return Err(argument(
+                format!(
+                    "model `{}` is planar, so it cannot turn: `heading` is {heading}",
+                    model.name
+                ),
+                "drop heading: a planar model moves along x",
+            ));
+        }
+        let stations: Vec<Station> = xs.iter().map(|&x| Station { x, y, heading }).collect();
+        py.detach(|| {
+            let lifts = LiftCache::new();
+            let traversal = Traversal {
+                model,
+                plan: self.inner.plan(),
+                rover: &rover,
+                terrain: &terrain,
+                chains: &chains,
+                lifts: &lifts,
+            };
+            quasistatic::capability::sweep_with_events(&traversal, &stations, &|| {})
+        })
+        .map_err(|e| {
+            PlacementError::new_err(format!(
+                "{e}\nhelp: sweep over the terrain's extent only, and use a height map wider than the rover"
+            ))
+        })
+    }
+}
+
+/// The columns of the command line's traverse table.
+fn traverse_columns<'py>(py: Python<'py>, r: &TraverseReport) -> PyResult<Bound<'py, PyDict>> {
+    let vars: Vec<String> = r
+        .positions
+        .iter()
+        .find(|p| !p.state.is_empty())
+        .map(|p| p.state.keys().cloned().collect())
+        .unwrap_or_default();
+    let chains: Vec<String> = r.summary.required_mu.keys().cloned().collect();
+    let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    let d = PyDict::new(py);
+    let ps = &r.positions;
+    d.set_item("s", ps.iter().map(|p| p.s).collect::<Vec<_>>())?;
+    d.set_item(
+        "status",
+        ps.iter().map(|p| p.status.clone()).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "lifted",
+        ps.iter().map(|p| p.lifted.join(" ")).collect::<Vec<_>>(),
+    )?;
+    d.set_item("z", ps.iter().map(|p| nan(p.z)).collect::<Vec<_>>())?;
+    d.set_item(
+        "static_margin",
+        ps.iter()
+            .map(|p| nan(p.stability.as_ref().map(|s| s.static_margin)))
+            .collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "force_angle",
+        ps.iter()
+            .map(|p| nan(p.stability.as_ref().map(|s| s.force_angle)))
+            .collect::<Vec<_>>(),
+    )?;
+    for v in &vars {
+        d.set_item(
+            v,
+            ps.iter()
+                .map(|p| nan(p.state.get(v).copied()))
+                .collect::<Vec<_>>(),
+        )?;
+    }
+    for c in &chains {
+        let s = |p: &quasistatic::placement::PositionReport| p.strategies.get(c).cloned();
+        d.set_item(
+            format!("{c}_status"),
+            ps.iter()
+                .map(|p| s(p).map(|s| s.status).unwrap_or_default())
+                .collect::<Vec<_>>(),
+        )?;
+        d.set_item(
+            format!("{c}_max_ratio"),
+            ps.iter()
+                .map(|p| nan(s(p).and_then(|s| s.max_ratio)))
+                .collect::<Vec<_>>(),
+        )?;
+        d.set_item(
+            format!("{c}_load_spread"),
+            ps.iter()
+                .map(|p| nan(s(p).and_then(|s| s.load_spread)))
+                .collect::<Vec<_>>(),
+        )?;
+    }
+    Ok(d)
+}
+
+/// A chain named `name`, with the RON text of its file when it is one.
+type ChainSpec = (String, Option<String>);
+
+/// The rows of designs of a sweep (see `quasistatic.sweep`): the model text, the parameter
+/// names and one list of values per design, and the metric with its settings. Returns one
+/// dict per row: `design` (the index in `designs` plus `offset`), `state`, and the metric's
+/// columns. With `parallel` the designs run on all cores (rayon); without, on this thread
+/// (the GIL released either way).
+#[pyfunction]
+#[pyo3(signature = (text, file, names, designs, metric, *, offset = 0, states = vec![None], chain = ("exact".to_string(), None), measure = None, chains = vec![("equal_torques".to_string(), None), ("exact".to_string(), None)], heights = "0.5r:4r:0.5r".to_string(), mus = vec![0.5, 0.8, 1.0], terrain = None, path = (0.0, 1.0, 0.01), parallel = true))]
+#[allow(clippy::too_many_arguments)]
+fn evaluate_designs<'py>(
+    py: Python<'py>,
+    text: &str,
+    file: &str,
+    names: Vec<String>,
+    designs: Vec<Vec<f64>>,
+    metric: &str,
+    offset: usize,
+    states: Vec<Option<String>>,
+    chain: ChainSpec,
+    measure: Option<&str>,
+    chains: Vec<ChainSpec>,
+    heights: String,
+    mus: Vec<f64>,
+    terrain: Option<ChainSpec>,
+    path: (f64, f64, f64),
+    parallel: bool,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    use rayon::prelude::*;
+    if let Some(mu) = mus.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
+        return Err(argument(
+            format!("the friction coefficient {mu} is not positive"),
+            "give positive numbers",
+        ));
+    }
+    let metric = match metric {
+        "optimize" => Metric::Optimize {
+            states,
+            chain: with_measure(chain_of(py, &chain.0, chain.1.as_deref())?, measure)?,
+        },
+        "climb" => Metric::Climb { heights, mus },
+        "gradeability" => Metric::Gradeability { mus },
+        "traverse" => {
+            let Some((arg, text)) = terrain else {
+                return Err(argument(
+                    "the traverse metric needs a terrain".into(),
+                    "add terrain=\"step:at=0.5,height=0.1\" and path=(start, stop, step)",
+                ));
+            };
+            let (from, to, step) = path;
+            if !(step > 0.0) || !(to >= from) || !from.is_finite() || !to.is_finite() {
+                return Err(argument(
+                    "the traverse path is empty or reversed".into(),
+                    "give path=(start, stop, step) with start <= stop and step > 0",
+                ));
+            }
+            Metric::Traverse {
+                terrain: terrain_of(py, &arg, text.as_deref())?,
+                from,
+                to,
+                step,
+            }
+        }
+        other => {
+            return Err(argument(
+                format!("unknown metric `{other}`"),
+                "give \"optimize\", \"climb\", \"gradeability\" or \"traverse\"",
+            ));
+        }
+    };
+    let chains = strategies_of(py, &chains)?;
+    if let Some(d) = designs.iter().find(|d| d.len() != names.len()) {
+        return Err(argument(
+            format!(
+                "a design has {} values for {} parameters",
+                d.len(),
+                names.len()
+            ),
+            "give one value per parameter name",
+        ));
+    }
+    let one = |values: &Vec<f64>| -> Vec<sweep::Row> {
+        let design: Vec<(String, f64)> =
+            names.iter().cloned().zip(values.iter().copied()).collect();
+        match quasistatic::model::load_str_with(text, file, &design) {
+            Ok(model) => {
+                let p = quasistatic::Pipeline::new(model);
+                sweep::evaluate(p.model(), p.plan(), &metric, &chains)
+            }
+            Err(e) => {
+                let message = quasistatic::Error::from(e).to_string();
+                let state_names: Vec<Option<String>> = match &metric {
+                    Metric::Optimize { states, .. } => states.clone(),
+                    _ => vec![None],
+                };
+                state_names
+                    .into_iter()
+                    .map(|state| sweep::Row {
+                        state,
+                        values: [("error".to_string(), Value::Text(message.clone()))].into(),
+                    })
+                    .collect()
+            }
+        }
+    };
+    let rows: Vec<Vec<sweep::Row>> = py.detach(|| {
+        if parallel {
+            designs.par_iter().map(one).collect()
+        } else {
+            designs.iter().map(one).collect()
+        }
+    });
+    let mut out = Vec::new();
+    for (i, per) in rows.into_iter().enumerate() {
+        for row in per {
+            let d = PyDict::new(py);
+            d.set_item("design", offset + i)?;
+            d.set_item("state", row.state)?;
+            for (k, v) in row.values {
+                match v {
+                    Value::Number(x) => d.set_item(k, x)?,
+                    Value::Count(n) => d.set_item(k, n)?,
+                    Value::Text(s) => d.set_item(k, s)?,
+                    Value::Missing => d.set_item(k, f64::NAN)?,
+                }
+            }
+            out.push(d);
+        }
+    }
+    Ok(out)
+}
+
+/// The extension module.
+#[pymodule]
+#[pyo3(name = "_native")]
+fn quasistatic_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add_class::<PyPipeline>()?;
+    m.add_class::<PyState>()?;
+    m.add_class::<PyOptimizeResult>()?;
+    m.add_function(wrap_pyfunction!(evaluate_designs, m)?)?;
+    m.add("QuasistaticError", py.get_type::<QuasistaticError>())?;
+    m.add("ModelError", py.get_type::<ModelError>())?;
+    m.add("TerrainError", py.get_type::<TerrainError>())?;
+    m.add("ChainError", py.get_type::<ChainError>())?;
+    m.add("PlacementError", py.get_type::<PlacementError>())?;
+    Ok(())
+}
