@@ -68,13 +68,27 @@ def test_traverse_summary_equals_the_cli(cli):
     assert [None if np.isnan(x) else x for x in df["exact_max_ratio"]] == ratios
 
 
-def test_sweep_equals_the_cli(cli):
-    _, want = cli("sweep", model("three_wheels"), "--param", "max_trq=1:3:1", "--param",
-                  "m_body=8:10:2", "--metric", "gradeability", "--mu", "0.5,1")
-    df = qs.sweep(model("three_wheels"), params={"max_trq": [1, 2, 3], "m_body": [8, 10]},
-                  metric="gradeability", mus=[0.5, 1.0])
-    assert len(df) == len(want["designs"]) == 6
+SWEEPS = {
+    "gradeability": (["--param", "max_trq=1:3:1", "--param", "m_body=8:10:2", "--mu", "0.5,1"],
+                     {"max_trq": [1, 2, 3], "m_body": [8, 10]}, {"mus": [0.5, 1.0]}),
+    "traverse": (["--param", "max_trq=1:2:1", "--terrain", "step:at=0.5,height=0.05", "--from", "0",
+                  "--to", "0.3", "--step", "0.05", "--chains", "paper,exact"],
+                 {"max_trq": [1, 2]},
+                 {"terrain": "step:at=0.5,height=0.05", "path": (0, 0.3, 0.05), "chains": "paper,exact"}),
+    "climb": (["--param", "max_trq=10:12:2", "--heights", "0.5r:1r:0.5r", "--mu", "0.8"],
+              {"max_trq": [10, 12]}, {"heights": "0.5r:1r:0.5r", "mus": [0.8]}),
+}
+
+
+@pytest.mark.parametrize("metric", list(SWEEPS))
+def test_sweep_equals_the_cli(cli, metric):
+    args, params, options = SWEEPS[metric]
+    _, want = cli("sweep", model("three_wheels"), "--metric", metric, *args)
+    df = qs.sweep(model("three_wheels"), params=params, metric=metric, **options)
+    assert len(df) == len(want["designs"]) > 1
     for (_, row), d in zip(df.iterrows(), want["designs"]):
         assert {k: row[k] for k in d["parameters"]} == d["parameters"]
-        got = {k: row[k] for k in df.columns if k not in d["parameters"]}
+        got = {k: (None if isinstance(row[k], float) and np.isnan(row[k]) else row[k])
+               for k in df.columns if k not in d["parameters"]}
         assert got == d["metrics"]
+        assert "error" not in got, got
