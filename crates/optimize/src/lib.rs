@@ -23,6 +23,7 @@
 
 pub mod chain;
 pub mod conic;
+pub mod dense_lp;
 pub mod problem;
 pub mod run;
 pub mod stages;
