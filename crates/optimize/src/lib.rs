@@ -38,5 +38,5 @@ pub use run::{
     Verification, optimize, problem_at,
 };
 pub use stages::{
-    Certificate, ChainState, Stage, StageError, StageReport, StageSettings, StageStatus,
+    Certificate, ChainState, LpBackend, Stage, StageError, StageReport, StageSettings, StageStatus,
 };

@@ -65,6 +65,13 @@ impl DenseLp {
         }
     }
 
+    /// Sets the objective to `x_k` (minimise variable `k`).
+    pub fn set_unit_objective(&mut self, k: usize) {
+        for (j, cj) in self.c.iter_mut().enumerate() {
+            *cj = if j == k { 1.0 } else { 0.0 };
+        }
+    }
+
     /// Appends the row `a · x <= b` (the first `n` entries of `a`; missing ones are zero).
     pub fn push_row(&mut self, a: &[f64], b: f64) {
         for k in 0..self.n {

@@ -5,6 +5,7 @@ use super::{
     Certificate, ChainState, EqualTorques, FixedPoint, Gradient, Simplex, Stage, StageError,
     StageReport, StageSettings, StageStatus, constraint_rows,
 };
+use super::level::{LevelSolver, LpBackend};
 use crate::conic::{ConicProgram, ConicStatus};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -19,6 +20,8 @@ pub struct ExactSettings {
     pub absolute_tolerance: f64,
     /// Largest number of conic solves.
     pub max_solves: usize,
+    /// The LP solver (the friction cone's programs always go to clarabel).
+    pub lp: LpBackend,
 }
 
 impl Default for ExactSettings {
@@ -27,6 +30,7 @@ impl Default for ExactSettings {
             tolerance: 1e-6,
             absolute_tolerance: 1e-7,
             max_solves: 30,
+            lp: LpBackend::Dense,
         }
     }
 }
@@ -124,6 +128,7 @@ impl Exact {
         problem: &Problem,
         state: &ChainState,
         solves: &mut usize,
+        level: &mut LevelSolver,
     ) -> Result<Start, StageError> {
         if let Some(z) = state.valid_point() {
             return Ok(Start::Point(z.to_vec()));
@@ -142,9 +147,18 @@ impl Exact {
             };
             return Ok(Start::Point(best));
         }
-        let simplex = Simplex::default().run(problem, &ChainState::default())?;
+        // The simplex vertex: on the dense solver when it decides (a vertex, or a checked
+        // Farkas vector), else the simplex stage on clarabel.
         *solves += 1;
-        match (simplex.status, simplex.point) {
+        let (status, point) = match level.simplex(problem) {
+            Some(sol) if sol.status == ConicStatus::Solved => (StageStatus::Solved, Some(sol.x)),
+            Some(sol) if sol.status == ConicStatus::Infeasible => (StageStatus::Infeasible, None),
+            _ => {
+                let simplex = Simplex::default().run(problem, &ChainState::default())?;
+                (simplex.status, simplex.point)
+            }
+        };
+        match (status, point) {
             (StageStatus::Solved, Some(p)) => {
                 // A simplex vertex can be far from the optimum (a wheel at N_min); a few cheap
                 // descent steps save Dinkelbach iterations.
@@ -199,7 +213,8 @@ impl Stage for Exact {
         s.check(self.name())?;
         let d = problem.dim;
         let mut solves = 0;
-        let mut z = match Exact::start(problem, state, &mut solves)? {
+        let mut level = LevelSolver::new(s.lp);
+        let mut z = match Exact::start(problem, state, &mut solves, &mut level)? {
             Start::Point(z) => z,
             Start::Infeasible(note) => {
                 return Ok(StageReport {
@@ -231,12 +246,13 @@ impl Stage for Exact {
             // optimum (Crouzeix-Ferland-Schaible); any positive weights keep it correct.
             let weights: Vec<f64> = problem.wheels.iter().map(|w| w.normal.at(&z)).collect();
             let s_lower = -(1.0 + mu);
-            let sol = Exact::level_program(problem, mu, Some(&weights), s_lower).solve();
+            let sol = level.level(problem, mu, &weights, s_lower, &z);
             solves += 1;
             if !sol.status.has_point() {
                 break;
             }
-            let sk = sol.objective.min(0.0);
+            // The lower bound uses the dual objective (a bound by weak duality).
+            let sk = sol.lower.min(0.0);
             // `mu + s wmax / n_min` bounds the optimum from below, but only when `s` is the true
             // minimum: not when the artificial bound `s >= s_lower` is active, nor when the
             // solve reached reduced accuracy only.
@@ -269,7 +285,7 @@ impl Stage for Exact {
             // With unit weights, s* is the least uniform violation of `ratio_i <= mu_lo`: a
             // positive optimum (or infeasibility) proves that no point reaches mu_lo.
             let ones = vec![1.0; problem.wheels.len()];
-            let sol = Exact::level_program(problem, mu_lo, Some(&ones), -(1.0 + mu_lo)).solve();
+            let sol = level.level(problem, mu_lo, &ones, -(1.0 + mu_lo), &z);
             solves += 1;
             let force_scale = problem
                 .wheels
@@ -278,9 +294,7 @@ impl Stage for Exact {
                 .fold(1e-9, f64::max);
             let proves = match sol.status {
                 ConicStatus::Infeasible | ConicStatus::AlmostInfeasible => true,
-                ConicStatus::Solved | ConicStatus::AlmostSolved => {
-                    sol.objective > 1e-9 * force_scale
-                }
+                ConicStatus::Solved | ConicStatus::AlmostSolved => sol.lower > 1e-9 * force_scale,
                 _ => false,
             };
             if proves {
@@ -296,6 +310,16 @@ impl Stage for Exact {
             z,
             solves,
             format!("certified within [{lower:.9}, {mu:.9}]"),
+        );
+        let solvers = format!(
+            "; LPs: {} dense, {} clarabel{}",
+            level.dense,
+            level.clarabel,
+            if level.fallbacks > 0 {
+                format!(" ({} the dense solver could not decide)", level.fallbacks)
+            } else {
+                String::new()
+            }
         );
         let mut note = String::new();
         if !accurate {
@@ -314,6 +338,7 @@ impl Stage for Exact {
                 note = "the gap is above the tolerance".into();
             }
         }
+        r.note.push_str(&solvers);
         r.certificate = Some(Certificate {
             lower,
             upper: mu,
