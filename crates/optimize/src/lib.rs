@@ -28,6 +28,7 @@ pub mod problem;
 pub mod run;
 pub mod stages;
 pub mod violation;
+pub mod workspace;
 
 pub use chain::{
     Chain, ChainSettings, ChainSpec, Condition, OptimizeError, RollingSettings, StageSpec, StepSpec,
@@ -35,8 +36,9 @@ pub use chain::{
 pub use problem::{Problem, SlipMeasure};
 pub use run::{
     ChainReport, ChainStatus, ContactReport, Infeasibility, ReportedPoint, RollingReport,
-    Verification, optimize, problem_at,
+    Verification, optimize, optimize_in, problem_at,
 };
+pub use workspace::Workspace;
 pub use stages::{
     Certificate, ChainState, LpBackend, Stage, StageError, StageReport, StageSettings, StageStatus,
 };

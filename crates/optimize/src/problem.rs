@@ -119,13 +119,42 @@ impl Problem {
         n_min: f64,
         measure: SlipMeasure,
     ) -> Problem {
-        let dim = space.dimension;
-        let affine = |col: usize| Affine {
-            c0: space.particular[col],
-            g: space.basis.iter().map(|b| b[col]).collect(),
+        let mut problem = Problem {
+            dim: space.dimension,
+            wheels: Vec::new(),
+            motors: Vec::new(),
+            n_min,
+            measure,
+            space,
+            constraints: Vec::new(),
+            coordinates_bounded: false,
         };
-        let mut wheels = Vec::new();
-        let mut motors = Vec::new();
+        problem.refill(unknowns, limits, n_min, measure, true);
+        problem
+    }
+
+    /// Rebuilds the wheels, motors and constraints from `self.space` in place, reusing their
+    /// storage; the names are written only with `names` (they depend on the model, `n_min` and
+    /// the limits alone, so a workspace keeps them from state to state).
+    pub(crate) fn refill(
+        &mut self,
+        unknowns: &[Unknown],
+        limits: &[f64],
+        n_min: f64,
+        measure: SlipMeasure,
+        names: bool,
+    ) {
+        let space = &self.space;
+        let dim = space.dimension;
+        self.dim = dim;
+        self.n_min = n_min;
+        self.measure = measure;
+        let fill = |a: &mut Affine, col: usize| {
+            a.c0 = space.particular[col];
+            a.g.clear();
+            a.g.extend(space.basis.iter().map(|b| b[col]));
+        };
+        let (mut nw, mut nm) = (0, 0);
         let mut limit_iter = limits.iter();
         for (col, u) in unknowns.iter().enumerate().filter(|(_, u)| u.of_interest) {
             match u.kind {
@@ -135,61 +164,112 @@ impl Problem {
                             .iter()
                             .position(|v| v.joint == u.joint && v.kind == kind)
                     };
-                    let (Some(t),) = (find(UnknownKind::Tangential),) else {
+                    let Some(t) = find(UnknownKind::Tangential) else {
                         continue;
                     };
-                    wheels.push(Wheel {
-                        part: u.part.clone(),
-                        contact: u.joint.clone(),
-                        normal: affine(col),
-                        tangential: affine(t),
-                        lateral: find(UnknownKind::Lateral).map(affine),
-                        normal_col: col,
-                    });
+                    if nw == self.wheels.len() {
+                        self.wheels.push(Wheel {
+                            part: u.part.clone(),
+                            contact: u.joint.clone(),
+                            normal: Affine { c0: 0.0, g: Vec::new() },
+                            tangential: Affine { c0: 0.0, g: Vec::new() },
+                            lateral: None,
+                            normal_col: col,
+                        });
+                    }
+                    let w = &mut self.wheels[nw];
+                    nw += 1;
+                    if names {
+                        w.part.clone_from(&u.part);
+                        w.contact.clone_from(&u.joint);
+                    }
+                    w.normal_col = col;
+                    fill(&mut w.normal, col);
+                    fill(&mut w.tangential, t);
+                    match find(UnknownKind::Lateral) {
+                        Some(l) => fill(
+                            w.lateral.get_or_insert_with(|| Affine { c0: 0.0, g: Vec::new() }),
+                            l,
+                        ),
+                        None => w.lateral = None,
+                    }
                 }
                 UnknownKind::Torque => {
                     let limit = limit_iter.next().copied().unwrap_or(f64::INFINITY);
-                    motors.push(MotorVar {
-                        joint: u.joint.clone(),
-                        torque: affine(col),
-                        limit,
-                    });
+                    if nm == self.motors.len() {
+                        self.motors.push(MotorVar {
+                            joint: u.joint.clone(),
+                            torque: Affine { c0: 0.0, g: Vec::new() },
+                            limit,
+                        });
+                    }
+                    let m = &mut self.motors[nm];
+                    nm += 1;
+                    if names {
+                        m.joint.clone_from(&u.joint);
+                    }
+                    m.limit = limit;
+                    fill(&mut m.torque, col);
                 }
                 _ => {}
             }
         }
-        let mut constraints = Vec::new();
-        let force_scale = wheels
+        self.wheels.truncate(nw);
+        self.motors.truncate(nm);
+        let force_scale = self
+            .wheels
             .iter()
             .map(|w| w.normal.c0.abs())
             .fold(1e-9, f64::max);
-        for w in &wheels {
+        let mut nc = 0;
+        let constraints = &mut self.constraints;
+        let mut push = |a: &mut dyn FnMut(&mut Vec<f64>), b: f64, scale: f64, name: &dyn Fn() -> String| {
+            if nc == constraints.len() {
+                constraints.push(Constraint {
+                    name: name(),
+                    a: Vec::new(),
+                    b,
+                    scale,
+                });
+            } else if names {
+                constraints[nc].name = name();
+            }
+            let c = &mut constraints[nc];
+            c.a.clear();
+            a(&mut c.a);
+            c.b = b;
+            c.scale = scale;
+            nc += 1;
+        };
+        for w in &self.wheels {
             // -N(z) <= -n_min, kept MARGIN inside so that every accepted point meets the true
             // bound although solvers and validity checks work to a tolerance.
-            constraints.push(Constraint {
-                name: format!("N_{} >= {}", w.contact, short(n_min)),
-                a: w.normal.g.iter().map(|x| -x).collect(),
-                b: w.normal.c0 - n_min - MARGIN * force_scale,
-                scale: force_scale,
-            });
+            push(
+                &mut |a| a.extend(w.normal.g.iter().map(|x| -x)),
+                w.normal.c0 - n_min - MARGIN * force_scale,
+                force_scale,
+                &|| format!("N_{} >= {}", w.contact, short(n_min)),
+            );
         }
-        for m in &motors {
+        for m in &self.motors {
             if m.limit.is_finite() {
-                constraints.push(Constraint {
-                    name: format!("m_{} <= {}", m.joint, short(m.limit)),
-                    a: m.torque.g.clone(),
-                    b: m.limit * (1.0 - MARGIN) - m.torque.c0,
-                    scale: m.limit,
-                });
-                constraints.push(Constraint {
-                    name: format!("m_{} >= -{}", m.joint, short(m.limit)),
-                    a: m.torque.g.iter().map(|x| -x).collect(),
-                    b: m.limit * (1.0 - MARGIN) + m.torque.c0,
-                    scale: m.limit,
-                });
+                push(
+                    &mut |a| a.extend_from_slice(&m.torque.g),
+                    m.limit * (1.0 - MARGIN) - m.torque.c0,
+                    m.limit,
+                    &|| format!("m_{} <= {}", m.joint, short(m.limit)),
+                );
+                push(
+                    &mut |a| a.extend(m.torque.g.iter().map(|x| -x)),
+                    m.limit * (1.0 - MARGIN) + m.torque.c0,
+                    m.limit,
+                    &|| format!("m_{} >= -{}", m.joint, short(m.limit)),
+                );
             }
         }
-        let coordinates_bounded = (0..dim).all(|k| {
+        self.constraints.truncate(nc);
+        let motors = &self.motors;
+        self.coordinates_bounded = (0..dim).all(|k| {
             motors.iter().any(|m| {
                 m.limit.is_finite()
                     && m.torque
@@ -199,16 +279,6 @@ impl Problem {
                         .all(|(j, &g)| if j == k { g == 1.0 } else { g == 0.0 })
             })
         });
-        Problem {
-            dim,
-            wheels,
-            motors,
-            n_min,
-            measure,
-            space,
-            constraints,
-            coordinates_bounded,
-        }
     }
 
     /// True when wheel `i` uses the friction-cone measure.

@@ -6,6 +6,7 @@ use crate::chain::{Chain, ChainSettings, Condition, OptimizeError};
 use crate::problem::Problem;
 use crate::stages::{Certificate, ChainState, Exact, Stage, StageReport, StageStatus, accept};
 use crate::violation::least_violation;
+use crate::workspace::Workspace;
 use quasistatic_model::{Model, State};
 use quasistatic_statics::{ReducedSystem, ReductionPlan, StaticsError};
 use serde::Serialize;
@@ -229,7 +230,8 @@ fn run_chain(
     Ok((state, reports))
 }
 
-/// Builds the torque problem of a model at a state, with given rolling coefficients.
+/// Builds the torque problem of a model at a state, with given rolling coefficients (see
+/// [`Workspace::problem_at`] for the same without allocating from state to state).
 pub fn problem_at(
     model: &Model,
     plan: &ReductionPlan,
@@ -237,34 +239,9 @@ pub fn problem_at(
     rolling: &[f64],
     settings: &ChainSettings,
 ) -> Result<Problem, OptimizeError> {
-    Ok(problem_and_reduced(model, plan, state, rolling, settings)?.0)
-}
-
-fn problem_and_reduced(
-    model: &Model,
-    plan: &ReductionPlan,
-    state: &State,
-    rolling: &[f64],
-    settings: &ChainSettings,
-) -> Result<(Problem, ReducedSystem), OptimizeError> {
-    let reduced = plan.reduce_with(model, state, rolling)?;
-    let unknowns = &plan.equations().unknowns[..plan.interest()];
-    let space = reduced.solution_space(unknowns)?;
-    if !space.consistent {
-        // No torques balance the robot: the state is not a static equilibrium.
-        return Err(StaticsError::Inconsistent {
-            residual: space.residual,
-        }
-        .into());
-    }
-    let problem = Problem::new(
-        space,
-        unknowns,
-        plan.motor_limits(),
-        settings.n_min,
-        settings.measure,
-    );
-    Ok((problem, reduced))
+    Ok(Workspace::new()
+        .problem_at(model, plan, state, rolling, settings)?
+        .clone())
 }
 
 /// Per contact with rolling data: its name, its base coefficient `0.15 sqrt(R / (l E))` with
@@ -283,12 +260,16 @@ fn rolling_bases(plan: &ReductionPlan) -> Vec<(String, f64, usize)> {
         .collect()
 }
 
-/// One linearised problem, solved.
+/// One linearised problem, solved (the problem itself stays in the workspace).
 struct Solved {
-    problem: Problem,
-    reduced: ReducedSystem,
     state: ChainState,
     reports: Vec<StageReport>,
+}
+
+thread_local! {
+    /// [`optimize`]'s workspace on this thread (a nested call, as for the rolling reference,
+    /// uses a fresh one).
+    static WORKSPACE: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::new());
 }
 
 /// Runs `chain` on `model` at `state`.
@@ -311,6 +292,22 @@ pub fn optimize(
     state: &State,
     chain: &Chain,
 ) -> Result<ChainReport, OptimizeError> {
+    WORKSPACE.with(|ws| match ws.try_borrow_mut() {
+        Ok(mut ws) => optimize_in(&mut ws, model, plan, state, chain),
+        Err(_) => optimize_in(&mut Workspace::new(), model, plan, state, chain),
+    })
+}
+
+/// [`optimize`] with the per-state buffers of `workspace` (reuse it for every state of a model:
+/// the reduction, the solution space and the torque problem then allocate nothing after the
+/// first state). [`optimize`] keeps such a workspace per thread by itself.
+pub fn optimize_in(
+    workspace: &mut Workspace,
+    model: &Model,
+    plan: &ReductionPlan,
+    state: &State,
+    chain: &Chain,
+) -> Result<ChainReport, OptimizeError> {
     chain.settings.validate()?;
     if model.motors().next().is_none() {
         return Err(OptimizeError::NoMotors(model.name.clone()));
@@ -323,7 +320,7 @@ pub fn optimize(
     let mut previous_change = f64::INFINITY;
     let mut iterations = 0;
     let solved = loop {
-        let (problem, reduced) = problem_and_reduced(model, plan, state, &rho, &chain.settings)?;
+        let (problem, _) = workspace.build(model, plan, state, &rho, &chain.settings)?;
         // Without rolling resistance the reference is of this very problem; with it, the
         // intermediate linearisations need none (see below).
         let (cs, reports) = run_chain(
@@ -332,19 +329,14 @@ pub fn optimize(
             chain.settings.reference && bases.is_empty(),
         )?;
         iterations += 1;
-        let solved = Solved {
-            problem,
-            reduced,
-            state: cs,
-            reports,
-        };
+        let solved = Solved { state: cs, reports };
         if bases.is_empty() {
             break solved;
         }
         let Some(z) = solved.state.valid_point() else {
             break solved;
         };
-        let u = solved.problem.unknowns(z);
+        let u = problem.unknowns(z);
         let normals: Vec<f64> = bases.iter().map(|(_, _, col)| u[*col].max(0.0)).collect();
         let scale = normals.iter().copied().fold(chain.settings.n_min, f64::max);
         let change = normals
@@ -388,8 +380,13 @@ pub fn optimize(
     if !bases.is_empty() && chain.settings.reference && !from_chain {
         solved.state.reference = Some(rolling_reference(model, plan, state, &chain.settings)?);
     }
+    let Some((problem, reduced)) = workspace.current() else {
+        return Err(StaticsError::Decomposition { rows: 0, cols: 0 }.into());
+    };
     report(
         plan,
+        problem,
+        reduced,
         solved,
         from_chain,
         &bases,
@@ -429,8 +426,11 @@ fn rolling_reference(
 }
 
 /// Decides the status, verifies a solution and writes the report.
+#[allow(clippy::too_many_arguments)]
 fn report(
     plan: &ReductionPlan,
+    problem: &Problem,
+    reduced: &ReducedSystem,
     solved: Solved,
     from_chain: bool,
     bases: &[(String, f64, usize)],
@@ -438,12 +438,7 @@ fn report(
     rolling: Option<RollingReport>,
     converged: bool,
 ) -> Result<ChainReport, OptimizeError> {
-    let Solved {
-        problem,
-        reduced,
-        state: cs,
-        reports,
-    } = solved;
+    let Solved { state: cs, reports } = solved;
     let mut warnings = Vec::new();
     if reduced.loop_rank_deficit > 0 {
         warnings.push(format!(

@@ -28,5 +28,7 @@ pub mod reduction;
 pub mod solution;
 
 pub use equations::{Equation, Equations, Unknown, UnknownKind};
-pub use reduction::{ReducedSystem, ReductionPlan, RowOrigin, StaticsError, least_squares};
-pub use solution::{AffineForm, SolutionSpace};
+pub use reduction::{
+    ReducedSystem, ReductionPlan, ReductionWorkspace, RowOrigin, StaticsError, least_squares,
+};
+pub use solution::{AffineForm, SolutionScratch, SolutionSpace};

@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 /// `U = particular + basis * z`, and the same written over chosen free unknowns.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Default)]
 pub struct SolutionSpace {
     /// Rank of `M`.
     pub rank: usize,
@@ -30,7 +30,7 @@ pub struct SolutionSpace {
 }
 
 /// One unknown as an affine function of the free unknowns.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Default)]
 pub struct AffineForm {
     /// Constant term.
     pub offset: f64,
@@ -79,18 +79,37 @@ impl ReducedSystem {
     ///
     /// Complexity: O(rows² cols).
     pub fn solution_space(&self, unknowns: &[Unknown]) -> Result<SolutionSpace, StaticsError> {
+        let mut space = SolutionSpace::default();
+        self.solution_space_into(unknowns, &mut space, &mut SolutionScratch::default())?;
+        Ok(space)
+    }
+
+    /// As [`ReducedSystem::solution_space`], into `out` with the buffers of `scratch`: once
+    /// they have grown to this size, no allocation.
+    pub fn solution_space_into(
+        &self,
+        unknowns: &[Unknown],
+        out: &mut SolutionSpace,
+        scratch: &mut SolutionScratch,
+    ) -> Result<(), StaticsError> {
         let (m, n) = (self.rows, self.cols);
         let is_torque = |i: usize| {
             unknowns
                 .get(i)
                 .is_some_and(|u| u.kind == UnknownKind::Torque)
         };
-        let order: Vec<usize> = (0..n)
-            .filter(|&i| !is_torque(i))
-            .chain((0..n).filter(|&i| is_torque(i)))
-            .collect();
+        let SolutionScratch {
+            order,
+            a,
+            pivots,
+            is_pivot,
+        } = scratch;
+        order.clear();
+        order.extend((0..n).filter(|&i| !is_torque(i)));
+        order.extend((0..n).filter(|&i| is_torque(i)));
         let w = n + 1;
-        let mut a = vec![0.0; m * w];
+        a.clear();
+        a.resize(m * w, 0.0);
         for i in 0..m {
             for &(c, v) in self.row(i) {
                 a[i * w + c] += v;
@@ -107,9 +126,9 @@ impl ReducedSystem {
             .map(|(_, x)| x.abs())
             .fold(0.0f64, f64::max);
         let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
-        let mut pivots: Vec<(usize, usize)> = Vec::new();
+        pivots.clear();
         let mut row = 0;
-        for &c in &order {
+        for &c in order.iter() {
             if row == m {
                 break;
             }
@@ -144,43 +163,52 @@ impl ReducedSystem {
         let rank = pivots.len();
         let residual = (rank..m).map(|i| a[i * w + n].powi(2)).sum::<f64>().sqrt();
         let r_scale = self.r.iter().map(|x| x.abs()).fold(1.0, f64::max);
-        let consistent = residual <= 1e-8 * r_scale;
-        let mut is_pivot = vec![None; n];
-        for &(i, c) in &pivots {
+        is_pivot.clear();
+        is_pivot.resize(n, None);
+        for &(i, c) in pivots.iter() {
             is_pivot[c] = Some(i);
         }
-        let free: Vec<usize> = (0..n).filter(|&c| is_pivot[c].is_none()).collect();
-        let d = free.len();
-        let affine: Vec<AffineForm> = (0..n)
-            .map(|c| match is_pivot[c] {
-                Some(i) => AffineForm {
-                    offset: a[i * w + n],
-                    coefficients: free.iter().map(|&f| -a[i * w + f]).collect(),
-                },
-                None => AffineForm {
-                    offset: 0.0,
-                    coefficients: free
-                        .iter()
-                        .map(|&f| if f == c { 1.0 } else { 0.0 })
-                        .collect(),
-                },
-            })
-            .collect();
-        let particular: Vec<f64> = affine.iter().map(|f| f.offset).collect();
-        let basis: Vec<Vec<f64>> = (0..d)
-            .map(|k| affine.iter().map(|f| f.coefficients[k]).collect())
-            .collect();
-        Ok(SolutionSpace {
-            rank,
-            dimension: d,
-            particular,
-            basis,
-            residual,
-            consistent,
-            free,
-            affine,
-        })
+        out.free.clear();
+        out.free.extend((0..n).filter(|&c| is_pivot[c].is_none()));
+        let d = out.free.len();
+        out.affine.resize_with(n, AffineForm::default);
+        for (c, form) in out.affine.iter_mut().enumerate() {
+            form.coefficients.clear();
+            match is_pivot[c] {
+                Some(i) => {
+                    form.offset = a[i * w + n];
+                    form.coefficients
+                        .extend(out.free.iter().map(|&f| -a[i * w + f]));
+                }
+                None => {
+                    form.offset = 0.0;
+                    form.coefficients
+                        .extend(out.free.iter().map(|&f| if f == c { 1.0 } else { 0.0 }));
+                }
+            }
+        }
+        out.particular.clear();
+        out.particular.extend(out.affine.iter().map(|f| f.offset));
+        out.basis.resize_with(d, Vec::new);
+        for (k, b) in out.basis.iter_mut().enumerate() {
+            b.clear();
+            b.extend(out.affine.iter().map(|f| f.coefficients[k]));
+        }
+        out.rank = rank;
+        out.dimension = d;
+        out.residual = residual;
+        out.consistent = residual <= 1e-8 * r_scale;
+        Ok(())
     }
+}
+
+/// Buffers of [`ReducedSystem::solution_space_into`].
+#[derive(Debug, Clone, Default)]
+pub struct SolutionScratch {
+    order: Vec<usize>,
+    a: Vec<f64>,
+    pivots: Vec<(usize, usize)>,
+    is_pivot: Vec<Option<usize>>,
 }
 
 impl SolutionSpace {

@@ -118,9 +118,24 @@ impl LoopGroup {
     }
 
     /// Largest closure residual at `values`.
+    ///
+    /// Evaluated in buffers kept per thread: this check runs for every state the statics
+    /// reduce, whose per-state path allocates nothing after the first state.
     pub fn residual(&self, values: &[f64]) -> f64 {
-        let e = self.evaluate(values);
-        max_abs(&e.residuals)
+        thread_local! {
+            static BUFFERS: std::cell::RefCell<(Vec<f64>, Vec<f64>)> =
+                const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+        }
+        BUFFERS.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut buffers) => {
+                let (scratch, out) = &mut *buffers;
+                self.tape.scratch_into(scratch);
+                out.resize(self.tape.len(), 0.0);
+                self.tape.eval_into(values, scratch, out);
+                max_abs(&out[..self.equations])
+            }
+            Err(_) => max_abs(&self.evaluate(values).residuals),
+        })
     }
 
     /// Solves for the dependent angles in `values` (warm-started from their values there) by

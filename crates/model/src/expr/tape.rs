@@ -93,6 +93,11 @@ impl Tape {
         self.init.clone()
     }
 
+    /// Resets `scratch` to a scratch buffer for [`Tape::eval_into`], reusing its storage.
+    pub fn scratch_into(&self, scratch: &mut Vec<f64>) {
+        scratch.clone_from(&self.init);
+    }
+
     /// Evaluates the tape for `state` (values of the state variables in declaration order) and
     /// writes the outputs into `out`, which must have [`Tape::len`] entries.
     pub fn eval_into(&self, state: &[f64], scratch: &mut [f64], out: &mut [f64]) {

@@ -79,7 +79,9 @@ impl Core {
             {
                 continue;
             }
-            if self.slack(lp, i).abs() > 1e3 * tol * x_scale {
+            // Only rows active to rounding: a row merely near the start would leave a gap
+            // (its multiplier times its slack); the ratio test steps onto it exactly instead.
+            if self.slack(lp, i).abs() > tol * x_scale {
                 continue;
             }
             self.working.push(i);

@@ -209,12 +209,33 @@ impl Stage for Exact {
     }
 
     fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
+        self.0.check(self.name())?;
+        // One dense solver per thread, its buffers kept from state to state.
+        LEVEL.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut level) => {
+                level.reset(self.0.lp);
+                self.run_with(problem, state, &mut level)
+            }
+            Err(_) => self.run_with(problem, state, &mut LevelSolver::new(self.0.lp)),
+        })
+    }
+}
+
+thread_local! {
+    static LEVEL: std::cell::RefCell<LevelSolver> = std::cell::RefCell::new(LevelSolver::default());
+}
+
+impl Exact {
+    fn run_with(
+        &self,
+        problem: &Problem,
+        state: &ChainState,
+        level: &mut LevelSolver,
+    ) -> Result<StageReport, StageError> {
         let s = &self.0;
-        s.check(self.name())?;
         let d = problem.dim;
         let mut solves = 0;
-        let mut level = LevelSolver::new(s.lp);
-        let mut z = match Exact::start(problem, state, &mut solves, &mut level)? {
+        let mut z = match Exact::start(problem, state, &mut solves, level)? {
             Start::Point(z) => z,
             Start::Infeasible(note) => {
                 return Ok(StageReport {
@@ -312,8 +333,9 @@ impl Stage for Exact {
             format!("certified within [{lower:.9}, {mu:.9}]"),
         );
         let solvers = format!(
-            "; LPs: {} dense, {} clarabel{}",
+            "; LPs: {} dense ({} steps), {} clarabel{}",
             level.dense,
+            level.steps,
             level.clarabel,
             if level.fallbacks > 0 {
                 format!(" ({} the dense solver could not decide)", level.fallbacks)

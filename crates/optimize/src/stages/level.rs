@@ -50,6 +50,8 @@ pub(crate) struct LevelSolver {
     pub(crate) clarabel: usize,
     /// Of those, the dense solver's undecided cases.
     pub(crate) fallbacks: usize,
+    /// Active-set steps of the dense solves.
+    pub(crate) steps: usize,
 }
 
 impl LevelSolver {
@@ -59,6 +61,17 @@ impl LevelSolver {
             backend,
             ..Default::default()
         }
+    }
+
+    /// Starts a stage run with `backend`: the counters and the working set cleared, the buffers
+    /// kept.
+    pub(crate) fn reset(&mut self, backend: LpBackend) {
+        self.backend = backend;
+        self.working.clear();
+        self.dense = 0;
+        self.clarabel = 0;
+        self.fallbacks = 0;
+        self.steps = 0;
     }
 
     /// True when the dense solver may take `problem` (no friction cone in it).
@@ -121,6 +134,7 @@ impl LevelSolver {
         self.start.clear();
         self.start.resize(d, 0.0);
         let sol = self.solver.solve(&self.lp, None, &[]);
+        self.steps += sol.iterations;
         match sol.status {
             LpStatus::Optimal => {
                 self.dense += 1;
@@ -151,6 +165,7 @@ impl LevelSolver {
         let sol = self
             .solver
             .solve(&self.lp, Some(&self.start), &self.working);
+        self.steps += sol.iterations;
         if sol.status != LpStatus::Optimal {
             self.fallbacks += 1;
             return None;
@@ -350,5 +365,18 @@ mod tests {
         let agreed = agreement(1000);
         eprintln!("{agreed} LPs agreed");
         assert!(agreed >= 4 * 1000 * 6 / 2, "only {agreed} LPs compared");
+    }
+}
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod debug_tmp {
+    #[test]
+    fn debug_three_wheels() {
+        let path = format!("{}/../../models/three_wheels.ron", env!("CARGO_MANIFEST_DIR"));
+        let model = quasistatic_model::load_file(&path).unwrap();
+        let plan = quasistatic_statics::ReductionPlan::new(&model);
+        let st = model.state(Some("slope10")).unwrap();
+        let r = crate::optimize(&model, &plan, &st, &crate::Chain::exact()).unwrap();
+        for s in &r.stages { eprintln!("{} {}", s.name, s.note); }
     }
 }

@@ -13,10 +13,26 @@ pub(crate) fn householder_eliminate(
     width: usize,
     nc: usize,
 ) -> (usize, Vec<usize>) {
+    let (mut perm, mut v) = (Vec::new(), Vec::new());
+    let rank = householder_eliminate_in(data, m, width, nc, &mut perm, &mut v);
+    (rank, perm)
+}
+
+/// [`householder_eliminate`] with the column permutation and the reflector in caller-owned
+/// buffers (the per-state path allocates nothing); returns the rank, `perm` the pivot order.
+pub(crate) fn householder_eliminate_in(
+    data: &mut [f64],
+    m: usize,
+    width: usize,
+    nc: usize,
+    perm: &mut Vec<usize>,
+    v: &mut Vec<f64>,
+) -> usize {
+    perm.clear();
+    perm.extend(0..nc);
     if m == 0 || nc == 0 {
-        return (0, (0..nc).collect());
+        return 0;
     }
-    let mut perm: Vec<usize> = (0..nc).collect();
     let col_norm2 = |data: &[f64], c: usize, from: usize| {
         data[c * m + from..(c + 1) * m]
             .iter()
@@ -28,7 +44,8 @@ pub(crate) fn householder_eliminate(
         .fold(0.0f64, f64::max)
         .sqrt();
     let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
-    let mut v = vec![0.0; m];
+    v.clear();
+    v.resize(m, 0.0);
     let mut rank = 0;
     for k in 0..nc.min(m) {
         let (best, norm2) = (k..nc)
@@ -59,7 +76,7 @@ pub(crate) fn householder_eliminate(
         }
         rank += 1;
     }
-    (rank, perm)
+    rank
 }
 
 /// Least squares `min |A x - b|` for a small dense `A` (rows x n, row-major) by

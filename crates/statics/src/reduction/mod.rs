@@ -22,6 +22,7 @@ mod plan;
 
 pub use householder::least_squares;
 
+
 use crate::equations::Equations;
 use quasistatic_model::expr::Tape;
 use quasistatic_model::{Model, State};
@@ -234,6 +235,25 @@ pub struct ReducedSystem {
     coefficients: Vec<f64>,
 }
 
+/// Reusable buffers of the reduction ([`ReductionPlan::reduce_in`]): the tape's scratch, the
+/// inputs and the reduced system itself, kept from state to state.
+#[derive(Debug, Clone, Default)]
+pub struct ReductionWorkspace {
+    /// The plan whose tape the scratch belongs to.
+    fingerprint: Option<u64>,
+    input: Vec<f64>,
+    scratch: Vec<f64>,
+    numeric: numeric::NumericScratch,
+    reduced: Option<ReducedSystem>,
+}
+
+impl ReductionWorkspace {
+    /// The last reduced system, if any.
+    pub fn reduced(&self) -> Option<&ReducedSystem> {
+        self.reduced.as_ref()
+    }
+}
+
 /// A loop group's rows before elimination, column-major over [chords | its U columns | const].
 #[derive(Debug, Clone)]
 struct GroupBlock {
@@ -241,9 +261,28 @@ struct GroupBlock {
     chords: usize,
     ucols: Vec<usize>,
     data: Vec<f64>,
+    /// Scratch: the block after the elimination of its chords.
+    eliminated: Vec<f64>,
 }
 
 impl ReducedSystem {
+    /// A system with no rows, to be filled by the reduction.
+    fn empty() -> Self {
+        ReducedSystem {
+            rows: 0,
+            cols: 0,
+            r: Vec::new(),
+            row_start: Vec::new(),
+            entries: Vec::new(),
+            loop_rank_deficit: 0,
+            fingerprint: 0,
+            acc: Vec::new(),
+            acc_const: Vec::new(),
+            group_blocks: Vec::new(),
+            coefficients: Vec::new(),
+        }
+    }
+
     /// `M` as dense row-major data (`rows x cols`).
     pub fn m(&self) -> Vec<f64> {
         let mut m = vec![0.0; self.rows * self.cols];
@@ -315,20 +354,58 @@ impl ReductionPlan {
         state: &State,
         rolling: &[f64],
     ) -> Result<ReducedSystem, StaticsError> {
+        let mut workspace = ReductionWorkspace::default();
+        self.reduce_in(model, state, rolling, &mut workspace)?;
+        workspace
+            .reduced
+            .ok_or(StaticsError::Decomposition { rows: 0, cols: 0 })
+    }
+
+    /// As [`ReductionPlan::reduce_with`], into `workspace`: once its buffers have grown to this
+    /// plan's size (after the first state), a reduction allocates nothing.
+    ///
+    /// ```
+    /// use quasistatic_model::examples::TWO_WHEELS;
+    /// use quasistatic_statics::{ReductionPlan, ReductionWorkspace};
+    /// let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
+    /// let plan = ReductionPlan::new(&model);
+    /// let mut workspace = ReductionWorkspace::default();
+    /// let state = model.state(Some("slope"))?;
+    /// let reduced = plan.reduce_in(&model, &state, &[], &mut workspace)?;
+    /// assert_eq!(reduced.m(), plan.reduce(&model, &state)?.m());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn reduce_in<'w>(
+        &self,
+        model: &Model,
+        state: &State,
+        rolling: &[f64],
+        workspace: &'w mut ReductionWorkspace,
+    ) -> Result<&'w ReducedSystem, StaticsError> {
         self.check_model(model)?;
         model.check_state(state)?;
         check_len("the rolling coefficients", rolling.len(), self.n_rolling)?;
-        let mut input = Vec::with_capacity(self.n_state + self.n_rolling);
-        input.extend_from_slice(&state.values);
-        input.extend_from_slice(rolling);
-        let mut scratch = Vec::new();
-        let mut coefficients = Vec::new();
-        self.evaluate(&input, &mut scratch, &mut coefficients);
+        let ws = workspace;
+        if ws.fingerprint != Some(self.fingerprint) {
+            // Another plan's buffers: the tape's scratch holds its constants.
+            ws.scratch.clear();
+            ws.fingerprint = Some(self.fingerprint);
+        }
+        ws.input.clear();
+        ws.input.reserve(self.n_state + self.n_rolling);
+        ws.input.extend_from_slice(&state.values);
+        ws.input.extend_from_slice(rolling);
+        let reduced = ws.reduced.get_or_insert_with(ReducedSystem::empty);
+        let mut coefficients = std::mem::take(&mut reduced.coefficients);
+        self.evaluate(&ws.input, &mut ws.scratch, &mut coefficients);
+        reduced.coefficients = coefficients;
+        let coefficients = &reduced.coefficients;
         quasistatic_model::kinematics::check_conditions(model, &coefficients[self.cond_out..])?;
         if let Some(bad) = coefficients.iter().position(|x| !x.is_finite()) {
             return Err(self.degenerate(model, bad).into());
         }
-        Ok(self.reduce_numeric(coefficients))
+        self.reduce_numeric(reduced, &mut ws.numeric);
+        Ok(reduced)
     }
 
     /// Checks that `model` is the model this plan was built for.

@@ -1,7 +1,7 @@
 //! The numbers per state: the subtree accumulation and the reduced rows, the loop
 //! eliminations, the recovery of every internal force, and the per-part residuals.
 
-use super::householder::{householder_eliminate, least_squares};
+use super::householder::{householder_eliminate_in, least_squares};
 use super::{GroupBlock, PartPlan, ReducedSystem, ReductionPlan, RowSpec, StaticsError, check_len};
 use nalgebra::Vector3;
 use quasistatic_model::Model;
@@ -15,6 +15,14 @@ fn add_shifted(target: &mut [f64; 6], w: &[f64; 6], d: &Vector3<f64>) {
         target[k] += w[k];
         target[k + 3] += w[k + 3] + m[k];
     }
+}
+
+/// Buffers of [`ReductionPlan::reduce_numeric`].
+#[derive(Debug, Clone, Default)]
+pub(super) struct NumericScratch {
+    row: Vec<(usize, f64)>,
+    perm: Vec<usize>,
+    v: Vec<f64>,
 }
 
 impl ReductionPlan {
@@ -78,11 +86,18 @@ impl ReductionPlan {
         (g(0), [g(3), g(6), g(9)])
     }
 
-    pub(super) fn reduce_numeric(&self, v: Vec<f64>) -> ReducedSystem {
+    /// The reduced system from the tape's outputs in `out.coefficients`, written into `out`'s
+    /// buffers (no allocation once they have grown to this plan's size).
+    pub(super) fn reduce_numeric(&self, out: &mut ReducedSystem, ws: &mut NumericScratch) {
         let n = self.parts.len();
         let off = &self.acc_offset;
-        let mut acc: Vec<[f64; 6]> = vec![[0.0; 6]; off[n]];
-        let mut acc_const: Vec<[f64; 6]> = vec![[0.0; 6]; n];
+        let v = &out.coefficients;
+        let acc = &mut out.acc;
+        acc.clear();
+        acc.resize(off[n], [0.0; 6]);
+        let acc_const = &mut out.acc_const;
+        acc_const.clear();
+        acc_const.resize(n, [0.0; 6]);
         for pos in (0..n).rev() {
             let plan = &self.parts[pos];
             let (done, rest) = acc.split_at_mut(off[pos + 1]);
@@ -94,9 +109,9 @@ impl ReductionPlan {
             }
             let mut cst = [0.0; 6];
             cst.copy_from_slice(&v[plan.constant..plan.constant + 6]);
-            let cp = self.com(&v, plan.part);
+            let cp = self.com(v, plan.part);
             for (child, map) in &plan.children {
-                let d = self.com(&v, self.parts[*child].part) - cp;
+                let d = self.com(v, self.parts[*child].part) - cp;
                 let child_acc = &rest[off[*child] - off[pos + 1]..off[*child + 1] - off[pos + 1]];
                 for (w, target) in child_acc.iter().zip(map) {
                     if let Some(s) = *target {
@@ -107,6 +122,8 @@ impl ReductionPlan {
             }
             acc_const[pos] = cst;
         }
+        let acc = &out.acc;
+        let acc_const = &out.acc_const;
         // One row before loop elimination, written into `out` as (col, value) pairs; returns
         // its constant.
         let row_into = |spec: &RowSpec, out: &mut Vec<(usize, f64)>| -> f64 {
@@ -124,9 +141,9 @@ impl ReductionPlan {
                 }
                 RowSpec::Joint { pos, joint, dof } => {
                     let plan = &self.parts[pos];
-                    let (o, axes) = self.joint_frame(&v, joint);
+                    let (o, axes) = self.joint_frame(v, joint);
                     let e = axes[dof.axis()];
-                    let c = self.com(&v, plan.part);
+                    let c = self.com(v, plan.part);
                     // Free twist about the subtree's reference point c.
                     let (omega, vel) = if dof.is_rotation() {
                         (e, e.cross(&(c - o)))
@@ -149,27 +166,45 @@ impl ReductionPlan {
                 }
             }
         };
-        let mut row = Vec::with_capacity(64);
         let nu = self.interest;
-        let mut entries: Vec<(usize, f64)> = Vec::with_capacity(4 * self.rows.len() + 8 * nu);
-        let mut row_start = Vec::with_capacity(self.rows.len() + 1);
+        let entries = &mut out.entries;
+        entries.clear();
+        let row_start = &mut out.row_start;
+        row_start.clear();
         row_start.push(0);
-        let mut r = Vec::with_capacity(self.rows.len());
+        let r = &mut out.r;
+        r.clear();
         for &ri in &self.plain_rows {
-            let cst = row_into(&self.rows[ri], &mut row);
-            entries.extend(row.iter().copied().filter(|&(c, _)| c < nu));
+            let cst = row_into(&self.rows[ri], &mut ws.row);
+            entries.extend(ws.row.iter().copied().filter(|&(c, _)| c < nu));
             row_start.push(entries.len());
             r.push(-cst);
         }
-        let mut group_blocks = Vec::with_capacity(self.groups.len());
+        let group_blocks = &mut out.group_blocks;
+        group_blocks.truncate(self.groups.len());
         let mut deficit = 0;
-        for group in &self.groups {
+        for (g, group) in self.groups.iter().enumerate() {
             let (m, nc, nk) = (group.rows.len(), group.chords.len(), group.ucols.len());
             let width = nc + nk + 1;
-            let mut data = vec![0.0; width * m];
+            if group_blocks.len() == g {
+                group_blocks.push(GroupBlock {
+                    rows: m,
+                    chords: nc,
+                    ucols: group.ucols.clone(),
+                    data: Vec::new(),
+                    eliminated: Vec::new(),
+                });
+            }
+            let block = &mut group_blocks[g];
+            block.rows = m;
+            block.chords = nc;
+            block.ucols.clone_from(&group.ucols);
+            let data = &mut block.data;
+            data.clear();
+            data.resize(width * m, 0.0);
             for (i, &ri) in group.rows.iter().enumerate() {
-                let cst = row_into(&self.rows[ri], &mut row);
-                for &(c, x) in &row {
+                let cst = row_into(&self.rows[ri], &mut ws.row);
+                for &(c, x) in ws.row.iter() {
                     let col = if c < nu {
                         group.ucols.binary_search(&c).map(|k| nc + k)
                     } else {
@@ -181,13 +216,10 @@ impl ReductionPlan {
                 }
                 data[(width - 1) * m + i] = cst;
             }
-            group_blocks.push(GroupBlock {
-                rows: m,
-                chords: nc,
-                ucols: group.ucols.clone(),
-                data: data.clone(),
-            });
-            let (rank, _) = householder_eliminate(&mut data, m, width, nc);
+            // The block before elimination is kept for the recovery; eliminate a copy.
+            block.eliminated.clone_from(&block.data);
+            let data = &mut block.eliminated;
+            let rank = householder_eliminate_in(data, m, width, nc, &mut ws.perm, &mut ws.v);
             deficit += nc - rank;
             for i in rank..m {
                 entries.extend(
@@ -201,19 +233,10 @@ impl ReductionPlan {
                 r.push(-data[(width - 1) * m + i]);
             }
         }
-        ReducedSystem {
-            rows: r.len(),
-            cols: nu,
-            r,
-            row_start,
-            entries,
-            loop_rank_deficit: deficit,
-            fingerprint: self.fingerprint,
-            acc,
-            acc_const,
-            group_blocks,
-            coefficients: v,
-        }
+        out.rows = out.r.len();
+        out.cols = nu;
+        out.loop_rank_deficit = deficit;
+        out.fingerprint = self.fingerprint;
     }
 
     /// Recovers every unknown (internal reactions included) from the unknowns of interest `u`,

@@ -1,0 +1,102 @@
+//! Reusable buffers for the per-state path (reduction, solution space, torque problem), so that
+//! optimising state after state allocates nothing in it after the first.
+
+use crate::chain::{ChainSettings, OptimizeError};
+use crate::problem::{Problem, SlipMeasure};
+use quasistatic_model::{Model, State};
+use quasistatic_statics::{
+    ReducedSystem, ReductionPlan, ReductionWorkspace, SolutionScratch, SolutionSpace, StaticsError,
+};
+
+/// The per-state buffers of one thread: pass the same workspace for every state of a model
+/// ([`Workspace::problem_at`], [`crate::optimize_in`]). [`crate::optimize`] keeps one per
+/// thread by itself, so a batch over rayon's threads shares nothing between them.
+///
+/// ```
+/// use quasistatic_model::examples::TWO_WHEELS;
+/// use quasistatic_optimize::{ChainSettings, Workspace};
+/// let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
+/// let plan = quasistatic_statics::ReductionPlan::new(&model);
+/// let mut workspace = Workspace::new();
+/// for pitch in [0.0, 0.05, 0.1] {
+///     let mut state = model.default_state();
+///     model.set(&mut state, "pitch", pitch)?;
+///     let problem = workspace.problem_at(&model, &plan, &state, &[], &ChainSettings::default())?;
+///     assert_eq!(problem.dim, 1);
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Default)]
+pub struct Workspace {
+    reduction: ReductionWorkspace,
+    scratch: SolutionScratch,
+    problem: Option<Problem>,
+    /// The model fingerprint and `n_min` the constraint names were written for.
+    names_for: Option<(u64, u64)>,
+}
+
+impl Workspace {
+    /// An empty workspace; its buffers grow on the first state.
+    pub fn new() -> Self {
+        Workspace::default()
+    }
+
+    /// The torque problem at `state` (as [`crate::problem_at`]), built in the workspace.
+    pub fn problem_at(
+        &mut self,
+        model: &Model,
+        plan: &ReductionPlan,
+        state: &State,
+        rolling: &[f64],
+        settings: &ChainSettings,
+    ) -> Result<&Problem, OptimizeError> {
+        Ok(self.build(model, plan, state, rolling, settings)?.0)
+    }
+
+    /// The problem and the reduced system at `state`.
+    pub(crate) fn build(
+        &mut self,
+        model: &Model,
+        plan: &ReductionPlan,
+        state: &State,
+        rolling: &[f64],
+        settings: &ChainSettings,
+    ) -> Result<(&Problem, &ReducedSystem), OptimizeError> {
+        let key = (model.fingerprint(), settings.n_min.to_bits());
+        let names = self.names_for != Some(key);
+        self.names_for = None;
+        let reduced = plan.reduce_in(model, state, rolling, &mut self.reduction)?;
+        let unknowns = &plan.equations().unknowns[..plan.interest()];
+        let problem = self.problem.get_or_insert_with(|| {
+            Problem::new(
+                SolutionSpace::default(),
+                &[],
+                &[],
+                settings.n_min,
+                SlipMeasure::default(),
+            )
+        });
+        reduced.solution_space_into(unknowns, &mut problem.space, &mut self.scratch)?;
+        if !problem.space.consistent {
+            // No torques balance the robot: the state is not a static equilibrium.
+            return Err(StaticsError::Inconsistent {
+                residual: problem.space.residual,
+            }
+            .into());
+        }
+        problem.refill(
+            unknowns,
+            plan.motor_limits(),
+            settings.n_min,
+            settings.measure,
+            names,
+        );
+        self.names_for = Some(key);
+        Ok((problem, reduced))
+    }
+
+    /// The problem and reduced system of the last successful [`Workspace::build`].
+    pub(crate) fn current(&self) -> Option<(&Problem, &ReducedSystem)> {
+        Some((self.problem.as_ref()?, self.reduction.reduced()?))
+    }
+}
