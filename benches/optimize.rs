@@ -65,6 +65,67 @@ fn per_model(c: &mut Criterion) {
     }
 }
 
+/// The targets, measured in one run so that their ratios hold whatever the machine's
+/// load: per Shrimp state the reduction, the exact chain (at most 3x the reduction) and the
+/// paper's chain (at most 2x).
+fn targets(c: &mut Criterion) {
+    let p =
+        Pipeline::load(format!("{}/models/shrimp.ron", env!("CARGO_MANIFEST_DIR"))).expect("loads");
+    let exact = chain_of(vec![StageSpec::Exact(Default::default())]);
+    let mut paper = Chain::paper();
+    paper.settings.reference = false;
+    for state in ["slope10", "step_front"] {
+        let s = p.state(Some(state), &[]).expect("state");
+        let mut group = c.benchmark_group(format!("targets/shrimp/{state}"));
+        group.bench_function("reduction", |b| {
+            b.iter(|| black_box(p.reduce(black_box(&s)).expect("reduces")))
+        });
+        group.bench_function("exact_chain", |b| {
+            b.iter(|| black_box(p.optimize(black_box(&s), &exact).expect("runs")))
+        });
+        group.bench_function("paper_chain", |b| {
+            b.iter(|| black_box(p.optimize(black_box(&s), &paper).expect("runs")))
+        });
+        group.finish();
+    }
+}
+
+/// 1,000 Shrimp states, the exact chain, on a pool of one thread and of two (the target: at
+/// least 1.7x on two cores).
+fn batch_1000(c: &mut Criterion) {
+    let p =
+        Pipeline::load(format!("{}/models/shrimp.ron", env!("CARGO_MANIFEST_DIR"))).expect("loads");
+    let states: Vec<_> = (0..1000)
+        .map(|k| {
+            let a = 0.3 * ((k as f64) * 0.37).sin();
+            let b = 0.2 * ((k as f64) * 0.11).cos();
+            p.state(
+                None,
+                &[
+                    &format!("pitch={}", 0.1 * a),
+                    &format!("delta_front={a}"),
+                    &format!("delta_left_front={}", 0.5 * a + b),
+                    &format!("delta_right_rear={b}"),
+                ],
+            )
+            .expect("state")
+        })
+        .collect();
+    let exact = chain_of(vec![StageSpec::Exact(Default::default())]);
+    let mut group = c.benchmark_group("batch/shrimp_1000_states");
+    group.sample_size(10);
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a thread pool");
+        group.bench_function(format!("exact_chain_{threads}_threads"), |b| {
+            b.iter(|| pool.install(|| black_box(p.optimize_batch(black_box(&states), &exact))))
+        });
+    }
+    group.finish();
+}
+
 fn batch(c: &mut Criterion) {
     let p =
         Pipeline::load(format!("{}/models/shrimp.ron", env!("CARGO_MANIFEST_DIR"))).expect("loads");
@@ -104,6 +165,6 @@ fn batch(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20).warm_up_time(std::time::Duration::from_millis(300)).measurement_time(std::time::Duration::from_secs(1));
-    targets = per_model, batch
+    targets = targets, per_model, batch, batch_1000
 }
 criterion_main!(benches);

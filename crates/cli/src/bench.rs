@@ -54,7 +54,8 @@ pub fn run(c: &Common, chain: &str, repeat: usize, out: &mut Out) -> Result<Exit
                 "optimize_us": optimize_us,
                 "repeat": repeat,
                 "status": status,
-                "max_ratio": report.max_ratio,
+                // As `optimize --json`: a result only when solved.
+                "max_ratio": report.solution_ratio(),
             }))
             .into_diagnostic()?,
         )?;

@@ -30,8 +30,12 @@ pub(super) struct Core {
     pub(super) norms: Vec<f64>,
     /// Steps taken in the last run.
     pub(super) iterations: usize,
-    /// Householder factors of the working rows as columns, column-major `n x k`.
+    /// Householder factors of the working rows as columns, column-major `n x k`; the first
+    /// `factored` columns are current (adding a row keeps them, removing row `j` keeps `j`).
     qr: Vec<f64>,
+    factored: usize,
+    /// Per row: in the working set.
+    in_working: Vec<bool>,
     tau: Vec<f64>,
     g: Vec<f64>,
 }
@@ -73,6 +77,9 @@ impl Core {
         }
         // The hint's rows active at the start, as long as they stay independent.
         self.working.clear();
+        self.factored = 0;
+        self.in_working.clear();
+        self.in_working.resize(m, false);
         let x_scale = super::scale_of(&self.x);
         for &i in hint {
             if i >= m || self.norms[i] == 0.0 || self.working.contains(&i) || self.working.len() == n
@@ -85,8 +92,11 @@ impl Core {
                 continue;
             }
             self.working.push(i);
-            if !self.factor(lp) {
+            if self.factor(lp) {
+                self.in_working[i] = true;
+            } else {
                 self.working.pop();
+                self.factored = self.working.len();
             }
         }
         let mut degenerate = 0;
@@ -119,6 +129,7 @@ impl Core {
                             *xk += t * dk;
                         }
                         self.working.push(i);
+                        self.in_working[i] = true;
                         degenerate = if t * super::norm(&self.d) <= 1e-14 * x_scale {
                             degenerate + 1
                         } else {
@@ -151,7 +162,9 @@ impl Core {
             match leaving {
                 None => return Ok(Ended::Optimal),
                 Some(j) => {
-                    self.working.remove(j);
+                    let i = self.working.remove(j);
+                    self.in_working[i] = false;
+                    self.factored = self.factored.min(j);
                 }
             }
         }
@@ -169,7 +182,7 @@ impl Core {
         let d_norm = super::norm(&self.d);
         let mut best: Option<(usize, f64, f64)> = None;
         for i in 0..lp.rows() {
-            if self.norms[i] == 0.0 || self.working.contains(&i) {
+            if self.norms[i] == 0.0 || self.in_working[i] {
                 continue;
             }
             let ad = super::dot(lp.row(i).0, &self.d) / self.norms[i];
@@ -204,21 +217,27 @@ impl Core {
     fn factor(&mut self, lp: &DenseLp) -> bool {
         let n = lp.n;
         let k = self.working.len();
-        self.qr.clear();
-        for &i in &self.working {
+        // Columns before `factored` are unchanged: only the rows added since are factorised.
+        let from = self.factored.min(k);
+        self.qr.truncate(from * n);
+        self.tau.truncate(from);
+        for &i in &self.working[from..] {
             let s = 1.0 / self.norms[i];
             self.qr.extend(lp.row(i).0.iter().map(|v| v * s));
         }
-        self.tau.clear();
-        for j in 0..k {
+        self.factored = k;
+        for j in from..k {
             let (done, rest) = self.qr.split_at_mut(j * n);
             let col = &mut rest[..n];
             // Apply the previous reflectors to column j.
-            for (l, &tau) in self.tau.iter().enumerate() {
+            for (l, &tau) in self.tau[..j].iter().enumerate() {
                 apply_reflector(&done[l * n..(l + 1) * n], tau, l, col);
             }
             let norm = col[j..].iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(norm > 1e-10) {
+                self.factored = j;
+                self.qr.truncate(j * n);
+                self.tau.truncate(j);
                 return false;
             }
             let alpha = if col[j] > 0.0 { -norm } else { norm };

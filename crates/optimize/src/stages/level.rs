@@ -367,16 +367,3 @@ mod tests {
         assert!(agreed >= 4 * 1000 * 6 / 2, "only {agreed} LPs compared");
     }
 }
-#[cfg(test)]
-#[allow(clippy::unwrap_used, clippy::expect_used)]
-mod debug_tmp {
-    #[test]
-    fn debug_three_wheels() {
-        let path = format!("{}/../../models/three_wheels.ron", env!("CARGO_MANIFEST_DIR"));
-        let model = quasistatic_model::load_file(&path).unwrap();
-        let plan = quasistatic_statics::ReductionPlan::new(&model);
-        let st = model.state(Some("slope10")).unwrap();
-        let r = crate::optimize(&model, &plan, &st, &crate::Chain::exact()).unwrap();
-        for s in &r.stages { eprintln!("{} {}", s.name, s.note); }
-    }
-}
