@@ -38,7 +38,7 @@ pub use run::{
     ChainReport, ChainStatus, ContactReport, Infeasibility, ReportedPoint, RollingReport,
     Verification, optimize, optimize_in, problem_at,
 };
-pub use workspace::Workspace;
 pub use stages::{
     Certificate, ChainState, LpBackend, Stage, StageError, StageReport, StageSettings, StageStatus,
 };
+pub use workspace::Workspace;

@@ -171,8 +171,14 @@ impl Problem {
                         self.wheels.push(Wheel {
                             part: u.part.clone(),
                             contact: u.joint.clone(),
-                            normal: Affine { c0: 0.0, g: Vec::new() },
-                            tangential: Affine { c0: 0.0, g: Vec::new() },
+                            normal: Affine {
+                                c0: 0.0,
+                                g: Vec::new(),
+                            },
+                            tangential: Affine {
+                                c0: 0.0,
+                                g: Vec::new(),
+                            },
                             lateral: None,
                             normal_col: col,
                         });
@@ -188,7 +194,10 @@ impl Problem {
                     fill(&mut w.tangential, t);
                     match find(UnknownKind::Lateral) {
                         Some(l) => fill(
-                            w.lateral.get_or_insert_with(|| Affine { c0: 0.0, g: Vec::new() }),
+                            w.lateral.get_or_insert_with(|| Affine {
+                                c0: 0.0,
+                                g: Vec::new(),
+                            }),
                             l,
                         ),
                         None => w.lateral = None,
@@ -199,7 +208,10 @@ impl Problem {
                     if nm == self.motors.len() {
                         self.motors.push(MotorVar {
                             joint: u.joint.clone(),
-                            torque: Affine { c0: 0.0, g: Vec::new() },
+                            torque: Affine {
+                                c0: 0.0,
+                                g: Vec::new(),
+                            },
                             limit,
                         });
                     }
@@ -223,24 +235,25 @@ impl Problem {
             .fold(1e-9, f64::max);
         let mut nc = 0;
         let constraints = &mut self.constraints;
-        let mut push = |a: &mut dyn FnMut(&mut Vec<f64>), b: f64, scale: f64, name: &dyn Fn() -> String| {
-            if nc == constraints.len() {
-                constraints.push(Constraint {
-                    name: name(),
-                    a: Vec::new(),
-                    b,
-                    scale,
-                });
-            } else if names {
-                constraints[nc].name = name();
-            }
-            let c = &mut constraints[nc];
-            c.a.clear();
-            a(&mut c.a);
-            c.b = b;
-            c.scale = scale;
-            nc += 1;
-        };
+        let mut push =
+            |a: &mut dyn FnMut(&mut Vec<f64>), b: f64, scale: f64, name: &dyn Fn() -> String| {
+                if nc == constraints.len() {
+                    constraints.push(Constraint {
+                        name: name(),
+                        a: Vec::new(),
+                        b,
+                        scale,
+                    });
+                } else if names {
+                    constraints[nc].name = name();
+                }
+                let c = &mut constraints[nc];
+                c.a.clear();
+                a(&mut c.a);
+                c.b = b;
+                c.scale = scale;
+                nc += 1;
+            };
         for w in &self.wheels {
             // -N(z) <= -n_min, kept MARGIN inside so that every accepted point meets the true
             // bound although solvers and validity checks work to a tolerance.

@@ -58,7 +58,9 @@ fn the_per_state_path_allocates_nothing_after_the_first_state() {
         let mut dims = 0;
         let region = Region::new(GLOBAL);
         for state in &states[1..] {
-            let reduced = plan.reduce_in(&model, state, &rolling, &mut reduction).unwrap();
+            let reduced = plan
+                .reduce_in(&model, state, &rolling, &mut reduction)
+                .unwrap();
             reduced
                 .solution_space_into(unknowns, &mut space, &mut scratch)
                 .unwrap();
@@ -77,7 +79,8 @@ fn the_per_state_path_allocates_nothing_after_the_first_state() {
         // The counter counts: a problem built the allocating way does allocate.
         let region = Region::new(GLOBAL);
         let problem =
-            quasistatic_optimize::problem_at(&model, &plan, &states[1], &rolling, &settings).unwrap();
+            quasistatic_optimize::problem_at(&model, &plan, &states[1], &rolling, &settings)
+                .unwrap();
         assert!(region.change().allocations > 0);
         drop(problem);
     }

@@ -61,8 +61,11 @@ impl Core {
             .fold(0.0f64, f64::max);
         for i in 0..m {
             let length = super::norm(lp.row(i).0);
-            self.norms
-                .push(if length > 1e-14 * longest { length } else { 0.0 });
+            self.norms.push(if length > 1e-14 * longest {
+                length
+            } else {
+                0.0
+            });
         }
         self.d.clear();
         self.d.resize(n, 0.0);
@@ -82,7 +85,10 @@ impl Core {
         self.in_working.resize(m, false);
         let x_scale = super::scale_of(&self.x);
         for &i in hint {
-            if i >= m || self.norms[i] == 0.0 || self.working.contains(&i) || self.working.len() == n
+            if i >= m
+                || self.norms[i] == 0.0
+                || self.working.contains(&i)
+                || self.working.len() == n
             {
                 continue;
             }

@@ -268,9 +268,7 @@ impl DenseLpSolver {
         }
         // Unit rows; a row without a direction either always holds or proves infeasibility.
         self.norms.clear();
-        let longest = (0..m)
-            .map(|i| norm(lp.row(i).0))
-            .fold(0.0f64, f64::max);
+        let longest = (0..m).map(|i| norm(lp.row(i).0)).fold(0.0f64, f64::max);
         for i in 0..m {
             let (a, b) = lp.row(i);
             let length = norm(a);
@@ -288,7 +286,9 @@ impl DenseLpSolver {
         }
         self.start.clear();
         match start {
-            Some(s) => self.start.extend((0..n).map(|k| s.get(k).copied().unwrap_or(0.0))),
+            Some(s) => self
+                .start
+                .extend((0..n).map(|k| s.get(k).copied().unwrap_or(0.0))),
             None => self.start.resize(n, 0.0),
         }
         self.hint.clear();

@@ -50,7 +50,11 @@ fn solves_a_small_lp_with_and_without_a_start() {
     for start in [None, Some(&[0.5, 0.5][..]), Some(&[0.0, 0.0][..])] {
         let s = solver.solve(&p, start, &[]).clone();
         assert_certified(&p, &s, 1e-9);
-        assert!((s.x[0] - 1.6).abs() < 1e-12 && (s.x[1] - 1.2).abs() < 1e-12, "{:?}", s.x);
+        assert!(
+            (s.x[0] - 1.6).abs() < 1e-12 && (s.x[1] - 1.2).abs() < 1e-12,
+            "{:?}",
+            s.x
+        );
         assert!((s.objective + 2.8).abs() < 1e-12);
         assert!((s.y[0] - 0.4).abs() < 1e-12 && (s.y[1] - 0.2).abs() < 1e-12);
     }
@@ -61,9 +65,15 @@ fn an_infeasible_start_goes_through_phase_one() {
     let p = lp(
         2,
         &[1.0, 1.0],
-        &[(&[-1.0, 0.0], -3.0), (&[0.0, -1.0], -2.0), (&[1.0, 1.0], 10.0)],
+        &[
+            (&[-1.0, 0.0], -3.0),
+            (&[0.0, -1.0], -2.0),
+            (&[1.0, 1.0], 10.0),
+        ],
     );
-    let s = DenseLpSolver::new().solve(&p, Some(&[0.0, 0.0]), &[]).clone();
+    let s = DenseLpSolver::new()
+        .solve(&p, Some(&[0.0, 0.0]), &[])
+        .clone();
     assert_certified(&p, &s, 1e-9);
     assert!((s.objective - 5.0).abs() < 1e-12);
 }
@@ -199,7 +209,8 @@ fn agrees_with_clarabel_on_random_lps_cold_and_warm() {
         let cold = solver.solve(&p, None, &[]).clone();
         assert_certified(&p, &cold, 1e-9);
         assert!(
-            (cold.objective - reference.objective).abs() <= 1e-6 * (1.0 + reference.objective.abs()),
+            (cold.objective - reference.objective).abs()
+                <= 1e-6 * (1.0 + reference.objective.abs()),
             "trial {trial}: dense {} clarabel {}",
             cold.objective,
             reference.objective

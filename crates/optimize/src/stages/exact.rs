@@ -1,11 +1,11 @@
 //! The exact stage: the global minimum of the slip measure with a certificate `[lower, upper]`.
 
+use super::level::{LevelSolver, LpBackend};
 use super::simplex::{Z_BOX, box_rows};
 use super::{
     Certificate, ChainState, EqualTorques, FixedPoint, Gradient, Simplex, Stage, StageError,
     StageReport, StageSettings, StageStatus, constraint_rows,
 };
-use super::level::{LevelSolver, LpBackend};
 use crate::conic::{ConicProgram, ConicStatus};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};

@@ -267,7 +267,11 @@ mod tests {
         let dependent: Vec<usize> = model.closure.dependent().collect();
         for (k, var) in model.state.iter().enumerate() {
             if !dependent.contains(&k) {
-                let range = if var.name.starts_with("delta") { 0.4 } else { 0.2 };
+                let range = if var.name.starts_with("delta") {
+                    0.4
+                } else {
+                    0.2
+                };
                 model.set(&mut state, &var.name, range * rng.next()).ok()?;
             }
         }
@@ -294,16 +298,22 @@ mod tests {
                     // Went to clarabel: not a comparison (counted by the caller).
                     continue;
                 }
-                let b = LevelSolver::new(LpBackend::Clarabel).level(problem, mu, weights, s_lower, z);
+                let b =
+                    LevelSolver::new(LpBackend::Clarabel).level(problem, mu, weights, s_lower, z);
                 if b.status != ConicStatus::Solved {
                     continue;
                 }
                 if a.status != ConicStatus::Solved {
-                    defects.push(format!("mu {mu}: the fallback did not solve ({:?})", a.status));
+                    defects.push(format!(
+                        "mu {mu}: the fallback did not solve ({:?})",
+                        a.status
+                    ));
                     continue;
                 }
                 let scale = 1.0 + b.objective.abs();
-                if (a.objective - b.objective).abs() > 1e-6 * scale || a.lower > b.objective + 1e-6 * scale {
+                if (a.objective - b.objective).abs() > 1e-6 * scale
+                    || a.lower > b.objective + 1e-6 * scale
+                {
                     defects.push(format!(
                         "mu {mu}: dense {} (lower {}), clarabel {}",
                         a.objective, a.lower, b.objective
@@ -329,11 +339,15 @@ mod tests {
                 if compared == states_per_model {
                     break;
                 }
-                let Some(state) = random_state(&model, &mut rng) else { continue };
+                let Some(state) = random_state(&model, &mut rng) else {
+                    continue;
+                };
                 let Ok(problem) = problem_at(&model, &plan, &state, &rolling, &settings) else {
                     continue;
                 };
-                let Some(lv) = least_violation(&problem) else { continue };
+                let Some(lv) = least_violation(&problem) else {
+                    continue;
+                };
                 if !problem.is_valid(&lv.z) || problem.dim == 0 {
                     continue;
                 }
@@ -343,11 +357,22 @@ mod tests {
                 fallbacks += undecided;
                 defects.extend(d.into_iter().map(|d| format!("{name}: {d}")));
             }
-            assert!(compared * 2 >= states_per_model, "{name}: only {compared} states compared");
+            assert!(
+                compared * 2 >= states_per_model,
+                "{name}: only {compared} states compared"
+            );
         }
         // The dense solver decides nearly all of them (a fallback is correct, only slower).
-        assert!(fallbacks * 100 <= total, "{fallbacks} fallbacks for {total} dense LPs");
-        assert!(defects.is_empty(), "{} disagreements: {:#?}", defects.len(), &defects[..defects.len().min(10)]);
+        assert!(
+            fallbacks * 100 <= total,
+            "{fallbacks} fallbacks for {total} dense LPs"
+        );
+        assert!(
+            defects.is_empty(),
+            "{} disagreements: {:#?}",
+            defects.len(),
+            &defects[..defects.len().min(10)]
+        );
         total
     }
 

@@ -22,7 +22,6 @@ mod plan;
 
 pub use householder::least_squares;
 
-
 use crate::equations::Equations;
 use quasistatic_model::expr::Tape;
 use quasistatic_model::{Model, State};
