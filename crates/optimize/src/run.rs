@@ -323,11 +323,8 @@ pub fn optimize_in(
         let (problem, _) = workspace.build(model, plan, state, &rho, &chain.settings)?;
         // Without rolling resistance the reference is of this very problem; with it, the
         // intermediate linearisations need none (see below).
-        let (cs, reports) = run_chain(
-            &problem,
-            chain,
-            chain.settings.reference && bases.is_empty(),
-        )?;
+        let (cs, reports) =
+            run_chain(problem, chain, chain.settings.reference && bases.is_empty())?;
         iterations += 1;
         let solved = Solved { state: cs, reports };
         if bases.is_empty() {
@@ -479,10 +476,10 @@ fn report(
         mut point,
         z,
         mut infeasibility,
-    } = outcome(&problem, &cs, &reports, converged, &mut warnings);
+    } = outcome(problem, &cs, &reports, converged, &mut warnings);
     let u = problem.unknowns(&z);
     let verification = if point == ReportedPoint::Solution {
-        let v = verify(plan, &reduced, &problem, &z, &u)?;
+        let v = verify(plan, reduced, problem, &z, &u)?;
         if !v.passed {
             warnings.push(format!(
                 "the solution failed verification (residual {:.2e}, smallest N {:.3e}, largest torque {:.3} of its limit): not reported as solved",
@@ -496,7 +493,7 @@ fn report(
     } else {
         None
     };
-    let contacts = contact_reports(&problem, &z, bases, &rho);
+    let contacts = contact_reports(problem, &z, bases, &rho);
     Ok(ChainReport {
         status,
         point,

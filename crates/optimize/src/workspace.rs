@@ -31,8 +31,10 @@ pub struct Workspace {
     reduction: ReductionWorkspace,
     scratch: SolutionScratch,
     problem: Option<Problem>,
-    /// The model fingerprint and `n_min` the constraint names were written for.
+    /// The model fingerprint and `n_min` the constraint names were written for, and the motor
+    /// limits (a design variant of a model may change them).
     names_for: Option<(u64, u64)>,
+    limits_for: Vec<f64>,
 }
 
 impl Workspace {
@@ -63,7 +65,7 @@ impl Workspace {
         settings: &ChainSettings,
     ) -> Result<(&Problem, &ReducedSystem), OptimizeError> {
         let key = (model.fingerprint(), settings.n_min.to_bits());
-        let names = self.names_for != Some(key);
+        let names = self.names_for != Some(key) || self.limits_for != plan.motor_limits();
         self.names_for = None;
         let reduced = plan.reduce_in(model, state, rolling, &mut self.reduction)?;
         let unknowns = &plan.equations().unknowns[..plan.interest()];
@@ -92,6 +94,8 @@ impl Workspace {
             names,
         );
         self.names_for = Some(key);
+        self.limits_for.clear();
+        self.limits_for.extend_from_slice(plan.motor_limits());
         Ok((problem, reduced))
     }
 

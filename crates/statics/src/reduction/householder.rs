@@ -7,19 +7,9 @@
 /// Column-pivoted Householder elimination of the first `nc` columns of the column-major
 /// `m x width` block `data` (applied to every column); returns the numerical rank. Afterwards
 /// rows `rank..` have (numerically) zero entries in the first `nc` columns.
-pub(crate) fn householder_eliminate(
-    data: &mut [f64],
-    m: usize,
-    width: usize,
-    nc: usize,
-) -> (usize, Vec<usize>) {
-    let (mut perm, mut v) = (Vec::new(), Vec::new());
-    let rank = householder_eliminate_in(data, m, width, nc, &mut perm, &mut v);
-    (rank, perm)
-}
-
-/// [`householder_eliminate`] with the column permutation and the reflector in caller-owned
-/// buffers (the per-state path allocates nothing); returns the rank, `perm` the pivot order.
+///
+/// The column permutation and the reflector live in caller-owned buffers (the per-state path
+/// allocates nothing); returns the rank, `perm` the pivot order.
 pub(crate) fn householder_eliminate_in(
     data: &mut [f64],
     m: usize,
@@ -96,8 +86,25 @@ pub fn least_squares(a: &[Vec<f64>], b: &[f64], n: usize) -> Vec<f64> {
         }
         data[n * m + i] = bi;
     }
-    let (rank, perm) = householder_eliminate(&mut data, m, n + 1, n);
     let mut x = vec![0.0; n];
+    least_squares_in(&mut data, m, n, &mut x, &mut Vec::new(), &mut Vec::new());
+    x
+}
+
+/// [`least_squares`] on the column-major `m x (n + 1)` block `[A | b]` in `data` (overwritten),
+/// the solution into `x`, with caller-owned buffers for the pivot order and the reflector.
+pub(crate) fn least_squares_in(
+    data: &mut [f64],
+    m: usize,
+    n: usize,
+    x: &mut [f64],
+    perm: &mut Vec<usize>,
+    v: &mut Vec<f64>,
+) {
+    for xi in x.iter_mut() {
+        *xi = 0.0;
+    }
+    let rank = householder_eliminate_in(data, m, n + 1, n, perm, v);
     for k in (0..rank).rev() {
         let c = perm[k];
         let mut s = data[n * m + k];
@@ -106,7 +113,6 @@ pub fn least_squares(a: &[Vec<f64>], b: &[f64], n: usize) -> Vec<f64> {
         }
         x[c] = s / data[c * m + k];
     }
-    x
 }
 
 #[cfg(test)]
@@ -129,6 +135,9 @@ mod tests {
     fn householder_reports_rank_of_dependent_columns() {
         // Column-major 3x3: columns (1,2,3), (2,4,6), (5,1,0).
         let mut data = vec![1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 5.0, 1.0, 0.0];
-        assert_eq!(householder_eliminate(&mut data, 3, 3, 2).0, 1);
+        assert_eq!(
+            householder_eliminate_in(&mut data, 3, 3, 2, &mut Vec::new(), &mut Vec::new()),
+            1
+        );
     }
 }

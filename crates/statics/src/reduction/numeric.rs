@@ -1,7 +1,7 @@
 //! The numbers per state: the subtree accumulation and the reduced rows, the loop
 //! eliminations, the recovery of every internal force, and the per-part residuals.
 
-use super::householder::{householder_eliminate_in, least_squares};
+use super::householder::{householder_eliminate_in, least_squares_in};
 use super::{GroupBlock, PartPlan, ReducedSystem, ReductionPlan, RowSpec, StaticsError, check_len};
 use nalgebra::Vector3;
 use quasistatic_model::Model;
@@ -247,25 +247,28 @@ impl ReductionPlan {
         check_len("the unknowns of interest", u.len(), self.interest)?;
         let mut x = vec![0.0; self.total];
         x[..self.interest].copy_from_slice(u);
+        // One set of buffers for every small least-squares problem below.
+        let (mut data, mut sol, mut perm, mut v) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         // Loop (chord) unknowns: least squares on each group's rows.
         for (g, group) in reduced.group_blocks.iter().zip(&self.groups) {
             let (m, nc) = (g.rows, g.chords);
             let width = nc + g.ucols.len() + 1;
-            let a: Vec<Vec<f64>> = (0..m)
-                .map(|i| (0..nc).map(|k| g.data[k * m + i]).collect())
-                .collect();
-            let b: Vec<f64> = (0..m)
-                .map(|i| {
-                    let known: f64 = g
-                        .ucols
-                        .iter()
-                        .enumerate()
-                        .map(|(k, &c)| g.data[(nc + k) * m + i] * u[c])
-                        .sum();
-                    -(g.data[(width - 1) * m + i] + known)
-                })
-                .collect();
-            let sol = least_squares(&a, &b, nc);
+            data.clear();
+            data.extend_from_slice(&g.data[..nc * m]);
+            data.extend((0..m).map(|i| {
+                let known: f64 = g
+                    .ucols
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &c)| g.data[(nc + k) * m + i] * u[c])
+                    .sum();
+                -(g.data[(width - 1) * m + i] + known)
+            }));
+            sol.clear();
+            sol.resize(nc, 0.0);
+            if nc > 0 {
+                least_squares_in(&mut data, m, nc, &mut sol, &mut perm, &mut v);
+            }
             for (k, &c) in group.chords.iter().enumerate() {
                 x[c] = sol[k];
             }
@@ -285,14 +288,18 @@ impl ReductionPlan {
                     s[k] += w[k] * x[c];
                 }
             }
-            // W lambda = -s over the active components.
-            let a: Vec<Vec<f64>> = self
-                .active
-                .iter()
-                .map(|&k| plan.skip.iter().map(|&sl| acc[sl][k]).collect())
-                .collect();
-            let b: Vec<f64> = self.active.iter().map(|&k| -s[k]).collect();
-            let sol = least_squares(&a, &b, plan.skip.len());
+            // W lambda = -s over the active components, column-major [W | -s].
+            let (m, n) = (self.active.len(), plan.skip.len());
+            data.clear();
+            for &sl in &plan.skip {
+                data.extend(self.active.iter().map(|&k| acc[sl][k]));
+            }
+            data.extend(self.active.iter().map(|&k| -s[k]));
+            sol.clear();
+            sol.resize(n, 0.0);
+            if n > 0 {
+                least_squares_in(&mut data, m, n, &mut sol, &mut perm, &mut v);
+            }
             for (i, &sl) in plan.skip.iter().enumerate() {
                 x[plan.columns[sl]] = sol[i];
             }
