@@ -23,10 +23,12 @@
 
 pub mod chain;
 pub mod conic;
+pub mod dense_lp;
 pub mod problem;
 pub mod run;
 pub mod stages;
 pub mod violation;
+pub mod workspace;
 
 pub use chain::{
     Chain, ChainSettings, ChainSpec, Condition, OptimizeError, RollingSettings, StageSpec, StepSpec,
@@ -34,8 +36,9 @@ pub use chain::{
 pub use problem::{Problem, SlipMeasure};
 pub use run::{
     ChainReport, ChainStatus, ContactReport, Infeasibility, ReportedPoint, RollingReport,
-    Verification, optimize, problem_at,
+    Verification, optimize, optimize_in, problem_at,
 };
 pub use stages::{
-    Certificate, ChainState, Stage, StageError, StageReport, StageSettings, StageStatus,
+    Certificate, ChainState, LpBackend, Stage, StageError, StageReport, StageSettings, StageStatus,
 };
+pub use workspace::Workspace;

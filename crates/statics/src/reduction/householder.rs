@@ -7,16 +7,22 @@
 /// Column-pivoted Householder elimination of the first `nc` columns of the column-major
 /// `m x width` block `data` (applied to every column); returns the numerical rank. Afterwards
 /// rows `rank..` have (numerically) zero entries in the first `nc` columns.
-pub(crate) fn householder_eliminate(
+///
+/// The column permutation and the reflector live in caller-owned buffers (the per-state path
+/// allocates nothing); returns the rank, `perm` the pivot order.
+pub(crate) fn householder_eliminate_in(
     data: &mut [f64],
     m: usize,
     width: usize,
     nc: usize,
-) -> (usize, Vec<usize>) {
+    perm: &mut Vec<usize>,
+    v: &mut Vec<f64>,
+) -> usize {
+    perm.clear();
+    perm.extend(0..nc);
     if m == 0 || nc == 0 {
-        return (0, (0..nc).collect());
+        return 0;
     }
-    let mut perm: Vec<usize> = (0..nc).collect();
     let col_norm2 = |data: &[f64], c: usize, from: usize| {
         data[c * m + from..(c + 1) * m]
             .iter()
@@ -28,7 +34,8 @@ pub(crate) fn householder_eliminate(
         .fold(0.0f64, f64::max)
         .sqrt();
     let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
-    let mut v = vec![0.0; m];
+    v.clear();
+    v.resize(m, 0.0);
     let mut rank = 0;
     for k in 0..nc.min(m) {
         let (best, norm2) = (k..nc)
@@ -59,7 +66,7 @@ pub(crate) fn householder_eliminate(
         }
         rank += 1;
     }
-    (rank, perm)
+    rank
 }
 
 /// Least squares `min |A x - b|` for a small dense `A` (rows x n, row-major) by
@@ -79,8 +86,25 @@ pub fn least_squares(a: &[Vec<f64>], b: &[f64], n: usize) -> Vec<f64> {
         }
         data[n * m + i] = bi;
     }
-    let (rank, perm) = householder_eliminate(&mut data, m, n + 1, n);
     let mut x = vec![0.0; n];
+    least_squares_in(&mut data, m, n, &mut x, &mut Vec::new(), &mut Vec::new());
+    x
+}
+
+/// [`least_squares`] on the column-major `m x (n + 1)` block `[A | b]` in `data` (overwritten),
+/// the solution into `x`, with caller-owned buffers for the pivot order and the reflector.
+pub(crate) fn least_squares_in(
+    data: &mut [f64],
+    m: usize,
+    n: usize,
+    x: &mut [f64],
+    perm: &mut Vec<usize>,
+    v: &mut Vec<f64>,
+) {
+    for xi in x.iter_mut() {
+        *xi = 0.0;
+    }
+    let rank = householder_eliminate_in(data, m, n + 1, n, perm, v);
     for k in (0..rank).rev() {
         let c = perm[k];
         let mut s = data[n * m + k];
@@ -89,7 +113,6 @@ pub fn least_squares(a: &[Vec<f64>], b: &[f64], n: usize) -> Vec<f64> {
         }
         x[c] = s / data[c * m + k];
     }
-    x
 }
 
 #[cfg(test)]
@@ -112,6 +135,9 @@ mod tests {
     fn householder_reports_rank_of_dependent_columns() {
         // Column-major 3x3: columns (1,2,3), (2,4,6), (5,1,0).
         let mut data = vec![1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 5.0, 1.0, 0.0];
-        assert_eq!(householder_eliminate(&mut data, 3, 3, 2).0, 1);
+        assert_eq!(
+            householder_eliminate_in(&mut data, 3, 3, 2, &mut Vec::new(), &mut Vec::new()),
+            1
+        );
     }
 }
