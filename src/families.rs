@@ -56,3 +56,59 @@ pub fn bogie_train(modules: usize) -> Result<Model, ModelError> {
     }
     b.build()
 }
+
+/// An articulated train of `carts` two-wheeled carts: `3 * carts` parts in a chain as deep as
+/// the train is long.
+///
+/// Cart `i` is pinned to cart `i - 1` about y (the first cart is the root); each cart has a left
+/// and a right wheel on motorised axles with ground contacts. The first cart's contacts carry
+/// lateral force, the others do not. State variables: `pitch`, `roll` and one contact angle per
+/// wheel (`delta_<i>_left`, `delta_<i>_right`).
+pub fn wheeled_chain(carts: usize) -> Result<Model, ModelError> {
+    let n = |v: f64| ExprSrc::Number(v);
+    let mut b = ModelBuilder::new(&format!("wheeled chain x{carts}"), Space::Spatial)
+        .parameter("r", 0.05)
+        .parameter("max_trq", 2.0)
+        .state("pitch", 0.0)
+        .state("roll", 0.0)
+        .attitude([0.0, -1.0, 0.0], "pitch")
+        .attitude([1.0, 0.0, 0.0], "roll");
+    for i in 0..carts {
+        let x = -0.4 * i as f64;
+        let cart = format!("cart_{i}");
+        b = b.part(&cart, 2.0, &[n(x), n(0.0), n(0.15)]);
+        if i > 0 {
+            b = b.joint(
+                &format!("hitch_{i}"),
+                &format!("cart_{}", i - 1),
+                &cart,
+                &[n(x + 0.2), n(0.0), n(0.15)],
+                DofSpec::Revolute(Axis::Y),
+            );
+        }
+        for (side, y) in [("left", 0.15), ("right", -0.15)] {
+            let wheel = format!("wheel_{i}_{side}");
+            let delta = format!("delta_{i}_{side}");
+            let centre = [n(x), n(y), ExprSrc::Text("r".into())];
+            b = b
+                .state(&delta, 0.0)
+                .part(&wheel, 0.2, &centre)
+                .joint(
+                    &format!("axle_{i}_{side}"),
+                    &cart,
+                    &wheel,
+                    &centre,
+                    DofSpec::Revolute(Axis::Y),
+                )
+                .motor(&format!("axle_{i}_{side}"), "max_trq")
+                .contact(
+                    &format!("contact_{i}_{side}"),
+                    &wheel,
+                    "r",
+                    delta.as_str(),
+                    i == 0,
+                );
+        }
+    }
+    b.build()
+}

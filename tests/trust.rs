@@ -386,11 +386,19 @@ fn collinear_lateral_forces_are_named_as_the_cause() {
 }
 
 #[test]
-fn mobility_refuses_what_cannot_fit_in_memory() {
+fn dense_mobility_refuses_what_cannot_fit_in_memory_and_the_structured_one_answers() {
     let model = quasistatic::families::bogie_train(600).unwrap();
-    let e = quasistatic::mobility::analyse(&model, &model.default_state(), &Default::default())
+    let state = model.default_state();
+    let e = quasistatic::mobility::analyse_dense(&model, &state, &Default::default())
         .expect_err("too large for the dense analysis");
     assert!(e.to_string().contains("refused"), "{e}");
+    let report = quasistatic::mobility::analyse(&model, &state, &Default::default())
+        .expect("the structured analysis takes on any size");
+    assert_eq!(report.rank.equations, 6 * 1801);
+    assert_eq!(
+        report.grubler.mobility,
+        report.rank.mobility as i64 - report.rank.hyperstatism as i64
+    );
 }
 
 #[test]

@@ -22,10 +22,12 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod dense;
 pub mod relax;
+mod structured;
 
 use nalgebra::Vector3;
-use quasistatic_model::{Body, Dof, Model, ModelError, PoseEvaluator, Space, State};
+use quasistatic_model::{Dof, Model, ModelError, PoseEvaluator, Space, State};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -49,9 +51,13 @@ pub enum MobilityError {
     /// Invalid settings.
     #[error("invalid mobility settings: {0}")]
     Settings(String),
+    /// The structured rank analysis met a broken internal invariant (a bug: please report it
+    /// with the model).
+    #[error("internal error in the structured rank analysis: {0}")]
+    Structure(String),
     /// The dense rank analysis would not fit in memory or finish in reasonable time.
     #[error(
-        "the rank analysis of `{model}` needs a dense {rows}x{cols} equilibrium matrix ({megabytes} MB for the matrix and its factors), more than the limit of {limit} entries: it is refused rather than left to exhaust the memory; Grübler's count and the reduction (`reduce`, `optimize`) still work on this model"
+        "the dense rank analysis of `{model}` (the reference check, or the relax assistant's self-stress basis) needs a {rows}x{cols} equilibrium matrix ({megabytes} MB for the matrix and its factors), more than the limit of {limit} entries: it is refused rather than left to exhaust the memory; `mobility` (by structure), `reduce` and `optimize` still work on this model"
     )]
     TooLarge {
         /// Model name.
@@ -67,8 +73,8 @@ pub enum MobilityError {
     },
 }
 
-/// Largest `rows * cols` of the dense equilibrium matrix the rank analysis takes on (about a
-/// 400-part spatial rover): its SVD needs about five such matrices of memory and grows as the
+/// Largest `rows * cols` of the dense equilibrium matrix that [`analyse_dense`] and the relax
+/// assistant take on (about a 400-part spatial rover): its SVD needs about five such matrices of memory and grows as the
 /// cube of the size.
 pub const MAX_DENSE_ENTRIES: usize = 6_000_000;
 
@@ -267,105 +273,205 @@ pub fn unit_wrench(dof: Dof, o: [f64; 3], axes: &[[f64; 3]; 3]) -> [f64; 6] {
 
 /// Analyses `model` at `state`: Grübler's count and the rank analysis.
 ///
-/// Complexity: one singular value decomposition of the `6n x c` equilibrium matrix,
-/// O(n c²), and one of its internal columns.
+/// The rank analysis works by structure (see the `structured` module): the equilibrium matrix
+/// is reduced along the spanning tree of the parts with small SVDs, one a part, so that a
+/// 1,000-part rover takes milliseconds and memory linear in its size. [`analyse_dense`] gives
+/// the same report from one SVD of the whole matrix, for cross-checks on small models.
+///
+/// Complexity: O(n (d + c)³) for `n` parts in `d` dimensions with at most `c` chord axes open
+/// across any tree joint, run four times (all reactions, the internal ones, those of the joints
+/// and those but the lateral contact forces).
 pub fn analyse(
     model: &Model,
     state: &State,
     settings: &MobilitySettings,
+) -> Result<MobilityReport, MobilityError> {
+    analyse_with(model, state, settings, Engine::Structured)
+}
+
+/// The report of [`analyse`] from one dense SVD of the whole equilibrium matrix (and one of
+/// each subset of its columns): the reference the structured analysis is checked against.
+///
+/// Complexity: O(n c²) for `n` equations and `c` columns; refused past
+/// [`MAX_DENSE_ENTRIES`] matrix entries ([`MobilityError::TooLarge`]).
+pub fn analyse_dense(
+    model: &Model,
+    state: &State,
+    settings: &MobilitySettings,
+) -> Result<MobilityReport, MobilityError> {
+    analyse_with(model, state, settings, Engine::Dense)
+}
+
+/// How the rank facts are computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Engine {
+    Structured,
+    Dense,
+}
+
+/// One column of the equilibrium matrix: a constrained axis of a joint.
+#[derive(Debug, Clone)]
+pub(crate) struct Column {
+    /// The joint.
+    pub(crate) joint: usize,
+    /// The constrained axis.
+    pub(crate) dof: Dof,
+    /// Its unit wrench (force; moment about the body origin), normalised to length 1.
+    pub(crate) wrench: [f64; 6],
+}
+
+/// The columns of the equilibrium matrix at a pose: every constrained axis of every joint.
+pub(crate) fn columns(model: &Model, pose: &quasistatic_model::Pose) -> Vec<Column> {
+    let mut out = Vec::new();
+    for (ji, j) in model.joints.iter().enumerate() {
+        for d in j.dofs.constrained(model.space_dofs()) {
+            let w = unit_wrench(d, pose.joint_origin[ji], &pose.joint_axes[ji]);
+            let norm = w
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>()
+                .sqrt()
+                .max(f64::MIN_POSITIVE);
+            out.push(Column {
+                joint: ji,
+                dof: d,
+                wrench: w.map(|x| x / norm),
+            });
+        }
+    }
+    out
+}
+
+/// What a rank analysis of a subset of the columns finds.
+#[derive(Debug, Clone)]
+pub(crate) struct RankFacts {
+    /// Rank of the kept columns.
+    pub(crate) rank: usize,
+    /// Kept columns minus rank.
+    pub(crate) hyperstatism: usize,
+    /// Rows minus rank.
+    pub(crate) mobility: usize,
+    /// Per column (all columns, dropped ones false): carries a self-stress.
+    pub(crate) column_redundant: Vec<bool>,
+    /// Per part: moves in some motion.
+    pub(crate) moving: Vec<bool>,
+    /// Smallest singular value counted in the rank, relative to its matrix' largest.
+    pub(crate) smallest: f64,
+}
+
+fn rank_facts(
+    engine: Engine,
+    model: &Model,
+    pose: &quasistatic_model::Pose,
+    columns: &[Column],
+    keep: &[bool],
+    tol: f64,
+    supports: bool,
+) -> Result<RankFacts, MobilityError> {
+    match engine {
+        Engine::Structured => structured::facts(model, pose, columns, keep, tol, supports),
+        Engine::Dense => dense::facts(model, columns, keep, tol),
+    }
+}
+
+/// The joints, in model order, with a redundant column among `cols`.
+fn joints_of(model: &Model, columns: &[Column], facts: &RankFacts, cols: &[bool]) -> Vec<String> {
+    let mut hit = vec![false; model.joints.len()];
+    for (k, c) in columns.iter().enumerate() {
+        if cols[k] && facts.column_redundant[k] {
+            hit[c.joint] = true;
+        }
+    }
+    model
+        .joints
+        .iter()
+        .zip(&hit)
+        .filter(|(_, h)| **h)
+        .map(|(j, _)| j.name.clone())
+        .collect()
+}
+
+fn analyse_with(
+    model: &Model,
+    state: &State,
+    settings: &MobilitySettings,
+    engine: Engine,
 ) -> Result<MobilityReport, MobilityError> {
     settings.validate()?;
     let pose = PoseEvaluator::new(model, &model.kinematics).pose(model, state)?;
     let dim = model.equations_per_part();
     let n = model.parts.len();
     let equations = dim * n;
-    let Equilibrium {
-        a,
-        columns,
-        column_dofs,
-        external,
-        internal,
-    } = equilibrium_matrix(model, &pose)?;
+    let columns = columns(model, &pose);
     let c = columns.len();
-    let (rank, left_null, right_null, smallest) = rank_and_nulls(&a, settings.rank_tolerance)?;
-    let mobility = equations - rank;
-    let hyperstatism = c - rank;
-
-    let mut redundant = vec![false; model.joints.len()];
-    for v in &right_null {
-        for (col, x) in v.iter().enumerate() {
-            if x.abs() > 1e-7 {
-                redundant[columns[col].0] = true;
-            }
-        }
+    if engine == Engine::Dense {
+        dense::check_size(model, equations, c)?;
     }
-    let redundant_joints: Vec<String> = model
-        .joints
-        .iter()
-        .zip(&redundant)
-        .filter(|(_, r)| **r)
-        .map(|(j, _)| j.name.clone())
-        .collect();
-    let mut moving = vec![false; n];
-    for v in &left_null {
-        for (row, x) in v.iter().enumerate() {
-            if x.abs() > 1e-7 {
-                moving[row / dim] = true;
-            }
-        }
+    let tol = settings.rank_tolerance;
+    let facts = |keep: &[bool], supports: bool| {
+        rank_facts(engine, model, &pose, &columns, keep, tol, supports)
+    };
+    let all = vec![true; c];
+    let main = facts(&all, true)?;
+    let rank = main.rank;
+    let mobility = main.mobility;
+    let hyperstatism = main.hyperstatism;
+    if rank + hyperstatism != c || mobility + rank != equations {
+        return Err(MobilityError::Structure(format!(
+            "rank {rank}, mobility {mobility} and hyperstatism {hyperstatism} do not add up to {equations} equations and {c} columns"
+        )));
     }
+    let redundant_joints = joints_of(model, &columns, &main, &all);
     let moving_parts: Vec<String> = model
         .parts
         .iter()
-        .zip(&moving)
+        .zip(&main.moving)
         .filter(|(_, m)| **m)
         .map(|(p, _)| p.name.clone())
         .collect();
-
+    let (mut external, mut internal) = (0, 0);
+    for col in &columns {
+        if model.joints[col.joint].is_ground() {
+            external += 1;
+        } else {
+            internal += 1;
+        }
+    }
     // Internal determinacy: the internal columns alone have full column rank.
-    let internal_cols: Vec<usize> = (0..c)
-        .filter(|&k| !model.joints[columns[k].0].is_ground())
+    let internal_cols: Vec<bool> = columns
+        .iter()
+        .map(|col| !model.joints[col.joint].is_ground())
         .collect();
-    let internal_rank = if internal_cols.is_empty() {
-        0
-    } else {
-        let sub = faer::Mat::<f64>::from_fn(equations, internal_cols.len(), |i, k| {
-            a[(i, internal_cols[k])]
-        });
-        rank_and_nulls(&sub, settings.rank_tolerance)?.0
-    };
-    let internal_forces_determinate = internal_rank == internal_cols.len();
+    let internal_forces_determinate = facts(&internal_cols, false)?.hyperstatism == 0;
     // Self-stresses through joints alone (not contacts): closed loops, the ground included.
-    let joint_cols: Vec<usize> = (0..c)
-        .filter(|&k| model.joints[columns[k].0].contact.is_none())
+    let joint_cols: Vec<bool> = columns
+        .iter()
+        .map(|col| model.joints[col.joint].contact.is_none())
         .collect();
-    let loops = Redundancy::of(&a, &joint_cols, &columns, model, settings)?;
+    let loops = {
+        let f = facts(&joint_cols, true)?;
+        Redundancy {
+            deficit: f.hyperstatism,
+            joints: joints_of(model, &columns, &f, &joint_cols),
+        }
+    };
     // Lateral contact forces alone: two wheels whose lateral forces act along one line.
-    let lateral_cols: Vec<usize> = (0..c)
-        .filter(|&k| model.joints[columns[k].0].contact.is_some() && column_dofs[k] == Dof::Ty)
+    let lateral_cols: Vec<bool> = columns
+        .iter()
+        .map(|col| model.joints[col.joint].contact.is_some() && col.dof == Dof::Ty)
         .collect();
     // How many redundancies freeing the lateral contact forces would remove.
-    let lateral = if lateral_cols.is_empty() || hyperstatism == 0 {
+    let lateral = if !lateral_cols.contains(&true) || hyperstatism == 0 {
         Redundancy {
             deficit: 0,
             joints: Vec::new(),
         }
     } else {
-        let others: Vec<usize> = (0..c).filter(|k| !lateral_cols.contains(k)).collect();
-        let rest = faer::Mat::<f64>::from_fn(equations, others.len(), |i, k| a[(i, others[k])]);
-        let h_rest = others.len() - rank_and_nulls(&rest, settings.rank_tolerance)?.0;
-        let mut joints: Vec<String> = Vec::new();
-        for v in &right_null {
-            for &k in &lateral_cols {
-                let name = &model.joints[columns[k].0].name;
-                if v[k].abs() > 1e-7 && !joints.contains(name) {
-                    joints.push(name.clone());
-                }
-            }
-        }
+        let others: Vec<bool> = lateral_cols.iter().map(|l| !l).collect();
+        let h_rest = facts(&others, false)?.hyperstatism;
         Redundancy {
             deficit: hyperstatism.saturating_sub(h_rest),
-            joints,
+            joints: joints_of(model, &columns, &main, &lateral_cols),
         }
     };
 
@@ -405,7 +511,7 @@ pub fn analyse(
             moving_parts,
             internal_forces_determinate,
             all_reactions_determinate: hyperstatism == 0,
-            smallest_relative_singular_value: smallest,
+            smallest_relative_singular_value: main.smallest,
         },
         equations,
         unknowns: UnknownCounts {
@@ -422,38 +528,6 @@ pub fn analyse(
 struct Redundancy {
     deficit: usize,
     joints: Vec<String>,
-}
-
-impl Redundancy {
-    fn of(
-        a: &faer::Mat<f64>,
-        cols: &[usize],
-        columns: &[(usize, [f64; 6])],
-        model: &Model,
-        settings: &MobilitySettings,
-    ) -> Result<Redundancy, MobilityError> {
-        if cols.is_empty() {
-            return Ok(Redundancy {
-                deficit: 0,
-                joints: Vec::new(),
-            });
-        }
-        let sub = faer::Mat::<f64>::from_fn(a.nrows(), cols.len(), |i, k| a[(i, cols[k])]);
-        let (rank, _, right, _) = rank_and_nulls(&sub, settings.rank_tolerance)?;
-        let mut joints: Vec<String> = Vec::new();
-        for v in &right {
-            for (k, x) in v.iter().enumerate() {
-                let name = &model.joints[columns[cols[k]].0].name;
-                if x.abs() > 1e-7 && !joints.contains(name) {
-                    joints.push(name.clone());
-                }
-            }
-        }
-        Ok(Redundancy {
-            deficit: cols.len() - rank,
-            joints,
-        })
-    }
 }
 
 /// Says in words what the self-stresses run through: lateral contact forces along one line
@@ -493,142 +567,6 @@ fn redundancy_cause(
     } else {
         parts.join("; ")
     }
-}
-
-/// The equilibrium matrix of all joint reactions at a pose, with what each column is.
-pub(crate) struct Equilibrium {
-    /// `dim * parts` rows, one column per constrained joint axis (unit wrenches, normalised).
-    pub(crate) a: faer::Mat<f64>,
-    /// Per column: the joint and its unit wrench.
-    pub(crate) columns: Vec<(usize, [f64; 6])>,
-    /// Per column: the constrained axis.
-    pub(crate) column_dofs: Vec<Dof>,
-    /// Columns on ground joints and contacts.
-    external: usize,
-    /// Columns on internal joints.
-    internal: usize,
-}
-
-/// Builds the equilibrium matrix, refusing sizes the dense analysis cannot take on.
-pub(crate) fn equilibrium_matrix(
-    model: &Model,
-    pose: &quasistatic_model::Pose,
-) -> Result<Equilibrium, MobilityError> {
-    let rows_of = active_rows(model.space);
-    let dim = rows_of.len();
-    let n = model.parts.len();
-    let equations = dim * n;
-    // Columns: every constrained axis of every joint.
-    let mut columns: Vec<(usize, [f64; 6])> = Vec::new();
-    let mut column_dofs: Vec<Dof> = Vec::new();
-    let mut external = 0;
-    let mut internal = 0;
-    for (ji, j) in model.joints.iter().enumerate() {
-        for d in j.dofs.constrained(model.space_dofs()) {
-            columns.push((
-                ji,
-                unit_wrench(d, pose.joint_origin[ji], &pose.joint_axes[ji]),
-            ));
-            column_dofs.push(d);
-            if j.is_ground() {
-                external += 1;
-            } else {
-                internal += 1;
-            }
-        }
-    }
-    let c = columns.len();
-    if equations.saturating_mul(c) > MAX_DENSE_ENTRIES {
-        return Err(MobilityError::TooLarge {
-            model: model.name.clone(),
-            rows: equations,
-            cols: c,
-            megabytes: equations.saturating_mul(c).saturating_mul(5 * 8) >> 20,
-            limit: MAX_DENSE_ENTRIES,
-        });
-    }
-    let mut a = faer::Mat::<f64>::zeros(equations, c);
-    for (col, (ji, w)) in columns.iter().enumerate() {
-        let j = &model.joints[*ji];
-        let norm = w
-            .iter()
-            .map(|x| x * x)
-            .sum::<f64>()
-            .sqrt()
-            .max(f64::MIN_POSITIVE);
-        for (body, sign) in [(j.child, 1.0), (j.parent, -1.0)] {
-            if let Body::Part(p) = body {
-                for (r, &k) in rows_of.iter().enumerate() {
-                    a[(p.0 * dim + r, col)] += sign * w[k] / norm;
-                }
-            }
-        }
-    }
-    Ok(Equilibrium {
-        a,
-        columns,
-        column_dofs,
-        external,
-        internal,
-    })
-}
-
-type Nulls = (usize, Vec<Vec<f64>>, Vec<Vec<f64>>, f64);
-
-/// Rank, a basis of the left null space, a basis of the null space, and the smallest relative
-/// singular value counted in the rank.
-pub(crate) fn rank_and_nulls(a: &faer::Mat<f64>, tol: f64) -> Result<Nulls, MobilityError> {
-    let (m, n) = (a.nrows(), a.ncols());
-    if m == 0 || n == 0 {
-        let left = (0..m)
-            .map(|i| (0..m).map(|k| if k == i { 1.0 } else { 0.0 }).collect())
-            .collect();
-        let right = (0..n)
-            .map(|i| (0..n).map(|k| if k == i { 1.0 } else { 0.0 }).collect())
-            .collect();
-        return Ok((0, left, right, 1.0));
-    }
-    // The full SVD, sequential: at these sizes threads only slow it down, and a library must
-    // not change faer's global parallelism for its users.
-    let k = m.min(n);
-    let mut s = faer::diag::Diag::<f64>::zeros(k);
-    let mut u = faer::Mat::<f64>::zeros(m, m);
-    let mut v = faer::Mat::<f64>::zeros(n, n);
-    let par = faer::Par::Seq;
-    let full = faer::linalg::svd::ComputeSvdVectors::Full;
-    let mut buffer = faer::dyn_stack::MemBuffer::new(faer::linalg::svd::svd_scratch::<f64>(
-        m,
-        n,
-        full,
-        full,
-        par,
-        Default::default(),
-    ));
-    faer::linalg::svd::svd(
-        a.as_ref(),
-        s.as_mut(),
-        Some(u.as_mut()),
-        Some(v.as_mut()),
-        par,
-        faer::dyn_stack::MemStack::new(&mut buffer),
-        Default::default(),
-    )
-    .map_err(|_| MobilityError::Decomposition { rows: m, cols: n })?;
-    let s = s.column_vector();
-    let smax = (0..k).map(|i| s[i]).fold(0.0f64, f64::max);
-    let rank = (0..k).filter(|&i| s[i] > tol * smax).count();
-    let smallest = (0..k)
-        .map(|i| s[i])
-        .filter(|&x| x > tol * smax)
-        .fold(f64::INFINITY, f64::min)
-        / smax.max(f64::MIN_POSITIVE);
-    let left = (rank..m)
-        .map(|c| (0..m).map(|r| u[(r, c)]).collect())
-        .collect();
-    let right = (rank..n)
-        .map(|c| (0..n).map(|r| v[(r, c)]).collect())
-        .collect();
-    Ok((rank, left, right, smallest))
 }
 
 #[cfg(test)]

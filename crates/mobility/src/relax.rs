@@ -13,7 +13,8 @@
 //! Each suggestion is then built as a model and analysed again at several random states, so
 //! that it holds at general positions and not only at the nominal geometry.
 
-use crate::{MobilityError, MobilitySettings, analyse, equilibrium_matrix, rank_and_nulls};
+use crate::dense::{equilibrium_matrix, rank_and_nulls};
+use crate::{MobilityError, MobilitySettings, analyse};
 use quasistatic_model::schema::{DofSpec, ModelFile};
 use quasistatic_model::{Dof, JointDofs, Model, PoseEvaluator, State};
 use serde::Serialize;
