@@ -168,7 +168,11 @@ impl Node {
     /// The value of the node given the values of its operands (`values`, indexed by node) and,
     /// for a symbol, `symbol`.
     fn value(self, values: &[f64], symbol: impl FnOnce(u32) -> f64) -> f64 {
-        let v = |e: ExprId| values[e.index()];
+        self.value_by(|e: ExprId| values[e.index()], symbol)
+    }
+
+    /// The node's value with its operands' values given by `v`.
+    fn value_by(self, v: impl Fn(ExprId) -> f64, symbol: impl FnOnce(u32) -> f64) -> f64 {
         match self {
             Node::Const(c) => c,
             Node::Symbol(s) => symbol(s),
@@ -468,15 +472,32 @@ impl ExprPool {
     /// one-off values; use a [`Tape`] for repeated evaluation.
     pub fn eval(&self, id: ExprId, values: &[f64]) -> f64 {
         // Children have smaller ids than their parents: evaluating the reachable nodes in
-        // increasing id order finds every operand already computed, without recursion.
-        let needed = self.reachable(&[id]);
-        let mut computed = vec![0.0; needed.len()];
-        for (i, _) in needed.iter().enumerate().filter(|(_, n)| **n) {
-            computed[i] = self.nodes[i].value(&computed, |s| {
-                values.get(s as usize).copied().unwrap_or(f64::NAN)
-            });
+        // increasing id order finds every operand already computed, without recursion. Only
+        // the reachable nodes are visited, so a check of one expression costs its own size,
+        // not the pool's (validation evaluates every expression of a model once).
+        let mut needed: Vec<usize> = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        let mut stack = vec![id];
+        while let Some(e) = stack.pop() {
+            if seen.insert(e.index()) {
+                needed.push(e.index());
+                stack.extend(self.node(e).children());
+            }
         }
-        computed[id.index()]
+        needed.sort_unstable();
+        let mut computed: Vec<f64> = Vec::with_capacity(needed.len());
+        for &i in &needed {
+            let value = self.nodes[i].value_by(
+                |e| {
+                    needed
+                        .binary_search(&e.index())
+                        .map_or(f64::NAN, |k| computed[k])
+                },
+                |s| values.get(s as usize).copied().unwrap_or(f64::NAN),
+            );
+            computed.push(value);
+        }
+        computed.last().copied().unwrap_or(f64::NAN)
     }
 }
 

@@ -285,9 +285,12 @@ impl<'a> Validator<'a> {
                 return Ok(self.pool.constant(*v));
             }
             ExprSrc::Text(text) => {
-                let names = self.names.clone();
-                expr::parse(text, &mut self.pool, &names)
-                    .map_err(|e| self.expr_error(text, &e, at, what))?
+                // The name table is lent to the parser, not copied: a copy per expression made
+                // validation quadratic in the size of the model.
+                let names = std::mem::take(&mut self.names);
+                let parsed = expr::parse(text, &mut self.pool, &names);
+                self.names = names;
+                parsed.map_err(|e| self.expr_error(text, &e, at, what))?
             }
         };
         let v = self.value(e);
