@@ -182,8 +182,11 @@ fn mechanism() -> impl Strategy<Value = Mechanism> {
     })
 }
 
+/// A point in the mechanism's space.
+type Point = fn([f64; 3]) -> Vec<ExprSrc>;
+
 fn build(g: &Mechanism) -> Option<Model> {
-    let (space, pt): (Space, fn([f64; 3]) -> Vec<ExprSrc>) = if g.spatial {
+    let (space, pt): (Space, Point) = if g.spatial {
         (Space::Spatial, |v| p3(v[0], v[1], v[2]))
     } else {
         (Space::Planar, |v| p2(v[0], v[2]))

@@ -407,9 +407,12 @@ fn eliminate(
     })
 }
 
+/// `U`, the singular values and `V` of an SVD.
+type Factors = (Mat<f64>, Vec<f64>, Mat<f64>);
+
 /// The SVD of `a`, computed sequentially: `U` full when `full_u` (else not computed, empty),
 /// the singular values in decreasing order, and the thin `V`.
-fn svd(a: MatRef<'_, f64>, full_u: bool) -> Result<(Mat<f64>, Vec<f64>, Mat<f64>), MobilityError> {
+fn svd(a: MatRef<'_, f64>, full_u: bool) -> Result<Factors, MobilityError> {
     let (m, n) = (a.nrows(), a.ncols());
     let k = m.min(n);
     if k == 0 {
