@@ -12,9 +12,8 @@ use pyo3::types::{PyDict, PyList};
 use quasistatic::capability::sweep::{self, Metric, Value};
 use quasistatic::capability::{Climb, ClimbSettings, Obstacle};
 use quasistatic::model::State;
-use quasistatic::optimize::{Chain, ChainReport, ChainStatus, SlipMeasure};
+use quasistatic::optimize::ChainReport;
 use quasistatic::placement::{LiftCache, Rover, Station, Traversal, TraverseReport};
-use quasistatic::terrain::Terrain;
 use std::sync::Arc;
 
 pyo3::create_exception!(
@@ -48,134 +47,9 @@ pyo3::create_exception!(
     "A rover that cannot be placed on a terrain, or a capability analysis that cannot run."
 );
 
-/// A located Python exception from any error of the library.
-fn error(py: Python<'_>, e: &quasistatic::Error) -> PyErr {
-    use miette::Diagnostic;
-    let hint = e.help().map(|h| h.to_string());
-    let mut message = e.to_string();
-    if let Some(h) = &hint {
-        message.push_str(&format!("\nhelp: {h}"));
-    }
-    let err = match e {
-        quasistatic::Error::Model(_) => ModelError::new_err(message),
-        quasistatic::Error::Terrain(_) => TerrainError::new_err(message),
-        quasistatic::Error::Optimize(_) => ChainError::new_err(message),
-        quasistatic::Error::Placement(_) => PlacementError::new_err(message),
-        _ => QuasistaticError::new_err(message),
-    };
-    let location = match e {
-        quasistatic::Error::Model(m) => m.location().map(|l| (l.file.clone(), l.line, l.column)),
-        quasistatic::Error::Terrain(t) => terrain_location(t),
-        _ => None,
-    };
-    let value = err.value(py);
-    let (file, line, column) = match location {
-        Some((f, l, c)) => (Some(f), Some(l), Some(c)),
-        None => (None, None, None),
-    };
-    // Setting attributes on a fresh exception instance cannot fail short of memory
-    // exhaustion; if it does, the exception still carries the full message.
-    let _ = value.setattr("file", file);
-    let _ = value.setattr("line", line);
-    let _ = value.setattr("column", column);
-    let _ = value.setattr("hint", hint);
-    err
-}
+mod convert;
 
-fn terrain_location(t: &quasistatic::terrain::TerrainError) -> Option<(String, usize, usize)> {
-    use quasistatic::terrain::TerrainError;
-    match t {
-        TerrainError::Syntax { location, .. } => {
-            Some((location.file.clone(), location.line, location.column))
-        }
-        _ => None,
-    }
-}
-
-/// Converts any library error at a call site.
-trait OrRaise<T> {
-    fn or_raise(self, py: Python<'_>) -> PyResult<T>;
-}
-
-impl<T, E: Into<quasistatic::Error>> OrRaise<T> for Result<T, E> {
-    fn or_raise(self, py: Python<'_>) -> PyResult<T> {
-        self.map_err(|e| error(py, &e.into()))
-    }
-}
-
-/// A value error with a hint, for arguments of the bindings themselves.
-fn argument(message: String, hint: &str) -> PyErr {
-    pyo3::exceptions::PyValueError::new_err(format!("{message}\nhelp: {hint}"))
-}
-
-/// A chain by name (`equal_torques`, `paper`, `exact`) or from the RON text of a chain file
-/// (`text`), or else from the file `spec` names.
-fn chain_of(py: Python<'_>, spec: &str, text: Option<&str>) -> PyResult<Chain> {
-    if let Some(text) = text {
-        return Chain::from_ron(text, spec).or_raise(py);
-    }
-    match sweep::builtin_chain(spec) {
-        Some(chain) => chain.or_raise(py),
-        None => {
-            let text = std::fs::read_to_string(spec).map_err(|e| {
-                let err = ChainError::new_err(format!(
-                    "cannot read chain file {spec}: {e}\nhelp: give `equal_torques`, `paper`, `exact` or the path of a chain file"
-                ));
-                let _ = err.value(py).setattr(
-                    "hint",
-                    "give `equal_torques`, `paper`, `exact` or the path of a chain file",
-                );
-                err
-            })?;
-            Chain::from_ron(&text, spec).or_raise(py)
-        }
-    }
-}
-
-fn with_measure(mut chain: Chain, measure: Option<&str>) -> PyResult<Chain> {
-    match measure {
-        None => {}
-        Some("paper") => chain.settings.measure = SlipMeasure::Traction,
-        Some("cone") => chain.settings.measure = SlipMeasure::FrictionCone,
-        Some(other) => {
-            return Err(argument(
-                format!("unknown slip measure `{other}`"),
-                "give \"paper\" or \"cone\"",
-            ));
-        }
-    }
-    Ok(chain)
-}
-
-/// The strategies of a comma list or a list of names (files allowed), without the reference
-/// except for `exact`, as the command line's `--chains`.
-fn strategies_of(
-    py: Python<'_>,
-    specs: &[(String, Option<String>)],
-) -> PyResult<Vec<(String, Chain)>> {
-    if specs.is_empty() {
-        return Err(argument(
-            "no chain given".into(),
-            "for example chains=[\"equal_torques\", \"paper\", \"exact\"]",
-        ));
-    }
-    let chains = specs
-        .iter()
-        .map(|(name, text)| Ok((name.clone(), chain_of(py, name, text.as_deref())?)))
-        .collect::<PyResult<Vec<_>>>()?;
-    Ok(sweep::strategies(chains))
-}
-
-fn terrain_of(py: Python<'_>, arg: &str, text: Option<&str>) -> PyResult<Terrain> {
-    match text {
-        Some(text) => Terrain::load_str(text, arg, std::path::Path::new(".")).or_raise(py),
-        None => Terrain::parse_arg(arg, std::path::Path::new(".")).or_raise(py),
-    }
-}
-
-fn status_name(status: ChainStatus) -> String {
-    sweep::status_name(status)
-}
+use convert::{OrRaise, argument, chain_of, status_name, strategies_of, terrain_of, with_measure};
 
 /// A state of a model: one value per state variable, kinematic loops closed.
 #[pyclass(frozen, module = "quasistatic", name = "State")]
