@@ -6,23 +6,13 @@
 
 mod common;
 
-use common::{XorShift, load, random_state};
+use common::{XorShift, dense_system, load, printed_residuals, random_state};
 use quasistatic::model::Model;
 use quasistatic::statics::equations::Names;
-use quasistatic::statics::{Equations, ReducedSystem, ReductionPlan};
+use quasistatic::statics::{Equations, ReductionPlan};
 use std::collections::{HashMap, HashSet};
 
 const SHIPPED: [&str; 4] = ["three_wheels", "shrimp", "shrimp_rigid", "rocker_bogie"];
-
-fn dense(r: &ReducedSystem) -> Vec<f64> {
-    let mut m = vec![0.0; r.rows * r.cols];
-    for i in 0..r.rows {
-        for &(c, v) in &r.entries[r.row_start[i]..r.row_start[i + 1]] {
-            m[i * r.cols + c] = v;
-        }
-    }
-    m
-}
 
 /// Every coefficient and constant of the equations at symbol values `values`, by equation.
 fn values_of(eqs: &Equations, values: &[f64]) -> Vec<(HashMap<usize, f64>, f64)> {
@@ -55,9 +45,9 @@ fn simplification_changes_no_number() {
             let a = p.plan().reduce(model, &state).unwrap();
             let b = plain_plan.reduce(model, &state).unwrap();
             assert_eq!((a.rows, a.cols), (b.rows, b.cols), "{name}: shape");
-            let (ma, mb) = (dense(&a), dense(&b));
-            let scale = mb.iter().chain(&b.r).fold(1.0f64, |s, v| s.max(v.abs()));
-            for (x, y) in ma.iter().zip(&mb).chain(a.r.iter().zip(&b.r)) {
+            let (ma, mb) = (dense_system(&a), dense_system(&b));
+            let scale = mb.iter().fold(1.0f64, |s, v| s.max(v.abs()));
+            for (x, y) in ma.iter().zip(&mb) {
                 assert!(
                     (x - y).abs() <= 1e-11 * scale,
                     "{name} at {:?}: {x} simplified, {y} not",
@@ -114,14 +104,8 @@ fn printed_equations_hold_for_the_recovered_forces() {
             let u = space.point(&z);
             let x = p.plan().recover(&reduced, &u).unwrap();
             let values = eqs.symbol_values(model, &state.values);
-            for e in &display.equations {
-                let mut sum = display.pool.eval(e.constant, &values);
-                let mut scale = sum.abs();
-                for &(c, coef) in &e.terms {
-                    let t = display.pool.eval(coef, &values) * x[c];
-                    sum += t;
-                    scale += t.abs();
-                }
+            let residuals = printed_residuals(&display, &values, &x);
+            for (e, (sum, scale)) in display.equations.iter().zip(residuals) {
                 assert!(
                     sum.abs() <= 1e-8 * scale.max(1.0),
                     "{name}: printed {}.{} has residual {sum:e} (scale {scale:e}) at {:?}",

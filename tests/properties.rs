@@ -4,6 +4,8 @@
 //! internal forces recovered from any point of a consistent solution space balance every part.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use proptest::prelude::*;
 use quasistatic::mobility::{MobilitySettings, analyse};
 use quasistatic::model::schema::{Axis, DofSpec, ExprSrc};
@@ -349,14 +351,7 @@ proptest! {
             // The printed views of the equations hold for the same forces.
             let display = eqs.display();
             let values = eqs.symbol_values(&model, &state.values);
-            for e in &display.equations {
-                let mut sum = display.pool.eval(e.constant, &values);
-                let mut scale = sum.abs();
-                for &(c, coef) in &e.terms {
-                    let t = display.pool.eval(coef, &values) * x[c];
-                    sum += t;
-                    scale += t.abs();
-                }
+            for (sum, scale) in common::printed_residuals(&display, &values, &x) {
                 prop_assert!(sum.abs() <= 1e-8 * scale.max(1.0), "printed row residual {:e}", sum);
             }
         }
@@ -366,17 +361,7 @@ proptest! {
             .reduce(&model, &state)
             .map_err(|e| TestCaseError::fail(format!("unsimplified reduce: {e}")))?;
         prop_assert_eq!((other.rows, other.cols), (reduced.rows, reduced.cols));
-        let dense = |r: &quasistatic::statics::ReducedSystem| {
-            let mut m = vec![0.0; r.rows * r.cols];
-            for i in 0..r.rows {
-                for &(c, v) in &r.entries[r.row_start[i]..r.row_start[i + 1]] {
-                    m[i * r.cols + c] = v;
-                }
-            }
-            m.extend_from_slice(&r.r);
-            m
-        };
-        let (a, b) = (dense(&reduced), dense(&other));
+        let (a, b) = (common::dense_system(&reduced), common::dense_system(&other));
         let scale = b.iter().fold(1.0f64, |s, v| s.max(v.abs()));
         for (x, y) in a.iter().zip(&b) {
             prop_assert!((x - y).abs() <= 1e-10 * scale, "simplified {} vs {}", x, y);

@@ -214,3 +214,38 @@ pub fn random_state(
     model.close(&mut state).unwrap();
     state
 }
+
+/// `M` of a reduced system as a dense row-major matrix, followed by `R`.
+pub fn dense_system(r: &quasistatic::statics::ReducedSystem) -> Vec<f64> {
+    let mut m = vec![0.0; r.rows * r.cols];
+    for i in 0..r.rows {
+        for &(c, v) in &r.entries[r.row_start[i]..r.row_start[i + 1]] {
+            m[i * r.cols + c] = v;
+        }
+    }
+    m.extend_from_slice(&r.r);
+    m
+}
+
+/// For each printed equation, its value and its scale (the sum of its terms' sizes) for the
+/// unknowns `x` at symbol values `values`: a printed view holds when the value is rounding.
+pub fn printed_residuals(
+    display: &quasistatic::statics::equations::Display,
+    values: &[f64],
+    x: &[f64],
+) -> Vec<(f64, f64)> {
+    display
+        .equations
+        .iter()
+        .map(|e| {
+            let mut sum = display.pool.eval(e.constant, values);
+            let mut scale = sum.abs();
+            for &(c, coef) in &e.terms {
+                let t = display.pool.eval(coef, values) * x[c];
+                sum += t;
+                scale += t.abs();
+            }
+            (sum, scale)
+        })
+        .collect()
+}

@@ -5,6 +5,10 @@
 //! Every call that computes releases the GIL; batches run on rayon's pool. Errors become
 //! Python exceptions (`quasistatic.ModelError` and siblings of `quasistatic.QuasistaticError`)
 //! carrying the located message and, as attributes, the file, line, column and hint.
+//!
+//! One file (about 840 lines) for the Python classes, their methods and the module's
+//! registration, which PyO3 wants to see together; the conversions at the boundary (errors,
+//! chain, terrain and strategy arguments) are in `convert.rs`.
 
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
