@@ -100,6 +100,7 @@ impl ReducedSystem {
         };
         let SolutionScratch {
             order,
+            live,
             a,
             pivots,
             is_pivot,
@@ -127,6 +128,10 @@ impl ReducedSystem {
             .fold(0.0f64, f64::max);
         let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
         pivots.clear();
+        // Gauss-Jordan: a pivoted column becomes a unit vector, so each step updates only the
+        // columns not pivoted yet (half the work of updating every column).
+        live.clear();
+        live.extend(0..w);
         let mut row = 0;
         for &c in order.iter() {
             if row == m {
@@ -143,15 +148,18 @@ impl ReducedSystem {
                     a.swap(p * w + k, row * w + k);
                 }
             }
+            live.retain(|&k| k != c);
             let inv = 1.0 / a[row * w + c];
-            for k in 0..w {
+            for &k in live.iter() {
                 a[row * w + k] *= inv;
             }
+            a[row * w + c] = 1.0;
             for i in 0..m {
                 if i != row {
                     let f = a[i * w + c];
                     if f != 0.0 {
-                        for k in 0..w {
+                        a[i * w + c] = 0.0;
+                        for &k in live.iter() {
                             a[i * w + k] -= f * a[row * w + k];
                         }
                     }
@@ -206,6 +214,8 @@ impl ReducedSystem {
 #[derive(Debug, Clone, Default)]
 pub struct SolutionScratch {
     order: Vec<usize>,
+    /// Columns (the right-hand side last) not yet pivoted.
+    live: Vec<usize>,
     a: Vec<f64>,
     pivots: Vec<(usize, usize)>,
     is_pivot: Vec<Option<usize>>,

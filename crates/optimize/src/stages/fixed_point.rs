@@ -2,7 +2,7 @@
 //! coefficient from the forces, tractions from it, torques from the tractions, again.
 
 use super::{
-    ChainState, Stage, StageError, StageReport, StageSettings, StageStatus, min_norm_solve,
+    ChainState, MinNormSolver, Stage, StageError, StageReport, StageSettings, StageStatus,
 };
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -62,10 +62,19 @@ impl Stage for FixedPoint {
         let start = problem.objective(&z);
         let mut iterations = 0;
         let mut converged = false;
+        // The tractions' gradients stay: factored once, solved at each iteration.
+        let rows: Vec<Vec<f64>> = problem
+            .wheels
+            .iter()
+            .map(|w| w.tangential.g.clone())
+            .collect();
+        let mut solver = MinNormSolver::new(&rows, d);
+        let (mut n, mut rhs, mut next) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..self.0.iterations {
             iterations += 1;
-            let n: Vec<f64> = problem.wheels.iter().map(|w| w.normal.at(&z)).collect();
-            let t: Vec<f64> = problem.wheels.iter().map(|w| w.tangential.at(&z)).collect();
+            n.clear();
+            n.extend(problem.wheels.iter().map(|w| w.normal.at(&z)));
+            let sum_t: f64 = problem.wheels.iter().map(|w| w.tangential.at(&z)).sum();
             let sum_n: f64 = n.iter().sum();
             if !(sum_n > 0.0) || n.iter().any(|x| !x.is_finite()) {
                 let mut r = StageReport::with_point(
@@ -78,27 +87,24 @@ impl Stage for FixedPoint {
                 r.status = StageStatus::Diverged;
                 return Ok(r);
             }
-            let mu = t.iter().sum::<f64>() / sum_n;
+            let mu = sum_t / sum_n;
             // Least squares: T_i(z) = mu * N_i (the previous forces).
-            let rows: Vec<Vec<f64>> = problem
-                .wheels
-                .iter()
-                .map(|w| w.tangential.g.clone())
-                .collect();
-            let rhs: Vec<f64> = problem
-                .wheels
-                .iter()
-                .zip(&n)
-                .map(|(w, ni)| mu * ni - w.tangential.c0)
-                .collect();
-            let next = min_norm_solve(&rows, &rhs, d);
+            rhs.clear();
+            rhs.extend(
+                problem
+                    .wheels
+                    .iter()
+                    .zip(&n)
+                    .map(|(w, ni)| mu * ni - w.tangential.c0),
+            );
+            solver.solve_into(&rhs, &mut next);
             let change = next
                 .iter()
                 .zip(&z)
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max);
             let scale = z.iter().map(|x| x.abs()).fold(1.0, f64::max);
-            z = next;
+            std::mem::swap(&mut z, &mut next);
             if z.iter().any(|x| !x.is_finite()) {
                 break;
             }

@@ -232,10 +232,7 @@ fn min_norm_by_supports(vs: &[&Vec<f64>], k: usize) -> Option<Vec<f64>> {
         .map(|i| (0..m).map(|j| dot(vs[i], vs[j])).collect())
         .collect();
     let hull_mask = (1u32 << k) - 1;
-    let mut supports: Vec<u32> = (1..(1u32 << m)).filter(|s| s & hull_mask != 0).collect();
-    // At a stationary point every vector is in the support: try the full set first.
-    supports.sort_by_key(|s| (*s != (1u32 << m) - 1, s.count_ones()));
-    for support in supports {
+    for support in supports(m, hull_mask) {
         let idx: Vec<usize> = (0..m).filter(|j| support >> j & 1 == 1).collect();
         let n = idx.len();
         // KKT system [G e; e' 0] [w; lambda] = [0; 1], e = 1 on hull members.
@@ -274,6 +271,29 @@ fn min_norm_by_supports(vs: &[&Vec<f64>], k: usize) -> Option<Vec<f64>> {
     None
 }
 
+/// The candidate supports over `m` vectors that meet `hull_mask`, in the order they are tried:
+/// the full set first (at a stationary point every vector is in the support), then by size,
+/// each size in increasing order (Gosper's successor of a set of the same size).
+fn supports(m: usize, hull_mask: u32) -> impl Iterator<Item = u32> {
+    let full = (1u32 << m) - 1;
+    let same_size = move |size: u32| {
+        let first = (1u32 << size) - 1;
+        std::iter::successors(Some(first), move |&s| {
+            let low = s & s.wrapping_neg();
+            let ripple = s + low;
+            let next = (((ripple ^ s) >> 2) / low) | ripple;
+            (next <= full).then_some(next)
+        })
+    };
+    std::iter::once(full)
+        .chain(
+            (1..=m as u32)
+                .flat_map(same_size)
+                .filter(move |&s| s != full),
+        )
+        .filter(move |&s| s & hull_mask != 0)
+}
+
 /// Solves the square system given as rows `[A | b]` by faer's LU with partial pivoting; None
 /// when it is (numerically) singular.
 fn solve_dense(a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
@@ -308,4 +328,23 @@ fn project_simplex(v: &[f64]) -> Vec<f64> {
         }
     }
     v.iter().map(|x| (x - theta).max(0.0)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::supports;
+
+    #[test]
+    fn supports_come_full_set_first_then_by_size_in_increasing_order() {
+        for m in 1..=10usize {
+            for k in 1..=m {
+                let hull_mask = (1u32 << k) - 1;
+                let mut expected: Vec<u32> =
+                    (1..(1u32 << m)).filter(|s| s & hull_mask != 0).collect();
+                expected.sort_by_key(|s| (*s != (1u32 << m) - 1, s.count_ones()));
+                let got: Vec<u32> = supports(m, hull_mask).collect();
+                assert_eq!(got, expected, "m = {m}, k = {k}");
+            }
+        }
+    }
 }

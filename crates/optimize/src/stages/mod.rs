@@ -22,6 +22,7 @@ pub use simplex::{Simplex, SimplexSettings, constraint_rows};
 pub use slip_margin::{SlipMargin, SlipMarginSettings};
 
 use crate::problem::Problem;
+use quasistatic_statics::LeastSquares;
 use serde::{Deserialize, Serialize};
 
 /// How a stage ended.
@@ -301,16 +302,46 @@ pub(crate) fn accept(problem: &Problem, state: &mut ChainState, report: &mut Sta
 /// Least-squares solution of a small (possibly under- or over-determined) system; NaN when
 /// the data are not finite.
 pub(crate) fn min_norm_solve(rows: &[Vec<f64>], rhs: &[f64], d: usize) -> Vec<f64> {
-    if d == 0 {
-        return Vec::new();
+    MinNormSolver::new(rows, d).solve(rhs)
+}
+
+/// [`min_norm_solve`] for one matrix and several right-hand sides: the matrix is factored
+/// once.
+pub(crate) struct MinNormSolver {
+    d: usize,
+    /// `None` when there is nothing to factor (no rows, no unknowns) or the rows are not
+    /// finite.
+    factor: Option<LeastSquares>,
+    finite: bool,
+}
+
+impl MinNormSolver {
+    /// Factors `rows` (each at least `d` entries).
+    pub(crate) fn new(rows: &[Vec<f64>], d: usize) -> MinNormSolver {
+        let finite = rows.iter().flatten().all(|x| x.is_finite());
+        let factor = (d > 0 && !rows.is_empty() && finite).then(|| LeastSquares::factor(rows, d));
+        MinNormSolver { d, factor, finite }
     }
-    if rows.is_empty() {
-        return vec![0.0; d];
+
+    /// The solution for `rhs`: zeros without rows, NaN when the data are not finite.
+    pub(crate) fn solve(&mut self, rhs: &[f64]) -> Vec<f64> {
+        let mut x = Vec::new();
+        self.solve_into(rhs, &mut x);
+        x
     }
-    if rows.iter().flatten().chain(rhs).any(|x| !x.is_finite()) {
-        return vec![f64::NAN; d];
+
+    /// [`MinNormSolver::solve`] into `x` (resized to the number of unknowns).
+    pub(crate) fn solve_into(&mut self, rhs: &[f64], x: &mut Vec<f64>) {
+        x.clear();
+        if !self.finite || rhs.iter().any(|v| !v.is_finite()) {
+            x.resize(self.d, f64::NAN);
+            return;
+        }
+        x.resize(self.d, 0.0);
+        if let Some(factor) = &mut self.factor {
+            factor.solve(rhs, x);
+        }
     }
-    quasistatic_statics::least_squares(rows, rhs, d)
 }
 
 /// The settings of a stage: checked when a chain is built and again before the stage runs.

@@ -18,6 +18,20 @@ pub(crate) fn householder_eliminate_in(
     perm: &mut Vec<usize>,
     v: &mut Vec<f64>,
 ) -> usize {
+    eliminate(data, m, width, nc, perm, v, |_, _, _| {})
+}
+
+/// [`householder_eliminate_in`], handing each reflector to `keep(k, v[k..m], |v|²)` as it is
+/// applied.
+fn eliminate(
+    data: &mut [f64],
+    m: usize,
+    width: usize,
+    nc: usize,
+    perm: &mut Vec<usize>,
+    v: &mut Vec<f64>,
+    mut keep: impl FnMut(usize, &[f64], f64),
+) -> usize {
     perm.clear();
     perm.extend(0..nc);
     if m == 0 || nc == 0 {
@@ -54,19 +68,49 @@ pub(crate) fn householder_eliminate_in(
         let vnorm2: f64 = v[k..m].iter().map(|x| x * x).sum();
         if vnorm2 > 0.0 {
             for j in 0..width {
-                let col = &mut data[j * m + k..(j + 1) * m];
-                let dot: f64 = col.iter().zip(&v[k..m]).map(|(a, b)| a * b).sum();
-                let f = 2.0 * dot / vnorm2;
-                if f != 0.0 {
-                    for (a, b) in col.iter_mut().zip(&v[k..m]) {
-                        *a -= f * b;
-                    }
-                }
+                reflect(&mut data[j * m + k..(j + 1) * m], &v[k..m], vnorm2);
             }
         }
+        keep(k, &v[k..m], vnorm2);
         rank += 1;
     }
     rank
+}
+
+/// Applies the reflector `I - 2 v vᵀ / |v|²` to `col`.
+fn reflect(col: &mut [f64], v: &[f64], vnorm2: f64) {
+    if vnorm2 > 0.0 {
+        let dot: f64 = col.iter().zip(v).map(|(a, b)| a * b).sum();
+        let f = 2.0 * dot / vnorm2;
+        if f != 0.0 {
+            for (a, b) in col.iter_mut().zip(v) {
+                *a -= f * b;
+            }
+        }
+    }
+}
+
+/// Back substitution on the eliminated column-major block: `x[perm[k]]` for `k < rank` from
+/// the right-hand side `b` (already reflected), the other entries zero.
+pub(crate) fn back_substitute(
+    data: &[f64],
+    m: usize,
+    perm: &[usize],
+    rank: usize,
+    b: &[f64],
+    x: &mut [f64],
+) {
+    for xi in x.iter_mut() {
+        *xi = 0.0;
+    }
+    for k in (0..rank).rev() {
+        let c = perm[k];
+        let mut s = b[k];
+        for &cc in &perm[k + 1..rank] {
+            s -= data[cc * m + k] * x[cc];
+        }
+        x[c] = s / data[c * m + k];
+    }
 }
 
 /// Least squares `min |A x - b|` for a small dense `A` (rows x n, row-major) by
@@ -74,20 +118,10 @@ pub(crate) fn householder_eliminate_in(
 ///
 /// Complexity: O(rows n²).
 pub fn least_squares(a: &[Vec<f64>], b: &[f64], n: usize) -> Vec<f64> {
-    if n == 0 {
-        return Vec::new();
-    }
-    let m = a.len();
-    // Column-major [A | b].
-    let mut data = vec![0.0; m * (n + 1)];
-    for (i, (row, &bi)) in a.iter().zip(b).enumerate() {
-        for (j, &x) in row.iter().take(n).enumerate() {
-            data[j * m + i] = x;
-        }
-        data[n * m + i] = bi;
-    }
     let mut x = vec![0.0; n];
-    least_squares_in(&mut data, m, n, &mut x, &mut Vec::new(), &mut Vec::new());
+    if n > 0 {
+        LeastSquares::factor(a, n).solve(b, &mut x);
+    }
     x
 }
 
@@ -101,18 +135,133 @@ pub(crate) fn least_squares_in(
     perm: &mut Vec<usize>,
     v: &mut Vec<f64>,
 ) {
-    for xi in x.iter_mut() {
-        *xi = 0.0;
-    }
     let rank = householder_eliminate_in(data, m, n + 1, n, perm, v);
-    for k in (0..rank).rev() {
-        let c = perm[k];
-        let mut s = data[n * m + k];
-        for &cc in &perm[k + 1..rank] {
-            s -= data[cc * m + k] * x[cc];
+    back_substitute(data, m, perm, rank, &data[n * m..], x);
+}
+
+/// A column-pivoted Householder factorisation of a small dense matrix `A`, kept to solve
+/// [`least_squares`] problems with the same `A` and several right-hand sides (an iteration
+/// whose matrix stays and whose targets move). Each solve gives what [`least_squares`] gives.
+#[derive(Debug, Clone)]
+pub struct LeastSquares {
+    rows: usize,
+    cols: usize,
+    rank: usize,
+    /// The eliminated `A`, column-major.
+    data: Vec<f64>,
+    perm: Vec<usize>,
+    /// Reflector `k` in `reflectors[k * rows..]`, zero before row `k`; its squared norm.
+    reflectors: Vec<f64>,
+    norms2: Vec<f64>,
+    /// The right-hand side being reflected.
+    work: Vec<f64>,
+}
+
+impl LeastSquares {
+    /// Factors `A` (`a.len()` rows of at least `n` entries, row-major; entries past `n` are
+    /// ignored).
+    pub fn factor(a: &[Vec<f64>], n: usize) -> LeastSquares {
+        let m = a.len();
+        let mut data = vec![0.0; m * n];
+        for (i, row) in a.iter().enumerate() {
+            for (j, &x) in row.iter().take(n).enumerate() {
+                data[j * m + i] = x;
+            }
         }
-        x[c] = s / data[c * m + k];
+        let (mut perm, mut v) = (Vec::new(), Vec::new());
+        let mut reflectors = vec![0.0; m * n.min(m)];
+        let mut norms2 = vec![0.0; n.min(m)];
+        let rank = eliminate(&mut data, m, n, n, &mut perm, &mut v, |k, vk, n2| {
+            reflectors[k * m + k..(k + 1) * m].copy_from_slice(vk);
+            norms2[k] = n2;
+        });
+        LeastSquares {
+            rows: m,
+            cols: n,
+            rank,
+            data,
+            perm,
+            reflectors,
+            norms2,
+            work: vec![0.0; m],
+        }
     }
+
+    /// The numerical rank of `A`.
+    pub fn rank(&self) -> usize {
+        self.rank
+    }
+
+    /// The least-squares solution for the right-hand side `b` (`rows` entries) into `x`
+    /// (`cols` entries); rank-deficient directions are zero. Mismatched lengths give NaN.
+    pub fn solve(&mut self, b: &[f64], x: &mut [f64]) {
+        let m = self.rows;
+        if b.len() != m || x.len() != self.cols {
+            x.fill(f64::NAN);
+            return;
+        }
+        self.work.copy_from_slice(b);
+        for k in 0..self.rank {
+            let v = &self.reflectors[k * m + k..(k + 1) * m];
+            reflect(&mut self.work[k..], v, self.norms2[k]);
+        }
+        back_substitute(&self.data, m, &self.perm, self.rank, &self.work, x);
+    }
+}
+
+/// Solves the small full-column-rank system `W x = b` (column-major `m x n`, `n <= m <= 6`)
+/// in the least-squares sense through the normal equations and a Cholesky factorisation on
+/// the stack; `None` when `W` is not clearly of full column rank (a pivot below `1e-10` of
+/// the largest diagonal), for the caller to fall back to [`least_squares_in`].
+///
+/// For the recovery of tree-joint reactions, whose columns are a joint's unit constraint
+/// wrenches moved to a point (condition number a few units): this is about five times fewer
+/// instructions than the pivoted Householder on these 6 x 5 blocks (callgrind on the Shrimp's
+/// chain), and the solution is re-checked by the per-part residual either way.
+pub(crate) fn normal_solve_small(w: &[f64], m: usize, n: usize, b: &[f64]) -> Option<[f64; 6]> {
+    if n == 0 || n > m || m > 6 || w.len() < m * n || b.len() < m {
+        return None;
+    }
+    // Fixed-size copies, zero past `m` rows: the loops below have constant bounds.
+    let mut cols = [[0.0f64; 6]; 6];
+    for (i, col) in cols.iter_mut().enumerate().take(n) {
+        col[..m].copy_from_slice(&w[i * m..(i + 1) * m]);
+    }
+    let mut rhs = [0.0f64; 6];
+    rhs[..m].copy_from_slice(&b[..m]);
+    let dot6 = |a: &[f64; 6], c: &[f64; 6]| (0..6).map(|r| a[r] * c[r]).sum::<f64>();
+    let mut g = [[0.0f64; 6]; 6];
+    let mut x = [0.0f64; 6];
+    for i in 0..n {
+        for j in 0..=i {
+            g[i][j] = dot6(&cols[i], &cols[j]);
+        }
+        x[i] = dot6(&cols[i], &rhs);
+    }
+    let largest = (0..n).map(|i| g[i][i]).fold(0.0f64, f64::max);
+    if !(largest.is_finite() && largest > 0.0) {
+        return None;
+    }
+    // Lower Cholesky factor in place: g = L L^T.
+    for j in 0..n {
+        let d = g[j][j] - (0..j).map(|k| g[j][k] * g[j][k]).sum::<f64>();
+        if !(d > 1e-10 * largest) {
+            return None;
+        }
+        let l = d.sqrt();
+        g[j][j] = l;
+        for i in j + 1..n {
+            let s = g[i][j] - (0..j).map(|k| g[i][k] * g[j][k]).sum::<f64>();
+            g[i][j] = s / l;
+        }
+    }
+    for i in 0..n {
+        x[i] = (x[i] - (0..i).map(|k| g[i][k] * x[k]).sum::<f64>()) / g[i][i];
+    }
+    for i in (0..n).rev() {
+        x[i] = (x[i] - (i + 1..n).map(|k| g[k][i] * x[k]).sum::<f64>()) / g[i][i];
+    }
+    Some(x)
 }
 
 #[cfg(test)]
@@ -129,6 +278,35 @@ mod tests {
             (x[0] - 0.8).abs() < 1e-12 && (x[1] - 1.4).abs() < 1e-12,
             "{x:?}"
         );
+    }
+
+    #[test]
+    fn the_normal_solve_agrees_with_householder_and_refuses_dependent_columns() {
+        // Column-major 6 x 3, full column rank.
+        let w: Vec<f64> = (0..18).map(|k| ((k * 7 + 3) % 11) as f64 - 5.0).collect();
+        let b: Vec<f64> = (0..6).map(|k| k as f64 - 2.5).collect();
+        let x = normal_solve_small(&w, 6, 3, &b).expect("full rank");
+        let mut data = w.clone();
+        data.extend_from_slice(&b);
+        let mut reference = vec![0.0; 3];
+        least_squares_in(
+            &mut data,
+            6,
+            3,
+            &mut reference,
+            &mut Vec::new(),
+            &mut Vec::new(),
+        );
+        for k in 0..3 {
+            assert!((x[k] - reference[k]).abs() < 1e-12, "{x:?} {reference:?}");
+        }
+        // The third column the sum of the first two.
+        let mut dependent = w.clone();
+        for i in 0..6 {
+            dependent[12 + i] = w[i] + w[6 + i];
+        }
+        assert!(normal_solve_small(&dependent, 6, 3, &b).is_none());
+        assert!(normal_solve_small(&w, 6, 3, &[f64::NAN; 6]).is_some_and(|x| x[0].is_nan()));
     }
 
     #[test]

@@ -20,7 +20,7 @@ mod householder;
 mod numeric;
 mod plan;
 
-pub use householder::least_squares;
+pub use householder::{LeastSquares, least_squares};
 
 use crate::equations::Equations;
 use quasistatic_model::expr::Tape;
@@ -176,6 +176,9 @@ pub struct ReductionPlan {
     cond_out: usize,
     /// Start of each part position's slots in the flat accumulator (`parts + 1` entries).
     acc_offset: Vec<usize>,
+    /// Output index of the constant term of each part, in part order (the order of
+    /// [`Equations::blocks`]).
+    part_constant: Vec<usize>,
     /// Rows before chord elimination: (part position, free dof or global component).
     rows: Vec<RowSpec>,
     /// Loop groups: rows that meet a connected set of chord columns.
@@ -253,15 +256,18 @@ impl ReductionWorkspace {
     }
 }
 
-/// A loop group's rows before elimination, column-major over [chords | its U columns | const].
+/// A loop group's rows after the elimination of its chords, column-major over
+/// [chords | its U columns | const]: the triangular factor of the chord columns on top, the
+/// rows of `M` below; kept for the recovery of the chord unknowns.
 #[derive(Debug, Clone)]
 struct GroupBlock {
     rows: usize,
     chords: usize,
     ucols: Vec<usize>,
     data: Vec<f64>,
-    /// Scratch: the block after the elimination of its chords.
-    eliminated: Vec<f64>,
+    /// Numerical rank of the chord columns and their pivot order.
+    rank: usize,
+    perm: Vec<usize>,
 }
 
 impl ReducedSystem {

@@ -1,8 +1,10 @@
 //! The numbers per state: the subtree accumulation and the reduced rows, the loop
 //! eliminations, the recovery of every internal force, and the per-part residuals.
 
-use super::householder::{householder_eliminate_in, least_squares_in};
-use super::{GroupBlock, PartPlan, ReducedSystem, ReductionPlan, RowSpec, StaticsError, check_len};
+use super::householder::{
+    back_substitute, householder_eliminate_in, least_squares_in, normal_solve_small,
+};
+use super::{GroupBlock, ReducedSystem, ReductionPlan, RowSpec, StaticsError, check_len};
 use nalgebra::Vector3;
 use quasistatic_model::Model;
 
@@ -21,7 +23,6 @@ fn add_shifted(target: &mut [f64; 6], w: &[f64; 6], d: &Vector3<f64>) {
 #[derive(Debug, Clone, Default)]
 pub(super) struct NumericScratch {
     row: Vec<(usize, f64)>,
-    perm: Vec<usize>,
     v: Vec<f64>,
 }
 
@@ -192,7 +193,8 @@ impl ReductionPlan {
                     chords: nc,
                     ucols: group.ucols.clone(),
                     data: Vec::new(),
-                    eliminated: Vec::new(),
+                    rank: 0,
+                    perm: Vec::new(),
                 });
             }
             let block = &mut group_blocks[g];
@@ -216,10 +218,8 @@ impl ReductionPlan {
                 }
                 data[(width - 1) * m + i] = cst;
             }
-            // The block before elimination is kept for the recovery; eliminate a copy.
-            block.eliminated.clone_from(&block.data);
-            let data = &mut block.eliminated;
-            let rank = householder_eliminate_in(data, m, width, nc, &mut ws.perm, &mut ws.v);
+            let rank = householder_eliminate_in(data, m, width, nc, &mut block.perm, &mut ws.v);
+            block.rank = rank;
             deficit += nc - rank;
             for i in rank..m {
                 entries.extend(
@@ -249,13 +249,13 @@ impl ReductionPlan {
         x[..self.interest].copy_from_slice(u);
         // One set of buffers for every small least-squares problem below.
         let (mut data, mut sol, mut perm, mut v) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        // Loop (chord) unknowns: least squares on each group's rows.
+        // Loop (chord) unknowns: least squares on each group's rows, from the reduction's own
+        // elimination (its reflectors already applied to the U and constant columns).
         for (g, group) in reduced.group_blocks.iter().zip(&self.groups) {
             let (m, nc) = (g.rows, g.chords);
             let width = nc + g.ucols.len() + 1;
             data.clear();
-            data.extend_from_slice(&g.data[..nc * m]);
-            data.extend((0..m).map(|i| {
+            data.extend((0..g.rank).map(|i| {
                 let known: f64 = g
                     .ucols
                     .iter()
@@ -266,9 +266,7 @@ impl ReductionPlan {
             }));
             sol.clear();
             sol.resize(nc, 0.0);
-            if nc > 0 {
-                least_squares_in(&mut data, m, nc, &mut sol, &mut perm, &mut v);
-            }
+            back_substitute(&g.data, m, &g.perm, g.rank, &data, &mut sol);
             for (k, &c) in group.chords.iter().enumerate() {
                 x[c] = sol[k];
             }
@@ -297,7 +295,9 @@ impl ReductionPlan {
             data.extend(self.active.iter().map(|&k| -s[k]));
             sol.clear();
             sol.resize(n, 0.0);
-            if n > 0 {
+            if let Some(fast) = normal_solve_small(&data[..m * n], m, n, &data[m * n..]) {
+                sol.copy_from_slice(&fast[..n]);
+            } else if n > 0 {
                 least_squares_in(&mut data, m, n, &mut sol, &mut perm, &mut v);
             }
             for (i, &sl) in plan.skip.iter().enumerate() {
@@ -316,15 +316,25 @@ impl ReductionPlan {
         reduced: &ReducedSystem,
         x: &[f64],
     ) -> Result<Vec<(f64, f64)>, StaticsError> {
+        let mut out = Vec::new();
+        self.each_residual(reduced, x, |r, scale| out.push((r, scale)))?;
+        Ok(out)
+    }
+
+    /// Calls `f(residual, scale)` for every per-part equation, in the order of
+    /// [`ReductionPlan::residuals`], without allocating.
+    fn each_residual(
+        &self,
+        reduced: &ReducedSystem,
+        x: &[f64],
+        mut f: impl FnMut(f64, f64),
+    ) -> Result<(), StaticsError> {
         self.check_reduced(reduced)?;
         check_len("the unknowns", x.len(), self.total)?;
         let v = &reduced.coefficients;
-        let mut out = Vec::new();
         // Blocks are in part order; own entries index the coefficient outputs.
-        let mut by_part: Vec<&PartPlan> = self.parts.iter().collect();
-        by_part.sort_by_key(|p| p.part);
-        for (p, block) in self.equations.blocks.iter().enumerate() {
-            let mut offset = by_part[p].constant - 6 * block.entries.len();
+        for (block, &cst) in self.equations.blocks.iter().zip(&self.part_constant) {
+            let mut offset = cst - 6 * block.entries.len();
             let mut sum = [0.0; 6];
             let mut scale = [0.0f64; 6];
             for (c, _) in &block.entries {
@@ -335,13 +345,11 @@ impl ReductionPlan {
                 }
                 offset += 6;
             }
-            let cst = by_part[p].constant;
             for &k in self.active {
-                let total = sum[k] + v[cst + k];
-                out.push((total, scale[k].max(v[cst + k].abs())));
+                f(sum[k] + v[cst + k], scale[k].max(v[cst + k].abs()));
             }
         }
-        Ok(out)
+        Ok(())
     }
 
     /// The largest per-part residual for the full unknown vector `x`, relative to its
@@ -352,13 +360,15 @@ impl ReductionPlan {
         reduced: &ReducedSystem,
         x: &[f64],
     ) -> Result<f64, StaticsError> {
-        Ok(self
-            .residuals(reduced, x)?
-            .iter()
-            .map(|(r, s)| r.abs() / s.max(1.0))
-            .fold(
-                0.0,
-                |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) },
-            ))
+        let mut worst = 0.0f64;
+        self.each_residual(reduced, x, |r, s| {
+            let b = r.abs() / s.max(1.0);
+            worst = if b.is_nan() {
+                f64::INFINITY
+            } else {
+                worst.max(b)
+            };
+        })?;
+        Ok(worst)
     }
 }

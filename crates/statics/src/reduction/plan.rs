@@ -52,6 +52,10 @@ impl ReductionPlan {
         for plan in &parts {
             acc_offset.push(acc_offset[acc_offset.len() - 1] + plan.columns.len());
         }
+        let mut part_constant = vec![0; parts.len()];
+        for plan in &parts {
+            part_constant[plan.part] = plan.constant;
+        }
         let motor_limits = model
             .motors()
             .map(|(_, m)| model.constant_value(m.limit))
@@ -91,6 +95,7 @@ impl ReductionPlan {
             joint_out,
             cond_out,
             acc_offset,
+            part_constant,
             rows,
             groups,
             plain_rows,
