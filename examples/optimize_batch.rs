@@ -27,10 +27,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             pipeline.state(Some("step_front"), &[&format!("pitch={pitch}")])
         })
         .collect::<Result<Vec<_>, _>>()?;
-    // The best of three runs, as the Python benchmark reports.
+    // The best of ten runs, as the Python benchmark reports.
     let mut best = f64::INFINITY;
     let mut solved = 0;
-    for _ in 0..3 {
+    for _ in 0..10 {
         let start = std::time::Instant::now();
         let reports = pipeline.optimize_batch(&states, &chain);
         best = best.min(start.elapsed().as_secs_f64());

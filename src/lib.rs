@@ -250,12 +250,15 @@ impl Pipeline {
     }
 
     /// Runs a chain over many states in parallel (all cores); results keep the input order.
-    pub fn optimize_batch(
+    pub fn optimize_batch<S: std::borrow::Borrow<State> + Sync>(
         &self,
-        states: &[State],
+        states: &[S],
         chain: &quasistatic_optimize::Chain,
     ) -> Vec<Result<quasistatic_optimize::ChainReport, Error>> {
         use rayon::prelude::*;
-        states.par_iter().map(|s| self.optimize(s, chain)).collect()
+        states
+            .par_iter()
+            .map(|s| self.optimize(s.borrow(), chain))
+            .collect()
     }
 }

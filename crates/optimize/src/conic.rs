@@ -76,56 +76,108 @@ impl ConicProgram {
 
     /// Solves with clarabel.
     pub fn solve(&self) -> ConicSolution {
-        let failed = |n: usize| ConicSolution {
-            status: ConicStatus::Failed,
-            x: vec![f64::NAN; n],
-            objective: f64::NAN,
-            inequality_duals: Vec::new(),
-            iterations: 0,
+        if !self.is_finite() {
+            return failed(self.n);
+        }
+        let data = self.assemble();
+        let Some(settings) = settings(false) else {
+            return failed(self.n);
         };
+        let Ok(mut solver) =
+            DefaultSolver::new(&data.p, &self.q, &data.a, &data.b, &data.cones, settings)
+        else {
+            return failed(self.n);
+        };
+        solver.solve();
+        self.read(&solver)
+    }
+
+    fn is_finite(&self) -> bool {
         let finite = |rows: &[(Vec<f64>, f64)]| {
             rows.iter()
                 .all(|(a, b)| b.is_finite() && a.iter().all(|x| x.is_finite()))
         };
-        if !(finite(&self.equalities)
+        finite(&self.equalities)
             && finite(&self.inequalities)
             && self.cones.iter().all(|c| finite(c))
-            && self.q.iter().all(|x| x.is_finite()))
-        {
-            return failed(self.n);
+            && self.q.iter().all(|x| x.is_finite())
+            && self.p.iter().flatten().flatten().all(|x| x.is_finite())
+    }
+
+    /// The shape that decides whether a built solver can take this program's data.
+    fn shape(&self) -> Shape {
+        Shape {
+            n: self.n,
+            equalities: self.equalities.len(),
+            inequalities: self.inequalities.len(),
+            cones: self.cones.len(),
+            quadratic: self.p.is_some(),
         }
+    }
+
+    /// The rows of the constraint matrix in clarabel's order: equalities, inequalities, cones.
+    fn rows(&self) -> impl Iterator<Item = &(Vec<f64>, f64)> {
+        self.equalities
+            .iter()
+            .chain(&self.inequalities)
+            .chain(self.cones.iter().flatten())
+    }
+
+    /// The values of `A` and `P` (upper triangle) on the sparsity pattern of `a` and `p`, for a
+    /// solver built on them; `None` when this program has a nonzero outside the pattern.
+    fn values_on(&self, a: &CscMatrix<f64>, p: &CscMatrix<f64>) -> Option<(Vec<f64>, Vec<f64>)> {
+        let rows: Vec<&Vec<f64>> = self.rows().map(|(r, _)| r).collect();
+        let at = |i: usize, j: usize| rows.get(i).and_then(|r| r.get(j)).copied().unwrap_or(0.0);
+        let on = |m: &CscMatrix<f64>, value: &dyn Fn(usize, usize) -> f64| {
+            let mut values = Vec::with_capacity(m.nzval.len());
+            for j in 0..m.n {
+                for &i in &m.rowval[m.colptr[j]..m.colptr[j + 1]] {
+                    values.push(value(i, j));
+                }
+            }
+            values
+        };
+        let a_values = on(a, &at);
+        let nonzeros = rows
+            .iter()
+            .map(|r| r.iter().take(self.n).filter(|&&v| v != 0.0).count())
+            .sum::<usize>();
+        if a_values.iter().filter(|&&v| v != 0.0).count() != nonzeros {
+            return None;
+        }
+        let p_values = match &self.p {
+            None => Vec::new(),
+            Some(dense) => {
+                let pij = |i: usize, j: usize| dense.get(i).and_then(|r| r.get(j)).copied();
+                let values = on(p, &|i, j| pij(i, j).unwrap_or(0.0));
+                let upper = (0..self.n)
+                    .flat_map(|i| (i..self.n).map(move |j| (i, j)))
+                    .filter(|&(i, j)| pij(i, j).is_some_and(|v| v != 0.0))
+                    .count();
+                if values.iter().filter(|&&v| v != 0.0).count() != upper {
+                    return None;
+                }
+                values
+            }
+        };
+        Some((a_values, p_values))
+    }
+
+    /// clarabel's data, the explicit zeros dropped.
+    fn assemble(&self) -> Assembled {
         let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
         let mut b = Vec::new();
-        let mut r = 0;
-        let push = |a: &[f64],
-                    bi: f64,
-                    rows: &mut Vec<usize>,
-                    cols: &mut Vec<usize>,
-                    vals: &mut Vec<f64>,
-                    b: &mut Vec<f64>,
-                    r: &mut usize| {
-            for (j, &v) in a.iter().enumerate() {
+        for (r, (a, bi)) in self.rows().enumerate() {
+            for (j, &v) in a.iter().enumerate().take(self.n) {
                 if v != 0.0 {
-                    rows.push(*r);
+                    rows.push(r);
                     cols.push(j);
                     vals.push(v);
                 }
             }
-            b.push(bi);
-            *r += 1;
-        };
-        for (a, bi) in &self.equalities {
-            push(a, *bi, &mut rows, &mut cols, &mut vals, &mut b, &mut r);
+            b.push(*bi);
         }
-        for (a, bi) in &self.inequalities {
-            push(a, *bi, &mut rows, &mut cols, &mut vals, &mut b, &mut r);
-        }
-        for cone in &self.cones {
-            for (a, bi) in cone {
-                push(a, *bi, &mut rows, &mut cols, &mut vals, &mut b, &mut r);
-            }
-        }
-        let a = CscMatrix::new_from_triplets(r, self.n, rows, cols, vals);
+        let a = CscMatrix::new_from_triplets(b.len(), self.n, rows, cols, vals);
         let p = match &self.p {
             None => CscMatrix::zeros((self.n, self.n)),
             Some(p) => {
@@ -152,17 +204,11 @@ impl ConicProgram {
         for _ in &self.cones {
             cones.push(SecondOrderConeT(3));
         }
-        let Ok(settings) = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .max_iter(200)
-            .build()
-        else {
-            return failed(self.n);
-        };
-        let Ok(mut solver) = DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings) else {
-            return failed(self.n);
-        };
-        solver.solve();
+        Assembled { p, a, b, cones }
+    }
+
+    /// The solution of a solver that has run on this program.
+    fn read(&self, solver: &DefaultSolver<f64>) -> ConicSolution {
         let sol = &solver.solution;
         let status = match sol.status {
             SolverStatus::Solved => ConicStatus::Solved,
@@ -187,6 +233,123 @@ impl ConicProgram {
                 .unwrap_or_default(),
             iterations: sol.iterations,
         }
+    }
+}
+
+fn failed(n: usize) -> ConicSolution {
+    ConicSolution {
+        status: ConicStatus::Failed,
+        x: vec![f64::NAN; n],
+        objective: f64::NAN,
+        inequality_duals: Vec::new(),
+        iterations: 0,
+    }
+}
+
+/// clarabel's settings; `updatable` turns off what forbids data updates (presolve and the
+/// dropping of explicit zeros).
+fn settings(updatable: bool) -> Option<clarabel::solver::DefaultSettings<f64>> {
+    let mut builder = DefaultSettingsBuilder::default();
+    builder.verbose(false).max_iter(200);
+    if updatable {
+        builder.presolve_enable(false).input_sparse_dropzeros(false);
+    }
+    builder.build().ok()
+}
+
+/// A program's data as clarabel takes it.
+struct Assembled {
+    p: CscMatrix<f64>,
+    a: CscMatrix<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Shape {
+    n: usize,
+    equalities: usize,
+    inequalities: usize,
+    cones: usize,
+    quadratic: bool,
+}
+
+/// A built solver, the shape and the sparsity pattern (unscaled) of its program.
+struct Built {
+    shape: Shape,
+    a: CscMatrix<f64>,
+    p: CscMatrix<f64>,
+    solver: DefaultSolver<f64>,
+}
+
+/// A clarabel solver built once and given new data for each program of the same shape whose
+/// nonzeros fall on the first one's sparsity pattern (the Dinkelbach steps of one torque
+/// problem change only coefficients): the KKT allocation, its ordering and the equilibration
+/// are done once. Any other program builds a new solver.
+#[derive(Default)]
+pub struct ConicSession {
+    built: Option<Built>,
+    /// Programs solved on a solver built for an earlier one.
+    pub reused: usize,
+}
+
+impl std::fmt::Debug for ConicSession {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ConicSession")
+            .field("built", &self.built.as_ref().map(|b| b.shape))
+            .field("reused", &self.reused)
+            .finish()
+    }
+}
+
+impl ConicSession {
+    /// Forgets the built solver (the next program builds one).
+    pub fn clear(&mut self) {
+        self.built = None;
+    }
+
+    /// Solves `program`, on the built solver when it has the same shape.
+    pub fn solve(&mut self, program: &ConicProgram) -> ConicSolution {
+        if !program.is_finite() {
+            return failed(program.n);
+        }
+        let shape = program.shape();
+        if let Some(built) = &mut self.built
+            && built.shape == shape
+            && let Some((a, p)) = program.values_on(&built.a, &built.p)
+        {
+            let b: Vec<f64> = program.rows().map(|(_, b)| *b).collect();
+            let solver = &mut built.solver;
+            let updated = solver
+                .update_P(&p)
+                .and_then(|()| solver.update_q(&program.q))
+                .and_then(|()| solver.update_A(&a))
+                .and_then(|()| solver.update_b(&b));
+            if updated.is_ok() {
+                self.reused += 1;
+                solver.solve();
+                return program.read(solver);
+            }
+        }
+        self.built = None;
+        let data = program.assemble();
+        let Some(settings) = settings(true) else {
+            return failed(program.n);
+        };
+        let Ok(mut solver) =
+            DefaultSolver::new(&data.p, &program.q, &data.a, &data.b, &data.cones, settings)
+        else {
+            return failed(program.n);
+        };
+        solver.solve();
+        let solution = program.read(&solver);
+        self.built = Some(Built {
+            shape,
+            a: data.a,
+            p: data.p,
+            solver,
+        });
+        solution
     }
 }
 
@@ -225,5 +388,61 @@ mod tests {
         let s = p.solve();
         assert_eq!(s.status, ConicStatus::Solved);
         assert!((s.objective - 5.0).abs() < 1e-6, "{}", s.objective);
+    }
+
+    /// A cone program of the exact stage's kind: `min s` subject to
+    /// `||(x - c, y)|| <= mu (1 + x) + s`, `x, y` in a box; `mu` moves, as at each Dinkelbach
+    /// step.
+    fn level(mu: f64, c: f64) -> ConicProgram {
+        let mut p = ConicProgram::new(3, vec![0.0, 0.0, 1.0]);
+        p.inequalities = vec![
+            (vec![1.0, 0.0, 0.0], 2.0),
+            (vec![-1.0, 0.0, 0.0], 0.5),
+            (vec![0.0, 1.0, 0.0], 2.0),
+            (vec![0.0, -1.0, 0.0], 2.0),
+            (vec![0.0, 0.0, -1.0], 10.0),
+        ];
+        p.cones = vec![[
+            (vec![-mu, 0.0, -1.0], mu),
+            (vec![-1.0, 0.0, 0.0], -c),
+            (vec![0.0, -1.0, 0.0], 0.0),
+        ]];
+        p
+    }
+
+    #[test]
+    fn a_session_reuses_its_solver_and_agrees_with_cold_solves() {
+        let mut session = ConicSession::default();
+        for (k, mu) in [0.5, 0.4, 0.3, 0.25, 0.0, 0.6].into_iter().enumerate() {
+            let program = level(mu, 1.5);
+            let cold = program.solve();
+            let warm = session.solve(&program);
+            assert_eq!(
+                (warm.status, cold.status),
+                (ConicStatus::Solved, ConicStatus::Solved)
+            );
+            assert!(
+                (warm.objective - cold.objective).abs() < 1e-7,
+                "mu = {mu}: {} against {}",
+                warm.objective,
+                cold.objective
+            );
+            // The first builds; mu = 0 leaves a pattern entry zero, still the same solver.
+            assert_eq!(session.reused, k);
+        }
+        // A nonzero off the pattern (the cone's y row gains an x term) builds a new solver.
+        let mut other = level(0.5, 1.5);
+        other.cones[0][2].0[0] = 0.3;
+        let warm = session.solve(&other);
+        assert_eq!(session.reused, 5);
+        assert!((warm.objective - other.solve().objective).abs() < 1e-7);
+        // Another shape too; and a program that is not finite fails without touching it.
+        let mut smaller = level(0.5, 1.5);
+        smaller.inequalities.pop();
+        assert_eq!(session.solve(&smaller).status, ConicStatus::Solved);
+        assert_eq!(session.reused, 5);
+        let mut bad = level(0.5, 1.5);
+        bad.q[2] = f64::NAN;
+        assert_eq!(session.solve(&bad).status, ConicStatus::Failed);
     }
 }

@@ -26,7 +26,10 @@ def main() -> None:
     states = [p.state("step_front", set={"pitch": 0.1 * i / n}) for i in range(n)]
     build = time.perf_counter() - t
     best = float("inf")
-    for _ in range(3):
+    results = []
+    for _ in range(10):
+        # The previous results freed before the clock starts, as the Rust side drops them.
+        results = None
         t = time.perf_counter()
         results = p.optimize_batch(states, chain=chain)
         best = min(best, time.perf_counter() - t)

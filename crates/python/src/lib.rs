@@ -414,7 +414,8 @@ impl PyPipeline {
         measure: Option<&str>,
     ) -> PyResult<Vec<PyOptimizeResult>> {
         let chain = with_measure(chain_of(py, chain, None)?, measure)?;
-        let states: Vec<State> = states.iter().map(|s| s.inner.clone()).collect();
+        // Borrowed, not copied: the Python objects stay alive for the call.
+        let states: Vec<&State> = states.iter().map(|s| &s.inner).collect();
         let reports = py.detach(|| self.inner.optimize_batch(&states, &chain));
         reports
             .into_iter()

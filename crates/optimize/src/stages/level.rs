@@ -3,7 +3,7 @@
 
 use super::Exact;
 use super::simplex::{Z_BOX, box_rows};
-use crate::conic::{ConicProgram, ConicStatus};
+use crate::conic::{ConicProgram, ConicSession, ConicStatus};
 use crate::dense_lp::{DenseLp, DenseLpSolver, LpStatus};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -44,6 +44,9 @@ pub(crate) struct LevelSolver {
     lp: DenseLp,
     start: Vec<f64>,
     working: Vec<usize>,
+    /// clarabel, built for the first program of a stage run that goes to it and given new
+    /// data for the next ones.
+    session: ConicSession,
     /// LPs decided by the dense solver.
     pub(crate) dense: usize,
     /// LPs that went to clarabel (cone programs, the clarabel backend, or fallbacks).
@@ -68,6 +71,7 @@ impl LevelSolver {
     pub(crate) fn reset(&mut self, backend: LpBackend) {
         self.backend = backend;
         self.working.clear();
+        self.session.clear();
         self.dense = 0;
         self.clarabel = 0;
         self.fallbacks = 0;
@@ -183,7 +187,7 @@ impl LevelSolver {
 
     fn clarabel_solve(&mut self, program: &ConicProgram) -> LevelSolution {
         self.clarabel += 1;
-        let sol = program.solve();
+        let sol = self.session.solve(program);
         LevelSolution {
             status: sol.status,
             objective: sol.objective,
