@@ -100,7 +100,8 @@ impl ReducedSystem {
         };
         let SolutionScratch {
             order,
-            live,
+            position,
+            skipped,
             a,
             pivots,
             is_pivot,
@@ -108,12 +109,18 @@ impl ReducedSystem {
         order.clear();
         order.extend((0..n).filter(|&i| !is_torque(i)));
         order.extend((0..n).filter(|&i| is_torque(i)));
+        position.clear();
+        position.resize(n, 0);
+        for (j, &c) in order.iter().enumerate() {
+            position[c] = j;
+        }
+        // Row-major, the columns in pivoting order (the right-hand side last).
         let w = n + 1;
         a.clear();
         a.resize(m * w, 0.0);
         for i in 0..m {
             for &(c, v) in self.row(i) {
-                a[i * w + c] += v;
+                a[i * w + position[c]] += v;
             }
             a[i * w + n] = self.r[i];
         }
@@ -128,19 +135,19 @@ impl ReducedSystem {
             .fold(0.0f64, f64::max);
         let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
         pivots.clear();
-        // Gauss-Jordan: a pivoted column becomes a unit vector, so each step updates only the
-        // columns not pivoted yet (half the work of updating every column).
-        live.clear();
-        live.extend(0..w);
+        // Gauss-Jordan from left to right: a pivoted column becomes a unit vector, so a step
+        // updates only the columns to its right and the ones skipped before it.
+        skipped.clear();
         let mut row = 0;
-        for &c in order.iter() {
+        for j in 0..n {
             if row == m {
                 break;
             }
             let (p, best) = (row..m)
-                .map(|i| (i, a[i * w + c].abs()))
+                .map(|i| (i, a[i * w + j].abs()))
                 .fold((row, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
             if best <= tol {
+                skipped.push(j);
                 continue;
             }
             if p != row {
@@ -148,24 +155,29 @@ impl ReducedSystem {
                     a.swap(p * w + k, row * w + k);
                 }
             }
-            live.retain(|&k| k != c);
-            let inv = 1.0 / a[row * w + c];
-            for &k in live.iter() {
-                a[row * w + k] *= inv;
+            let (before, rest) = a.split_at_mut(row * w);
+            let (pivot_row, after) = rest.split_at_mut(w);
+            let inv = 1.0 / pivot_row[j];
+            for x in &mut pivot_row[j + 1..] {
+                *x *= inv;
             }
-            a[row * w + c] = 1.0;
-            for i in 0..m {
-                if i != row {
-                    let f = a[i * w + c];
-                    if f != 0.0 {
-                        a[i * w + c] = 0.0;
-                        for &k in live.iter() {
-                            a[i * w + k] -= f * a[row * w + k];
-                        }
+            for &k in skipped.iter() {
+                pivot_row[k] *= inv;
+            }
+            pivot_row[j] = 1.0;
+            for other in before.chunks_exact_mut(w).chain(after.chunks_exact_mut(w)) {
+                let f = other[j];
+                if f != 0.0 {
+                    other[j] = 0.0;
+                    for (x, y) in other[j + 1..].iter_mut().zip(&pivot_row[j + 1..]) {
+                        *x -= f * y;
+                    }
+                    for &k in skipped.iter() {
+                        other[k] -= f * pivot_row[k];
                     }
                 }
             }
-            pivots.push((row, c));
+            pivots.push((row, order[j]));
             row += 1;
         }
         let rank = pivots.len();
@@ -186,7 +198,7 @@ impl ReducedSystem {
                 Some(i) => {
                     form.offset = a[i * w + n];
                     form.coefficients
-                        .extend(out.free.iter().map(|&f| -a[i * w + f]));
+                        .extend(out.free.iter().map(|&f| -a[i * w + position[f]]));
                 }
                 None => {
                     form.offset = 0.0;
@@ -213,9 +225,11 @@ impl ReducedSystem {
 /// Buffers of [`ReducedSystem::solution_space_into`].
 #[derive(Debug, Clone, Default)]
 pub struct SolutionScratch {
+    /// The columns in pivoting order, and each column's place in it.
     order: Vec<usize>,
-    /// Columns (the right-hand side last) not yet pivoted.
-    live: Vec<usize>,
+    position: Vec<usize>,
+    /// Places of the columns passed over for want of a pivot.
+    skipped: Vec<usize>,
     a: Vec<f64>,
     pivots: Vec<(usize, usize)>,
     is_pivot: Vec<Option<usize>>,
