@@ -90,6 +90,26 @@ fn targets(c: &mut Criterion) {
     }
 }
 
+/// The exact stage with the friction-cone measure, where the level programs go to clarabel
+/// (one solver per stage run, its data updated between the Dinkelbach steps): the rigid
+/// Shrimp at step_front takes about nine cone programs.
+fn cone(c: &mut Criterion) {
+    let p = Pipeline::load(format!(
+        "{}/models/shrimp_rigid.ron",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("loads");
+    let s = p.state(Some("step_front"), &[]).expect("state");
+    let mut exact = chain_of(vec![StageSpec::Exact(Default::default())]);
+    exact.settings.measure = quasistatic::optimize::SlipMeasure::FrictionCone;
+    let mut group = c.benchmark_group("cone/shrimp_rigid/step_front");
+    group.sample_size(10);
+    group.bench_function("exact", |b| {
+        b.iter(|| black_box(p.optimize(black_box(&s), &exact).expect("runs")))
+    });
+    group.finish();
+}
+
 /// 1,000 Shrimp states, the exact chain, on a pool of one thread and of two (the target: at
 /// least 1.7x on two cores).
 fn batch_1000(c: &mut Criterion) {
@@ -165,6 +185,6 @@ fn batch(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20).warm_up_time(std::time::Duration::from_millis(300)).measurement_time(std::time::Duration::from_secs(1));
-    targets = targets, per_model, batch, batch_1000
+    targets = targets, per_model, cone, batch, batch_1000
 }
 criterion_main!(benches);

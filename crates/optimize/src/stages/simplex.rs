@@ -1,6 +1,7 @@
 //! The simplex stage: a valid start that maximises the sum of the normal forces (an LP), and
 //! the constraint rows the LP-based stages share.
 
+use super::level::{LevelSolver, LpBackend};
 use super::{ChainState, Stage, StageError, StageReport, StageSettings, StageStatus};
 use crate::conic::{ConicProgram, ConicStatus};
 use crate::problem::Problem;
@@ -56,20 +57,28 @@ impl Stage for Simplex {
     }
 
     fn run(&self, problem: &Problem, _state: &ChainState) -> Result<StageReport, StageError> {
-        let d = problem.dim;
-        let mut q = vec![0.0; d];
-        for w in &problem.wheels {
-            for k in 0..d {
-                q[k] -= w.normal.g[k];
+        // The dense active-set solver gives a vertex, as the paper's simplex does (and its
+        // answer is checked by its certificates); clarabel when it cannot decide.
+        let (status, x) = match LevelSolver::new(LpBackend::Dense).simplex(problem) {
+            Some(sol) => (sol.status, sol.x),
+            None => {
+                let d = problem.dim;
+                let mut q = vec![0.0; d];
+                for w in &problem.wheels {
+                    for k in 0..d {
+                        q[k] -= w.normal.g[k];
+                    }
+                }
+                let mut lp = ConicProgram::new(d, q);
+                lp.inequalities = constraint_rows(problem, 0);
+                lp.inequalities.extend(box_rows(problem, 0, Z_BOX));
+                let sol = lp.solve();
+                (sol.status, sol.x)
             }
-        }
-        let mut lp = ConicProgram::new(d, q);
-        lp.inequalities = constraint_rows(problem, 0);
-        lp.inequalities.extend(box_rows(problem, 0, Z_BOX));
-        let sol = lp.solve();
-        let report = match sol.status {
+        };
+        let report = match status {
             status if status.has_point() => {
-                let mut r = StageReport::with_point(self.name(), problem, sol.x, 1, "");
+                let mut r = StageReport::with_point(self.name(), problem, x, 1, "");
                 r.note = format!(
                     "{}sum N = {:.6}",
                     if status == ConicStatus::AlmostSolved {
