@@ -211,7 +211,7 @@ impl LeastSquares {
 
 /// Solves the small full-column-rank system `W x = b` (column-major `m x n`, `n <= m <= 6`)
 /// in the least-squares sense through the normal equations and a Cholesky factorisation on
-/// the stack; `None` when `W` is not clearly of full column rank (a pivot below `1e-10` of
+/// the stack; `None` when `W` is not clearly of full column rank (a pivot below `1e-8` of
 /// the largest diagonal), for the caller to fall back to [`least_squares_in`].
 ///
 /// For the recovery of tree-joint reactions, whose columns are a joint's unit constraint
@@ -245,7 +245,9 @@ pub(crate) fn normal_solve_small(w: &[f64], m: usize, n: usize, b: &[f64]) -> Op
     // Lower Cholesky factor in place: g = L L^T.
     for j in 0..n {
         let d = g[j][j] - (0..j).map(|k| g[j][k] * g[j][k]).sum::<f64>();
-        if !(d > 1e-10 * largest) {
+        // Pivots are squared singular values: 1e-8 keeps the condition number below 1e4, where
+        // squaring it still leaves the solution far inside the verification's tolerance.
+        if !(d > 1e-8 * largest) {
             return None;
         }
         let l = d.sqrt();
