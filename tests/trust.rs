@@ -450,3 +450,50 @@ fn a_stage_infeasible_subproblem_does_not_make_the_state_infeasible() {
     assert_eq!(r.status, ChainStatus::Failed, "{:?}", r.infeasibility);
     assert!(r.infeasibility.as_ref().unwrap().least_violation < 0.0);
 }
+
+/// An LP point of a Dinkelbach step that lies a rounding outside the constraints (a locked,
+/// badly scaled state of the rigid Shrimp: N = 0.016 N beside lateral forces of 7 kN) no
+/// longer ends the exact stage: the valid end of the segment towards it is taken and the
+/// iteration goes on. The stage stopped at max |T|/N = 494 before; whatever it reaches, its
+/// point is valid, verified, no worse than the paper's chain, and an unmet gap is not
+/// certified.
+#[test]
+fn a_slightly_infeasible_lp_point_does_not_end_the_exact_stage() {
+    let p = load("shrimp_rigid");
+    let state = p
+        .state(
+            None,
+            &[
+                "pitch=0.0796765890651007",
+                "roll=0.03798817055868762",
+                "delta_front=-0.09915015406072136",
+                "delta_rear=0.012838361517702998",
+                "delta_left_front=0.0925689298592117",
+                "delta_left_rear=-0.06029121448941876",
+                "delta_right_front=-0.06166233797137358",
+                "delta_right_rear=0.09190067418716052",
+            ],
+        )
+        .unwrap();
+    let exact = p.optimize(&state, &Chain::exact()).unwrap();
+    let paper = p.optimize(&state, &Chain::paper()).unwrap();
+    assert_eq!(exact.status, ChainStatus::Solved);
+    assert!(exact.verification.as_ref().is_some_and(|v| v.passed));
+    assert!(
+        exact.max_ratio <= paper.max_ratio,
+        "{} > {}",
+        exact.max_ratio,
+        paper.max_ratio
+    );
+    assert!(
+        exact.max_ratio < 50.0,
+        "the exact stage stopped at {}",
+        exact.max_ratio
+    );
+    let c = exact.reference.as_ref().unwrap();
+    let (lower, upper) = c.bounds();
+    assert!(lower <= upper && (upper - exact.max_ratio).abs() <= 1e-12 * upper);
+    if upper - lower > 1e-6 * upper + 1e-7 {
+        assert!(!c.certified, "a gap above the tolerance is never certified");
+    }
+}

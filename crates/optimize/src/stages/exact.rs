@@ -281,7 +281,14 @@ impl Exact {
                 let wmax = weights.iter().copied().fold(0.0, f64::max);
                 lower = lower.max(mu + sk * wmax / n_min);
             }
-            let candidate: Vec<f64> = sol.x[..d].to_vec();
+            let mut candidate: Vec<f64> = sol.x[..d].to_vec();
+            if !problem.is_valid(&candidate) {
+                // An LP point a rounding outside the constraints (badly scaled states): the
+                // valid point of the segment from z nearest to it, no worse than either end.
+                if let Some(inside) = pull_inside(problem, &z, &candidate) {
+                    candidate = inside;
+                }
+            }
             let fc = problem.objective(&candidate);
             if problem.is_valid(&candidate) && fc < mu {
                 let improvement = mu - fc;
@@ -369,4 +376,31 @@ impl Exact {
         });
         Ok(r)
     }
+}
+
+/// The point `z + t (target - z)` with the largest `t` in `[0, 1]` that keeps the problem's
+/// constraints, for a valid `z`: the constraints are half-spaces, so `t` is the least of their
+/// ratios (backed off until the point tests valid). The slip measure is quasi-convex, so the
+/// point is no worse than the worse of the two ends. `None` when no `t > 0` is found.
+fn pull_inside(problem: &Problem, z: &[f64], target: &[f64]) -> Option<Vec<f64>> {
+    let dot = |a: &[f64], x: &[f64]| a.iter().zip(x).map(|(u, v)| u * v).sum::<f64>();
+    let mut t = 1.0f64;
+    for c in &problem.constraints {
+        let (from, to) = (dot(&c.a, z), dot(&c.a, target));
+        if to > c.b && to > from {
+            t = t.min(((c.b - from) / (to - from)).max(0.0));
+        }
+    }
+    let at = |t: f64| -> Vec<f64> { z.iter().zip(target).map(|(a, b)| a + t * (b - a)).collect() };
+    for _ in 0..20 {
+        if !(t > 0.0) {
+            return None;
+        }
+        let p = at(t);
+        if problem.is_valid(&p) {
+            return Some(p);
+        }
+        t *= 0.5;
+    }
+    None
 }
