@@ -5,6 +5,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use proptest::prelude::*;
 use quasistatic::families::{bogie_train, wheeled_chain};
 use quasistatic::mobility::relax::random_states;
@@ -254,7 +256,7 @@ fn build(g: &Mechanism) -> Option<Model> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(common::proptest_config(256))]
 
     #[test]
     fn random_mechanisms_with_loops_agree(g in mechanism()) {
@@ -263,4 +265,33 @@ proptest! {
         let model = model.unwrap();
         prop_assume!(same_report(&model, &model.default_state()));
     }
+}
+
+/// A known disagreement, found by the property test above with a random seed: a planar
+/// mechanism whose only motion is `part_0` spinning on its pin (the rest is rigid, though
+/// close to a second motion: smallest relative singular value 1.6e-6). The dense SVD names
+/// `part_0` as the only moving part; the structured analysis names every part. Rank, mobility
+/// and hyperstatism agree. Ignored until the structured motion support is fixed; run it with
+/// `cargo test --test mobility_structure -- --ignored`.
+#[test]
+#[ignore = "known bug: the structured analysis names every part moving (see the doc comment)"]
+fn a_near_singular_rest_does_not_move_with_a_spinning_part() {
+    let g = Mechanism {
+        spatial: false,
+        parents: vec![0.0, 0.6695393232334246, 0.4268934163721347],
+        tree_dofs: vec![4, 2, 134],
+        origins: vec![[0.0; 3]; 3],
+        chords: vec![(
+            0.8021632635017238,
+            -0.14169619853867904,
+            104,
+            [-0.32851614025026565, 0.0, 0.0],
+        )],
+        wheels: vec![
+            (0.444683240550794, [-0.32657726028903394, 0.0, 0.0], false),
+            (0.5145036099553649, [0.0, 0.0, 0.25565872548253815], false),
+        ],
+    };
+    let model = build(&g).expect("the mechanism builds");
+    assert!(same_report(&model, &model.default_state()));
 }

@@ -278,7 +278,7 @@ fn legitimate(e: &ModelError) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(common::proptest_config(48))]
 
     #[test]
     fn grubler_equations_and_recovered_forces_on_generated_mechanisms(g in mechanism()) {

@@ -249,3 +249,17 @@ pub fn printed_residuals(
         })
         .collect()
 }
+
+/// A property test's configuration with `cases` cases from a fixed seed, so that CI runs the
+/// same cases every time (a failure there is reproducible, and a red CI is the code's, not
+/// the dice's). `PROPTEST_RNG_SEED=N` runs other cases, to explore.
+pub fn proptest_config(cases: u32) -> proptest::test_runner::Config {
+    let mut config = proptest::test_runner::Config {
+        cases,
+        ..Default::default()
+    };
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        config.rng_seed = proptest::test_runner::RngSeed::Fixed(0x5eed_2026);
+    }
+    config
+}

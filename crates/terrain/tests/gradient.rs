@@ -55,7 +55,16 @@ fn finite_difference(t: &Terrain, w: &Wheel, h: f64) -> Option<[f64; 3]> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+    // A fixed seed unless PROPTEST_RNG_SEED is set: CI runs the same cases every time.
+    #![proptest_config(ProptestConfig {
+        cases: 1000,
+        rng_seed: if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+            proptest::test_runner::RngSeed::Fixed(0x5eed_2026)
+        } else {
+            ProptestConfig::default().rng_seed
+        },
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn gradient_matches_finite_differences(

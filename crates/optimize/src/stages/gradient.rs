@@ -294,25 +294,47 @@ fn supports(m: usize, hull_mask: u32) -> impl Iterator<Item = u32> {
         .filter(move |&s| s & hull_mask != 0)
 }
 
-/// Solves the square system given as rows `[A | b]` by faer's LU with partial pivoting; None
-/// when it is (numerically) singular.
-fn solve_dense(a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
-    use faer::linalg::solvers::Solve;
+/// Solves the square system given as rows `[A | b]` by Gaussian elimination with partial
+/// pivoting; None when a pivot is (numerically) zero, below `1e-12` of the largest entry of `A`.
+/// Hand-written rather than faer's LU, which these KKT systems (at most 12 rows) called once or
+/// more per iteration: faer's matrix set-up and factorisation cost about ten times the
+/// arithmetic here (callgrind on the paper's chain), and the pivots are the same.
+fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
     let n = a.len();
-    let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[i][j]);
-    let b = faer::Mat::<f64>::from_fn(n, 1, |i, _| a[i][n]);
     let scale = a
         .iter()
         .flat_map(|r| r[..n].iter())
         .fold(0.0f64, |m, x| m.max(x.abs()))
         .max(f64::MIN_POSITIVE);
-    let lu = m.partial_piv_lu();
-    let u = lu.U();
-    if (0..n).any(|i| !(u[(i, i)].abs() > 1e-12 * scale)) {
-        return None;
+    for k in 0..n {
+        let p = (k..n).fold(k, |best, i| {
+            if a[i][k].abs() > a[best][k].abs() {
+                i
+            } else {
+                best
+            }
+        });
+        if !(a[p][k].abs() > 1e-12 * scale) {
+            return None;
+        }
+        a.swap(k, p);
+        let (top, rest) = a.split_at_mut(k + 1);
+        let pivot_row = &top[k];
+        for row in rest.iter_mut() {
+            let f = row[k] / pivot_row[k];
+            if f != 0.0 {
+                for (x, y) in row[k..=n].iter_mut().zip(&pivot_row[k..=n]) {
+                    *x -= f * y;
+                }
+            }
+        }
     }
-    let x = lu.solve(&b);
-    Some((0..n).map(|i| x[(i, 0)]).collect())
+    let mut x = vec![0.0; n];
+    for k in (0..n).rev() {
+        let s: f64 = (k + 1..n).map(|j| a[k][j] * x[j]).sum();
+        x[k] = (a[k][n] - s) / a[k][k];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 fn project_simplex(v: &[f64]) -> Vec<f64> {
@@ -331,6 +353,7 @@ fn project_simplex(v: &[f64]) -> Vec<f64> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::supports;
 
@@ -346,5 +369,26 @@ mod tests {
                 assert_eq!(got, expected, "m = {m}, k = {k}");
             }
         }
+    }
+
+    #[test]
+    fn the_dense_solve_solves_square_systems_and_refuses_singular_ones() {
+        // 2x + y = 3, x + 3y = 5 -> (0.8, 1.4), rows [A | b], with a row swap needed first.
+        let x = super::solve_dense(vec![vec![0.0, 1.0, 1.4], vec![2.0, 1.0, 3.0]]).unwrap();
+        assert!(
+            (x[0] - 0.8).abs() < 1e-12 && (x[1] - 1.4).abs() < 1e-12,
+            "{x:?}"
+        );
+        let kkt = vec![
+            vec![2.0, 1.0, 1.0, 0.0],
+            vec![1.0, 3.0, 1.0, 0.0],
+            vec![1.0, 1.0, 0.0, 1.0],
+        ];
+        let w = super::solve_dense(kkt.clone()).unwrap();
+        for (row, r) in kkt.iter().zip(0..) {
+            let lhs: f64 = (0..3).map(|j| row[j] * w[j]).sum();
+            assert!((lhs - row[3]).abs() < 1e-12, "row {r}");
+        }
+        assert!(super::solve_dense(vec![vec![1.0, 2.0, 1.0], vec![2.0, 4.0, 2.0]]).is_none());
     }
 }
