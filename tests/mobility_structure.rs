@@ -267,14 +267,11 @@ proptest! {
     }
 }
 
-/// A known disagreement, found by the property test above with a random seed: a planar
-/// mechanism whose only motion is `part_0` spinning on its pin (the rest is rigid, though
-/// close to a second motion: smallest relative singular value 1.6e-6). The dense SVD names
-/// `part_0` as the only moving part; the structured analysis names every part. Rank, mobility
-/// and hyperstatism agree. Ignored until the structured motion support is fixed; run it with
-/// `cargo test --test mobility_structure -- --ignored`.
+/// Found by the property test above with a random seed: a planar mechanism whose only motion
+/// is `part_0` spinning on its pin, the rest rigid though close to a second motion (smallest
+/// relative singular value 1.6e-6). Rounding of about 1e-10 in the structured motion basis was
+/// taken for a motion and normalised, so every part was named moving; only `part_0` moves.
 #[test]
-#[ignore = "known bug: the structured analysis names every part moving (see the doc comment)"]
 fn a_near_singular_rest_does_not_move_with_a_spinning_part() {
     let g = Mechanism {
         spatial: false,

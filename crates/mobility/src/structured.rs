@@ -456,6 +456,10 @@ fn svd(a: MatRef<'_, f64>, full_u: bool) -> Result<Factors, MobilityError> {
     Ok((u, (0..k).map(|i| s[i]).collect(), v))
 }
 
+/// Singular value (relative to the largest, and to 1) below which a direction of the reachable
+/// motions is rounding.
+const MOTION_LIMIT: f64 = 1e-7;
+
 /// Squared length below which a component of an orthonormal basis counts as zero: a length of
 /// 1e-6, above the rounding of the implicit projectors (about 1e-7 here) where the dense
 /// analysis takes 1e-7 on the entries of its basis.
@@ -612,7 +616,11 @@ fn motion_support(
 /// zero relative to the largest, and to 1): the right singular vectors of `b^T`.
 fn orthonormal(b: &Mat<f64>) -> Result<Mat<f64>, MobilityError> {
     let (_, s, v) = svd(b.transpose(), false)?;
-    let limit = 1e-10 * s.first().copied().unwrap_or(0.0).max(1.0);
+    // The columns of `b` are unit-scale combinations, but the pinned multipliers divide by
+    // the local singular values, so near a singular configuration rounding reaches 1e-10 and
+    // more (1/sigma times the machine epsilon): a direction below 1e-7, where the dense
+    // analysis also stops counting an entry, is rounding, not a motion.
+    let limit = MOTION_LIMIT * s.first().copied().unwrap_or(0.0).max(1.0);
     let r = s.iter().take_while(|x| **x > limit).count();
     Ok(v.subcols(0, r).to_owned())
 }
