@@ -80,16 +80,25 @@ impl ConicProgram {
             return failed(self.n);
         }
         let data = self.assemble();
-        let Some(settings) = settings(false) else {
-            return failed(self.n);
-        };
-        let Ok(mut solver) =
-            DefaultSolver::new(&data.p, &self.q, &data.a, &data.b, &data.cones, settings)
-        else {
+        let Some(mut solver) = self.built_solver(&data, false) else {
             return failed(self.n);
         };
         solver.solve();
         self.read(&solver)
+    }
+
+    /// A clarabel solver for this program's `data`; `updatable` turns off what forbids data
+    /// updates. `None` when clarabel refuses the data.
+    fn built_solver(&self, data: &Assembled, updatable: bool) -> Option<DefaultSolver<f64>> {
+        DefaultSolver::new(
+            &data.p,
+            &self.q,
+            &data.a,
+            &data.b,
+            &data.cones,
+            settings(updatable)?,
+        )
+        .ok()
     }
 
     fn is_finite(&self) -> bool {
@@ -333,12 +342,7 @@ impl ConicSession {
         }
         self.built = None;
         let data = program.assemble();
-        let Some(settings) = settings(true) else {
-            return failed(program.n);
-        };
-        let Ok(mut solver) =
-            DefaultSolver::new(&data.p, &program.q, &data.a, &data.b, &data.cones, settings)
-        else {
+        let Some(mut solver) = program.built_solver(&data, true) else {
             return failed(program.n);
         };
         solver.solve();
