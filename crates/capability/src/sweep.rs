@@ -390,13 +390,15 @@ fn capability(
                 chains,
                 lifts: &lifts,
             };
-            let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-            let stations: Vec<Station> = (0..n)
-                .map(|i| Station {
-                    x: from + step * i as f64,
-                    ..Default::default()
-                })
-                .collect();
+            let (from, to, step) = (*from, *to, *step);
+            let count = Station::count_along(from, to, step);
+            if !(step > 0.0 && to >= from && count <= 1e6) {
+                return Err(format!(
+                    "the traverse path from {from} to {to} every {step} is empty, reversed or \
+                     longer than a million positions: give from <= to and a positive step"
+                ));
+            }
+            let stations = Station::along(from, to, step, 0.0, 0.0);
             let rep = trav.run(&stations, &|| {}).map_err(|e| e.to_string())?;
             for (chain, mu) in &rep.summary.required_mu {
                 row.insert(format!("required_mu_{chain}"), (*mu).into());

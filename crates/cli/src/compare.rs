@@ -80,13 +80,7 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
                 "the range is empty or reversed"
             ));
         }
-        let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-        let stations: Vec<Station> = (0..n)
-            .map(|i| Station {
-                x: from + step * i as f64,
-                ..Default::default()
-            })
-            .collect();
+        let stations = Station::along(from, to, step, 0.0, 0.0);
         let rep = quasistatic::capability::sweep_with_events(&trav, &stations, &|| {})
             .map_err(|e| miette!("{}: {e}", path.display()))?;
         for (chain, mu) in &rep.summary.required_mu {

@@ -72,20 +72,14 @@ fn stations(from: f64, to: f64, step: f64, path: &Path) -> Result<Vec<Station>> 
             "`--to` ({to}) is before `--from` ({from})"
         ));
     }
-    let count = ((to - from) / step + 1e-9).floor() + 1.0;
+    let count = Station::count_along(from, to, step);
     if !(count <= MAX_POSITIONS as f64) {
         return Err(miette!(
             help = "use a larger --step or a shorter path",
             "the sweep would have {count} positions, more than {MAX_POSITIONS}"
         ));
     }
-    Ok((0..count as usize)
-        .map(|i| Station {
-            x: from + step * i as f64,
-            y: path.y,
-            heading: path.heading,
-        })
-        .collect())
+    Ok(Station::along(from, to, step, path.y, path.heading))
 }
 
 /// `quasistatic place`.
@@ -482,13 +476,8 @@ fn draw_path(
 /// The traversal as a tidy table: one row per position.
 fn write_csv(r: &TraverseReport, file: &std::path::Path, force: bool) -> Result<()> {
     use crate::table::{field, number, write};
-    let vars: Vec<String> = r
-        .positions
-        .iter()
-        .find(|p| !p.state.is_empty())
-        .map(|p| p.state.keys().cloned().collect())
-        .unwrap_or_default();
-    let chains: Vec<String> = r.summary.required_mu.keys().cloned().collect();
+    let vars = r.state_names();
+    let chains = r.chain_names();
     let mut header: Vec<String> = ["s", "status", "lifted", "z", "static_margin", "force_angle"]
         .map(String::from)
         .to_vec();

@@ -30,6 +30,9 @@ pub mod stages;
 pub mod violation;
 pub mod workspace;
 
+#[cfg(test)]
+mod test_rng;
+
 pub use chain::{
     Chain, ChainSettings, ChainSpec, Condition, OptimizeError, RollingSettings, StageSpec, StepSpec,
 };

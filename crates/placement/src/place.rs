@@ -26,6 +26,33 @@ pub struct Station {
     pub heading: f64,
 }
 
+impl Station {
+    /// How many stations `from, from + step, ...` reach `to` (within rounding), both ends
+    /// included; as a float, for the caller to bound before anything is allocated (NaN or
+    /// infinite for a bad range).
+    pub fn count_along(from: f64, to: f64, step: f64) -> f64 {
+        ((to - from) / step + 1e-9).floor() + 1.0
+    }
+
+    /// The stations `from + k step` up to `to` (see [`Station::count_along`]), at `y` and
+    /// `heading`; empty for a reversed or non-finite range.
+    pub fn along(from: f64, to: f64, step: f64, y: f64, heading: f64) -> Vec<Station> {
+        let count = Station::count_along(from, to, step);
+        let count = if count.is_finite() && count > 0.0 {
+            count as usize
+        } else {
+            0
+        };
+        (0..count)
+            .map(|i| Station {
+                x: from + step * i as f64,
+                y,
+                heading,
+            })
+            .collect()
+    }
+}
+
 /// One wheel of a placement.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WheelPlacement {
@@ -492,5 +519,22 @@ pub(crate) fn finish(
         iterations,
         closure_residual,
         events,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Station;
+
+    #[test]
+    fn stations_along_a_path_include_both_ends_and_refuse_bad_ranges() {
+        let s = Station::along(0.0, 0.3, 0.1, 0.2, 0.5);
+        assert_eq!(s.len(), 4, "0.3 is reached despite rounding");
+        assert!((s[3].x - 0.3).abs() < 1e-12 && s.iter().all(|s| s.y == 0.2 && s.heading == 0.5));
+        assert_eq!(Station::along(0.5, 0.5, 0.1, 0.0, 0.0).len(), 1);
+        assert!(Station::along(1.0, 0.0, 0.1, 0.0, 0.0).is_empty());
+        assert!(Station::along(0.0, 1.0, 0.0, 0.0, 0.0).is_empty());
+        assert!(Station::along(0.0, f64::NAN, 0.1, 0.0, 0.0).is_empty());
+        assert_eq!(Station::count_along(0.0, 1.0, 0.25), 5.0);
     }
 }

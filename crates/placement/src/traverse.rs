@@ -130,6 +130,23 @@ pub struct TraverseReport {
     pub summary: Summary,
 }
 
+impl TraverseReport {
+    /// The state variables of the positions, in their order (from the first position that
+    /// has any).
+    pub fn state_names(&self) -> Vec<String> {
+        self.positions
+            .iter()
+            .find(|p| !p.state.is_empty())
+            .map(|p| p.state.keys().cloned().collect())
+            .unwrap_or_default()
+    }
+
+    /// The chains, by name, in the summary's order.
+    pub fn chain_names(&self) -> Vec<String> {
+        self.summary.required_mu.keys().cloned().collect()
+    }
+}
+
 /// What a traversal needs: the model with its plan and placement structure, the terrain and
 /// the named chains.
 pub struct Traversal<'a> {

@@ -466,15 +466,16 @@ impl PyPipeline {
                 "give start <= stop and a positive step, in metres",
             ));
         }
-        let count = ((stop - start) / step + 1e-9).floor() + 1.0;
+        let count = Station::count_along(start, stop, step);
         if !(count <= 1e6) {
             return Err(argument(
                 format!("the traversal would have {count} positions"),
                 "use a larger step or a shorter path",
             ));
         }
-        let xs: Vec<f64> = (0..count as usize)
-            .map(|i| start + step * i as f64)
+        let xs: Vec<f64> = Station::along(start, stop, step, y, heading)
+            .iter()
+            .map(|s| s.x)
             .collect();
         let report = self.travel(py, terrain, &xs, y, heading, &chains)?;
         let columns = traverse_columns(py, &report)?;
@@ -634,13 +635,8 @@ impl PyPipeline {
 
 /// The columns of the command line's traverse table.
 fn traverse_columns<'py>(py: Python<'py>, r: &TraverseReport) -> PyResult<Bound<'py, PyDict>> {
-    let vars: Vec<String> = r
-        .positions
-        .iter()
-        .find(|p| !p.state.is_empty())
-        .map(|p| p.state.keys().cloned().collect())
-        .unwrap_or_default();
-    let chains: Vec<String> = r.summary.required_mu.keys().cloned().collect();
+    let vars = r.state_names();
+    let chains = r.chain_names();
     let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
     let d = PyDict::new(py);
     let ps = &r.positions;

@@ -156,19 +156,7 @@ fn an_objective_of_zero_accepts_the_feasible_start() {
     assert_eq!(s.x, vec![0.3]);
 }
 
-/// xorshift, uniform in [-1, 1).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.0 = x;
-        2.0 * ((x >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
-}
+use crate::test_rng::Rng;
 
 /// A random bounded LP: a box, random rows around a random interior point, a random objective.
 fn random_lp(rng: &mut Rng, n: usize, m: usize) -> (DenseLp, ConicProgram, Vec<f64>) {

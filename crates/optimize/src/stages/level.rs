@@ -251,19 +251,7 @@ mod tests {
         (model, plan)
     }
 
-    /// xorshift, uniform in [-1, 1).
-    struct Rng(u64);
-
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            let mut x = self.0;
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            self.0 = x;
-            2.0 * ((x >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-        }
-    }
+    use crate::test_rng::Rng;
 
     /// A random closed state: contact angles within 0.4 rad, the rest within 0.2.
     fn random_state(model: &Model, rng: &mut Rng) -> Option<State> {
