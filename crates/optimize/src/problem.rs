@@ -345,27 +345,28 @@ impl Problem {
 
     /// Gradient of `ratio_i` at `z` (where it is differentiable).
     pub fn ratio_gradient(&self, i: usize, z: &[f64]) -> Vec<f64> {
+        let mut g = Vec::with_capacity(self.dim);
+        self.ratio_gradient_into(i, z, &mut g);
+        g
+    }
+
+    /// [`Problem::ratio_gradient`], appended to `out` (`dim` entries).
+    pub fn ratio_gradient_into(&self, i: usize, z: &[f64], out: &mut Vec<f64>) {
         let w = &self.wheels[i];
         let n = w.normal.at(z);
         let t = w.tangential.at(z);
         if self.uses_cone(i) {
             let l = w.lateral.as_ref().map(|l| l.at(z)).unwrap_or(0.0);
-            let lg = w
-                .lateral
-                .as_ref()
-                .map(|l| l.g.clone())
-                .unwrap_or_else(|| vec![0.0; self.dim]);
             let h = t.hypot(l).max(1e-300);
-            (0..self.dim)
-                .map(|k| {
-                    (t * w.tangential.g[k] + l * lg[k]) / (h * n) - h * w.normal.g[k] / (n * n)
-                })
-                .collect()
+            out.extend((0..self.dim).map(|k| {
+                let lg = w.lateral.as_ref().map_or(0.0, |l| l.g[k]);
+                (t * w.tangential.g[k] + l * lg) / (h * n) - h * w.normal.g[k] / (n * n)
+            }));
         } else {
             let s = if t >= 0.0 { 1.0 } else { -1.0 };
-            (0..self.dim)
-                .map(|k| s * (w.tangential.g[k] * n - t * w.normal.g[k]) / (n * n))
-                .collect()
+            out.extend(
+                (0..self.dim).map(|k| s * (w.tangential.g[k] * n - t * w.normal.g[k]) / (n * n)),
+            );
         }
     }
 }

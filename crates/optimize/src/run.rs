@@ -6,9 +6,9 @@ use crate::chain::{Chain, ChainSettings, Condition, OptimizeError};
 use crate::problem::Problem;
 use crate::stages::{Certificate, ChainState, Exact, Stage, StageReport, StageStatus, accept};
 use crate::violation::least_violation;
-use crate::workspace::Workspace;
+use crate::workspace::{Current, Workspace};
 use quasistatic_model::{Model, State};
-use quasistatic_statics::{ReducedSystem, ReductionPlan, StaticsError};
+use quasistatic_statics::{RecoveryScratch, ReducedSystem, ReductionPlan, StaticsError};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -377,13 +377,12 @@ pub fn optimize_in(
     if !bases.is_empty() && chain.settings.reference && !from_chain {
         solved.state.reference = Some(rolling_reference(model, plan, state, &chain.settings)?);
     }
-    let Some((problem, reduced)) = workspace.current() else {
+    let Some(current) = workspace.current() else {
         return Err(StaticsError::Decomposition { rows: 0, cols: 0 }.into());
     };
     report(
         plan,
-        problem,
-        reduced,
+        current,
         solved,
         from_chain,
         &bases,
@@ -426,8 +425,7 @@ fn rolling_reference(
 #[allow(clippy::too_many_arguments)]
 fn report(
     plan: &ReductionPlan,
-    problem: &Problem,
-    reduced: &ReducedSystem,
+    current: Current<'_>,
     solved: Solved,
     from_chain: bool,
     bases: &[(String, f64, usize)],
@@ -436,6 +434,12 @@ fn report(
     converged: bool,
 ) -> Result<ChainReport, OptimizeError> {
     let Solved { state: cs, reports } = solved;
+    let Current {
+        problem,
+        reduced,
+        full,
+        recovery,
+    } = current;
     let mut warnings = Vec::new();
     if reduced.loop_rank_deficit > 0 {
         warnings.push(format!(
@@ -479,7 +483,7 @@ fn report(
     } = outcome(problem, &cs, &reports, converged, &mut warnings);
     let u = problem.unknowns(&z);
     let verification = if point == ReportedPoint::Solution {
-        let v = verify(plan, reduced, problem, &z, &u)?;
+        let v = verify(plan, reduced, problem, &z, &u, full, recovery)?;
         if !v.passed {
             warnings.push(format!(
                 "the solution failed verification (residual {:.2e}, smallest N {:.3e}, largest torque {:.3} of its limit): not reported as solved",
@@ -652,9 +656,11 @@ fn verify(
     problem: &Problem,
     z: &[f64],
     u: &[f64],
+    x: &mut Vec<f64>,
+    recovery: &mut RecoveryScratch,
 ) -> Result<Verification, OptimizeError> {
-    let x = plan.recover(reduced, u)?;
-    let max_relative_residual = plan.max_relative_residual(reduced, &x)?;
+    plan.recover_into(reduced, u, x, recovery)?;
+    let max_relative_residual = plan.max_relative_residual(reduced, x)?;
     let min_normal = problem
         .wheels
         .iter()

@@ -5,7 +5,8 @@ use crate::chain::{ChainSettings, OptimizeError};
 use crate::problem::{Problem, SlipMeasure};
 use quasistatic_model::{Model, State};
 use quasistatic_statics::{
-    ReducedSystem, ReductionPlan, ReductionWorkspace, SolutionScratch, SolutionSpace, StaticsError,
+    RecoveryScratch, ReducedSystem, ReductionPlan, ReductionWorkspace, SolutionScratch,
+    SolutionSpace, StaticsError,
 };
 
 /// The per-state buffers of one thread: pass the same workspace for every state of a model
@@ -35,6 +36,9 @@ pub struct Workspace {
     /// limits (a design variant of a model may change them).
     names_for: Option<(u64, u64)>,
     limits_for: Vec<f64>,
+    /// The verification's buffers: every unknown, and the recovery's scratch.
+    full: Vec<f64>,
+    recovery: RecoveryScratch,
 }
 
 impl Workspace {
@@ -99,8 +103,22 @@ impl Workspace {
         Ok((problem, reduced))
     }
 
-    /// The problem and reduced system of the last successful [`Workspace::build`].
-    pub(crate) fn current(&self) -> Option<(&Problem, &ReducedSystem)> {
-        Some((self.problem.as_ref()?, self.reduction.reduced()?))
+    /// The problem and reduced system of the last successful [`Workspace::build`], with the
+    /// verification's buffers.
+    pub(crate) fn current(&mut self) -> Option<Current<'_>> {
+        Some(Current {
+            problem: self.problem.as_ref()?,
+            reduced: self.reduction.reduced()?,
+            full: &mut self.full,
+            recovery: &mut self.recovery,
+        })
     }
+}
+
+/// The last problem built in a [`Workspace`], and buffers to verify its solution in.
+pub(crate) struct Current<'a> {
+    pub problem: &'a Problem,
+    pub reduced: &'a ReducedSystem,
+    pub full: &'a mut Vec<f64>,
+    pub recovery: &'a mut RecoveryScratch,
 }

@@ -127,12 +127,11 @@ impl ReducedSystem {
         if a.iter().any(|x| !x.is_finite()) {
             return Err(StaticsError::Decomposition { rows: m, cols: n });
         }
+        // The largest entry of M (not of R): row by row, without an index division per entry.
         let scale = a
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| k % w != n)
-            .map(|(_, x)| x.abs())
-            .fold(0.0f64, f64::max);
+            .chunks_exact(w)
+            .flat_map(|row| &row[..n])
+            .fold(0.0f64, |s, x| s.max(x.abs()));
         let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
         pivots.clear();
         // Gauss-Jordan from left to right: a pivoted column becomes a unit vector, so a step

@@ -72,42 +72,47 @@ impl Stage for Gradient {
             r.status = StageStatus::Solved;
             return Ok(r);
         }
+        // Buffers for every iteration: the active gradients and the constraint normals (flat,
+        // `d` entries each), the direction, the trial point.
+        let (wheels, rows) = (problem.wheels.len(), problem.constraints.len());
+        let mut grads = Vec::with_capacity(wheels * d);
+        let mut cone = Vec::with_capacity(rows.min(2 * d) * d);
+        let (mut h, mut trial) = (Vec::with_capacity(d), Vec::with_capacity(d));
+        let mut hull = HullScratch::default();
         for _ in 0..s.iterations {
             iterations += 1;
-            let ratios: Vec<f64> = (0..problem.wheels.len())
-                .map(|i| problem.ratio(i, &z))
-                .collect();
-            let active: Vec<usize> = (0..ratios.len())
-                .filter(|&i| ratios[i] >= f * (1.0 - s.active_tolerance))
-                .collect();
-            let grads: Vec<Vec<f64>> = active
-                .iter()
-                .map(|&i| problem.ratio_gradient(i, &z))
-                .collect();
+            grads.clear();
+            for i in 0..wheels {
+                if problem.ratio(i, &z) >= f * (1.0 - s.active_tolerance) {
+                    problem.ratio_gradient_into(i, &z, &mut grads);
+                }
+            }
             // Active constraints (within a small relative slack) bound the direction: the
             // steepest descent direction of a max of functions inside a polyhedral cone is
             // minus the shortest vector of conv(active gradients) + cone(active normals).
-            let near: Vec<Vec<f64>> = problem
-                .constraints
-                .iter()
-                .filter(|c| c.b - dot(&c.a, &z) <= 1e-9 * c.scale.max(1.0))
-                .map(|c| {
+            cone.clear();
+            for c in &problem.constraints {
+                if c.b - dot(&c.a, &z) <= 1e-9 * c.scale.max(1.0) {
                     let n = norm(&c.a).max(1e-300);
-                    c.a.iter().map(|x| x / n).collect()
-                })
-                .collect();
-            let h = min_norm_hull_plus_cone(&grads, &near);
+                    cone.extend(c.a.iter().map(|x| x / n));
+                }
+            }
+            min_norm_hull_plus_cone(&grads, &cone, d, &mut h, &mut hull);
             let hn = norm(&h);
             if hn <= s.tolerance * f.max(1e-12) {
                 status = StageStatus::Solved;
                 note = "stationary: no descent direction inside the constraints".into();
                 break;
             }
-            let dir: Vec<f64> = h.iter().map(|x| -x / hn).collect();
+            // The direction -h / |h|, in place.
+            for x in &mut h {
+                *x = -*x / hn;
+            }
+            let dir = &h;
             // Largest feasible step.
             let mut alpha_max = f64::INFINITY;
             for c in &problem.constraints {
-                let rate = dot(&c.a, &dir);
+                let rate = dot(&c.a, dir);
                 if rate > 1e-15 {
                     alpha_max = alpha_max.min(((c.b - dot(&c.a, &z)) / rate).max(0.0));
                 }
@@ -116,10 +121,11 @@ impl Stage for Gradient {
             let mut alpha = alpha_max.min(scale);
             let mut moved = false;
             for _ in 0..60 {
-                let trial: Vec<f64> = z.iter().zip(&dir).map(|(a, b)| a + alpha * b).collect();
+                trial.clear();
+                trial.extend(z.iter().zip(dir).map(|(a, b)| a + alpha * b));
                 let ft = problem.objective(&trial);
                 if ft < f - 1e-4 * alpha * hn && problem.is_valid(&trial) {
-                    z = trial;
+                    std::mem::swap(&mut z, &mut trial);
                     f = ft;
                     moved = true;
                     break;
@@ -148,36 +154,62 @@ fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// Buffers of [`min_norm_hull_plus_cone`]: the unit vectors (flat), their Gram matrix, a
+/// support's members, its KKT system and solution.
+#[derive(Debug, Default)]
+struct HullScratch {
+    vs: Vec<f64>,
+    gram: Vec<f64>,
+    idx: Vec<usize>,
+    kkt: Vec<f64>,
+    sol: Vec<f64>,
+}
+
 /// The shortest vector `sum_i w_i g_i + sum_c u_c a_c` with `w` on the unit simplex and
-/// `u >= 0` (accelerated projected gradient on the weights).
-fn min_norm_hull_plus_cone(gs: &[Vec<f64>], cone: &[Vec<f64>]) -> Vec<f64> {
-    let k = gs.len();
+/// `u >= 0`, into `h` (empty without gradients). `gs` and `cone` hold vectors of `d` entries
+/// one after the other. Exact on small sets ([`min_norm_by_supports`]), else by accelerated
+/// projected gradient on the weights.
+fn min_norm_hull_plus_cone(
+    gs: &[f64],
+    cone: &[f64],
+    d: usize,
+    h: &mut Vec<f64>,
+    scratch: &mut HullScratch,
+) {
+    h.clear();
+    if d == 0 || gs.is_empty() {
+        return;
+    }
+    let k = gs.len() / d;
     // Unit vectors: the cone is scale-free, and unit gradients keep the problem well
     // conditioned when one ratio is much steeper than another (near N_i = N_min); the result
     // still decreases every active ratio.
-    let unit = |v: &Vec<f64>| {
+    let vs = &mut scratch.vs;
+    vs.clear();
+    for v in gs.chunks_exact(d).chain(cone.chunks_exact(d)) {
         let n = norm(v);
-        if n > 0.0 {
-            v.iter().map(|x| x / n).collect()
-        } else {
-            v.clone()
+        let inv = if n > 0.0 { 1.0 / n } else { 1.0 };
+        vs.extend(v.iter().map(|x| x * inv));
+    }
+    let m = vs.len() / d;
+    let gram = &mut scratch.gram;
+    gram.clear();
+    for i in 0..m {
+        for j in 0..m {
+            gram.push(dot(&vs[i * d..(i + 1) * d], &vs[j * d..(j + 1) * d]));
         }
-    };
-    let owned: Vec<Vec<f64>> = gs.iter().chain(cone).map(unit).collect();
-    let vs: Vec<&Vec<f64>> = owned.iter().collect();
-    let m = vs.len();
-    if k == 0 {
-        return Vec::new();
     }
-    if let Some(h) = min_norm_by_supports(&vs, k) {
-        return h;
+    if min_norm_by_supports(m, k, d, h, scratch) {
+        return;
     }
-    let d = gs[0].len();
-    let gram: Vec<Vec<f64>> = (0..m)
-        .map(|i| (0..m).map(|j| dot(vs[i], vs[j])).collect())
-        .collect();
+    let (vs, gram) = (&scratch.vs, &scratch.gram);
     let lip = (0..m)
-        .map(|i| gram[i].iter().map(|x| x.abs()).sum::<f64>())
+        .map(|i| {
+            gram[i * m..(i + 1) * m]
+                .iter()
+                .map(|x| x.abs())
+                .sum::<f64>()
+        })
         .fold(1e-300, f64::max);
     let project = |w: &mut Vec<f64>| {
         let simplex = project_simplex(&w[..k]);
@@ -193,7 +225,7 @@ fn min_norm_hull_plus_cone(gs: &[Vec<f64>], cone: &[Vec<f64>]) -> Vec<f64> {
     let mut y = w.clone();
     let mut t = 1.0f64;
     for _ in 0..2000 {
-        let grad: Vec<f64> = (0..m).map(|i| dot(&gram[i], &y)).collect();
+        let grad: Vec<f64> = (0..m).map(|i| dot(&gram[i * m..(i + 1) * m], &y)).collect();
         let mut next: Vec<f64> = y.iter().zip(&grad).map(|(yi, gi)| yi - gi / lip).collect();
         project(&mut next);
         let t_next = 0.5 * (1.0 + (1.0 + 4.0 * t * t).sqrt());
@@ -213,51 +245,68 @@ fn min_norm_hull_plus_cone(gs: &[Vec<f64>], cone: &[Vec<f64>]) -> Vec<f64> {
             break;
         }
     }
-    (0..d)
-        .map(|j| (0..m).map(|i| w[i] * vs[i][j]).sum())
-        .collect()
+    h.extend((0..d).map(|j| (0..m).map(|i| w[i] * vs[i * d + j]).sum::<f64>()));
 }
 
-/// The exact shortest vector of conv(vs[..k]) + cone(vs[k..]) for small sets: tries supports
-/// by increasing size, solves the equality-constrained least-norm problem on each, and returns
-/// the first non-negative solution that meets the optimality conditions
-/// (`v_j · h >= |h|²` for the hull, `v_j · h >= 0` for the cone). None for large sets.
-fn min_norm_by_supports(vs: &[&Vec<f64>], k: usize) -> Option<Vec<f64>> {
-    let m = vs.len();
+/// The exact shortest vector of conv(v_0..v_k) + cone(v_k..v_m) for small sets (the unit
+/// vectors and their Gram matrix in `scratch`), into `h`: tries supports by increasing size,
+/// solves the equality-constrained least-norm problem on each, and keeps the first
+/// non-negative solution that meets the optimality conditions (`v_j · h >= |h|²` for the hull,
+/// `v_j · h >= 0` for the cone). False for large sets, or when no support qualifies.
+fn min_norm_by_supports(
+    m: usize,
+    k: usize,
+    d: usize,
+    h: &mut Vec<f64>,
+    scratch: &mut HullScratch,
+) -> bool {
     if m > 10 || k == 0 {
-        return None;
+        return false;
     }
-    let d = vs[0].len();
-    let gram: Vec<Vec<f64>> = (0..m)
-        .map(|i| (0..m).map(|j| dot(vs[i], vs[j])).collect())
-        .collect();
+    let HullScratch {
+        vs,
+        gram,
+        idx,
+        kkt,
+        sol,
+    } = scratch;
+    let v = |j: usize| &vs[j * d..(j + 1) * d];
     let hull_mask = (1u32 << k) - 1;
     for support in supports(m, hull_mask) {
-        let idx: Vec<usize> = (0..m).filter(|j| support >> j & 1 == 1).collect();
+        idx.clear();
+        idx.extend((0..m).filter(|j| support >> j & 1 == 1));
         let n = idx.len();
-        // KKT system [G e; e' 0] [w; lambda] = [0; 1], e = 1 on hull members.
-        let mut a = vec![vec![0.0; n + 2]; n + 1];
+        // KKT system [G e; e' 0] [w; lambda] = [0; 1], e = 1 on hull members; rows of n + 2.
+        let w = n + 2;
+        kkt.clear();
+        kkt.resize((n + 1) * w, 0.0);
         for (r, &i) in idx.iter().enumerate() {
             for (c, &j) in idx.iter().enumerate() {
-                a[r][c] = gram[i][j];
+                kkt[r * w + c] = gram[i * m + j];
             }
             let e = if i < k { 1.0 } else { 0.0 };
-            a[r][n] = e;
-            a[n][r] = e;
+            kkt[r * w + n] = e;
+            kkt[n * w + r] = e;
         }
-        a[n][n + 1] = 1.0;
-        let Some(sol) = solve_dense(a) else { continue };
-        let w = &sol[..n];
-        if w.iter().any(|x| *x < -1e-12) {
+        kkt[n * w + n + 1] = 1.0;
+        if !solve_dense(kkt, n + 1, sol) {
             continue;
         }
-        let h: Vec<f64> = (0..d)
-            .map(|c| idx.iter().zip(w).map(|(&j, wj)| wj * vs[j][c]).sum())
-            .collect();
-        let hh = dot(&h, &h);
+        let weights = &sol[..n];
+        if weights.iter().any(|x| *x < -1e-12) {
+            continue;
+        }
+        h.clear();
+        h.extend((0..d).map(|c| {
+            idx.iter()
+                .zip(weights)
+                .map(|(&j, wj)| wj * v(j)[c])
+                .sum::<f64>()
+        }));
+        let hh = dot(h, h);
         let slack = 1e-10 * (1.0 + hh);
         let optimal = (0..m).all(|j| {
-            let vh = dot(vs[j], &h);
+            let vh = dot(v(j), h);
             if j < k {
                 vh >= hh - slack
             } else {
@@ -265,10 +314,11 @@ fn min_norm_by_supports(vs: &[&Vec<f64>], k: usize) -> Option<Vec<f64>> {
             }
         });
         if optimal {
-            return Some(h);
+            return true;
         }
     }
-    None
+    h.clear();
+    false
 }
 
 /// The candidate supports over `m` vectors that meet `hull_mask`, in the order they are tried:
@@ -294,47 +344,53 @@ fn supports(m: usize, hull_mask: u32) -> impl Iterator<Item = u32> {
         .filter(move |&s| s & hull_mask != 0)
 }
 
-/// Solves the square system given as rows `[A | b]` by Gaussian elimination with partial
-/// pivoting; None when a pivot is (numerically) zero, below `1e-12` of the largest entry of `A`.
+/// Solves the square system given as the `n` rows `[A | b]` of `a` (row-major, `n + 1`
+/// entries each, overwritten) by Gaussian elimination with partial pivoting, the solution into
+/// `x`; false when a pivot is (numerically) zero, below `1e-12` of the largest entry of `A`.
 /// Hand-written rather than faer's LU, which these KKT systems (at most 12 rows) called once or
 /// more per iteration: faer's matrix set-up and factorisation cost about ten times the
 /// arithmetic here (callgrind on the paper's chain), and the pivots are the same.
-fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
-    let n = a.len();
+fn solve_dense(a: &mut [f64], n: usize, x: &mut Vec<f64>) -> bool {
+    let w = n + 1;
     let scale = a
-        .iter()
-        .flat_map(|r| r[..n].iter())
+        .chunks_exact(w)
+        .flat_map(|r| &r[..n])
         .fold(0.0f64, |m, x| m.max(x.abs()))
         .max(f64::MIN_POSITIVE);
     for k in 0..n {
         let p = (k..n).fold(k, |best, i| {
-            if a[i][k].abs() > a[best][k].abs() {
+            if a[i * w + k].abs() > a[best * w + k].abs() {
                 i
             } else {
                 best
             }
         });
-        if !(a[p][k].abs() > 1e-12 * scale) {
-            return None;
+        if !(a[p * w + k].abs() > 1e-12 * scale) {
+            return false;
         }
-        a.swap(k, p);
-        let (top, rest) = a.split_at_mut(k + 1);
-        let pivot_row = &top[k];
-        for row in rest.iter_mut() {
+        if p != k {
+            for c in 0..w {
+                a.swap(k * w + c, p * w + c);
+            }
+        }
+        let (top, rest) = a.split_at_mut((k + 1) * w);
+        let pivot_row = &top[k * w..];
+        for row in rest.chunks_exact_mut(w) {
             let f = row[k] / pivot_row[k];
             if f != 0.0 {
-                for (x, y) in row[k..=n].iter_mut().zip(&pivot_row[k..=n]) {
+                for (x, y) in row[k..].iter_mut().zip(&pivot_row[k..]) {
                     *x -= f * y;
                 }
             }
         }
     }
-    let mut x = vec![0.0; n];
+    x.clear();
+    x.resize(n, 0.0);
     for k in (0..n).rev() {
-        let s: f64 = (k + 1..n).map(|j| a[k][j] * x[j]).sum();
-        x[k] = (a[k][n] - s) / a[k][k];
+        let s: f64 = (k + 1..n).map(|j| a[k * w + j] * x[j]).sum();
+        x[k] = (a[k * w + n] - s) / a[k * w + k];
     }
-    x.iter().all(|v| v.is_finite()).then_some(x)
+    x.iter().all(|v| v.is_finite())
 }
 
 fn project_simplex(v: &[f64]) -> Vec<f64> {
@@ -373,22 +429,31 @@ mod tests {
 
     #[test]
     fn the_dense_solve_solves_square_systems_and_refuses_singular_ones() {
+        let mut x = Vec::new();
         // 2x + y = 3, x + 3y = 5 -> (0.8, 1.4), rows [A | b], with a row swap needed first.
-        let x = super::solve_dense(vec![vec![0.0, 1.0, 1.4], vec![2.0, 1.0, 3.0]]).unwrap();
+        assert!(super::solve_dense(
+            &mut [0.0, 1.0, 1.4, 2.0, 1.0, 3.0],
+            2,
+            &mut x
+        ));
         assert!(
             (x[0] - 0.8).abs() < 1e-12 && (x[1] - 1.4).abs() < 1e-12,
             "{x:?}"
         );
-        let kkt = vec![
-            vec![2.0, 1.0, 1.0, 0.0],
-            vec![1.0, 3.0, 1.0, 0.0],
-            vec![1.0, 1.0, 0.0, 1.0],
+        let kkt = [
+            2.0, 1.0, 1.0, 0.0, //
+            1.0, 3.0, 1.0, 0.0, //
+            1.0, 1.0, 0.0, 1.0,
         ];
-        let w = super::solve_dense(kkt.clone()).unwrap();
-        for (row, r) in kkt.iter().zip(0..) {
-            let lhs: f64 = (0..3).map(|j| row[j] * w[j]).sum();
-            assert!((lhs - row[3]).abs() < 1e-12, "row {r}");
+        assert!(super::solve_dense(&mut kkt.clone(), 3, &mut x));
+        for r in 0..3 {
+            let lhs: f64 = (0..3).map(|j| kkt[r * 4 + j] * x[j]).sum();
+            assert!((lhs - kkt[r * 4 + 3]).abs() < 1e-12, "row {r}");
         }
-        assert!(super::solve_dense(vec![vec![1.0, 2.0, 1.0], vec![2.0, 4.0, 2.0]]).is_none());
+        assert!(!super::solve_dense(
+            &mut [1.0, 2.0, 1.0, 2.0, 4.0, 2.0],
+            2,
+            &mut x
+        ));
     }
 }

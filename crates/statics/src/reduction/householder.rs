@@ -209,7 +209,8 @@ impl LeastSquares {
     }
 }
 
-/// Solves the small full-column-rank system `W x = b` (column-major `m x n`, `n <= m <= 6`)
+/// Solves the small full-column-rank system `W x = b` (`n <= 6` columns of at most 6 rows, the
+/// rows past `W`'s own zero in both `cols` and `b`)
 /// in the least-squares sense through the normal equations and a Cholesky factorisation on
 /// the stack; `None` when `W` is not clearly of full column rank (a pivot below `1e-8` of
 /// the largest diagonal), for the caller to fall back to [`least_squares_in`].
@@ -218,50 +219,64 @@ impl LeastSquares {
 /// wrenches moved to a point (condition number a few units): this is about five times fewer
 /// instructions than the pivoted Householder on these 6 x 5 blocks (callgrind on the Shrimp's
 /// chain), and the solution is re-checked by the per-part residual either way.
-pub(crate) fn normal_solve_small(w: &[f64], m: usize, n: usize, b: &[f64]) -> Option<[f64; 6]> {
-    if n == 0 || n > m || m > 6 || w.len() < m * n || b.len() < m {
+pub(crate) fn normal_solve_small(cols: &[[f64; 6]; 6], n: usize, b: &[f64; 6]) -> Option<[f64; 6]> {
+    if n == 0 || n > 6 {
         return None;
     }
-    // Fixed-size copies, zero past `m` rows: the loops below have constant bounds.
-    let mut cols = [[0.0f64; 6]; 6];
-    for (i, col) in cols.iter_mut().enumerate().take(n) {
-        col[..m].copy_from_slice(&w[i * m..(i + 1) * m]);
-    }
-    let mut rhs = [0.0f64; 6];
-    rhs[..m].copy_from_slice(&b[..m]);
-    let dot6 = |a: &[f64; 6], c: &[f64; 6]| (0..6).map(|r| a[r] * c[r]).sum::<f64>();
+    // Constant bounds of 6 (zero rows past `m`), unrolled by the compiler.
+    let dot6 = |a: &[f64; 6], c: &[f64; 6]| {
+        a[0] * c[0] + a[1] * c[1] + a[2] * c[2] + a[3] * c[3] + a[4] * c[4] + a[5] * c[5]
+    };
     let mut g = [[0.0f64; 6]; 6];
     let mut x = [0.0f64; 6];
+    let mut largest = 0.0f64;
     for i in 0..n {
         for j in 0..=i {
             g[i][j] = dot6(&cols[i], &cols[j]);
         }
-        x[i] = dot6(&cols[i], &rhs);
+        x[i] = dot6(&cols[i], b);
+        largest = largest.max(g[i][i]);
     }
-    let largest = (0..n).map(|i| g[i][i]).fold(0.0f64, f64::max);
     if !(largest.is_finite() && largest > 0.0) {
         return None;
     }
-    // Lower Cholesky factor in place: g = L L^T.
+    // Lower Cholesky factor in place: g = L L^T; the inverse pivots kept for the solves.
+    let mut inv = [0.0f64; 6];
     for j in 0..n {
-        let d = g[j][j] - (0..j).map(|k| g[j][k] * g[j][k]).sum::<f64>();
+        let mut d = g[j][j];
+        for k in 0..j {
+            d -= g[j][k] * g[j][k];
+        }
         // Pivots are squared singular values: 1e-8 keeps the condition number below 1e4, where
         // squaring it still leaves the solution far inside the verification's tolerance.
         if !(d > 1e-8 * largest) {
             return None;
         }
         let l = d.sqrt();
+        let r = 1.0 / l;
+        inv[j] = r;
         g[j][j] = l;
         for i in j + 1..n {
-            let s = g[i][j] - (0..j).map(|k| g[i][k] * g[j][k]).sum::<f64>();
-            g[i][j] = s / l;
+            let mut s = g[i][j];
+            for k in 0..j {
+                s -= g[i][k] * g[j][k];
+            }
+            g[i][j] = s * r;
         }
     }
     for i in 0..n {
-        x[i] = (x[i] - (0..i).map(|k| g[i][k] * x[k]).sum::<f64>()) / g[i][i];
+        let mut s = x[i];
+        for k in 0..i {
+            s -= g[i][k] * x[k];
+        }
+        x[i] = s * inv[i];
     }
     for i in (0..n).rev() {
-        x[i] = (x[i] - (i + 1..n).map(|k| g[k][i] * x[k]).sum::<f64>()) / g[i][i];
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= g[k][i] * x[k];
+        }
+        x[i] = s * inv[i];
     }
     Some(x)
 }
@@ -287,7 +302,15 @@ mod tests {
         // Column-major 6 x 3, full column rank.
         let w: Vec<f64> = (0..18).map(|k| ((k * 7 + 3) % 11) as f64 - 5.0).collect();
         let b: Vec<f64> = (0..6).map(|k| k as f64 - 2.5).collect();
-        let x = normal_solve_small(&w, 6, 3, &b).expect("full rank");
+        let fixed = |w: &[f64]| {
+            let mut cols = [[0.0; 6]; 6];
+            for (j, col) in cols.iter_mut().take(3).enumerate() {
+                col.copy_from_slice(&w[6 * j..6 * j + 6]);
+            }
+            cols
+        };
+        let rhs: [f64; 6] = std::array::from_fn(|k| b[k]);
+        let x = normal_solve_small(&fixed(&w), 3, &rhs).expect("full rank");
         let mut data = w.clone();
         data.extend_from_slice(&b);
         let mut reference = vec![0.0; 3];
@@ -307,8 +330,8 @@ mod tests {
         for i in 0..6 {
             dependent[12 + i] = w[i] + w[6 + i];
         }
-        assert!(normal_solve_small(&dependent, 6, 3, &b).is_none());
-        assert!(normal_solve_small(&w, 6, 3, &[f64::NAN; 6]).is_some_and(|x| x[0].is_nan()));
+        assert!(normal_solve_small(&fixed(&dependent), 3, &rhs).is_none());
+        assert!(normal_solve_small(&fixed(&w), 3, &[f64::NAN; 6]).is_some_and(|x| x[0].is_nan()));
     }
 
     #[test]

@@ -21,6 +21,7 @@ mod numeric;
 mod plan;
 
 pub use householder::{LeastSquares, least_squares};
+pub use numeric::RecoveryScratch;
 
 use crate::equations::Equations;
 use quasistatic_model::expr::Tape;
@@ -104,6 +105,8 @@ struct PartPlan {
     joint: Option<usize>,
     /// Slots of the tree joint's own reaction columns (they do no work on its free twists).
     skip: Vec<usize>,
+    /// The other slots, in order.
+    kept: Vec<usize>,
 }
 
 /// One reduced row before chord elimination: a joint's free axis, or a global balance row.

@@ -19,6 +19,15 @@ fn add_shifted(target: &mut [f64; 6], w: &[f64; 6], d: &Vector3<f64>) {
     }
 }
 
+/// Buffers of [`ReductionPlan::recover_into`].
+#[derive(Debug, Clone, Default)]
+pub struct RecoveryScratch {
+    data: Vec<f64>,
+    sol: Vec<f64>,
+    perm: Vec<usize>,
+    v: Vec<f64>,
+}
+
 /// Buffers of [`ReductionPlan::reduce_numeric`].
 #[derive(Debug, Clone, Default)]
 pub(super) struct NumericScratch {
@@ -155,14 +164,8 @@ impl ReductionPlan {
                         omega.dot(&Vector3::new(w[3], w[4], w[5]))
                             + vel.dot(&Vector3::new(w[0], w[1], w[2]))
                     };
-                    out.extend(
-                        plan.columns
-                            .iter()
-                            .zip(&acc[off[pos]..off[pos + 1]])
-                            .enumerate()
-                            .filter(|(s, _)| !plan.skip.contains(s))
-                            .map(|(_, (&col, w))| (col, power(w))),
-                    );
+                    let acc = &acc[off[pos]..off[pos + 1]];
+                    out.extend(plan.kept.iter().map(|&s| (plan.columns[s], power(&acc[s]))));
                     power(&acc_const[pos])
                 }
             }
@@ -243,12 +246,26 @@ impl ReductionPlan {
     /// which should satisfy `M u = R`. Loop forces that are indeterminate take their
     /// least-squares (basic) values.
     pub fn recover(&self, reduced: &ReducedSystem, u: &[f64]) -> Result<Vec<f64>, StaticsError> {
+        let mut x = Vec::new();
+        self.recover_into(reduced, u, &mut x, &mut RecoveryScratch::default())?;
+        Ok(x)
+    }
+
+    /// [`ReductionPlan::recover`] into `x`, with caller-owned buffers (no allocation once they
+    /// have grown to this plan's size).
+    pub fn recover_into(
+        &self,
+        reduced: &ReducedSystem,
+        u: &[f64],
+        x: &mut Vec<f64>,
+        scratch: &mut RecoveryScratch,
+    ) -> Result<(), StaticsError> {
         self.check_reduced(reduced)?;
         check_len("the unknowns of interest", u.len(), self.interest)?;
-        let mut x = vec![0.0; self.total];
+        x.clear();
+        x.resize(self.total, 0.0);
         x[..self.interest].copy_from_slice(u);
-        // One set of buffers for every small least-squares problem below.
-        let (mut data, mut sol, mut perm, mut v) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let RecoveryScratch { data, sol, perm, v } = scratch;
         // Loop (chord) unknowns: least squares on each group's rows, from the reduction's own
         // elimination (its reflectors already applied to the U and constant columns).
         for (g, group) in reduced.group_blocks.iter().zip(&self.groups) {
@@ -266,45 +283,64 @@ impl ReductionPlan {
             }));
             sol.clear();
             sol.resize(nc, 0.0);
-            back_substitute(&g.data, m, &g.perm, g.rank, &data, &mut sol);
+            back_substitute(&g.data, m, &g.perm, g.rank, data, sol);
             for (k, &c) in group.chords.iter().enumerate() {
                 x[c] = sol[k];
             }
         }
-        // Tree joints, from each subtree's accumulated balance.
+        // Tree joints, from each subtree's accumulated balance: W lambda = -s over the active
+        // components, W the joint's own reaction columns.
+        let m = self.active.len();
         for (pos, plan) in self.parts.iter().enumerate() {
             if plan.joint.is_none() {
                 continue;
             }
             let mut s = reduced.acc_const[pos];
             let acc = &reduced.acc[self.acc_offset[pos]..self.acc_offset[pos + 1]];
-            for (slot, (&c, w)) in plan.columns.iter().zip(acc).enumerate() {
-                if plan.skip.contains(&slot) {
-                    continue;
-                }
+            for &slot in &plan.kept {
+                let (w, xc) = (&acc[slot], x[plan.columns[slot]]);
                 for k in 0..6 {
-                    s[k] += w[k] * x[c];
+                    s[k] += w[k] * xc;
                 }
             }
-            // W lambda = -s over the active components, column-major [W | -s].
-            let (m, n) = (self.active.len(), plan.skip.len());
-            data.clear();
-            for &sl in &plan.skip {
-                data.extend(self.active.iter().map(|&k| acc[sl][k]));
+            let n = plan.skip.len();
+            if n == 0 {
+                continue;
             }
-            data.extend(self.active.iter().map(|&k| -s[k]));
+            let fast = (m <= 6 && n <= m)
+                .then(|| {
+                    let mut cols = [[0.0; 6]; 6];
+                    for (col, &sl) in cols.iter_mut().zip(&plan.skip) {
+                        for (c, &k) in col.iter_mut().zip(self.active) {
+                            *c = acc[sl][k];
+                        }
+                    }
+                    let mut rhs = [0.0; 6];
+                    for (r, &k) in rhs.iter_mut().zip(self.active) {
+                        *r = -s[k];
+                    }
+                    normal_solve_small(&cols, n, &rhs)
+                })
+                .flatten();
             sol.clear();
-            sol.resize(n, 0.0);
-            if let Some(fast) = normal_solve_small(&data[..m * n], m, n, &data[m * n..]) {
-                sol.copy_from_slice(&fast[..n]);
-            } else if n > 0 {
-                least_squares_in(&mut data, m, n, &mut sol, &mut perm, &mut v);
+            match fast {
+                Some(fast) => sol.extend_from_slice(&fast[..n]),
+                None => {
+                    // Column-major [W | -s].
+                    data.clear();
+                    for &sl in &plan.skip {
+                        data.extend(self.active.iter().map(|&k| acc[sl][k]));
+                    }
+                    data.extend(self.active.iter().map(|&k| -s[k]));
+                    sol.resize(n, 0.0);
+                    least_squares_in(data, m, n, sol, perm, v);
+                }
             }
             for (i, &sl) in plan.skip.iter().enumerate() {
                 x[plan.columns[sl]] = sol[i];
             }
         }
-        Ok(x)
+        Ok(())
     }
 
     /// Residuals of every per-part equation for the full unknown vector `x`, in the order of

@@ -245,6 +245,7 @@ fn subtree_plans(model: &Model, equations: &Equations, layout: &OutputLayout) ->
                 .collect(),
             None => Vec::new(),
         };
+        let kept = (0..columns.len()).filter(|s| !skip.contains(s)).collect();
         plans[pos] = Some(PartPlan {
             part: p,
             columns,
@@ -253,6 +254,7 @@ fn subtree_plans(model: &Model, equations: &Equations, layout: &OutputLayout) ->
             children: child_maps,
             joint,
             skip,
+            kept,
         });
         subtree[pos] = members;
     }
