@@ -333,9 +333,14 @@ impl Problem {
         (worst, names)
     }
 
-    /// True when `z` satisfies every constraint (to a relative 1e-7).
+    /// True when `z` satisfies every constraint (to a relative 1e-7): the test of
+    /// [`Problem::violation`]`(z).0 <= 1e-7`, without its divisions and names.
     pub fn is_valid(&self, z: &[f64]) -> bool {
-        z.iter().all(|x| x.is_finite()) && self.violation(z).0 <= 1e-7
+        z.iter().all(|x| x.is_finite())
+            && self.constraints.iter().all(|c| {
+                c.a.iter().zip(z).map(|(a, b)| a * b).sum::<f64>() - c.b
+                    <= 1e-7 * c.scale.max(1e-12)
+            })
     }
 
     /// The unknowns of interest at `z`.

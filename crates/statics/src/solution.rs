@@ -124,61 +124,21 @@ impl ReducedSystem {
             }
             a[i * w + n] = self.r[i];
         }
-        if a.iter().any(|x| !x.is_finite()) {
+        // Every entry finite: `x * 0` is 0 for a finite `x` and NaN otherwise, and the sum of
+        // them vectorises where a short-circuiting search does not.
+        if a.iter().map(|x| x * 0.0).sum::<f64>() != 0.0 {
             return Err(StaticsError::Decomposition { rows: m, cols: n });
         }
-        // The largest entry of M (not of R): row by row, without an index division per entry.
-        let scale = a
-            .chunks_exact(w)
-            .flat_map(|row| &row[..n])
-            .fold(0.0f64, |s, x| s.max(x.abs()));
-        let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
-        pivots.clear();
-        // Gauss-Jordan from left to right: a pivoted column becomes a unit vector, so a step
-        // updates only the columns to its right and the ones skipped before it.
-        skipped.clear();
-        let mut row = 0;
-        for j in 0..n {
-            if row == m {
-                break;
+        // The largest entry of M (not of R), all finite now.
+        let mut scale = 0.0f64;
+        for row in a.chunks_exact(w) {
+            for x in &row[..n] {
+                let x = x.abs();
+                scale = if x > scale { x } else { scale };
             }
-            let (p, best) = (row..m)
-                .map(|i| (i, a[i * w + j].abs()))
-                .fold((row, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
-            if best <= tol {
-                skipped.push(j);
-                continue;
-            }
-            if p != row {
-                for k in 0..w {
-                    a.swap(p * w + k, row * w + k);
-                }
-            }
-            let (before, rest) = a.split_at_mut(row * w);
-            let (pivot_row, after) = rest.split_at_mut(w);
-            let inv = 1.0 / pivot_row[j];
-            for x in &mut pivot_row[j + 1..] {
-                *x *= inv;
-            }
-            for &k in skipped.iter() {
-                pivot_row[k] *= inv;
-            }
-            pivot_row[j] = 1.0;
-            for other in before.chunks_exact_mut(w).chain(after.chunks_exact_mut(w)) {
-                let f = other[j];
-                if f != 0.0 {
-                    other[j] = 0.0;
-                    for (x, y) in other[j + 1..].iter_mut().zip(&pivot_row[j + 1..]) {
-                        *x -= f * y;
-                    }
-                    for &k in skipped.iter() {
-                        other[k] -= f * pivot_row[k];
-                    }
-                }
-            }
-            pivots.push((row, order[j]));
-            row += 1;
         }
+        let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
+        gauss_jordan(a, m, n, tol, order, skipped, pivots);
         let rank = pivots.len();
         let residual = (rank..m).map(|i| a[i * w + n].powi(2)).sum::<f64>().sqrt();
         let r_scale = self.r.iter().map(|x| x.abs()).fold(1.0, f64::max);
@@ -218,6 +178,69 @@ impl ReducedSystem {
         out.residual = residual;
         out.consistent = residual <= 1e-8 * r_scale;
         Ok(())
+    }
+}
+
+/// Gauss-Jordan elimination with partial pivoting of the row-major `m x (n + 1)` block `a`
+/// (the right-hand side last), over its columns from left to right: each pivot `(row, column)`
+/// goes into `pivots`, the pivoted column becoming a unit vector; columns without a pivot above
+/// `tol` go into `skipped`.
+#[inline(never)]
+fn gauss_jordan(
+    a: &mut [f64],
+    m: usize,
+    n: usize,
+    tol: f64,
+    order: &[usize],
+    skipped: &mut Vec<usize>,
+    pivots: &mut Vec<(usize, usize)>,
+) {
+    let w = n + 1;
+    pivots.clear();
+    // Gauss-Jordan from left to right: a pivoted column becomes a unit vector, so a step
+    // updates only the columns to its right and the ones skipped before it.
+    skipped.clear();
+    let mut row = 0;
+    for j in 0..n {
+        if row == m {
+            break;
+        }
+        let (p, best) = (row..m)
+            .map(|i| (i, a[i * w + j].abs()))
+            .fold((row, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+        if best <= tol {
+            skipped.push(j);
+            continue;
+        }
+        if p != row {
+            let (upper, lower) = a.split_at_mut(p * w);
+            upper[row * w..(row + 1) * w].swap_with_slice(&mut lower[..w]);
+        }
+        let (before, rest) = a.split_at_mut(row * w);
+        let (pivot_row, after) = rest.split_at_mut(w);
+        let inv = 1.0 / pivot_row[j];
+        for x in &mut pivot_row[j + 1..] {
+            *x *= inv;
+        }
+        for &k in skipped.iter() {
+            pivot_row[k] *= inv;
+        }
+        pivot_row[j] = 1.0;
+        let tail = &pivot_row[j + 1..];
+        for other in before.chunks_exact_mut(w).chain(after.chunks_exact_mut(w)) {
+            let f = other[j];
+            if f != 0.0 {
+                other[j] = 0.0;
+                for (x, y) in other[j + 1..].iter_mut().zip(tail) {
+                    *x -= f * y;
+                }
+                for &k in skipped.iter() {
+                    other[k] -= f * pivot_row[k];
+                }
+            }
+        }
+        pivots.push((row, order[j]));
+        row += 1;
     }
 }
 

@@ -210,9 +210,8 @@ impl LeastSquares {
 }
 
 /// Solves the small full-column-rank system `W x = b` (`n <= 6` columns of at most 6 rows, the
-/// rows past `W`'s own zero in both `cols` and `b`)
-/// in the least-squares sense through the normal equations and a Cholesky factorisation on
-/// the stack; `None` when `W` is not clearly of full column rank (a pivot below `1e-8` of
+/// rows past `W`'s own zero in both `cols` and `b`) in the least-squares sense through the
+/// normal equations and a Cholesky factorisation on the stack; `None` when `W` is not clearly of full column rank (a pivot below `1e-8` of
 /// the largest diagonal), for the caller to fall back to [`least_squares_in`].
 ///
 /// For the recovery of tree-joint reactions, whose columns are a joint's unit constraint
@@ -220,17 +219,27 @@ impl LeastSquares {
 /// instructions than the pivoted Householder on these 6 x 5 blocks (callgrind on the Shrimp's
 /// chain), and the solution is re-checked by the per-part residual either way.
 pub(crate) fn normal_solve_small(cols: &[[f64; 6]; 6], n: usize, b: &[f64; 6]) -> Option<[f64; 6]> {
-    if n == 0 || n > 6 {
-        return None;
+    // One copy per column count: constant loop bounds, unrolled without bounds checks.
+    match n {
+        1 => normal_solve_fixed::<1>(cols, b),
+        2 => normal_solve_fixed::<2>(cols, b),
+        3 => normal_solve_fixed::<3>(cols, b),
+        4 => normal_solve_fixed::<4>(cols, b),
+        5 => normal_solve_fixed::<5>(cols, b),
+        6 => normal_solve_fixed::<6>(cols, b),
+        _ => None,
     }
-    // Constant bounds of 6 (zero rows past `m`), unrolled by the compiler.
+}
+
+/// [`normal_solve_small`] for `N` columns.
+fn normal_solve_fixed<const N: usize>(cols: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
     let dot6 = |a: &[f64; 6], c: &[f64; 6]| {
         a[0] * c[0] + a[1] * c[1] + a[2] * c[2] + a[3] * c[3] + a[4] * c[4] + a[5] * c[5]
     };
-    let mut g = [[0.0f64; 6]; 6];
+    let mut g = [[0.0f64; N]; N];
     let mut x = [0.0f64; 6];
     let mut largest = 0.0f64;
-    for i in 0..n {
+    for i in 0..N {
         for j in 0..=i {
             g[i][j] = dot6(&cols[i], &cols[j]);
         }
@@ -241,8 +250,8 @@ pub(crate) fn normal_solve_small(cols: &[[f64; 6]; 6], n: usize, b: &[f64; 6]) -
         return None;
     }
     // Lower Cholesky factor in place: g = L L^T; the inverse pivots kept for the solves.
-    let mut inv = [0.0f64; 6];
-    for j in 0..n {
+    let mut inv = [0.0f64; N];
+    for j in 0..N {
         let mut d = g[j][j];
         for k in 0..j {
             d -= g[j][k] * g[j][k];
@@ -256,7 +265,7 @@ pub(crate) fn normal_solve_small(cols: &[[f64; 6]; 6], n: usize, b: &[f64; 6]) -
         let r = 1.0 / l;
         inv[j] = r;
         g[j][j] = l;
-        for i in j + 1..n {
+        for i in j + 1..N {
             let mut s = g[i][j];
             for k in 0..j {
                 s -= g[i][k] * g[j][k];
@@ -264,16 +273,16 @@ pub(crate) fn normal_solve_small(cols: &[[f64; 6]; 6], n: usize, b: &[f64; 6]) -
             g[i][j] = s * r;
         }
     }
-    for i in 0..n {
+    for i in 0..N {
         let mut s = x[i];
         for k in 0..i {
             s -= g[i][k] * x[k];
         }
         x[i] = s * inv[i];
     }
-    for i in (0..n).rev() {
+    for i in (0..N).rev() {
         let mut s = x[i];
-        for k in i + 1..n {
+        for k in i + 1..N {
             s -= g[k][i] * x[k];
         }
         x[i] = s * inv[i];

@@ -370,16 +370,17 @@ impl ReductionPlan {
         let v = &reduced.coefficients;
         // Blocks are in part order; own entries index the coefficient outputs.
         for (block, &cst) in self.equations.blocks.iter().zip(&self.part_constant) {
-            let mut offset = cst - 6 * block.entries.len();
+            // The block's coefficients, six per entry, just before its constant.
+            let coefficients = &v[cst - 6 * block.entries.len()..cst];
             let mut sum = [0.0; 6];
             let mut scale = [0.0f64; 6];
-            for (c, _) in &block.entries {
+            for ((c, _), w) in block.entries.iter().zip(coefficients.chunks_exact(6)) {
+                let xc = x[*c];
                 for k in 0..6 {
-                    let t = v[offset + k] * x[*c];
+                    let t = w[k] * xc;
                     sum[k] += t;
                     scale[k] = scale[k].max(t.abs());
                 }
-                offset += 6;
             }
             for &k in self.active {
                 f(sum[k] + v[cst + k], scale[k].max(v[cst + k].abs()));
