@@ -61,6 +61,10 @@ pub enum Error {
     /// Placement on a terrain.
     #[error(transparent)]
     Placement(#[from] quasistatic_placement::PlacementError),
+    /// [`Pipeline::bench`] was asked for no timed run.
+    #[error("the number of timed runs is 0")]
+    #[diagnostic(help("give at least 1"))]
+    NoRuns,
 }
 
 /// A loaded model with its once-per-model structure (the reduction plan): the entry point of
@@ -126,6 +130,30 @@ impl InternalForces {
     /// The internal joint reactions only.
     pub fn internal(&self) -> &[Force] {
         &self.forces[self.interest..]
+    }
+}
+
+/// What [`Pipeline::bench`] measured.
+#[derive(Debug, Clone)]
+pub struct Bench {
+    /// Median microseconds of one reduction to `M U = R`.
+    pub reduce_us: f64,
+    /// Median microseconds of one run of the chain (its reduction, solution space and
+    /// verification included).
+    pub optimize_us: f64,
+    /// Timed runs of each.
+    pub repeat: usize,
+    /// The chain's report at the state (from the untimed run).
+    pub report: quasistatic_optimize::ChainReport,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => v[n / 2],
+        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
     }
 }
 
@@ -246,6 +274,42 @@ impl Pipeline {
             forces,
             interest: self.plan.interest(),
             max_relative_residual,
+        })
+    }
+
+    /// Times the reduction and a chain at `state` on the calling thread, `repeat` times each
+    /// (alternating), after one untimed run of each that fills the caches and the per-thread
+    /// buffers: the median microseconds per state, to size the controller of a rover (what
+    /// `quasistatic bench` prints). The chain is timed as given: switch its certified
+    /// reference off (`chain.settings.reference = false`) to time the chain alone.
+    ///
+    /// Errors when `repeat` is zero, or as [`Pipeline::reduce`] and [`Pipeline::optimize`].
+    pub fn bench(
+        &self,
+        state: &State,
+        chain: &quasistatic_optimize::Chain,
+        repeat: usize,
+    ) -> Result<Bench, Error> {
+        if repeat == 0 {
+            return Err(Error::NoRuns);
+        }
+        let report = self.optimize(state, chain)?;
+        self.reduce(state)?;
+        let mut reduce = Vec::with_capacity(repeat);
+        let mut optimize = Vec::with_capacity(repeat);
+        for _ in 0..repeat {
+            let t = std::time::Instant::now();
+            std::hint::black_box(self.reduce(std::hint::black_box(state))?);
+            reduce.push(t.elapsed().as_secs_f64() * 1e6);
+            let t = std::time::Instant::now();
+            std::hint::black_box(self.optimize(std::hint::black_box(state), chain)?);
+            optimize.push(t.elapsed().as_secs_f64() * 1e6);
+        }
+        Ok(Bench {
+            reduce_us: median(reduce),
+            optimize_us: median(optimize),
+            repeat,
+            report,
         })
     }
 

@@ -188,3 +188,19 @@ fn a_design_variant_overrides_parameters_without_editing_the_file() -> Result<()
     assert!(Pipeline::load_with(SHRIMP, &[("nope".to_string(), 1.0)]).is_err());
     Ok(())
 }
+
+#[test]
+fn bench_times_the_reduction_and_the_chain_and_refuses_no_runs() -> Result<(), Error> {
+    let p = Pipeline::load(SHRIMP)?;
+    let state = p.state(Some("slope10"), &[])?;
+    let mut chain = Chain::exact();
+    chain.settings.reference = false;
+    let b = p.bench(&state, &chain, 5)?;
+    assert_eq!(b.repeat, 5);
+    assert_eq!(b.report.status, ChainStatus::Solved);
+    // The chain starts with a reduction of its own.
+    assert!(b.reduce_us > 0.0 && b.optimize_us > b.reduce_us, "{b:?}");
+    assert_eq!(b.report.max_ratio, p.optimize(&state, &chain)?.max_ratio);
+    assert!(matches!(p.bench(&state, &chain, 0), Err(Error::NoRuns)));
+    Ok(())
+}

@@ -4,20 +4,9 @@
 use crate::out::{Out, outln};
 use crate::{Common, Exit, load};
 use miette::{IntoDiagnostic, Result, miette};
-use std::time::Instant;
 
 /// Largest `--repeat`.
 const MAX_REPEAT: usize = 1_000_000;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
 
 /// `quasistatic bench`.
 pub fn run(c: &Common, chain: &str, repeat: usize, out: &mut Out) -> Result<Exit> {
@@ -31,20 +20,12 @@ pub fn run(c: &Common, chain: &str, repeat: usize, out: &mut Out) -> Result<Exit
     let mut chain = crate::optimize::load_chain(chain)?;
     // The chain itself, without the certified reference computed beside it.
     chain.settings.reference = false;
-    // One untimed run: the first call allocates and fills caches.
-    let report = p.optimize(&state, &chain)?;
-    p.reduce(&state)?;
-    let mut reduce = Vec::with_capacity(repeat);
-    let mut optimize = Vec::with_capacity(repeat);
-    for _ in 0..repeat {
-        let t = Instant::now();
-        std::hint::black_box(p.reduce(std::hint::black_box(&state))?);
-        reduce.push(t.elapsed().as_secs_f64() * 1e6);
-        let t = Instant::now();
-        std::hint::black_box(p.optimize(std::hint::black_box(&state), &chain)?);
-        optimize.push(t.elapsed().as_secs_f64() * 1e6);
-    }
-    let (reduce_us, optimize_us) = (median(reduce), median(optimize));
+    let quasistatic::Bench {
+        reduce_us,
+        optimize_us,
+        report,
+        ..
+    } = p.bench(&state, &chain, repeat)?;
     let status = crate::optimize::status_name(report.status);
     if c.json {
         out.json(

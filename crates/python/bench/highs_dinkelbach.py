@@ -6,9 +6,11 @@ names: Dinkelbach on one warm-started HiGHS model per state, on the same reduced
     pip install highspy            # not a test dependency
     python crates/python/bench/highs_dinkelbach.py [STATES]
 
-It prints the median time per state of each, and their ratio. HiGHS's model is built once per
-state (``passModel``); each Dinkelbach step changes the level's 12 coefficients and re-solves
-from the previous basis.
+It prints the median time per state of each, and their ratio, twice: end to end from Python
+(the reduction included on both sides), and given the same ``M``, ``R`` (HiGHS on reduced
+systems computed beforehand; ours the exact chain less the reduction it starts with, from
+``Pipeline.bench``, timed in Rust). HiGHS's model is built once per state (``passModel``);
+each Dinkelbach step changes the level's 12 coefficients and re-solves from the previous basis.
 """
 
 import pathlib
@@ -107,6 +109,12 @@ def main() -> None:
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
     # Each in its own loop over the states, so that neither runs on the other's cold caches.
+    # End to end, from Python: our exact chain (reduction, solution space, LPs, verification)
+    # against the reduction from Python and Dinkelbach on HiGHS.
+    # One untimed pass of each first: the first calls fill caches and per-thread buffers.
+    for s in states[:50]:
+        p.optimize(s, chain="exact")
+        highs_dinkelbach(h, p.reduce(s))
     ours, theirs, results, optima = [], [], [], []
     for s in states:
         t = time.perf_counter()
@@ -116,11 +124,27 @@ def main() -> None:
         t = time.perf_counter()
         optima.append(highs_dinkelbach(h, p.reduce(s)))
         theirs.append(time.perf_counter() - t)
+    # Given the same M, R: HiGHS from the reduced systems computed beforehand; ours the chain
+    # less the reduction it starts with, both medians of Pipeline.bench (timed in Rust).
+    reduced = [p.reduce(s) for s in states]
+    theirs_given = []
+    for r in reduced:
+        t = time.perf_counter()
+        highs_dinkelbach(h, r)
+        theirs_given.append(time.perf_counter() - t)
+    ours_given = []
+    for s in states:
+        b = p.bench(s, chain="exact", repeat=25)
+        ours_given.append((b["optimize_us"] - b["reduce_us"]) * 1e-6)
     worst = max(abs(lam - r.max_ratio) / max(1.0, r.max_ratio)
                 for lam, r in zip(optima, results) if r.status == "solved")
     a, b = statistics.median(ours), statistics.median(theirs)
-    print(f"{len(states)} Shrimp states: exact chain {a * 1e6:.1f} us, HiGHS Dinkelbach "
-          f"{b * 1e6:.1f} us (reduction included), ratio {b / a:.0f}x; optima agree to {worst:.1e}")
+    ga, gb = statistics.median(ours_given), statistics.median(theirs_given)
+    print(f"{len(states)} Shrimp states, medians; optima agree to {worst:.1e}")
+    print(f"  end to end (reduction included): exact chain from Python {a * 1e6:.1f} us, "
+          f"HiGHS Dinkelbach {b * 1e6:.1f} us: {b / a:.0f}x")
+    print(f"  given M, R: exact chain less its reduction {ga * 1e6:.1f} us, "
+          f"HiGHS Dinkelbach {gb * 1e6:.1f} us: {gb / ga:.0f}x")
 
 
 if __name__ == "__main__":

@@ -403,6 +403,33 @@ impl PyPipeline {
         Ok(PyOptimizeResult { report })
     }
 
+    /// Median microseconds per state of the reduction and of `chain` on one core, `repeat`
+    /// runs each (the GIL released), as `quasistatic bench` measures them: a dict with
+    /// `reduce_us`, `optimize_us`, `repeat`, `status` and `max_ratio` (None unless solved).
+    /// The chain runs without the certified reference beside it.
+    #[pyo3(signature = (state, chain = "paper", repeat = 1000, measure = None))]
+    fn bench<'py>(
+        &self,
+        py: Python<'py>,
+        state: &PyState,
+        chain: &str,
+        repeat: usize,
+        measure: Option<&str>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let mut chain = with_measure(chain_of(py, chain, None)?, measure)?;
+        chain.settings.reference = false;
+        let b = py
+            .detach(|| self.inner.bench(&state.inner, &chain, repeat))
+            .or_raise(py)?;
+        let d = PyDict::new(py);
+        d.set_item("reduce_us", b.reduce_us)?;
+        d.set_item("optimize_us", b.optimize_us)?;
+        d.set_item("repeat", b.repeat)?;
+        d.set_item("status", status_name(b.report.status))?;
+        d.set_item("max_ratio", b.report.solution_ratio())?;
+        Ok(d)
+    }
+
     /// `optimize` over many states in parallel (all cores, the GIL released); results keep
     /// the input order. The first state that cannot be optimised raises.
     #[pyo3(signature = (states, chain = "paper", measure = None))]

@@ -40,6 +40,19 @@ def test_a_batch_equals_the_states_one_by_one():
     assert all(b.status == "solved" for b in batch)
 
 
+def test_bench_times_the_reduction_and_the_chain():
+    p = qs.Pipeline.load(model("shrimp"))
+    s = p.state("step_front")
+    b = p.bench(s, chain="exact", repeat=20)
+    assert set(b) == {"reduce_us", "optimize_us", "repeat", "status", "max_ratio"}
+    assert b["repeat"] == 20 and b["status"] == "solved"
+    # The chain reduces the state itself, then optimises and verifies.
+    assert 0 < b["reduce_us"] < b["optimize_us"]
+    assert b["max_ratio"] == p.optimize(s, chain="exact").max_ratio
+    with pytest.raises(qs.QuasistaticError, match="timed runs"):
+        p.bench(s, repeat=0)
+
+
 def test_the_cone_measure_is_at_least_the_papers():
     p = qs.Pipeline.load(model("shrimp"))
     s = p.state("side_slope10")

@@ -114,6 +114,15 @@ class Pipeline:
         the results keep the order of ``states``."""
         return self._native.optimize_batch(list(states), chain, measure)
 
+    def bench(self, state: State, chain: str = "paper", repeat: int = 1000,
+              measure: Optional[str] = None) -> Dict[str, Any]:
+        """Median microseconds per state of the reduction and of ``chain`` on one core,
+        ``repeat`` runs each, timed in Rust as ``quasistatic bench`` times them (to size the
+        controller of a rover): ``reduce_us``, ``optimize_us``, ``repeat``, ``status`` and
+        ``max_ratio`` (None unless solved). The chain runs without the certified reference
+        beside it."""
+        return self._native.bench(state, chain, repeat, measure)
+
     def place(self, terrain: str, at: float = 0.0, y: float = 0.0, heading: float = 0.0,
               chains: Sequence[str] = _STRATEGIES) -> Dict[str, Any]:
         """The rover placed on ``terrain`` (a shorthand such as ``"step:at=0.5,height=0.1"`` or
