@@ -226,21 +226,32 @@ fn gauss_jordan(
             pivot_row[k] *= inv;
         }
         pivot_row[j] = 1.0;
-        let tail = &pivot_row[j + 1..];
-        for other in before.chunks_exact_mut(w).chain(after.chunks_exact_mut(w)) {
-            let f = other[j];
-            if f != 0.0 {
-                other[j] = 0.0;
-                for (x, y) in other[j + 1..].iter_mut().zip(tail) {
-                    *x -= f * y;
-                }
-                for &k in skipped.iter() {
-                    other[k] -= f * pivot_row[k];
-                }
-            }
+        let pivot_row = &*pivot_row;
+        // The rows above and below, in two plain loops (a chained iterator costs more here).
+        for other in before.chunks_exact_mut(w) {
+            eliminate_row(other, pivot_row, j, skipped);
+        }
+        for other in after.chunks_exact_mut(w) {
+            eliminate_row(other, pivot_row, j, skipped);
         }
         pivots.push((row, order[j]));
         row += 1;
+    }
+}
+
+/// Subtracts the multiple of `pivot_row` (1 in column `j`) that zeroes `other[j]`, over the
+/// columns right of `j` and the skipped ones (the others are zero in the pivot row).
+#[inline]
+fn eliminate_row(other: &mut [f64], pivot_row: &[f64], j: usize, skipped: &[usize]) {
+    let f = other[j];
+    if f != 0.0 {
+        other[j] = 0.0;
+        for (x, y) in other[j + 1..].iter_mut().zip(&pivot_row[j + 1..]) {
+            *x -= f * y;
+        }
+        for &k in skipped {
+            other[k] -= f * pivot_row[k];
+        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! The equal-torques stage: every motor gives the same torque (the start of the paper's chain).
 
 use super::{
-    ChainState, Stage, StageError, StageReport, StageSettings, StageStatus, min_norm_solve,
+    ChainState, MinNormSolver, Stage, StageError, StageReport, StageSettings, StageStatus,
 };
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -32,27 +32,32 @@ impl Stage for EqualTorques {
                 "the model has no motors",
             ));
         }
-        // (m_i - m_0)(z) = 0 for i >= 1: rows g_i - g_0, rhs c0_0 - c0_i.
-        let rows: Vec<Vec<f64>> = (1..k)
-            .map(|i| {
-                (0..d)
-                    .map(|j| problem.motors[i].torque.g[j] - problem.motors[0].torque.g[j])
-                    .collect()
-            })
-            .collect();
-        let rhs: Vec<f64> = (1..k)
-            .map(|i| problem.motors[0].torque.c0 - problem.motors[i].torque.c0)
-            .collect();
-        let z = if d == 0 {
-            Vec::new()
-        } else {
-            min_norm_solve(&rows, &rhs, d)
-        };
-        let residual = rows
+        // (m_i - m_0)(z) = 0 for i >= 1: rows g_i - g_0 (one after the other, `d` entries
+        // each), rhs c0_0 - c0_i.
+        let first = &problem.motors[0].torque;
+        let rows: Vec<f64> = problem.motors[1..]
             .iter()
-            .zip(&rhs)
-            .map(|(r, b)| (r.iter().zip(&z).map(|(a, x)| a * x).sum::<f64>() - b).abs())
-            .fold(0.0, f64::max);
+            .flat_map(|m| m.torque.g.iter().zip(&first.g).map(|(a, b)| a - b))
+            .collect();
+        let rhs: Vec<f64> = problem.motors[1..]
+            .iter()
+            .map(|m| first.c0 - m.torque.c0)
+            .collect();
+        let mut z = Vec::new();
+        if d > 0 {
+            MinNormSolver::with_thread_solver(|solver| {
+                solver.refactor(rows.chunks_exact(d), d);
+                solver.solve_into(&rhs, &mut z);
+            });
+        }
+        let residual = if d == 0 {
+            rhs.iter().map(|b| b.abs()).fold(0.0, f64::max)
+        } else {
+            rows.chunks_exact(d)
+                .zip(&rhs)
+                .map(|(r, b)| (r.iter().zip(&z).map(|(a, x)| a * x).sum::<f64>() - b).abs())
+                .fold(0.0, f64::max)
+        };
         let scale = problem
             .motors
             .iter()

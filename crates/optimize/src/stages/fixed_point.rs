@@ -62,56 +62,58 @@ impl Stage for FixedPoint {
         let start = problem.objective(&z);
         let mut iterations = 0;
         let mut converged = false;
-        // The tractions' gradients stay: factored once, solved at each iteration.
-        let rows: Vec<Vec<f64>> = problem
-            .wheels
-            .iter()
-            .map(|w| w.tangential.g.clone())
-            .collect();
-        let mut solver = MinNormSolver::new(&rows, d);
-        let (mut n, mut rhs, mut next) = (Vec::new(), Vec::new(), Vec::new());
-        for _ in 0..self.0.iterations {
-            iterations += 1;
-            n.clear();
-            n.extend(problem.wheels.iter().map(|w| w.normal.at(&z)));
-            let sum_t: f64 = problem.wheels.iter().map(|w| w.tangential.at(&z)).sum();
-            let sum_n: f64 = n.iter().sum();
-            if !(sum_n > 0.0) || n.iter().any(|x| !x.is_finite()) {
-                let mut r = StageReport::with_point(
-                    self.name(),
-                    problem,
-                    z,
-                    iterations,
-                    "the normal forces lost their sign",
+        // The tractions' gradients stay: factored once (in this thread's solver), solved at
+        // each iteration.
+        let diverged = MinNormSolver::with_thread_solver(|solver| {
+            solver.refactor(problem.wheels.iter().map(|w| w.tangential.g.as_slice()), d);
+            let (mut n, mut rhs, mut next) = (Vec::new(), Vec::new(), Vec::new());
+            for _ in 0..self.0.iterations {
+                iterations += 1;
+                n.clear();
+                n.extend(problem.wheels.iter().map(|w| w.normal.at(&z)));
+                let sum_t: f64 = problem.wheels.iter().map(|w| w.tangential.at(&z)).sum();
+                let sum_n: f64 = n.iter().sum();
+                if !(sum_n > 0.0) || n.iter().any(|x| !x.is_finite()) {
+                    return true;
+                }
+                let mu = sum_t / sum_n;
+                // Least squares: T_i(z) = mu * N_i (the previous forces).
+                rhs.clear();
+                rhs.extend(
+                    problem
+                        .wheels
+                        .iter()
+                        .zip(&n)
+                        .map(|(w, ni)| mu * ni - w.tangential.c0),
                 );
-                r.status = StageStatus::Diverged;
-                return Ok(r);
-            }
-            let mu = sum_t / sum_n;
-            // Least squares: T_i(z) = mu * N_i (the previous forces).
-            rhs.clear();
-            rhs.extend(
-                problem
-                    .wheels
+                solver.solve_into(&rhs, &mut next);
+                let change = next
                     .iter()
-                    .zip(&n)
-                    .map(|(w, ni)| mu * ni - w.tangential.c0),
+                    .zip(&z)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                let scale = z.iter().map(|x| x.abs()).fold(1.0, f64::max);
+                std::mem::swap(&mut z, &mut next);
+                if z.iter().any(|x| !x.is_finite()) {
+                    break;
+                }
+                if change <= self.0.tolerance * scale {
+                    converged = true;
+                    break;
+                }
+            }
+            false
+        });
+        if diverged {
+            let mut r = StageReport::with_point(
+                self.name(),
+                problem,
+                z,
+                iterations,
+                "the normal forces lost their sign",
             );
-            solver.solve_into(&rhs, &mut next);
-            let change = next
-                .iter()
-                .zip(&z)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            let scale = z.iter().map(|x| x.abs()).fold(1.0, f64::max);
-            std::mem::swap(&mut z, &mut next);
-            if z.iter().any(|x| !x.is_finite()) {
-                break;
-            }
-            if change <= self.0.tolerance * scale {
-                converged = true;
-                break;
-            }
+            r.status = StageStatus::Diverged;
+            return Ok(r);
         }
         let f = problem.objective(&z);
         let mut report = StageReport::with_point(self.name(), problem, z.clone(), iterations, "");

@@ -61,30 +61,72 @@ impl Stage for Gradient {
                 "no valid start point",
             ));
         };
-        let d = problem.dim;
         let mut z = z0;
-        let mut f = problem.objective(&z);
-        let mut iterations = 0;
-        let mut status = StageStatus::IterationLimit;
-        let mut note = String::new();
-        if d == 0 || f == 0.0 {
+        let f = problem.objective(&z);
+        if problem.dim == 0 || f == 0.0 {
             let mut r = StageReport::with_point(self.name(), problem, z, 0, "already optimal");
             r.status = StageStatus::Solved;
             return Ok(r);
         }
-        // Buffers for every iteration: the active gradients and the constraint normals (flat,
-        // `d` entries each), the direction, the trial point.
-        let (wheels, rows) = (problem.wheels.len(), problem.constraints.len());
-        let mut grads = Vec::with_capacity(wheels * d);
-        let mut cone = Vec::with_capacity(rows.min(2 * d) * d);
-        let (mut h, mut trial) = (Vec::with_capacity(d), Vec::with_capacity(d));
-        let mut hull = HullScratch::default();
+        // This thread's buffers (fresh ones if they are in use further up the stack).
+        thread_local! {
+            static BUFFERS: std::cell::RefCell<Buffers> =
+                std::cell::RefCell::new(Buffers::default());
+        }
+        let descent = BUFFERS.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut buffers) => self.descend(problem, &mut z, f, &mut buffers),
+            Err(_) => self.descend(problem, &mut z, f, &mut Buffers::default()),
+        });
+        let mut r =
+            StageReport::with_point(self.name(), problem, z, descent.iterations, descent.note);
+        if r.status == StageStatus::Solved {
+            r.status = descent.status;
+        }
+        Ok(r)
+    }
+}
+
+/// The gradient stage's buffers: the active gradients and the constraint normals (flat, `d`
+/// entries each), the direction, the trial point, the hull's.
+#[derive(Debug, Default)]
+struct Buffers {
+    grads: Vec<f64>,
+    cone: Vec<f64>,
+    h: Vec<f64>,
+    trial: Vec<f64>,
+    hull: HullScratch,
+}
+
+impl Gradient {
+    /// The descent from `z` (at `f`, positive), in `buffers`; `z` ends at the last point.
+    fn descend(
+        &self,
+        problem: &Problem,
+        z: &mut Vec<f64>,
+        mut f: f64,
+        buffers: &mut Buffers,
+    ) -> Descent {
+        let mut descent = Descent {
+            iterations: 0,
+            status: StageStatus::IterationLimit,
+            note: "",
+        };
+        let s = &self.0;
+        let d = problem.dim;
+        let wheels = problem.wheels.len();
+        let Buffers {
+            grads,
+            cone,
+            h,
+            trial,
+            hull,
+        } = buffers;
         for _ in 0..s.iterations {
-            iterations += 1;
+            descent.iterations += 1;
             grads.clear();
             for i in 0..wheels {
-                if problem.ratio(i, &z) >= f * (1.0 - s.active_tolerance) {
-                    problem.ratio_gradient_into(i, &z, &mut grads);
+                if problem.ratio(i, z) >= f * (1.0 - s.active_tolerance) {
+                    problem.ratio_gradient_into(i, z, grads);
                 }
             }
             // Active constraints (within a small relative slack) bound the direction: the
@@ -92,29 +134,29 @@ impl Stage for Gradient {
             // minus the shortest vector of conv(active gradients) + cone(active normals).
             cone.clear();
             for c in &problem.constraints {
-                if c.b - dot(&c.a, &z) <= 1e-9 * c.scale.max(1.0) {
+                if c.b - dot(&c.a, z) <= 1e-9 * c.scale.max(1.0) {
                     let n = norm(&c.a).max(1e-300);
                     cone.extend(c.a.iter().map(|x| x / n));
                 }
             }
-            min_norm_hull_plus_cone(&grads, &cone, d, &mut h, &mut hull);
-            let hn = norm(&h);
+            min_norm_hull_plus_cone(grads, cone, d, h, hull);
+            let hn = norm(h);
             if hn <= s.tolerance * f.max(1e-12) {
-                status = StageStatus::Solved;
-                note = "stationary: no descent direction inside the constraints".into();
+                descent.status = StageStatus::Solved;
+                descent.note = "stationary: no descent direction inside the constraints";
                 break;
             }
             // The direction -h / |h|, in place.
-            for x in &mut h {
+            for x in h.iter_mut() {
                 *x = -*x / hn;
             }
-            let dir = &h;
+            let dir = &*h;
             // Largest feasible step.
             let mut alpha_max = f64::INFINITY;
             for c in &problem.constraints {
                 let rate = dot(&c.a, dir);
                 if rate > 1e-15 {
-                    alpha_max = alpha_max.min(((c.b - dot(&c.a, &z)) / rate).max(0.0));
+                    alpha_max = alpha_max.min(((c.b - dot(&c.a, z)) / rate).max(0.0));
                 }
             }
             let scale = z.iter().map(|x| x.abs()).fold(1.0, f64::max);
@@ -123,9 +165,9 @@ impl Stage for Gradient {
             for _ in 0..60 {
                 trial.clear();
                 trial.extend(z.iter().zip(dir).map(|(a, b)| a + alpha * b));
-                let ft = problem.objective(&trial);
-                if ft < f - 1e-4 * alpha * hn && problem.is_valid(&trial) {
-                    std::mem::swap(&mut z, &mut trial);
+                let ft = problem.objective(trial);
+                if ft < f - 1e-4 * alpha * hn && problem.is_valid(trial) {
+                    std::mem::swap(z, trial);
                     f = ft;
                     moved = true;
                     break;
@@ -133,17 +175,20 @@ impl Stage for Gradient {
                 alpha *= 0.5;
             }
             if !moved {
-                status = StageStatus::Solved;
-                note = "no decrease along the steepest-descent direction".into();
+                descent.status = StageStatus::Solved;
+                descent.note = "no decrease along the steepest-descent direction";
                 break;
             }
         }
-        let mut r = StageReport::with_point(self.name(), problem, z, iterations, note);
-        if r.status == StageStatus::Solved {
-            r.status = status;
-        }
-        Ok(r)
+        descent
     }
+}
+
+/// How a descent ended.
+struct Descent {
+    iterations: usize,
+    status: StageStatus,
+    note: &'static str,
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {

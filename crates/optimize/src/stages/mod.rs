@@ -299,38 +299,49 @@ pub(crate) fn accept(problem: &Problem, state: &mut ChainState, report: &mut Sta
     }
 }
 
-/// Least-squares solution of a small (possibly under- or over-determined) system; NaN when
-/// the data are not finite.
-pub(crate) fn min_norm_solve(rows: &[Vec<f64>], rhs: &[f64], d: usize) -> Vec<f64> {
-    MinNormSolver::new(rows, d).solve(rhs)
-}
-
-/// [`min_norm_solve`] for one matrix and several right-hand sides: the matrix is factored
-/// once.
+/// Least squares for one small (possibly under- or over-determined) matrix and several
+/// right-hand sides, the matrix factored once; NaN when the data are not finite. [`MinNormSolver::with_thread_solver`] lends one kept per thread, whose buffers are
+/// reused from state to state.
+#[derive(Debug, Default)]
 pub(crate) struct MinNormSolver {
     d: usize,
-    /// `None` when there is nothing to factor (no rows, no unknowns) or the rows are not
+    /// False when there is nothing to factor (no rows, no unknowns) or the rows are not
     /// finite.
-    factor: Option<LeastSquares>,
+    factored: bool,
+    factor: LeastSquares,
     finite: bool,
 }
 
 impl MinNormSolver {
-    /// Factors `rows` (each at least `d` entries).
-    pub(crate) fn new(rows: &[Vec<f64>], d: usize) -> MinNormSolver {
-        let finite = rows.iter().flatten().all(|x| x.is_finite());
-        let factor = (d > 0 && !rows.is_empty() && finite).then(|| LeastSquares::factor(rows, d));
-        MinNormSolver { d, factor, finite }
+    /// Factors the matrix of `rows` (each at least `d` entries) in this solver's buffers.
+    pub(crate) fn refactor<'a, I>(&mut self, rows: I, d: usize)
+    where
+        I: IntoIterator<Item = &'a [f64]>,
+        I::IntoIter: ExactSizeIterator + Clone,
+    {
+        let rows = rows.into_iter();
+        self.d = d;
+        self.finite = rows.clone().flatten().all(|x| x.is_finite());
+        self.factored = d > 0 && rows.len() > 0 && self.finite;
+        if self.factored {
+            self.factor.refactor(rows, d);
+        }
     }
 
-    /// The solution for `rhs`: zeros without rows, NaN when the data are not finite.
-    pub(crate) fn solve(&mut self, rhs: &[f64]) -> Vec<f64> {
-        let mut x = Vec::new();
-        self.solve_into(rhs, &mut x);
-        x
+    /// Runs `f` with this thread's solver (a fresh one if it is in use further up the stack).
+    pub(crate) fn with_thread_solver<T>(f: impl FnOnce(&mut MinNormSolver) -> T) -> T {
+        thread_local! {
+            static SOLVER: std::cell::RefCell<MinNormSolver> =
+                std::cell::RefCell::new(MinNormSolver::default());
+        }
+        SOLVER.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut solver) => f(&mut solver),
+            Err(_) => f(&mut MinNormSolver::default()),
+        })
     }
 
-    /// [`MinNormSolver::solve`] into `x` (resized to the number of unknowns).
+    /// The solution for `rhs` into `x` (resized to the number of unknowns): zeros without
+    /// rows, NaN when the data are not finite.
     pub(crate) fn solve_into(&mut self, rhs: &[f64], x: &mut Vec<f64>) {
         x.clear();
         if !self.finite || rhs.iter().any(|v| !v.is_finite()) {
@@ -338,8 +349,8 @@ impl MinNormSolver {
             return;
         }
         x.resize(self.d, 0.0);
-        if let Some(factor) = &mut self.factor {
-            factor.solve(rhs, x);
+        if self.factored {
+            self.factor.solve(rhs, x);
         }
     }
 }

@@ -142,7 +142,8 @@ pub(crate) fn least_squares_in(
 /// A column-pivoted Householder factorisation of a small dense matrix `A`, kept to solve
 /// [`least_squares`] problems with the same `A` and several right-hand sides (an iteration
 /// whose matrix stays and whose targets move). Each solve gives what [`least_squares`] gives.
-#[derive(Debug, Clone)]
+/// [`LeastSquares::refactor`] factors another matrix in the same buffers.
+#[derive(Debug, Clone, Default)]
 pub struct LeastSquares {
     rows: usize,
     cols: usize,
@@ -153,38 +154,59 @@ pub struct LeastSquares {
     /// Reflector `k` in `reflectors[k * rows..]`, zero before row `k`; its squared norm.
     reflectors: Vec<f64>,
     norms2: Vec<f64>,
-    /// The right-hand side being reflected.
+    /// The right-hand side being reflected; the reflector being built.
     work: Vec<f64>,
+    v: Vec<f64>,
 }
 
 impl LeastSquares {
     /// Factors `A` (`a.len()` rows of at least `n` entries, row-major; entries past `n` are
     /// ignored).
     pub fn factor(a: &[Vec<f64>], n: usize) -> LeastSquares {
-        let m = a.len();
-        let mut data = vec![0.0; m * n];
-        for (i, row) in a.iter().enumerate() {
+        let mut ls = LeastSquares::default();
+        ls.refactor(a.iter().map(Vec::as_slice), n);
+        ls
+    }
+
+    /// Factors the matrix whose rows are `rows` (each at least `n` entries; entries past `n`
+    /// are ignored) in this factorisation's buffers: no allocation once they have grown to
+    /// its size.
+    pub fn refactor<'a, I>(&mut self, rows: I, n: usize)
+    where
+        I: IntoIterator<Item = &'a [f64]>,
+        I::IntoIter: ExactSizeIterator,
+    {
+        let rows = rows.into_iter();
+        let m = rows.len();
+        self.data.clear();
+        self.data.resize(m * n, 0.0);
+        for (i, row) in rows.enumerate() {
             for (j, &x) in row.iter().take(n).enumerate() {
-                data[j * m + i] = x;
+                self.data[j * m + i] = x;
             }
         }
-        let (mut perm, mut v) = (Vec::new(), Vec::new());
-        let mut reflectors = vec![0.0; m * n.min(m)];
-        let mut norms2 = vec![0.0; n.min(m)];
-        let rank = eliminate(&mut data, m, n, n, &mut perm, &mut v, |k, vk, n2| {
-            reflectors[k * m + k..(k + 1) * m].copy_from_slice(vk);
-            norms2[k] = n2;
-        });
-        LeastSquares {
-            rows: m,
-            cols: n,
-            rank,
-            data,
-            perm,
-            reflectors,
-            norms2,
-            work: vec![0.0; m],
-        }
+        let k = n.min(m);
+        self.reflectors.clear();
+        self.reflectors.resize(m * k, 0.0);
+        self.norms2.clear();
+        self.norms2.resize(k, 0.0);
+        let (reflectors, norms2) = (&mut self.reflectors, &mut self.norms2);
+        self.rank = eliminate(
+            &mut self.data,
+            m,
+            n,
+            n,
+            &mut self.perm,
+            &mut self.v,
+            |k, vk, n2| {
+                reflectors[k * m + k..(k + 1) * m].copy_from_slice(vk);
+                norms2[k] = n2;
+            },
+        );
+        self.rows = m;
+        self.cols = n;
+        self.work.clear();
+        self.work.resize(m, 0.0);
     }
 
     /// The numerical rank of `A`.
