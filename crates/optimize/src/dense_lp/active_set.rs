@@ -185,19 +185,29 @@ impl Core {
     /// The blocking row along `d` and the step to it; with `bland`, the lowest index among the
     /// nearest rows, else the one most aligned with `d` (the better-conditioned pivot).
     fn ratio_test(&self, lp: &DenseLp, bland: bool) -> Option<(usize, f64)> {
+        if lp.n == 0 {
+            return None;
+        }
         let d_norm = super::norm(&self.d);
         let mut best: Option<(usize, f64, f64)> = None;
-        for i in 0..lp.rows() {
-            if self.norms[i] == 0.0 || self.in_working[i] {
+        // Rows in one pass over the matrix: `a_i d` and `a_i x` together.
+        let rows = lp.a.chunks_exact(lp.n).zip(&lp.b).zip(&self.norms);
+        for (i, ((a, &b), &norm)) in rows.enumerate() {
+            if norm == 0.0 || self.in_working[i] {
                 continue;
             }
-            let ad = super::dot(lp.row(i).0, &self.d) / self.norms[i];
+            let (mut ad, mut ax) = (0.0, 0.0);
+            for ((ak, dk), xk) in a.iter().zip(&self.d).zip(&self.x) {
+                ad += ak * dk;
+                ax += ak * xk;
+            }
+            let ad = ad / norm;
             // Rows nearly parallel to the direction's null space cannot block (and would make
             // the working set dependent).
             if ad <= 1e-9 * d_norm {
                 continue;
             }
-            let t = self.slack(lp, i).max(0.0) / ad;
+            let t = ((b - ax) / norm).max(0.0) / ad;
             best = match best {
                 None => Some((i, t, ad)),
                 Some((bi, bt, bad)) => {
