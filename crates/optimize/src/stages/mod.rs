@@ -370,3 +370,35 @@ pub trait StageSettings {
         })
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::MinNormSolver;
+
+    #[test]
+    fn the_thread_solver_lends_a_fresh_one_when_in_use() {
+        // x + y = 2, x - y = 0 -> (1, 1); nested, 2x = 4 -> 2; the outer solver unchanged.
+        let outer_rows = [1.0, 1.0, 1.0, -1.0];
+        let (mut outer, mut inner) = (Vec::new(), Vec::new());
+        MinNormSolver::with_thread_solver(|solver| {
+            solver.refactor(outer_rows.chunks_exact(2), 2);
+            MinNormSolver::with_thread_solver(|nested| {
+                nested.refactor([[2.0].as_slice()], 1);
+                nested.solve_into(&[4.0], &mut inner);
+            });
+            solver.solve_into(&[2.0, 0.0], &mut outer);
+        });
+        assert!(
+            (outer[0] - 1.0).abs() < 1e-12 && (outer[1] - 1.0).abs() < 1e-12,
+            "{outer:?}"
+        );
+        assert!((inner[0] - 2.0).abs() < 1e-12, "{inner:?}");
+        // Not finite: NaN, whatever the solver held before.
+        MinNormSolver::with_thread_solver(|solver| {
+            solver.refactor([[f64::NAN, 1.0].as_slice()], 2);
+            solver.solve_into(&[1.0], &mut outer);
+        });
+        assert!(outer.iter().all(|x| x.is_nan()));
+    }
+}

@@ -317,6 +317,73 @@ fn normal_solve_fixed<const N: usize>(cols: &[[f64; 6]; 6], b: &[f64; 6]) -> Opt
 mod tests {
     use super::*;
 
+    /// A well-conditioned test matrix of full rank, `rows x cols`, row-major: Chebyshev
+    /// polynomials `T_j` at distinct nodes (shifted by `seed`).
+    fn matrix(rows: usize, cols: usize, seed: usize) -> Vec<Vec<f64>> {
+        (0..rows)
+            .map(|i| {
+                let node = std::f64::consts::PI * (i as f64 + 0.5) / rows as f64;
+                let t = (node + 0.1 * seed as f64).cos().clamp(-1.0, 1.0);
+                (0..cols).map(|j| (j as f64 * t.acos()).cos()).collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_refactored_least_squares_solves_as_a_fresh_one() {
+        // One solver through shapes of every kind (tall, square, wide, then tall again):
+        // its reused buffers must not carry anything from the previous matrix.
+        let mut reused = LeastSquares::default();
+        for (k, (m, n)) in [(6, 5), (3, 3), (2, 4), (7, 2), (6, 5)]
+            .into_iter()
+            .enumerate()
+        {
+            let a = matrix(m, n, k);
+            let b: Vec<f64> = (0..m).map(|i| i as f64 - 1.5).collect();
+            reused.refactor(a.iter().map(Vec::as_slice), n);
+            let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
+            reused.solve(&b, &mut x);
+            LeastSquares::factor(&a, n).solve(&b, &mut y);
+            assert_eq!(x, y, "{m} x {n}");
+            assert_eq!(reused.rank(), m.min(n), "{m} x {n}");
+        }
+    }
+
+    #[test]
+    fn the_normal_solve_agrees_with_householder_for_every_column_count() {
+        for n in 1..=6 {
+            let w = matrix(6, n, n);
+            let mut cols = [[0.0; 6]; 6];
+            let mut data = Vec::new();
+            for (j, col) in cols.iter_mut().take(n).enumerate() {
+                for (i, c) in col.iter_mut().enumerate() {
+                    *c = w[i][j];
+                }
+                data.extend_from_slice(col);
+            }
+            let b: [f64; 6] = std::array::from_fn(|i| 0.5 * i as f64 - 1.0);
+            data.extend_from_slice(&b);
+            let mut reference = vec![0.0; n];
+            least_squares_in(
+                &mut data,
+                6,
+                n,
+                &mut reference,
+                &mut Vec::new(),
+                &mut Vec::new(),
+            );
+            let x = normal_solve_small(&cols, n, &b).expect("full rank");
+            for k in 0..n {
+                assert!(
+                    (x[k] - reference[k]).abs() < 1e-9,
+                    "n = {n}: {x:?} {reference:?}"
+                );
+            }
+        }
+        assert!(normal_solve_small(&[[0.0; 6]; 6], 0, &[0.0; 6]).is_none());
+        assert!(normal_solve_small(&[[0.0; 6]; 6], 7, &[0.0; 6]).is_none());
+    }
+
     #[test]
     fn least_squares_solves_square_and_tall_systems() {
         let a = vec![vec![2.0, 1.0], vec![1.0, 3.0], vec![0.0, 0.0]];
