@@ -66,8 +66,9 @@ fn per_model(c: &mut Criterion) {
 }
 
 /// The targets, measured in one run so that their ratios hold whatever the machine's
-/// load: per Shrimp state the reduction, the exact chain (at most 3x the reduction) and the
-/// paper's chain (at most 2x).
+/// load: per Shrimp state the reduction (as `Pipeline::reduce` returns it, and into a kept
+/// workspace as the chains run it), the exact chain (at most 3x the reduction) and the paper's
+/// chain (at most 2x).
 fn targets(c: &mut Criterion) {
     let p =
         Pipeline::load(format!("{}/models/shrimp.ron", env!("CARGO_MANIFEST_DIR"))).expect("loads");
@@ -79,6 +80,17 @@ fn targets(c: &mut Criterion) {
         let mut group = c.benchmark_group(format!("targets/shrimp/{state}"));
         group.bench_function("reduction", |b| {
             b.iter(|| black_box(p.reduce(black_box(&s)).expect("reduces")))
+        });
+        // The same reduction into a kept workspace, as the chains run it (no allocation).
+        let mut workspace = quasistatic::statics::ReductionWorkspace::default();
+        group.bench_function("reduction_in_workspace", |b| {
+            b.iter(|| {
+                let reduced = p
+                    .plan()
+                    .reduce_in(p.model(), black_box(&s), &[], &mut workspace)
+                    .expect("reduces");
+                black_box(reduced.rows)
+            })
         });
         group.bench_function("exact_chain", |b| {
             b.iter(|| black_box(p.optimize(black_box(&s), &exact).expect("runs")))
