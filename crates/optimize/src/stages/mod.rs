@@ -189,6 +189,8 @@ impl Certificate {
 pub struct ChainState {
     pub(crate) current: Option<Vec<f64>>,
     pub(crate) current_valid: bool,
+    /// The objective at `current` (kept with it, so that a comparison costs one evaluation).
+    pub(crate) current_objective: f64,
     pub(crate) reference: Option<Certificate>,
 }
 
@@ -217,6 +219,7 @@ impl ChainState {
     pub fn starting_at(problem: &Problem, z: Vec<f64>) -> ChainState {
         let current_valid = problem.is_valid(&z);
         ChainState {
+            current_objective: problem.objective(&z),
             current: Some(z),
             current_valid,
             reference: None,
@@ -290,12 +293,13 @@ pub(crate) fn accept(problem: &Problem, state: &mut ChainState, report: &mut Sta
     let f = problem.objective(z);
     let better = match (&state.current, state.current_valid) {
         (None, _) => true,
-        (Some(c), false) => valid || f <= problem.objective(c),
-        (Some(c), true) => valid && f <= problem.objective(c),
+        (Some(_), false) => valid || f <= state.current_objective,
+        (Some(_), true) => valid && f <= state.current_objective,
     };
     if better {
         state.current = Some(z.clone());
         state.current_valid = valid;
+        state.current_objective = f;
     }
 }
 

@@ -233,7 +233,7 @@ impl LeastSquares {
 
 /// Solves the small full-column-rank system `W x = b` (`n <= 6` columns of at most 6 rows, the
 /// rows past `W`'s own zero in both `cols` and `b`) in the least-squares sense through the
-/// normal equations and a Cholesky factorisation on the stack; `None` when `W` is not clearly of full column rank (a pivot below `1e-8` of
+/// normal equations and an L D L^T factorisation on the stack; `None` when `W` is not clearly of full column rank (a pivot below `1e-8` of
 /// the largest diagonal), for the caller to fall back to [`least_squares_in`].
 ///
 /// For the recovery of tree-joint reactions, whose columns are a joint's unit constraint
@@ -271,26 +271,29 @@ fn normal_solve_fixed<const N: usize>(cols: &[[f64; 6]; 6], b: &[f64; 6]) -> Opt
     if !(largest.is_finite() && largest > 0.0) {
         return None;
     }
-    // Lower Cholesky factor in place: g = L L^T; the inverse pivots kept for the solves.
+    // g = L D L^T in place (unit lower L below the diagonal, D on it): Cholesky's pivots
+    // without its square roots, whose latency chains the columns (measured: the 17 solves of
+    // a Shrimp verification took about 0.7 µs with them).
     let mut inv = [0.0f64; N];
     for j in 0..N {
+        let mut w = [0.0f64; N];
         let mut d = g[j][j];
         for k in 0..j {
-            d -= g[j][k] * g[j][k];
+            w[k] = g[j][k] * g[k][k];
+            d -= g[j][k] * w[k];
         }
         // Pivots are squared singular values: 1e-8 keeps the condition number below 1e4, where
         // squaring it still leaves the solution far inside the verification's tolerance.
         if !(d > 1e-8 * largest) {
             return None;
         }
-        let l = d.sqrt();
-        let r = 1.0 / l;
+        g[j][j] = d;
+        let r = 1.0 / d;
         inv[j] = r;
-        g[j][j] = l;
         for i in j + 1..N {
             let mut s = g[i][j];
             for k in 0..j {
-                s -= g[i][k] * g[j][k];
+                s -= g[i][k] * w[k];
             }
             g[i][j] = s * r;
         }
@@ -300,14 +303,17 @@ fn normal_solve_fixed<const N: usize>(cols: &[[f64; 6]; 6], b: &[f64; 6]) -> Opt
         for k in 0..i {
             s -= g[i][k] * x[k];
         }
-        x[i] = s * inv[i];
+        x[i] = s;
+    }
+    for i in 0..N {
+        x[i] *= inv[i];
     }
     for i in (0..N).rev() {
         let mut s = x[i];
         for k in i + 1..N {
             s -= g[k][i] * x[k];
         }
-        x[i] = s * inv[i];
+        x[i] = s;
     }
     Some(x)
 }

@@ -372,18 +372,36 @@ impl ReductionPlan {
         for (block, &cst) in self.equations.blocks.iter().zip(&self.part_constant) {
             // The block's coefficients, six per entry, just before its constant.
             let coefficients = &v[cst - 6 * block.entries.len()..cst];
-            let mut sum = [0.0; 6];
-            let mut scale = [0.0f64; 6];
-            for ((c, _), w) in block.entries.iter().zip(coefficients.chunks_exact(6)) {
+            // Entries two at a time into two sets of accumulators: half the chain of dependent
+            // additions and maxima per component (the pass is latency-bound, not arithmetic).
+            let (mut sum, mut sum2) = ([0.0; 6], [0.0; 6]);
+            let (mut scale, mut scale2) = ([0.0f64; 6], [0.0f64; 6]);
+            let mut pairs = block
+                .entries
+                .chunks_exact(2)
+                .zip(coefficients.chunks_exact(12));
+            for (e, w) in pairs.by_ref() {
+                let (xa, xb) = (x[e[0].0], x[e[1].0]);
+                for k in 0..6 {
+                    let (ta, tb) = (w[k] * xa, w[k + 6] * xb);
+                    sum[k] += ta;
+                    sum2[k] += tb;
+                    scale[k] = scale[k].max(ta.abs());
+                    scale2[k] = scale2[k].max(tb.abs());
+                }
+            }
+            if let [(c, _)] = block.entries.chunks_exact(2).remainder() {
+                let w = &coefficients[coefficients.len() - 6..];
                 let xc = x[*c];
                 for k in 0..6 {
                     let t = w[k] * xc;
-                    sum[k] += t;
-                    scale[k] = scale[k].max(t.abs());
+                    sum2[k] += t;
+                    scale2[k] = scale2[k].max(t.abs());
                 }
             }
             for &k in self.active {
-                f(sum[k] + v[cst + k], scale[k].max(v[cst + k].abs()));
+                let scale = scale[k].max(scale2[k]).max(v[cst + k].abs());
+                f(sum[k] + sum2[k] + v[cst + k], scale);
             }
         }
         Ok(())
