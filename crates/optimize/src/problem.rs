@@ -87,6 +87,13 @@ pub struct Constraint {
     pub scale: f64,
 }
 
+impl Constraint {
+    /// `a z - b`: positive where `z` violates the constraint.
+    pub fn excess(&self, z: &[f64]) -> f64 {
+        self.a.iter().zip(z).map(|(a, b)| a * b).sum::<f64>() - self.b
+    }
+}
+
 /// The problem at one state.
 #[derive(Debug, Clone)]
 pub struct Problem {
@@ -324,7 +331,7 @@ impl Problem {
         let mut worst = 0.0f64;
         let mut names = Vec::new();
         for c in &self.constraints {
-            let v = (c.a.iter().zip(z).map(|(a, b)| a * b).sum::<f64>() - c.b) / c.scale.max(1e-12);
+            let v = c.excess(z) / c.scale.max(1e-12);
             if v > 1e-9 {
                 names.push(c.name.clone());
             }
@@ -337,10 +344,10 @@ impl Problem {
     /// [`Problem::violation`]`(z).0 <= 1e-7`, without its divisions and names.
     pub fn is_valid(&self, z: &[f64]) -> bool {
         z.iter().all(|x| x.is_finite())
-            && self.constraints.iter().all(|c| {
-                c.a.iter().zip(z).map(|(a, b)| a * b).sum::<f64>() - c.b
-                    <= 1e-7 * c.scale.max(1e-12)
-            })
+            && self
+                .constraints
+                .iter()
+                .all(|c| c.excess(z) <= 1e-7 * c.scale.max(1e-12))
     }
 
     /// The unknowns of interest at `z`.

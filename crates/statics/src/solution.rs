@@ -185,7 +185,6 @@ impl ReducedSystem {
 /// (the right-hand side last), over its columns from left to right: each pivot `(row, column)`
 /// goes into `pivots`, the pivoted column becoming a unit vector; columns without a pivot above
 /// `tol` go into `skipped`.
-#[inline(never)]
 fn gauss_jordan(
     a: &mut [f64],
     m: usize,
@@ -197,9 +196,9 @@ fn gauss_jordan(
 ) {
     let w = n + 1;
     pivots.clear();
-    // Gauss-Jordan from left to right: a pivoted column becomes a unit vector, so a step
-    // updates only the columns to its right and the ones skipped before it.
     skipped.clear();
+    // From left to right: a pivoted column becomes a unit vector, so a step updates only the
+    // columns to its right and the ones skipped before it.
     let mut row = 0;
     for j in 0..n {
         if row == m {

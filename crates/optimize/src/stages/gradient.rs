@@ -134,7 +134,7 @@ impl Gradient {
             // minus the shortest vector of conv(active gradients) + cone(active normals).
             cone.clear();
             for c in &problem.constraints {
-                if c.b - dot(&c.a, z) <= 1e-9 * c.scale.max(1.0) {
+                if -c.excess(z) <= 1e-9 * c.scale.max(1.0) {
                     let n = norm(&c.a).max(1e-300);
                     cone.extend(c.a.iter().map(|x| x / n));
                 }
@@ -156,7 +156,7 @@ impl Gradient {
             for c in &problem.constraints {
                 let rate = dot(&c.a, dir);
                 if rate > 1e-15 {
-                    alpha_max = alpha_max.min(((c.b - dot(&c.a, z)) / rate).max(0.0));
+                    alpha_max = alpha_max.min((-c.excess(z) / rate).max(0.0));
                 }
             }
             let scale = z.iter().map(|x| x.abs()).fold(1.0, f64::max);

@@ -304,8 +304,9 @@ pub(crate) fn accept(problem: &Problem, state: &mut ChainState, report: &mut Sta
 }
 
 /// Least squares for one small (possibly under- or over-determined) matrix and several
-/// right-hand sides, the matrix factored once; NaN when the data are not finite. [`MinNormSolver::with_thread_solver`] lends one kept per thread, whose buffers are
-/// reused from state to state.
+/// right-hand sides, the matrix factored once; NaN when the data are not finite.
+/// [`MinNormSolver::with_thread_solver`] lends one kept per thread, whose buffers are reused
+/// from state to state.
 #[derive(Debug, Default)]
 pub(crate) struct MinNormSolver {
     d: usize,

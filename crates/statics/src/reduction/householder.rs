@@ -233,8 +233,9 @@ impl LeastSquares {
 
 /// Solves the small full-column-rank system `W x = b` (`n <= 6` columns of at most 6 rows, the
 /// rows past `W`'s own zero in both `cols` and `b`) in the least-squares sense through the
-/// normal equations and an L D L^T factorisation on the stack; `None` when `W` is not clearly of full column rank (a pivot below `1e-8` of
-/// the largest diagonal), for the caller to fall back to [`least_squares_in`].
+/// normal equations and an L D L^T factorisation on the stack; `None` when `W` is not clearly
+/// of full column rank (a pivot below `1e-8` of the largest diagonal), for the caller to fall
+/// back to [`least_squares_in`].
 ///
 /// For the recovery of tree-joint reactions, whose columns are a joint's unit constraint
 /// wrenches moved to a point (condition number a few units): this is about five times fewer
