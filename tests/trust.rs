@@ -212,6 +212,7 @@ impl Stage for Liar {
             upper: 0.0,
             certified: true,
             note: String::new(),
+            duals: Vec::new(),
         });
         Ok(r)
     }

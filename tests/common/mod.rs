@@ -196,6 +196,17 @@ pub fn random_state(
     model: &quasistatic::model::Model,
     rng: &mut XorShift,
 ) -> quasistatic::model::State {
+    random_state_within(model, rng, 0.4, 0.2).unwrap()
+}
+
+/// A random state with contact angles within `[-contact, contact]` and the other independent
+/// variables within `[-other, other]`, or `None` when its loops do not close.
+pub fn random_state_within(
+    model: &quasistatic::model::Model,
+    rng: &mut XorShift,
+    contact: f64,
+    other: f64,
+) -> Option<quasistatic::model::State> {
     let mut state = model.default_state();
     let dependent: Vec<usize> = model.closure.dependent().collect();
     for (k, var) in model.state.iter().enumerate() {
@@ -203,16 +214,16 @@ pub fn random_state(
             continue;
         }
         let range = if var.name.starts_with("delta") {
-            0.4
+            contact
         } else {
-            0.2
+            other
         };
         model
             .set(&mut state, &var.name, rng.symmetric(range))
-            .unwrap();
+            .ok()?;
     }
-    model.close(&mut state).unwrap();
-    state
+    model.close(&mut state).ok()?;
+    Some(state)
 }
 
 /// `M` of a reduced system as a dense row-major matrix, followed by `R`.

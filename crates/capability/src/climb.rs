@@ -190,7 +190,7 @@ impl Climb<'_> {
                 } else {
                     match p.strategies.get(name) {
                         Some(s) if s.status == "solved" => {
-                            worst = worst.max(s.max_ratio.unwrap_or(f64::INFINITY));
+                            worst = worst.max(s.required_mu.unwrap_or(f64::INFINITY));
                             None
                         }
                         Some(s) if s.status == "infeasible" => Some(format!(

@@ -6,8 +6,12 @@ use quasistatic_placement::{
     PlaceFailure, PositionReport, Station, Traversal, TraverseReport, place,
 };
 
-/// Bisection steps that locate an event (the interval shrinks by 2^-EVENT_STEPS).
-const EVENT_STEPS: usize = 12;
+/// Bisection steps that locate an event (the interval shrinks by 2^-EVENT_STEPS, or until it
+/// is a few ulps of the station wide). The position just after an event stands for the
+/// one-sided limit there, where the required friction peaks (a wheel meeting an edge): at
+/// 2^-12 of the spacing it missed the peak by 5e-5 relative on ThreeWheels, at 2^-52 the pose
+/// is the event's to the placement's own tolerance.
+const EVENT_STEPS: usize = 52;
 
 /// The contact points of a placement, in wheel order.
 fn points(p: &quasistatic_placement::Placement) -> Vec<Vec<f64>> {
@@ -48,7 +52,7 @@ fn warm_start(t: &Traversal, p: &PositionReport) -> Option<(quasistatic_model::S
 /// Sweeps `stations` (in path order, evenly spaced) with `t`, and adds, for every pair of
 /// neighbours between which a contact point moves by more than twice the spacing plus a
 /// tenth of a wheel radius, the position just after the jump, located to
-/// `spacing / 2^12`. The added positions keep the path order.
+/// a few ulps of the station (see `EVENT_STEPS`). The added positions keep the path order.
 pub fn sweep_with_events(
     t: &Traversal,
     stations: &[Station],
@@ -90,6 +94,9 @@ pub fn sweep_with_events(
                 x: 0.5 * (lo.station.x + hi_x),
                 ..lo.station
             };
+            if mid.x <= lo.station.x || mid.x >= hi_x {
+                break;
+            }
             let Ok(m) = place(t.model, t.rover, t.terrain, mid, Some((&lo.state, lo.z))) else {
                 hi_x = mid.x;
                 continue;

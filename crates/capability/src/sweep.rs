@@ -149,12 +149,18 @@ pub fn builtin_chain(name: &str) -> Option<Result<Chain, quasistatic_optimize::O
 }
 
 /// Turns chains into strategies to compare along a path: every chain but the one named
-/// `exact` without the certified reference, which the exact chain gives.
+/// `exact` without the certified reference, which the exact chain gives. The built-in `exact`
+/// minimises the friction-cone measure, so that the required friction it reports is the least
+/// friction that holds the rover with the lateral forces included (the same as the paper's
+/// measure on planar models); other chains keep their measure, and their required friction is
+/// the cone ratio of their torques.
 pub fn strategies(chains: Vec<(String, Chain)>) -> Vec<(String, Chain)> {
     chains
         .into_iter()
         .map(|(name, mut chain)| {
-            if name != "exact" {
+            if name == "exact" {
+                chain.settings.measure = quasistatic_optimize::SlipMeasure::FrictionCone;
+            } else {
                 chain.settings.reference = false;
             }
             (name, chain)

@@ -89,7 +89,7 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
         curve = rep
             .positions
             .iter()
-            .map(|q| (q.s, q.strategies.get(&chain).and_then(|s| s.max_ratio)))
+            .map(|q| (q.s, q.strategies.get(&chain).and_then(|s| s.required_mu)))
             .collect();
         let margin = rep
             .positions

@@ -413,7 +413,7 @@ fn draw_path(
             let points = r
                 .positions
                 .iter()
-                .map(|p| (p.s, p.strategies.get(name).and_then(|s| s.max_ratio)))
+                .map(|p| (p.s, p.strategies.get(name).and_then(|s| s.required_mu)))
                 .collect();
             (name.clone(), points)
         })
@@ -483,7 +483,7 @@ fn write_csv(r: &TraverseReport, file: &std::path::Path, force: bool) -> Result<
         .to_vec();
     header.extend(vars.iter().cloned());
     for c in &chains {
-        for k in ["status", "max_ratio", "load_spread"] {
+        for k in ["status", "max_ratio", "required_mu", "load_spread"] {
             header.push(format!("{c}_{k}"));
         }
     }
@@ -504,6 +504,7 @@ fn write_csv(r: &TraverseReport, file: &std::path::Path, force: bool) -> Result<
                 let s = p.strategies.get(c);
                 row.push(s.map(|s| s.status.clone()).unwrap_or_default());
                 row.push(number(s.and_then(|s| s.max_ratio)));
+                row.push(number(s.and_then(|s| s.required_mu)));
                 row.push(number(s.and_then(|s| s.load_spread)));
             }
             row
@@ -551,10 +552,15 @@ fn print_position(p: &PositionReport, out: &mut Out) -> Result<()> {
     for (name, s) in &p.strategies {
         outln!(
             out,
-            "chain {name}: {} max_ratio {}",
+            "chain {name}: {} max_ratio {} ({} measure), required friction {}",
             s.status,
-            fmt_opt(s.max_ratio)
+            fmt_opt(s.max_ratio),
+            s.measure,
+            fmt_opt(s.required_mu)
         );
+        if let Some(w) = &s.warning {
+            outln!(out, "  warning: {w}");
+        }
     }
     Ok(())
 }
@@ -570,7 +576,7 @@ fn print_traverse(r: &TraverseReport, out: &mut Out) -> Result<()> {
     for p in &r.positions {
         let mut line = format!("{:>10.4}  {:<13}", p.s, p.status);
         for n in &names {
-            let v = p.strategies.get(*n).and_then(|s| s.max_ratio);
+            let v = p.strategies.get(*n).and_then(|s| s.required_mu);
             line.push_str(&format!(" {:>14}", fmt_opt(v)));
         }
         if !p.lifted.is_empty() {
@@ -580,7 +586,7 @@ fn print_traverse(r: &TraverseReport, out: &mut Out) -> Result<()> {
     }
     outln!(
         out,
-        "required friction coefficient along the path (largest max_ratio):"
+        "required friction coefficient along the path (largest sqrt(T^2 + L^2)/N):"
     );
     for (n, v) in &r.summary.required_mu {
         outln!(

@@ -53,6 +53,9 @@ pub struct ConicSolution {
     pub objective: f64,
     /// Dual values of the inequalities, in order.
     pub inequality_duals: Vec<f64>,
+    /// Dual values of the cones' rows, three per cone, in order (in the cone: the first is at
+    /// least the length of the other two).
+    pub cone_duals: Vec<f64>,
     /// Interior-point iterations.
     pub iterations: u32,
 }
@@ -240,6 +243,11 @@ impl ConicProgram {
                 .get(ne..ne + ni)
                 .map(<[f64]>::to_vec)
                 .unwrap_or_default(),
+            cone_duals: sol
+                .z
+                .get(ne + ni..)
+                .map(<[f64]>::to_vec)
+                .unwrap_or_default(),
             iterations: sol.iterations,
         }
     }
@@ -251,6 +259,7 @@ fn failed(n: usize) -> ConicSolution {
         x: vec![f64::NAN; n],
         objective: f64::NAN,
         inequality_duals: Vec::new(),
+        cone_duals: Vec::new(),
         iterations: 0,
     }
 }

@@ -21,6 +21,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod certify;
 pub mod chain;
 pub mod conic;
 pub mod dense_lp;

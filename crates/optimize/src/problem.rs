@@ -13,7 +13,15 @@ use serde::{Deserialize, Serialize};
 /// normal forces, to the limit for torques): ten times the tolerance of
 /// [`Problem::is_valid`], so that a valid point meets `N_i >= n_min` and `|m| <= limit`
 /// exactly, not only to a tolerance.
-pub const MARGIN: f64 = 1e-6;
+///
+/// It is kept at the level of rounding on purpose: the feasible set the optimiser sees is the
+/// true one shrunk by this much, and near lift-off the slip ratio amplifies a change of a
+/// torque bound by three orders of magnitude (a margin of 1e-6 moved a certified optimum of
+/// ThreeWheels by 0.16%).
+pub const MARGIN: f64 = 1e-11;
+
+/// The tolerance of [`Problem::is_valid`], relative to each constraint's scale.
+pub const VALID_TOLERANCE: f64 = 0.1 * MARGIN;
 
 /// A number for a constraint name: 6 significant digits.
 fn short(v: f64) -> String {
@@ -61,6 +69,14 @@ pub struct Wheel {
     pub lateral: Option<Affine>,
     /// Column of the normal force in `U`.
     pub normal_col: usize,
+    /// Column of the traction in `U`.
+    pub tangential_col: usize,
+    /// Column of the lateral force in `U`, where the contact carries one.
+    pub lateral_col: Option<usize>,
+    /// False where the lateral force is zero whatever the torques (to rounding, relative to
+    /// the normal force's terms: a symmetric pose on symmetric ground): the friction cone is
+    /// then the paper's measure, and the LPs stay linear.
+    pub carries_lateral: bool,
 }
 
 /// A motor: its torque as an affine function and its limit.
@@ -72,6 +88,8 @@ pub struct MotorVar {
     pub torque: Affine,
     /// Limit.
     pub limit: f64,
+    /// Column of the torque in `U`.
+    pub col: usize,
 }
 
 /// A linear constraint `a · z <= b`, named for reports.
@@ -85,6 +103,13 @@ pub struct Constraint {
     pub b: f64,
     /// Scale for relative violation (the limit or force scale).
     pub scale: f64,
+    /// The constraint in the original unknowns: `sign * U[column] <= bound`, with the true
+    /// bound (`a`, `b` keep [`MARGIN`] inside it). The certificates are checked on this form.
+    pub column: usize,
+    /// `1` or `-1`; see [`Constraint::column`].
+    pub sign: f64,
+    /// The true bound; see [`Constraint::column`].
+    pub bound: f64,
 }
 
 impl Constraint {
@@ -188,6 +213,9 @@ impl Problem {
                             },
                             lateral: None,
                             normal_col: col,
+                            tangential_col: t,
+                            lateral_col: None,
+                            carries_lateral: false,
                         });
                     }
                     let w = &mut self.wheels[nw];
@@ -197,9 +225,11 @@ impl Problem {
                         w.contact.clone_from(&u.joint);
                     }
                     w.normal_col = col;
+                    w.tangential_col = t;
+                    w.lateral_col = find(UnknownKind::Lateral);
                     fill(&mut w.normal, col);
                     fill(&mut w.tangential, t);
-                    match find(UnknownKind::Lateral) {
+                    match w.lateral_col {
                         Some(l) => fill(
                             w.lateral.get_or_insert_with(|| Affine {
                                 c0: 0.0,
@@ -209,6 +239,11 @@ impl Problem {
                         ),
                         None => w.lateral = None,
                     }
+                    let size = |a: &Affine| a.c0.abs() + a.g.iter().map(|g| g.abs()).sum::<f64>();
+                    w.carries_lateral = w
+                        .lateral
+                        .as_ref()
+                        .is_some_and(|l| size(l) > 1e-12 * size(&w.normal));
                 }
                 UnknownKind::Torque => {
                     let limit = limit_iter.next().copied().unwrap_or(f64::INFINITY);
@@ -220,6 +255,7 @@ impl Problem {
                                 g: Vec::new(),
                             },
                             limit,
+                            col,
                         });
                     }
                     let m = &mut self.motors[nm];
@@ -228,6 +264,7 @@ impl Problem {
                         m.joint.clone_from(&u.joint);
                     }
                     m.limit = limit;
+                    m.col = col;
                     fill(&mut m.torque, col);
                 }
                 _ => {}
@@ -242,25 +279,32 @@ impl Problem {
             .fold(1e-9, f64::max);
         let mut nc = 0;
         let constraints = &mut self.constraints;
-        let mut push =
-            |a: &mut dyn FnMut(&mut Vec<f64>), b: f64, scale: f64, name: &dyn Fn() -> String| {
-                if nc == constraints.len() {
-                    constraints.push(Constraint {
-                        name: name(),
-                        a: Vec::new(),
-                        b,
-                        scale,
-                    });
-                } else if names {
-                    constraints[nc].name = name();
-                }
-                let c = &mut constraints[nc];
-                c.a.clear();
-                a(&mut c.a);
-                c.b = b;
-                c.scale = scale;
-                nc += 1;
-            };
+        let mut push = |a: &mut dyn FnMut(&mut Vec<f64>),
+                        b: f64,
+                        scale: f64,
+                        (column, sign, bound): (usize, f64, f64),
+                        name: &dyn Fn() -> String| {
+            if nc == constraints.len() {
+                constraints.push(Constraint {
+                    name: name(),
+                    a: Vec::new(),
+                    b,
+                    scale,
+                    column,
+                    sign,
+                    bound,
+                });
+            } else if names {
+                constraints[nc].name = name();
+            }
+            let c = &mut constraints[nc];
+            c.a.clear();
+            a(&mut c.a);
+            c.b = b;
+            c.scale = scale;
+            (c.column, c.sign, c.bound) = (column, sign, bound);
+            nc += 1;
+        };
         for w in &self.wheels {
             // -N(z) <= -n_min, kept MARGIN inside so that every accepted point meets the true
             // bound although solvers and validity checks work to a tolerance.
@@ -268,6 +312,7 @@ impl Problem {
                 &mut |a| a.extend(w.normal.g.iter().map(|x| -x)),
                 w.normal.c0 - n_min - MARGIN * force_scale,
                 force_scale,
+                (w.normal_col, -1.0, -n_min),
                 &|| format!("N_{} >= {}", w.contact, short(n_min)),
             );
         }
@@ -277,12 +322,14 @@ impl Problem {
                     &mut |a| a.extend_from_slice(&m.torque.g),
                     m.limit * (1.0 - MARGIN) - m.torque.c0,
                     m.limit,
+                    (m.col, 1.0, m.limit),
                     &|| format!("m_{} <= {}", m.joint, short(m.limit)),
                 );
                 push(
                     &mut |a| a.extend(m.torque.g.iter().map(|x| -x)),
                     m.limit * (1.0 - MARGIN) + m.torque.c0,
                     m.limit,
+                    (m.col, -1.0, m.limit),
                     &|| format!("m_{} >= -{}", m.joint, short(m.limit)),
                 );
             }
@@ -303,7 +350,7 @@ impl Problem {
 
     /// True when wheel `i` uses the friction-cone measure.
     pub fn uses_cone(&self, i: usize) -> bool {
-        self.measure == SlipMeasure::FrictionCone && self.wheels[i].lateral.is_some()
+        self.measure == SlipMeasure::FrictionCone && self.wheels[i].carries_lateral
     }
 
     /// The slip ratio of wheel `i` at `z` (infinite when the normal force is not positive).
@@ -340,14 +387,14 @@ impl Problem {
         (worst, names)
     }
 
-    /// True when `z` satisfies every constraint (to a relative 1e-7): the test of
-    /// [`Problem::violation`]`(z).0 <= 1e-7`, without its divisions and names.
+    /// True when `z` satisfies every constraint to [`VALID_TOLERANCE`] (relative): the test of
+    /// [`Problem::violation`]`(z).0 <= VALID_TOLERANCE`, without its divisions and names.
     pub fn is_valid(&self, z: &[f64]) -> bool {
         z.iter().all(|x| x.is_finite())
             && self
                 .constraints
                 .iter()
-                .all(|c| c.excess(z) <= 1e-7 * c.scale.max(1e-12))
+                .all(|c| c.excess(z) <= VALID_TOLERANCE * c.scale.max(1e-12))
     }
 
     /// The unknowns of interest at `z`.

@@ -184,6 +184,7 @@ impl ChainReport {
 /// current, and only the built-in exact stage's certificate becomes the reference.
 fn run_chain(
     problem: &Problem,
+    reduced: &ReducedSystem,
     chain: &Chain,
     with_reference: bool,
 ) -> Result<(ChainState, Vec<StageReport>), OptimizeError> {
@@ -208,8 +209,9 @@ fn run_chain(
         r.micros = t.elapsed().as_secs_f64() * 1e6;
         accept(problem, &mut state, &mut r);
         if step.certifies
-            && let Some(c) = &r.certificate
+            && let Some(c) = &mut r.certificate
         {
+            crate::certify::confirm(reduced, problem, c);
             state.reference = Some(c.clone());
         } else if !step.certifies {
             r.certificate = None;
@@ -221,6 +223,9 @@ fn run_chain(
         let mut r = Exact::default().run(problem, &state)?;
         r.micros = t.elapsed().as_secs_f64() * 1e6;
         r.name = "exact (reference)".into();
+        if let Some(c) = &mut r.certificate {
+            crate::certify::confirm(reduced, problem, c);
+        }
         state.reference = r.certificate.clone();
         // The reference answers "how good could it be"; its point does not replace the
         // chain's own answer.
@@ -320,11 +325,15 @@ pub fn optimize_in(
     let mut previous_change = f64::INFINITY;
     let mut iterations = 0;
     let solved = loop {
-        let (problem, _) = workspace.build(model, plan, state, &rho, &chain.settings)?;
+        let (problem, reduced) = workspace.build(model, plan, state, &rho, &chain.settings)?;
         // Without rolling resistance the reference is of this very problem; with it, the
         // intermediate linearisations need none (see below).
-        let (cs, reports) =
-            run_chain(problem, chain, chain.settings.reference && bases.is_empty())?;
+        let (cs, reports) = run_chain(
+            problem,
+            reduced,
+            chain,
+            chain.settings.reference && bases.is_empty(),
+        )?;
         iterations += 1;
         let solved = Solved { state: cs, reports };
         if bases.is_empty() {
@@ -417,6 +426,7 @@ fn rolling_reference(
             upper: f64::INFINITY,
             certified: false,
             note: format!("the exact chain found no optimum (it ended {status:?})"),
+            duals: Vec::new(),
         },
     })
 }

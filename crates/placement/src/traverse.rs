@@ -6,7 +6,7 @@ use crate::lift::{LiftCache, lift_off};
 use crate::place::{Placement, Station, place};
 use crate::rover::Rover;
 use quasistatic_model::{Model, State};
-use quasistatic_optimize::{Chain, ChainStatus, optimize};
+use quasistatic_optimize::{Chain, ChainReport, ChainStatus, SlipMeasure, optimize};
 use quasistatic_statics::ReductionPlan;
 use quasistatic_terrain::Terrain;
 use serde::Serialize;
@@ -60,14 +60,28 @@ pub struct ContactPose {
 pub struct StrategyReport {
     /// `solved`, `infeasible`, `failed`, `not_converged`, or `error` (with `message`).
     pub status: String,
-    /// The largest slip ratio `|T_i|/N_i` (the friction coefficient needed), when solved.
+    /// The largest slip ratio of the chain's own measure (`measure`), when solved: what the
+    /// chain minimised.
     pub max_ratio: Option<f64>,
+    /// The friction coefficient these torques need to hold the rover, when solved: the
+    /// largest friction-cone ratio `sqrt(T_i^2 + L_i^2)/N_i` over the contacts (`|T_i|/N_i`
+    /// where a contact carries no lateral force, as on planar models).
+    pub required_mu: Option<f64>,
+    /// The measure of `max_ratio`: `paper` (`|T|/N`) or `cone` (`sqrt(T^2 + L^2)/N`).
+    pub measure: &'static str,
     /// Motor torques by joint, N m.
     pub torques: BTreeMap<String, f64>,
     /// Normal forces by contact, N.
     pub normals: BTreeMap<String, f64>,
     /// Traction (tangential) forces by contact, N, positive forward in the wheel plane.
     pub tractions: BTreeMap<String, f64>,
+    /// Lateral forces by contact, N, along the wheel's axle (contacts that carry one).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub laterals: BTreeMap<String, f64>,
+    /// Set where the paper measure `|T|/N` of these torques understates the friction they
+    /// need (the cone ratio) by more than 1%.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub warning: Option<String>,
     /// `N_max / N_min` over the loaded wheels, when solved.
     pub load_spread: Option<f64>,
     /// Why there is no result.
@@ -111,7 +125,8 @@ pub struct PositionReport {
 /// Summary of a sweep.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
-    /// Per chain: the largest `max_ratio` along the path, or null where some position failed.
+    /// Per chain: the largest `required_mu` along the path (the friction the chain's torques
+    /// need, lateral forces included), or null where some position failed.
     pub required_mu: BTreeMap<String, Option<f64>>,
     /// Positions by status.
     pub statuses: BTreeMap<String, usize>,
@@ -280,6 +295,10 @@ impl Traversal<'_> {
         };
         self.describe(&mut report, &placement);
         for (name, chain) in self.chains {
+            let measure = match chain.settings.measure {
+                SlipMeasure::Traction => "paper",
+                SlipMeasure::FrictionCone => "cone",
+            };
             let strategy = match optimize(model, plan, &placement.state, chain) {
                 Ok(r) => StrategyReport {
                     status: match r.status {
@@ -290,6 +309,16 @@ impl Traversal<'_> {
                     }
                     .into(),
                     max_ratio: (r.status == ChainStatus::Solved).then_some(r.max_ratio),
+                    required_mu: (r.status == ChainStatus::Solved).then(|| required_friction(&r)),
+                    measure,
+                    warning: (r.status == ChainStatus::Solved)
+                        .then(|| understated(&r))
+                        .flatten(),
+                    laterals: r
+                        .contacts
+                        .iter()
+                        .filter_map(|c| c.lateral.map(|l| (c.contact.clone(), l)))
+                        .collect(),
                     torques: r.torques.iter().cloned().collect(),
                     normals: r
                         .contacts
@@ -312,6 +341,10 @@ impl Traversal<'_> {
                 Err(e) => StrategyReport {
                     status: "error".into(),
                     max_ratio: None,
+                    required_mu: None,
+                    measure,
+                    laterals: BTreeMap::new(),
+                    warning: None,
                     torques: BTreeMap::new(),
                     normals: BTreeMap::new(),
                     tractions: BTreeMap::new(),
@@ -442,14 +475,14 @@ impl Traversal<'_> {
         })
     }
 
-    /// The summary of `positions`: per chain the largest `max_ratio` (null where a position
+    /// The summary of `positions`: per chain the largest `required_mu` (null where a position
     /// has none), and the positions by status.
     pub fn summary(&self, positions: &[PositionReport]) -> Summary {
         let mut required_mu = BTreeMap::new();
         for (name, _) in self.chains {
             let mut worst: Option<f64> = Some(0.0);
             for p in positions {
-                let ratio = p.strategies.get(name).and_then(|s| s.max_ratio);
+                let ratio = p.strategies.get(name).and_then(|s| s.required_mu);
                 worst = match (worst, ratio) {
                     (Some(a), Some(b)) => Some(a.max(b)),
                     _ => None,
@@ -469,4 +502,33 @@ impl Traversal<'_> {
             statuses,
         }
     }
+}
+
+/// The friction coefficient the torques of `r` need: the largest friction-cone ratio
+/// `sqrt(T^2 + L^2)/N` over the contacts (`|T|/N` where a contact carries no lateral force).
+pub fn required_friction(r: &ChainReport) -> f64 {
+    r.contacts
+        .iter()
+        .map(|c| c.cone_ratio.unwrap_or_else(|| paper_ratio(c)))
+        .fold(0.0, f64::max)
+}
+
+fn paper_ratio(c: &quasistatic_optimize::ContactReport) -> f64 {
+    if c.normal > 0.0 {
+        c.tangential.abs() / c.normal
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// A warning where the paper measure of the torques of `r` is more than 1% below the friction
+/// they need.
+fn understated(r: &ChainReport) -> Option<String> {
+    let paper = r.contacts.iter().map(paper_ratio).fold(0.0, f64::max);
+    let cone = required_friction(r);
+    (cone > 1.01 * paper).then(|| {
+        format!(
+            "the lateral forces matter here: |T|/N of these torques is {paper:.4}, but they need friction {cone:.4} (sqrt(T^2 + L^2)/N)"
+        )
+    })
 }

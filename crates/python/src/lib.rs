@@ -713,6 +713,12 @@ fn traverse_columns<'py>(py: Python<'py>, r: &TraverseReport) -> PyResult<Bound<
                 .collect::<Vec<_>>(),
         )?;
         d.set_item(
+            format!("{c}_required_mu"),
+            ps.iter()
+                .map(|p| nan(s(p).and_then(|s| s.required_mu)))
+                .collect::<Vec<_>>(),
+        )?;
+        d.set_item(
             format!("{c}_load_spread"),
             ps.iter()
                 .map(|p| nan(s(p).and_then(|s| s.load_spread)))

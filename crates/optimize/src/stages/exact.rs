@@ -6,6 +6,7 @@ use super::{
     Certificate, ChainState, EqualTorques, FixedPoint, Gradient, Simplex, Stage, StageError,
     StageReport, StageSettings, StageStatus, constraint_rows,
 };
+use crate::certify::{BoundKind, LevelDual};
 use crate::conic::{ConicProgram, ConicStatus};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -254,6 +255,26 @@ impl Exact {
         let mut accurate = true;
         let mut mu = problem.objective(&z);
         let mut lower = 0.0f64;
+        // The dual solutions behind `lower`, for the chain to check in the original unknowns:
+        // the best Dinkelbach step's and the separation's.
+        let mut descent: Option<LevelDual> = None;
+        let mut separation: Option<LevelDual> = None;
+        let evidence = |mu: f64,
+                        weights: &[f64],
+                        s_lower: f64,
+                        kind: BoundKind,
+                        sol: &super::level::LevelSolution,
+                        claimed: f64| LevelDual {
+            mu,
+            weights: weights.to_vec(),
+            s_lower,
+            kind,
+            inequalities: sol.duals.clone(),
+            cones: sol.cone_duals.clone(),
+            claimed,
+            tolerance: s.tolerance,
+            absolute_tolerance: s.absolute_tolerance,
+        };
         let gap_ok = |lo: f64, hi: f64| hi - lo <= s.tolerance * hi + s.absolute_tolerance;
         let n_min = problem.n_min.max(1e-12);
         let mut status = StageStatus::IterationLimit;
@@ -279,7 +300,18 @@ impl Exact {
             // solve reached reduced accuracy only.
             if sol.status == ConicStatus::Solved && sk > s_lower * (1.0 - 1e-9) {
                 let wmax = weights.iter().copied().fold(0.0, f64::max);
-                lower = lower.max(mu + sk * wmax / n_min);
+                let bound = mu + sk * wmax / n_min;
+                if bound > lower {
+                    lower = bound;
+                    descent = Some(evidence(
+                        mu,
+                        &weights,
+                        s_lower,
+                        BoundKind::Descent,
+                        &sol,
+                        bound,
+                    ));
+                }
             }
             let mut candidate: Vec<f64> = sol.x[..d].to_vec();
             if !problem.is_valid(&candidate) {
@@ -307,8 +339,12 @@ impl Exact {
                 break;
             }
         }
-        // Certify the lower bound by infeasibility just below mu, unless already tight.
-        if !gap_ok(lower, mu) && solves < s.max_solves + 1 {
+        // Certify the lower bound by infeasibility just below mu. Also when a Dinkelbach step
+        // already closed the gap: that bound is `mu + s w_max / n_min`, whose factor (up to 1e4)
+        // turns the rounding slack of the check in the original unknowns into a gap, while
+        // the separation's bound is `mu_lo` itself once proven.
+        if mu > s.absolute_tolerance && solves < s.max_solves + 1 {
+            let needed = !gap_ok(lower, mu);
             let mu_lo = (mu * (1.0 - 0.5 * s.tolerance) - 0.5 * s.absolute_tolerance).max(0.0);
             // With unit weights, s* is the least uniform violation of `ratio_i <= mu_lo`: a
             // positive optimum (or infeasibility) proves that no point reaches mu_lo.
@@ -325,9 +361,18 @@ impl Exact {
                 ConicStatus::Solved | ConicStatus::AlmostSolved => sol.lower > 1e-9 * force_scale,
                 _ => false,
             };
-            if proves {
+            // A reduced-accuracy answer proves nothing; it matters only where the Dinkelbach
+            // bound does not already close the gap.
+            let full = matches!(sol.status, ConicStatus::Solved | ConicStatus::Infeasible);
+            if proves && (full || needed) {
                 lower = lower.max(mu_lo);
-                accurate &= matches!(sol.status, ConicStatus::Solved | ConicStatus::Infeasible);
+                let kind = if sol.status.has_point() {
+                    BoundKind::Separation
+                } else {
+                    BoundKind::Farkas
+                };
+                separation = Some(evidence(mu_lo, &ones, -(1.0 + mu_lo), kind, &sol, mu_lo));
+                accurate &= full;
             }
         }
         lower = lower.max(0.0).min(mu);
@@ -373,6 +418,7 @@ impl Exact {
             upper: mu,
             certified: accurate && gap,
             note,
+            duals: descent.into_iter().chain(separation).collect(),
         });
         Ok(r)
     }

@@ -33,6 +33,12 @@ pub(crate) struct LevelSolution {
     /// A lower bound on the optimum: the dual objective (clarabel: its objective, solved to
     /// its tolerance).
     pub(crate) lower: f64,
+    /// The multipliers of the inequality rows, in the program's order (for an infeasible
+    /// program: a Farkas vector), and of the cones' rows, three per cone: what
+    /// [`crate::certify`] checks against the original unknowns.
+    pub(crate) duals: Vec<f64>,
+    /// See [`LevelSolution::duals`].
+    pub(crate) cone_duals: Vec<f64>,
 }
 
 /// Solves the exact stage's LPs: per stage run one dense solver, its program storage and the
@@ -147,6 +153,8 @@ impl LevelSolver {
                     x: sol.x.clone(),
                     objective: sol.objective,
                     lower: sol.dual_objective,
+                    duals: Vec::new(),
+                    cone_duals: Vec::new(),
                 })
             }
             LpStatus::Infeasible => {
@@ -157,6 +165,8 @@ impl LevelSolver {
                     x: Vec::new(),
                     objective: f64::NAN,
                     lower: f64::INFINITY,
+                    duals: Vec::new(),
+                    cone_duals: Vec::new(),
                 })
             }
             _ => None,
@@ -182,6 +192,8 @@ impl LevelSolver {
             x: sol.x.clone(),
             objective: sol.objective,
             lower: sol.dual_objective.min(sol.objective),
+            duals: sol.y.clone(),
+            cone_duals: Vec::new(),
         })
     }
 
@@ -193,6 +205,8 @@ impl LevelSolver {
             objective: sol.objective,
             lower: sol.objective,
             x: sol.x,
+            duals: sol.inequality_duals,
+            cone_duals: sol.cone_duals,
         }
     }
 

@@ -8,7 +8,7 @@ mod fixed_point;
 mod gradient;
 mod level;
 mod min_torque;
-mod simplex;
+pub(crate) mod simplex;
 mod slip_margin;
 
 pub use equal_torques::{EqualTorques, EqualTorquesSettings};
@@ -165,6 +165,12 @@ pub struct Certificate {
     /// the solution's normal forces, with rolling resistance).
     #[serde(skip_serializing_if = "String::is_empty")]
     pub note: String,
+    /// The dual solutions behind `lower`, which the chain checks against the reduced system
+    /// in the original unknowns before it reports the certificate ([`crate::certify`]): the
+    /// reported lower bound is the best they prove, and a positive lower bound without one is
+    /// not reported.
+    #[serde(skip)]
+    pub duals: Vec<crate::certify::LevelDual>,
 }
 
 impl Certificate {
