@@ -197,3 +197,69 @@ fn climb_plot_draws_the_envelope() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The required friction of a path is its supremum: just after a wheel meets an edge (where it
+/// peaks) no position needs more than the sweep reports, however close to the event it is
+/// placed. Sampled 2^-12 of the spacing after the event, ThreeWheels' sweep missed the peak
+/// by 5e-5 relative.
+#[test]
+fn the_required_friction_of_a_path_is_its_supremum_at_the_events() {
+    let terrain = "step:at=0.8,height=0.02";
+    let three_wheels = model("three_wheels");
+    let (code, stdout, stderr) = run(&[
+        "traverse",
+        &three_wheels,
+        "--terrain",
+        terrain,
+        "--from",
+        "0",
+        "--to",
+        "0.9",
+        "--step",
+        "0.01",
+        "--chains",
+        "exact",
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let v: Value = serde_json::from_str(&stdout).unwrap();
+    let required = v["summary"]["required_mu"]["exact"].as_f64().unwrap();
+    let events: Vec<f64> = v["positions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| {
+            p["events"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|e| e.as_str().unwrap().contains("jumps just before"))
+        })
+        .map(|p| p["s"].as_f64().unwrap())
+        .collect();
+    assert!(events.len() >= 3, "one event per wheel: {events:?}");
+    for s in events {
+        for offset in [1e-9, 1e-7, 1e-5] {
+            let at = format!("{}", s + offset);
+            let (code, stdout, stderr) = run(&[
+                "place",
+                &three_wheels,
+                "--terrain",
+                terrain,
+                "--at",
+                &at,
+                "--chains",
+                "exact",
+                "--json",
+            ]);
+            assert_eq!(code, Some(0), "{stderr}");
+            let p: Value = serde_json::from_str(&stdout).unwrap();
+            if let Some(mu) = p["strategies"]["exact"]["required_mu"].as_f64() {
+                assert!(
+                    mu <= required * (1.0 + 1e-9),
+                    "at s = {at} the rover needs {mu}, above the path's {required}"
+                );
+            }
+        }
+    }
+}
