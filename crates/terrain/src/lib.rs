@@ -35,6 +35,7 @@ mod files;
 pub mod schema;
 mod shape;
 pub mod shorthand;
+mod surface;
 mod terrain;
 
 pub use contact::{
@@ -43,6 +44,7 @@ pub use contact::{
 pub use error::{Location, TerrainError};
 pub use schema::{KIND_NAMES, Pair, TerrainFile, TerrainKind};
 pub use shorthand::SHORTHAND_KINDS;
+pub use surface::Surface;
 pub use terrain::{Bounds, Terrain};
 
 /// Largest terrain or CSV file read, in bytes (64 MiB): a device or a multi-gigabyte file is
