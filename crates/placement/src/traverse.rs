@@ -68,6 +68,11 @@ pub struct StrategyReport {
     pub normals: BTreeMap<String, f64>,
     /// Traction (tangential) forces by contact, N, positive forward in the wheel plane.
     pub tractions: BTreeMap<String, f64>,
+    /// Lateral forces by contact, N, along the wheel axle, for the contacts that carry one.
+    pub laterals: BTreeMap<String, f64>,
+    /// Linear rolling-resistance coefficients `rho` by contact, m, for the contacts that have
+    /// rolling resistance: the ground's couple on the wheel is `-rho N` about its axle.
+    pub rolling: BTreeMap<String, f64>,
     /// `N_max / N_min` over the loaded wheels, when solved.
     pub load_spread: Option<f64>,
     /// Why there is no result.
@@ -301,6 +306,16 @@ impl Traversal<'_> {
                         .iter()
                         .map(|c| (c.contact.clone(), c.tangential))
                         .collect(),
+                    laterals: r
+                        .contacts
+                        .iter()
+                        .filter_map(|c| Some((c.contact.clone(), c.lateral?)))
+                        .collect(),
+                    rolling: r
+                        .contacts
+                        .iter()
+                        .filter_map(|c| Some((c.contact.clone(), c.rolling_coefficient?)))
+                        .collect(),
                     load_spread: (r.status == ChainStatus::Solved).then(|| {
                         let n = r.contacts.iter().map(|c| c.normal);
                         let max = n.clone().fold(f64::NEG_INFINITY, f64::max);
@@ -315,6 +330,8 @@ impl Traversal<'_> {
                     torques: BTreeMap::new(),
                     normals: BTreeMap::new(),
                     tractions: BTreeMap::new(),
+                    laterals: BTreeMap::new(),
+                    rolling: BTreeMap::new(),
                     load_spread: None,
                     message: Some(e.to_string()),
                 },
