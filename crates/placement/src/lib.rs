@@ -14,6 +14,7 @@
 //! wheels once per set of lifted wheels ([`LiftCache`]).
 
 mod lift;
+pub mod mjcf;
 mod place;
 mod rover;
 mod stability;
