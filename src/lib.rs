@@ -61,6 +61,9 @@ pub enum Error {
     /// Placement on a terrain.
     #[error(transparent)]
     Placement(#[from] quasistatic_placement::PlacementError),
+    /// An MJCF export ([`Pipeline::to_mjcf`]).
+    #[error(transparent)]
+    Mjcf(#[from] quasistatic_placement::mjcf::MjcfError),
     /// [`Pipeline::bench`] was asked for no timed run.
     #[error("the number of timed runs is 0")]
     #[diagnostic(help("give at least 1"))]
@@ -145,6 +148,26 @@ pub struct Bench {
     pub repeat: usize,
     /// The chain's report at the state (from the untimed run).
     pub report: quasistatic_optimize::ChainReport,
+}
+
+/// What [`Pipeline::to_mjcf`] exports: the rover placed on a terrain at a station, or a state
+/// on the plane its wheels stand on, with the torques of a chain.
+#[derive(Debug, Clone, Copy)]
+pub struct MjcfExport<'a> {
+    /// The state (without a terrain: the exported pose; with one: unused, the placement
+    /// solves the pose).
+    pub state: &'a State,
+    /// The terrain and the root's station on it.
+    pub terrain: Option<(
+        &'a quasistatic_terrain::Terrain,
+        quasistatic_placement::Station,
+    )>,
+    /// The chain whose torques become the controls.
+    pub chain: &'a quasistatic_optimize::Chain,
+    /// Its name, for the file's comment.
+    pub chain_name: &'a str,
+    /// The wheels' friction coefficient.
+    pub mu: f64,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -311,6 +334,120 @@ impl Pipeline {
             repeat,
             report,
         })
+    }
+
+    /// The MJCF text (a MuJoCo model) of the rover in its pose, with the chain's torques as
+    /// the controls of the keyframe `qs_pose`: placed on the terrain at the station (as
+    /// `quasistatic place`, lift-off included) or, without a terrain, the state on the plane
+    /// through its contact points. See [`quasistatic_placement::mjcf`].
+    ///
+    /// Errors when the model cannot be placed or exported, when the station has no placement,
+    /// and when the chain finds no solved torques.
+    pub fn to_mjcf(&self, export: &MjcfExport) -> Result<String, Error> {
+        use quasistatic_placement::mjcf::{self, Ground, MjcfError, MjcfPose, MjcfRequest};
+        use quasistatic_placement::{LiftCache, Rover, Traversal};
+        let model = &self.model;
+        let name = export.chain_name.to_string();
+        let (pose, ground, torques, rolling): (_, _, _, std::collections::BTreeMap<String, f64>) =
+            match export.terrain {
+                Some((terrain, station)) => {
+                    let rover = Rover::new(model)?;
+                    let chains = vec![(name.clone(), export.chain.clone())];
+                    let lifts = LiftCache::new();
+                    let traversal = Traversal {
+                        model,
+                        plan: &self.plan,
+                        rover: &rover,
+                        terrain,
+                        chains: &chains,
+                        lifts: &lifts,
+                    };
+                    let report =
+                        quasistatic_capability::sweep_with_events(&traversal, &[station], &|| {})
+                            .map_err(|e| MjcfError::Pose(e.to_string()))?;
+                    let position = report
+                        .positions
+                        .into_iter()
+                        .next()
+                        .ok_or_else(|| MjcfError::Pose("no position was placed".into()))?;
+                    let (Some(z), true) = (
+                        position.z,
+                        matches!(position.status.as_str(), "placed" | "lift_off"),
+                    ) else {
+                        return Err(MjcfError::Pose(format!(
+                            "the rover has no placement at s = {}: {} ({})",
+                            station.x,
+                            position.status,
+                            position.message.unwrap_or_default()
+                        ))
+                        .into());
+                    };
+                    let mut state = model.default_state();
+                    for (var, value) in &position.state {
+                        state.set(var, *value)?;
+                    }
+                    let strategy = position.strategies.get(&name);
+                    let (torques, rolling) = match strategy {
+                        Some(s) if s.status == "solved" => (
+                            s.torques.clone(),
+                            s.rolling
+                                .iter()
+                                .map(|(c, rho)| {
+                                    (c.clone(), -rho * s.normals.get(c).copied().unwrap_or(0.0))
+                                })
+                                .collect(),
+                        ),
+                        s => {
+                            return Err(MjcfError::Torques(format!(
+                                "the `{name}` chain has no solved torques at s = {}: {}",
+                                station.x,
+                                s.map_or("no result", |s| s.status.as_str())
+                            ))
+                            .into());
+                        }
+                    };
+                    let rotation = rover.world_rotation(&state, station.heading).0;
+                    let pose = MjcfPose {
+                        state,
+                        rotation,
+                        translation: quasistatic_placement::Vector3::new(station.x, station.y, z),
+                    };
+                    (pose, Ground::Terrain(terrain), torques, rolling)
+                }
+                None => {
+                    let (pose, ground) = mjcf::pose_on_ground(model, export.state)?;
+                    let report = self.optimize(export.state, export.chain)?;
+                    if report.status != quasistatic_optimize::ChainStatus::Solved {
+                        return Err(MjcfError::Torques(format!(
+                            "the `{name}` chain has no solved torques at this state: {:?}",
+                            report.status
+                        ))
+                        .into());
+                    }
+                    let rolling = report
+                        .contacts
+                        .iter()
+                        .filter_map(|c| {
+                            Some((c.contact.clone(), -c.rolling_coefficient? * c.normal))
+                        })
+                        .collect();
+                    (
+                        pose,
+                        ground,
+                        report.torques.iter().cloned().collect(),
+                        rolling,
+                    )
+                }
+            };
+        Ok(mjcf::to_mjcf(&MjcfRequest {
+            model,
+            pose: &pose,
+            ground,
+            torques: &torques,
+            rolling: &rolling,
+            chain: &name,
+            mu: export.mu,
+        })?)
     }
 
     /// Runs a chain over many states in parallel (all cores); results keep the input order.

@@ -4,6 +4,7 @@
 mod bench;
 mod climb;
 mod compare;
+mod export;
 mod files;
 mod grade;
 mod inspect;
@@ -281,6 +282,53 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The rover in its pose as a MuJoCo model (MJCF), with the optimal torques as the
+    /// actuators' controls (keyframe `qs_pose`): placed on a terrain (`--terrain`, `--at`) or
+    /// a state on the plane of its contact points.
+    Export {
+        #[command(flatten)]
+        common: Common,
+        /// The MJCF file to write.
+        #[arg(long, value_name = "OUT.xml")]
+        mjcf: PathBuf,
+        /// The terrain: a shorthand (`step:at=0.5,height=0.1`) or a terrain file; without it,
+        /// the state stands on the plane through its contact points.
+        #[arg(long)]
+        terrain: Option<String>,
+        /// World x of the root frame's origin on the terrain, m.
+        #[arg(
+            long,
+            default_value_t = 0.0,
+            allow_negative_numbers = true,
+            requires = "terrain"
+        )]
+        at: f64,
+        /// World y of the root frame's origin, m.
+        #[arg(
+            long,
+            default_value_t = 0.0,
+            allow_negative_numbers = true,
+            requires = "terrain"
+        )]
+        y: f64,
+        /// Heading about the world vertical, rad.
+        #[arg(
+            long,
+            default_value_t = 0.0,
+            allow_negative_numbers = true,
+            requires = "terrain"
+        )]
+        heading: f64,
+        /// `paper`, `exact`, `equal_torques` or a chain file (RON): the torques exported.
+        #[arg(long, default_value = "exact")]
+        chain: String,
+        /// Friction coefficient of the wheels.
+        #[arg(long, default_value_t = 1.0)]
+        mu: f64,
+        /// Replace an existing file (a symbolic link is never written through).
+        #[arg(long)]
+        force: bool,
+    },
     /// The rover placed on a terrain at one station: pose, contacts and optimal torques.
     Place {
         #[command(flatten)]
@@ -527,6 +575,28 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
                 force,
                 yes,
                 json,
+            },
+            out,
+        ),
+        Command::Export {
+            common,
+            mjcf,
+            terrain,
+            at,
+            y,
+            heading,
+            chain,
+            mu,
+            force,
+        } => export::run(
+            &common,
+            &export::Request {
+                mjcf,
+                terrain: terrain.as_deref(),
+                station: (at, y, heading),
+                chain: &chain,
+                mu,
+                force,
             },
             out,
         ),
