@@ -471,6 +471,50 @@ impl PyPipeline {
         }
     }
 
+    /// The MJCF text (a MuJoCo model) of the rover in its pose, with the torques of `chain`
+    /// as the controls of the keyframe `qs_pose` and the wheels' friction `mu`: placed on
+    /// `terrain` at station `at` (as `place`), or without a terrain `state` (default: the
+    /// model's defaults) on the plane through its contact points, as `quasistatic export`.
+    #[pyo3(signature = (state = None, terrain = None, at = 0.0, y = 0.0, heading = 0.0, chain = "exact", mu = 1.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn to_mjcf(
+        &self,
+        py: Python<'_>,
+        state: Option<&PyState>,
+        terrain: Option<&str>,
+        at: f64,
+        y: f64,
+        heading: f64,
+        chain: &str,
+        mu: f64,
+    ) -> PyResult<String> {
+        let spec = chain_of(py, chain, None)?;
+        let terrain = terrain.map(|t| terrain_of(py, t, None)).transpose()?;
+        if let Some(v) = [at, y, heading, mu].into_iter().find(|v| !v.is_finite()) {
+            return Err(argument(
+                format!("a station coordinate or mu is {v}"),
+                "give finite numbers",
+            ));
+        }
+        let defaults;
+        let state = match state {
+            Some(s) => &s.inner,
+            None => {
+                defaults = self.inner.state(None, &[]).or_raise(py)?;
+                &defaults
+            }
+        };
+        let station = Station { x: at, y, heading };
+        let export = quasistatic::MjcfExport {
+            state,
+            terrain: terrain.as_ref().map(|t| (t, station)),
+            chain: &spec,
+            chain_name: chain,
+            mu,
+        };
+        py.detach(|| self.inner.to_mjcf(&export)).or_raise(py)
+    }
+
     /// A traversal of `terrain` from `start` to `stop` every `step` metres (the positions
     /// just after contact events added): the columns of the command line's `traverse --csv`
     /// (`s`, `status`, `lifted`, `z`, `static_margin`, `force_angle`, the state variables,

@@ -129,6 +129,14 @@ class Pipeline:
         a terrain file) at station ``at``: the position report of ``quasistatic place --json``."""
         return self._native.place(terrain, at, y, heading, list(chains))
 
+    def to_mjcf(self, state: Optional[State] = None, terrain: Optional[str] = None, at: float = 0.0,
+                y: float = 0.0, heading: float = 0.0, chain: str = "exact", mu: float = 1.0) -> str:
+        """The MJCF text (a MuJoCo model) of the rover in its pose, as ``quasistatic export``:
+        placed on ``terrain`` at station ``at``, or without a terrain ``state`` (default: the
+        model's defaults) on the plane through its contact points. The torques of ``chain``
+        are the controls of the keyframe ``qs_pose``; ``mu`` is the wheels' friction."""
+        return self._native.to_mjcf(state, terrain, at, y, heading, chain, mu)
+
     def traverse(self, terrain: str, start: float, stop: float, step: float, y: float = 0.0,
                  heading: float = 0.0, chains: Sequence[str] = _STRATEGIES):
         """A traversal of ``terrain`` from ``start`` to ``stop`` every ``step`` metres, the
