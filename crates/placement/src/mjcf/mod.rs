@@ -537,6 +537,12 @@ impl Writer<'_> {
                 continue;
             };
             let jn = name(&joint.name);
+            if joint.spring.is_some() || joint.motor.is_some() {
+                self.notes.push(format!(
+                    "joint {} closes a loop: its spring or motor is not exported",
+                    joint.name
+                ));
+            }
             let origin = self.world.origins[j];
             let mut points = vec![origin];
             if joint.dofs == JointDofs::FIXED {
