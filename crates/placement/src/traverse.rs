@@ -78,6 +78,9 @@ pub struct StrategyReport {
     /// Lateral forces by contact, N, along the wheel's axle (contacts that carry one).
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub laterals: BTreeMap<String, f64>,
+    /// Linear rolling-resistance coefficients `rho` by contact, m, for the contacts that have
+    /// rolling resistance: the ground's couple on the wheel is `-rho N` about its axle.
+    pub rolling: BTreeMap<String, f64>,
     /// Set where the paper measure `|T|/N` of these torques understates the friction they
     /// need (the cone ratio) by more than 1%.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -314,11 +317,6 @@ impl Traversal<'_> {
                     warning: (r.status == ChainStatus::Solved)
                         .then(|| understated(&r))
                         .flatten(),
-                    laterals: r
-                        .contacts
-                        .iter()
-                        .filter_map(|c| c.lateral.map(|l| (c.contact.clone(), l)))
-                        .collect(),
                     torques: r.torques.iter().cloned().collect(),
                     normals: r
                         .contacts
@@ -329,6 +327,16 @@ impl Traversal<'_> {
                         .contacts
                         .iter()
                         .map(|c| (c.contact.clone(), c.tangential))
+                        .collect(),
+                    laterals: r
+                        .contacts
+                        .iter()
+                        .filter_map(|c| Some((c.contact.clone(), c.lateral?)))
+                        .collect(),
+                    rolling: r
+                        .contacts
+                        .iter()
+                        .filter_map(|c| Some((c.contact.clone(), c.rolling_coefficient?)))
                         .collect(),
                     load_spread: (r.status == ChainStatus::Solved).then(|| {
                         let n = r.contacts.iter().map(|c| c.normal);
@@ -343,11 +351,12 @@ impl Traversal<'_> {
                     max_ratio: None,
                     required_mu: None,
                     measure,
-                    laterals: BTreeMap::new(),
                     warning: None,
                     torques: BTreeMap::new(),
                     normals: BTreeMap::new(),
                     tractions: BTreeMap::new(),
+                    laterals: BTreeMap::new(),
+                    rolling: BTreeMap::new(),
                     load_spread: None,
                     message: Some(e.to_string()),
                 },
