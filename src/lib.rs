@@ -352,7 +352,12 @@ impl Pipeline {
             match export.terrain {
                 Some((terrain, station)) => {
                     let rover = Rover::new(model)?;
-                    let chains = vec![(name.clone(), export.chain.clone())];
+                    // The chain as `place` runs it (the built-in exact strategy minimises the
+                    // friction cone), so that the exported torques are the reported ones.
+                    let chains = quasistatic_capability::sweep::strategies(vec![(
+                        name.clone(),
+                        export.chain.clone(),
+                    )]);
                     let lifts = LiftCache::new();
                     let traversal = Traversal {
                         model,

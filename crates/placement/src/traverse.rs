@@ -76,7 +76,6 @@ pub struct StrategyReport {
     /// Traction (tangential) forces by contact, N, positive forward in the wheel plane.
     pub tractions: BTreeMap<String, f64>,
     /// Lateral forces by contact, N, along the wheel's axle (contacts that carry one).
-    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub laterals: BTreeMap<String, f64>,
     /// Linear rolling-resistance coefficients `rho` by contact, m, for the contacts that have
     /// rolling resistance: the ground's couple on the wheel is `-rho N` about its axle.

@@ -41,10 +41,14 @@ PLACED = [  # (model, terrain, station): placed by the tool
     ("rocker_bogie", SLOPE, 0.0),
     ("rocker_bogie", "step:at=0.55,height=0.05", 0.1),
     ("rocker_bogie", "step:at=0.55,height=0.05,y_min=0,y_max=1", 0.1),
+    # The station of issue 20: the paper measure says 0.159, the cone optimum 0.2354.
+    ("rocker_bogie", "step:at=0.55,height=0.05,y_min=0,y_max=1", 0.08),
     ("shrimp", "flat", 0.0),
     ("shrimp", SLOPE, 0.0),
     ("shrimp", "step:at=0.35,height=0.03", 0.06),
-    ("shrimp", "step:at=0.2,height=0.03,y_min=0.08,y_max=1", 0.07),
+    # At 0.07 the cone optimum leaves a wheel so near its cone that MuJoCo's soft friction creeps
+    # 1.002 mm in 0.5 s at 1.05x (0.07 mm with ample friction); at 0.08 it holds to 0.006 mm.
+    ("shrimp", "step:at=0.2,height=0.03,y_min=0.08,y_max=1", 0.08),
 ]
 # The rigid Shrimp has 6 wheels and no suspension angle, so it cannot be placed on a terrain:
 # it is exported from its named states, on the plane of its contacts or on a pad per wheel.
