@@ -396,6 +396,64 @@ fn certificates_hold_against_clarabel_where_the_motor_limits_bind() {
     assert_clean(&tally, 2 * 250, true);
 }
 
+/// The two certificates issue 20 found refuted: a constraint margin of 1e-6 made the exact
+/// stage certify a shrunk problem, which the slip ratio near lift-off amplified (241.4276
+/// certified where 241.0392 is reachable). Both are checked here against the independent
+/// formulation, and the first against the optimum HiGHS found for it.
+#[test]
+fn the_certificates_issue_20_refuted_hold() {
+    let cases: [(f64, [(&str, f64); 5]); 2] = [
+        (
+            3.0,
+            [
+                ("pitch", -0.19780498363575694),
+                ("fork", -0.4903941825439706),
+                ("delta_front", -0.12131519632178223),
+                ("delta_middle", 0.2584773369539799),
+                ("delta_rear", -0.7420003370241745),
+            ],
+        ),
+        (
+            2.0,
+            [
+                ("pitch", 0.17453292509423857),
+                ("fork", -0.3025213026833047),
+                ("delta_front", 0.0),
+                ("delta_middle", 0.1745329250942392),
+                ("delta_rear", 0.17453292509423804),
+            ],
+        ),
+    ];
+    let mut tally = Tally::default();
+    for (k, (max_trq, values)) in cases.iter().enumerate() {
+        let p = variant("three_wheels", *max_trq);
+        let mut state = p.model().default_state();
+        for (name, value) in values {
+            p.model().set(&mut state, name, *value).unwrap();
+        }
+        p.model().close(&mut state).unwrap();
+        check(
+            &p,
+            &state,
+            SlipMeasure::Traction,
+            &format!("case {k}"),
+            &mut tally,
+        );
+        if k == 0 {
+            let r = p.optimize(&state, &Chain::exact()).unwrap();
+            let c = r.reference.unwrap();
+            assert!(
+                c.lower <= 241.0392 && c.upper >= 241.0391,
+                "[{}, {}] misses HiGHS's 241.03920",
+                c.lower,
+                c.upper
+            );
+        }
+    }
+    assert_eq!(tally.certified, 2, "both states certified");
+    assert!(tally.defects.is_empty(), "{:#?}", tally.defects);
+}
+
 #[cfg(feature = "families")]
 #[test]
 fn certificates_of_the_generated_families_hold_against_clarabel_in_the_original_unknowns() {

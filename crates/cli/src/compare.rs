@@ -6,7 +6,7 @@ use crate::{Exit, table};
 use miette::{IntoDiagnostic, Result, miette};
 use quasistatic::Pipeline;
 use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb};
-use quasistatic::placement::{LiftCache, Rover, Station, Traversal};
+use quasistatic::placement::{LiftCache, Rover, Traversal};
 use quasistatic::terrain::Terrain;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -80,7 +80,16 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
                 "the range is empty or reversed"
             ));
         }
-        let stations = Station::along(from, to, step, 0.0, 0.0);
+        let stations = crate::traverse::stations(
+            from,
+            to,
+            step,
+            &crate::traverse::Path {
+                terrain: "",
+                y: 0.0,
+                heading: 0.0,
+            },
+        )?;
         let rep = quasistatic::capability::sweep_with_events(&trav, &stations, &|| {})
             .map_err(|e| miette!("{}: {e}", path.display()))?;
         for (chain, mu) in &rep.summary.required_mu {

@@ -10,7 +10,7 @@ use quasistatic::placement::{
 use quasistatic::terrain::Terrain;
 
 /// Largest number of positions of one sweep.
-const MAX_POSITIONS: usize = 1_000_000;
+const MAX_POSITIONS: usize = quasistatic::placement::MAX_STATIONS;
 
 /// Where the rover goes: the terrain argument and the station's lateral offset and heading.
 pub struct Path<'a> {
@@ -54,7 +54,7 @@ fn finite(name: &str, v: f64) -> Result<f64> {
 }
 
 /// The stations from `from` to `to` (inclusive) every `step`.
-fn stations(from: f64, to: f64, step: f64, path: &Path) -> Result<Vec<Station>> {
+pub(crate) fn stations(from: f64, to: f64, step: f64, path: &Path) -> Result<Vec<Station>> {
     let (from, to, step) = (
         finite("from", from)?,
         finite("to", to)?,

@@ -263,3 +263,24 @@ fn the_required_friction_of_a_path_is_its_supremum_at_the_events() {
         }
     }
 }
+
+/// A range of 1e18 positions is refused with the bound named, as `traverse` does (`compare`
+/// aborted with a capacity overflow).
+#[test]
+fn compare_refuses_a_path_of_too_many_positions() {
+    let (code, _, stderr) = run(&[
+        "compare",
+        &model("three_wheels"),
+        &model("shrimp"),
+        "--terrain",
+        "flat",
+        "--from",
+        "0",
+        "--to",
+        "1e12",
+        "--step",
+        "1e-6",
+    ]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("more than 1000000"), "{stderr}");
+}

@@ -23,7 +23,9 @@ mod traverse;
 pub use lift::{LiftCache, SubModel};
 /// The matrix type of poses (nalgebra's).
 pub use nalgebra::{Matrix3, Vector3};
-pub use place::{GAP_TOLERANCE, PlaceFailure, Placement, Station, WheelPlacement, place};
+pub use place::{
+    GAP_TOLERANCE, MAX_STATIONS, PlaceFailure, Placement, Station, WheelPlacement, place,
+};
 pub use rover::{Rover, WheelSlot};
 pub use stability::{Stability, stability};
 pub use traverse::{

@@ -30,12 +30,17 @@ pub struct SubModel {
     pub plan: ReductionPlan,
 }
 
-/// The sub-models by set of lifted contacts, built on first use and shared by the threads of
-/// a sweep.
+/// The sub-models by model and set of lifted contacts, built on first use and shared by the
+/// threads of a sweep. A model is known by its fingerprint (a hash of its whole schema, every
+/// parameter value included), so that one cache shared by the variants of a design never
+/// hands one variant another's sub-model.
 #[derive(Default)]
 pub struct LiftCache {
-    map: Mutex<HashMap<Vec<String>, Arc<SubModel>>>,
+    map: Mutex<HashMap<LiftKey, Arc<SubModel>>>,
 }
+
+/// A model's fingerprint and its lifted contacts, sorted.
+type LiftKey = (u64, Vec<String>);
 
 impl LiftCache {
     /// An empty cache.
@@ -44,15 +49,16 @@ impl LiftCache {
     }
 
     fn get(&self, model: &Model, lifted: &[String]) -> Result<Arc<SubModel>, String> {
-        let mut key = lifted.to_vec();
-        key.sort();
+        let mut names = lifted.to_vec();
+        names.sort();
+        let key = (model.fingerprint(), names);
         if let Ok(map) = self.map.lock()
             && let Some(s) = map.get(&key)
         {
             return Ok(s.clone());
         }
         let mut spec = model.spec().clone();
-        spec.contacts.retain(|c| !key.contains(&c.name));
+        spec.contacts.retain(|c| !key.1.contains(&c.name));
         let sub = quasistatic_model::from_spec(&spec).map_err(|e| e.to_string())?;
         let plan = ReductionPlan::new(&sub);
         let s = Arc::new(SubModel { model: sub, plan });
@@ -393,4 +399,42 @@ fn dotv(a: &[f64], b: &[f64]) -> f64 {
 /// when no single hanging wheel gives a configuration.
 pub(crate) fn hang(t: &Traversal, from: &Placement, station: crate::Station) -> Option<Placement> {
     (0..t.rover.wheels.len()).find_map(|i| settle(t, from, station, &[i]).ok())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn three_wheels(parameters: &[(String, f64)]) -> Model {
+        let path = format!(
+            "{}/../../models/three_wheels.ron",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        quasistatic_model::load_file_with(path, parameters).unwrap()
+    }
+
+    /// A cache shared by a model and its design variant keeps their sub-models apart (keyed by
+    /// contact names alone it gave the variant with `m_body = 30` the nominal model's normal
+    /// forces).
+    #[test]
+    fn a_lift_cache_shared_by_design_variants_keeps_their_sub_models_apart() {
+        let nominal = three_wheels(&[]);
+        let heavy = three_wheels(&[("m_body".into(), 30.0)]);
+        let cache = LiftCache::new();
+        let lifted = ["contact_front".to_string()];
+        let a = cache.get(&nominal, &lifted).unwrap();
+        let b = cache.get(&heavy, &lifted).unwrap();
+        let m_body = |m: &Model| {
+            m.parameters
+                .iter()
+                .find(|p| p.name == "m_body")
+                .unwrap()
+                .value
+        };
+        assert_eq!(m_body(&a.model), 10.0);
+        assert_eq!(m_body(&b.model), 30.0);
+        // And the same model finds its own again.
+        assert!(Arc::ptr_eq(&a, &cache.get(&nominal, &lifted).unwrap()));
+    }
 }

@@ -26,6 +26,10 @@ pub struct Station {
     pub heading: f64,
 }
 
+/// The most stations a path may have: [`Station::along`] gives none beyond it, and the front
+/// ends refuse such a range with this bound named.
+pub const MAX_STATIONS: usize = 1_000_000;
+
 impl Station {
     /// How many stations `from, from + step, ...` reach `to` (within rounding), both ends
     /// included; as a float, for the caller to bound before anything is allocated (NaN or
@@ -35,10 +39,11 @@ impl Station {
     }
 
     /// The stations `from + k step` up to `to` (see [`Station::count_along`]), at `y` and
-    /// `heading`; empty for a reversed or non-finite range.
+    /// `heading`; empty for a reversed or non-finite range, and for one of more than
+    /// [`MAX_STATIONS`] stations (nothing is allocated for it).
     pub fn along(from: f64, to: f64, step: f64, y: f64, heading: f64) -> Vec<Station> {
         let count = Station::count_along(from, to, step);
-        let count = if count.is_finite() && count > 0.0 {
+        let count = if count.is_finite() && count > 0.0 && count <= MAX_STATIONS as f64 {
             count as usize
         } else {
             0
@@ -100,30 +105,22 @@ impl Placement {
     }
 }
 
-/// Why a placement failed; the traversal reports it as a status.
-#[derive(Debug, Clone, PartialEq)]
+/// Why a placement failed; the traversal reports it as a status. A `std::error::Error`, so
+/// that `?` takes it into any error type.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlaceFailure {
     /// A wheel or the rover is off the terrain, or the terrain refuses a query.
+    #[error("{0}")]
     Terrain(String),
     /// The loops or the geometry fail (a loop cannot close).
+    #[error("{0}")]
     Geometry(String),
     /// Newton's method did not bring every wheel onto the terrain.
+    #[error("no placement puts every wheel on the terrain here (a gap of {gap:.3e} m remains)")]
     NoConvergence {
         /// The largest gap reached.
         gap: f64,
     },
-}
-
-impl std::fmt::Display for PlaceFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            PlaceFailure::Terrain(m) | PlaceFailure::Geometry(m) => f.write_str(m),
-            PlaceFailure::NoConvergence { gap } => write!(
-                f,
-                "no placement puts every wheel on the terrain here (a gap of {gap:.3e} m remains)"
-            ),
-        }
-    }
 }
 
 /// The numbers of the rover at one point `u` of the unknowns.
@@ -536,5 +533,23 @@ mod tests {
         assert!(Station::along(0.0, 1.0, 0.0, 0.0, 0.0).is_empty());
         assert!(Station::along(0.0, f64::NAN, 0.1, 0.0, 0.0).is_empty());
         assert_eq!(Station::count_along(0.0, 1.0, 0.25), 5.0);
+        // Past the bound nothing is allocated (it was a capacity-overflow panic).
+        assert!(Station::along(0.0, 1e12, 1e-6, 0.0, 0.0).is_empty());
+    }
+}
+
+#[cfg(test)]
+mod failure_tests {
+    use super::PlaceFailure;
+
+    /// `?` takes a placement failure into `Box<dyn Error>` (it was no `std::error::Error`).
+    #[test]
+    fn a_place_failure_is_a_std_error() {
+        fn fails() -> Result<(), Box<dyn std::error::Error>> {
+            Err(PlaceFailure::NoConvergence { gap: 0.25 })?;
+            Ok(())
+        }
+        let message = fails().err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(message.contains("2.500e-1 m"), "{message}");
     }
 }
