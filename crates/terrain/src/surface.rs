@@ -91,19 +91,21 @@ impl Terrain {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::TerrainError;
 
     #[test]
-    fn a_one_sided_step_is_an_extruded_polyline_with_its_lateral_range() {
+    fn a_one_sided_step_is_an_extruded_polyline_with_its_lateral_range() -> Result<(), TerrainError>
+    {
         let t = Terrain::parse_arg(
             "step:at=0.5,height=0.1,y_min=0,y_max=1",
             std::path::Path::new("."),
-        )
-        .unwrap();
+        )?;
         let Surface::Extruded { xs, zs, y, .. } = t.surface() else {
-            panic!("a step is extruded");
+            return Err(TerrainError::invalid("a step is not extruded", ""));
         };
         assert_eq!(y, [0.0, 1.0]);
         assert_eq!(xs.last(), Some(&0.5));
         assert_eq!(zs.last(), Some(&0.1));
+        Ok(())
     }
 }
