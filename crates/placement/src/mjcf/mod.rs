@@ -723,8 +723,14 @@ fn header(out: &mut String, request: &MjcfRequest, w: &Writer) {
     }
     let _ = writeln!(
         out,
-        "       Inertias are spheres of each part's reach (the model has none; its statics needs none).\n       Wheel spheres touch the terrain where the model's rims do when the wheel plane is vertical.\n       The contact sites' axes are the model's contact frame: x traction, y axle (lateral), z normal."
+        "       Inertias are spheres of each part's reach (the model has none; its statics needs none).\n       Wheel spheres are shifted along the axle (and sized) to touch the ground where the model's rims do.\n       The contact sites' axes are the model's contact frame: x traction, y axle (lateral), z normal."
     );
+    if !request.rolling.is_empty() {
+        let _ = writeln!(
+            out,
+            "       The actuators rolling:CONTACT apply the ground's rolling-resistance couples (-rho N) to the wheels."
+        );
+    }
     for note in &w.notes {
         let _ = writeln!(out, "       Note: {}", comment(note));
     }
