@@ -89,7 +89,6 @@ impl Terrain {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::TerrainError;

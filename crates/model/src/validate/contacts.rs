@@ -4,7 +4,7 @@ use super::{At, Rule, Validator};
 use crate::dofs::{Dof, JointDofs};
 use crate::error::{InvalidKind, ModelError};
 use crate::model::{Body, Contact, Joint, MAX_COORDINATE, Part, PartId, Rolling, Vec3};
-use crate::schema::{ContactSpec, RollingSpec, Space};
+use crate::schema::{ContactSpec, ExprSrc, RollingSpec, Space};
 
 impl Validator<'_> {
     /// Appends the contacts, in file order, to `joints`; `parts` give the default wheel centres.
@@ -14,10 +14,48 @@ impl Validator<'_> {
         joints: &mut Vec<Joint>,
     ) -> Result<(), ModelError> {
         let spec = self.spec;
-        for cs in &spec.contacts {
+        for (k, cs) in spec.contacts.iter().enumerate() {
+            self.own_angle(cs, &spec.contacts[..k])?;
             joints.push(self.contact(cs, parts)?);
         }
         Ok(())
+    }
+
+    /// A contact's angle that is a bare state variable must not be another contact's too: a
+    /// terrain sets each contact's angle on its own (two contacts sharing one were placed with
+    /// one wheel's angle and the other's forces off by newtons).
+    fn own_angle(&self, cs: &ContactSpec, earlier: &[ContactSpec]) -> Result<(), ModelError> {
+        let ExprSrc::Text(text) = &cs.angle else {
+            return Ok(());
+        };
+        let variable = text.trim();
+        if !self
+            .spec
+            .state
+            .iter()
+            .any(|(name, _)| name.as_str() == variable)
+        {
+            return Ok(());
+        }
+        let Some(other) = earlier
+            .iter()
+            .find(|o| matches!(&o.angle, ExprSrc::Text(t) if t.trim() == variable))
+        else {
+            return Ok(());
+        };
+        let name = cs.name.as_str();
+        Err(self.invalid(
+            InvalidKind::Structure,
+            At::item_key("contacts", name, "angle"),
+            format!(
+                "contacts `{}` and `{name}` share the contact angle `{variable}`",
+                other.name
+            ),
+            format!(
+                "each contact's angle is its own state variable: declare one for `{name}` (say `delta_{}`) in `state` and name it here",
+                name.trim_start_matches("contact_")
+            ),
+        ))
     }
 
     fn contact(&mut self, cs: &ContactSpec, parts: &[Part]) -> Result<Joint, ModelError> {

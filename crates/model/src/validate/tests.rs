@@ -76,3 +76,22 @@ fn builder_errors_have_kinds() {
     let state = ModelError::state("a state error", "none");
     assert_eq!(state.invalid_kind(), None);
 }
+
+/// Two contacts that share one angle variable are a model error, located at the second
+/// contact's angle (a terrain set that angle for one wheel and not the other).
+#[test]
+fn contacts_sharing_an_angle_variable_are_refused() {
+    let text = TWO_WHEELS.replacen(
+        r#"radius: "r", angle: "delta_rear""#,
+        r#"radius: "r", angle: "delta_front""#,
+        1,
+    );
+    let e = crate::load_str(&text, "two_wheels.ron").expect_err("a shared angle");
+    assert_eq!(e.invalid_kind(), Some(InvalidKind::Structure));
+    let message = e.to_string();
+    assert!(
+        message
+            .contains("`contact_front` and `contact_rear` share the contact angle `delta_front`"),
+        "{message}"
+    );
+}
