@@ -690,6 +690,15 @@ fn load(c: &Common) -> Result<(Pipeline, State)> {
         .iter()
         .map(|a| parse_param(a))
         .collect::<Result<Vec<_>>>()?;
+    // A repeated parameter is a mistake to report, not a value to drop silently.
+    for (k, (name, value)) in parameters.iter().enumerate() {
+        if let Some((_, first)) = parameters[..k].iter().find(|(n, _)| n == name) {
+            return Err(miette::miette!(
+                help = "give each parameter once",
+                "`--param {name}` is given twice ({first} and {value})"
+            ));
+        }
+    }
     let pipeline = Pipeline::load_with(&c.model, &parameters)?;
     let sets: Vec<&str> = c.set.iter().map(String::as_str).collect();
     let state = pipeline.state(c.state.as_deref(), &sets)?;

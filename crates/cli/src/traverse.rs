@@ -331,6 +331,14 @@ fn draw_views(
     force: bool,
 ) -> Result<()> {
     let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
+    // Every station is checked before any view is drawn: a number on the path, not NaN, an
+    // infinity or a station far off it drawn at the nearest position under its own name.
+    let (first, last) = (
+        r.positions.first().map_or(0.0, |p| p.s),
+        r.positions.last().map_or(0.0, |p| p.s),
+    );
+    let slack = 1e-9 * (1.0 + first.abs().max(last.abs()));
+    let mut stations = Vec::new();
     for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let s: f64 = item.parse().map_err(|_| {
             miette!(
@@ -338,6 +346,15 @@ fn draw_views(
                 "`{item}` in --view is not a station"
             )
         })?;
+        if !(s >= first - slack && s <= last + slack) {
+            return Err(miette!(
+                help = format!("give stations between --from {first} and --to {last}"),
+                "`{item}` in --view is not a station of the path"
+            ));
+        }
+        stations.push((item, s));
+    }
+    for (item, s) in stations {
         let Some(p) = r
             .positions
             .iter()

@@ -284,3 +284,59 @@ fn compare_refuses_a_path_of_too_many_positions() {
     assert_eq!(code, Some(1), "{stderr}");
     assert!(stderr.contains("more than 1000000"), "{stderr}");
 }
+
+/// A repeated `--param` is an error naming both values (the last was kept silently).
+#[test]
+fn a_repeated_param_is_an_error() {
+    let (code, _, stderr) = run(&[
+        "optimize",
+        &model("three_wheels"),
+        "--param",
+        "max_trq=1.5",
+        "--param",
+        "max_trq=2",
+    ]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("given twice (1.5 and 2)"), "{stderr}");
+}
+
+/// `--view` takes stations of the path: NaN, an infinity or a station far off the path is an
+/// error, and no picture is written for it.
+#[test]
+fn views_off_the_path_are_errors() {
+    let dir = std::env::temp_dir().join(format!("qs-view-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let prefix = dir.join("run");
+    for bad in ["nan", "inf", "1e9"] {
+        let (code, _, stderr) = run(&[
+            "traverse",
+            &model("three_wheels"),
+            "--terrain",
+            "flat",
+            "--from",
+            "0",
+            "--to",
+            "0.1",
+            "--step",
+            "0.05",
+            "--chains",
+            "exact",
+            "--plot",
+            prefix.to_str().unwrap(),
+            "--view",
+            bad,
+            "--force",
+        ]);
+        assert_eq!(code, Some(1), "--view {bad}: {stderr}");
+        assert!(stderr.contains("--view"), "{stderr}");
+        let views = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .is_ok_and(|e| e.file_name().to_string_lossy().contains("_view_"))
+            })
+            .count();
+        assert_eq!(views, 0, "--view {bad} wrote a view");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
