@@ -31,6 +31,8 @@ fn a_model_built_in_code_round_trips_through_ron() -> Result<(), Error> {
     let model = ModelBuilder::new("built", Space::Planar)
         .parameter("r", 0.1)
         .state("pitch", 0.0)
+        .state("delta_front", 0.0)
+        .state("delta_rear", 0.0)
         .attitude([0.0, -1.0, 0.0], "pitch")
         .part("body", 8.0, &[0.2.into(), 0.25.into()])
         .part("front", 0.5, &[0.4.into(), "r".into()])
@@ -51,8 +53,8 @@ fn a_model_built_in_code_round_trips_through_ron() -> Result<(), Error> {
             DofSpec::Revolute(Axis::Y),
         )
         .motor("axle_rear", 2.0)
-        .contact("contact_front", "front", "r", "pitch", false)
-        .contact("contact_rear", "rear", "r", "pitch", false)
+        .contact("contact_front", "front", "r", "delta_front", false)
+        .contact("contact_rear", "rear", "r", "delta_rear", false)
         .build()?;
     let text = model.spec().to_ron().unwrap();
     assert!(
@@ -62,7 +64,10 @@ fn a_model_built_in_code_round_trips_through_ron() -> Result<(), Error> {
     let again = Pipeline::from_str(&text, "again.ron")?;
     let built = Pipeline::new(model);
     let mut state = built.state(None, &[])?;
-    state.set("pitch", 0.1)?;
+    // A slope: the body pitched and both contacts at the slope's angle.
+    for name in ["pitch", "delta_front", "delta_rear"] {
+        state.set(name, 0.1)?;
+    }
     assert_eq!(state.get("pitch"), Some(0.1));
     let (a, b) = (
         built.optimize(&state, &Chain::exact())?,

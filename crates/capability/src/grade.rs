@@ -23,8 +23,10 @@ use std::collections::BTreeMap;
 pub struct SlopeLimit {
     /// The angle, degrees (within 0.01 degree).
     pub degrees: f64,
-    /// What stops the rover just beyond it: `friction`, `motor limits or lift-off`, or
-    /// `not reached` (held up to 89 degrees).
+    /// What stops the rover just beyond it: `friction`, `motor torque limit` (a motor at its
+    /// limit makes the others need more friction than the slope's), `motor limits or
+    /// lift-off` (no torques within the limits keep every wheel loaded), or `not reached`
+    /// (held up to 89 degrees).
     pub limited_by: String,
 }
 
@@ -139,6 +141,16 @@ fn stopped_by(
 ) -> Option<&'static str> {
     match optimize(model, plan, state, chain) {
         Ok(r) if r.status == ChainStatus::Solved && r.max_ratio <= mu => None,
+        // With a motor at its limit the others must make up its share, and the friction
+        // needed rises above the slope's own: the limit binds, not the friction.
+        Ok(r)
+            if r.status == ChainStatus::Solved
+                && r.verification
+                    .as_ref()
+                    .is_some_and(|v| v.max_torque_fraction >= 1.0 - 1e-6) =>
+        {
+            Some("motor torque limit")
+        }
         Ok(r) if r.status == ChainStatus::Solved => Some("friction"),
         _ => Some("motor limits or lift-off"),
     }

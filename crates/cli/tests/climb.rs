@@ -340,3 +340,28 @@ fn views_off_the_path_are_errors() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `grade` names the binding limit: the Shrimp uphill at mu = 0.8 stops at its motor limit
+/// (it said `friction`), and with ten times the torque it holds up to atan(0.8), then friction.
+#[test]
+fn grade_names_the_motor_limit_when_it_binds() {
+    let uphill = |extra: &[&str]| {
+        let shrimp = model("shrimp");
+        let mut args = vec!["grade", shrimp.as_str(), "--mu", "0.8", "--json"];
+        args.extend_from_slice(extra);
+        let (code, stdout, stderr) = run(&args);
+        assert_eq!(code, Some(0), "{stderr}");
+        let v: Value = serde_json::from_str(&stdout).unwrap();
+        let s = &v["gradeability"][0]["slopes"]["uphill"];
+        (
+            s["degrees"].as_f64().unwrap(),
+            s["limited_by"].as_str().unwrap().to_string(),
+        )
+    };
+    let (limited, why) = uphill(&[]);
+    assert_eq!(why, "motor torque limit");
+    let (free, why) = uphill(&["--param", "max_trq=50"]);
+    assert_eq!(why, "friction");
+    assert!((free - 0.8f64.atan().to_degrees()).abs() < 0.01, "{free}");
+    assert!(limited < free, "{limited} {free}");
+}
