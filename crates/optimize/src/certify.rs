@@ -73,6 +73,37 @@ pub fn proven_lower_bound(
     problem: &Problem,
     dual: &LevelDual,
 ) -> Option<f64> {
+    bound_with(reduced, problem, dual, &mut Transpose::default())
+}
+
+/// `M'` as columns and its least-squares factorisation, made on first use and shared by the
+/// checks of one certificate's duals.
+#[derive(Default)]
+struct Transpose {
+    factored: Option<(Vec<Vec<f64>>, LeastSquares)>,
+}
+
+impl Transpose {
+    fn get(&mut self, reduced: &ReducedSystem) -> &mut (Vec<Vec<f64>>, LeastSquares) {
+        self.factored.get_or_insert_with(|| {
+            let mut columns = vec![vec![0.0; reduced.rows]; reduced.cols];
+            for i in 0..reduced.rows {
+                for &(c, a) in reduced.row(i) {
+                    columns[c][i] = a;
+                }
+            }
+            let ls = LeastSquares::factor(&columns, reduced.rows);
+            (columns, ls)
+        })
+    }
+}
+
+fn bound_with(
+    reduced: &ReducedSystem,
+    problem: &Problem,
+    dual: &LevelDual,
+    transpose: &mut Transpose,
+) -> Option<f64> {
     let cols = reduced.cols;
     let nw = problem.wheels.len();
     if dual.weights.len() != nw || !dual.mu.is_finite() || !(dual.mu >= 0.0) {
@@ -150,15 +181,10 @@ pub fn proven_lower_bound(
     }
     // λ: M' λ = -q in the least-squares sense (any λ gives a valid bound; a good one a tight
     // bound).
-    let mut columns = vec![vec![0.0; reduced.rows]; cols];
-    for i in 0..reduced.rows {
-        for &(c, a) in reduced.row(i) {
-            columns[c][i] = a;
-        }
-    }
+    let (columns, ls) = transpose.get(reduced);
     let mut lambda = vec![0.0; reduced.rows];
     let minus_q: Vec<f64> = q.iter().map(|v| -v).collect();
-    LeastSquares::factor(&columns, reduced.rows).solve(&minus_q, &mut lambda);
+    ls.solve(&minus_q, &mut lambda);
     if lambda.iter().any(|v| !v.is_finite()) {
         return None;
     }
@@ -237,11 +263,22 @@ pub(crate) fn confirm(reduced: &ReducedSystem, problem: &Problem, c: &mut Certif
         // Every ratio is non-negative: zero needs no proof.
         return;
     }
-    let proven = c
-        .duals
-        .iter()
-        .filter_map(|d| proven_lower_bound(reduced, problem, d).map(|l| (l, d)))
-        .max_by(|a, b| a.0.total_cmp(&b.0));
+    // The separation's dual (last) first: its bound is `mu_lo` itself and usually enough; the
+    // others only while the bound proven so far leaves the gap open.
+    let mut transpose = Transpose::default();
+    let mut proven: Option<(f64, &LevelDual)> = None;
+    for d in c.duals.iter().rev() {
+        if let Some(l) = bound_with(reduced, problem, d, &mut transpose)
+            && proven.is_none_or(|(best, _)| l > best)
+        {
+            proven = Some((l, d));
+        }
+        if let Some((l, d)) = proven
+            && c.upper - l.min(c.upper) <= d.tolerance * c.upper + d.absolute_tolerance
+        {
+            break;
+        }
+    }
     match proven {
         Some((lower, dual)) => {
             let lower = lower.min(c.upper);
