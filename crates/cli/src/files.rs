@@ -114,6 +114,12 @@ fn check_target(target: &Path, force: bool) -> Result<(), String> {
             "{} is a directory: choose another --output prefix",
             target.display()
         )),
+        // A device, a pipe or a socket is never replaced, `--force` or not (a rename over
+        // /dev/full turned the machine's device into a plain file).
+        Ok(m) if !m.is_file() => Err(format!(
+            "{} is not a regular file (a device, a pipe or a socket): outputs replace only files; name a file",
+            target.display()
+        )),
         Ok(_) if !force => Err(format!(
             "{} exists: pass --force to overwrite it",
             target.display()
@@ -230,5 +236,22 @@ mod tests {
             assert_eq!(entries(&dir), ["a.svg", "victim.txt"]);
         }
         let _ = fs::remove_dir_all(&dir);
+    }
+
+    /// A device is never replaced, even with `force` (`--csv /dev/full --force` turned the
+    /// device into a plain file), and nothing is written for it.
+    #[test]
+    fn a_device_is_never_replaced() {
+        let null = Path::new("/dev/null");
+        if !null.exists() {
+            return;
+        }
+        let e = write_all(&[null.to_path_buf()], true, |_, tmp| {
+            fs::write(tmp, "x").map_err(|e| e.to_string())
+        })
+        .unwrap_err();
+        assert!(e.contains("not a regular file"), "{e}");
+        let kind = fs::symlink_metadata(null).unwrap().file_type();
+        assert!(!kind.is_file(), "/dev/null was replaced");
     }
 }
