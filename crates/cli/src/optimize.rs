@@ -109,14 +109,6 @@ fn no_torques_reason(report: &ChainReport) -> String {
     }
 }
 
-fn measure_name(m: SlipMeasure) -> &'static str {
-    if m == SlipMeasure::FrictionCone {
-        "cone"
-    } else {
-        "paper"
-    }
-}
-
 /// Warnings about the model's structure at the state: forces it cannot determine, or a
 /// mobility other than rolling forward. The rank analysis failing is itself a warning.
 fn structure_warnings(p: &Pipeline, state: &State) -> Vec<String> {
@@ -250,7 +242,7 @@ impl View<'_> {
             "model": self.model,
             "status": status_name(r.status),
             "exit_code": self.code as u8,
-            "measure": measure_name(self.measure),
+            "measure": self.measure.name(),
             "warnings": self.warnings,
             "max_ratio": self.solved().then_some(r.max_ratio),
             "torques": torques,
@@ -281,7 +273,7 @@ impl View<'_> {
             out,
             "model {}, slip measure {}",
             self.model,
-            measure_name(self.measure)
+            self.measure.name()
         );
         for w in self.warnings {
             outln!(out, "warning: {w}");

@@ -9,8 +9,7 @@ use quasistatic::placement::{
 };
 use quasistatic::terrain::Terrain;
 
-/// Largest number of positions of one sweep.
-const MAX_POSITIONS: usize = quasistatic::placement::MAX_STATIONS;
+use quasistatic::placement::MAX_STATIONS;
 
 /// Where the rover goes: the terrain argument and the station's lateral offset and heading.
 pub struct Path<'a> {
@@ -73,10 +72,10 @@ pub(crate) fn stations(from: f64, to: f64, step: f64, path: &Path) -> Result<Vec
         ));
     }
     let count = Station::count_along(from, to, step);
-    if !(count <= MAX_POSITIONS as f64) {
+    if !(count <= MAX_STATIONS as f64) {
         return Err(miette!(
             help = "use a larger --step or a shorter path",
-            "the sweep would have {count} positions, more than {MAX_POSITIONS}"
+            "the sweep would have {count} positions, more than {MAX_STATIONS}"
         ));
     }
     Ok(Station::along(from, to, step, path.y, path.heading))
@@ -108,6 +107,11 @@ pub fn traverse(
 ) -> Result<Exit> {
     let (from, to, step) = range;
     let stations = stations(from, to, step, path)?;
+    // The views' stations are checked before the sweep, not after its work.
+    let views = files
+        .view
+        .map(|list| view_stations(list, from, to))
+        .transpose()?;
     let xs: Vec<f64> = stations.iter().map(|s| s.x).collect();
     let report = sweep(c, path, &xs, chains, true)?;
     if let Some(file) = files.csv {
@@ -116,14 +120,14 @@ pub fn traverse(
     if let Some(prefix) = files.plot {
         let terrain = terrain_of(path.terrain)?;
         draw_path(&report, &terrain, path.y, prefix, files.force)?;
-        if let Some(list) = files.view {
+        if let Some(views) = &views {
             let (p, _) = load(c)?;
             draw_views(
                 &report,
                 p.model(),
                 &terrain,
                 path.y,
-                list,
+                views,
                 prefix,
                 files.force,
             )?;
@@ -320,25 +324,12 @@ fn view_sample(
     }
 }
 
-/// Side views at the positions nearest the stations of `list` (PREFIX_view_S.svg, .png).
-fn draw_views(
-    r: &TraverseReport,
-    model: &quasistatic::model::Model,
-    terrain: &Terrain,
-    y: f64,
-    list: &str,
-    prefix: &std::path::Path,
-    force: bool,
-) -> Result<()> {
-    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
-    // Every station is checked before any view is drawn: a number on the path, not NaN, an
-    // infinity or a station far off it drawn at the nearest position under its own name.
-    let (first, last) = (
-        r.positions.first().map_or(0.0, |p| p.s),
-        r.positions.last().map_or(0.0, |p| p.s),
-    );
-    let slack = 1e-9 * (1.0 + first.abs().max(last.abs()));
-    let mut stations = Vec::new();
+/// The stations of `--view` (a comma list), each a number on the path from `from` to `to`:
+/// NaN, an infinity or a station far off the path would be drawn at the nearest position
+/// under its own name.
+fn view_stations(list: &str, from: f64, to: f64) -> Result<Vec<(&str, f64)>> {
+    let slack = 1e-9 * (1.0 + from.abs().max(to.abs()));
+    let mut views = Vec::new();
     for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let s: f64 = item.parse().map_err(|_| {
             miette!(
@@ -346,15 +337,29 @@ fn draw_views(
                 "`{item}` in --view is not a station"
             )
         })?;
-        if !(s >= first - slack && s <= last + slack) {
+        if !(s >= from - slack && s <= to + slack) {
             return Err(miette!(
-                help = format!("give stations between --from {first} and --to {last}"),
+                help = format!("give stations between --from {from} and --to {to}"),
                 "`{item}` in --view is not a station of the path"
             ));
         }
-        stations.push((item, s));
+        views.push((item, s));
     }
-    for (item, s) in stations {
+    Ok(views)
+}
+
+/// Side views at the positions nearest the `views` stations (PREFIX_view_S.svg, .png).
+fn draw_views(
+    r: &TraverseReport,
+    model: &quasistatic::model::Model,
+    terrain: &Terrain,
+    y: f64,
+    views: &[(&str, f64)],
+    prefix: &std::path::Path,
+    force: bool,
+) -> Result<()> {
+    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
+    for &(item, s) in views {
         let Some(p) = r
             .positions
             .iter()

@@ -54,6 +54,16 @@ pub enum SlipMeasure {
     FrictionCone,
 }
 
+impl SlipMeasure {
+    /// The measure's name in reports: `paper` (`|T|/N`) or `cone` (`sqrt(T^2 + L^2)/N`).
+    pub fn name(self) -> &'static str {
+        match self {
+            SlipMeasure::Traction => "paper",
+            SlipMeasure::FrictionCone => "cone",
+        }
+    }
+}
+
 /// A wheel: its contact forces as affine functions.
 #[derive(Debug, Clone)]
 pub struct Wheel {

@@ -536,17 +536,12 @@ mod tests {
         // Past the bound nothing is allocated (it was a capacity-overflow panic).
         assert!(Station::along(0.0, 1e12, 1e-6, 0.0, 0.0).is_empty());
     }
-}
-
-#[cfg(test)]
-mod failure_tests {
-    use super::PlaceFailure;
 
     /// `?` takes a placement failure into `Box<dyn Error>` (it was no `std::error::Error`).
     #[test]
     fn a_place_failure_is_a_std_error() {
         fn fails() -> Result<(), Box<dyn std::error::Error>> {
-            Err(PlaceFailure::NoConvergence { gap: 0.25 })?;
+            Err(super::PlaceFailure::NoConvergence { gap: 0.25 })?;
             Ok(())
         }
         let message = fails().err().map(|e| e.to_string()).unwrap_or_default();

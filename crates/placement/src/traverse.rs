@@ -6,7 +6,7 @@ use crate::lift::{LiftCache, lift_off};
 use crate::place::{Placement, Station, place};
 use crate::rover::Rover;
 use quasistatic_model::{Model, State};
-use quasistatic_optimize::{Chain, ChainReport, ChainStatus, SlipMeasure, optimize};
+use quasistatic_optimize::{Chain, ChainReport, ChainStatus, optimize};
 use quasistatic_statics::ReductionPlan;
 use quasistatic_terrain::Terrain;
 use serde::Serialize;
@@ -297,10 +297,7 @@ impl Traversal<'_> {
         };
         self.describe(&mut report, &placement);
         for (name, chain) in self.chains {
-            let measure = match chain.settings.measure {
-                SlipMeasure::Traction => "paper",
-                SlipMeasure::FrictionCone => "cone",
-            };
+            let measure = chain.settings.measure.name();
             let strategy = match optimize(model, plan, &placement.state, chain) {
                 Ok(r) => StrategyReport {
                     status: match r.status {
