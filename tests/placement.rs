@@ -562,7 +562,9 @@ fn stability_margins_shrink_on_a_slope() {
 }
 
 /// A symmetric rover on a symmetric obstacle (a step across the whole path) stays level
-/// sideways: zero roll, and the exact optimum loads its left and right wheels alike.
+/// sideways: zero roll, and the exact optimum loads its left and right wheels alike. Where the
+/// front wheel is in the step's corner the optimum to hold still is set by that wheel alone
+/// and leaves the others' loads free, so the symmetry is checked on the climbing optimum.
 #[test]
 fn a_symmetric_rover_on_a_symmetric_obstacle_has_no_roll() {
     let p = pipeline("shrimp");
@@ -580,7 +582,8 @@ fn a_symmetric_rover_on_a_symmetric_obstacle_has_no_roll() {
             pos.state["roll"]
         );
         assert!((pos.state["bogie_left"] - pos.state["bogie_right"]).abs() < 1e-9);
-        let n = &pos.strategies["exact"].normals;
+        let exact = &pos.strategies["exact"];
+        let n = &exact.climb.as_deref().unwrap_or(exact).normals;
         for (l, r) in [
             ("contact_left_front", "contact_right_front"),
             ("contact_left_rear", "contact_right_rear"),

@@ -505,7 +505,13 @@ fn write_csv(r: &TraverseReport, file: &std::path::Path, force: bool) -> Result<
         .to_vec();
     header.extend(vars.iter().cloned());
     for c in &chains {
-        for k in ["status", "max_ratio", "required_mu", "load_spread"] {
+        for k in [
+            "status",
+            "max_ratio",
+            "required_mu",
+            "climb_mu",
+            "load_spread",
+        ] {
             header.push(format!("{c}_{k}"));
         }
     }
@@ -527,6 +533,7 @@ fn write_csv(r: &TraverseReport, file: &std::path::Path, force: bool) -> Result<
                 row.push(s.map(|s| s.status.clone()).unwrap_or_default());
                 row.push(number(s.and_then(|s| s.max_ratio)));
                 row.push(number(s.and_then(|s| s.required_mu)));
+                row.push(number(s.and_then(|s| s.passing_mu())));
                 row.push(number(s.and_then(|s| s.load_spread)));
             }
             row
@@ -569,7 +576,36 @@ fn print_position(p: &PositionReport, out: &mut Out) -> Result<()> {
                     .collect::<Vec<_>>(),
                 if c.lifted { "  lifted" } else { "" }
             );
+            if let Some(b) = &c.behind {
+                outln!(
+                    out,
+                    "  {:<24} angle {:>9.5} rad  point {:?}  (second point of {k}{})",
+                    b.contact.as_deref().unwrap_or("-"),
+                    b.angle,
+                    b.point
+                        .iter()
+                        .map(|x| (x * 1e6).round() / 1e6)
+                        .collect::<Vec<_>>(),
+                    if b.contact.is_none() {
+                        ", carries no force"
+                    } else {
+                        ""
+                    }
+                );
+            }
         }
+    }
+    if let Some(c) = &p.climb {
+        outln!(
+            out,
+            "{} in a corner: `required friction` holds the rover still on both points; `to climb` releases the ground contact (its normal force at zero){}",
+            c.corners.join(", "),
+            if c.lifted.is_empty() {
+                String::new()
+            } else {
+                format!(", and {} lift", c.lifted.join(", "))
+            }
+        );
     }
     for (name, s) in &p.strategies {
         outln!(
@@ -582,6 +618,19 @@ fn print_position(p: &PositionReport, out: &mut Out) -> Result<()> {
         );
         if let Some(w) = &s.warning {
             outln!(out, "  warning: {w}");
+        }
+        if let Some(c) = &s.climb {
+            outln!(
+                out,
+                "  to climb: {} max_ratio {}, required friction {}{}",
+                c.status,
+                fmt_opt(c.max_ratio),
+                fmt_opt(c.required_mu),
+                c.message
+                    .as_deref()
+                    .map(|m| format!(" ({m})"))
+                    .unwrap_or_default()
+            );
         }
     }
     Ok(())
@@ -604,21 +653,46 @@ fn print_traverse(r: &TraverseReport, out: &mut Out) -> Result<()> {
         if !p.lifted.is_empty() {
             line.push_str(&format!("  lifted: {}", p.lifted.join(", ")));
         }
+        if let Some(c) = &p.climb {
+            let climbs: Vec<String> = names
+                .iter()
+                .map(|n| fmt_opt(p.strategies.get(*n).and_then(|s| s.passing_mu())))
+                .collect();
+            line.push_str(&format!(
+                "  corner: {} (to climb: {})",
+                c.corners.join(", "),
+                climbs.join(" ")
+            ));
+        }
         outln!(out, "{line}");
     }
+    let corners = r.positions.iter().any(|p| p.climb.is_some());
     outln!(
         out,
-        "required friction coefficient along the path (largest sqrt(T^2 + L^2)/N):"
+        "required friction coefficient along the path (largest sqrt(T^2 + L^2)/N){}:",
+        if corners {
+            ", to hold still at each position and to drive (climbing where a wheel is in a corner)"
+        } else {
+            ""
+        }
     );
+    let none = || "- (some position has no solution)".to_string();
     for (n, v) in &r.summary.required_mu {
-        outln!(
-            out,
-            "  {n:<14} {}",
-            v.map_or(
-                "- (some position has no solution)".to_string(),
-                |x| format!("{x:.4}")
-            )
-        );
+        let drive = r.summary.climb_mu.get(n).copied().flatten();
+        if corners {
+            outln!(
+                out,
+                "  {n:<14} hold {}  drive {}",
+                v.map_or_else(none, |x| format!("{x:.4}")),
+                drive.map_or_else(none, |x| format!("{x:.4}"))
+            );
+        } else {
+            outln!(
+                out,
+                "  {n:<14} {}",
+                v.map_or_else(none, |x| format!("{x:.4}"))
+            );
+        }
     }
     Ok(())
 }

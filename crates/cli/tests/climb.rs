@@ -198,10 +198,11 @@ fn climb_plot_draws_the_envelope() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// The required friction of a path is its supremum: just after a wheel meets an edge (where it
+/// The friction to drive a path is its supremum: just after a wheel meets an edge (where it
 /// peaks) no position needs more than the sweep reports, however close to the event it is
 /// placed. Sampled 2^-12 of the spacing after the event, ThreeWheels' sweep missed the peak
-/// by 5e-5 relative.
+/// by 5e-5 relative. At the event the wheel is in the corner, and the figure to drive on is
+/// the climbing one (the ground contact released); holding still there needs less.
 #[test]
 fn the_required_friction_of_a_path_is_its_supremum_at_the_events() {
     let terrain = "step:at=0.8,height=0.02";
@@ -223,7 +224,12 @@ fn the_required_friction_of_a_path_is_its_supremum_at_the_events() {
     ]);
     assert_eq!(code, Some(0), "{stderr}");
     let v: Value = serde_json::from_str(&stdout).unwrap();
-    let required = v["summary"]["required_mu"]["exact"].as_f64().unwrap();
+    let required = v["summary"]["climb_mu"]["exact"].as_f64().unwrap();
+    let holding = v["summary"]["required_mu"]["exact"].as_f64().unwrap();
+    assert!(
+        holding <= required,
+        "{holding} to hold, {required} to drive"
+    );
     let events: Vec<f64> = v["positions"]
         .as_array()
         .unwrap()
@@ -254,7 +260,13 @@ fn the_required_friction_of_a_path_is_its_supremum_at_the_events() {
             ]);
             assert_eq!(code, Some(0), "{stderr}");
             let p: Value = serde_json::from_str(&stdout).unwrap();
-            if let Some(mu) = p["strategies"]["exact"]["required_mu"].as_f64() {
+            let exact = &p["strategies"]["exact"];
+            let passing = if exact["climb"].is_object() {
+                &exact["climb"]["required_mu"]
+            } else {
+                &exact["required_mu"]
+            };
+            if let Some(mu) = passing.as_f64() {
                 assert!(
                     mu <= required * (1.0 + 1e-9),
                     "at s = {at} the rover needs {mu}, above the path's {required}"

@@ -212,9 +212,11 @@ fn exit_statuses_are_documented_and_returned() {
         "Chain(stages: [(stage: EqualTorques(()))], settings: (reference: false))\n",
     )
     .unwrap();
+    // (An isostatic model: on a hyperstatic one the contact forces the equal torques leave
+    // free are chosen for a valid point.)
     let args = [
         "optimize",
-        &model("shrimp_rigid"),
+        &model("three_wheels"),
         "--state",
         "step_front",
         "--chain",

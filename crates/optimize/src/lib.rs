@@ -26,6 +26,7 @@ pub mod chain;
 pub mod conic;
 pub mod dense_lp;
 pub mod problem;
+mod redistribute;
 pub mod run;
 pub mod stages;
 pub mod violation;

@@ -190,6 +190,8 @@ fn run_chain(
 ) -> Result<(ChainState, Vec<StageReport>), OptimizeError> {
     let mut state = ChainState::default();
     let mut reports = Vec::new();
+    // The forces the torques leave free (hyperstatic contacts), once per state.
+    let stress = crate::redistribute::self_stress_basis(problem);
     for step in chain.steps() {
         let run = match step.when {
             Condition::Always => true,
@@ -206,6 +208,21 @@ fn run_chain(
         }
         let t = Instant::now();
         let mut r = step.stage.run(problem, &state)?;
+        if !step.certifies
+            && let Some(z) = &r.point
+            && let Some(better) = crate::redistribute::redistribute(problem, &stress, z)
+        {
+            r.objective = Some(problem.objective(&better));
+            if r.status == StageStatus::Invalid {
+                r.status = StageStatus::Solved;
+            }
+            if !r.note.is_empty() {
+                r.note.push_str("; ");
+            }
+            r.note
+                .push_str("the contact forces its torques leave free chosen for the least slip");
+            r.point = Some(better);
+        }
         r.micros = t.elapsed().as_secs_f64() * 1e6;
         accept(problem, &mut state, &mut r);
         if step.certifies

@@ -18,19 +18,20 @@ pub mod mjcf;
 mod place;
 mod rover;
 mod stability;
+mod submodel;
 mod traverse;
 
-pub use lift::{LiftCache, SubModel};
 /// The matrix type of poses (nalgebra's).
 pub use nalgebra::{Matrix3, Vector3};
 pub use place::{
-    GAP_TOLERANCE, MAX_STATIONS, PlaceFailure, Placement, Station, WheelPlacement, place,
+    GAP_TOLERANCE, MAX_STATIONS, PlaceFailure, Placement, Station, Touch, WheelPlacement, place,
 };
 pub use rover::{Rover, WheelSlot};
 pub use stability::{Stability, stability};
+pub use submodel::{LiftCache, SecondContact, SubModel};
 pub use traverse::{
-    ContactPose, JointPose, PartPose, PositionReport, StrategyReport, Summary, Traversal,
-    TraverseReport, status,
+    BehindPose, ClimbReport, ContactPose, JointPose, PartPose, PositionReport, StrategyReport,
+    Summary, Traversal, TraverseReport, status,
 };
 
 /// Why a model cannot be placed at all.

@@ -14,60 +14,13 @@ use crate::place::{
     GAP_TOLERANCE, Placement, Snapshot, backtrack, finish, gaps, limit_step, max_abs, snapshot,
     solve_square, unknowns_of,
 };
+use crate::submodel::SubModel;
 use crate::traverse::{Traversal, status};
 use quasistatic_model::Model;
 use quasistatic_optimize::problem::{Problem, SlipMeasure};
 use quasistatic_optimize::violation::least_violation;
 use quasistatic_statics::ReductionPlan;
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
-
-/// A model without some contacts, with its plan.
-pub struct SubModel {
-    /// The model.
-    pub model: Model,
-    /// Its plan.
-    pub plan: ReductionPlan,
-}
-
-/// The sub-models by model and set of lifted contacts, built on first use and shared by the
-/// threads of a sweep. A model is known by its fingerprint (a hash of its whole schema, every
-/// parameter value included), so that one cache shared by the variants of a design never
-/// hands one variant another's sub-model.
-#[derive(Default)]
-pub struct LiftCache {
-    map: Mutex<HashMap<LiftKey, Arc<SubModel>>>,
-}
-
-/// A model's fingerprint and its lifted contacts, sorted.
-type LiftKey = (u64, Vec<String>);
-
-impl LiftCache {
-    /// An empty cache.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    fn get(&self, model: &Model, lifted: &[String]) -> Result<Arc<SubModel>, String> {
-        let mut names = lifted.to_vec();
-        names.sort();
-        let key = (model.fingerprint(), names);
-        if let Ok(map) = self.map.lock()
-            && let Some(s) = map.get(&key)
-        {
-            return Ok(s.clone());
-        }
-        let mut spec = model.spec().clone();
-        spec.contacts.retain(|c| !key.1.contains(&c.name));
-        let sub = quasistatic_model::from_spec(&spec).map_err(|e| e.to_string())?;
-        let plan = ReductionPlan::new(&sub);
-        let s = Arc::new(SubModel { model: sub, plan });
-        if let Ok(mut map) = self.map.lock() {
-            map.insert(key, s.clone());
-        }
-        Ok(s)
-    }
-}
+use std::sync::Arc;
 
 /// Largest normal force deficit (N) that still counts as `N_i >= n_min`.
 const NORMAL_TOLERANCE: f64 = 1e-9;
@@ -110,15 +63,25 @@ fn wheels_to_lift(
         .collect())
 }
 
-/// What [`lift_off`] gives: the final placement and, when wheels lift, the sub-model without
-/// their contacts.
+/// What [`lift_off`] gives: the final placement and, when wheels lift or touch at two
+/// points, the sub-model the statics run on (its state is [`SubModel::state`] of the
+/// placement).
 pub(crate) type Lifted = (Placement, Option<Arc<SubModel>>);
 
 /// Lifts the wheels that must lift and settles the rest; on failure the status word, the
 /// reason and the last placement.
+///
+/// With `corners`, a wheel that touches the terrain at two points (in a step's corner) has
+/// both in the statics, its rearmost point as a second contact: the rover holding still. A
+/// point whose normal force cannot reach `n_min` while the wheel's other point can is
+/// released without moving the rover (the wheel still touches at the other); a wheel whose
+/// points both fail lifts. Without `corners`, every wheel has its foremost point only: the
+/// ground contact of a wheel in a corner is released, the lift-off condition of climbing the
+/// step.
 pub(crate) fn lift_off(
     t: &Traversal,
     mut placement: Placement,
+    corners: bool,
 ) -> Result<Lifted, (&'static str, String, Placement)> {
     let n_min = t
         .chains
@@ -132,21 +95,47 @@ pub(crate) fn lift_off(
         .filter(|w| w.lifted)
         .map(|w| w.contact.clone())
         .collect();
-    let mut sub: Option<Arc<SubModel>> = if lifted.is_empty() {
-        None
-    } else {
-        Some(
-            t.lifts
-                .get(t.model, &lifted)
-                .map_err(|e| (status::NO_PLACEMENT, e, placement.clone()))?,
-        )
-    };
-    for _ in 0..t.rover.wheels.len() {
-        let (model, plan) = match &sub {
-            Some(s) => (&s.model, &s.plan),
-            None => (t.model, t.plan),
+    // Wheels in a corner whose foremost point, or whose rearmost point, carries no force.
+    let mut front_released: Vec<String> = Vec::new();
+    let mut rear_released: Vec<String> = Vec::new();
+    let wheels = t.rover.wheels.len();
+    for _ in 0..=2 * wheels {
+        // The corners of the current placement (settling moves the wheels).
+        let doubled: Vec<String> = if corners {
+            placement
+                .wheels
+                .iter()
+                .filter(|w| !w.lifted && w.behind.is_some() && !rear_released.contains(&w.contact))
+                .map(|w| w.contact.clone())
+                .collect()
+        } else {
+            Vec::new()
         };
-        let more = wheels_to_lift(model, plan, &placement.state, n_min).map_err(|e| {
+        front_released.retain(|c| doubled.contains(c));
+        let mut removed = lifted.clone();
+        removed.extend(front_released.iter().cloned());
+        let sub = if removed.is_empty() && doubled.is_empty() {
+            None
+        } else {
+            Some(
+                t.lifts
+                    .get(t.model, &removed, &doubled)
+                    .map_err(|e| (status::NO_PLACEMENT, e, placement.clone()))?,
+            )
+        };
+        let (model, plan, state) = match &sub {
+            Some(s) => (
+                &s.model,
+                &s.plan,
+                std::borrow::Cow::Owned(s.state(&placement)),
+            ),
+            None => (
+                t.model,
+                t.plan,
+                std::borrow::Cow::Borrowed(&placement.state),
+            ),
+        };
+        let more = wheels_to_lift(model, plan, &state, n_min).map_err(|e| {
             // With wheels lifted, a configuration the statics cannot balance is a rover that
             // would fall; with every wheel down it is a failure of the placement.
             let word = if lifted.is_empty() {
@@ -159,18 +148,47 @@ pub(crate) fn lift_off(
         if more.is_empty() {
             return Ok((placement, sub));
         }
-        lifted.extend(more);
-        if lifted.len() >= t.rover.wheels.len() {
+        // Sort the failing contacts into released points and lifting wheels.
+        let second_of = |name: &str| {
+            sub.as_ref()
+                .and_then(|s| s.second_named(name))
+                .map(|c| c.of.clone())
+        };
+        let mut lifting: Vec<String> = Vec::new();
+        for name in &more {
+            if let Some(of) = second_of(name) {
+                // The rearmost point fails: the wheel rests on its foremost one, unless that
+                // fails (or was released) too.
+                if more.contains(&of) || front_released.contains(&of) {
+                    lifting.push(of);
+                } else {
+                    rear_released.push(of);
+                }
+            } else if doubled.contains(name) {
+                let rear_fails = more.iter().any(|m| second_of(m).as_deref() == Some(name));
+                if rear_fails {
+                    lifting.push(name.clone());
+                } else {
+                    front_released.push(name.clone());
+                }
+            } else {
+                lifting.push(name.clone());
+            }
+        }
+        lifting.sort();
+        lifting.dedup();
+        if lifting.is_empty() {
+            continue;
+        }
+        front_released.retain(|c| !lifting.contains(c));
+        lifted.extend(lifting);
+        if lifted.len() >= wheels {
             return Err((
                 status::TIPS,
                 "every wheel would lift: no quasi-static configuration".into(),
                 placement,
             ));
         }
-        let s = t
-            .lifts
-            .get(t.model, &lifted)
-            .map_err(|e| (status::NO_PLACEMENT, e, placement.clone()))?;
         let indices: Vec<usize> = t
             .rover
             .wheels
@@ -189,7 +207,6 @@ pub(crate) fn lift_off(
                 placement.clone(),
             )
         })?;
-        sub = Some(s);
     }
     Err((
         status::TIPS,
@@ -399,42 +416,4 @@ fn dotv(a: &[f64], b: &[f64]) -> f64 {
 /// when no single hanging wheel gives a configuration.
 pub(crate) fn hang(t: &Traversal, from: &Placement, station: crate::Station) -> Option<Placement> {
     (0..t.rover.wheels.len()).find_map(|i| settle(t, from, station, &[i]).ok())
-}
-
-#[cfg(test)]
-#[allow(clippy::unwrap_used)]
-mod tests {
-    use super::*;
-
-    fn three_wheels(parameters: &[(String, f64)]) -> Model {
-        let path = format!(
-            "{}/../../models/three_wheels.ron",
-            env!("CARGO_MANIFEST_DIR")
-        );
-        quasistatic_model::load_file_with(path, parameters).unwrap()
-    }
-
-    /// A cache shared by a model and its design variant keeps their sub-models apart (keyed by
-    /// contact names alone it gave the variant with `m_body = 30` the nominal model's normal
-    /// forces).
-    #[test]
-    fn a_lift_cache_shared_by_design_variants_keeps_their_sub_models_apart() {
-        let nominal = three_wheels(&[]);
-        let heavy = three_wheels(&[("m_body".into(), 30.0)]);
-        let cache = LiftCache::new();
-        let lifted = ["contact_front".to_string()];
-        let a = cache.get(&nominal, &lifted).unwrap();
-        let b = cache.get(&heavy, &lifted).unwrap();
-        let m_body = |m: &Model| {
-            m.parameters
-                .iter()
-                .find(|p| p.name == "m_body")
-                .unwrap()
-                .value
-        };
-        assert_eq!(m_body(&a.model), 10.0);
-        assert_eq!(m_body(&b.model), 30.0);
-        // And the same model finds its own again.
-        assert!(Arc::ptr_eq(&a, &cache.get(&nominal, &lifted).unwrap()));
-    }
 }

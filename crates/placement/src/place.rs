@@ -75,6 +75,20 @@ pub struct WheelPlacement {
     pub touching: usize,
     /// True when the wheel is lifted (its contact removed).
     pub lifted: bool,
+    /// Where the wheel touches at two points or more (in a step's corner: the ground and the
+    /// face), the rearmost one; `point` and `angle` are then the foremost one, the point the
+    /// wheel climbs onto when it drives forward. The statics take both (see
+    /// [`crate::SubModel`]).
+    pub behind: Option<Touch>,
+}
+
+/// A second point where a wheel touches the terrain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Touch {
+    /// The point, world frame, m.
+    pub point: Vector3<f64>,
+    /// Its contact angle (as [`WheelPlacement::angle`]), rad.
+    pub angle: f64,
 }
 
 /// A placed rover: its closed state, its root's world pose and its wheels.
@@ -487,8 +501,19 @@ pub(crate) fn finish(
     let mut events = Vec::new();
     for (i, w) in rover.wheels.iter().enumerate() {
         let c = &snap.contacts[i];
-        state.values[w.angle_var] = c.angle;
         let is_lifted = lifted.contains(&i);
+        // A wheel in a corner takes its foremost point as its contact, whichever point is
+        // nearer by rounding, and keeps the rearmost as its second point.
+        let touching = c.touching();
+        let corner = match (touching.first(), touching.last()) {
+            (Some(rear), Some(front)) if touching.len() > 1 && !is_lifted => Some((rear, front)),
+            _ => None,
+        };
+        let (point, angle) = match corner {
+            Some((_, front)) => (Vector3::from(front.point), front.angle),
+            None => (Vector3::from(c.point), c.angle),
+        };
+        state.values[w.angle_var] = angle;
         if c.touching_count() > 1 && !is_lifted {
             events.push(format!(
                 "the wheel of contact `{}` touches the terrain at {} points",
@@ -499,11 +524,15 @@ pub(crate) fn finish(
         wheels.push(WheelPlacement {
             contact: w.contact.clone(),
             centre: snap.rotation * snap.eval.centres[i] + snap.translation,
-            point: Vector3::from(c.point),
-            angle: c.angle,
+            point,
+            angle,
             gap: c.gap,
             touching: c.touching_count(),
             lifted: is_lifted,
+            behind: corner.map(|(rear, _)| Touch {
+                point: Vector3::from(rear.point),
+                angle: rear.angle,
+            }),
         });
     }
     let closure_residual = model.closure.residual(&state);

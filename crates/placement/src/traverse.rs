@@ -2,9 +2,10 @@
 //! parallel over the stations the lift-off check, the settling of lifted wheels and the
 //! optimiser chains; the report that `quasistatic traverse --json` prints.
 
-use crate::lift::{LiftCache, lift_off};
+use crate::lift::lift_off;
 use crate::place::{Placement, Station, place};
 use crate::rover::Rover;
+use crate::submodel::LiftCache;
 use quasistatic_model::{Model, State};
 use quasistatic_optimize::{Chain, ChainReport, ChainStatus, optimize};
 use quasistatic_statics::ReductionPlan;
@@ -53,6 +54,39 @@ pub struct ContactPose {
     pub angle: f64,
     /// True when the wheel is lifted.
     pub lifted: bool,
+    /// Where the wheel touches at two points (in a step's corner), the rearmost; `point` and
+    /// `angle` are then the foremost.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub behind: Option<BehindPose>,
+}
+
+/// The rearmost point of a wheel that touches the terrain at two.
+#[derive(Debug, Clone, Serialize)]
+pub struct BehindPose {
+    /// The point.
+    pub point: Vec<f64>,
+    /// Its contact angle, rad.
+    pub angle: f64,
+    /// The name its forces have in the strategies (`<contact>_behind`), when the statics
+    /// hold the rover on both points; none when the point carries no force (released).
+    pub contact: Option<String>,
+}
+
+/// The climbing configuration of a position where wheels touch at two points: each such
+/// wheel on its foremost point only (the ground contact's normal force at zero, the lift-off
+/// condition of climbing a step), lift-off and settling as usual.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClimbReport {
+    /// The contacts of the wheels that touch at two points.
+    pub corners: Vec<String>,
+    /// `placed`, `lift_off`, `tips` or `no_placement` (see [`status`]), for the climbing
+    /// configuration.
+    pub status: String,
+    /// Why, for `tips` and `no_placement`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+    /// The contacts whose wheels lift in the climbing configuration.
+    pub lifted: Vec<String>,
 }
 
 /// One chain's result at a position.
@@ -89,6 +123,11 @@ pub struct StrategyReport {
     /// Why there is no result.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
+    /// Where wheels touch the terrain at two points (a wheel in a step's corner), the chain
+    /// in the climbing configuration (see [`ClimbReport`]): its `required_mu` is the friction
+    /// to climb, while this report's is the friction to hold still on both points.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub climb: Option<Box<StrategyReport>>,
 }
 
 /// One position of a sweep.
@@ -122,14 +161,23 @@ pub struct PositionReport {
     /// Static stability margin and force-angle measure (null where fewer than two wheels, or
     /// three in space, support the rover).
     pub stability: Option<crate::stability::Stability>,
+    /// Where wheels touch the terrain at two points, the climbing configuration, whose
+    /// results are each strategy's `climb`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub climb: Option<ClimbReport>,
 }
 
 /// Summary of a sweep.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
     /// Per chain: the largest `required_mu` along the path (the friction the chain's torques
-    /// need, lateral forces included), or null where some position failed.
+    /// need to hold the rover still at each position, lateral forces included), or null where
+    /// some position failed.
     pub required_mu: BTreeMap<String, Option<f64>>,
+    /// Per chain: the friction to drive the path, the largest of
+    /// [`StrategyReport::passing_mu`] (the climbing figure where a wheel touches at two
+    /// points, `required_mu` elsewhere), or null where some position failed.
+    pub climb_mu: BTreeMap<String, Option<f64>>,
     /// Positions by status.
     pub statuses: BTreeMap<String, usize>,
 }
@@ -269,6 +317,7 @@ impl Traversal<'_> {
             strategies: BTreeMap::new(),
             closure_residual: None,
             stability: None,
+            climb: None,
         };
         let placement = match placed {
             Ok(p) => p,
@@ -277,7 +326,8 @@ impl Traversal<'_> {
                 return report;
             }
         };
-        let (placement, sub) = match lift_off(self, placement) {
+        let climbing = placement.clone();
+        let (placement, sub) = match lift_off(self, placement, true) {
             Ok(x) => x,
             Err((word, message, placement)) => {
                 report.status = word.into();
@@ -286,80 +336,110 @@ impl Traversal<'_> {
                 return report;
             }
         };
-        let (model, plan) = match &sub {
-            Some(s) => (&s.model, &s.plan),
-            None => (self.model, self.plan),
-        };
         report.status = if placement.wheels.iter().any(|w| w.lifted) {
             status::LIFT_OFF.into()
         } else {
             status::PLACED.into()
         };
         self.describe(&mut report, &placement);
-        for (name, chain) in self.chains {
-            let measure = chain.settings.measure.name();
-            let strategy = match optimize(model, plan, &placement.state, chain) {
-                Ok(r) => StrategyReport {
-                    status: match r.status {
-                        ChainStatus::Solved => "solved",
-                        ChainStatus::Infeasible => "infeasible",
-                        ChainStatus::NotConverged => "not_converged",
-                        _ => "failed",
-                    }
-                    .into(),
-                    max_ratio: (r.status == ChainStatus::Solved).then_some(r.max_ratio),
-                    required_mu: (r.status == ChainStatus::Solved).then(|| required_friction(&r)),
-                    measure,
-                    warning: (r.status == ChainStatus::Solved)
-                        .then(|| understated(&r))
-                        .flatten(),
-                    torques: r.torques.iter().cloned().collect(),
-                    normals: r
-                        .contacts
-                        .iter()
-                        .map(|c| (c.contact.clone(), c.normal))
-                        .collect(),
-                    tractions: r
-                        .contacts
-                        .iter()
-                        .map(|c| (c.contact.clone(), c.tangential))
-                        .collect(),
-                    laterals: r
-                        .contacts
-                        .iter()
-                        .filter_map(|c| Some((c.contact.clone(), c.lateral?)))
-                        .collect(),
-                    rolling: r
-                        .contacts
-                        .iter()
-                        .filter_map(|c| Some((c.contact.clone(), c.rolling_coefficient?)))
-                        .collect(),
-                    load_spread: (r.status == ChainStatus::Solved).then(|| {
-                        let n = r.contacts.iter().map(|c| c.normal);
-                        let max = n.clone().fold(f64::NEG_INFINITY, f64::max);
-                        let min = n.fold(f64::INFINITY, f64::min);
-                        max / min
-                    }),
-                    message: None,
-                },
-                Err(e) => StrategyReport {
-                    status: "error".into(),
-                    max_ratio: None,
-                    required_mu: None,
-                    measure,
-                    warning: None,
-                    torques: BTreeMap::new(),
-                    normals: BTreeMap::new(),
-                    tractions: BTreeMap::new(),
-                    laterals: BTreeMap::new(),
-                    rolling: BTreeMap::new(),
-                    load_spread: None,
-                    message: Some(e.to_string()),
-                },
-            };
-            report.strategies.insert(name.clone(), strategy);
+        report.strategies = self.strategies(&placement, sub.as_deref());
+        // Wheels whose two points both carry the rover: the climbing figure releases the
+        // rearmost (the ground contact's normal force at zero).
+        let corners: Vec<&crate::SecondContact> = sub
+            .as_deref()
+            .map(|s| {
+                s.second
+                    .iter()
+                    .filter(|c| !s.removed.contains(&c.of))
+                    .collect()
+            })
+            .unwrap_or_default();
+        for c in &corners {
+            if let Some(pose) = report.contacts.get_mut(&c.of)
+                && let Some(behind) = &mut pose.behind
+            {
+                behind.contact = Some(c.name.clone());
+            }
+        }
+        if !corners.is_empty() {
+            report.climb = Some(self.climb(climbing, &mut report.strategies));
         }
         report
+    }
+
+    /// The climbing configuration of a position whose wheels touch at two points: every
+    /// wheel on its foremost point only, lift-off and settling as usual; its chains' results
+    /// go into each strategy's `climb`.
+    fn climb(
+        &self,
+        placement: Placement,
+        strategies: &mut BTreeMap<String, StrategyReport>,
+    ) -> ClimbReport {
+        let corners: Vec<String> = placement
+            .wheels
+            .iter()
+            .filter(|w| !w.lifted && w.behind.is_some())
+            .map(|w| w.contact.clone())
+            .collect();
+        let (placement, sub) = match lift_off(self, placement, false) {
+            Ok(x) => x,
+            Err((word, message, placement)) => {
+                let lifted = lifted_of(&placement);
+                for s in strategies.values_mut() {
+                    s.climb = Some(Box::new(StrategyReport::error(
+                        s.measure,
+                        format!("no climbing configuration: {message}"),
+                    )));
+                }
+                return ClimbReport {
+                    corners,
+                    status: word.into(),
+                    message: Some(message),
+                    lifted,
+                };
+            }
+        };
+        let mut results = self.strategies(&placement, sub.as_deref());
+        for (name, s) in strategies.iter_mut() {
+            s.climb = results.remove(name).map(Box::new);
+        }
+        ClimbReport {
+            corners,
+            status: if placement.wheels.iter().any(|w| w.lifted) {
+                status::LIFT_OFF.into()
+            } else {
+                status::PLACED.into()
+            },
+            message: None,
+            lifted: lifted_of(&placement),
+        }
+    }
+
+    /// Every chain at a placement, on `sub` when wheels lift or touch at two points.
+    fn strategies(
+        &self,
+        placement: &Placement,
+        sub: Option<&crate::SubModel>,
+    ) -> BTreeMap<String, StrategyReport> {
+        let sub_state;
+        let (model, plan, state) = match sub {
+            Some(s) => {
+                sub_state = s.state(placement);
+                (&s.model, &s.plan, &sub_state)
+            }
+            None => (self.model, self.plan, &placement.state),
+        };
+        self.chains
+            .iter()
+            .map(|(name, chain)| {
+                let measure = chain.settings.measure.name();
+                let strategy = match optimize(model, plan, state, chain) {
+                    Ok(r) => StrategyReport::of(&r, measure),
+                    Err(e) => StrategyReport::error(measure, e.to_string()),
+                };
+                (name.clone(), strategy)
+            })
+            .collect()
     }
 
     /// Fills the geometry of a report from a placement.
@@ -414,6 +494,11 @@ impl Traversal<'_> {
                     point: vector(planar, &w.point),
                     angle: w.angle,
                     lifted: w.lifted,
+                    behind: w.behind.map(|b| BehindPose {
+                        point: vector(planar, &b.point),
+                        angle: b.angle,
+                        contact: None,
+                    }),
                 },
             );
         }
@@ -483,30 +568,115 @@ impl Traversal<'_> {
     /// The summary of `positions`: per chain the largest `required_mu` (null where a position
     /// has none), and the positions by status.
     pub fn summary(&self, positions: &[PositionReport]) -> Summary {
-        let mut required_mu = BTreeMap::new();
-        for (name, _) in self.chains {
-            let mut worst: Option<f64> = Some(0.0);
-            for p in positions {
-                let ratio = p.strategies.get(name).and_then(|s| s.required_mu);
-                worst = match (worst, ratio) {
-                    (Some(a), Some(b)) => Some(a.max(b)),
-                    _ => None,
-                };
+        let worst = |figure: &dyn Fn(&StrategyReport) -> Option<f64>| {
+            let mut out = BTreeMap::new();
+            for (name, _) in self.chains {
+                let mut worst: Option<f64> = (!positions.is_empty()).then_some(0.0);
+                for p in positions {
+                    let ratio = p.strategies.get(name).and_then(figure);
+                    worst = match (worst, ratio) {
+                        (Some(a), Some(b)) => Some(a.max(b)),
+                        _ => None,
+                    };
+                }
+                out.insert(name.clone(), worst);
             }
-            if positions.is_empty() {
-                worst = None;
-            }
-            required_mu.insert(name.clone(), worst);
-        }
+            out
+        };
+        let required_mu = worst(&|s| s.required_mu);
+        let climb_mu = worst(&StrategyReport::passing_mu);
         let mut statuses = BTreeMap::new();
         for p in positions {
             *statuses.entry(p.status.clone()).or_insert(0) += 1;
         }
         Summary {
             required_mu,
+            climb_mu,
             statuses,
         }
     }
+}
+
+impl StrategyReport {
+    /// The report of a chain's result.
+    fn of(r: &ChainReport, measure: &'static str) -> StrategyReport {
+        let solved = r.status == ChainStatus::Solved;
+        let contacts = &r.contacts;
+        StrategyReport {
+            status: match r.status {
+                ChainStatus::Solved => "solved",
+                ChainStatus::Infeasible => "infeasible",
+                ChainStatus::NotConverged => "not_converged",
+                _ => "failed",
+            }
+            .into(),
+            max_ratio: solved.then_some(r.max_ratio),
+            required_mu: solved.then(|| required_friction(r)),
+            measure,
+            warning: solved.then(|| understated(r)).flatten(),
+            torques: r.torques.iter().cloned().collect(),
+            normals: contacts
+                .iter()
+                .map(|c| (c.contact.clone(), c.normal))
+                .collect(),
+            tractions: contacts
+                .iter()
+                .map(|c| (c.contact.clone(), c.tangential))
+                .collect(),
+            laterals: contacts
+                .iter()
+                .filter_map(|c| Some((c.contact.clone(), c.lateral?)))
+                .collect(),
+            rolling: contacts
+                .iter()
+                .filter_map(|c| Some((c.contact.clone(), c.rolling_coefficient?)))
+                .collect(),
+            load_spread: solved.then(|| {
+                let n = contacts.iter().map(|c| c.normal);
+                let max = n.clone().fold(f64::NEG_INFINITY, f64::max);
+                let min = n.fold(f64::INFINITY, f64::min);
+                max / min
+            }),
+            message: None,
+            climb: None,
+        }
+    }
+
+    /// The report of a chain that gave no result.
+    fn error(measure: &'static str, message: String) -> StrategyReport {
+        StrategyReport {
+            status: "error".into(),
+            max_ratio: None,
+            required_mu: None,
+            measure,
+            warning: None,
+            torques: BTreeMap::new(),
+            normals: BTreeMap::new(),
+            tractions: BTreeMap::new(),
+            laterals: BTreeMap::new(),
+            rolling: BTreeMap::new(),
+            load_spread: None,
+            message: Some(message),
+            climb: None,
+        }
+    }
+
+    /// The friction coefficient needed to drive through the position: the climbing figure
+    /// (`climb.required_mu`) where a wheel touches at two points, else `required_mu`.
+    pub fn passing_mu(&self) -> Option<f64> {
+        match &self.climb {
+            Some(c) => c.required_mu,
+            None => self.required_mu,
+        }
+    }
+}
+
+fn lifted_of(p: &Placement) -> Vec<String> {
+    p.wheels
+        .iter()
+        .filter(|w| w.lifted)
+        .map(|w| w.contact.clone())
+        .collect()
 }
 
 /// The friction coefficient the torques of `r` need: the largest friction-cone ratio

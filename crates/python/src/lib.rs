@@ -763,6 +763,12 @@ fn traverse_columns<'py>(py: Python<'py>, r: &TraverseReport) -> PyResult<Bound<
                 .collect::<Vec<_>>(),
         )?;
         d.set_item(
+            format!("{c}_climb_mu"),
+            ps.iter()
+                .map(|p| nan(s(p).and_then(|s| s.passing_mu())))
+                .collect::<Vec<_>>(),
+        )?;
+        d.set_item(
             format!("{c}_load_spread"),
             ps.iter()
                 .map(|p| nan(s(p).and_then(|s| s.load_spread)))
