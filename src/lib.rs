@@ -168,6 +168,10 @@ pub struct MjcfExport<'a> {
     pub chain_name: &'a str,
     /// The wheels' friction coefficient.
     pub mu: f64,
+    /// Where a wheel is in a step's corner, export the climbing configuration's torques (the
+    /// ground contact released, see `StrategyReport::climb`) instead of those that hold the
+    /// rover still on both points; an error where no wheel is in a corner.
+    pub climbing: bool,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -392,16 +396,50 @@ impl Pipeline {
                         state.set(var, *value)?;
                     }
                     let strategy = position.strategies.get(&name);
+                    let strategy = match (export.climbing, strategy) {
+                        (false, s) => s,
+                        (true, Some(s)) => match (&position.climb, &s.climb) {
+                            (Some(c), Some(climb)) if c.lifted.is_empty() => Some(climb.as_ref()),
+                            (Some(c), Some(_)) => {
+                                return Err(MjcfError::Pose(format!(
+                                    "the climbing configuration at s = {} lifts {}, a pose the export does not have: export the rover holding still",
+                                    station.x,
+                                    c.lifted.join(", ")
+                                ))
+                                .into());
+                            }
+                            _ => {
+                                return Err(MjcfError::Pose(format!(
+                                    "no wheel is in a corner at s = {}, so there is no climbing configuration: drop the climbing option",
+                                    station.x
+                                ))
+                                .into());
+                            }
+                        },
+                        (true, None) => None,
+                    };
                     let (torques, rolling) = match strategy {
-                        Some(s) if s.status == "solved" => (
-                            s.torques.clone(),
-                            s.rolling
-                                .iter()
-                                .map(|(c, rho)| {
-                                    (c.clone(), -rho * s.normals.get(c).copied().unwrap_or(0.0))
-                                })
-                                .collect(),
-                        ),
+                        Some(s) if s.status == "solved" => {
+                            // A wheel's couple sums over its points (a second point's contact
+                            // is named `<contact>_behind`).
+                            let wheel_of = |c: &String| {
+                                position
+                                    .contacts
+                                    .iter()
+                                    .find(|(_, pose)| {
+                                        pose.behind
+                                            .as_ref()
+                                            .is_some_and(|b| b.contact.as_ref() == Some(c))
+                                    })
+                                    .map_or_else(|| c.clone(), |(of, _)| of.clone())
+                            };
+                            let mut rolling = std::collections::BTreeMap::new();
+                            for (c, rho) in &s.rolling {
+                                *rolling.entry(wheel_of(c)).or_insert(0.0) +=
+                                    -rho * s.normals.get(c).copied().unwrap_or(0.0);
+                            }
+                            (s.torques.clone(), rolling)
+                        }
                         s => {
                             return Err(MjcfError::Torques(format!(
                                 "the `{name}` chain has no solved torques at s = {}: {}",

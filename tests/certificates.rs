@@ -489,3 +489,67 @@ fn certificates_hold_over_thousands_of_states() {
         assert_clean(&tally, 4 * 1000, false);
     }
 }
+
+/// Holding still with a wheel in a step's corner: the model with the wheel's second contact
+/// (hyperstatic: the wheel can be squeezed between the ground and the face) is certified
+/// against the independent formulation, at the Shrimp's corner station of issue 20 and at
+/// ThreeWheels' three corners, for both measures and at the nominal and a binding motor limit.
+#[test]
+fn certificates_of_a_wheel_in_a_corner_hold_against_clarabel() {
+    use quasistatic::placement::{LiftCache, Rover, Station, place};
+    use quasistatic::terrain::Terrain;
+    let cases = [
+        ("shrimp", "step:at=0.5,height=0.1", vec![0.2]),
+        // Just past each wheel's corner event (found by `traverse`'s event search).
+        (
+            "three_wheels",
+            "step:at=0.8,height=0.02",
+            vec![0.14, 0.44, 0.7466666650000001],
+        ),
+    ];
+    let mut tally = Tally::default();
+    let mut corners = 0;
+    for (name, ground, stations) in cases {
+        for max_trq in [None, Some(0.5)] {
+            let p = match max_trq {
+                None => Pipeline::load(format!("models/{name}.ron")).unwrap(),
+                Some(f) => {
+                    let nominal = Pipeline::load(format!("models/{name}.ron")).unwrap();
+                    let limit = nominal.plan().motor_limits()[0];
+                    variant(name, f * limit)
+                }
+            };
+            let rover = Rover::new(p.model()).unwrap();
+            let terrain = Terrain::parse_arg(ground, std::path::Path::new(".")).unwrap();
+            let lifts = LiftCache::new();
+            for &x in &stations {
+                let station = Station {
+                    x,
+                    ..Default::default()
+                };
+                let placed = place(p.model(), &rover, &terrain, station, None).unwrap();
+                let doubled: Vec<String> = placed
+                    .wheels
+                    .iter()
+                    .filter(|w| w.behind.is_some())
+                    .map(|w| w.contact.clone())
+                    .collect();
+                if doubled.is_empty() {
+                    continue;
+                }
+                corners += 1;
+                let sub = lifts.get(p.model(), &[], &doubled).unwrap();
+                let two = Pipeline::new(sub.model.clone());
+                let state = sub.state(&placed);
+                for measure in [SlipMeasure::Traction, SlipMeasure::FrictionCone] {
+                    check(&two, &state, measure, &format!("{name} at {x}"), &mut tally);
+                }
+            }
+        }
+    }
+    assert!(
+        corners >= 6,
+        "only {corners} stations had a wheel in a corner"
+    );
+    assert_clean(&tally, 2 * corners - 2, false);
+}

@@ -34,6 +34,7 @@ fn export(p: &Pipeline, state: &str, terrain: Option<(&Terrain, f64)>) -> Result
         chain: &Chain::exact(),
         chain_name: "exact",
         mu: 1.0,
+        climbing: false,
     })
 }
 
@@ -214,6 +215,7 @@ fn a_friction_coefficient_that_is_not_positive_is_an_error() {
             chain: &Chain::exact(),
             chain_name: "exact",
             mu: 0.0,
+            climbing: false,
         })
         .unwrap_err();
     assert!(matches!(err, Error::Mjcf(MjcfError::Friction(_))), "{err}");

@@ -3,9 +3,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use quasistatic::Pipeline;
 use quasistatic::optimize::Chain;
-use quasistatic::placement::{LiftCache, Rover, Station, Traversal, TraverseReport, place, status};
+use quasistatic::placement::{Rover, Station, TraverseReport, place, status};
 use quasistatic::terrain::Terrain;
 use std::path::Path;
 
@@ -19,25 +21,7 @@ fn pipeline(name: &str) -> Pipeline {
 
 /// Sweeps `p` over `ground` at world x = `xs` with the exact chain.
 fn sweep(p: &Pipeline, ground: &Terrain, xs: impl Iterator<Item = f64>) -> TraverseReport {
-    let model = p.model();
-    let rover = Rover::new(model).unwrap();
-    let chains = vec![("exact".to_string(), Chain::exact())];
-    let lifts = LiftCache::new();
-    let t = Traversal {
-        model,
-        plan: p.plan(),
-        rover: &rover,
-        terrain: ground,
-        chains: &chains,
-        lifts: &lifts,
-    };
-    let stations: Vec<Station> = xs
-        .map(|x| Station {
-            x,
-            ..Default::default()
-        })
-        .collect();
-    t.run(&stations, &|| {}).unwrap()
+    common::sweep_chains(p, ground, &[("exact".to_string(), Chain::exact())], xs)
 }
 
 /// Distances between the joints of every part stay those of the nominal model: the loops are

@@ -274,3 +274,32 @@ pub fn proptest_config(cases: u32) -> proptest::test_runner::Config {
     }
     config
 }
+
+/// Sweeps `p` over `ground` at world x = `xs` (y and heading 0) with `chains`.
+#[allow(dead_code)]
+pub fn sweep_chains(
+    p: &Pipeline,
+    ground: &quasistatic::terrain::Terrain,
+    chains: &[(String, quasistatic::optimize::Chain)],
+    xs: impl Iterator<Item = f64>,
+) -> quasistatic::placement::TraverseReport {
+    use quasistatic::placement::{LiftCache, Rover, Station, Traversal};
+    let rover = Rover::new(p.model()).expect("a placeable model");
+    let lifts = LiftCache::new();
+    let t = Traversal {
+        model: p.model(),
+        plan: p.plan(),
+        rover: &rover,
+        terrain: ground,
+        chains,
+        lifts: &lifts,
+    };
+    let stations: Vec<Station> = xs
+        .map(|x| Station {
+            x,
+            ..Default::default()
+        })
+        .collect();
+    t.run(&stations, &|| {})
+        .expect("every station on the terrain")
+}

@@ -45,8 +45,10 @@ pub struct HeightRow {
     pub height: f64,
     /// The height in wheel radii.
     pub h_over_r: f64,
-    /// Per strategy: the largest `max_i |T_i|/N_i` along the path, null where the strategy
-    /// fails somewhere on it.
+    /// Per strategy: the friction to climb, the largest required friction along the path
+    /// (where a wheel is in the obstacle's corner, that of the climbing configuration: the
+    /// ground contact's normal force at zero, the lift-off condition of step climbing), null
+    /// where the strategy fails somewhere on it.
     pub required_mu: BTreeMap<String, Option<f64>>,
     /// Per strategy: why it fails (a reason other than friction), null where it does not.
     pub failure: BTreeMap<String, Option<String>>,
@@ -177,18 +179,28 @@ impl Climb<'_> {
             let mut worst: f64 = 0.0;
             let mut failure: Option<String> = None;
             for p in &report.positions {
-                let reason = if p.status != status::PLACED {
+                // Where a wheel is in a corner, the climb is judged on the climbing
+                // configuration (the ground contact released), not on holding still.
+                let (word, message) = match &p.climb {
+                    Some(c) => (&c.status, &c.message),
+                    None => (&p.status, &p.message),
+                };
+                let strategy = p.strategies.get(name).map(|s| match (&p.climb, &s.climb) {
+                    (Some(_), Some(c)) => c.as_ref(),
+                    _ => s,
+                });
+                let reason = if word != status::PLACED {
                     Some(format!(
-                        "{} at s = {:.4} m{}",
-                        p.status,
+                        "{word} at s = {:.4} m{}{}",
                         p.s,
-                        p.message
+                        if p.climb.is_some() { " (climbing)" } else { "" },
+                        message
                             .as_ref()
                             .map(|m| format!(" ({m})"))
                             .unwrap_or_default()
                     ))
                 } else {
-                    match p.strategies.get(name) {
+                    match strategy {
                         Some(s) if s.status == "solved" => {
                             worst = worst.max(s.required_mu.unwrap_or(f64::INFINITY));
                             None

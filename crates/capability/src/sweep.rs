@@ -48,8 +48,9 @@ pub enum Metric {
         mus: Vec<f64>,
     },
     /// A traversal of `terrain` from `from` to `to` every `step` metres: the required friction
-    /// per strategy, `required_mu_<chain>`, and the number of positions per status,
-    /// `positions_<status>`.
+    /// per strategy to hold still at every position, `required_mu_<chain>`, and to drive the
+    /// path (climbing where a wheel is in a corner), `climb_mu_<chain>`, and the number of
+    /// positions per status, `positions_<status>`.
     Traverse {
         /// The terrain.
         terrain: Terrain,
@@ -408,6 +409,9 @@ fn capability(
             let rep = trav.run(&stations, &|| {}).map_err(|e| e.to_string())?;
             for (chain, mu) in &rep.summary.required_mu {
                 row.insert(format!("required_mu_{chain}"), (*mu).into());
+            }
+            for (chain, mu) in &rep.summary.climb_mu {
+                row.insert(format!("climb_mu_{chain}"), (*mu).into());
             }
             for (status, count) in &rep.summary.statuses {
                 row.insert(format!("positions_{status}"), Value::Count(*count));

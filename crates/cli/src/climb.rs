@@ -152,6 +152,10 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         },
         report.radius
     );
+    outln!(
+        out,
+        "the friction to climb: the largest along the path, with a wheel in the obstacle's corner on the obstacle alone (the ground contact's normal force at zero, the lift-off condition)"
+    );
     let names: Vec<&String> = chains.iter().map(|(n, _)| n).collect();
     let mut header = format!("{:>9} {:>6}", "height", "h/r");
     for n in &names {
@@ -190,7 +194,7 @@ fn quasistatic_plot_sample(
     crate::plot::PathSample {
         title: format!("{}: climbing envelope", report.model),
         x_label: format!("obstacle height [m] (wheel radius {} m)", report.radius),
-        y_label: "required friction max |T_i|/N_i".into(),
+        y_label: "friction to climb max sqrt(T_i^2 + L_i^2)/N_i".into(),
         strategies: chains
             .iter()
             .map(|(name, _)| {

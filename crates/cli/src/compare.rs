@@ -95,10 +95,14 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
         for (chain, mu) in &rep.summary.required_mu {
             row.insert(format!("required_mu_{chain}"), *mu);
         }
+        for (chain, mu) in &rep.summary.climb_mu {
+            row.insert(format!("climb_mu_{chain}"), *mu);
+        }
+        // The friction to drive the path (climbing where a wheel is in a corner).
         curve = rep
             .positions
             .iter()
-            .map(|q| (q.s, q.strategies.get(&chain).and_then(|s| s.required_mu)))
+            .map(|q| (q.s, q.strategies.get(&chain).and_then(|s| s.passing_mu())))
             .collect();
         let margin = rep
             .positions

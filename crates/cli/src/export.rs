@@ -24,6 +24,8 @@ pub struct Request<'a> {
     pub mu: f64,
     /// `--force`.
     pub force: bool,
+    /// `--climbing`.
+    pub climbing: bool,
 }
 
 /// `quasistatic export`.
@@ -51,6 +53,7 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         chain: &chain,
         chain_name: r.chain,
         mu: r.mu,
+        climbing: r.climbing,
     })?;
     files::write_all(std::slice::from_ref(&r.mjcf), r.force, |_, tmp| {
         std::fs::write(tmp, &xml).map_err(|e| e.to_string())

@@ -328,6 +328,10 @@ enum Command {
         /// Replace an existing file (a symbolic link is never written through).
         #[arg(long)]
         force: bool,
+        /// Where a wheel is in a step's corner, export the torques that climb it (the ground
+        /// contact released) instead of those that hold the rover still on both points.
+        #[arg(long, requires = "terrain")]
+        climbing: bool,
     },
     /// The rover placed on a terrain at one station: pose, contacts and optimal torques.
     Place {
@@ -588,6 +592,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
             chain,
             mu,
             force,
+            climbing,
         } => export::run(
             &common,
             &export::Request {
@@ -597,6 +602,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
                 chain: &chain,
                 mu,
                 force,
+                climbing,
             },
             out,
         ),

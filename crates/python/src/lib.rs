@@ -475,7 +475,9 @@ impl PyPipeline {
     /// as the controls of the keyframe `qs_pose` and the wheels' friction `mu`: placed on
     /// `terrain` at station `at` (as `place`), or without a terrain `state` (default: the
     /// model's defaults) on the plane through its contact points, as `quasistatic export`.
-    #[pyo3(signature = (state = None, terrain = None, at = 0.0, y = 0.0, heading = 0.0, chain = "exact", mu = 1.0))]
+    /// With `climbing`, where a wheel is in a step's corner, the torques that climb it (the
+    /// ground contact released) instead of those that hold the rover still on both points.
+    #[pyo3(signature = (state = None, terrain = None, at = 0.0, y = 0.0, heading = 0.0, chain = "exact", mu = 1.0, climbing = false))]
     #[allow(clippy::too_many_arguments)]
     fn to_mjcf(
         &self,
@@ -487,6 +489,7 @@ impl PyPipeline {
         heading: f64,
         chain: &str,
         mu: f64,
+        climbing: bool,
     ) -> PyResult<String> {
         let spec = chain_of(py, chain, None)?;
         let terrain = terrain.map(|t| terrain_of(py, t, None)).transpose()?;
@@ -511,6 +514,7 @@ impl PyPipeline {
             chain: &spec,
             chain_name: chain,
             mu,
+            climbing,
         };
         py.detach(|| self.inner.to_mjcf(&export)).or_raise(py)
     }

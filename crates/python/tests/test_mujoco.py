@@ -208,3 +208,72 @@ def test_hyperstatic_rover_on_a_step_agrees_where_the_statics_is_determinate():
     assert np.linalg.norm(forces["resultant"] - resultant) <= RELATIVE * np.linalg.norm(resultant), (
         forces["resultant"], resultant)
     assert abs(held) <= 1e-3 * weight, held
+
+
+def face_slip(xml, contacts, mu, contact, arm, run):
+    """Settles the rover as `simulate` does, then releases it with friction `mu` for `run`
+    seconds: how far the rim slides along the obstacle at the point `arm` (world, from the
+    wheel's centre) of contact `contact`'s wheel, and how far the wheel's centre rises."""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("qs_pose").id)
+    set_friction(m, contacts, 1.0)
+    mass = float(m.body_subtreemass[1])
+    k, c = mass * 200.0**2, mass * 400.0
+    mujoco.mj_forward(m, d)
+    x0 = d.xpos[1][0]
+    for _ in range(round(SETTLE / m.opt.timestep)):
+        d.xfrc_applied[1, 0] = -k * (d.xpos[1][0] - x0) - c * d.cvel[1][3]
+        mujoco.mj_step(m, d)
+    d.xfrc_applied[1, 0] = 0.0
+    set_friction(m, contacts, mu)
+    wheel = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, contact)
+    height = float(d.geom_xpos[wheel][2])
+    tangent = np.cross(d.geom_xmat[wheel].reshape(3, 3)[:, 1], arm)
+    tangent /= np.linalg.norm(tangent)
+    v6 = np.zeros(6)
+    slip = 0.0
+    for _ in range(round(run / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_GEOM, wheel, v6, 0)
+        point = v6[3:] + np.cross(v6[:3], arm)
+        slip += abs(point @ tangent) * m.opt.timestep
+    return slip, float(d.geom_xpos[wheel][2]) - height
+
+
+def test_wheel_in_a_corner_holds_still_and_climbs_in_mujoco():
+    """Issue 20, part 3: the Shrimp's front wheel at the foot of a 0.1 m step touches the ground
+    and the face. With both points in the statics, the torques that hold the rover still do
+    so in the simulator at 1.05 times the friction they need. With the ground contact
+    released (its normal force at zero, the lift-off condition) the climbing torques need
+    the friction to climb: at 1.05 times it the wheel rolls up the face without sliding on it,
+    at 0.9 times it spins against the face. (Before, the tool had only these torques, and
+    reported them as holding the rover still.)"""
+    name, terrain, at = "shrimp", "step:at=0.5,height=0.1", 0.2
+    p = qs.Pipeline.load(model(name))
+    report = p.place(terrain, at=at, chains=["exact"])
+    assert report["climb"]["corners"] == ["contact_front"], report.get("climb")
+    hold = report["strategies"]["exact"]
+    climb = hold["climb"]
+    assert hold["status"] == climb["status"] == "solved"
+    assert "contact_front_behind" in hold["normals"]
+    contacts = sorted(c for c in hold["normals"] if not c.endswith("_behind"))
+    # Holding still: the hold torques, friction just above what they need.
+    xml = p.to_mjcf(terrain=terrain, at=at, chain="exact")
+    need = hold["required_mu"]
+    moved = simulate(xml, contacts, 1.05 * need, 1.0)[3]
+    print(f"\nhold: friction {need:.4g}, moved {moved * 1e3:.4f} mm at 1.05x", end="")
+    assert moved < 1e-3, moved
+    # Climbing: the climbing torques, the rim against the face.
+    xml = p.to_mjcf(terrain=terrain, at=at, chain="exact", climbing=True)
+    need = climb["required_mu"]
+    assert need > 10 * hold["required_mu"], (need, hold["required_mu"])
+    front = report["contacts"]["contact_front"]
+    arm = np.array(front["point"]) - np.array(front["centre"])
+    above = face_slip(xml, contacts, 1.05 * need, "contact_front", arm, 0.2)
+    below = face_slip(xml, contacts, 0.9 * need, "contact_front", arm, 0.2)
+    print(f"; climb: friction {need:.4f}; at 1.05x the rim slides {above[0] * 1e3:.4f} mm on the "
+          f"face and the wheel rises {above[1] * 1e3:.2f} mm, at 0.9x it slides "
+          f"{below[0] * 1e3:.1f} mm", end="")
+    assert above[0] < 1e-5 and above[1] > 1e-3, above
+    assert below[0] > 1e-2, below

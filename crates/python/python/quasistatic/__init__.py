@@ -130,12 +130,15 @@ class Pipeline:
         return self._native.place(terrain, at, y, heading, list(chains))
 
     def to_mjcf(self, state: Optional[State] = None, terrain: Optional[str] = None, at: float = 0.0,
-                y: float = 0.0, heading: float = 0.0, chain: str = "exact", mu: float = 1.0) -> str:
+                y: float = 0.0, heading: float = 0.0, chain: str = "exact", mu: float = 1.0,
+                climbing: bool = False) -> str:
         """The MJCF text (a MuJoCo model) of the rover in its pose, as ``quasistatic export``:
         placed on ``terrain`` at station ``at``, or without a terrain ``state`` (default: the
         model's defaults) on the plane through its contact points. The torques of ``chain``
-        are the controls of the keyframe ``qs_pose``; ``mu`` is the wheels' friction."""
-        return self._native.to_mjcf(state, terrain, at, y, heading, chain, mu)
+        are the controls of the keyframe ``qs_pose``; ``mu`` is the wheels' friction. With
+        ``climbing``, where a wheel is in a step's corner, the torques that climb it (the
+        ground contact released) instead of those that hold the rover still on both points."""
+        return self._native.to_mjcf(state, terrain, at, y, heading, chain, mu, climbing)
 
     def traverse(self, terrain: str, start: float, stop: float, step: float, y: float = 0.0,
                  heading: float = 0.0, chains: Sequence[str] = _STRATEGIES):
