@@ -34,6 +34,7 @@ fn traverse(c: &mut Criterion) {
         terrain: &step,
         chains: &chains,
         lifts: &lifts,
+        settings: Default::default(),
     };
     let stations: Vec<Station> = (0..1000)
         .map(|i| Station {

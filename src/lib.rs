@@ -19,6 +19,7 @@
 
 #[cfg(feature = "families")]
 pub mod families;
+mod on_terrain;
 
 /// The README's Rust examples, compiled and run as doctests.
 #[cfg(doctest)]
@@ -32,6 +33,15 @@ pub use quasistatic_optimize as optimize;
 pub use quasistatic_placement as placement;
 pub use quasistatic_statics as statics;
 pub use quasistatic_terrain as terrain;
+
+pub use quasistatic_placement::{NamedChain, Path, Station, TraverseSettings};
+pub use quasistatic_terrain::Terrain;
+
+/// What most programs use, in one import: `use quasistatic::prelude::*;`.
+pub mod prelude {
+    pub use crate::{Error, NamedChain, Path, Pipeline, Station, Terrain, TraverseSettings};
+    pub use quasistatic_optimize::{Chain, ChainStatus};
+}
 
 use quasistatic_mobility::{MobilityReport, MobilitySettings};
 use quasistatic_model::{Model, ModelError, State};
@@ -58,9 +68,19 @@ pub enum Error {
     #[error(transparent)]
     #[diagnostic(transparent)]
     Terrain(#[from] quasistatic_terrain::TerrainError),
-    /// Placement on a terrain.
+    /// Placement on a terrain: a model that cannot be placed.
     #[error(transparent)]
     Placement(#[from] quasistatic_placement::PlacementError),
+    /// A path that cannot be swept (its range).
+    #[error(transparent)]
+    #[diagnostic(help("{}", .0.help))]
+    Path(#[from] quasistatic_placement::PathError),
+    /// A station the terrain refuses (off its extent, a rover wider than a height map).
+    #[error(transparent)]
+    #[diagnostic(help(
+        "sweep over the terrain's extent only, and use a height map wider than the rover"
+    ))]
+    Position(#[from] quasistatic_placement::PlaceFailure),
     /// An MJCF export ([`Pipeline::to_mjcf`]).
     #[error(transparent)]
     Mjcf(#[from] quasistatic_placement::mjcf::MjcfError),
@@ -95,6 +115,11 @@ pub enum Error {
 pub struct Pipeline {
     model: Model,
     plan: ReductionPlan,
+    /// The placement structure, built on first use ([`Pipeline::rover`]).
+    rover: std::sync::OnceLock<quasistatic_placement::Rover>,
+    /// The sub-models of lift-off and corners, shared by every traversal of this pipeline
+    /// (and its clones; keyed by the model's fingerprint).
+    lifts: std::sync::Arc<quasistatic_placement::LiftCache>,
 }
 
 /// One recovered unknown: a contact force, a motor torque or an internal joint reaction.
@@ -209,7 +234,12 @@ impl Pipeline {
     /// Builds the plan of a model.
     pub fn new(model: Model) -> Pipeline {
         let plan = ReductionPlan::new(&model);
-        Pipeline { model, plan }
+        Pipeline {
+            model,
+            plan,
+            rover: std::sync::OnceLock::new(),
+            lifts: Default::default(),
+        }
     }
 
     /// The model.
@@ -349,36 +379,18 @@ impl Pipeline {
     /// and when the chain finds no solved torques.
     pub fn to_mjcf(&self, export: &MjcfExport) -> Result<String, Error> {
         use quasistatic_placement::mjcf::{self, Ground, MjcfError, MjcfPose, MjcfRequest};
-        use quasistatic_placement::{LiftCache, Rover, Traversal};
         let model = &self.model;
         let name = export.chain_name.to_string();
         let (pose, ground, torques, rolling): (_, _, _, std::collections::BTreeMap<String, f64>) =
             match export.terrain {
                 Some((terrain, station)) => {
-                    let rover = Rover::new(model)?;
+                    let rover = self.rover()?;
                     // The chain as `place` runs it (the built-in exact strategy minimises the
                     // friction cone), so that the exported torques are the reported ones.
-                    let chains = quasistatic_capability::sweep::strategies(vec![(
-                        name.clone(),
-                        export.chain.clone(),
-                    )]);
-                    let lifts = LiftCache::new();
-                    let traversal = Traversal {
-                        model,
-                        plan: &self.plan,
-                        rover: &rover,
-                        terrain,
-                        chains: &chains,
-                        lifts: &lifts,
-                    };
-                    let report =
-                        quasistatic_capability::sweep_with_events(&traversal, &[station], &|| {})
-                            .map_err(|e| MjcfError::Pose(e.to_string()))?;
-                    let position = report
-                        .positions
-                        .into_iter()
-                        .next()
-                        .ok_or_else(|| MjcfError::Pose("no position was placed".into()))?;
+                    let chain =
+                        quasistatic_placement::NamedChain::new(name.clone(), export.chain.clone())
+                            .for_sweeps();
+                    let position = self.place(terrain, station, &[chain], &Default::default())?;
                     let (Some(z), true) = (
                         position.z,
                         matches!(position.status.as_str(), "placed" | "lift_off"),

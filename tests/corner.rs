@@ -147,6 +147,7 @@ fn the_friction_to_drive_a_path_is_the_climbing_figure_at_its_corners() {
             terrain: &terrain("step:at=0.8,height=0.02"),
             chains: &[("exact".to_string(), Chain::exact())],
             lifts: &LiftCache::new(),
+            settings: Default::default(),
         },
         &xs.iter()
             .map(|&x| Station {

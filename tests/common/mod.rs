@@ -293,6 +293,7 @@ pub fn sweep_chains(
         terrain: ground,
         chains,
         lifts: &lifts,
+        settings: Default::default(),
     };
     let stations: Vec<Station> = xs
         .map(|x| Station {

@@ -157,6 +157,7 @@ impl Climb<'_> {
             terrain: &terrain,
             chains: self.chains,
             lifts: &lifts,
+            settings: Default::default(),
         };
         let stations = self.stations(obstacle, spacing);
         let report = sweep_with_events(&t, &stations, &|| {}).map_err(|e| match e {

@@ -396,6 +396,7 @@ fn capability(
                 terrain,
                 chains,
                 lifts: &lifts,
+                settings: Default::default(),
             };
             let (from, to, step) = (*from, *to, *step);
             let count = Station::count_along(from, to, step);

@@ -1,7 +1,7 @@
 //! `climb`: the climbing envelope of a rover over a step or stairs.
 
 use crate::out::{Out, outln};
-use crate::traverse::chains_of;
+use crate::traverse::chain_pairs;
 use crate::{Common, Exit, load};
 use miette::{IntoDiagnostic, Result, miette};
 use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb};
@@ -97,7 +97,7 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         spacing: r.spacing,
         refine: r.refine.min(30),
     };
-    let chains = chains_of(r.chains)?;
+    let chains = chain_pairs(r.chains)?;
     let job = Climb {
         model,
         plan: p.plan(),

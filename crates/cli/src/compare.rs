@@ -6,7 +6,7 @@ use crate::{Exit, table};
 use miette::{IntoDiagnostic, Result, miette};
 use quasistatic::Pipeline;
 use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb};
-use quasistatic::placement::{LiftCache, Rover, Traversal};
+use quasistatic::placement::Rover;
 use quasistatic::terrain::Terrain;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -58,29 +58,14 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
     let p = Pipeline::load_with(path, r.params)?;
     let model = p.model();
     let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
-    let chains = chains_of(r.chains)?;
+    let chains = crate::traverse::chain_pairs(r.chains)?;
     let mut row = BTreeMap::new();
     let curve: Vec<crate::plot::Sample>;
     let chain = plotted(&chains);
     if let Some(t) = r.terrain {
         let terrain = Terrain::parse_arg(t, std::path::Path::new("."))?;
-        let lifts = LiftCache::new();
-        let trav = Traversal {
-            model,
-            plan: p.plan(),
-            rover: &rover,
-            terrain: &terrain,
-            chains: &chains,
-            lifts: &lifts,
-        };
         let (from, to, step) = r.range;
-        if !(step > 0.0) || !(to >= from) || !from.is_finite() || !to.is_finite() {
-            return Err(miette!(
-                help = "give --from S0 --to S1 --step DS with S0 <= S1 and DS > 0",
-                "the range is empty or reversed"
-            ));
-        }
-        let stations = crate::traverse::stations(
+        let stations = crate::traverse::path_of(
             from,
             to,
             step,
@@ -90,7 +75,9 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
                 heading: 0.0,
             },
         )?;
-        let rep = quasistatic::capability::sweep_with_events(&trav, &stations, &|| {})
+        let named = chains_of(r.chains)?;
+        let rep = p
+            .traverse(&terrain, &stations, &named, &Default::default())
             .map_err(|e| miette!("{}: {e}", path.display()))?;
         for (chain, mu) in &rep.summary.required_mu {
             row.insert(format!("required_mu_{chain}"), *mu);
@@ -170,7 +157,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
         curves.push((name, curve));
     }
     if let Some(prefix) = r.plot {
-        let chain = plotted(&chains_of(r.chains)?);
+        let chain = plotted(&crate::traverse::chain_pairs(r.chains)?);
         let sample = crate::plot::PathSample {
             title: match r.terrain {
                 Some(t) => format!("required friction ({chain}) on {t}"),

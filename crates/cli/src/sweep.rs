@@ -2,7 +2,7 @@
 //! metrics are the library's, `quasistatic::capability::sweep`).
 
 use crate::out::{Out, outln};
-use crate::traverse::chains_of;
+use crate::traverse::chain_pairs;
 use crate::{Exit, table};
 use miette::{Result, miette};
 use quasistatic::Pipeline;
@@ -113,7 +113,7 @@ fn evaluate(
 ) -> BTreeMap<String, serde_json::Value> {
     let result: std::result::Result<BTreeMap<String, serde_json::Value>, String> = (|| {
         let p = Pipeline::load_with(r.model, design).map_err(|e| e.to_string())?;
-        let chains = chains_of(r.chains).map_err(|e| e.to_string())?;
+        let chains = chain_pairs(r.chains).map_err(|e| e.to_string())?;
         let metric = metric.as_ref().map_err(Clone::clone)?;
         let rows = sweep::evaluate(p.model(), p.plan(), metric, &chains);
         Ok(rows
@@ -191,7 +191,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
     }
     // Check the model and the chains once, with their located errors.
     Pipeline::load(r.model)?;
-    chains_of(r.chains)?;
+    chain_pairs(r.chains)?;
     if r.params.is_empty() {
         return Err(miette!(
             help = "for example --param k_fork=0.1:0.5:0.1",

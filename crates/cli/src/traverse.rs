@@ -3,13 +3,8 @@
 use crate::out::{Out, outln};
 use crate::{Common, Exit, load};
 use miette::{IntoDiagnostic, Result, miette};
-use quasistatic::optimize::Chain;
-use quasistatic::placement::{
-    LiftCache, PositionReport, Rover, Station, Traversal, TraverseReport,
-};
+use quasistatic::placement::{NamedChain, PositionReport, Rover, TraverseReport};
 use quasistatic::terrain::Terrain;
-
-use quasistatic::placement::MAX_STATIONS;
 
 /// Where the rover goes: the terrain argument and the station's lateral offset and heading.
 pub struct Path<'a> {
@@ -27,14 +22,13 @@ fn terrain_of(arg: &str) -> Result<Terrain> {
 
 /// The chains of a comma list of `equal_torques`, `paper`, `exact` or chain files; all but
 /// `exact` without the reference (the exact chain gives it).
-pub(crate) fn chains_of(list: &str) -> Result<Vec<(String, Chain)>> {
+pub(crate) fn chains_of(list: &str) -> Result<Vec<NamedChain>> {
     let mut out = Vec::new();
     for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        out.push((name.to_string(), crate::optimize::load_chain(name)?));
+        // Along a sweep the exact chain gives the certified reference; the others need not
+        // compute it again at every position.
+        out.push(NamedChain::new(name, crate::optimize::load_chain(name)?).for_sweeps());
     }
-    // Along a sweep the exact chain gives the certified reference; the others need not
-    // compute it again at every position.
-    let out = quasistatic::capability::sweep::strategies(out);
     if out.is_empty() {
         return Err(miette!(
             help = "for example --chains equal_torques,paper,exact",
@@ -42,6 +36,14 @@ pub(crate) fn chains_of(list: &str) -> Result<Vec<(String, Chain)>> {
         ));
     }
     Ok(out)
+}
+
+/// [`chains_of`] as `(name, chain)` pairs, for the capability functions.
+pub(crate) fn chain_pairs(list: &str) -> Result<Vec<(String, quasistatic::optimize::Chain)>> {
+    Ok(chains_of(list)?
+        .into_iter()
+        .map(|c| (c.name, c.chain))
+        .collect())
 }
 
 fn finite(name: &str, v: f64) -> Result<f64> {
@@ -52,39 +54,25 @@ fn finite(name: &str, v: f64) -> Result<f64> {
     }
 }
 
-/// The stations from `from` to `to` (inclusive) every `step`.
-pub(crate) fn stations(from: f64, to: f64, step: f64, path: &Path) -> Result<Vec<Station>> {
-    let (from, to, step) = (
-        finite("from", from)?,
-        finite("to", to)?,
-        finite("step", step)?,
-    );
-    if !(step > 0.0) {
-        return Err(miette!(
-            help = "give a positive step, in metres",
-            "`--step` is {step}"
-        ));
-    }
-    if to < from {
-        return Err(miette!(
-            help = "sweep forwards: give --to at or beyond --from",
-            "`--to` ({to}) is before `--from` ({from})"
-        ));
-    }
-    let count = Station::count_along(from, to, step);
-    if !(count <= MAX_STATIONS as f64) {
-        return Err(miette!(
-            help = "use a larger --step or a shorter path",
-            "the sweep would have {count} positions, more than {MAX_STATIONS}"
-        ));
-    }
-    Ok(Station::along(from, to, step, path.y, path.heading))
+/// The library's path from `from` to `to` (inclusive) every `step`, at the lateral offset and
+/// heading of `path`: checked and bounded by `placement::Path::new`.
+pub(crate) fn path_of(
+    from: f64,
+    to: f64,
+    step: f64,
+    path: &Path,
+) -> Result<quasistatic::placement::Path> {
+    let error = |e: quasistatic::placement::PathError| miette!(help = e.help, "{}", e.message);
+    quasistatic::placement::Path::new(from, to, step)
+        .and_then(|p| p.with_y(path.y))
+        .and_then(|p| p.with_heading(path.heading))
+        .map_err(error)
 }
 
 /// `quasistatic place`.
 pub fn place(c: &Common, path: &Path, at: f64, chains: &str, out: &mut Out) -> Result<Exit> {
     let at = finite("at", at)?;
-    let report = sweep(c, path, &[at], chains, false)?;
+    let report = sweep(c, path, &path_of(at, at, 1.0, path)?, chains, false)?;
     let Some(position) = report.positions.first() else {
         return Err(miette!("no position was placed"));
     };
@@ -106,14 +94,13 @@ pub fn traverse(
     out: &mut Out,
 ) -> Result<Exit> {
     let (from, to, step) = range;
-    let stations = stations(from, to, step, path)?;
+    let stations = path_of(from, to, step, path)?;
     // The views' stations are checked before the sweep, not after its work.
     let views = files
         .view
         .map(|list| view_stations(list, from, to))
         .transpose()?;
-    let xs: Vec<f64> = stations.iter().map(|s| s.x).collect();
-    let report = sweep(c, path, &xs, chains, true)?;
+    let report = sweep(c, path, &stations, chains, true)?;
     if let Some(file) = files.csv {
         write_csv(&report, file, files.force)?;
     }
@@ -146,35 +133,21 @@ pub fn traverse(
     Ok(Exit::Success)
 }
 
-fn sweep(c: &Common, path: &Path, xs: &[f64], chains: &str, bar: bool) -> Result<TraverseReport> {
+fn sweep(
+    c: &Common,
+    path: &Path,
+    stations: &quasistatic::placement::Path,
+    chains: &str,
+    bar: bool,
+) -> Result<TraverseReport> {
     let (pipeline, _) = load(c)?;
     let terrain = terrain_of(path.terrain)?;
     let chains = chains_of(chains)?;
-    let y = finite("y", path.y)?;
-    let heading = finite("heading", path.heading)?;
-    let model = pipeline.model();
-    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
-    if rover.planar && heading != 0.0 {
-        return Err(miette!(
-            help = "drop --heading: a planar model moves along x",
-            "model `{}` is planar, so it cannot turn: `--heading` is {heading}",
-            model.name
-        ));
-    }
-    let lifts = LiftCache::new();
-    let traversal = Traversal {
-        model,
-        plan: pipeline.plan(),
-        rover: &rover,
-        terrain: &terrain,
-        chains: &chains,
-        lifts: &lifts,
-    };
-    let stations: Vec<Station> = xs.iter().map(|&x| Station { x, y, heading }).collect();
+    let count = stations.stations().len();
     // Each position is ticked twice: once placed, once optimised.
-    let progress = if bar && xs.len() > 20 {
+    let progress = if bar && count > 20 {
         let pb = indicatif::ProgressBar::with_draw_target(
-            Some(2 * xs.len() as u64),
+            Some(2 * count as u64),
             indicatif::ProgressDrawTarget::stderr(),
         );
         Some(pb)
@@ -186,19 +159,14 @@ fn sweep(c: &Common, path: &Path, xs: &[f64], chains: &str, bar: bool) -> Result
             pb.inc(1);
         }
     };
-    // The positions just after each contact event are added, so that the required friction
-    // does not miss a peak between stations.
-    let report = quasistatic::capability::sweep_with_events(&traversal, &stations, &tick);
+    // The positions just after each contact event are added (the default settings), so that
+    // the required friction does not miss a peak between stations.
+    let report =
+        pipeline.traverse_with_progress(&terrain, stations, &chains, &Default::default(), &tick);
     if let Some(pb) = &progress {
         pb.finish_and_clear();
     }
-    report.map_err(|e| {
-        miette!(
-            help =
-                "sweep over the terrain's extent only, and use a height map wider than the rover",
-            "{e}"
-        )
-    })
+    Ok(report?)
 }
 
 /// The files `traverse` writes besides its output.
@@ -260,7 +228,7 @@ fn view_sample(
     r: &TraverseReport,
     p: &PositionReport,
     model: &quasistatic::model::Model,
-    rover: &Rover,
+    rover: &quasistatic::placement::Rover,
     terrain: &Terrain,
     y: f64,
 ) -> crate::plot::ViewSample {

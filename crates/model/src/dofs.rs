@@ -1,6 +1,5 @@
 //! Joint degrees of freedom as a small bit set over `Tx Ty Tz Rx Ry Rz`.
 
-use crate::schema::DofSpec;
 use serde::{Deserialize, Serialize};
 
 /// One axis of motion in a joint frame: a translation or a rotation along/about x, y or z.
@@ -63,20 +62,6 @@ impl JointDofs {
     /// The set of the given freedoms.
     pub fn from_dofs(dofs: &[Dof]) -> Self {
         JointDofs(dofs.iter().fold(0, |acc, d| acc | (1 << d.index())))
-    }
-
-    /// The free axes of a joint kind as written in a model file (`Revolute(Y)`, `Spherical`, ...).
-    pub fn from_spec(spec: &DofSpec) -> Self {
-        match spec {
-            DofSpec::Revolute(a) => JointDofs::from_dofs(&[a.rotation()]),
-            DofSpec::Prismatic(a) => JointDofs::from_dofs(&[a.translation()]),
-            DofSpec::Cylindrical(a) => JointDofs::from_dofs(&[a.rotation(), a.translation()]),
-            DofSpec::Universal(a, b) => JointDofs::from_dofs(&[a.rotation(), b.rotation()]),
-            DofSpec::Spherical => JointDofs::SPHERICAL,
-            DofSpec::SphericalSlider(a) => JointDofs::SPHERICAL.with(a.translation()),
-            DofSpec::Fixed => JointDofs::FIXED,
-            DofSpec::Dofs(d) => JointDofs::from_dofs(d),
-        }
     }
 
     /// True when `dof` is free.
@@ -148,15 +133,5 @@ mod tests {
         assert_eq!(JointDofs::SPHERICAL.unique_coordinate(), None);
         assert_eq!(rev.unique_coordinate(), Some(Dof::Ry));
         assert_eq!(rev.to_string(), "Ry");
-        use crate::schema::Axis;
-        assert_eq!(JointDofs::from_spec(&DofSpec::Revolute(Axis::Y)), rev);
-        assert_eq!(
-            JointDofs::from_spec(&DofSpec::Universal(Axis::Y, Axis::Z)),
-            JointDofs::from_dofs(&[Dof::Ry, Dof::Rz])
-        );
-        assert_eq!(
-            JointDofs::from_spec(&DofSpec::SphericalSlider(Axis::Z)).count(),
-            4
-        );
     }
 }

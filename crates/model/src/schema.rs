@@ -4,7 +4,7 @@
 //! rather than a silently ignored line. Writing a [`ModelFile`] back with [`ModelFile::to_ron`]
 //! gives a file that loads to the same model (the round trip).
 
-use crate::dofs::Dof;
+use crate::dofs::{Dof, JointDofs};
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
@@ -266,6 +266,31 @@ pub enum DofSpec {
     Fixed,
     /// An explicit set, such as `Dofs([Ry, Tx])`.
     Dofs(Vec<Dof>),
+}
+
+impl DofSpec {
+    /// The free axes of this joint kind (`Revolute(Y)` frees `Ry`, `Spherical` the three
+    /// rotations, ...).
+    ///
+    /// ```
+    /// use quasistatic_model::schema::{Axis, DofSpec};
+    /// use quasistatic_model::{Dof, JointDofs};
+    /// assert_eq!(DofSpec::Revolute(Axis::Y).dofs(), JointDofs::from_dofs(&[Dof::Ry]));
+    /// assert_eq!(DofSpec::Universal(Axis::Y, Axis::Z).dofs(), JointDofs::from_dofs(&[Dof::Ry, Dof::Rz]));
+    /// assert_eq!(DofSpec::SphericalSlider(Axis::Z).dofs().count(), 4);
+    /// ```
+    pub fn dofs(&self) -> JointDofs {
+        match self {
+            DofSpec::Revolute(a) => JointDofs::from_dofs(&[a.rotation()]),
+            DofSpec::Prismatic(a) => JointDofs::from_dofs(&[a.translation()]),
+            DofSpec::Cylindrical(a) => JointDofs::from_dofs(&[a.rotation(), a.translation()]),
+            DofSpec::Universal(a, b) => JointDofs::from_dofs(&[a.rotation(), b.rotation()]),
+            DofSpec::Spherical => JointDofs::SPHERICAL,
+            DofSpec::SphericalSlider(a) => JointDofs::SPHERICAL.with(a.translation()),
+            DofSpec::Fixed => JointDofs::FIXED,
+            DofSpec::Dofs(d) => JointDofs::from_dofs(d),
+        }
+    }
 }
 
 /// Orientation of a joint frame: its x and y axes in the nominal frame (z = x × y).

@@ -25,6 +25,7 @@ pub mod certify;
 pub mod chain;
 pub mod conic;
 pub mod dense_lp;
+mod dual;
 pub mod problem;
 mod redistribute;
 pub mod run;

@@ -15,7 +15,9 @@
 
 mod lift;
 pub mod mjcf;
+mod path;
 mod place;
+mod report;
 mod rover;
 mod stability;
 mod submodel;
@@ -23,16 +25,18 @@ mod traverse;
 
 /// The matrix type of poses (nalgebra's).
 pub use nalgebra::{Matrix3, Vector3};
+pub use path::{NamedChain, Path, PathError, TraverseSettings};
 pub use place::{
     GAP_TOLERANCE, MAX_STATIONS, PlaceFailure, Placement, Station, Touch, WheelPlacement, place,
+};
+pub use report::{
+    BehindPose, ClimbReport, ContactPose, JointPose, PartPose, PositionReport, StrategyReport,
+    Summary, TraverseReport, required_friction, status,
 };
 pub use rover::{Rover, WheelSlot};
 pub use stability::{Stability, stability};
 pub use submodel::{LiftCache, SecondContact, SubModel};
-pub use traverse::{
-    BehindPose, ClimbReport, ContactPose, JointPose, PartPose, PositionReport, StrategyReport,
-    Summary, Traversal, TraverseReport, status,
-};
+pub use traverse::Traversal;
 
 /// Why a model cannot be placed at all.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -14,13 +14,26 @@ use crate::place::{
     GAP_TOLERANCE, Placement, Snapshot, backtrack, finish, gaps, limit_step, max_abs, snapshot,
     solve_square, unknowns_of,
 };
+use crate::report::status;
+use crate::submodel::LiftCache;
 use crate::submodel::SubModel;
-use crate::traverse::{Traversal, status};
 use quasistatic_model::Model;
 use quasistatic_optimize::problem::{Problem, SlipMeasure};
 use quasistatic_optimize::violation::least_violation;
 use quasistatic_statics::ReductionPlan;
+use quasistatic_terrain::Terrain;
 use std::sync::Arc;
+
+/// What lift-off works with: the rover's model, plan and placement structure, the terrain,
+/// the sub-model cache and the normal force a wheel must be able to carry to stay down.
+pub(crate) struct LiftContext<'a> {
+    pub(crate) model: &'a Model,
+    pub(crate) plan: &'a ReductionPlan,
+    pub(crate) rover: &'a crate::Rover,
+    pub(crate) terrain: &'a Terrain,
+    pub(crate) lifts: &'a LiftCache,
+    pub(crate) n_min: f64,
+}
 
 /// Largest normal force deficit (N) that still counts as `N_i >= n_min`.
 const NORMAL_TOLERANCE: f64 = 1e-9;
@@ -79,15 +92,11 @@ pub(crate) type Lifted = (Placement, Option<Arc<SubModel>>);
 /// ground contact of a wheel in a corner is released, the lift-off condition of climbing the
 /// step.
 pub(crate) fn lift_off(
-    t: &Traversal,
+    t: &LiftContext,
     mut placement: Placement,
     corners: bool,
 ) -> Result<Lifted, (&'static str, String, Placement)> {
-    let n_min = t
-        .chains
-        .first()
-        .map(|(_, c)| c.settings.n_min)
-        .unwrap_or(0.01);
+    let n_min = t.n_min;
     // Wheels that hang already (placed lifted because they cannot reach the terrain).
     let mut lifted: Vec<String> = placement
         .wheels
@@ -216,7 +225,7 @@ pub(crate) fn lift_off(
 }
 
 /// The generalised forces of gravity and the springs along the unknowns.
-fn generalised_forces(t: &Traversal, snap: &Snapshot) -> Vec<f64> {
+fn generalised_forces(t: &LiftContext, snap: &Snapshot) -> Vec<f64> {
     let n = t.rover.unknowns();
     let mut q = vec![0.0; n];
     for (i, (_, mass)) in t.rover.masses.iter().enumerate() {
@@ -240,7 +249,7 @@ fn generalised_forces(t: &Traversal, snap: &Snapshot) -> Vec<f64> {
 /// The settling residual: the remaining wheels' gaps (scaled to forces) and the balance
 /// `Q + G^T lambda` of the generalised forces.
 fn settle_residual(
-    t: &Traversal,
+    t: &LiftContext,
     snap: &Snapshot,
     active: &[usize],
     lambda: &[f64],
@@ -260,7 +269,7 @@ fn settle_residual(
 
 /// Settles the placement with the wheels `lifted` removed (see the module documentation).
 fn settle(
-    t: &Traversal,
+    t: &LiftContext,
     from: &Placement,
     station: crate::Station,
     lifted: &[usize],
@@ -338,7 +347,7 @@ fn settle(
 /// multipliers.
 #[allow(clippy::too_many_arguments)]
 fn settle_jacobian(
-    t: &Traversal,
+    t: &LiftContext,
     eval: &dyn Fn(&[f64]) -> Result<Snapshot, crate::PlaceFailure>,
     u: &[f64],
     f: &[f64],
@@ -414,6 +423,10 @@ fn dotv(a: &[f64], b: &[f64]) -> f64 {
 /// A station where not every wheel can reach the terrain: the placement with one wheel
 /// hanging, settled from the previous placement `from`, trying the wheels in turn. `None`
 /// when no single hanging wheel gives a configuration.
-pub(crate) fn hang(t: &Traversal, from: &Placement, station: crate::Station) -> Option<Placement> {
+pub(crate) fn hang(
+    t: &LiftContext,
+    from: &Placement,
+    station: crate::Station,
+) -> Option<Placement> {
     (0..t.rover.wheels.len()).find_map(|i| settle(t, from, station, &[i]).ok())
 }

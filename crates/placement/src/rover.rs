@@ -43,7 +43,7 @@ pub struct Rover {
     /// Gravity, world frame.
     pub gravity: Vector3<f64>,
     /// The angles (state variables) of the springs on moving joints, in the order of the
-    /// spring torques of an [`Evaluation`].
+    /// spring torques of an evaluation ([`Rover::evaluate`]).
     pub springs: Vec<usize>,
     /// Outputs per evaluation: block A (wheel centres, axles, centres of mass, spring torques),
     /// then its derivatives with respect to each of `moving`.

@@ -71,6 +71,15 @@ pub struct LiftCache {
     map: Mutex<HashMap<SubModelKey, Arc<SubModel>>>,
 }
 
+impl std::fmt::Debug for LiftCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let size = self.map.lock().map_or(0, |m| m.len());
+        f.debug_struct("LiftCache")
+            .field("sub_models", &size)
+            .finish()
+    }
+}
+
 /// A model's fingerprint, the contacts removed and the contacts doubled, each sorted.
 type SubModelKey = (u64, Vec<String>, Vec<String>);
 

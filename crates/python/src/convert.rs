@@ -19,9 +19,10 @@ pub(crate) fn error(py: Python<'_>, e: &quasistatic::Error) -> PyErr {
         quasistatic::Error::Model(_) => ModelError::new_err(message),
         quasistatic::Error::Terrain(_) => TerrainError::new_err(message),
         quasistatic::Error::Optimize(_) => ChainError::new_err(message),
-        quasistatic::Error::Placement(_) | quasistatic::Error::Mjcf(_) => {
-            PlacementError::new_err(message)
-        }
+        quasistatic::Error::Placement(_)
+        | quasistatic::Error::Mjcf(_)
+        | quasistatic::Error::Position(_) => PlacementError::new_err(message),
+        quasistatic::Error::Path(_) => pyo3::exceptions::PyValueError::new_err(message),
         _ => QuasistaticError::new_err(message),
     };
     let location = match e {

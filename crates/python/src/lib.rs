@@ -17,7 +17,7 @@ use quasistatic::capability::sweep;
 use quasistatic::capability::{Climb, ClimbSettings, Obstacle};
 use quasistatic::model::State;
 use quasistatic::optimize::ChainReport;
-use quasistatic::placement::{LiftCache, Rover, Station, Traversal, TraverseReport};
+use quasistatic::placement::{NamedChain, Path, Station, TraverseReport};
 use std::sync::Arc;
 
 pyo3::create_exception!(
@@ -464,7 +464,8 @@ impl PyPipeline {
         heading: f64,
         chains: Vec<String>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let report = self.travel(py, terrain, &[at], y, heading, &chains)?;
+        let path = path_of(at, at, 1.0, y, heading)?;
+        let report = self.travel(py, terrain, &path, &chains)?;
         match report.positions.first() {
             Some(p) => Ok(pythonize::pythonize(py, p)?),
             None => Err(PlacementError::new_err("no position was placed")),
@@ -536,24 +537,8 @@ impl PyPipeline {
         heading: f64,
         chains: Vec<String>,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyAny>)> {
-        if !(step > 0.0) || !(stop >= start) || !start.is_finite() || !stop.is_finite() {
-            return Err(argument(
-                format!("the path from {start} to {stop} every {step} is empty or reversed"),
-                "give start <= stop and a positive step, in metres",
-            ));
-        }
-        let count = Station::count_along(start, stop, step);
-        if !(count <= 1e6) {
-            return Err(argument(
-                format!("the traversal would have {count} positions"),
-                "use a larger step or a shorter path",
-            ));
-        }
-        let xs: Vec<f64> = Station::along(start, stop, step, y, heading)
-            .iter()
-            .map(|s| s.x)
-            .collect();
-        let report = self.travel(py, terrain, &xs, y, heading, &chains)?;
+        let path = path_of(start, stop, step, y, heading)?;
+        let report = self.travel(py, terrain, &path, &chains)?;
         let columns = traverse_columns(py, &report)?;
         Ok((columns, pythonize::pythonize(py, &report.summary)?))
     }
@@ -577,7 +562,7 @@ impl PyPipeline {
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyAny>)> {
         let p = &self.inner;
         let model = p.model();
-        let rover = Rover::new(model).or_raise(py)?;
+        let rover = p.rover().or_raise(py)?;
         let radius = rover.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max);
         let obstacle = match obstacle {
             "step" => Obstacle::Step,
@@ -619,7 +604,7 @@ impl PyPipeline {
                 let job = Climb {
                     model,
                     plan: p.plan(),
-                    rover: &rover,
+                    rover,
                     chains: &chains,
                 };
                 quasistatic::capability::climb(&job, &settings)
@@ -656,57 +641,36 @@ impl PyPipeline {
 }
 
 impl PyPipeline {
-    /// The traversal of the stations `xs` with the contact events added, as `place` and
-    /// `traverse` of the command line.
+    /// The traversal of `path` on `terrain` with the chains named `chains`, as the command
+    /// line runs it (`Pipeline::traverse`).
     fn travel(
         &self,
         py: Python<'_>,
         terrain: &str,
-        xs: &[f64],
-        y: f64,
-        heading: f64,
+        path: &Path,
         chains: &[String],
     ) -> PyResult<TraverseReport> {
-        if let Some(v) = xs.iter().chain([&y, &heading]).find(|v| !v.is_finite()) {
-            return Err(argument(
-                format!("a station coordinate is {v}"),
-                "give finite numbers",
-            ));
-        }
         let terrain = terrain_of(py, terrain, None)?;
         let specs: Vec<(String, Option<String>)> =
             chains.iter().map(|c| (c.clone(), None)).collect();
-        let chains = strategies_of(py, &specs)?;
-        let model = self.inner.model();
-        let rover = Rover::new(model).or_raise(py)?;
-        if rover.planar && heading != 0.0 {
-            return Err(argument(
-                format!(
-                    "model `{}` is planar, so it cannot turn: `heading` is {heading}",
-                    model.name
-                ),
-                "drop heading: a planar model moves along x",
-            ));
-        }
-        let stations: Vec<Station> = xs.iter().map(|&x| Station { x, y, heading }).collect();
+        let chains: Vec<NamedChain> = strategies_of(py, &specs)?
+            .into_iter()
+            .map(|(name, chain)| NamedChain::new(name, chain))
+            .collect();
         py.detach(|| {
-            let lifts = LiftCache::new();
-            let traversal = Traversal {
-                model,
-                plan: self.inner.plan(),
-                rover: &rover,
-                terrain: &terrain,
-                chains: &chains,
-                lifts: &lifts,
-            };
-            quasistatic::capability::sweep_with_events(&traversal, &stations, &|| {})
+            self.inner
+                .traverse(&terrain, path, &chains, &Default::default())
         })
-        .map_err(|e| {
-            PlacementError::new_err(format!(
-                "{e}\nhelp: sweep over the terrain's extent only, and use a height map wider than the rover"
-            ))
-        })
+        .or_raise(py)
     }
+}
+
+/// A path from `from` to `to` every `step` at `y` and `heading`, checked by the library.
+fn path_of(from: f64, to: f64, step: f64, y: f64, heading: f64) -> PyResult<Path> {
+    Path::new(from, to, step)
+        .and_then(|p| p.with_y(y))
+        .and_then(|p| p.with_heading(heading))
+        .map_err(|e| argument(e.message, e.help))
 }
 
 /// The columns of the command line's traverse table.

@@ -275,7 +275,7 @@ impl Check<'_> {
                 let (offset, len) = source.find_key(key, *from).unwrap_or((*from, "kind".len()));
                 source.invalid_at(offset, len, message, help)
             }
-            Origin::Arg(arg) => crate::shorthand::error_at_key(arg, field, message, help),
+            Origin::Arg(arg) => crate::error::error_at_key(arg, field, message, help),
         }
     }
 

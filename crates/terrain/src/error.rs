@@ -270,6 +270,42 @@ pub fn did_you_mean<'a>(
     best.map(|(_, c)| c)
 }
 
+/// The name a shorthand's source has in diagnostics.
+const ARG_NAME: &str = "--terrain";
+
+/// A shorthand error at a byte span of the argument.
+pub(crate) fn shorthand_error(
+    arg: &str,
+    (offset, len): (usize, usize),
+    message: String,
+    help: String,
+) -> TerrainError {
+    TerrainError::Shorthand {
+        arg: arg.to_string(),
+        message,
+        help: Some(help),
+        src: NamedSource::new(ARG_NAME, arg.to_string()),
+        span: (offset, len.max(1)).into(),
+    }
+}
+
+/// An error about a field of the terrain, located at its key in the argument (for values
+/// that parse but are out of range).
+pub(crate) fn error_at_key(arg: &str, field: &str, message: String, help: &str) -> TerrainError {
+    let key = match field {
+        "spacing" => "dx",
+        "origin" => "x0",
+        _ => field.split_whitespace().last().unwrap_or(field),
+    };
+    let needle = format!("{key}=");
+    let span = arg
+        .match_indices(&needle)
+        .find(|(i, _)| *i == 0 || matches!(arg.as_bytes()[i - 1], b',' | b':' | b' '))
+        .map(|(i, _)| (i, key.len()))
+        .unwrap_or((0, arg.len()));
+    shorthand_error(arg, span, message, help.into())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -16,10 +16,8 @@
 
 use std::path::Path;
 
-use miette::NamedSource;
-
 use crate::build::Origin;
-use crate::error::{TerrainError, did_you_mean};
+use crate::error::{TerrainError, did_you_mean, shorthand_error as error};
 use crate::schema::{Pair, TerrainKind};
 use crate::terrain::Terrain;
 
@@ -33,9 +31,6 @@ pub const SHORTHAND_KINDS: [&str; 7] = [
     "profile",
     "heightmap",
 ];
-
-/// The name of the argument in error excerpts.
-const ARG_NAME: &str = "--terrain";
 
 impl Terrain {
     /// Reads a command-line terrain: a shorthand such as `step:at=0.5,height=0.1` (see the
@@ -113,34 +108,6 @@ impl Terrain {
 /// so rather than "unknown kind").
 fn looks_like_path(arg: &str) -> bool {
     arg.contains('/') || arg.contains('\\') || arg.ends_with(".ron")
-}
-
-/// A shorthand error at a byte span of the argument.
-fn error(arg: &str, (offset, len): (usize, usize), message: String, help: String) -> TerrainError {
-    TerrainError::Shorthand {
-        arg: arg.to_string(),
-        message,
-        help: Some(help),
-        src: NamedSource::new(ARG_NAME, arg.to_string()),
-        span: (offset, len.max(1)).into(),
-    }
-}
-
-/// An error about a field of the terrain, located at its key in the argument (for values
-/// that parse but are out of range).
-pub(crate) fn error_at_key(arg: &str, field: &str, message: String, help: &str) -> TerrainError {
-    let key = match field {
-        "spacing" => "dx",
-        "origin" => "x0",
-        _ => field.split_whitespace().last().unwrap_or(field),
-    };
-    let needle = format!("{key}=");
-    let span = arg
-        .match_indices(&needle)
-        .find(|(i, _)| *i == 0 || matches!(arg.as_bytes()[i - 1], b',' | b':' | b' '))
-        .map(|(i, _)| (i, key.len()))
-        .unwrap_or((0, arg.len()));
-    error(arg, span, message, help.into())
 }
 
 /// The `key=value` items of a shorthand, with their byte offsets in the argument.

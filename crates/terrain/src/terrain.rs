@@ -67,6 +67,69 @@ impl Terrain {
         }
     }
 
+    /// A step: z = 0 for x < `at`, z = `height` beyond (a drop when negative); an error for a
+    /// non-finite number.
+    ///
+    /// ```
+    /// let step = quasistatic_terrain::Terrain::step(0.5, 0.1)?;
+    /// assert_eq!(step.height(0.6, 0.0)?, 0.1);
+    /// # Ok::<(), quasistatic_terrain::TerrainError>(())
+    /// ```
+    pub fn step(at: f64, height: f64) -> Result<Terrain, TerrainError> {
+        Terrain::from_kind(
+            &TerrainKind::Step {
+                at,
+                height,
+                y_min: None,
+                y_max: None,
+            },
+            Path::new("."),
+        )
+    }
+
+    /// A ramp from z = 0 at `at` rising by `rise` over `length` metres, then level.
+    pub fn ramp(at: f64, length: f64, rise: f64) -> Result<Terrain, TerrainError> {
+        Terrain::from_kind(
+            &TerrainKind::Ramp {
+                at,
+                length,
+                rise,
+                y_min: None,
+                y_max: None,
+            },
+            Path::new("."),
+        )
+    }
+
+    /// `count` steps of `rise` every `run` metres from `at`.
+    pub fn stairs(at: f64, rise: f64, run: f64, count: u64) -> Result<Terrain, TerrainError> {
+        Terrain::from_kind(
+            &TerrainKind::Stairs {
+                at,
+                rise,
+                run,
+                count,
+                y_min: None,
+                y_max: None,
+            },
+            Path::new("."),
+        )
+    }
+
+    /// One smooth bump of `amplitude` over `length` metres from `at`.
+    pub fn sine(at: f64, length: f64, amplitude: f64) -> Result<Terrain, TerrainError> {
+        Terrain::from_kind(
+            &TerrainKind::Sine {
+                at,
+                length,
+                amplitude,
+                y_min: None,
+                y_max: None,
+            },
+            Path::new("."),
+        )
+    }
+
     /// Reads and validates a RON terrain file; `file:` paths in it are relative to its
     /// directory.
     ///

@@ -318,7 +318,7 @@ impl ExprPool {
     }
 
     /// Gives `id` a name that the printers write instead of its expansion, such as `beta_cr`
-    /// for the angle of the vertical in a wheel's plane; [`ExprPool::aliases`] lists them
+    /// for the angle of the vertical in a wheel's plane; [`ExprPool::aliases_in`] lists them
     /// with their definitions. Evaluation is unaffected.
     /// Its negation (`-x`, or the `x` of an aliased `-x`) prints as `-name`.
     pub fn set_alias(&mut self, id: ExprId, name: &str) {

@@ -170,7 +170,7 @@ impl Validator<'_> {
     /// planar freedoms in a planar model.
     fn joint_dofs(&self, js: &JointSpec) -> Result<JointDofs, ModelError> {
         let name = js.name.as_str();
-        let dofs = JointDofs::from_spec(&js.dofs);
+        let dofs = js.dofs.dofs();
         let dat = At::item_key("joints", name, "dofs");
         if let DofSpec::Universal(a, b) = js.dofs
             && a == b

@@ -1,8 +1,7 @@
 //! The LPs of the exact stage on the dense solver, warm-started from step to step, with
 //! clarabel as the fallback whenever the dense solver cannot decide and for the friction cone.
 
-use super::Exact;
-use super::simplex::{Z_BOX, box_rows};
+use super::rows::{Z_BOX, box_rows};
 use crate::conic::{ConicProgram, ConicSession, ConicStatus};
 use crate::dense_lp::{DenseLp, DenseLpSolver, LpStatus};
 use crate::problem::Problem;
@@ -90,7 +89,7 @@ impl LevelSolver {
     }
 
     /// `min s` subject to the constraints, `ratio_i <= mu` relaxed by `s * weights_i` and
-    /// `s >= s_lower` (see [`Exact::level_program`]), from the valid point `z`.
+    /// `s >= s_lower` (see [`level_program`](super::rows::level_program)), from the valid point `z`.
     pub(crate) fn level(
         &mut self,
         problem: &Problem,
@@ -118,7 +117,12 @@ impl LevelSolver {
                 return sol;
             }
         }
-        self.clarabel_solve(&Exact::level_program(problem, mu, Some(weights), s_lower))
+        self.clarabel_solve(&super::rows::level_program(
+            problem,
+            mu,
+            Some(weights),
+            s_lower,
+        ))
     }
 
     /// The simplex start: `max sum N_i` subject to the constraints (no start point known).
@@ -210,7 +214,7 @@ impl LevelSolver {
         }
     }
 
-    /// The rows of [`Exact::level_program`] (same order, so that working sets carry over)
+    /// The rows of [`level_program`](super::rows::level_program) (same order, so that working sets carry over)
     /// into the dense program, for the traction measure.
     fn fill_level(&mut self, problem: &Problem, mu: f64, weights: &[f64], s_lower: f64) {
         let d = problem.dim;

@@ -73,7 +73,7 @@ impl Stage for MinTorque {
                 }
             }
         }
-        let mut prog = Exact::level_program(problem, mu_max, None, -1.0);
+        let mut prog = super::rows::level_program(problem, mu_max, None, -1.0);
         // Reuse the level set rows over (z, s) with s fixed to zero.
         prog.q = q.into_iter().chain([0.0]).collect();
         let mut pp = p

@@ -8,6 +8,7 @@ mod fixed_point;
 mod gradient;
 mod level;
 mod min_torque;
+mod rows;
 pub(crate) mod simplex;
 mod slip_margin;
 
@@ -17,8 +18,9 @@ pub use fixed_point::{FixedPoint, FixedPointSettings};
 pub use gradient::{Gradient, GradientSettings};
 pub use level::LpBackend;
 pub use min_torque::{MinTorque, MinTorqueSettings};
-pub(crate) use simplex::Z_BOX;
-pub use simplex::{Simplex, SimplexSettings, constraint_rows};
+pub(crate) use rows::Z_BOX;
+pub use rows::constraint_rows;
+pub use simplex::{Simplex, SimplexSettings};
 pub use slip_margin::{SlipMargin, SlipMarginSettings};
 
 use crate::problem::Problem;
@@ -170,7 +172,7 @@ pub struct Certificate {
     /// reported lower bound is the best they prove, and a positive lower bound without one is
     /// not reported.
     #[serde(skip)]
-    pub duals: Vec<crate::certify::LevelDual>,
+    pub duals: Vec<crate::dual::LevelDual>,
 }
 
 impl Certificate {

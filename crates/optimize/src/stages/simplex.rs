@@ -1,7 +1,7 @@
-//! The simplex stage: a valid start that maximises the sum of the normal forces (an LP), and
-//! the constraint rows the LP-based stages share.
+//! The simplex stage: a valid start that maximises the sum of the normal forces (an LP).
 
 use super::level::{LevelSolver, LpBackend};
+use super::rows::{Z_BOX, box_rows, constraint_rows};
 use super::{ChainState, Stage, StageError, StageReport, StageSettings, StageStatus};
 use crate::conic::{ConicProgram, ConicStatus};
 use crate::problem::Problem;
@@ -17,39 +17,6 @@ impl StageSettings for SimplexSettings {}
 /// Simplex stage: a valid start maximising the sum of the normal forces (an LP).
 #[derive(Debug, Clone, Default)]
 pub struct Simplex(pub SimplexSettings);
-
-/// The constraints of `problem` as LP rows over `z` (plus `extra` zero columns).
-pub fn constraint_rows(problem: &Problem, extra: usize) -> Vec<(Vec<f64>, f64)> {
-    problem
-        .constraints
-        .iter()
-        .map(|c| {
-            let mut a = c.a.clone();
-            a.extend(std::iter::repeat_n(0.0, extra));
-            (a, c.b)
-        })
-        .collect()
-}
-
-/// A box `|z_k| <= bound` keeping the LPs bounded when the torques do not bound `z`.
-pub(crate) fn box_rows(problem: &Problem, extra: usize, bound: f64) -> Vec<(Vec<f64>, f64)> {
-    let d = problem.dim;
-    let mut rows = Vec::new();
-    if problem.coordinates_bounded {
-        return rows;
-    }
-    for k in 0..d {
-        for s in [1.0, -1.0] {
-            let mut a = vec![0.0; d + extra];
-            a[k] = s;
-            rows.push((a, bound));
-        }
-    }
-    rows
-}
-
-/// Half-width of the artificial box on `z` when the torques do not bound the space.
-pub(crate) const Z_BOX: f64 = 1e6;
 
 impl Stage for Simplex {
     fn name(&self) -> &str {

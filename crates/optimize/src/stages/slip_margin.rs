@@ -1,6 +1,6 @@
 //! The slip-margin stage: the largest margin to slip for a known friction coefficient.
 
-use super::{ChainState, Exact, Stage, StageError, StageReport, StageSettings, StageStatus};
+use super::{ChainState, Stage, StageError, StageReport, StageSettings, StageStatus};
 use crate::conic::ConicStatus;
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -47,7 +47,7 @@ impl Stage for SlipMargin {
         let weights = vec![1.0; problem.wheels.len()];
         // The margin is bounded by the largest normal force; the bound on s only keeps the
         // program bounded when the torques do not bound the space.
-        let prog = Exact::level_program(problem, mu, Some(&weights), -1e9);
+        let prog = super::rows::level_program(problem, mu, Some(&weights), -1e9);
         let sol = prog.solve();
         let report = match sol.status {
             status if status.has_point() => {

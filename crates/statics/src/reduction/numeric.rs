@@ -344,7 +344,7 @@ impl ReductionPlan {
     }
 
     /// Residuals of every per-part equation for the full unknown vector `x`, in the order of
-    /// [`Equations::equations`], with the scale (largest term magnitude) of each.
+    /// [`Equations::equations`](crate::Equations::equations), with the scale (largest term magnitude) of each.
     ///
     /// Errors when `reduced` comes from another model's plan or `x` has the wrong length.
     pub fn residuals(

@@ -1,0 +1,213 @@
+//! What a traversal is asked: the path (its range checked and bounded once, for every front
+//! end), the chains by the names they are reported under, and the traversal's own settings.
+
+use crate::place::{MAX_STATIONS, Station};
+use quasistatic_optimize::{Chain, SlipMeasure};
+
+/// Why a path cannot be swept.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct PathError {
+    /// What is wrong, with the numbers.
+    pub message: String,
+    /// How to fix it.
+    pub help: &'static str,
+}
+
+/// A straight path of stations: the root frame's origin at world x = `from, from + step, ...`
+/// up to `to` (both ends included, within rounding), at lateral `y` with `heading`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Path {
+    from: f64,
+    to: f64,
+    step: f64,
+    y: f64,
+    heading: f64,
+}
+
+impl Path {
+    /// The path from `from` to `to` every `step` metres, at `y = 0` heading along +x; an error
+    /// for a non-finite number, a step that is not positive, `to` before `from`, or more than
+    /// [`MAX_STATIONS`] stations.
+    ///
+    /// ```
+    /// use quasistatic_placement::Path;
+    /// let path = Path::new(0.0, 1.0, 0.25)?;
+    /// assert_eq!(path.stations().len(), 5);
+    /// assert!(Path::new(0.0, 1e12, 1e-6).is_err());
+    /// # Ok::<(), quasistatic_placement::PathError>(())
+    /// ```
+    pub fn new(from: f64, to: f64, step: f64) -> Result<Path, PathError> {
+        for (name, v) in [("from", from), ("to", to), ("step", step)] {
+            if !v.is_finite() {
+                return Err(PathError {
+                    message: format!("the path's `{name}` is {v}"),
+                    help: "give finite numbers, in metres",
+                });
+            }
+        }
+        if !(step > 0.0) {
+            return Err(PathError {
+                message: format!("the path's step is {step}"),
+                help: "give a positive step, in metres",
+            });
+        }
+        if to < from {
+            return Err(PathError {
+                message: format!("the path ends at {to}, before its start {from}"),
+                help: "sweep forwards: give an end at or beyond the start",
+            });
+        }
+        let count = Station::count_along(from, to, step);
+        if !(count <= MAX_STATIONS as f64) {
+            return Err(PathError {
+                message: format!(
+                    "the path from {from} to {to} every {step} has {count} positions, more than {MAX_STATIONS}"
+                ),
+                help: "use a larger step or a shorter path",
+            });
+        }
+        Ok(Path {
+            from,
+            to,
+            step,
+            y: 0.0,
+            heading: 0.0,
+        })
+    }
+
+    /// The one station at world x = `x`.
+    pub fn at(x: f64) -> Result<Path, PathError> {
+        Path::new(x, x, 1.0)
+    }
+
+    /// The same path at lateral `y`, m.
+    pub fn with_y(self, y: f64) -> Result<Path, PathError> {
+        self.with("y", y).map(|p| Path { y, ..p })
+    }
+
+    /// The same path with the rover turned by `heading` about the vertical, rad.
+    pub fn with_heading(self, heading: f64) -> Result<Path, PathError> {
+        self.with("heading", heading).map(|p| Path { heading, ..p })
+    }
+
+    fn with(self, name: &str, v: f64) -> Result<Path, PathError> {
+        if v.is_finite() {
+            Ok(self)
+        } else {
+            Err(PathError {
+                message: format!("the path's `{name}` is {v}"),
+                help: "give a finite number",
+            })
+        }
+    }
+
+    /// The first station's x, m.
+    pub fn from(&self) -> f64 {
+        self.from
+    }
+
+    /// The last station's x (as given), m.
+    pub fn to(&self) -> f64 {
+        self.to
+    }
+
+    /// The distance between stations, m.
+    pub fn step(&self) -> f64 {
+        self.step
+    }
+
+    /// The lateral position, m.
+    pub fn y(&self) -> f64 {
+        self.y
+    }
+
+    /// The heading, rad.
+    pub fn heading(&self) -> f64 {
+        self.heading
+    }
+
+    /// The stations, in order.
+    pub fn stations(&self) -> Vec<Station> {
+        Station::along(self.from, self.to, self.step, self.y, self.heading)
+    }
+}
+
+/// A chain with the name its results are reported under.
+#[derive(Debug, Clone)]
+pub struct NamedChain {
+    /// The name (`exact`, `paper`, a file's name...).
+    pub name: String,
+    /// The chain.
+    pub chain: Chain,
+}
+
+impl NamedChain {
+    /// `chain` under `name`, as given.
+    pub fn new(name: impl Into<String>, chain: Chain) -> NamedChain {
+        NamedChain {
+            name: name.into(),
+            chain,
+        }
+    }
+
+    /// The chain as the sweeps run it: the one named `exact` minimises the friction-cone
+    /// measure (so that its required friction is the least friction that holds the rover,
+    /// lateral forces included; the paper's measure on planar models), every other skips the
+    /// certified reference that the exact chain gives.
+    pub fn for_sweeps(mut self) -> NamedChain {
+        if self.name == "exact" {
+            self.chain.settings.measure = SlipMeasure::FrictionCone;
+        } else {
+            self.chain.settings.reference = false;
+        }
+        self
+    }
+
+    /// The certified optimum, as the sweeps run it (see [`NamedChain::for_sweeps`]).
+    pub fn exact() -> NamedChain {
+        NamedChain::new("exact", Chain::exact()).for_sweeps()
+    }
+
+    /// The paper's chain, as the sweeps run it.
+    pub fn paper() -> NamedChain {
+        NamedChain::new("paper", Chain::paper()).for_sweeps()
+    }
+}
+
+/// How a traversal treats lift-off and contact events.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct TraverseSettings {
+    /// The normal force a wheel must be able to carry to stay down, N: a wheel whose normal
+    /// force cannot reach it lifts. `None`: the smallest `n_min` of the chains (whatever their
+    /// order).
+    pub lift_n_min: Option<f64>,
+    /// Add the positions just after every contact event, so that the required friction does
+    /// not miss a peak between stations (default: true).
+    pub events: bool,
+}
+
+impl Default for TraverseSettings {
+    fn default() -> Self {
+        TraverseSettings {
+            lift_n_min: None,
+            events: true,
+        }
+    }
+}
+
+impl TraverseSettings {
+    /// The settings with lift-off at `n_min` newtons.
+    pub fn with_lift_n_min(self, n_min: f64) -> TraverseSettings {
+        TraverseSettings {
+            lift_n_min: Some(n_min),
+            ..self
+        }
+    }
+
+    /// The settings with or without the event positions.
+    pub fn with_events(self, events: bool) -> TraverseSettings {
+        TraverseSettings { events, ..self }
+    }
+}
