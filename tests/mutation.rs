@@ -10,7 +10,7 @@
 //! bracket; nest a quoted expression deeply; append garbage; insert a byte-order mark; truncate;
 //! insert or delete a byte. One to three edits a mutant.
 //!
-//! One file on purpose (about 890 lines): the edit generator, the runner and the re-checks
+//! One file on purpose (about 900 lines): the edit generator, the runner and the re-checks
 //! serve this one test and its parentheses companion, and read best side by side.
 //!
 //! CI runs this bounded version of the fuzz target `fuzz/fuzz_targets/model_pipeline.rs`; see
@@ -628,7 +628,10 @@ fn exercise(text: &str, pick: f64) -> Outcome {
 }
 
 /// Every mutant, in order: model, edits and text.
-fn mutants() -> Vec<(String, Vec<String>, String, f64)> {
+/// A mutant: its model's name, the edits made, the mutated text and the pick of its state.
+type Mutant = (String, Vec<String>, String, f64);
+
+fn mutants() -> Vec<Mutant> {
     let env = |name: &str, default: u64| {
         std::env::var(name)
             .ok()
@@ -690,31 +693,7 @@ fn mutated_models_never_panic_hang_or_solve_wrongly() {
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get().min(4));
     let quiet = QuietPanics::new();
     // The mutants run on worker threads, so that a hang is reported rather than waited for.
-    let handles: Vec<_> = (0..workers)
-        .map(|w| {
-            let (tx, next, all) = (tx.clone(), Arc::clone(&next), Arc::clone(&all));
-            std::thread::Builder::new()
-                .name(format!("mutants-{w}"))
-                .stack_size(STACK_BYTES)
-                .spawn(move || {
-                    loop {
-                        let k = next.fetch_add(1, Ordering::Relaxed);
-                        let Some((_, _, text, pick)) = all.get(k) else {
-                            return;
-                        };
-                        let t = Instant::now();
-                        if tx.send(Message::Start(k, t)).is_err() {
-                            return;
-                        }
-                        let outcome = exercise(text, *pick);
-                        if tx.send(Message::Done(k, t.elapsed(), outcome)).is_err() {
-                            return;
-                        }
-                    }
-                })
-                .unwrap()
-        })
-        .collect();
+    let handles = spawn_workers(&all, &tx, &next, workers);
     drop(tx);
     let limit = Duration::from_secs(MAX_SECONDS_PER_MUTANT);
     let mut running: HashMap<usize, Instant> = HashMap::new();
@@ -829,6 +808,41 @@ fn mutated_models_never_panic_hang_or_solve_wrongly() {
         "too few mutants reach the later stages: {loaded} loaded, {solved} solved of {}",
         all.len()
     );
+}
+
+/// Starts `workers` threads that take the next mutant of `all` until none is left, reporting
+/// each one's start and outcome on `tx` (so that the caller sees a hang as it happens).
+fn spawn_workers(
+    all: &Arc<Vec<Mutant>>,
+    tx: &mpsc::Sender<Message>,
+    next: &Arc<AtomicUsize>,
+    workers: usize,
+) -> Vec<std::thread::JoinHandle<()>> {
+    (0..workers)
+        .map(|w| {
+            let (tx, next, all) = (tx.clone(), Arc::clone(next), Arc::clone(all));
+            std::thread::Builder::new()
+                .name(format!("mutants-{w}"))
+                .stack_size(STACK_BYTES)
+                .spawn(move || {
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        let Some((_, _, text, pick)) = all.get(k) else {
+                            return;
+                        };
+                        let t = Instant::now();
+                        if tx.send(Message::Start(k, t)).is_err() {
+                            return;
+                        }
+                        let outcome = exercise(text, *pick);
+                        if tx.send(Message::Done(k, t.elapsed(), outcome)).is_err() {
+                            return;
+                        }
+                    }
+                })
+                .unwrap()
+        })
+        .collect()
 }
 
 /// The text, with very long lines shortened (deep nesting) so that a message stays readable.

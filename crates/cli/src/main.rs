@@ -1,6 +1,7 @@
 //! The `quasistatic` command: mobility, equations, reduction, optimal torques and pictures of
 //! the solution space, for a robot given as a RON model file.
 
+mod args;
 mod bench;
 mod climb;
 mod compare;
@@ -100,322 +101,42 @@ enum Command {
     /// Grübler's count and the rank-based mobility and hyperstatism analysis.
     Mobility(Common),
     /// The per-part equilibrium equations, symbolically.
-    Equations {
-        #[command(flatten)]
-        common: Common,
-        /// A LaTeX document instead of plain text.
-        #[arg(long)]
-        latex: bool,
-        /// Print the unknowns' full names (`N_contact_front`) instead of the short ones
-        /// (`N_cf`) explained in the legend.
-        #[arg(long)]
-        full_names: bool,
-    },
+    Equations(args::EquationsArgs),
     /// The reduced system M U = R at a state and its solution space.
     Reduce(Common),
     /// Optimal wheel torques.
     #[command(after_help = EXIT_STATUS)]
-    Optimize {
-        #[command(flatten)]
-        common: Common,
-        /// `paper`, `exact`, `equal_torques` or a chain file (RON).
-        #[arg(long, default_value = "paper")]
-        chain: String,
-        /// The slip measure to minimise [default: paper, or the chain file's `measure`].
-        #[arg(long, value_enum)]
-        measure: Option<Measure>,
-        /// Also recover and print every internal joint force and the per-part residual.
-        #[arg(long)]
-        internal: bool,
-    },
+    Optimize(args::OptimizeArgs),
     /// The climbing envelope: the friction each strategy needs over a step or stairs of each
     /// height, and the largest height climbed for each friction coefficient.
-    Climb {
-        #[command(flatten)]
-        common: Common,
-        /// `step` or `stairs`.
-        #[arg(long, default_value = "step")]
-        obstacle: String,
-        /// Stairs: tread length, m.
-        #[arg(long, default_value_t = 0.3)]
-        run: f64,
-        /// Stairs: number of steps.
-        #[arg(long, default_value_t = 3)]
-        count: u64,
-        /// Heights H0:H1:DH (both ends included), in metres or wheel radii (`0.5r:4r:0.5r`).
-        #[arg(long, default_value = "0.5r:4r:0.5r")]
-        heights: String,
-        /// Friction coefficients for the largest height climbed.
-        #[arg(long, default_value = "0.5,0.8,1.0")]
-        mu: String,
-        /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
-        #[arg(long, default_value = "equal_torques,paper,exact")]
-        chains: String,
-        /// Distance between stations, m [default: a tenth of the wheel radius].
-        #[arg(long)]
-        spacing: Option<f64>,
-        /// Bisection steps of the search for the largest height.
-        #[arg(long, default_value_t = 6)]
-        refine: usize,
-        /// Also write a tidy table, one row per height and strategy, to this CSV file.
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        /// Also draw the envelope (required friction against height): PREFIX.svg, PREFIX.png.
-        #[arg(long, value_name = "PREFIX")]
-        plot: Option<PathBuf>,
-        /// Replace an existing CSV file.
-        #[arg(long)]
-        force: bool,
-    },
+    Climb(args::ClimbArgs),
     /// Median microseconds per state of the reduction and of a chain, on one core (the plan
     /// built once outside the timed loop): for sizing a rover's controller.
-    Bench {
-        #[command(flatten)]
-        common: Common,
-        /// `paper`, `exact`, `equal_torques` or a chain file (RON).
-        #[arg(long, default_value = "exact")]
-        chain: String,
-        /// Timed runs.
-        #[arg(long, default_value_t = 200)]
-        repeat: usize,
-    },
+    Bench(args::BenchArgs),
     /// Gradeability: the steepest uphill, downhill and cross slopes held with each friction
     /// coefficient and the motor limits, and the tip-over angles.
-    Grade {
-        #[command(flatten)]
-        common: Common,
-        /// Friction coefficients.
-        #[arg(long, default_value = "0.5,0.8,1.0")]
-        mu: String,
-        /// `paper`, `exact`, `equal_torques` or a chain file (RON).
-        #[arg(long, default_value = "exact")]
-        chain: String,
-    },
+    Grade(args::GradeArgs),
     /// Several models side by side: the required friction over a terrain (`--terrain`), or
     /// the largest step climbed per friction coefficient (`--obstacle step`).
-    Compare {
-        /// The model files (two or more).
-        #[arg(required = true, num_args = 2..)]
-        models: Vec<PathBuf>,
-        /// Overrides a parameter in every model, NAME=VALUE (repeatable).
-        #[arg(long = "param", value_name = "NAME=VALUE")]
-        param: Vec<String>,
-        /// A terrain to traverse (else the climb over `--obstacle`).
-        #[arg(long)]
-        terrain: Option<String>,
-        /// Traverse: first station, m.
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-        from: f64,
-        /// Traverse: last station, m.
-        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-        to: f64,
-        /// Traverse: distance between stations, m.
-        #[arg(long, default_value_t = 0.01)]
-        step: f64,
-        /// Climb: the obstacle (`step`).
-        #[arg(long, default_value = "step")]
-        obstacle: String,
-        /// Climb: heights H0:H1:DH, in metres or wheel radii.
-        #[arg(long, default_value = "0.5r:4r:0.5r")]
-        heights: String,
-        /// Climb: friction coefficients.
-        #[arg(long, default_value = "0.5,0.8,1.0")]
-        mu: String,
-        /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
-        #[arg(long, default_value = "equal_torques,exact")]
-        chains: String,
-        /// Also write a tidy table, one row per model, to this CSV file.
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        /// Also draw one curve per model (required friction along the path, or the climbing
-        /// envelope): PREFIX.svg, PREFIX.png.
-        #[arg(long, value_name = "PREFIX")]
-        plot: Option<PathBuf>,
-        /// Replace an existing CSV file.
-        #[arg(long)]
-        force: bool,
-        /// Machine-readable JSON output.
-        #[arg(long)]
-        json: bool,
-    },
+    Compare(args::CompareArgs),
     /// A grid of designs over model parameters, one row of metrics per design, on all cores.
-    Sweep {
-        /// The model file (RON).
-        model: PathBuf,
-        /// A parameter's values, NAME=A:B:STEP (both ends included) or NAME=VALUE (repeatable).
-        #[arg(long = "param", value_name = "NAME=A:B:STEP", required = true)]
-        param: Vec<String>,
-        /// `climb`, `gradeability` or `traverse`.
-        #[arg(long)]
-        metric: String,
-        /// climb: heights H0:H1:DH, in metres or wheel radii.
-        #[arg(long, default_value = "0.5r:4r:0.5r")]
-        heights: String,
-        /// climb, gradeability: friction coefficients.
-        #[arg(long, default_value = "0.5,0.8,1.0")]
-        mu: String,
-        /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
-        #[arg(long, default_value = "equal_torques,exact")]
-        chains: String,
-        /// traverse: the terrain.
-        #[arg(long)]
-        terrain: Option<String>,
-        /// traverse: first station, m.
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-        from: f64,
-        /// traverse: last station, m.
-        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-        to: f64,
-        /// traverse: distance between stations, m.
-        #[arg(long, default_value_t = 0.01)]
-        step: f64,
-        /// Also write a tidy table, one row per design, to this CSV file.
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        /// Replace an existing CSV file.
-        #[arg(long)]
-        force: bool,
-        /// Run a grid larger than 1,000 designs.
-        #[arg(long)]
-        yes: bool,
-        /// Machine-readable JSON output.
-        #[arg(long)]
-        json: bool,
-    },
+    Sweep(args::SweepArgs),
     /// The rover in its pose as a MuJoCo model (MJCF), with the optimal torques as the
     /// actuators' controls (keyframe `qs_pose`): placed on a terrain (`--terrain`, `--at`) or
     /// a state on the plane of its contact points.
-    Export {
-        #[command(flatten)]
-        common: Common,
-        /// The MJCF file to write.
-        #[arg(long, value_name = "OUT.xml")]
-        mjcf: PathBuf,
-        /// The terrain: a shorthand (`step:at=0.5,height=0.1`) or a terrain file; without it,
-        /// the state stands on the plane through its contact points.
-        #[arg(long)]
-        terrain: Option<String>,
-        /// World x of the root frame's origin on the terrain, m.
-        #[arg(
-            long,
-            default_value_t = 0.0,
-            allow_negative_numbers = true,
-            requires = "terrain"
-        )]
-        at: f64,
-        /// World y of the root frame's origin, m.
-        #[arg(
-            long,
-            default_value_t = 0.0,
-            allow_negative_numbers = true,
-            requires = "terrain"
-        )]
-        y: f64,
-        /// Heading about the world vertical, rad.
-        #[arg(
-            long,
-            default_value_t = 0.0,
-            allow_negative_numbers = true,
-            requires = "terrain"
-        )]
-        heading: f64,
-        /// `paper`, `exact`, `equal_torques` or a chain file (RON): the torques exported.
-        #[arg(long, default_value = "exact")]
-        chain: String,
-        /// Friction coefficient of the wheels.
-        #[arg(long, default_value_t = 1.0)]
-        mu: f64,
-        /// Replace an existing file (a symbolic link is never written through).
-        #[arg(long)]
-        force: bool,
-        /// Where a wheel is in a step's corner, export the torques that climb it (the ground
-        /// contact released) instead of those that hold the rover still on both points.
-        #[arg(long, requires = "terrain")]
-        climbing: bool,
-    },
+    Export(args::ExportArgs),
     /// The rover placed on a terrain at one station: pose, contacts and optimal torques.
-    Place {
-        #[command(flatten)]
-        common: Common,
-        #[command(flatten)]
-        ground: Ground,
-        /// World x of the root frame's origin, m.
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-        at: f64,
-    },
+    Place(args::PlaceArgs),
     /// The rover swept over a terrain: placement, lift-off and optimal torques per position.
-    Traverse {
-        #[command(flatten)]
-        common: Common,
-        #[command(flatten)]
-        ground: Ground,
-        /// First station (world x of the root frame's origin), m.
-        #[arg(long, allow_negative_numbers = true)]
-        from: f64,
-        /// Last station, m.
-        #[arg(long, allow_negative_numbers = true)]
-        to: f64,
-        /// Distance between stations, m.
-        #[arg(long)]
-        step: f64,
-        /// Also write a tidy table, one row per position, to this CSV file.
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        /// Also draw the required friction along the path: PREFIX.svg and PREFIX.png.
-        #[arg(long, value_name = "PREFIX")]
-        plot: Option<PathBuf>,
-        /// With --plot: side views of the rover at these stations (comma list, m):
-        /// PREFIX_view_<S>.svg and .png.
-        #[arg(long, value_name = "S,S,...", requires = "plot")]
-        view: Option<String>,
-        /// Also write an animated GIF of the whole traversal (side views, at most 200 frames).
-        #[arg(long, value_name = "FILE.gif")]
-        animate: Option<PathBuf>,
-        /// Replace existing CSV or picture files.
-        #[arg(long)]
-        force: bool,
-    },
+    Traverse(args::TraverseArgs),
     /// The joint freedoms to add so that a hyperstatic model becomes isostatic (mobility kept),
     /// or with `--check` whether a model is isostatic with the intended mobility.
     #[command(
         after_help = "Exit status: 0 done (with --check: valid), 1 error, 2 usage, 4 --check: not valid"
     )]
-    Relax {
-        #[command(flatten)]
-        common: Common,
-        /// Largest number of suggestions (1 to 50).
-        #[arg(long, default_value_t = 3)]
-        max: usize,
-        /// Write the relaxed model (suggestion --pick) to this file.
-        #[arg(long)]
-        write: Option<PathBuf>,
-        /// Which suggestion --write writes, from 1.
-        #[arg(long, default_value_t = 1)]
-        pick: usize,
-        /// Replace an existing --write file (a symbolic link is never written through).
-        #[arg(long)]
-        force: bool,
-        /// Check that the model is isostatic with mobility --mobility (and so minimal) instead.
-        #[arg(long)]
-        check: bool,
-        /// The intended mobility for --check.
-        #[arg(long, default_value_t = 1)]
-        mobility: usize,
-    },
+    Relax(args::RelaxArgs),
     /// Pictures of the slip measure over a 2-dimensional solution space (the paper's Fig. 6).
-    Space {
-        #[command(flatten)]
-        common: Common,
-        /// Output prefix: writes PREFIX.svg, PREFIX.png, PREFIX_section.svg, PREFIX_section.png.
-        #[arg(long, default_value = "space")]
-        output: PathBuf,
-        /// Grid points per axis, 3 to 2000.
-        #[arg(long, default_value_t = 161, value_parser = clap::value_parser!(u16).range(3..=2000))]
-        resolution: u16,
-        /// Replace existing picture files (a symbolic link is never written through).
-        #[arg(long)]
-        force: bool,
-    },
+    Space(args::SpaceArgs),
 }
 
 /// How a command ended: the process exit status.
@@ -467,212 +188,19 @@ fn unwrapped_errors_unless_terminal() {
 fn run(command: Command, out: &mut Out) -> Result<Exit> {
     match command {
         Command::Mobility(c) => inspect::mobility(&c, out).map(|()| Exit::Success),
-        Command::Equations {
-            common,
-            latex,
-            full_names,
-        } => inspect::equations(&common, latex, full_names, out).map(|()| Exit::Success),
+        Command::Equations(a) => a.run(out),
         Command::Reduce(c) => inspect::reduce(&c, out).map(|()| Exit::Success),
-        Command::Optimize {
-            common,
-            chain,
-            measure,
-            internal,
-        } => optimize::optimize(&common, &chain, measure, internal, out),
-        Command::Climb {
-            common,
-            obstacle,
-            run,
-            count,
-            heights,
-            mu,
-            chains,
-            spacing,
-            refine,
-            csv,
-            plot,
-            force,
-        } => climb::run(
-            &common,
-            &climb::Request {
-                obstacle: &obstacle,
-                run,
-                count,
-                heights: &heights,
-                mus: &mu,
-                chains: &chains,
-                spacing,
-                refine,
-                csv: csv.as_deref(),
-                plot: plot.as_deref(),
-                force,
-            },
-            out,
-        ),
-        Command::Bench {
-            common,
-            chain,
-            repeat,
-        } => bench::run(&common, &chain, repeat, out),
-        Command::Grade { common, mu, chain } => grade::run(&common, &mu, &chain, out),
-        Command::Compare {
-            models,
-            param,
-            terrain,
-            from,
-            to,
-            step,
-            obstacle,
-            heights,
-            mu,
-            chains,
-            csv,
-            plot,
-            force,
-            json,
-        } => compare::run(
-            &compare::Request {
-                models: &models,
-                params: &param
-                    .iter()
-                    .map(|a| parse_param(a))
-                    .collect::<Result<Vec<_>>>()?,
-                terrain: terrain.as_deref(),
-                range: (from, to, step),
-                obstacle: &obstacle,
-                heights: &heights,
-                mus: &mu,
-                chains: &chains,
-                csv: csv.as_deref(),
-                plot: plot.as_deref(),
-                force,
-                json,
-            },
-            out,
-        ),
-        Command::Sweep {
-            model,
-            param,
-            metric,
-            heights,
-            mu,
-            chains,
-            terrain,
-            from,
-            to,
-            step,
-            csv,
-            force,
-            yes,
-            json,
-        } => sweep::run(
-            &sweep::Request {
-                model: &model,
-                params: &param,
-                metric: &metric,
-                heights: &heights,
-                mus: &mu,
-                chains: &chains,
-                terrain: terrain.as_deref(),
-                range: (from, to, step),
-                csv: csv.as_ref(),
-                force,
-                yes,
-                json,
-            },
-            out,
-        ),
-        Command::Export {
-            common,
-            mjcf,
-            terrain,
-            at,
-            y,
-            heading,
-            chain,
-            mu,
-            force,
-            climbing,
-        } => export::run(
-            &common,
-            &export::Request {
-                mjcf,
-                terrain: terrain.as_deref(),
-                station: (at, y, heading),
-                chain: &chain,
-                mu,
-                force,
-                climbing,
-            },
-            out,
-        ),
-        Command::Place { common, ground, at } => traverse::place(
-            &common,
-            &traverse::Path {
-                terrain: &ground.terrain,
-                y: ground.y,
-                heading: ground.heading,
-            },
-            at,
-            &ground.chains,
-            out,
-        ),
-        Command::Traverse {
-            common,
-            ground,
-            from,
-            to,
-            step,
-            csv,
-            plot,
-            view,
-            animate,
-            force,
-        } => traverse::traverse(
-            &common,
-            &traverse::Path {
-                terrain: &ground.terrain,
-                y: ground.y,
-                heading: ground.heading,
-            },
-            (from, to, step),
-            &ground.chains,
-            traverse::Outputs {
-                csv: csv.as_deref(),
-                plot: plot.as_deref(),
-                view: view.as_deref(),
-                animate: animate.as_deref(),
-                force,
-            },
-            out,
-        ),
-        Command::Relax {
-            common,
-            max,
-            write,
-            pick,
-            force,
-            check,
-            mobility,
-        } => relax::relax(
-            &common,
-            &relax::Request {
-                max,
-                write,
-                pick,
-                force,
-                check,
-                mobility,
-            },
-            out,
-        ),
-        Command::Space {
-            common,
-            output,
-            resolution,
-            force,
-        } => space::space(&common, &output, usize::from(resolution), force, out)
-            .map(|()| Exit::Success),
+        Command::Optimize(a) => a.run(out),
+        Command::Climb(a) => a.run(out),
+        Command::Bench(a) => a.run(out),
+        Command::Grade(a) => a.run(out),
+        Command::Compare(a) => a.run(out),
+        Command::Sweep(a) => a.run(out),
+        Command::Export(a) => a.run(out),
+        Command::Place(a) => a.run(out),
+        Command::Traverse(a) => a.run(out),
+        Command::Relax(a) => a.run(out),
+        Command::Space(a) => a.run(out),
     }
 }
 

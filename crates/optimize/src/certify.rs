@@ -160,6 +160,36 @@ fn bound_with(
         value -= l * r;
         value_magnitude += (l * r).abs();
     }
+    let slack = slack(problem, dual, (&q, &t), (qs, ts), value_magnitude);
+    let bound = value - slack;
+    if !bound.is_finite() {
+        return None;
+    }
+    match dual.kind {
+        BoundKind::Descent => {
+            // Above the artificial bound on s, the bound is one of the true program.
+            if !(bound > dual.s_lower * (1.0 - 1e-9)) {
+                return None;
+            }
+            let wmax = dual.weights.iter().copied().fold(0.0, f64::max);
+            let n_min = problem.n_min.max(1e-12);
+            Some((dual.mu + bound.min(0.0) * wmax / n_min).max(0.0))
+        }
+        BoundKind::Separation | BoundKind::Farkas => (bound > 0.0).then_some(dual.mu),
+    }
+}
+
+/// What rounding and the unknowns' range can move the weak-duality bound by: the residual
+/// `q` of the dual's equality (with the magnitudes `t` summed into it) times the bounds of the
+/// unknowns over the torque box, the same for the `s` column (`qs`, `ts`), and a few ulps of
+/// the magnitudes summed into the bound's value.
+fn slack(
+    problem: &Problem,
+    dual: &LevelDual,
+    (q, t): (&[f64], &[f64]),
+    (qs, ts): (f64, f64),
+    value_magnitude: f64,
+) -> f64 {
     // The bounds X_j of the unknowns over the torque box, from the solution space
     // `U = particular + basis z`.
     let space = &problem.space;
@@ -192,29 +222,14 @@ fn bound_with(
     // Rounding: each sum is off by at most a few ulps of the magnitudes summed.
     const ROUNDING: f64 = 64.0 * f64::EPSILON;
     let mut slack = ROUNDING * value_magnitude;
-    for j in 0..cols {
+    for j in 0..q.len() {
         let xj = x_bound(j);
         if q[j] != 0.0 || t[j] != 0.0 {
             slack += (q[j].abs() + ROUNDING * t[j]) * xj;
         }
     }
     slack += (qs.abs() + ROUNDING * ts) * s_bound;
-    let bound = value - slack;
-    if !bound.is_finite() {
-        return None;
-    }
-    match dual.kind {
-        BoundKind::Descent => {
-            // Above the artificial bound on s, the bound is one of the true program.
-            if !(bound > dual.s_lower * (1.0 - 1e-9)) {
-                return None;
-            }
-            let wmax = dual.weights.iter().copied().fold(0.0, f64::max);
-            let n_min = problem.n_min.max(1e-12);
-            Some((dual.mu + bound.min(0.0) * wmax / n_min).max(0.0))
-        }
-        BoundKind::Separation | BoundKind::Farkas => (bound > 0.0).then_some(dual.mu),
-    }
+    slack
 }
 
 /// Replaces a certificate's lower bound by the one its dual solution proves against

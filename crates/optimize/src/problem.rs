@@ -282,6 +282,14 @@ impl Problem {
         }
         self.wheels.truncate(nw);
         self.motors.truncate(nm);
+        self.refill_constraints(n_min, names);
+    }
+
+    /// Rebuilds the constraint rows from the wheels and motors, in place (`N_i >= n_min`, then
+    /// `|m_k| <= limit_k` for the finite limits), each [`MARGIN`] inside its true bound, and
+    /// whether they bound every coordinate.
+    fn refill_constraints(&mut self, n_min: f64, names: bool) {
+        let dim = self.dim;
         let force_scale = self
             .wheels
             .iter()

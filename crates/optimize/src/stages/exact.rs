@@ -205,22 +205,13 @@ impl Exact {
         // the best Dinkelbach step's and the separation's.
         let mut descent: Option<LevelDual> = None;
         let mut separation: Option<LevelDual> = None;
-        let evidence = |mu: f64,
-                        weights: &[f64],
-                        s_lower: f64,
-                        kind: BoundKind,
-                        sol: &super::level::LevelSolution,
-                        claimed: f64| LevelDual {
-            mu,
-            weights: weights.to_vec(),
-            s_lower,
-            kind,
-            inequalities: sol.duals.clone(),
-            cones: sol.cone_duals.clone(),
-            claimed,
-            tolerance: s.tolerance,
-            absolute_tolerance: s.absolute_tolerance,
-        };
+        let evidence =
+            |mu: f64,
+             weights: &[f64],
+             s_lower: f64,
+             kind: BoundKind,
+             sol: &super::level::LevelSolution,
+             claimed: f64| { evidence(s, (mu, weights, s_lower), kind, sol, claimed) };
         let gap_ok = |lo: f64, hi: f64| hi - lo <= s.tolerance * hi + s.absolute_tolerance;
         let n_min = problem.n_min.max(1e-12);
         let mut status = StageStatus::IterationLimit;
@@ -291,38 +282,83 @@ impl Exact {
         // the separation's bound is `mu_lo` itself once proven.
         if mu > s.absolute_tolerance && solves < s.max_solves + 1 {
             let needed = !gap_ok(lower, mu);
-            let mu_lo = (mu * (1.0 - 0.5 * s.tolerance) - 0.5 * s.absolute_tolerance).max(0.0);
-            // With unit weights, s* is the least uniform violation of `ratio_i <= mu_lo`: a
-            // positive optimum (or infeasibility) proves that no point reaches mu_lo.
-            let ones = vec![1.0; problem.wheels.len()];
-            let sol = level.level(problem, mu_lo, &ones, -(1.0 + mu_lo), &z);
             solves += 1;
-            let force_scale = problem
-                .wheels
-                .iter()
-                .map(|w| w.normal.c0.abs())
-                .fold(1e-9, f64::max);
-            let proves = match sol.status {
-                ConicStatus::Infeasible | ConicStatus::AlmostInfeasible => true,
-                ConicStatus::Solved | ConicStatus::AlmostSolved => sol.lower > 1e-9 * force_scale,
-                _ => false,
-            };
-            // A reduced-accuracy answer proves nothing; it matters only where the Dinkelbach
-            // bound does not already close the gap.
-            let full = matches!(sol.status, ConicStatus::Solved | ConicStatus::Infeasible);
-            if proves && (full || needed) {
+            if let Some((mu_lo, dual, full)) = self.separate(problem, level, mu, &z, needed) {
                 lower = lower.max(mu_lo);
-                let kind = if sol.status.has_point() {
-                    BoundKind::Separation
-                } else {
-                    BoundKind::Farkas
-                };
-                separation = Some(evidence(mu_lo, &ones, -(1.0 + mu_lo), kind, &sol, mu_lo));
+                separation = Some(dual);
                 accurate &= full;
             }
         }
         lower = lower.max(0.0).min(mu);
-        let gap = gap_ok(lower, mu);
+        let duals = descent.into_iter().chain(separation).collect();
+        Ok(self.report(
+            problem,
+            level,
+            z,
+            solves,
+            (lower, mu),
+            (status, accurate),
+            duals,
+        ))
+    }
+
+    /// Whether no point reaches just below `mu`: the level program at `mu_lo` with unit
+    /// weights, whose positive optimum (or infeasibility) proves `min f > mu_lo`. Its bound,
+    /// dual and whether the solve reached full accuracy; `None` when it proves nothing (or
+    /// only at reduced accuracy where the bound is not `needed`).
+    fn separate(
+        &self,
+        problem: &Problem,
+        level: &mut LevelSolver,
+        mu: f64,
+        z: &[f64],
+        needed: bool,
+    ) -> Option<(f64, LevelDual, bool)> {
+        let s = &self.0;
+        let mu_lo = (mu * (1.0 - 0.5 * s.tolerance) - 0.5 * s.absolute_tolerance).max(0.0);
+        // With unit weights, s* is the least uniform violation of `ratio_i <= mu_lo`: a
+        // positive optimum (or infeasibility) proves that no point reaches mu_lo.
+        let ones = vec![1.0; problem.wheels.len()];
+        let sol = level.level(problem, mu_lo, &ones, -(1.0 + mu_lo), z);
+        let force_scale = problem
+            .wheels
+            .iter()
+            .map(|w| w.normal.c0.abs())
+            .fold(1e-9, f64::max);
+        let proves = match sol.status {
+            ConicStatus::Infeasible | ConicStatus::AlmostInfeasible => true,
+            ConicStatus::Solved | ConicStatus::AlmostSolved => sol.lower > 1e-9 * force_scale,
+            _ => false,
+        };
+        // A reduced-accuracy answer proves nothing; it matters only where the Dinkelbach
+        // bound does not already close the gap.
+        let full = matches!(sol.status, ConicStatus::Solved | ConicStatus::Infeasible);
+        if !(proves && (full || needed)) {
+            return None;
+        }
+        let kind = if sol.status.has_point() {
+            BoundKind::Separation
+        } else {
+            BoundKind::Farkas
+        };
+        let dual = evidence(s, (mu_lo, &ones, -(1.0 + mu_lo)), kind, &sol, mu_lo);
+        Some((mu_lo, dual, full))
+    }
+
+    /// The stage's report: the point, its bounds and whether they are certified.
+    #[allow(clippy::too_many_arguments)]
+    fn report(
+        &self,
+        problem: &Problem,
+        level: &LevelSolver,
+        z: Vec<f64>,
+        solves: usize,
+        (lower, mu): (f64, f64),
+        (status, accurate): (StageStatus, bool),
+        duals: Vec<LevelDual>,
+    ) -> StageReport {
+        let s = &self.0;
+        let gap = mu - lower <= s.tolerance * mu + s.absolute_tolerance;
         let mut r = StageReport::with_point(
             self.name(),
             problem,
@@ -364,9 +400,30 @@ impl Exact {
             upper: mu,
             certified: accurate && gap,
             note,
-            duals: descent.into_iter().chain(separation).collect(),
+            duals,
         });
-        Ok(r)
+        r
+    }
+}
+
+/// The dual data behind a bound, for the chain's check ([`crate::certify`]).
+fn evidence(
+    s: &ExactSettings,
+    (mu, weights, s_lower): (f64, &[f64], f64),
+    kind: BoundKind,
+    sol: &super::level::LevelSolution,
+    claimed: f64,
+) -> LevelDual {
+    LevelDual {
+        mu,
+        weights: weights.to_vec(),
+        s_lower,
+        kind,
+        inequalities: sol.duals.clone(),
+        cones: sol.cone_duals.clone(),
+        claimed,
+        tolerance: s.tolerance,
+        absolute_tolerance: s.absolute_tolerance,
     }
 }
 

@@ -1,0 +1,627 @@
+//! The command line's arguments, one clap `Args` struct per command, each converting itself
+//! into its module's request and running it: `main` only dispatches.
+
+use crate::out::Out;
+use crate::{
+    Common, Exit, Ground, Measure, bench, climb, compare, export, grade, inspect, optimize,
+    parse_param, relax, space, sweep, traverse,
+};
+use clap::Args;
+use miette::Result;
+use std::path::PathBuf;
+
+/// The arguments of `quasistatic equations`.
+#[derive(Args, Debug)]
+pub struct EquationsArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// A LaTeX document instead of plain text.
+    #[arg(long)]
+    pub latex: bool,
+    /// Print the unknowns' full names (`N_contact_front`) instead of the short ones
+    /// (`N_cf`) explained in the legend.
+    #[arg(long)]
+    pub full_names: bool,
+}
+
+impl EquationsArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let EquationsArgs {
+            common,
+            latex,
+            full_names,
+        } = self;
+        inspect::equations(&common, latex, full_names, out).map(|()| Exit::Success)
+    }
+}
+
+/// The arguments of `quasistatic optimize`.
+#[derive(Args, Debug)]
+pub struct OptimizeArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// `paper`, `exact`, `equal_torques` or a chain file (RON).
+    #[arg(long, default_value = "paper")]
+    pub chain: String,
+    /// The slip measure to minimise [default: paper, or the chain file's `measure`].
+    #[arg(long, value_enum)]
+    pub measure: Option<Measure>,
+    /// Also recover and print every internal joint force and the per-part residual.
+    #[arg(long)]
+    pub internal: bool,
+}
+
+impl OptimizeArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let OptimizeArgs {
+            common,
+            chain,
+            measure,
+            internal,
+        } = self;
+        optimize::optimize(&common, &chain, measure, internal, out)
+    }
+}
+
+/// The arguments of `quasistatic climb`.
+#[derive(Args, Debug)]
+pub struct ClimbArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// `step` or `stairs`.
+    #[arg(long, default_value = "step")]
+    pub obstacle: String,
+    /// Stairs: tread length, m.
+    #[arg(long, default_value_t = 0.3)]
+    pub run: f64,
+    /// Stairs: number of steps.
+    #[arg(long, default_value_t = 3)]
+    pub count: u64,
+    /// Heights H0:H1:DH (both ends included), in metres or wheel radii (`0.5r:4r:0.5r`).
+    #[arg(long, default_value = "0.5r:4r:0.5r")]
+    pub heights: String,
+    /// Friction coefficients for the largest height climbed.
+    #[arg(long, default_value = "0.5,0.8,1.0")]
+    pub mu: String,
+    /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
+    #[arg(long, default_value = "equal_torques,paper,exact")]
+    pub chains: String,
+    /// Distance between stations, m [default: a tenth of the wheel radius].
+    #[arg(long)]
+    pub spacing: Option<f64>,
+    /// Bisection steps of the search for the largest height.
+    #[arg(long, default_value_t = 6)]
+    pub refine: usize,
+    /// Also write a tidy table, one row per height and strategy, to this CSV file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Also draw the envelope (required friction against height): PREFIX.svg, PREFIX.png.
+    #[arg(long, value_name = "PREFIX")]
+    pub plot: Option<PathBuf>,
+    /// Replace an existing CSV file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl ClimbArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let ClimbArgs {
+            common,
+            obstacle,
+            run,
+            count,
+            heights,
+            mu,
+            chains,
+            spacing,
+            refine,
+            csv,
+            plot,
+            force,
+        } = self;
+        climb::run(
+            &common,
+            &climb::Request {
+                obstacle: &obstacle,
+                run,
+                count,
+                heights: &heights,
+                mus: &mu,
+                chains: &chains,
+                spacing,
+                refine,
+                csv: csv.as_deref(),
+                plot: plot.as_deref(),
+                force,
+            },
+            out,
+        )
+    }
+}
+
+/// The arguments of `quasistatic bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// `paper`, `exact`, `equal_torques` or a chain file (RON).
+    #[arg(long, default_value = "exact")]
+    pub chain: String,
+    /// Timed runs.
+    #[arg(long, default_value_t = 200)]
+    pub repeat: usize,
+}
+
+impl BenchArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let BenchArgs {
+            common,
+            chain,
+            repeat,
+        } = self;
+        bench::run(&common, &chain, repeat, out)
+    }
+}
+
+/// The arguments of `quasistatic grade`.
+#[derive(Args, Debug)]
+pub struct GradeArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// Friction coefficients.
+    #[arg(long, default_value = "0.5,0.8,1.0")]
+    pub mu: String,
+    /// `paper`, `exact`, `equal_torques` or a chain file (RON).
+    #[arg(long, default_value = "exact")]
+    pub chain: String,
+}
+
+impl GradeArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let GradeArgs { common, mu, chain } = self;
+        grade::run(&common, &mu, &chain, out)
+    }
+}
+
+/// The arguments of `quasistatic compare`.
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// The model files (two or more).
+    #[arg(required = true, num_args = 2..)]
+    pub models: Vec<PathBuf>,
+    /// Overrides a parameter in every model, NAME=VALUE (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub param: Vec<String>,
+    /// A terrain to traverse (else the climb over `--obstacle`).
+    #[arg(long)]
+    pub terrain: Option<String>,
+    /// Traverse: first station, m.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub from: f64,
+    /// Traverse: last station, m.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub to: f64,
+    /// Traverse: distance between stations, m.
+    #[arg(long, default_value_t = 0.01)]
+    pub step: f64,
+    /// Climb: the obstacle (`step`).
+    #[arg(long, default_value = "step")]
+    pub obstacle: String,
+    /// Climb: heights H0:H1:DH, in metres or wheel radii.
+    #[arg(long, default_value = "0.5r:4r:0.5r")]
+    pub heights: String,
+    /// Climb: friction coefficients.
+    #[arg(long, default_value = "0.5,0.8,1.0")]
+    pub mu: String,
+    /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
+    #[arg(long, default_value = "equal_torques,exact")]
+    pub chains: String,
+    /// Also write a tidy table, one row per model, to this CSV file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Also draw one curve per model (required friction along the path, or the climbing
+    /// envelope): PREFIX.svg, PREFIX.png.
+    #[arg(long, value_name = "PREFIX")]
+    pub plot: Option<PathBuf>,
+    /// Replace an existing CSV file.
+    #[arg(long)]
+    pub force: bool,
+    /// Machine-readable JSON output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl CompareArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let CompareArgs {
+            models,
+            param,
+            terrain,
+            from,
+            to,
+            step,
+            obstacle,
+            heights,
+            mu,
+            chains,
+            csv,
+            plot,
+            force,
+            json,
+        } = self;
+        compare::run(
+            &compare::Request {
+                models: &models,
+                params: &param
+                    .iter()
+                    .map(|a| parse_param(a))
+                    .collect::<Result<Vec<_>>>()?,
+                terrain: terrain.as_deref(),
+                range: (from, to, step),
+                obstacle: &obstacle,
+                heights: &heights,
+                mus: &mu,
+                chains: &chains,
+                csv: csv.as_deref(),
+                plot: plot.as_deref(),
+                force,
+                json,
+            },
+            out,
+        )
+    }
+}
+
+/// The arguments of `quasistatic sweep`.
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// The model file (RON).
+    pub model: PathBuf,
+    /// A parameter's values, NAME=A:B:STEP (both ends included) or NAME=VALUE (repeatable).
+    #[arg(long = "param", value_name = "NAME=A:B:STEP", required = true)]
+    pub param: Vec<String>,
+    /// `climb`, `gradeability` or `traverse`.
+    #[arg(long)]
+    pub metric: String,
+    /// climb: heights H0:H1:DH, in metres or wheel radii.
+    #[arg(long, default_value = "0.5r:4r:0.5r")]
+    pub heights: String,
+    /// climb, gradeability: friction coefficients.
+    #[arg(long, default_value = "0.5,0.8,1.0")]
+    pub mu: String,
+    /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
+    #[arg(long, default_value = "equal_torques,exact")]
+    pub chains: String,
+    /// traverse: the terrain.
+    #[arg(long)]
+    pub terrain: Option<String>,
+    /// traverse: first station, m.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub from: f64,
+    /// traverse: last station, m.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub to: f64,
+    /// traverse: distance between stations, m.
+    #[arg(long, default_value_t = 0.01)]
+    pub step: f64,
+    /// Also write a tidy table, one row per design, to this CSV file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Replace an existing CSV file.
+    #[arg(long)]
+    pub force: bool,
+    /// Run a grid larger than 1,000 designs.
+    #[arg(long)]
+    pub yes: bool,
+    /// Machine-readable JSON output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl SweepArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let SweepArgs {
+            model,
+            param,
+            metric,
+            heights,
+            mu,
+            chains,
+            terrain,
+            from,
+            to,
+            step,
+            csv,
+            force,
+            yes,
+            json,
+        } = self;
+        sweep::run(
+            &sweep::Request {
+                model: &model,
+                params: &param,
+                metric: &metric,
+                heights: &heights,
+                mus: &mu,
+                chains: &chains,
+                terrain: terrain.as_deref(),
+                range: (from, to, step),
+                csv: csv.as_ref(),
+                force,
+                yes,
+                json,
+            },
+            out,
+        )
+    }
+}
+
+/// The arguments of `quasistatic export`.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// The MJCF file to write.
+    #[arg(long, value_name = "OUT.xml")]
+    pub mjcf: PathBuf,
+    /// The terrain: a shorthand (`step:at=0.5,height=0.1`) or a terrain file; without it,
+    /// the state stands on the plane through its contact points.
+    #[arg(long)]
+    pub terrain: Option<String>,
+    /// World x of the root frame's origin on the terrain, m.
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        allow_negative_numbers = true,
+        requires = "terrain"
+    )]
+    pub at: f64,
+    /// World y of the root frame's origin, m.
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        allow_negative_numbers = true,
+        requires = "terrain"
+    )]
+    pub y: f64,
+    /// Heading about the world vertical, rad.
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        allow_negative_numbers = true,
+        requires = "terrain"
+    )]
+    pub heading: f64,
+    /// `paper`, `exact`, `equal_torques` or a chain file (RON): the torques exported.
+    #[arg(long, default_value = "exact")]
+    pub chain: String,
+    /// Friction coefficient of the wheels.
+    #[arg(long, default_value_t = 1.0)]
+    pub mu: f64,
+    /// Replace an existing file (a symbolic link is never written through).
+    #[arg(long)]
+    pub force: bool,
+    /// Where a wheel is in a step's corner, export the torques that climb it (the ground
+    /// contact released) instead of those that hold the rover still on both points.
+    #[arg(long, requires = "terrain")]
+    pub climbing: bool,
+}
+
+impl ExportArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let ExportArgs {
+            common,
+            mjcf,
+            terrain,
+            at,
+            y,
+            heading,
+            chain,
+            mu,
+            force,
+            climbing,
+        } = self;
+        export::run(
+            &common,
+            &export::Request {
+                mjcf,
+                terrain: terrain.as_deref(),
+                station: (at, y, heading),
+                chain: &chain,
+                mu,
+                force,
+                climbing,
+            },
+            out,
+        )
+    }
+}
+
+/// The arguments of `quasistatic place`.
+#[derive(Args, Debug)]
+pub struct PlaceArgs {
+    #[command(flatten)]
+    pub common: Common,
+    #[command(flatten)]
+    pub ground: Ground,
+    /// World x of the root frame's origin, m.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub at: f64,
+}
+
+impl PlaceArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let PlaceArgs { common, ground, at } = self;
+        traverse::place(
+            &common,
+            &traverse::Path {
+                terrain: &ground.terrain,
+                y: ground.y,
+                heading: ground.heading,
+            },
+            at,
+            &ground.chains,
+            out,
+        )
+    }
+}
+
+/// The arguments of `quasistatic traverse`.
+#[derive(Args, Debug)]
+pub struct TraverseArgs {
+    #[command(flatten)]
+    pub common: Common,
+    #[command(flatten)]
+    pub ground: Ground,
+    /// First station (world x of the root frame's origin), m.
+    #[arg(long, allow_negative_numbers = true)]
+    pub from: f64,
+    /// Last station, m.
+    #[arg(long, allow_negative_numbers = true)]
+    pub to: f64,
+    /// Distance between stations, m.
+    #[arg(long)]
+    pub step: f64,
+    /// Also write a tidy table, one row per position, to this CSV file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Also draw the required friction along the path: PREFIX.svg and PREFIX.png.
+    #[arg(long, value_name = "PREFIX")]
+    pub plot: Option<PathBuf>,
+    /// With --plot: side views of the rover at these stations (comma list, m):
+    /// PREFIX_view_<S>.svg and .png.
+    #[arg(long, value_name = "S,S,...", requires = "plot")]
+    pub view: Option<String>,
+    /// Also write an animated GIF of the whole traversal (side views, at most 200 frames).
+    #[arg(long, value_name = "FILE.gif")]
+    pub animate: Option<PathBuf>,
+    /// Replace existing CSV or picture files.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl TraverseArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let TraverseArgs {
+            common,
+            ground,
+            from,
+            to,
+            step,
+            csv,
+            plot,
+            view,
+            animate,
+            force,
+        } = self;
+        traverse::traverse(
+            &common,
+            &traverse::Path {
+                terrain: &ground.terrain,
+                y: ground.y,
+                heading: ground.heading,
+            },
+            (from, to, step),
+            &ground.chains,
+            traverse::Outputs {
+                csv: csv.as_deref(),
+                plot: plot.as_deref(),
+                view: view.as_deref(),
+                animate: animate.as_deref(),
+                force,
+            },
+            out,
+        )
+    }
+}
+
+/// The arguments of `quasistatic relax`.
+#[derive(Args, Debug)]
+pub struct RelaxArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// Largest number of suggestions (1 to 50).
+    #[arg(long, default_value_t = 3)]
+    pub max: usize,
+    /// Write the relaxed model (suggestion --pick) to this file.
+    #[arg(long)]
+    pub write: Option<PathBuf>,
+    /// Which suggestion --write writes, from 1.
+    #[arg(long, default_value_t = 1)]
+    pub pick: usize,
+    /// Replace an existing --write file (a symbolic link is never written through).
+    #[arg(long)]
+    pub force: bool,
+    /// Check that the model is isostatic with mobility --mobility (and so minimal) instead.
+    #[arg(long)]
+    pub check: bool,
+    /// The intended mobility for --check.
+    #[arg(long, default_value_t = 1)]
+    pub mobility: usize,
+}
+
+impl RelaxArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let RelaxArgs {
+            common,
+            max,
+            write,
+            pick,
+            force,
+            check,
+            mobility,
+        } = self;
+        relax::relax(
+            &common,
+            &relax::Request {
+                max,
+                write,
+                pick,
+                force,
+                check,
+                mobility,
+            },
+            out,
+        )
+    }
+}
+
+/// The arguments of `quasistatic space`.
+#[derive(Args, Debug)]
+pub struct SpaceArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// Output prefix: writes PREFIX.svg, PREFIX.png, PREFIX_section.svg, PREFIX_section.png.
+    #[arg(long, default_value = "space")]
+    pub output: PathBuf,
+    /// Grid points per axis, 3 to 2000.
+    #[arg(long, default_value_t = 161, value_parser = clap::value_parser!(u16).range(3..=2000))]
+    pub resolution: u16,
+    /// Replace existing picture files (a symbolic link is never written through).
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl SpaceArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
+        let SpaceArgs {
+            common,
+            output,
+            resolution,
+            force,
+        } = self;
+        space::space(&common, &output, usize::from(resolution), force, out).map(|()| Exit::Success)
+    }
+}
