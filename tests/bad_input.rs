@@ -656,3 +656,31 @@ fn chain_file_with_a_bad_stage_setting_is_rejected_at_load() {
         "{message}"
     );
 }
+
+/// A chain file is read with the same bounds as a model or terrain file: a FIFO (which
+/// blocked forever), a device (`/dev/zero` grew to 13 GB) or a directory is refused before it
+/// is read, with the file named.
+#[test]
+fn a_chain_file_that_is_not_a_regular_file_is_refused_before_it_is_read() {
+    let dir = std::env::temp_dir().join(format!("qs_chain_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut targets = vec![dir.clone()];
+    if cfg!(unix) {
+        targets.push("/dev/zero".into());
+        let fifo = dir.join("chain.ron");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            targets.push(fifo);
+        }
+    }
+    for target in &targets {
+        let started = std::time::Instant::now();
+        let e = Chain::load_file(target).err().unwrap();
+        assert!(matches!(e, OptimizeError::ChainRead { .. }), "{e}");
+        let message = e.to_string();
+        assert!(message.contains("not a regular file"), "{message}");
+        assert!(message.contains(&target.display().to_string()), "{message}");
+        assert!(started.elapsed().as_secs() < 5, "{message}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

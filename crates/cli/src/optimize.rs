@@ -186,16 +186,14 @@ fn internal_table(p: &Pipeline, state: &State, report: &ChainReport) -> Result<I
 pub(crate) fn load_chain(spec: &str) -> Result<Chain> {
     match quasistatic::capability::sweep::builtin_chain(spec) {
         Some(chain) => Ok(chain.map_err(Error::from)?),
-        None => {
-            let file = spec;
-            let text = std::fs::read_to_string(file).map_err(|e| {
-                miette::miette!(
-                    help = "give `equal_torques`, `paper`, `exact` or the path of a chain file",
-                    "cannot read chain file {file}: {e}"
-                )
-            })?;
-            Ok(Chain::from_ron(&text, file).map_err(Error::from)?)
-        }
+        None => Ok(Chain::load_file(spec).map_err(|e| match e {
+            // Unreadable (missing, not a regular file, too large): say what else to give.
+            quasistatic::optimize::OptimizeError::ChainRead { .. } => miette::miette!(
+                help = "give `equal_torques`, `paper`, `exact` or the path of a chain file",
+                "{e}"
+            ),
+            e => miette::Report::from(Error::from(e)),
+        })?),
     }
 }
 

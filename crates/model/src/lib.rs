@@ -70,43 +70,11 @@ pub fn load_file(path: impl AsRef<std::path::Path>) -> Result<Model, ModelError>
 
 /// Reads a text file of at most [`MAX_FILE_BYTES`], refusing anything that is not a regular file.
 fn read_text(path: &std::path::Path) -> Result<String, ModelError> {
-    use std::io::Read;
-    let io = |source: std::io::Error| ModelError::Io {
-        path: path.display().to_string(),
-        source,
-    };
-    let invalid = |message: String| {
-        io(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            message,
-        ))
-    };
-    let meta = std::fs::metadata(path).map_err(io)?;
-    if !meta.is_file() {
-        return Err(invalid("it is not a regular file".into()));
-    }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(invalid(format!(
-            "it has {} bytes, more than the {MAX_FILE_BYTES} a model file may have",
-            meta.len()
-        )));
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .map_err(io)?
-        .take(MAX_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(io)?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(invalid(format!(
-            "it has more than the {MAX_FILE_BYTES} bytes a model file may have"
-        )));
-    }
-    String::from_utf8(bytes).map_err(|e| {
-        invalid(format!(
-            "it is not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        ))
+    quasistatic_files::read_text(path, "a model file", MAX_FILE_BYTES).map_err(|source| {
+        ModelError::Io {
+            path: path.display().to_string(),
+            source,
+        }
     })
 }
 

@@ -27,6 +27,15 @@ pub enum OptimizeError {
         /// What is wrong.
         message: String,
     },
+    /// A chain file could not be read (missing, not a regular file, too large, not UTF-8).
+    #[error("cannot read chain file {file}: {source}")]
+    ChainRead {
+        /// File.
+        file: String,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
     /// Invalid settings.
     #[error("invalid optimiser settings: {0}")]
     Settings(String),
@@ -40,6 +49,9 @@ pub enum OptimizeError {
     #[error("model `{0}` has no motors: there are no torques to optimise")]
     NoMotors(String),
 }
+
+/// Largest chain file read, in bytes (1 MiB: a chain is a few lines).
+pub const MAX_CHAIN_FILE_BYTES: u64 = 1 << 20;
 
 /// When a step runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -301,6 +313,20 @@ impl Chain {
                 .collect(),
             settings: spec.settings.clone(),
         }
+    }
+
+    /// Reads and parses a chain file: a regular file of at most [`MAX_CHAIN_FILE_BYTES`] of
+    /// UTF-8 text (a device or a FIFO is refused before it is opened, a huge file before it is
+    /// read), then [`Chain::from_ron`].
+    pub fn load_file(path: impl AsRef<std::path::Path>) -> Result<Chain, OptimizeError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = quasistatic_files::read_text(path, "a chain file", MAX_CHAIN_FILE_BYTES)
+            .map_err(|source| OptimizeError::ChainRead {
+                file: file.clone(),
+                source,
+            })?;
+        Chain::from_ron(&text, &file)
     }
 
     /// Parses a chain file (RON); `file` names it in errors, which carry the line and column of

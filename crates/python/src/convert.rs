@@ -80,19 +80,20 @@ pub(crate) fn chain_of(py: Python<'_>, spec: &str, text: Option<&str>) -> PyResu
     }
     match sweep::builtin_chain(spec) {
         Some(chain) => chain.or_raise(py),
-        None => {
-            let text = std::fs::read_to_string(spec).map_err(|e| {
-                let err = ChainError::new_err(format!(
-                    "cannot read chain file {spec}: {e}\nhelp: give `equal_torques`, `paper`, `exact` or the path of a chain file"
-                ));
-                let _ = err.value(py).setattr(
-                    "hint",
-                    "give `equal_torques`, `paper`, `exact` or the path of a chain file",
-                );
-                err
-            })?;
-            Chain::from_ron(&text, spec).or_raise(py)
-        }
+        None => Chain::load_file(spec).map_err(|e| {
+            let message = match &e {
+                quasistatic::optimize::OptimizeError::ChainRead { .. } => format!(
+                    "{e}\nhelp: give `equal_torques`, `paper`, `exact` or the path of a chain file"
+                ),
+                _ => e.to_string(),
+            };
+            let err = ChainError::new_err(message);
+            let _ = err.value(py).setattr(
+                "hint",
+                "give `equal_torques`, `paper`, `exact` or the path of a chain file",
+            );
+            err
+        }),
     }
 }
 

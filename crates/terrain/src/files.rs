@@ -12,48 +12,12 @@ use crate::{MAX_FILE_BYTES, MAX_GRID_CELLS, MAX_PROFILE_POINTS};
 /// Reads a text file of at most [`MAX_FILE_BYTES`], refusing anything that is not a regular
 /// file; a leading byte-order mark is dropped.
 pub(crate) fn read_text(path: &Path) -> Result<String, TerrainError> {
-    use std::io::Read;
-    let io = |source: std::io::Error| TerrainError::Io {
-        path: path.display().to_string(),
-        source,
-    };
-    let invalid = |message: String| {
-        io(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            message,
-        ))
-    };
-    let meta = std::fs::metadata(path).map_err(io)?;
-    if !meta.is_file() {
-        return Err(invalid("it is not a regular file".into()));
-    }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(invalid(format!(
-            "it has {} bytes, more than the {MAX_FILE_BYTES} a terrain file may have",
-            meta.len()
-        )));
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .map_err(io)?
-        .take(MAX_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(io)?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(invalid(format!(
-            "it has more than the {MAX_FILE_BYTES} bytes a terrain file may have"
-        )));
-    }
-    let mut text = String::from_utf8(bytes).map_err(|e| {
-        invalid(format!(
-            "it is not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        ))
-    })?;
-    if text.starts_with('\u{feff}') {
-        text.drain(..'\u{feff}'.len_utf8());
-    }
-    Ok(text)
+    quasistatic_files::read_text(path, "a terrain file", MAX_FILE_BYTES).map_err(|source| {
+        TerrainError::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    })
 }
 
 /// One data row of a CSV file: its 1-based row number (among data rows), and its fields with
