@@ -136,7 +136,7 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         crate::files::write_all(&[svg.into(), png.into()], r.force, |_, tmp| {
             crate::plot::render_path(&sample, tmp)
         })
-        .map_err(|e| miette!(help = "add --force to replace existing pictures", "{e}"))?;
+        .map_err(crate::files::output_error)?;
     }
     if c.json {
         out.json(&serde_json::to_value(&report).into_diagnostic()?)?;

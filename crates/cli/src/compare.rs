@@ -180,7 +180,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
         crate::files::write_all(&[svg.into(), png.into()], r.force, |_, tmp| {
             crate::plot::render_path(&sample, tmp)
         })
-        .map_err(|e| miette!(help = "add --force to replace existing pictures", "{e}"))?;
+        .map_err(crate::files::output_error)?;
     }
     let mut columns: Vec<String> = Vec::new();
     for (_, row) in &rows {

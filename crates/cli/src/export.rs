@@ -31,8 +31,7 @@ pub struct Request<'a> {
 /// `quasistatic export`.
 pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
     // Refused before any computation when the file cannot be written.
-    files::check(std::slice::from_ref(&r.mjcf), r.force)
-        .map_err(|e| miette!(help = "add --force to replace an existing file", "{e}"))?;
+    files::check(std::slice::from_ref(&r.mjcf), r.force).map_err(crate::files::output_error)?;
     let (at, y, heading) = r.station;
     if let Some(v) = [at, y, heading, r.mu].iter().find(|v| !v.is_finite()) {
         return Err(miette!(
@@ -58,7 +57,7 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
     files::write_all(std::slice::from_ref(&r.mjcf), r.force, |_, tmp| {
         std::fs::write(tmp, &xml).map_err(|e| e.to_string())
     })
-    .map_err(|e| miette!(help = "add --force to replace an existing file", "{e}"))?;
+    .map_err(crate::files::output_error)?;
     if c.json {
         out.json(&serde_json::json!({ "mjcf": r.mjcf.display().to_string(), "bytes": xml.len() }))?;
     } else {

@@ -63,6 +63,17 @@ where
 /// Whether every target may be written: its directory exists, and it is not a symbolic link,
 /// nor an existing file unless `force`. [`write_all`] checks this too; calling it first
 /// refuses before any long computation.
+/// The diagnostic of an output that cannot be written: `--force` is suggested only where it
+/// helps (a file that exists); the other messages (a symbolic link, a device, a missing
+/// directory, `-`) say themselves what to do.
+pub fn output_error(message: String) -> miette::Report {
+    if message.ends_with("pass --force to overwrite it") {
+        miette::miette!(help = "add --force to replace it", "{message}")
+    } else {
+        miette::miette!("{message}")
+    }
+}
+
 pub fn check(targets: &[PathBuf], force: bool) -> Result<(), String> {
     for t in targets {
         check_directory(t)?;
@@ -105,6 +116,14 @@ fn check_directory(target: &Path) -> Result<(), String> {
 /// A target may be written when it does not exist, or when it is an existing file (not a
 /// link, not a directory) and `force` is given.
 fn check_target(target: &Path, force: bool) -> Result<(), String> {
+    // `-` means standard output to most tools; a picture or table written to a file named
+    // `-` surprises (and `--animate -` did so).
+    if target.as_os_str() == "-" {
+        return Err(
+            "`-` is not a file name here: these outputs are written to files, name one (standard output carries the report)"
+                .into(),
+        );
+    }
     match fs::symlink_metadata(target) {
         Ok(m) if m.file_type().is_symlink() => Err(format!(
             "{} is a symbolic link: refusing to write through it",
@@ -165,6 +184,13 @@ mod tests {
             .collect();
         names.sort();
         names
+    }
+
+    /// `--animate -` wrote a GIF to a file named `-`.
+    #[test]
+    fn a_dash_is_not_an_output_file() {
+        let e = check(&[PathBuf::from("-")], true).unwrap_err();
+        assert!(e.contains("`-` is not a file name"), "{e}");
     }
 
     #[test]

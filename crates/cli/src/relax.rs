@@ -78,7 +78,7 @@ pub fn relax(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         files::write_all(std::slice::from_ref(path), r.force, |_, tmp| {
             std::fs::write(tmp, &text).map_err(|e| e.to_string())
         })
-        .map_err(|e| miette!(help = "add --force to replace an existing file", "{e}"))?;
+        .map_err(crate::files::output_error)?;
     }
     if c.json {
         let mut v = serde_json::to_value(&report).into_diagnostic()?;

@@ -2,7 +2,7 @@
 //! written all or nothing like the pictures.
 
 use crate::files;
-use miette::{Result, miette};
+use miette::Result;
 use std::path::Path;
 
 /// A CSV field, quoted when it holds a comma, a quote or a line break.
@@ -44,5 +44,5 @@ pub fn write(path: &Path, force: bool, header: &[String], rows: &[Vec<String>]) 
     files::write_all(&[path.to_path_buf()], force, |_, tmp| {
         std::fs::write(tmp, &text).map_err(|e| e.to_string())
     })
-    .map_err(|e| miette!(help = "add --force to replace an existing file", "{e}"))
+    .map_err(crate::files::output_error)
 }

@@ -349,7 +349,7 @@ fn draw_views(
         crate::files::write_all(&targets, force, |_, tmp| {
             crate::plot::render_view(&sample, tmp)
         })
-        .map_err(|e| miette!(help = "add --force to replace existing pictures", "{e}"))?;
+        .map_err(crate::files::output_error)?;
     }
     Ok(())
 }
@@ -384,7 +384,7 @@ fn animate(
     crate::files::write_all(&[file.to_path_buf()], force, |_, tmp| {
         crate::plot::render_animation(&frames, tmp, 80)
     })
-    .map_err(|e| miette!(help = "add --force to replace an existing file", "{e}"))
+    .map_err(crate::files::output_error)
 }
 
 /// Draws the required friction along the path (PREFIX.svg, PREFIX.png).
@@ -460,7 +460,7 @@ fn draw_path(
     crate::files::write_all(&targets, force, |k, tmp| {
         crate::plot::render_path(if k < 2 { &sample } else { &stability }, tmp)
     })
-    .map_err(|e| miette!(help = "add --force to replace existing pictures", "{e}"))
+    .map_err(crate::files::output_error)
 }
 
 /// The traversal as a tidy table: one row per position.
