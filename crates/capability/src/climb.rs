@@ -105,8 +105,9 @@ impl Climb<'_> {
             .map_err(|e| CapabilityError::Settings(e.to_string()))
     }
 
-    /// The stations from the rover wholly before the obstacle to wholly past it.
-    fn stations(&self, obstacle: Obstacle, spacing: f64) -> Vec<Station> {
+    /// The stations from the rover wholly before the obstacle to wholly past it; an error
+    /// when there would be more than [`MAX_STATIONS`](quasistatic_placement::MAX_STATIONS).
+    fn stations(&self, obstacle: Obstacle, spacing: f64) -> Result<Vec<Station>, CapabilityError> {
         let state = self.model.default_state();
         let eval = self.rover.evaluate(&state);
         let r = self
@@ -132,13 +133,19 @@ impl Climb<'_> {
             Obstacle::Stairs { run, count } => run * count.saturating_sub(1) as f64,
         };
         let (from, to) = (-front - r, extent - rear + r);
-        let n = ((to - from) / spacing).ceil().max(1.0) as usize;
-        (0..=n)
+        let n = ((to - from) / spacing).ceil().max(1.0);
+        if !(n < quasistatic_placement::MAX_STATIONS as f64) {
+            return Err(CapabilityError::Settings(format!(
+                "a climb every {spacing} m from {from:.4} to {to:.4} m would have {n} positions, more than {}: give a larger spacing",
+                quasistatic_placement::MAX_STATIONS
+            )));
+        }
+        Ok((0..=n as usize)
             .map(|i| Station {
                 x: from + spacing * i as f64,
                 ..Default::default()
             })
-            .collect()
+            .collect())
     }
 
     /// One height: per strategy its required friction or its failure.
@@ -159,7 +166,7 @@ impl Climb<'_> {
             lifts: &lifts,
             settings: Default::default(),
         };
-        let stations = self.stations(obstacle, spacing);
+        let stations = self.stations(obstacle, spacing)?;
         let report = sweep_with_events(&t, &stations, &|| {}).map_err(|e| match e {
             PlaceFailure::Terrain(m) | PlaceFailure::Geometry(m) => CapabilityError::Placement(m),
             other => CapabilityError::Placement(other.to_string()),
@@ -264,6 +271,22 @@ pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, Capabil
     if !(spacing > 0.0) {
         return Err(CapabilityError::Settings(format!(
             "the station spacing {spacing} is not positive"
+        )));
+    }
+    // Events are found from the jumps of contact points between neighbouring stations: a
+    // spacing past half the smallest wheel radius steps over them (at 0.3 m the Shrimp's
+    // envelope came out as 0 everywhere).
+    let smallest = c
+        .rover
+        .wheels
+        .iter()
+        .map(|w| w.radius)
+        .fold(f64::INFINITY, f64::min);
+    if spacing > 0.5 * smallest {
+        return Err(CapabilityError::Settings(format!(
+            "the station spacing {spacing} m is coarser than half the smallest wheel radius ({} m): contact events between stations would be missed; give at most {} m",
+            smallest,
+            0.5 * smallest
         )));
     }
     let rows = settings

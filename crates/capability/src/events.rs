@@ -1,6 +1,8 @@
 //! Sweeps that do not miss a peak between samples: where a wheel's contact point jumps between
 //! two positions (it reaches a step's edge, lands on its top, leaves the ground), the jump is
-//! located by bisection on the station and the positions just after it are evaluated too.
+//! located by bisection on the station and the positions just before and just after it are
+//! evaluated too; and the largest friction to drive on is searched between the neighbours of
+//! the best sample (golden section), so that a smooth peak is not missed either.
 
 use quasistatic_placement::{
     PlaceFailure, PositionReport, Station, Traversal, TraverseReport, place,
@@ -109,6 +111,15 @@ pub fn sweep_with_events(
             }
         }
         if let Some(h) = hi {
+            // Both one-sided limits: the friction can peak on either side of the jump (a
+            // wheel meeting an edge peaks after it, one reaching the top of a face before).
+            if lo.station.x > stations[k - 1].x {
+                let mut before = t.position(lo.station, Ok(lo));
+                before
+                    .events
+                    .push("a contact point jumps just after this position".into());
+                extra.push(before);
+            }
             let mut p = t.position(h.station, Ok(h));
             p.events
                 .push("a contact point jumps just before this position".into());
@@ -116,9 +127,96 @@ pub fn sweep_with_events(
         }
     }
     report.positions.extend(extra);
-    report
-        .positions
-        .sort_by(|p, q| p.s.partial_cmp(&q.s).unwrap_or(std::cmp::Ordering::Equal));
+    sort(&mut report.positions);
+    let peaks = refine_peaks(t, stations[0], &report.positions);
+    if !peaks.is_empty() {
+        report.positions.extend(peaks);
+        sort(&mut report.positions);
+    }
     report.summary = t.summary(&report.positions);
     Ok(report)
+}
+
+fn sort(positions: &mut [PositionReport]) {
+    positions.sort_by(|p, q| p.s.partial_cmp(&q.s).unwrap_or(std::cmp::Ordering::Equal));
+}
+
+/// Golden-section steps of a peak's search: the bracket of two spacings shrinks to 0.618^24,
+/// about 1e-5 of it, where a smooth peak's value is off by about 1e-10 of its curvature.
+const PEAK_STEPS: usize = 24;
+
+/// For every chain, the largest friction to drive through a position is searched between the
+/// neighbours of the best sampled one (a golden-section search on the station, maximising),
+/// so that the supremum along the path does not depend on where the samples fall: a quarter
+/// of a wheel radius apart the Shrimp's sweep over a step of two radii missed its peak by
+/// 3.5%. `path` gives the stations' `y` and heading. Returns the best position found per chain where it beats the samples.
+fn refine_peaks(t: &Traversal, path: Station, positions: &[PositionReport]) -> Vec<PositionReport> {
+    let mut found: Vec<PositionReport> = Vec::new();
+    for (name, _) in t.chains {
+        let figure = |p: &PositionReport| p.strategy(name).and_then(|s| s.passing_mu());
+        let values: Vec<Option<f64>> = positions.iter().map(figure).collect();
+        let Some((k, best)) = values
+            .iter()
+            .enumerate()
+            .filter_map(|(k, v)| v.map(|v| (k, v)))
+            .filter(|&(k, _)| k > 0 && k + 1 < positions.len())
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+        else {
+            continue;
+        };
+        if !(best > 0.0) || values[k - 1].is_none() || values[k + 1].is_none() {
+            continue;
+        }
+        let Some((state, z)) = warm_start(t, &positions[k]) else {
+            continue;
+        };
+        let evaluate = |x: f64| -> Option<(f64, PositionReport)> {
+            let st = Station { x, ..path };
+            let placed = place(t.model, t.rover, t.terrain, st, Some((&state, z))).ok()?;
+            let p = t.position(st, Ok(placed));
+            Some((figure(&p)?, p))
+        };
+        let (mut a, mut b) = (positions[k - 1].s, positions[k + 1].s);
+        let ratio = 0.5 * (5f64.sqrt() - 1.0);
+        let mut c = b - ratio * (b - a);
+        let mut d = a + ratio * (b - a);
+        let mut fc = evaluate(c);
+        let mut fd = evaluate(d);
+        let mut top: Option<(f64, PositionReport)> = None;
+        let keep = |top: &mut Option<(f64, PositionReport)>, v: &Option<(f64, PositionReport)>| {
+            if let Some((f, p)) = v
+                && top.as_ref().is_none_or(|(g, _)| f > g)
+            {
+                *top = Some((*f, p.clone()));
+            }
+        };
+        keep(&mut top, &fc);
+        keep(&mut top, &fd);
+        for _ in 0..PEAK_STEPS {
+            let (vc, vd) = (
+                fc.as_ref().map_or(f64::NEG_INFINITY, |x| x.0),
+                fd.as_ref().map_or(f64::NEG_INFINITY, |x| x.0),
+            );
+            if vc >= vd {
+                (b, d, fd) = (d, c, fc);
+                c = b - ratio * (b - a);
+                fc = evaluate(c);
+                keep(&mut top, &fc);
+            } else {
+                (a, c, fc) = (c, d, fd);
+                d = a + ratio * (b - a);
+                fd = evaluate(d);
+                keep(&mut top, &fd);
+            }
+        }
+        if let Some((f, mut p)) = top
+            && f > best
+        {
+            p.events.push(format!(
+                "the largest friction to drive on near here for `{name}`, located by a golden-section search between the neighbouring stations"
+            ));
+            found.push(p);
+        }
+    }
+    found
 }

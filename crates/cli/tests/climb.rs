@@ -377,3 +377,58 @@ fn grade_names_the_motor_limit_when_it_binds() {
     assert!((free - 0.8f64.atan().to_degrees()).abs() < 0.01, "{free}");
     assert!(limited < free, "{limited} {free}");
 }
+
+/// A station spacing that steps over the contact events is refused with the bound named (at
+/// 0.3 m the Shrimp's envelope was 0 everywhere, exit 0), and so is one that would allocate
+/// hundreds of millions of positions (1e-9 m allocated 16 GB and aborted).
+#[test]
+fn a_climb_refuses_a_spacing_too_coarse_or_too_fine() {
+    for (spacing, says) in [("0.3", "at most 0.025 m"), ("1e-9", "more than 1000000")] {
+        let (code, stdout, stderr) = run(&[
+            "climb",
+            &model("shrimp"),
+            "--heights",
+            "1r:1r:1r",
+            "--chains",
+            "exact",
+            "--spacing",
+            spacing,
+        ]);
+        assert_eq!(code, Some(1), "{spacing}: {stdout}{stderr}");
+        assert!(stderr.contains(says), "{spacing}: {stderr}");
+    }
+}
+
+/// The friction to climb does not depend on where the stations fall: at the coarsest spacing
+/// allowed and at a fifth of it the Shrimp's requirement over a step of two wheel radii agrees
+/// to 1e-3 (a quarter-radius spacing missed the peak by 3.5%, the default one by 6%).
+#[test]
+fn the_friction_to_climb_does_not_depend_on_the_spacing() {
+    let mu = |spacing: &str| {
+        let (code, stdout, stderr) = run(&[
+            "climb",
+            &model("shrimp"),
+            "--heights",
+            "2r:2r:1r",
+            "--chains",
+            "exact",
+            "--refine",
+            "0",
+            "--spacing",
+            spacing,
+            "--json",
+        ]);
+        assert_eq!(code, Some(0), "{stderr}");
+        let v: Value = serde_json::from_str(&stdout).unwrap();
+        v["heights"][0]["required_mu"]["exact"].as_f64().unwrap()
+    };
+    let (coarse, fine) = (mu("0.025"), mu("0.005"));
+    assert!(
+        (coarse - fine).abs() <= 1e-3 * fine,
+        "{coarse} against {fine}"
+    );
+    assert!(
+        fine > 0.58,
+        "the peak before the rear wheel tops the step: {fine}"
+    );
+}

@@ -99,17 +99,33 @@ fn traverse_json_has_positions_and_the_required_friction() {
         "--json",
     ]);
     let positions = v["positions"].as_array().unwrap();
-    assert_eq!(positions.len(), 9);
-    let mut worst: f64 = 0.0;
-    let mut all = true;
-    for (i, p) in positions.iter().enumerate() {
-        let s = p["s"].as_f64().unwrap();
+    // The 9 stations in path order; any other position was added at an event or a peak, and
+    // says so.
+    let on_grid = |s: f64| ((s + 0.2) / 0.05 - ((s + 0.2) / 0.05).round()).abs() < 1e-9;
+    let stations: Vec<f64> = positions
+        .iter()
+        .map(|p| p["s"].as_f64().unwrap())
+        .filter(|&s| on_grid(s))
+        .collect();
+    assert_eq!(stations.len(), 9, "{stations:?}");
+    for (i, s) in stations.iter().enumerate() {
         assert!(
             (s - (-0.2 + 0.05 * i as f64)).abs() < 1e-12,
             "positions in path order"
         );
+    }
+    let mut worst: f64 = 0.0;
+    let mut all = true;
+    let mut last = f64::NEG_INFINITY;
+    for p in positions {
+        let s = p["s"].as_f64().unwrap();
+        assert!(s >= last, "positions in path order");
+        last = s;
+        if !on_grid(s) {
+            assert!(!p["events"].as_array().unwrap().is_empty(), "{p}");
+        }
         assert!(p["strategies"]["paper"].is_object() || p["status"] != "placed");
-        match p["strategies"]["exact"]["max_ratio"].as_f64() {
+        match p["strategies"]["exact"]["required_mu"].as_f64() {
             Some(r) => worst = worst.max(r),
             None => all = false,
         }
