@@ -110,12 +110,7 @@ impl Climb<'_> {
     fn stations(&self, obstacle: Obstacle, spacing: f64) -> Result<Vec<Station>, CapabilityError> {
         let state = self.model.default_state();
         let eval = self.rover.evaluate(&state);
-        let r = self
-            .rover
-            .wheels
-            .iter()
-            .map(|w| w.radius)
-            .fold(0.0f64, f64::max);
+        let r = self.rover.max_wheel_radius();
         let front = eval
             .centres
             .iter()
@@ -171,12 +166,7 @@ impl Climb<'_> {
             PlaceFailure::Terrain(m) | PlaceFailure::Geometry(m) => CapabilityError::Placement(m),
             other => CapabilityError::Placement(other.to_string()),
         })?;
-        let r = self
-            .rover
-            .wheels
-            .iter()
-            .map(|w| w.radius)
-            .fold(0.0f64, f64::max);
+        let r = self.rover.max_wheel_radius();
         let mut row = HeightRow {
             height: h,
             h_over_r: h / r,
@@ -261,12 +251,7 @@ pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, Capabil
             "the friction coefficient {m} is not a positive number"
         )));
     }
-    let r = c
-        .rover
-        .wheels
-        .iter()
-        .map(|w| w.radius)
-        .fold(0.0f64, f64::max);
+    let r = c.rover.max_wheel_radius();
     let spacing = settings.spacing.unwrap_or(0.1 * r);
     if !(spacing > 0.0) {
         return Err(CapabilityError::Settings(format!(
@@ -276,12 +261,7 @@ pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, Capabil
     // Events are found from the jumps of contact points between neighbouring stations: a
     // spacing past half the smallest wheel radius steps over them (at 0.3 m the Shrimp's
     // envelope came out as 0 everywhere).
-    let smallest = c
-        .rover
-        .wheels
-        .iter()
-        .map(|w| w.radius)
-        .fold(f64::INFINITY, f64::min);
+    let smallest = c.rover.min_wheel_radius();
     if spacing > 0.5 * smallest {
         return Err(CapabilityError::Settings(format!(
             "the station spacing {spacing} m is coarser than half the smallest wheel radius ({} m): contact events between stations would be missed; give at most {} m",

@@ -65,12 +65,7 @@ pub fn sweep_with_events(
         return Ok(report);
     }
     let spacing = (stations[1].x - stations[0].x).abs();
-    let radius = t
-        .rover
-        .wheels
-        .iter()
-        .map(|w| w.radius)
-        .fold(0.0f64, f64::max);
+    let radius = t.rover.max_wheel_radius();
     let limit = 2.0 * spacing + 0.1 * radius;
     let mut extra: Vec<PositionReport> = Vec::new();
     for k in 1..report.positions.len() {

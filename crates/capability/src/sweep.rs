@@ -359,7 +359,7 @@ fn capability(
         }
         Metric::Climb { heights: text, mus } => {
             let rover = Rover::new(model).map_err(|e| e.to_string())?;
-            let radius = rover.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max);
+            let radius = rover.max_wheel_radius();
             let settings = ClimbSettings {
                 obstacle: Obstacle::Step,
                 heights: heights(text, radius).map_err(|e| e.to_string())?,

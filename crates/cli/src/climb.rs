@@ -67,7 +67,7 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
     let (p, _) = load(c)?;
     let model = p.model();
     let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
-    let radius = rover.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max);
+    let radius = rover.max_wheel_radius();
     let obstacle = match r.obstacle {
         "step" => Obstacle::Step,
         "stairs" => {

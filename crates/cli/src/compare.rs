@@ -110,7 +110,7 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
                 ));
             }
         };
-        let radius = rover.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max);
+        let radius = rover.max_wheel_radius();
         let settings = ClimbSettings {
             obstacle,
             heights: crate::climb::range(r.heights, radius)?,

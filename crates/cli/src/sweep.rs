@@ -182,12 +182,9 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
         };
         Terrain::parse_arg(t, std::path::Path::new(".")).map_err(quasistatic::Error::from)?;
         let (a, b, d) = r.range;
-        if !(d > 0.0) || !(b >= a) || !a.is_finite() || !b.is_finite() {
-            return Err(miette!(
-                help = "give --from S0 --to S1 --step DS with S0 <= S1 and DS > 0",
-                "the traverse range is empty or reversed"
-            ));
-        }
+        // The library's path checks and bounds the range (as `traverse` and `compare`).
+        quasistatic::placement::Path::new(a, b, d)
+            .map_err(|e| miette!(help = e.help, "{}", e.message))?;
     }
     // Check the model and the chains once, with their located errors.
     Pipeline::load(r.model)?;
@@ -229,6 +226,19 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
         })
         .collect();
     bar.finish_and_clear();
+    // A sweep none of whose designs could be evaluated is an error, not a table of errors.
+    if !rows.is_empty() && rows.iter().all(|row| row.contains_key("error")) {
+        let first = rows[0]
+            .get("error")
+            .and_then(|e| e.as_str())
+            .unwrap_or("unknown error")
+            .to_string();
+        return Err(miette!(
+            help = "fix the error above; it is the first design's, and every design failed",
+            "none of the {} designs could be evaluated: {first}",
+            rows.len()
+        ));
+    }
     let mut metric_columns: Vec<String> = Vec::new();
     for row in &rows {
         for k in row.keys() {

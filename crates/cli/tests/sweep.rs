@@ -118,3 +118,24 @@ fn bench_reports_microseconds_per_state() {
     assert_eq!(code, Some(1));
     assert!(stdout.is_empty());
 }
+
+/// A sweep none of whose designs can be evaluated is an error naming the first design's
+/// reason (it was exit 0 with the same error in every row).
+#[test]
+fn a_sweep_whose_every_design_fails_is_an_error() {
+    let (code, stdout, stderr) = run(&[
+        "sweep",
+        &model("shrimp"),
+        "--param",
+        "k_fork=0.1:0.2:0.1",
+        "--metric",
+        "climb",
+        "--heights",
+        "3r:1r:1r",
+        "--chains",
+        "exact",
+    ]);
+    assert_eq!(code, Some(1), "{stdout}{stderr}");
+    assert!(stderr.contains("none of the 2 designs"), "{stderr}");
+    assert!(stderr.contains("reversed"), "{stderr}");
+}

@@ -407,7 +407,7 @@ pub fn place(
     // A cold start can stall where a wheel must climb an edge: approach the station from
     // behind, and then from ahead (where the wheel is already up), placing every quarter of
     // a wheel radius with warm starts.
-    let r = rover.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max);
+    let r = rover.max_wheel_radius();
     let (sin, cos) = station.heading.sin_cos();
     for back in [2.0, 4.0, -2.0, -4.0, 8.0, -8.0] {
         let mut previous: Option<Placement> = None;

@@ -87,6 +87,19 @@ fn bare(model: &Model, e: ExprId) -> Option<usize> {
 }
 
 impl Rover {
+    /// The largest wheel radius, m (0 for a rover without wheels).
+    pub fn max_wheel_radius(&self) -> f64 {
+        self.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max)
+    }
+
+    /// The smallest wheel radius, m (infinite for a rover without wheels).
+    pub fn min_wheel_radius(&self) -> f64 {
+        self.wheels
+            .iter()
+            .map(|w| w.radius)
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// The placement structure of `model`.
     pub fn new(model: &Model) -> Result<Rover, PlacementError> {
         let mut attitude = Vec::new();

@@ -563,7 +563,7 @@ impl PyPipeline {
         let p = &self.inner;
         let model = p.model();
         let rover = p.rover().or_raise(py)?;
-        let radius = rover.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max);
+        let radius = rover.max_wheel_radius();
         let obstacle = match obstacle {
             "step" => Obstacle::Step,
             "stairs" if run.is_finite() && run > 0.0 && count > 0 => {
