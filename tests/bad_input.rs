@@ -684,3 +684,37 @@ fn a_chain_file_that_is_not_a_regular_file_is_refused_before_it_is_read() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// An error on a line of millions of values quotes a bounded excerpt around its span, with
+/// the true line and column in the message (the excerpt was the whole 20 MB line, and
+/// printing it took minutes).
+#[test]
+fn an_error_on_a_huge_line_quotes_a_bounded_excerpt() {
+    let text = std::fs::read_to_string("models/three_wheels.ron").unwrap();
+    let values = vec!["1"; 1_000_000].join(",");
+    let bad = text.replace(
+        "gravity: [0, \"-g\"]",
+        &format!("gravity: [0, \"-g\", {values}, oops]"),
+    );
+    assert_ne!(bad, text, "the edit applies");
+    let Err(ModelError::Syntax {
+        location,
+        src,
+        span,
+        ..
+    }) = load_str(&bad, "huge.ron")
+    else {
+        panic!("a syntax error");
+    };
+    let excerpt = src.inner();
+    assert!(excerpt.len() < 20_000, "{} bytes quoted", excerpt.len());
+    assert!(location.column > 2_000_000, "{location:?}");
+    let at = span.offset();
+    let near = &excerpt[at.saturating_sub(10)..(at + 10).min(excerpt.len())];
+    assert!(near.contains("oops"), "the span is at the error: {near}");
+    assert_eq!(
+        excerpt.lines().count(),
+        bad.lines().count(),
+        "line numbers kept"
+    );
+}

@@ -164,6 +164,10 @@ impl ModelError {
     }
 }
 
+/// The widest line an error excerpt shows, in bytes; a longer one is cut to a window around
+/// the span.
+pub const EXCERPT_WIDTH: usize = 160;
+
 /// The text of a model file with its name, to turn byte offsets into locations.
 #[derive(Debug, Clone)]
 pub struct SourceFile {
@@ -238,8 +242,76 @@ impl SourceFile {
         None
     }
 
-    /// A named source for miette excerpts.
+    /// A named source for miette excerpts: the whole text.
     pub fn named(&self) -> NamedSource<String> {
         NamedSource::new(&self.name, self.text.clone())
+    }
+
+    /// The excerpt miette shows for the span `(offset, len)`, and the span in it: the file's
+    /// text with every line but the span's and its two neighbours on each side emptied, and
+    /// lines longer than [`EXCERPT_WIDTH`] cut to a window around the span (marked `…`), so
+    /// that line numbers stay right and an error on a line of ten million values prints a
+    /// short message quickly (it printed 20 MB).
+    pub fn excerpt(&self, offset: usize, len: usize) -> (NamedSource<String>, SourceSpan) {
+        let text = &self.text;
+        let floor = |mut i: usize, s: &str| {
+            i = i.min(s.len());
+            while !s.is_char_boundary(i) {
+                i -= 1;
+            }
+            i
+        };
+        let ceil = |mut i: usize, s: &str| {
+            i = i.min(s.len());
+            while !s.is_char_boundary(i) {
+                i += 1;
+            }
+            i
+        };
+        let offset = floor(offset, text);
+        let end = ceil(offset.saturating_add(len.max(1)), text);
+        let span_line = text[..offset].matches('\n').count();
+        let mut out = String::new();
+        let mut span = (0, 1);
+        let mut start = 0;
+        for (i, line) in text.split_inclusive('\n').enumerate() {
+            let content = line.strip_suffix('\n').unwrap_or(line);
+            let newline = &line[content.len()..];
+            if i + 2 >= span_line && i <= span_line + 2 {
+                if i == span_line {
+                    let (at, to) = (offset - start, (end - start).min(content.len()));
+                    let (a, b) = if content.len() <= EXCERPT_WIDTH {
+                        (0, content.len())
+                    } else {
+                        let half = EXCERPT_WIDTH / 2;
+                        (
+                            floor(at.saturating_sub(half), content),
+                            ceil(to.max(at) + half, content),
+                        )
+                    };
+                    if a > 0 {
+                        out.push('…');
+                    }
+                    let base = out.len();
+                    out.push_str(&content[a..b]);
+                    span = (base + at - a, to.saturating_sub(at).clamp(1, b - at + 1));
+                    if b < content.len() {
+                        out.push('…');
+                    }
+                } else if content.len() <= EXCERPT_WIDTH {
+                    out.push_str(content);
+                } else {
+                    out.push_str(&content[..floor(EXCERPT_WIDTH, content)]);
+                    out.push('…');
+                }
+            }
+            out.push_str(newline);
+            start += line.len();
+        }
+        let span = (
+            span.0.min(out.len()),
+            span.1.min(out.len() - span.0.min(out.len())).max(1),
+        );
+        (NamedSource::new(&self.name, out), span.into())
     }
 }

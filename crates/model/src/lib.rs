@@ -192,12 +192,13 @@ fn parse_spec(source: &SourceFile) -> Result<ModelFile, ModelError> {
         let message = e.code.to_string();
         let help = syntax_help(&message);
         let location = source.location(offset, end - offset);
+        let (src, span) = source.excerpt(offset, end - offset);
         ModelError::Syntax {
             location,
             message: message.trim_end_matches('.').to_string(),
             help,
-            src: source.named(),
-            span: (offset, (end - offset).max(1)).into(),
+            src,
+            span,
         }
     })
 }

@@ -249,14 +249,17 @@ impl<'a> Validator<'a> {
         let help = help.into();
         let help = (!help.is_empty()).then_some(help);
         match (self.source, span) {
-            (Some(src), Some((off, len))) => ModelError::Invalid {
-                kind,
-                location: Some(src.location(off, len)),
-                message: message.into(),
-                help,
-                src: Some(src.named()),
-                span: Some((off, len.max(1)).into()),
-            },
+            (Some(src), Some((off, len))) => {
+                let (excerpt, span) = src.excerpt(off, len);
+                ModelError::Invalid {
+                    kind,
+                    location: Some(src.location(off, len)),
+                    message: message.into(),
+                    help,
+                    src: Some(excerpt),
+                    span: Some(span),
+                }
+            }
             _ => ModelError::Invalid {
                 kind,
                 location: None,
