@@ -128,19 +128,11 @@ impl Climb<'_> {
             Obstacle::Stairs { run, count } => run * count.saturating_sub(1) as f64,
         };
         let (from, to) = (-front - r, extent - rear + r);
+        // The library's path bounds the count of positions (one bound for every sweep).
         let n = ((to - from) / spacing).ceil().max(1.0);
-        if !(n < quasistatic_placement::MAX_STATIONS as f64) {
-            return Err(CapabilityError::Settings(format!(
-                "a climb every {spacing} m from {from:.4} to {to:.4} m would have {n} positions, more than {}: give a larger spacing",
-                quasistatic_placement::MAX_STATIONS
-            )));
-        }
-        Ok((0..=n as usize)
-            .map(|i| Station {
-                x: from + spacing * i as f64,
-                ..Default::default()
-            })
-            .collect())
+        let path = quasistatic_placement::Path::new(from, from + n * spacing, spacing)
+            .map_err(|e| CapabilityError::Settings(format!("{}: {}", e.message, e.help)))?;
+        Ok(path.stations())
     }
 
     /// One height: per strategy its required friction or its failure.

@@ -10,7 +10,7 @@
 use crate::{Climb, ClimbSettings, Obstacle, climb, gradeability};
 use quasistatic_model::Model;
 use quasistatic_optimize::{Chain, ChainStatus, StageSpec};
-use quasistatic_placement::{LiftCache, Rover, Station, Traversal};
+use quasistatic_placement::{LiftCache, Rover, Traversal};
 use quasistatic_statics::ReductionPlan;
 use quasistatic_terrain::Terrain;
 use serde::Serialize;
@@ -149,22 +149,16 @@ pub fn builtin_chain(name: &str) -> Option<Result<Chain, quasistatic_optimize::O
     }
 }
 
-/// Turns chains into strategies to compare along a path: every chain but the one named
-/// `exact` without the certified reference, which the exact chain gives. The built-in `exact`
-/// minimises the friction-cone measure, so that the required friction it reports is the least
-/// friction that holds the rover with the lateral forces included (the same as the paper's
-/// measure on planar models); other chains keep their measure, and their required friction is
-/// the cone ratio of their torques.
+/// Turns chains into strategies to compare along a path, as
+/// [`NamedChain::for_sweeps`](quasistatic_placement::NamedChain::for_sweeps) does: every chain
+/// but the one named `exact` without the certified reference, which the exact chain gives; the
+/// built-in `exact` minimising the friction-cone measure.
 pub fn strategies(chains: Vec<(String, Chain)>) -> Vec<(String, Chain)> {
     chains
         .into_iter()
-        .map(|(name, mut chain)| {
-            if name == "exact" {
-                chain.settings.measure = quasistatic_optimize::SlipMeasure::FrictionCone;
-            } else {
-                chain.settings.reference = false;
-            }
-            (name, chain)
+        .map(|(name, chain)| {
+            let c = quasistatic_placement::NamedChain::new(name, chain).for_sweeps();
+            (c.name, c.chain)
         })
         .collect()
 }
@@ -399,14 +393,10 @@ fn capability(
                 settings: Default::default(),
             };
             let (from, to, step) = (*from, *to, *step);
-            let count = Station::count_along(from, to, step);
-            if !(step > 0.0 && to >= from && count <= 1e6) {
-                return Err(format!(
-                    "the traverse path from {from} to {to} every {step} is empty, reversed or \
-                     longer than a million positions: give from <= to and a positive step"
-                ));
-            }
-            let stations = Station::along(from, to, step, 0.0, 0.0);
+            // The library's path bounds the range, as every front end's.
+            let stations = quasistatic_placement::Path::new(from, to, step)
+                .map_err(|e| format!("{}: {}", e.message, e.help))?
+                .stations();
             let rep = trav.run(&stations, &|| {}).map_err(|e| e.to_string())?;
             for (chain, mu) in &rep.summary.required_mu {
                 row.insert(format!("required_mu_{chain}"), (*mu).into());

@@ -43,6 +43,15 @@ fn vector(planar: bool, v: &nalgebra::Vector3<f64>) -> Vec<f64> {
     }
 }
 
+/// The status of a placement that lift-off accepted: `lift_off` where wheels hang.
+fn settled_status(p: &Placement) -> &'static str {
+    if p.wheels.iter().any(|w| w.lifted) {
+        status::LIFT_OFF
+    } else {
+        status::PLACED
+    }
+}
+
 /// A placement at `station` from a state and height, for a settling to start from.
 fn previous_placement(t: &Traversal, state: &State, z: f64, station: Station) -> Option<Placement> {
     let u = crate::place::unknowns_of(t.rover, state, z);
@@ -168,11 +177,7 @@ impl Traversal<'_> {
                 return report;
             }
         };
-        report.status = if placement.wheels.iter().any(|w| w.lifted) {
-            status::LIFT_OFF.into()
-        } else {
-            status::PLACED.into()
-        };
+        report.status = settled_status(&placement).into();
         self.describe(&mut report, &placement);
         report.strategies = self.strategies(&placement, sub.as_deref());
         // Wheels whose two points both carry the rover: the climbing figure releases the
@@ -237,11 +242,7 @@ impl Traversal<'_> {
         }
         ClimbReport {
             corners,
-            status: if placement.wheels.iter().any(|w| w.lifted) {
-                status::LIFT_OFF.into()
-            } else {
-                status::PLACED.into()
-            },
+            status: settled_status(&placement).into(),
             message: None,
             lifted: lifted_of(&placement),
         }
@@ -281,12 +282,7 @@ impl Traversal<'_> {
         report.closure_residual = Some(p.closure_residual);
         report.stability = crate::stability::stability(self.rover, p);
         report.events = p.events.clone();
-        report.lifted = p
-            .wheels
-            .iter()
-            .filter(|w| w.lifted)
-            .map(|w| w.contact.clone())
-            .collect();
+        report.lifted = lifted_of(p);
         report.state = self
             .model
             .state

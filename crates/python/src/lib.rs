@@ -711,37 +711,28 @@ fn traverse_columns<'py>(py: Python<'py>, r: &TraverseReport) -> PyResult<Bound<
         )?;
     }
     for c in &chains {
-        let s = |p: &quasistatic::placement::PositionReport| p.strategies.get(c).cloned();
         d.set_item(
             format!("{c}_status"),
             ps.iter()
-                .map(|p| s(p).map(|s| s.status).unwrap_or_default())
+                .map(|p| p.strategy(c).map(|s| s.status.clone()).unwrap_or_default())
                 .collect::<Vec<_>>(),
         )?;
-        d.set_item(
-            format!("{c}_max_ratio"),
-            ps.iter()
-                .map(|p| nan(s(p).and_then(|s| s.max_ratio)))
-                .collect::<Vec<_>>(),
-        )?;
-        d.set_item(
-            format!("{c}_required_mu"),
-            ps.iter()
-                .map(|p| nan(s(p).and_then(|s| s.required_mu)))
-                .collect::<Vec<_>>(),
-        )?;
-        d.set_item(
-            format!("{c}_climb_mu"),
-            ps.iter()
-                .map(|p| nan(s(p).and_then(|s| s.passing_mu())))
-                .collect::<Vec<_>>(),
-        )?;
-        d.set_item(
-            format!("{c}_load_spread"),
-            ps.iter()
-                .map(|p| nan(s(p).and_then(|s| s.load_spread)))
-                .collect::<Vec<_>>(),
-        )?;
+        // The numeric columns of a chain, read from its report without copying it.
+        type Figure = fn(&quasistatic::placement::StrategyReport) -> Option<f64>;
+        let figures: [(&str, Figure); 4] = [
+            ("max_ratio", |s| s.max_ratio),
+            ("required_mu", |s| s.required_mu),
+            ("climb_mu", |s| s.passing_mu()),
+            ("load_spread", |s| s.load_spread),
+        ];
+        for (column, figure) in figures {
+            d.set_item(
+                format!("{c}_{column}"),
+                ps.iter()
+                    .map(|p| nan(p.strategy(c).and_then(figure)))
+                    .collect::<Vec<_>>(),
+            )?;
+        }
     }
     Ok(d)
 }
