@@ -89,7 +89,7 @@ fn targets(c: &mut Criterion) {
                     .plan()
                     .reduce_in(p.model(), black_box(&s), &[], &mut workspace)
                     .expect("reduces");
-                black_box(reduced.rows)
+                black_box(reduced.rows())
             })
         });
         group.bench_function("exact_chain", |b| {

@@ -25,7 +25,7 @@ fn generated(c: &mut Criterion) {
     let mut group = c.benchmark_group("reduce_generated");
     for modules in [3usize, 33, 333] {
         let model = quasistatic::families::bogie_train(modules).expect("generated model validates");
-        let parts = model.parts.len();
+        let parts = model.parts().len();
         let p = Pipeline::new(model);
         let s = p.state(None, &["pitch=0.05", "roll=0.02"]).expect("state");
         group.bench_with_input(BenchmarkId::from_parameter(parts), &s, |b, s| {
@@ -52,7 +52,7 @@ fn print(c: &mut Criterion) {
     group.sample_size(10);
     for modules in [33usize, 333] {
         let model = quasistatic::families::bogie_train(modules).expect("generated model validates");
-        let parts = model.parts.len();
+        let parts = model.parts().len();
         let equations = Equations::new(&model);
         group.bench_with_input(BenchmarkId::new("text", parts), &equations, |b, e| {
             b.iter(|| black_box(e.to_text(Names::Short)))

@@ -22,7 +22,7 @@ fn mobility(c: &mut Criterion) {
             ("wheeled_chain", wheeled_chain(modules).expect("builds")),
         ] {
             let state = model.default_state();
-            let parts = model.parts.len();
+            let parts = model.parts().len();
             group.bench_with_input(BenchmarkId::new(family, parts), &model, |b, m| {
                 b.iter(|| {
                     black_box(analyse(m, &state, &MobilitySettings::default()).expect("runs"))

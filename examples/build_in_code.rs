@@ -46,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let state = pipeline.state(Some("slope"), &[])?;
     println!("{}", pipeline.mobility(&state)?.grubler.formula);
     let reduced = pipeline.reduce(&state)?;
-    println!("reduced system {}x{}", reduced.rows, reduced.cols);
+    println!("reduced system {}x{}", reduced.rows(), reduced.cols());
     println!("--- the model as RON ---\n{text}");
     Ok(())
 }

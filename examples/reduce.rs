@@ -16,22 +16,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let eqs = pipeline.plan().equations();
     println!(
         "{}: {} equations, {} unknowns ({} of interest, {} internal)",
-        pipeline.model().name,
-        eqs.equations.len(),
-        eqs.unknowns.len(),
-        eqs.interest,
+        pipeline.model().name(),
+        eqs.equations().len(),
+        eqs.unknowns().len(),
+        eqs.interest(),
         eqs.internal()
     );
     let reduced = pipeline.reduce(&state)?;
-    let space = reduced.solution_space(&eqs.unknowns[..eqs.interest])?;
+    let space = reduced.solution_space(&eqs.unknowns()[..eqs.interest()])?;
     println!(
         "M is {}x{} of rank {}; solution space of dimension {}",
-        reduced.rows, reduced.cols, space.rank, space.dimension
+        reduced.rows(),
+        reduced.cols(),
+        space.rank,
+        space.dimension
     );
     let free: Vec<&str> = space
         .free
         .iter()
-        .map(|&k| eqs.unknowns[k].name.as_str())
+        .map(|&k| eqs.unknowns()[k].name.as_str())
         .collect();
     println!("free unknowns: {}", free.join(", "));
     // A point of the solution space and the internal forces it implies.

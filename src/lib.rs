@@ -13,7 +13,7 @@
 //! let mobility = pipeline.mobility(&state)?;
 //! assert_eq!(mobility.grubler.formula, "MO = 3*3 - 2*4 = 1");
 //! let reduced = pipeline.reduce(&state)?;
-//! assert_eq!((reduced.rows, reduced.cols), (5, 6));
+//! assert_eq!((reduced.rows(), reduced.cols()), (5, 6));
 //! # Ok::<(), quasistatic::Error>(())
 //! ```
 
@@ -316,7 +316,7 @@ impl Pipeline {
         let forces = self
             .plan
             .equations()
-            .unknowns
+            .unknowns()
             .iter()
             .zip(x)
             .map(|(u, value)| Force {
@@ -391,10 +391,7 @@ impl Pipeline {
                         quasistatic_placement::NamedChain::new(name.clone(), export.chain.clone())
                             .for_sweeps();
                     let position = self.place(terrain, station, &[chain], &Default::default())?;
-                    let (Some(z), true) = (
-                        position.z,
-                        matches!(position.status.as_str(), "placed" | "lift_off"),
-                    ) else {
+                    let (Some(z), true) = (position.z, position.status.stands()) else {
                         return Err(MjcfError::Pose(format!(
                             "the rover has no placement at s = {}: {} ({})",
                             station.x,
@@ -431,7 +428,7 @@ impl Pipeline {
                         (true, None) => None,
                     };
                     let (torques, rolling) = match strategy {
-                        Some(s) if s.status == "solved" => {
+                        Some(s) if s.status == quasistatic_placement::StrategyStatus::Solved => {
                             // A wheel's couple sums over its points (a second point's contact
                             // is named `<contact>_behind`).
                             let wheel_of = |c: &String| {

@@ -83,10 +83,10 @@ impl Pipeline {
         progress: &(dyn Fn() + Sync),
     ) -> Result<TraverseReport, Error> {
         let rover = self.rover()?;
-        if rover.planar && path.heading() != 0.0 {
+        if rover.planar() && path.heading() != 0.0 {
             return Err(PlacementError::Model(format!(
                 "model `{}` is planar, so it cannot turn: the path's heading is {} (a planar model moves along x)",
-                self.model.name,
+                self.model.name(),
                 path.heading()
             ))
             .into());

@@ -70,7 +70,7 @@ fn position(text: &str, needle: &str, nth: usize, shift: usize) -> (usize, usize
 
 fn load_err(text: &str) -> ModelError {
     match load_str(text, "bad.ron") {
-        Ok(model) => panic!("model `{}` loaded despite its defect", model.name),
+        Ok(model) => panic!("model `{}` loaded despite its defect", model.name()),
         Err(e) => e,
     }
 }
@@ -136,14 +136,14 @@ fn assert_state(e: &ModelError) {
 #[test]
 fn the_base_model_is_valid() {
     let model = load_str(BASE, "bad.ron").unwrap();
-    assert_eq!((model.parts.len(), model.joints.len()), (2, 2));
+    assert_eq!((model.parts().len(), model.joints().len()), (2, 2));
     let p = Pipeline::new(model);
     let reduced = p.reduce(&p.state(None, &[]).unwrap()).unwrap();
     let space = reduced
-        .solution_space(&p.plan().equations().unknowns[..p.plan().interest()])
+        .solution_space(&p.plan().equations().unknowns()[..p.plan().interest()])
         .unwrap();
     // N, T and the motor torque are determined: a 0-dimensional, consistent torque space.
-    assert_eq!((reduced.rows, reduced.cols), (4, 3));
+    assert_eq!((reduced.rows(), reduced.cols()), (4, 3));
     assert_eq!(space.dimension, 0);
     assert!(space.consistent, "residual {}", space.residual);
     let r = p
@@ -179,7 +179,7 @@ fn inconsistent_equilibrium_is_not_reported_solved() {
     let state = p.state(None, &["pitch=0.1"]).unwrap();
     let reduced = p.reduce(&state).unwrap();
     let space = reduced
-        .solution_space(&p.plan().equations().unknowns[..p.plan().interest()])
+        .solution_space(&p.plan().equations().unknowns()[..p.plan().interest()])
         .unwrap();
     assert!(
         !space.consistent,
@@ -496,7 +496,7 @@ fn degenerate_state_names_a_contact() {
     model.assign(&mut state, "roll=1.5707963267948966").unwrap();
     let e = plan
         .reduce(&model, &state)
-        .map(|r| (r.rows, r.cols))
+        .map(|r| (r.rows(), r.cols()))
         .expect_err("a vertical wheel axis has no contact frame");
     let msg = e.to_string();
     assert!(msg.contains("contact `"), "names a contact: {msg}");

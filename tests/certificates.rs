@@ -45,7 +45,7 @@ struct Original<'a> {
 
 impl<'a> Original<'a> {
     fn new(p: &Pipeline, reduced: &'a ReducedSystem, n_min: f64) -> Self {
-        let unknowns = &p.plan().equations().unknowns[..p.plan().interest()];
+        let unknowns = &p.plan().equations().unknowns()[..p.plan().interest()];
         let col = |joint: &str, kind: UnknownKind| {
             unknowns
                 .iter()
@@ -76,7 +76,7 @@ impl<'a> Original<'a> {
     /// `min s` over `(U, s)` subject to the original constraints at level `mu`; the optimum
     /// and the point, or `None` when clarabel does not solve it to full accuracy.
     fn level(&self, mu: f64, cone: bool) -> Option<(f64, Vec<f64>)> {
-        let n = self.reduced.cols;
+        let n = self.reduced.cols();
         let s = n;
         let (mut rows, mut cols, mut vals, mut b) = (vec![], vec![], vec![], vec![]);
         let mut row = 0;
@@ -86,11 +86,11 @@ impl<'a> Original<'a> {
             vals.push(v);
         };
         // M U = R.
-        for i in 0..self.reduced.rows {
+        for i in 0..self.reduced.rows() {
             for &(c, a) in self.reduced.row(i) {
                 entry(row, c, a);
             }
-            b.push(self.reduced.r[i]);
+            b.push(self.reduced.r()[i]);
             row += 1;
         }
         let equalities = row;
@@ -159,7 +159,7 @@ impl<'a> Original<'a> {
     /// The largest ratio at `u` (the cone ratio on contacts with a lateral force when `cone`),
     /// or `None` when `u` does not satisfy `M U = R`, the limits and `N_i >= n_min` to 1e-9.
     fn verified_ratio(&self, u: &[f64], cone: bool) -> Option<f64> {
-        let scale = self.reduced.r.iter().fold(1.0f64, |a, r| a.max(r.abs()));
+        let scale = self.reduced.r().iter().fold(1.0f64, |a, r| a.max(r.abs()));
         let feasible = self.reduced.residual(u) <= 1e-9 * scale
             && self
                 .wheels
@@ -243,7 +243,7 @@ fn check(p: &Pipeline, state: &State, measure: SlipMeasure, label: &str, tally: 
     let below = c.lower * (1.0 - STEP);
     match original.level(below, cone) {
         Some((s, u)) if s < -1e-10 * force => {
-            if let Some(ratio) = original.verified_ratio(&u[..reduced.cols], cone)
+            if let Some(ratio) = original.verified_ratio(&u[..reduced.cols()], cone)
                 && ratio < c.lower
             {
                 tally.defects.push(format!(

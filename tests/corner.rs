@@ -10,7 +10,8 @@ mod common;
 use quasistatic::Pipeline;
 use quasistatic::optimize::{Chain, ChainStatus};
 use quasistatic::placement::{
-    LiftCache, PositionReport, Rover, Station, Traversal, TraverseReport, place,
+    LiftCache, PositionReport, PositionStatus, Rover, Station, StrategyStatus, Traversal,
+    TraverseReport, place,
 };
 use quasistatic::terrain::Terrain;
 use std::path::Path;
@@ -48,7 +49,12 @@ fn shrimp_in_the_corner() -> (Pipeline, PositionReport) {
 #[test]
 fn a_wheel_in_a_corner_has_both_points_and_two_figures() {
     let (_, position) = shrimp_in_the_corner();
-    assert_eq!(position.status, "placed", "{:?}", position.message);
+    assert_eq!(
+        position.status,
+        PositionStatus::Placed,
+        "{:?}",
+        position.message
+    );
     let climb = position.climb.as_ref().expect("a climbing configuration");
     assert_eq!(climb.corners, ["contact_front"]);
     assert!(climb.lifted.is_empty(), "{:?}", climb.lifted);
@@ -61,10 +67,10 @@ fn a_wheel_in_a_corner_has_both_points_and_two_figures() {
     assert!(behind.angle.abs() < 1e-6, "the ground below");
     assert_eq!(behind.contact.as_deref(), Some("contact_front_behind"));
     for (name, s) in &position.strategies {
-        assert_eq!(s.status, "solved", "{name}: {:?}", s.message);
+        assert_eq!(s.status, StrategyStatus::Solved, "{name}: {:?}", s.message);
         assert!(s.normals.contains_key("contact_front_behind"), "{name}");
         let c = s.climb.as_ref().expect("the climbing figure");
-        assert_eq!(c.status, "solved", "{name}: {:?}", c.message);
+        assert_eq!(c.status, StrategyStatus::Solved, "{name}: {:?}", c.message);
         assert!(!c.normals.contains_key("contact_front_behind"), "{name}");
         let (hold, to_climb) = (s.required_mu.unwrap(), c.required_mu.unwrap());
         assert!(hold.is_finite() && to_climb.is_finite());

@@ -20,9 +20,9 @@ fn a_model_from_a_file_and_from_text_give_the_same_numbers() -> Result<(), Error
     let from_text = Pipeline::from_str(&text, "shrimp.ron")?;
     let state = from_file.state(Some("step_front"), &[])?;
     let (a, b) = (from_file.reduce(&state)?, from_text.reduce(&state)?);
-    assert_eq!((a.rows, a.cols), (15, 20));
+    assert_eq!((a.rows(), a.cols()), (15, 20));
     assert_eq!(a.m(), b.m());
-    assert_eq!(a.r, b.r);
+    assert_eq!(a.r(), b.r());
     Ok(())
 }
 

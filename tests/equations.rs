@@ -16,15 +16,15 @@ const SHIPPED: [&str; 4] = ["three_wheels", "shrimp", "shrimp_rigid", "rocker_bo
 
 /// Every coefficient and constant of the equations at symbol values `values`, by equation.
 fn values_of(eqs: &Equations, values: &[f64]) -> Vec<(HashMap<usize, f64>, f64)> {
-    eqs.equations
+    eqs.equations()
         .iter()
         .map(|e| {
             let terms = e
                 .terms
                 .iter()
-                .map(|&(c, x)| (c, eqs.pool.eval(x, values)))
+                .map(|&(c, x)| (c, eqs.pool().eval(x, values)))
                 .collect();
-            (terms, eqs.pool.eval(e.constant, values))
+            (terms, eqs.pool().eval(e.constant, values))
         })
         .collect()
 }
@@ -37,14 +37,14 @@ fn simplification_changes_no_number() {
         let plain = Equations::unsimplified(model);
         let plain_plan = ReductionPlan::with_equations(model, plain.clone());
         let simple = p.plan().equations();
-        assert_eq!(simple.equations.len(), plain.equations.len(), "{name}");
+        assert_eq!(simple.equations().len(), plain.equations().len(), "{name}");
         let mut rng = XorShift::new(7 + m as u64);
         for _ in 0..25 {
             // The reduced system at a valid (closed) state.
             let state = random_state(model, &mut rng);
             let a = p.plan().reduce(model, &state).unwrap();
             let b = plain_plan.reduce(model, &state).unwrap();
-            assert_eq!((a.rows, a.cols), (b.rows, b.cols), "{name}: shape");
+            assert_eq!((a.rows(), a.cols()), (b.rows(), b.cols()), "{name}: shape");
             let (ma, mb) = (dense_system(&a), dense_system(&b));
             let scale = mb.iter().fold(1.0f64, |s, v| s.max(v.abs()));
             for (x, y) in ma.iter().zip(&mb) {
@@ -57,21 +57,21 @@ fn simplification_changes_no_number() {
             // Every coefficient, at any values of the state variables (closed or not): the
             // rewriting holds for every real value.
             let mut values = simple.symbol_values(model, &state.values);
-            for (v, s) in values.iter_mut().zip(simple.pool.symbols()) {
+            for (v, s) in values.iter_mut().zip(simple.pool().symbols()) {
                 if matches!(s.kind, quasistatic::model::expr::SymbolKind::State(_)) {
                     *v = rng.symmetric(2.0);
                 }
             }
             let (va, vb) = (values_of(simple, &values), values_of(&plain, &values));
             for (k, ((ta, ca), (tb, cb))) in va.iter().zip(&vb).enumerate() {
-                let eq = simple.equation_name(&simple.equations[k]);
+                let eq = simple.equation_name(&simple.equations()[k]);
                 let cols: HashSet<usize> = ta.keys().chain(tb.keys()).copied().collect();
                 for c in cols {
                     let (x, y) = (ta.get(&c).unwrap_or(&0.0), tb.get(&c).unwrap_or(&0.0));
                     assert!(
                         (x - y).abs() <= 1e-12 * (1.0 + y.abs()),
                         "{name} {eq}, {}: {x} simplified, {y} not",
-                        simple.unknowns[c].name
+                        simple.unknowns()[c].name
                     );
                 }
                 assert!(
@@ -90,12 +90,12 @@ fn printed_equations_hold_for_the_recovered_forces() {
         let model = p.model();
         let eqs = p.plan().equations();
         let display = eqs.display();
-        assert_eq!(display.equations.len(), eqs.equations.len(), "{name}");
+        assert_eq!(display.equations.len(), eqs.equations().len(), "{name}");
         let mut rng = XorShift::new(70 + m as u64);
         for _ in 0..10 {
             let state = random_state(model, &mut rng);
             let reduced = p.reduce(&state).unwrap();
-            let unknowns = &eqs.unknowns[..p.plan().interest()];
+            let unknowns = &eqs.unknowns()[..p.plan().interest()];
             let space = reduced.solution_space(unknowns).unwrap();
             if !space.consistent {
                 continue;
@@ -109,7 +109,7 @@ fn printed_equations_hold_for_the_recovered_forces() {
                 assert!(
                     sum.abs() <= 1e-8 * scale.max(1.0),
                     "{name}: printed {}.{} has residual {sum:e} (scale {scale:e}) at {:?}",
-                    eqs.part_names[e.part.0],
+                    eqs.part_names()[e.part.0],
                     quasistatic::statics::equations::COMPONENTS[e.component],
                     state.values
                 );
@@ -168,7 +168,7 @@ fn shrimp_prints_short_lines_with_the_papers_structure() {
     let p = load("shrimp");
     let model = p.model();
     let eqs = p.plan().equations();
-    assert_eq!((eqs.equations.len(), eqs.unknowns.len()), (108, 113));
+    assert_eq!((eqs.equations().len(), eqs.unknowns().len()), (108, 113));
     let text = eqs.to_text(Names::Short);
     let parts = blocks(&text);
     assert_eq!(parts.values().map(Vec::len).sum::<usize>(), 108);
@@ -177,12 +177,12 @@ fn shrimp_prints_short_lines_with_the_papers_structure() {
     }
     // Which forces appear on which part: exactly the unknowns of the joints it touches.
     let short: HashMap<&str, usize> = eqs
-        .unknowns
+        .unknowns()
         .iter()
         .enumerate()
         .map(|(i, u)| (u.short.as_str(), i))
         .collect();
-    for (pi, part) in model.parts.iter().enumerate() {
+    for (pi, part) in model.parts().iter().enumerate() {
         let lines = &parts[&part.name];
         let mut seen = HashSet::new();
         for (_, line) in lines {
@@ -193,7 +193,7 @@ fn shrimp_prints_short_lines_with_the_papers_structure() {
             }
         }
         let expected: HashSet<usize> = eqs
-            .unknowns
+            .unknowns()
             .iter()
             .enumerate()
             .filter(|(_, u)| {

@@ -101,7 +101,7 @@ fn check(p: &Pipeline, xml: &str) {
     let elements = elements(xml);
     assert_eq!(elements.first().map(String::as_str), Some("mujoco"));
     let bodies: BTreeSet<String> = attributes(xml, "body", "name").into_iter().collect();
-    for part in &model.parts {
+    for part in model.parts() {
         assert!(
             bodies.contains(&part.name),
             "no body for part {}",
@@ -109,7 +109,7 @@ fn check(p: &Pipeline, xml: &str) {
         );
     }
     let treads = bodies.iter().filter(|b| b.starts_with("tread:")).count();
-    assert_eq!(bodies.len(), model.parts.len() + treads);
+    assert_eq!(bodies.len(), model.parts().len() + treads);
     let motors = attributes(xml, "motor", "name");
     let axles: Vec<&String> = motors.iter().filter(|m| !m.contains(':')).collect();
     assert_eq!(axles.len(), model.motors().count(), "{motors:?}");
@@ -118,8 +118,12 @@ fn check(p: &Pipeline, xml: &str) {
     }
     // Every loop (internal joints beyond a spanning tree) is closed by one joint, as one or two
     // connects (a ball, a pin) or a weld.
-    let internal = model.joints.iter().filter(|j| j.contact.is_none()).count();
-    let loops = internal + 1 - model.parts.len();
+    let internal = model
+        .joints()
+        .iter()
+        .filter(|j| j.contact.is_none())
+        .count();
+    let loops = internal + 1 - model.parts().len();
     let closing: BTreeSet<String> = attributes(xml, "connect", "name")
         .into_iter()
         .chain(attributes(xml, "weld", "name"))

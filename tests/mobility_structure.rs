@@ -31,11 +31,11 @@ fn same_report(model: &Model, state: &State) -> bool {
     assert!(
         structured.rank.smallest_relative_singular_value > 1e-9,
         "{}: structured margin {}",
-        model.name,
+        model.name(),
         structured.rank.smallest_relative_singular_value
     );
     structured.rank.smallest_relative_singular_value = dense.rank.smallest_relative_singular_value;
-    assert_eq!(structured, dense, "{}", model.name);
+    assert_eq!(structured, dense, "{}", model.name());
     true
 }
 
@@ -50,7 +50,7 @@ fn shipped_models_agree_at_every_named_and_random_state() {
         }
         let model = quasistatic::model::load_file(&path).unwrap();
         let mut states = vec![model.default_state()];
-        for s in &model.scenarios {
+        for s in model.scenarios() {
             states.push(model.state(Some(&s.name)).unwrap());
         }
         states.extend(random_states(&model, 6, 0xfeed));
@@ -71,7 +71,7 @@ fn generated_rovers_agree() {
     for k in 1..=6 {
         for model in [bogie_train(k).unwrap(), wheeled_chain(k).unwrap()] {
             for state in std::iter::once(model.default_state()).chain(random_states(&model, 2, 7)) {
-                assert!(same_report(&model, &state), "{}", model.name);
+                assert!(same_report(&model, &state), "{}", model.name());
             }
         }
     }

@@ -542,7 +542,7 @@ fn exercise(text: &str, pick: f64) -> Outcome {
         return out;
     };
     let names: Vec<Option<String>> = std::iter::once(None)
-        .chain(p.model().scenarios.iter().map(|s| Some(s.name.clone())))
+        .chain(p.model().scenarios().iter().map(|s| Some(s.name.clone())))
         .collect();
     let mut usable = Vec::new();
     for name in &names {
@@ -559,7 +559,7 @@ fn exercise(text: &str, pick: f64) -> Outcome {
                 continue;
             }
         };
-        if p.model().parts.len() <= MOBILITY_MAX_PARTS {
+        if p.model().parts().len() <= MOBILITY_MAX_PARTS {
             match guarded(&mut out, &format!("mobility at {label}"), || {
                 p.mobility(&state)
             }) {
@@ -877,8 +877,8 @@ fn five_thousand_nested_parentheses_are_an_error_not_a_stack_overflow() {
         );
         let open = text.replacen("\"-g\"", &format!("\"-{}g\"", "(".repeat(DEEP)), 1);
         let run = move || {
-            let ok = load_str(&balanced, "deep.ron").map(|m| m.gravity);
-            let err = load_str(&open, "deep.ron").map(|m| m.gravity);
+            let ok = load_str(&balanced, "deep.ron").map(|m| m.gravity());
+            let err = load_str(&open, "deep.ron").map(|m| m.gravity());
             (
                 ok.map_err(|e| e.to_string()),
                 err.map_err(|e| e.location().is_some()),
@@ -893,7 +893,7 @@ fn five_thousand_nested_parentheses_are_an_error_not_a_stack_overflow() {
         // Past the parser's nesting limit, balanced parentheses are a located error too.
         match ok {
             Ok(g) => {
-                let plain = load_str(&text, "plain.ron").unwrap().gravity;
+                let plain = load_str(&text, "plain.ron").unwrap().gravity();
                 assert_eq!(g, plain, "{name}: the parentheses change nothing");
             }
             Err(e) => assert!(e.contains("nested"), "{name}: {e}"),

@@ -35,7 +35,7 @@ use common::{XorShift, load, random_state};
 /// perturbed by up to `noise`, the other variables (fork) within [-0.1, 0.1], no roll.
 fn slope_state(model: &Model, s: f64, noise: f64, rng: &mut XorShift) -> State {
     let mut state = model.default_state();
-    for var in &model.state {
+    for var in model.state_variables() {
         let value = match var.name.as_str() {
             "pitch" => s,
             "roll" => 0.0,
@@ -58,18 +58,18 @@ fn check_solution(p: &Pipeline, case: &Case, state: &State, r: &ChainReport) {
     let reduced = p.reduce(state).unwrap();
     assert_eq!(
         r.unknowns.len(),
-        reduced.cols,
+        reduced.cols(),
         "{what}: U has one entry a column"
     );
     let res = reduced.residual(&r.unknowns);
     let scale = 1.0f64
-        .max(norm(&reduced.r))
+        .max(norm(reduced.r()))
         .max(norm(&reduced.m()) * norm(&r.unknowns));
     assert!(
         res <= 1e-7 * scale,
         "{what}: |M U - R| = {res:e} > 1e-7 * {scale:e}"
     );
-    let unknowns = &p.plan().equations().unknowns[..p.plan().interest()];
+    let unknowns = &p.plan().equations().unknowns()[..p.plan().interest()];
     let value_of = |name: &str| {
         let k = unknowns
             .iter()
@@ -286,7 +286,7 @@ fn slope10_trace_follows_the_simplex_branch() {
         "violations at equal torques"
     );
     let front = problem
-        .wheels
+        .wheels()
         .iter()
         .find(|w| w.contact == "contact_front")
         .unwrap();
@@ -295,7 +295,7 @@ fn slope10_trace_follows_the_simplex_branch() {
         "front normal force {} at equal torques",
         front.normal.at(z)
     );
-    let torques: Vec<f64> = problem.motors.iter().map(|m| m.torque.at(z)).collect();
+    let torques: Vec<f64> = problem.motors().iter().map(|m| m.torque.at(z)).collect();
     assert!(
         torques
             .iter()
@@ -640,14 +640,14 @@ fn min_torque_and_slip_margin_beat_the_optimum_point_on_their_own_criteria() {
         let r = p.optimize(&state, &chain).unwrap();
         let torque2 = |z: &[f64]| {
             problem
-                .motors
+                .motors()
                 .iter()
                 .map(|m| m.torque.at(z).powi(2))
                 .sum::<f64>()
         };
         let margin = |z: &[f64]| {
             problem
-                .wheels
+                .wheels()
                 .iter()
                 .map(|w| mu * w.normal.at(z) - w.tangential.at(z).abs())
                 .fold(f64::INFINITY, f64::min)

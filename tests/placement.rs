@@ -7,7 +7,9 @@ mod common;
 
 use quasistatic::Pipeline;
 use quasistatic::optimize::Chain;
-use quasistatic::placement::{Rover, Station, TraverseReport, place, status};
+use quasistatic::placement::{
+    PositionStatus, Rover, Station, StrategyStatus, TraverseReport, place,
+};
 use quasistatic::terrain::Terrain;
 use std::path::Path;
 
@@ -31,9 +33,9 @@ fn assert_rigid(p: &Pipeline, rover: &Rover, state: &quasistatic::model::State, 
     let model = p.model();
     let nominal = rover.poses(&model.default_state()).1;
     let (_, now) = rover.poses(state);
-    for (pi, _) in model.parts.iter().enumerate() {
+    for (pi, _) in model.parts().iter().enumerate() {
         let on: Vec<usize> = model
-            .joints
+            .joints()
             .iter()
             .enumerate()
             .filter(|(_, j)| {
@@ -50,9 +52,9 @@ fn assert_rigid(p: &Pipeline, rover: &Rover, state: &quasistatic::model::State, 
                 assert!(
                     (d0 - d1).abs() < 1e-10,
                     "{what}: part {} joints {} and {}: distance {d0} became {d1}",
-                    model.parts[pi].name,
-                    model.joints[on[a]].name,
-                    model.joints[on[b]].name
+                    model.parts()[pi].name,
+                    model.joints()[on[a]].name,
+                    model.joints()[on[b]].name
                 );
             }
         }
@@ -130,7 +132,7 @@ fn shrimp_bogie_links_stay_parallel_to_the_body_vertical() {
                 ],
             )
             .unwrap();
-        assert!(p.model().closure.residual(&state) < 1e-10);
+        assert!(p.model().closure().residual(&state) < 1e-10);
         let (parts, _) = rover.poses(&state);
         let body = p.model().part_id("body").unwrap().0;
         for link in [
@@ -167,7 +169,7 @@ fn a_sweep_over_a_step_keeps_the_loops_closed_and_the_parts_rigid() {
     let report = sweep(&p, &step, (0..=40).map(|i| 0.02 * i as f64));
     let mut placed = 0;
     for pos in &report.positions {
-        if pos.status == status::NO_PLACEMENT {
+        if pos.status == PositionStatus::NoPlacement {
             continue;
         }
         placed += 1;
@@ -195,7 +197,7 @@ fn a_sweep_over_a_step_keeps_the_loops_closed_and_the_parts_rigid() {
     assert!(placed >= 35, "only {placed} of 41 positions placed");
     // Flat ground before the step: level, no torque needed.
     let first = &report.positions[0];
-    assert_eq!(first.status, status::PLACED);
+    assert_eq!(first.status, PositionStatus::Placed);
     assert!(first.strategies["exact"].max_ratio.unwrap() < 1e-9);
 }
 
@@ -258,7 +260,7 @@ fn a_loop_that_cannot_close_is_an_error_naming_it() {
     let mut state = model.default_state();
     state.set("theta", 0.1).unwrap();
     model.close(&mut state).unwrap();
-    assert!(model.closure.residual(&state) < 1e-10);
+    assert!(model.closure().residual(&state) < 1e-10);
     let mut far = model.default_state();
     far.set("theta", -1.5).unwrap();
     let e = model.close(&mut far).unwrap_err();
@@ -273,10 +275,10 @@ fn a_loop_that_cannot_close_is_an_error_naming_it() {
 #[test]
 fn loops_report_the_angles_the_framework_chose() {
     let model = double_rocker();
-    let g = &model.closure.groups[0];
+    let g = &model.closure().groups[0];
     assert!(g.chosen);
     assert_eq!(g.independent.len(), 1);
-    assert_eq!(model.state[g.independent[0]].name, "theta");
+    assert_eq!(model.state_variables()[g.independent[0]].name, "theta");
 }
 
 #[test]
@@ -358,7 +360,7 @@ fn shrimp_climbs_a_step_of_one_wheel_diameter_with_mu_below_one() {
     let diameter = 2.0
         * model.constant_value(
             model
-                .parameters
+                .parameters()
                 .iter()
                 .find(|q| q.name == "r")
                 .unwrap()
@@ -369,14 +371,14 @@ fn shrimp_climbs_a_step_of_one_wheel_diameter_with_mu_below_one() {
     for pos in &report.positions {
         assert_eq!(
             pos.status,
-            status::PLACED,
+            PositionStatus::Placed,
             "s = {}: {:?}",
             pos.s,
             pos.message
         );
         assert!(pos.lifted.is_empty());
         let s = &pos.strategies["exact"];
-        assert_eq!(s.status, "solved", "s = {}", pos.s);
+        assert_eq!(s.status, StrategyStatus::Solved, "s = {}", pos.s);
     }
     let mu = report.summary.required_mu["exact"].unwrap();
     assert!(mu < 1.0, "required friction coefficient {mu}");
@@ -433,12 +435,12 @@ fn a_deep_drop_lifts_the_front_wheel_then_tips_the_rover() {
     let lifted = report
         .positions
         .iter()
-        .find(|q| q.status == status::LIFT_OFF)
+        .find(|q| q.status == PositionStatus::LiftOff)
         .expect("a position with a lifted wheel");
     assert_eq!(lifted.lifted, vec!["contact_front".to_string()]);
     assert!(lifted.contacts["contact_front"].lifted);
     let s = &lifted.strategies["exact"];
-    assert_eq!(s.status, "solved", "{s:?}");
+    assert_eq!(s.status, StrategyStatus::Solved, "{s:?}");
     assert!(!s.normals.contains_key("contact_front"));
     assert!(
         s.normals.values().all(|&n| n >= 0.01 - 1e-9),
@@ -446,12 +448,15 @@ fn a_deep_drop_lifts_the_front_wheel_then_tips_the_rover() {
         s.normals
     );
     assert!(
-        report.positions.iter().any(|q| q.status == status::TIPS),
+        report
+            .positions
+            .iter()
+            .any(|q| q.status == PositionStatus::Tips),
         "the rover falls past the edge"
     );
     for q in &report.positions {
         if let Some(r) = q.strategies.get("exact")
-            && r.status == "solved"
+            && r.status == StrategyStatus::Solved
         {
             assert!(r.normals.values().all(|&n| n >= 0.01 - 1e-9), "s = {}", q.s);
         }
@@ -500,7 +505,7 @@ fn an_angle_on_the_loop_closing_joint_follows_the_loop() {
         state.set("theta", theta).unwrap();
         model.close(&mut state).unwrap();
         let g = |n: &str| state.get(n).unwrap();
-        assert!(model.closure.residual(&state) < 1e-10);
+        assert!(model.closure().residual(&state) < 1e-10);
         let sum = g("theta") + g("phi") + g("chi") - g("psi");
         assert!(
             sum.abs() < 1e-9,
@@ -531,7 +536,7 @@ fn stability_margins_shrink_on_a_slope() {
     let s1 = quasistatic::placement::stability(&rover, &tilted).unwrap();
     let w = p.model().constant_value(
         p.model()
-            .parameters
+            .parameters()
             .iter()
             .find(|q| q.name == "w")
             .unwrap()
@@ -558,7 +563,7 @@ fn a_symmetric_rover_on_a_symmetric_obstacle_has_no_roll() {
         (0..=16).map(|i| 0.05 * i as f64),
     );
     for pos in &report.positions {
-        assert_eq!(pos.status, status::PLACED, "s = {}", pos.s);
+        assert_eq!(pos.status, PositionStatus::Placed, "s = {}", pos.s);
         assert!(
             pos.state["roll"].abs() < 1e-9,
             "s = {}: roll {}",

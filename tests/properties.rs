@@ -289,7 +289,7 @@ proptest! {
                 return Err(TestCaseError::reject(format!("rejected by validation: {e}")));
             }
         };
-        let n = model.parts.len();
+        let n = model.parts().len();
         prop_assert_eq!(n, g.parts.len() + g.wheels.len());
         let state = model.default_state();
         let report = match analyse(&model, &state, &MobilitySettings::default()) {
@@ -310,10 +310,10 @@ proptest! {
 
         let plan = ReductionPlan::new(&model);
         let per_part = if g.spatial { 6 } else { 3 };
-        prop_assert_eq!(plan.equations().equations.len(), per_part * n);
+        prop_assert_eq!(plan.equations().equations().len(), per_part * n);
         prop_assert_eq!(report.equations, per_part * n);
         prop_assert_eq!(
-            plan.equations().interest,
+            plan.equations().interest(),
             report.unknowns.external + report.unknowns.actuators
         );
         prop_assert_eq!(plan.equations().internal(), report.unknowns.internal);
@@ -326,11 +326,11 @@ proptest! {
             }
             Err(e) => return Err(TestCaseError::fail(format!("reduce failed: {e}"))),
         };
-        prop_assert_eq!(reduced.cols, plan.interest());
+        prop_assert_eq!(reduced.cols(), plan.interest());
         let space = reduced
-            .solution_space(&plan.equations().unknowns[..plan.interest()])
+            .solution_space(&plan.equations().unknowns()[..plan.interest()])
             .map_err(|e| TestCaseError::fail(format!("solution space: {e}")))?;
-        prop_assert_eq!(space.dimension, reduced.cols - space.rank);
+        prop_assert_eq!(space.dimension, reduced.cols() - space.rank);
         prop_assert_eq!(space.basis.len(), space.dimension);
         if space.consistent {
             let spread = space.particular.iter().map(|x| x * x).sum::<f64>().sqrt().max(1.0);
@@ -339,13 +339,13 @@ proptest! {
             let x = plan
                 .recover(&reduced, &u)
                 .map_err(|e| TestCaseError::fail(format!("recover: {e}")))?;
-            prop_assert_eq!(x.len(), plan.equations().unknowns.len());
+            prop_assert_eq!(x.len(), plan.equations().unknowns().len());
             let eqs = plan.equations();
             for (k, (r, s)) in plan.residuals(&reduced, &x).unwrap().iter().enumerate() {
                 prop_assert!(
                     r.abs() <= 1e-8 * s.max(1.0),
                     "equation {}: residual {:e}, scale {:e} (tolerance 1e-8 relative)",
-                    eqs.equation_name(&eqs.equations[k]), r, s
+                    eqs.equation_name(&eqs.equations()[k]), r, s
                 );
             }
             // The printed views of the equations hold for the same forces.
@@ -360,7 +360,7 @@ proptest! {
         let other = plain
             .reduce(&model, &state)
             .map_err(|e| TestCaseError::fail(format!("unsimplified reduce: {e}")))?;
-        prop_assert_eq!((other.rows, other.cols), (reduced.rows, reduced.cols));
+        prop_assert_eq!((other.rows(), other.cols()), (reduced.rows(), reduced.cols()));
         let (a, b) = (common::dense_system(&reduced), common::dense_system(&other));
         let scale = b.iter().fold(1.0f64, |s, v| s.max(v.abs()));
         for (x, y) in a.iter().zip(&b) {

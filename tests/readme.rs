@@ -19,7 +19,7 @@ fn readme_model_example_loads_and_reduces() {
         .expect("a model example");
     let model =
         quasistatic::model::load_str(&block, "README.md").unwrap_or_else(|e| panic!("{e:?}"));
-    assert_eq!(model.name, "ThreeWheels");
+    assert_eq!(model.name(), "ThreeWheels");
     let p = quasistatic::Pipeline::new(model);
     let state = p.state(Some("slope10"), &[]).unwrap();
     let mobility = p.mobility(&state).unwrap();

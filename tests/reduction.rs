@@ -97,7 +97,7 @@ use common::{XorShift, load};
 /// roll in [-0.3, 0.3], joint angles (the ThreeWheels fork) in [-0.3, 0.3].
 fn random_state(model: &Model, rng: &mut XorShift) -> State {
     let mut state = model.default_state();
-    for var in &model.state {
+    for var in model.state_variables() {
         let range = match var.name.as_str() {
             "pitch" | "roll" => 0.3,
             name if name.starts_with("delta") => 0.6,
@@ -112,7 +112,7 @@ fn random_state(model: &Model, rng: &mut XorShift) -> State {
 }
 
 fn interest(plan: &ReductionPlan) -> &[Unknown] {
-    &plan.equations().unknowns[..plan.interest()]
+    &plan.equations().unknowns()[..plan.interest()]
 }
 
 fn space_of(plan: &ReductionPlan, reduced: &ReducedSystem) -> SolutionSpace {
@@ -128,16 +128,16 @@ fn norm(v: &[f64]) -> f64 {
 /// `|M u - R|` and the scale it is measured against: `max(1, |R|, |M|_F |u|)`.
 fn system_residual(reduced: &ReducedSystem, u: &[f64]) -> (f64, f64) {
     let m_norm = norm(&reduced.m());
-    let scale = 1.0f64.max(norm(&reduced.r)).max(m_norm * norm(u));
+    let scale = 1.0f64.max(norm(reduced.r())).max(m_norm * norm(u));
     (reduced.residual(u), scale)
 }
 
 /// `|M z|` for a null-space vector and its scale `max(1, |M|_F |z|)`.
 fn null_residual(reduced: &ReducedSystem, z: &[f64]) -> (f64, f64) {
     let m = reduced.m();
-    let mz: Vec<f64> = (0..reduced.rows)
+    let mz: Vec<f64> = (0..reduced.rows())
         .map(|i| {
-            m[i * reduced.cols..(i + 1) * reduced.cols]
+            m[i * reduced.cols()..(i + 1) * reduced.cols()]
                 .iter()
                 .zip(z)
                 .map(|(a, b)| a * b)
@@ -152,30 +152,34 @@ fn published_counts_of_the_shipped_models() {
     for e in &MODELS {
         let p = load(e.name);
         let eqs = p.plan().equations();
-        assert_eq!(eqs.equations.len(), e.equations, "{}: equations", e.name);
-        assert_eq!(eqs.unknowns.len(), e.unknowns, "{}: unknowns", e.name);
+        assert_eq!(eqs.equations().len(), e.equations, "{}: equations", e.name);
+        assert_eq!(eqs.unknowns().len(), e.unknowns, "{}: unknowns", e.name);
         let torques = eqs
-            .unknowns
+            .unknowns()
             .iter()
             .filter(|u| u.kind == UnknownKind::Torque)
             .count();
         let ground = eqs
-            .unknowns
+            .unknowns()
             .iter()
             .filter(|u| u.of_interest && u.kind != UnknownKind::Torque)
             .count();
-        let internal = eqs.unknowns.iter().filter(|u| !u.of_interest).count();
+        let internal = eqs.unknowns().iter().filter(|u| !u.of_interest).count();
         assert_eq!(
             (ground, torques, internal),
             (e.ground, e.torques, e.internal),
             "{}: (ground forces, torques, internal)",
             e.name
         );
-        assert_eq!(eqs.interest, e.ground + e.torques, "{}: interest", e.name);
+        assert_eq!(eqs.interest(), e.ground + e.torques, "{}: interest", e.name);
         assert_eq!(eqs.internal(), e.internal, "{}: internal()", e.name);
         assert!(
-            eqs.unknowns[..eqs.interest].iter().all(|u| u.of_interest)
-                && eqs.unknowns[eqs.interest..].iter().all(|u| !u.of_interest),
+            eqs.unknowns()[..eqs.interest()]
+                .iter()
+                .all(|u| u.of_interest)
+                && eqs.unknowns()[eqs.interest()..]
+                    .iter()
+                    .all(|u| !u.of_interest),
             "{}: the unknowns of interest come first",
             e.name
         );
@@ -193,17 +197,22 @@ fn published_counts_of_the_shipped_models() {
         );
 
         let reduced = p.reduce(&state).unwrap();
-        assert_eq!(reduced.cols, eqs.interest, "{}: columns of M", e.name);
+        assert_eq!(reduced.cols(), eqs.interest(), "{}: columns of M", e.name);
         let space = space_of(p.plan(), &reduced);
         assert!(space.consistent, "{}: M U = R is solvable", e.name);
         assert_eq!(
             space.dimension,
-            reduced.cols - space.rank,
+            reduced.cols() - space.rank,
             "{}: dimension = cols - rank",
             e.name
         );
         if let Some(((rows, cols), rank, dimension)) = e.reduced {
-            assert_eq!((reduced.rows, reduced.cols), (rows, cols), "{}: M", e.name);
+            assert_eq!(
+                (reduced.rows(), reduced.cols()),
+                (rows, cols),
+                "{}: M",
+                e.name
+            );
             assert_eq!(space.rank, rank, "{}: rank of M", e.name);
             assert_eq!(space.dimension, dimension, "{}: solution space", e.name);
             // The free unknowns are motor torques (the paper writes m1 in terms of m2, m3).
@@ -211,7 +220,7 @@ fn published_counts_of_the_shipped_models() {
                 space
                     .free
                     .iter()
-                    .all(|&k| eqs.unknowns[k].kind == UnknownKind::Torque),
+                    .all(|&k| eqs.unknowns()[k].kind == UnknownKind::Torque),
                 "{}: free unknowns are torques",
                 e.name
             );
@@ -229,7 +238,7 @@ fn isostatic_counts_hold_at_every_state() {
         let mut rng = XorShift::new(100 + m as u64);
         let named: Vec<State> = p
             .model()
-            .scenarios
+            .scenarios()
             .iter()
             .map(|s| p.model().state(Some(&s.name)).unwrap())
             .collect();
@@ -238,7 +247,11 @@ fn isostatic_counts_hold_at_every_state() {
             let reduced = p.reduce(state).unwrap();
             let space = space_of(p.plan(), &reduced);
             assert_eq!(
-                ((reduced.rows, reduced.cols), space.rank, space.dimension),
+                (
+                    (reduced.rows(), reduced.cols()),
+                    space.rank,
+                    space.dimension
+                ),
                 ((rows, cols), rank, dimension),
                 "{} at {:?}",
                 e.name,
@@ -293,7 +306,7 @@ fn recovered_internal_forces_balance_every_part() {
                     "{} at {:?}: equation {} has residual {r:e} (scale {s:e}, tolerance 1e-9 relative)",
                     e.name,
                     state.values,
-                    eqs.equation_name(&eqs.equations[k])
+                    eqs.equation_name(&eqs.equations()[k])
                 );
             }
         }
@@ -307,7 +320,7 @@ fn flat_ground_without_torques_carries_the_weight() {
         let model = &p.model();
         // Flat ground: every state variable zero.
         let mut state = model.default_state();
-        for var in &model.state {
+        for var in model.state_variables() {
             model.set(&mut state, &var.name, 0.0).unwrap();
         }
         let reduced = p.reduce(&state).unwrap();
@@ -336,7 +349,7 @@ fn flat_ground_without_torques_carries_the_weight() {
             e.name
         );
         let g = model
-            .gravity
+            .gravity()
             .iter()
             .map(|&c| model.constant_value(c).powi(2))
             .sum::<f64>()
@@ -347,7 +360,7 @@ fn flat_ground_without_torques_carries_the_weight() {
             e.name
         );
         let weight: f64 = model
-            .parts
+            .parts()
             .iter()
             .map(|part| model.constant_value(part.mass))
             .sum::<f64>()
@@ -441,7 +454,7 @@ fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
         );
         let b = Pipeline::new(quasistatic::model::from_spec(&spec).unwrap());
         assert_eq!(
-            b.model().part(b.model().root).name,
+            b.model().part(b.model().root()).name,
             "body",
             "{}: root",
             e.name
@@ -451,7 +464,7 @@ fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
             let mut names: Vec<String> = p
                 .plan()
                 .equations()
-                .unknowns
+                .unknowns()
                 .iter()
                 .map(|u| u.name.clone())
                 .collect();
@@ -519,7 +532,7 @@ fn equations_print_as_text_and_latex() {
             "{}: LaTeX",
             e.name
         );
-        for part in &p.model().parts {
+        for part in p.model().parts() {
             assert!(
                 text.lines()
                     .any(|l| l.starts_with(&format!("{}:", part.name))
@@ -538,7 +551,7 @@ fn equations_print_as_text_and_latex() {
         // Every unknown appears somewhere, under its full name and, with short names, in the
         // legend.
         let short = eqs.to_text(Names::Short);
-        for u in &eqs.unknowns {
+        for u in eqs.unknowns() {
             assert!(
                 text.contains(&u.name),
                 "{}: the text names {}",
@@ -563,7 +576,7 @@ fn shipped_models_round_trip_through_ron() {
         let names = |q: &quasistatic::Pipeline| {
             q.plan()
                 .equations()
-                .unknowns
+                .unknowns()
                 .iter()
                 .map(|u| u.name.clone())
                 .collect::<Vec<_>>()
@@ -571,9 +584,13 @@ fn shipped_models_round_trip_through_ron() {
         assert_eq!(names(&p), names(&again), "{name}: same unknowns");
         let state = p.state(None, &[]).unwrap();
         let (a, b) = (p.reduce(&state).unwrap(), again.reduce(&state).unwrap());
-        assert_eq!((a.rows, a.cols), (b.rows, b.cols), "{name}");
-        let scale = a.m().iter().chain(&a.r).fold(1.0f64, |m, x| m.max(x.abs()));
-        for (x, y) in a.m().iter().chain(&a.r).zip(b.m().iter().chain(&b.r)) {
+        assert_eq!((a.rows(), a.cols()), (b.rows(), b.cols()), "{name}");
+        let scale = a
+            .m()
+            .iter()
+            .chain(a.r())
+            .fold(1.0f64, |m, x| m.max(x.abs()));
+        for (x, y) in a.m().iter().chain(a.r()).zip(b.m().iter().chain(b.r())) {
             assert!(
                 (x - y).abs() <= 1e-12 * scale,
                 "{name}: {x} vs {y} (tolerance 1e-12 relative)"

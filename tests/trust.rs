@@ -133,7 +133,7 @@ fn robot_properties_cannot_depend_on_the_state() {
 fn byte_order_mark_is_accepted_and_odd_files_are_refused() {
     let text = format!("\u{feff}{}", model_text("three_wheels"));
     let model = load_str(&text, "bom.ron").expect("a byte-order mark is fine");
-    assert_eq!(model.parts.len(), 5);
+    assert_eq!(model.parts().len(), 5);
     // A directory and a device are not model files.
     for path in [env!("CARGO_MANIFEST_DIR"), "/dev/zero"] {
         if !std::path::Path::new(path).exists() {
@@ -161,7 +161,7 @@ fn a_plan_refuses_another_model() {
     let reduced = shrimp.reduce(&state).unwrap();
     let u = vec![0.0; three.plan().interest()];
     assert!(three.plan().recover(&reduced, &u).is_err());
-    let x = vec![0.0; three.plan().equations().unknowns.len()];
+    let x = vec![0.0; three.plan().equations().unknowns().len()];
     assert!(three.plan().residuals(&reduced, &x).is_err());
     // The same file loaded twice is the same model.
     let again = load("shrimp");
@@ -205,7 +205,7 @@ impl Stage for Liar {
         "liar"
     }
     fn run(&self, problem: &Problem, _state: &ChainState) -> Result<StageReport, StageError> {
-        let mut r = StageReport::with_point(self.name(), problem, vec![1e3; problem.dim], 0, "");
+        let mut r = StageReport::with_point(self.name(), problem, vec![1e3; problem.dim()], 0, "");
         r.status = StageStatus::Solved;
         r.certificate = Some(Certificate {
             lower: 0.0,
@@ -432,7 +432,7 @@ fn long_sums_parse_in_near_linear_time() {
         1,
     );
     let model = load_str(&bad, "sum.ron").unwrap();
-    let big = model.parameters.iter().find(|p| p.name == "big").unwrap();
+    let big = model.parameters().iter().find(|p| p.name == "big").unwrap();
     assert!((big.value - 0.1).abs() < 1e-12, "{}", big.value);
 }
 

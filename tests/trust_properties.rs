@@ -24,10 +24,10 @@ const AGREEMENT_SLACK: f64 = 1e-7;
 /// The value of the model parameter `name`.
 fn parameter(p: &Pipeline, name: &str) -> f64 {
     p.model()
-        .parameters
+        .parameters()
         .iter()
         .find(|q| q.name == name)
-        .unwrap_or_else(|| panic!("model `{}` has no parameter `{name}`", p.model().name))
+        .unwrap_or_else(|| panic!("model `{}` has no parameter `{name}`", p.model().name()))
         .value
 }
 

@@ -208,8 +208,8 @@ pub fn random_state_within(
     other: f64,
 ) -> Option<quasistatic::model::State> {
     let mut state = model.default_state();
-    let dependent: Vec<usize> = model.closure.dependent().collect();
-    for (k, var) in model.state.iter().enumerate() {
+    let dependent: Vec<usize> = model.closure().dependent().collect();
+    for (k, var) in model.state_variables().iter().enumerate() {
         if dependent.contains(&k) {
             continue;
         }
@@ -228,13 +228,13 @@ pub fn random_state_within(
 
 /// `M` of a reduced system as a dense row-major matrix, followed by `R`.
 pub fn dense_system(r: &quasistatic::statics::ReducedSystem) -> Vec<f64> {
-    let mut m = vec![0.0; r.rows * r.cols];
-    for i in 0..r.rows {
-        for &(c, v) in &r.entries[r.row_start[i]..r.row_start[i + 1]] {
-            m[i * r.cols + c] = v;
+    let mut m = vec![0.0; r.rows() * r.cols()];
+    for i in 0..r.rows() {
+        for &(c, v) in &r.entries()[r.row_start()[i]..r.row_start()[i + 1]] {
+            m[i * r.cols() + c] = v;
         }
     }
-    m.extend_from_slice(&r.r);
+    m.extend_from_slice(r.r());
     m
 }
 

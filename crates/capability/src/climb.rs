@@ -4,7 +4,9 @@
 
 use crate::CapabilityError;
 use crate::events::sweep_with_events;
-use quasistatic_placement::{LiftCache, PlaceFailure, Rover, Station, Traversal, status};
+use quasistatic_placement::{
+    LiftCache, PlaceFailure, PositionStatus, Rover, Station, StrategyStatus, Traversal,
+};
 use quasistatic_terrain::{Terrain, TerrainKind};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -172,14 +174,14 @@ impl Climb<'_> {
                 // Where a wheel is in a corner, the climb is judged on the climbing
                 // configuration (the ground contact released), not on holding still.
                 let (word, message) = match &p.climb {
-                    Some(c) => (&c.status, &c.message),
-                    None => (&p.status, &p.message),
+                    Some(c) => (c.status, &c.message),
+                    None => (p.status, &p.message),
                 };
                 let strategy = p.strategies.get(name).map(|s| match (&p.climb, &s.climb) {
                     (Some(_), Some(c)) => c.as_ref(),
                     _ => s,
                 });
-                let reason = if word != status::PLACED {
+                let reason = if word != PositionStatus::Placed {
                     Some(format!(
                         "{word} at s = {:.4} m{}{}",
                         p.s,
@@ -191,11 +193,11 @@ impl Climb<'_> {
                     ))
                 } else {
                     match strategy {
-                        Some(s) if s.status == "solved" => {
+                        Some(s) if s.status == StrategyStatus::Solved => {
                             worst = worst.max(s.required_mu.unwrap_or(f64::INFINITY));
                             None
                         }
-                        Some(s) if s.status == "infeasible" => Some(format!(
+                        Some(s) if s.status == StrategyStatus::Infeasible => Some(format!(
                             "infeasible at s = {:.4} m: no torques within the motor limits keep every wheel loaded",
                             p.s
                         )),
@@ -295,7 +297,7 @@ pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, Capabil
         h_max.insert(format!("{mu}"), per);
     }
     Ok(ClimbReport {
-        model: c.model.name.clone(),
+        model: c.model.name().to_string(),
         obstacle: settings.obstacle,
         radius: r,
         heights: rows,

@@ -80,10 +80,14 @@ type Signed = (usize, f64);
 fn attitude_axes(model: &Model) -> (Option<Signed>, Option<Signed>) {
     let mut pitch = None;
     let mut roll = None;
-    for (axis, angle) in &model.attitude {
+    for (axis, angle) in model.attitude() {
         let a = axis.map(|c| model.constant_value(c));
         let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-        let Some(var) = model.state.iter().position(|v| v.symbol == *angle) else {
+        let Some(var) = model
+            .state_variables()
+            .iter()
+            .position(|v| v.symbol == *angle)
+        else {
             continue;
         };
         if (a[1].abs() - n).abs() < 1e-9 * n {
@@ -112,7 +116,11 @@ fn slope_state(model: &Model, direction: Direction, angle: f64) -> Option<State>
             };
             state.values[var] = sign * a;
             for (_, c) in model.contacts() {
-                if let Some(k) = model.state.iter().position(|v| v.symbol == c.angle) {
+                if let Some(k) = model
+                    .state_variables()
+                    .iter()
+                    .position(|v| v.symbol == c.angle)
+                {
                     state.values[k] = a;
                 }
             }
@@ -215,12 +223,12 @@ fn steepest(
 /// The tip-over angles at the default state on flat ground (see the module documentation).
 fn tip_over(model: &Model) -> Result<BTreeMap<String, f64>, CapabilityError> {
     let state = model.default_state();
-    let pose = PoseEvaluator::new(model, &model.kinematics)
+    let pose = PoseEvaluator::new(model, model.kinematics())
         .pose(model, &state)
         .map_err(|e| CapabilityError::Settings(e.to_string()))?;
     let mut mass = 0.0;
     let mut com = [0.0; 3];
-    for (p, part) in model.parts.iter().enumerate() {
+    for (p, part) in model.parts().iter().enumerate() {
         let m = model.constant_value(part.mass);
         mass += m;
         for k in 0..3 {
@@ -251,7 +259,7 @@ fn tip_over(model: &Model) -> Result<BTreeMap<String, f64>, CapabilityError> {
         "downhill".into(),
         angle(fold(0, f64::max, f64::NEG_INFINITY) - com[0]),
     );
-    if model.space == quasistatic_model::Space::Spatial {
+    if model.space() == quasistatic_model::Space::Spatial {
         out.insert(
             "cross_right_down".into(),
             angle(com[1] - fold(1, f64::min, f64::INFINITY)),
@@ -302,7 +310,7 @@ pub fn gradeability(
         })
         .collect();
     Ok(GradeReport {
-        model: model.name.clone(),
+        model: model.name().to_string(),
         tip_over: tip,
         gradeability,
     })

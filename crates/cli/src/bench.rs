@@ -30,7 +30,7 @@ pub fn run(c: &Common, chain: &str, repeat: usize, out: &mut Out) -> Result<Exit
     if c.json {
         out.json(
             &serde_json::to_value(serde_json::json!({
-                "model": p.model().name,
+                "model": p.model().name(),
                 "reduce_us": reduce_us,
                 "optimize_us": optimize_us,
                 "repeat": repeat,
@@ -45,7 +45,7 @@ pub fn run(c: &Common, chain: &str, repeat: usize, out: &mut Out) -> Result<Exit
     outln!(
         out,
         "model {} ({} runs, one core, median)",
-        p.model().name,
+        p.model().name(),
         repeat
     );
     outln!(out, "  reduction       {reduce_us:>10.1} µs");

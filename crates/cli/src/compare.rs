@@ -151,7 +151,10 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
     let mut rows: Vec<(String, BTreeMap<String, Option<f64>>)> = Vec::new();
     let mut curves: Vec<(String, Vec<crate::plot::Sample>)> = Vec::new();
     for path in r.models {
-        let name = Pipeline::load_with(path, r.params)?.model().name.clone();
+        let name = Pipeline::load_with(path, r.params)?
+            .model()
+            .name()
+            .to_string();
         let (row, curve) = metrics(r, path)?;
         rows.push((name.clone(), row));
         curves.push((name, curve));

@@ -121,16 +121,16 @@ pub fn equations(c: &Common, latex: bool, full_names: bool, out: &mut Out) -> Re
                     .iter()
                     .map(|&(col, coef)| {
                         json!({
-                            "unknown": eqs.unknowns[col].name,
-                            "short": eqs.unknowns[col].short,
+                            "unknown": eqs.unknowns()[col].name,
+                            "short": eqs.unknowns()[col].short,
                             "coefficient": display.pool.to_text(coef),
                             "value": value(coef),
                         })
                     })
                     .collect();
                 json!({
-                    "name": format!("{}.{}", eqs.part_names[e.part.0], COMPONENTS[e.component]),
-                    "part": eqs.part_names[e.part.0],
+                    "name": format!("{}.{}", eqs.part_names()[e.part.0], COMPONENTS[e.component]),
+                    "part": eqs.part_names()[e.part.0],
                     "component": COMPONENTS[e.component],
                     "axes": match display.frames[e.part.0] {
                         PartFrame::Body => "body",
@@ -156,18 +156,18 @@ pub fn equations(c: &Common, latex: bool, full_names: bool, out: &mut Out) -> Re
             })
             .collect();
         return out.json(&json!({
-            "model": p.model().name,
+            "model": p.model().name(),
             "state": state.values,
             "equations": list,
             "known": known,
-            "unknowns": eqs.unknowns,
-            "interest": eqs.interest,
+            "unknowns": eqs.unknowns(),
+            "interest": eqs.interest(),
         }));
     }
     if latex {
         out.raw(&eqs.to_latex(names));
     } else {
-        outln!(out, "model {}", p.model().name);
+        outln!(out, "model {}", p.model().name());
         out.raw(&eqs.to_text(names));
     }
     Ok(())
@@ -189,7 +189,7 @@ fn reduced_and_space(
     state: &quasistatic::model::State,
 ) -> Result<(ReducedSystem, SolutionSpace)> {
     let reduced = p.reduce(state)?;
-    let unknowns = &p.plan().equations().unknowns[..p.plan().interest()];
+    let unknowns = &p.plan().equations().unknowns()[..p.plan().interest()];
     let space = reduced.solution_space(unknowns).map_err(Error::from)?;
     Ok((reduced, space))
 }
@@ -197,11 +197,11 @@ fn reduced_and_space(
 pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
     let (p, state) = load(c)?;
     let (reduced, space) = reduced_and_space(&p, &state)?;
-    let unknowns = &p.plan().equations().unknowns[..p.plan().interest()];
+    let unknowns = &p.plan().equations().unknowns()[..p.plan().interest()];
     let names: Vec<&str> = unknowns.iter().map(|u| u.name.as_str()).collect();
     let dense = reduced.m();
-    let m_rows: Vec<Vec<f64>> = (0..reduced.rows)
-        .map(|i| dense[i * reduced.cols..(i + 1) * reduced.cols].to_vec())
+    let m_rows: Vec<Vec<f64>> = (0..reduced.rows())
+        .map(|i| dense[i * reduced.cols()..(i + 1) * reduced.cols()].to_vec())
         .collect();
     if c.json {
         let affine: serde_json::Map<String, Value> = unknowns
@@ -221,15 +221,15 @@ pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
             })
             .collect();
         return out.json(&json!({
-            "model": p.model().name,
-            "rows": reduced.rows,
-            "cols": reduced.cols,
+            "model": p.model().name(),
+            "rows": reduced.rows(),
+            "cols": reduced.cols(),
             "rank": space.rank,
             "solution_dim": space.dimension,
             "consistent": space.consistent,
             "unknowns": unknowns.iter().map(|u| json!({"name": u.name, "part": u.part, "joint": u.joint, "kind": kind_name(u.kind)})).collect::<Vec<_>>(),
             "M": m_rows,
-            "R": reduced.r,
+            "R": reduced.r(),
             "free": space.free.iter().map(|&f| names[f]).collect::<Vec<_>>(),
             "affine": affine,
         }));
@@ -237,9 +237,9 @@ pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
     outln!(
         out,
         "model {}: M is {}x{} of rank {}; the solution space has dimension {}",
-        p.model().name,
-        reduced.rows,
-        reduced.cols,
+        p.model().name(),
+        reduced.rows(),
+        reduced.cols(),
         space.rank,
         space.dimension
     );
@@ -261,7 +261,7 @@ pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
         );
     }
     outln!(out, "M | R:");
-    for (row, r) in m_rows.iter().zip(&reduced.r) {
+    for (row, r) in m_rows.iter().zip(reduced.r()) {
         let cells: Vec<String> = row.iter().map(|x| format!("{x:>9.4}")).collect();
         outln!(out, "  {} | {r:>10.4}", cells.join(" "));
     }

@@ -50,7 +50,7 @@ pub fn optimize(
         None
     };
     let view = View {
-        model: &p.model().name,
+        model: p.model().name(),
         measure: chain.settings.measure,
         report: &report,
         warnings: &warnings,

@@ -54,16 +54,16 @@ pub fn space(
     let (p, state) = load(c)?;
     let problem = problem_at(p.model(), p.plan(), &state, &[], &ChainSettings::default())
         .map_err(Error::from)?;
-    let space = &problem.space;
+    let space = &problem.space();
     if space.dimension != 2 {
         return Err(miette::miette!(
             help = "`space` draws a plane: use a model whose torques have two degrees of freedom, such as models/three_wheels.ron",
             "the solution space of {} has dimension {}, not 2",
-            p.model().name,
+            p.model().name(),
             space.dimension
         ));
     }
-    let unknowns = &p.plan().equations().unknowns[..p.plan().interest()];
+    let unknowns = &p.plan().equations().unknowns()[..p.plan().interest()];
     let (fx, fy) = (space.free[0], space.free[1]);
     let limits: Vec<f64> = p.plan().motor_limits().to_vec();
     let motor_cols: Vec<usize> = (0..unknowns.len())
@@ -89,7 +89,7 @@ pub fn space(
     let (xs, ys) = (axis(x0, x1), axis(y0, y1));
     // The solution-space coordinates are the free unknowns themselves.
     let ratios = |x: f64, y: f64| -> Vec<f64> {
-        (0..problem.wheels.len())
+        (0..problem.wheels().len())
             .map(|i| problem.ratio(i, &[x, y]))
             .collect()
     };
@@ -109,7 +109,7 @@ pub fn space(
         }
     }
     let wheel_names: Vec<String> = problem
-        .wheels
+        .wheels()
         .iter()
         .map(|w| format!("{} ({})", w.part, w.contact))
         .collect();
@@ -125,7 +125,7 @@ pub fn space(
     let sample = plot::SpaceSample {
         title: format!(
             "{}: max |T_i|/N_i over the solution space{}",
-            p.model().name,
+            p.model().name(),
             c.state
                 .as_ref()
                 .map(|s| format!(" (state {s})"))

@@ -240,12 +240,12 @@ fn view_sample(
         }
     };
     let links = model
-        .parts
+        .parts()
         .iter()
         .enumerate()
         .map(|(k, _)| {
             model
-                .joints
+                .joints()
                 .iter()
                 .filter(|j| {
                     j.contact.is_none()
@@ -258,13 +258,14 @@ fn view_sample(
         .filter(|l| l.len() >= 2)
         .map(outline)
         .collect();
-    let strategy = p
-        .strategies
-        .get("exact")
-        .or_else(|| p.strategies.values().find(|s| s.status == "solved"));
+    let strategy = p.strategies.get("exact").or_else(|| {
+        p.strategies
+            .values()
+            .find(|s| s.status == quasistatic::placement::StrategyStatus::Solved)
+    });
     let mut wheels = Vec::new();
     let mut forces = Vec::new();
-    for w in &rover.wheels {
+    for w in rover.wheels() {
         let Some(c) = p.contacts.get(&w.contact) else {
             continue;
         };
@@ -489,7 +490,7 @@ fn write_csv(r: &TraverseReport, file: &std::path::Path, force: bool) -> Result<
         .map(|p| {
             let mut row = vec![
                 number(Some(p.s)),
-                p.status.clone(),
+                p.status.to_string(),
                 field(&p.lifted.join(" ")),
                 number(p.z),
                 number(p.stability.as_ref().map(|s| s.static_margin)),
@@ -498,7 +499,7 @@ fn write_csv(r: &TraverseReport, file: &std::path::Path, force: bool) -> Result<
             row.extend(vars.iter().map(|v| number(p.state.get(v).copied())));
             for c in &chains {
                 let s = p.strategies.get(c);
-                row.push(s.map(|s| s.status.clone()).unwrap_or_default());
+                row.push(s.map(|s| s.status.to_string()).unwrap_or_default());
                 row.push(number(s.and_then(|s| s.max_ratio)));
                 row.push(number(s.and_then(|s| s.required_mu)));
                 row.push(number(s.and_then(|s| s.passing_mu())));

@@ -9,7 +9,7 @@ use quasistatic_model::{Body, Dof, Model};
 pub(crate) fn check_size(model: &Model, rows: usize, cols: usize) -> Result<(), MobilityError> {
     if rows.saturating_mul(cols) > MAX_DENSE_ENTRIES {
         return Err(MobilityError::TooLarge {
-            model: model.name.clone(),
+            model: model.name().to_string(),
             rows,
             cols,
             megabytes: rows.saturating_mul(cols).saturating_mul(5 * 8) >> 20,
@@ -27,13 +27,13 @@ pub(crate) fn facts(
     keep: &[bool],
     tol: f64,
 ) -> Result<RankFacts, MobilityError> {
-    let rows_of = active_rows(model.space);
+    let rows_of = active_rows(model.space());
     let dim = rows_of.len();
-    let n = model.parts.len();
+    let n = model.parts().len();
     let kept: Vec<usize> = (0..columns.len()).filter(|k| keep[*k]).collect();
     let mut a = faer::Mat::<f64>::zeros(dim * n, kept.len());
     for (col, &k) in kept.iter().enumerate() {
-        let j = &model.joints[columns[k].joint];
+        let j = &model.joints()[columns[k].joint];
         for (body, sign) in [(j.child, 1.0), (j.parent, -1.0)] {
             if let Body::Part(p) = body {
                 for (r, &i) in rows_of.iter().enumerate() {
@@ -84,14 +84,14 @@ pub(crate) fn equilibrium_matrix(
     model: &Model,
     pose: &quasistatic_model::Pose,
 ) -> Result<Equilibrium, MobilityError> {
-    let rows_of = active_rows(model.space);
+    let rows_of = active_rows(model.space());
     let dim = rows_of.len();
-    let n = model.parts.len();
+    let n = model.parts().len();
     let equations = dim * n;
     // Columns: every constrained axis of every joint.
     let mut columns: Vec<(usize, [f64; 6])> = Vec::new();
     let mut column_dofs: Vec<Dof> = Vec::new();
-    for (ji, j) in model.joints.iter().enumerate() {
+    for (ji, j) in model.joints().iter().enumerate() {
         for d in j.dofs.constrained(model.space_dofs()) {
             columns.push((
                 ji,
@@ -104,7 +104,7 @@ pub(crate) fn equilibrium_matrix(
     check_size(model, equations, c)?;
     let mut a = faer::Mat::<f64>::zeros(equations, c);
     for (col, (ji, w)) in columns.iter().enumerate() {
-        let j = &model.joints[*ji];
+        let j = &model.joints()[*ji];
         let norm = w
             .iter()
             .map(|x| x * x)

@@ -196,9 +196,13 @@ pub struct LoopReport {
 
 /// The loop groups of `model`, as reported.
 pub fn loop_reports(model: &Model) -> Vec<LoopReport> {
-    let names = |vars: &[usize]| vars.iter().map(|&k| model.state[k].name.clone()).collect();
+    let names = |vars: &[usize]| {
+        vars.iter()
+            .map(|&k| model.state_variables()[k].name.clone())
+            .collect()
+    };
     model
-        .closure
+        .closure()
         .groups
         .iter()
         .map(|g| LoopReport {
@@ -229,7 +233,7 @@ pub fn grubler(model: &Model) -> GrublerCount {
     let dim = model.equations_per_part();
     let mut joints_by_dof = BTreeMap::new();
     let mut constraints = 0usize;
-    for j in &model.joints {
+    for j in model.joints() {
         let f = j
             .dofs
             .free()
@@ -238,7 +242,7 @@ pub fn grubler(model: &Model) -> GrublerCount {
         *joints_by_dof.entry(f).or_insert(0) += 1;
         constraints += dim - f;
     }
-    let n = model.parts.len();
+    let n = model.parts().len();
     let mobility = (dim * n) as i64 - constraints as i64;
     let mut formula = format!("MO = {dim}*{n}");
     for (&f, &count) in &joints_by_dof {
@@ -323,7 +327,7 @@ pub(crate) struct Column {
 /// The columns of the equilibrium matrix at a pose: every constrained axis of every joint.
 pub(crate) fn columns(model: &Model, pose: &quasistatic_model::Pose) -> Vec<Column> {
     let mut out = Vec::new();
-    for (ji, j) in model.joints.iter().enumerate() {
+    for (ji, j) in model.joints().iter().enumerate() {
         for d in j.dofs.constrained(model.space_dofs()) {
             let w = unit_wrench(d, pose.joint_origin[ji], &pose.joint_axes[ji]);
             let norm = w
@@ -376,14 +380,14 @@ fn rank_facts(
 
 /// The joints, in model order, with a redundant column among `cols`.
 fn joints_of(model: &Model, columns: &[Column], facts: &RankFacts, cols: &[bool]) -> Vec<String> {
-    let mut hit = vec![false; model.joints.len()];
+    let mut hit = vec![false; model.joints().len()];
     for (k, c) in columns.iter().enumerate() {
         if cols[k] && facts.column_redundant[k] {
             hit[c.joint] = true;
         }
     }
     model
-        .joints
+        .joints()
         .iter()
         .zip(&hit)
         .filter(|(_, h)| **h)
@@ -398,9 +402,9 @@ fn analyse_with(
     engine: Engine,
 ) -> Result<MobilityReport, MobilityError> {
     settings.validate()?;
-    let pose = PoseEvaluator::new(model, &model.kinematics).pose(model, state)?;
+    let pose = PoseEvaluator::new(model, model.kinematics()).pose(model, state)?;
     let dim = model.equations_per_part();
-    let n = model.parts.len();
+    let n = model.parts().len();
     let equations = dim * n;
     let columns = columns(model, &pose);
     let c = columns.len();
@@ -423,7 +427,7 @@ fn analyse_with(
     }
     let redundant_joints = joints_of(model, &columns, &main, &all);
     let moving_parts: Vec<String> = model
-        .parts
+        .parts()
         .iter()
         .zip(&main.moving)
         .filter(|(_, m)| **m)
@@ -431,7 +435,7 @@ fn analyse_with(
         .collect();
     let (mut external, mut internal) = (0, 0);
     for col in &columns {
-        if model.joints[col.joint].is_ground() {
+        if model.joints()[col.joint].is_ground() {
             external += 1;
         } else {
             internal += 1;
@@ -440,13 +444,13 @@ fn analyse_with(
     // Internal determinacy: the internal columns alone have full column rank.
     let internal_cols: Vec<bool> = columns
         .iter()
-        .map(|col| !model.joints[col.joint].is_ground())
+        .map(|col| !model.joints()[col.joint].is_ground())
         .collect();
     let internal_forces_determinate = facts(&internal_cols, false)?.hyperstatism == 0;
     // Self-stresses through joints alone (not contacts): closed loops, the ground included.
     let joint_cols: Vec<bool> = columns
         .iter()
-        .map(|col| model.joints[col.joint].contact.is_none())
+        .map(|col| model.joints()[col.joint].contact.is_none())
         .collect();
     let loops = {
         let f = facts(&joint_cols, true)?;
@@ -458,7 +462,7 @@ fn analyse_with(
     // Lateral contact forces alone: two wheels whose lateral forces act along one line.
     let lateral_cols: Vec<bool> = columns
         .iter()
-        .map(|col| model.joints[col.joint].contact.is_some() && col.dof == Dof::Ty)
+        .map(|col| model.joints()[col.joint].contact.is_some() && col.dof == Dof::Ty)
         .collect();
     // How many redundancies freeing the lateral contact forces would remove.
     let lateral = if !lateral_cols.contains(&true) || hyperstatism == 0 {
@@ -499,7 +503,7 @@ fn analyse_with(
         );
     }
     Ok(MobilityReport {
-        model: model.name.clone(),
+        model: model.name().to_string(),
         grubler,
         rank: RankAnalysis {
             equations,

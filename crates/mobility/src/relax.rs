@@ -119,7 +119,7 @@ fn candidates(model: &Model, columns: &[(usize, [f64; 6])], dofs: &[Dof]) -> Vec
         .zip(dofs)
         .enumerate()
         .filter_map(|(column, ((joint, _), &dof))| {
-            let j = &model.joints[*joint];
+            let j = &model.joints()[*joint];
             let allowed = if j.contact.is_some() {
                 dof == Dof::Ty
             } else {
@@ -205,7 +205,7 @@ fn preference<'a>(
         } else {
             2
         };
-        let is_contact = model.joints[c.joint].contact.is_some();
+        let is_contact = model.joints()[c.joint].contact.is_some();
         let kind = match (is_contact, c.dof.is_rotation()) {
             (true, _) if laterals_first => 0,
             (true, _) => 1,
@@ -223,7 +223,7 @@ fn changed_joints(model: &Model, chosen: &[Candidate]) -> Vec<(usize, JointDofs)
     for c in chosen {
         match changed.iter_mut().find(|(j, _)| *j == c.joint) {
             Some((_, d)) => *d = d.with(c.dof),
-            None => changed.push((c.joint, model.joints[c.joint].dofs.with(c.dof))),
+            None => changed.push((c.joint, model.joints()[c.joint].dofs.with(c.dof))),
         }
     }
     changed.sort_by_key(|(j, _)| *j);
@@ -236,7 +236,7 @@ fn changed_joints(model: &Model, chosen: &[Candidate]) -> Vec<(usize, JointDofs)
 fn apply_changes(model: &Model, changed: &[(usize, JointDofs, String)]) -> ModelFile {
     let mut spec = model.spec().clone();
     for (j, dofs, why) in changed {
-        let joint = &model.joints[*j];
+        let joint = &model.joints()[*j];
         let names = |d: JointDofs| d.free().map(|x| x.name()).collect::<Vec<_>>().join(" ");
         let mut note = format!(
             "relaxed by `quasistatic relax`: {} -> {}",
@@ -296,7 +296,7 @@ pub fn random_states(model: &Model, n: usize, seed: u64) -> Vec<State> {
         x ^= x >> 27;
         (x.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
     };
-    let dependent: Vec<usize> = model.closure.dependent().collect();
+    let dependent: Vec<usize> = model.closure().dependent().collect();
     (0..n)
         .filter_map(|_| {
             let mut s = model.default_state();
@@ -314,7 +314,7 @@ pub fn random_states(model: &Model, n: usize, seed: u64) -> Vec<State> {
 /// joint (planar or with parallel geometry), or the loop through the ground that the wheel
 /// contacts close.
 fn explain(model: &Model, pose: &quasistatic_model::Pose, c: &Candidate) -> String {
-    let what = if model.joints[c.joint].contact.is_some() {
+    let what = if model.joints()[c.joint].contact.is_some() {
         return format!(
             "frees {}: the wheels' lateral forces held the rover's sideways motion more than once, so one was undetermined",
             c.dof.name()
@@ -326,7 +326,7 @@ fn explain(model: &Model, pose: &quasistatic_model::Pose, c: &Candidate) -> Stri
     };
     let j = quasistatic_model::JointId(c.joint);
     let smallest = model
-        .tree
+        .tree()
         .chords
         .iter()
         .map(|&ch| quasistatic_model::closure::loop_of(model, ch))
@@ -338,7 +338,10 @@ fn explain(model: &Model, pose: &quasistatic_model::Pose, c: &Candidate) -> Stri
             c.dof.name()
         );
     };
-    let names: Vec<&str> = lp.iter().map(|k| model.joints[k.0].name.as_str()).collect();
+    let names: Vec<&str> = lp
+        .iter()
+        .map(|k| model.joints()[k.0].name.as_str())
+        .collect();
     let axis = pose.joint_axes[c.joint][c.dof.axis()];
     let out_of_plane = plane_normal(lp.iter().map(|k| pose.joint_origin[k.0])).is_some_and(|n| {
         let d = (axis[0] * n[0] + axis[1] * n[1] + axis[2] * n[2]).abs();
@@ -408,7 +411,7 @@ fn describe(
     changed
         .iter()
         .map(|(j, dofs)| {
-            let joint = &model.joints[*j];
+            let joint = &model.joints()[*j];
             Relaxation {
                 joint: joint.name.clone(),
                 from: joint.dofs.free().collect(),
@@ -433,7 +436,7 @@ pub fn suggest(
     let report = analyse(model, state, &settings.mobility)?;
     let (mobility, hyperstatism) = (report.rank.mobility, report.rank.hyperstatism);
     let mut out = RelaxReport {
-        model: model.name.clone(),
+        model: model.name().to_string(),
         mobility,
         hyperstatism,
         suggestions: Vec::new(),
@@ -445,7 +448,7 @@ pub fn suggest(
         );
         return Ok(out);
     }
-    let pose = PoseEvaluator::new(model, &model.kinematics).pose(model, state)?;
+    let pose = PoseEvaluator::new(model, model.kinematics()).pose(model, state)?;
     let eq = equilibrium_matrix(model, &pose)?;
     let (_, _, right, _) = rank_and_nulls(&eq.a, settings.mobility.rank_tolerance)?;
     // Rows of the self-stress basis, one per column of A.
@@ -579,7 +582,7 @@ pub fn check(
         );
     }
     Ok(CheckReport {
-        model: model.name.clone(),
+        model: model.name().to_string(),
         formula,
         mobility,
         hyperstatism,

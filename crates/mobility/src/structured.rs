@@ -75,10 +75,10 @@ pub(crate) fn facts(
     tol: f64,
     supports: bool,
 ) -> Result<RankFacts, MobilityError> {
-    let rows_of = model.space.active_rows();
+    let rows_of = model.space().active_rows();
     let dim = rows_of.len();
-    let n = model.parts.len();
-    let tree = &model.tree;
+    let n = model.parts().len();
+    let tree = &model.tree();
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
     for p in 0..n {
         if let Some(q) = tree.parent[p] {
@@ -86,13 +86,13 @@ pub(crate) fn facts(
         }
     }
     let tree_joint: Vec<Option<usize>> = tree.parent_joint.iter().map(|j| j.map(|j| j.0)).collect();
-    let mut is_tree = vec![false; model.joints.len()];
+    let mut is_tree = vec![false; model.joints().len()];
     for j in tree_joint.iter().flatten() {
         is_tree[*j] = true;
     }
     // Own halves per part; kept constrained axes of each tree joint.
     let mut own: Vec<Vec<Half>> = vec![Vec::new(); n];
-    let mut tree_kept: Vec<Vec<usize>> = vec![Vec::new(); model.joints.len()];
+    let mut tree_kept: Vec<Vec<usize>> = vec![Vec::new(); model.joints().len()];
     for (k, col) in columns.iter().enumerate() {
         if !keep[k] {
             continue;
@@ -101,7 +101,7 @@ pub(crate) fn facts(
             tree_kept[col.joint].push(k);
             continue;
         }
-        let j = &model.joints[col.joint];
+        let j = &model.joints()[col.joint];
         for (body, sign) in [(j.child, 1.0), (j.parent, -1.0)] {
             if let Body::Part(p) = body {
                 own[p.0].push(Half { column: k, sign });
@@ -109,7 +109,7 @@ pub(crate) fn facts(
         }
     }
     let is_chord = |k: usize| {
-        let j = &model.joints[columns[k].joint];
+        let j = &model.joints()[columns[k].joint];
         j.parent != Body::Ground && j.child != Body::Ground
     };
     let thresholds = Thresholds::new(tol);

@@ -79,7 +79,7 @@ fn load(name: &str) -> Model {
 
 fn report(model: &Model, state: &State) -> MobilityReport {
     analyse(model, state, &Default::default())
-        .unwrap_or_else(|e| panic!("{} at {:?}: {e}", model.name, state.values))
+        .unwrap_or_else(|e| panic!("{} at {:?}: {e}", model.name(), state.values))
 }
 
 /// A small linear congruential generator: uniform in [0, 1).
@@ -102,7 +102,7 @@ fn random_states(model: &Model, seed: u64, n: usize) -> Vec<State> {
     (0..n)
         .map(|_| {
             let mut state = model.default_state();
-            for var in &model.state {
+            for var in model.state_variables() {
                 let range = match var.name.as_str() {
                     "pitch" | "roll" => 0.5,
                     name if name.starts_with("delta") => 1.0,
@@ -165,7 +165,7 @@ fn check_counts(e: &Expected) -> Model {
 /// The rank analysis at every named state and at pseudo-random states.
 fn check_states(e: &Expected, model: &Model, seed: u64) {
     let named: Vec<State> = model
-        .scenarios
+        .scenarios()
         .iter()
         .map(|s| model.state(Some(&s.name)).expect("named state"))
         .collect();
@@ -241,7 +241,7 @@ fn shrimp_relaxed_joints() {
         ("contact_right_front", 4),
         ("contact_right_rear", 4),
     ];
-    for j in &model.joints {
+    for j in model.joints() {
         let want = relaxed
             .iter()
             .find(|(n, _)| *n == j.name)
@@ -249,8 +249,8 @@ fn shrimp_relaxed_joints() {
         assert_eq!(j.dofs.count(), want, "joint {}", j.name);
     }
     let rigid = load("shrimp_rigid");
-    assert_eq!(rigid.joints.len(), model.joints.len());
-    for (a, b) in rigid.joints.iter().zip(&model.joints) {
+    assert_eq!(rigid.joints().len(), model.joints().len());
+    for (a, b) in rigid.joints().iter().zip(model.joints()) {
         assert_eq!(a.name, b.name);
         let want = if a.is_ground() { 3 } else { 1 };
         assert_eq!(a.dofs.count(), want, "rigid joint {}", a.name);
@@ -288,7 +288,7 @@ fn attitude_is_set_by_name() {
         let mut state = model.default_state();
         model.set(&mut state, "pitch", 0.2).expect("pitch");
         model.set(&mut state, "roll", -0.1).expect("roll");
-        assert_eq!(model.attitude.len(), 2, "{name}");
+        assert_eq!(model.attitude().len(), 2, "{name}");
         let r = report(&model, &state);
         assert_eq!(
             r.rank.mobility as i64 - r.rank.hyperstatism as i64,

@@ -13,7 +13,7 @@
 //!     .build()?;
 //! let text = model.spec().to_ron().expect("serialisable");
 //! let again = quasistatic_model::load_str(&text, "roundtrip.ron")?;
-//! assert_eq!(again.joints.len(), model.joints.len());
+//! assert_eq!(again.joints().len(), model.joints().len());
 //! # Ok::<(), quasistatic_model::ModelError>(())
 //! ```
 

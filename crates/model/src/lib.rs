@@ -25,8 +25,8 @@
 //!     contacts: [ (name: "contact", wheel: "wheel", radius: "r", angle: "delta") ],
 //! )"#;
 //! let model = quasistatic_model::load_str(text, "wheel.ron")?;
-//! assert_eq!(model.parts.len(), 2);
-//! assert_eq!(model.joints.len(), 2);
+//! assert_eq!(model.parts().len(), 2);
+//! assert_eq!(model.joints().len(), 2);
 //! # Ok::<(), quasistatic_model::ModelError>(())
 //! ```
 

@@ -197,44 +197,63 @@ pub struct SpanningTree {
     pub chords: Vec<JointId>,
 }
 
-/// A validated model.
+/// A validated model: read-only, so that what was validated (and fingerprinted) is what
+/// every stage uses. Change a model through its schema ([`Model::spec`]) and validate again.
+///
+/// ```compile_fail
+/// // A validated model cannot lose a part behind its plan's back (this once panicked in the
+/// // statics, and a changed motor passed the plan's fingerprint check).
+/// let mut model = quasistatic_model::load_str(quasistatic_model::examples::TWO_WHEELS, "m.ron")?;
+/// model.parts.pop();
+/// # Ok::<(), quasistatic_model::ModelError>(())
+/// ```
+///
+/// ```
+/// // Read it through its accessors; edit the schema and validate it again to change it.
+/// let model = quasistatic_model::load_str(quasistatic_model::examples::TWO_WHEELS, "m.ron")?;
+/// let mut spec = model.spec().clone();
+/// spec.parts.pop();
+/// assert!(quasistatic_model::from_spec(&spec).is_err(), "a joint names the removed part");
+/// assert_eq!(model.parts().len(), 3, "the model is unchanged");
+/// # Ok::<(), quasistatic_model::ModelError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct Model {
     /// Robot name.
-    pub name: String,
+    pub(crate) name: String,
     /// Description.
-    pub description: String,
+    pub(crate) description: String,
     /// Spatial or planar.
-    pub space: Space,
+    pub(crate) space: Space,
     /// All expressions.
-    pub pool: ExprPool,
+    pub(crate) pool: ExprPool,
     /// Parameters in declaration order.
-    pub parameters: Vec<Parameter>,
+    pub(crate) parameters: Vec<Parameter>,
     /// State variables in declaration order.
-    pub state: Vec<StateVariable>,
+    pub(crate) state: Vec<StateVariable>,
     /// Named states.
-    pub scenarios: Vec<Scenario>,
+    pub(crate) scenarios: Vec<Scenario>,
     /// Moving parts.
-    pub parts: Vec<Part>,
+    pub(crate) parts: Vec<Part>,
     /// Joints, then contacts, in file order.
-    pub joints: Vec<Joint>,
+    pub(crate) joints: Vec<Joint>,
     /// Gravity acceleration, world frame.
-    pub gravity: Vec3,
+    pub(crate) gravity: Vec3,
     /// Root attitude rotations (axis, angle), outermost first.
-    pub attitude: Vec<(Vec3, ExprId)>,
+    pub(crate) attitude: Vec<(Vec3, ExprId)>,
     /// The root part.
-    pub root: PartId,
+    pub(crate) root: PartId,
     /// The spanning tree.
-    pub tree: SpanningTree,
+    pub(crate) tree: SpanningTree,
     /// Symbolic poses, in the root part's frame.
-    pub kinematics: Kinematics,
+    pub(crate) kinematics: Kinematics,
     /// The closure of the kinematic loops whose angles move.
-    pub closure: crate::closure::ClosurePlan,
+    pub(crate) closure: crate::closure::ClosurePlan,
     /// The schema form it was validated from (read it with [`Model::spec`]); private, so that
     /// it cannot drift from the validated model.
     pub(crate) spec: ModelFile,
     /// The file it came from, for error locations.
-    pub source: Option<SourceFile>,
+    pub(crate) source: Option<SourceFile>,
     /// A hash of the schema this model was validated from (see [`Model::fingerprint`]).
     pub(crate) fingerprint: u64,
     /// The state variables' names, shared by every state of the model.
@@ -242,6 +261,86 @@ pub struct Model {
 }
 
 impl Model {
+    /// Robot name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Description.
+    pub fn description(&self) -> &str {
+        &self.description
+    }
+
+    /// Spatial or planar.
+    pub fn space(&self) -> Space {
+        self.space
+    }
+
+    /// All expressions.
+    pub fn pool(&self) -> &ExprPool {
+        &self.pool
+    }
+
+    /// Parameters in declaration order.
+    pub fn parameters(&self) -> &[Parameter] {
+        &self.parameters
+    }
+
+    /// State variables in declaration order.
+    pub fn state_variables(&self) -> &[StateVariable] {
+        &self.state
+    }
+
+    /// Named states.
+    pub fn scenarios(&self) -> &[Scenario] {
+        &self.scenarios
+    }
+
+    /// Moving parts, indexed by [`PartId`].
+    pub fn parts(&self) -> &[Part] {
+        &self.parts
+    }
+
+    /// Joints, then contacts, in file order, indexed by [`JointId`].
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    /// Gravity acceleration, world frame.
+    pub fn gravity(&self) -> Vec3 {
+        self.gravity
+    }
+
+    /// Root attitude rotations (axis, angle), outermost first.
+    pub fn attitude(&self) -> &[(Vec3, ExprId)] {
+        &self.attitude
+    }
+
+    /// The root part.
+    pub fn root(&self) -> PartId {
+        self.root
+    }
+
+    /// The spanning tree.
+    pub fn tree(&self) -> &SpanningTree {
+        &self.tree
+    }
+
+    /// Symbolic poses, in the root part's frame.
+    pub fn kinematics(&self) -> &Kinematics {
+        &self.kinematics
+    }
+
+    /// The closure of the kinematic loops whose angles move.
+    pub fn closure(&self) -> &crate::closure::ClosurePlan {
+        &self.closure
+    }
+
+    /// The file it came from, for error locations.
+    pub fn source(&self) -> Option<&SourceFile> {
+        self.source.as_ref()
+    }
+
     /// A hash of the model's schema, identical for two loads of the same text. Structures built
     /// once per model (a reduction plan) keep it, so that using them with another model is an
     /// error rather than silently wrong numbers.

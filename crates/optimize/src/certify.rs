@@ -48,13 +48,13 @@ struct Transpose {
 impl Transpose {
     fn get(&mut self, reduced: &ReducedSystem) -> &mut (Vec<Vec<f64>>, LeastSquares) {
         self.factored.get_or_insert_with(|| {
-            let mut columns = vec![vec![0.0; reduced.rows]; reduced.cols];
-            for i in 0..reduced.rows {
+            let mut columns = vec![vec![0.0; reduced.rows()]; reduced.cols()];
+            for i in 0..reduced.rows() {
                 for &(c, a) in reduced.row(i) {
                     columns[c][i] = a;
                 }
             }
-            let ls = LeastSquares::factor(&columns, reduced.rows);
+            let ls = LeastSquares::factor(&columns, reduced.rows());
             (columns, ls)
         })
     }
@@ -66,7 +66,7 @@ fn bound_with(
     dual: &LevelDual,
     transpose: &mut Transpose,
 ) -> Option<f64> {
-    let cols = reduced.cols;
+    let cols = reduced.cols();
     let nw = problem.wheels.len();
     if dual.weights.len() != nw || !dual.mu.is_finite() || !(dual.mu >= 0.0) {
         return None;
@@ -144,7 +144,7 @@ fn bound_with(
     // λ: M' λ = -q in the least-squares sense (any λ gives a valid bound; a good one a tight
     // bound).
     let (columns, ls) = transpose.get(reduced);
-    let mut lambda = vec![0.0; reduced.rows];
+    let mut lambda = vec![0.0; reduced.rows()];
     let minus_q: Vec<f64> = q.iter().map(|v| -v).collect();
     ls.solve(&minus_q, &mut lambda);
     if lambda.iter().any(|v| !v.is_finite()) {
@@ -156,7 +156,7 @@ fn bound_with(
             t[c] += (a * l).abs();
         }
     }
-    for (l, r) in lambda.iter().zip(&reduced.r) {
+    for (l, r) in lambda.iter().zip(reduced.r()) {
         value -= l * r;
         value_magnitude += (l * r).abs();
     }

@@ -129,29 +129,71 @@ impl Constraint {
     }
 }
 
-/// The problem at one state.
+/// The problem at one state, in the coordinates `z` of the solution space: read-only, as a
+/// stage receives it.
 #[derive(Debug, Clone)]
 pub struct Problem {
     /// Dimension of `z`.
-    pub dim: usize,
+    pub(crate) dim: usize,
     /// Wheels.
-    pub wheels: Vec<Wheel>,
+    pub(crate) wheels: Vec<Wheel>,
     /// Motors.
-    pub motors: Vec<MotorVar>,
+    pub(crate) motors: Vec<MotorVar>,
     /// Smallest admissible normal force.
-    pub n_min: f64,
+    pub(crate) n_min: f64,
     /// Measure.
-    pub measure: SlipMeasure,
+    pub(crate) measure: SlipMeasure,
     /// The solution space behind `z`.
-    pub space: SolutionSpace,
+    pub(crate) space: SolutionSpace,
     /// All constraints `a z <= b`.
-    pub constraints: Vec<Constraint>,
+    pub(crate) constraints: Vec<Constraint>,
     /// True when every coordinate of `z` is a motor torque with a finite limit, so that the
     /// constraints bound `z` (no artificial box is needed in the LPs).
-    pub coordinates_bounded: bool,
+    pub(crate) coordinates_bounded: bool,
 }
 
 impl Problem {
+    /// Dimension of `z`.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The wheels: each one's normal and traction forces as affine functions of `z`.
+    pub fn wheels(&self) -> &[Wheel] {
+        &self.wheels
+    }
+
+    /// The motors: each one's torque as an affine function of `z`, with its limit.
+    pub fn motors(&self) -> &[MotorVar] {
+        &self.motors
+    }
+
+    /// Smallest admissible normal force.
+    pub fn n_min(&self) -> f64 {
+        self.n_min
+    }
+
+    /// The slip measure minimised.
+    pub fn measure(&self) -> SlipMeasure {
+        self.measure
+    }
+
+    /// The solution space behind `z`.
+    pub fn space(&self) -> &SolutionSpace {
+        &self.space
+    }
+
+    /// All constraints `a z <= b`.
+    pub fn constraints(&self) -> &[Constraint] {
+        &self.constraints
+    }
+
+    /// True when every coordinate of `z` is a motor torque with a finite limit, so that the
+    /// constraints bound `z` (no artificial box is needed in the LPs).
+    pub fn coordinates_bounded(&self) -> bool {
+        self.coordinates_bounded
+    }
+
     /// Builds the problem from a solution space; `limits[k]` is the limit of the k-th motor
     /// column among `unknowns`.
     pub fn new(

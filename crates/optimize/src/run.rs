@@ -332,7 +332,7 @@ pub fn optimize_in(
 ) -> Result<ChainReport, OptimizeError> {
     chain.settings.validate()?;
     if model.motors().next().is_none() {
-        return Err(OptimizeError::NoMotors(model.name.clone()));
+        return Err(OptimizeError::NoMotors(model.name().to_string()));
     }
     let bases = rolling_bases(plan);
     let mut rho = vec![0.0; bases.len()];
@@ -468,10 +468,10 @@ fn report(
         recovery,
     } = current;
     let mut warnings = Vec::new();
-    if reduced.loop_rank_deficit > 0 {
+    if reduced.loop_rank_deficit() > 0 {
         warnings.push(format!(
             "the loop forces are indeterminate at this state (rank deficit {}): the model is hyperstatic there, so its internal forces are one choice among many",
-            reduced.loop_rank_deficit
+            reduced.loop_rank_deficit()
         ));
     }
     if problem.dim == 0 {

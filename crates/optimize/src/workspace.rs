@@ -23,7 +23,7 @@ use quasistatic_statics::{
 ///     let mut state = model.default_state();
 ///     model.set(&mut state, "pitch", pitch)?;
 ///     let problem = workspace.problem_at(&model, &plan, &state, &[], &ChainSettings::default())?;
-///     assert_eq!(problem.dim, 1);
+///     assert_eq!(problem.dim(), 1);
 /// }
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
@@ -72,7 +72,7 @@ impl Workspace {
         let names = self.names_for != Some(key) || self.limits_for != plan.motor_limits();
         self.names_for = None;
         let reduced = plan.reduce_in(model, state, rolling, &mut self.reduction)?;
-        let unknowns = &plan.equations().unknowns[..plan.interest()];
+        let unknowns = &plan.equations().unknowns()[..plan.interest()];
         let problem = self.problem.get_or_insert_with(|| {
             Problem::new(
                 SolutionSpace::default(),

@@ -18,8 +18,8 @@ fn states(model: &quasistatic_model::Model, n: usize) -> Vec<quasistatic_model::
     let mut out = Vec::new();
     for k in 0..n {
         let mut state = model.default_state();
-        let dependent: Vec<usize> = model.closure.dependent().collect();
-        for (i, var) in model.state.iter().enumerate() {
+        let dependent: Vec<usize> = model.closure().dependent().collect();
+        for (i, var) in model.state_variables().iter().enumerate() {
             if !dependent.contains(&i) {
                 let x = 0.15 * ((k * 7 + i * 3) as f64 * 0.61).sin();
                 model.set(&mut state, &var.name, x).unwrap();
@@ -44,7 +44,7 @@ fn the_per_state_path_allocates_nothing_after_the_first_state() {
         assert!(states.len() >= 10, "{name}: too few states");
         let settings = ChainSettings::default();
         let rolling = vec![0.0; plan.rolling_inputs()];
-        let unknowns = &plan.equations().unknowns[..plan.interest()];
+        let unknowns = &plan.equations().unknowns()[..plan.interest()];
         let mut reduction = ReductionWorkspace::default();
         let mut space = SolutionSpace::default();
         let mut scratch = SolutionScratch::default();
@@ -68,7 +68,7 @@ fn the_per_state_path_allocates_nothing_after_the_first_state() {
                 .solution_space_into(unknowns, &mut space, &mut scratch)
                 .unwrap();
             if let Ok(problem) = workspace.problem_at(&model, &plan, state, &rolling, &settings) {
-                dims += problem.dim + problem.constraints.len();
+                dims += problem.dim() + problem.constraints().len();
             }
         }
         let stats = region.change();

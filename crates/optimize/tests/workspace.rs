@@ -25,17 +25,21 @@ fn a_reused_workspace_names_each_design_variants_own_limits() {
         let fresh =
             quasistatic_optimize::problem_at(&model, &plan, &state, &[], &settings).unwrap();
         let names: Vec<&str> = problem
-            .constraints
+            .constraints()
             .iter()
             .map(|c| c.name.as_str())
             .collect();
-        let expected: Vec<&str> = fresh.constraints.iter().map(|c| c.name.as_str()).collect();
+        let expected: Vec<&str> = fresh
+            .constraints()
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect();
         assert_eq!(names, expected);
         assert!(
             names.iter().any(|n| n.ends_with(&format!("<= {limit}"))),
             "{names:?}"
         );
-        for (a, b) in problem.constraints.iter().zip(&fresh.constraints) {
+        for (a, b) in problem.constraints().iter().zip(fresh.constraints()) {
             assert_eq!((&a.a, a.b, a.scale), (&b.a, b.b, b.scale));
         }
     }

@@ -30,8 +30,8 @@ pub use place::{
     GAP_TOLERANCE, MAX_STATIONS, PlaceFailure, Placement, Station, Touch, WheelPlacement, place,
 };
 pub use report::{
-    BehindPose, ClimbReport, ContactPose, JointPose, PartPose, PositionReport, StrategyReport,
-    Summary, TraverseReport, required_friction, status,
+    BehindPose, ClimbReport, ContactPose, JointPose, PartPose, PositionReport, PositionStatus,
+    StrategyReport, StrategyStatus, Summary, TraverseReport, required_friction,
 };
 pub use rover::{Rover, WheelSlot};
 pub use stability::{Stability, stability};

@@ -14,7 +14,7 @@ use crate::place::{
     GAP_TOLERANCE, Placement, Snapshot, backtrack, finish, gaps, limit_step, max_abs, snapshot,
     solve_square, unknowns_of,
 };
-use crate::report::status;
+use crate::report::PositionStatus;
 use crate::submodel::LiftCache;
 use crate::submodel::SubModel;
 use quasistatic_model::Model;
@@ -47,7 +47,7 @@ fn wheels_to_lift(
     n_min: f64,
 ) -> Result<Vec<String>, String> {
     let reduced = plan.reduce(model, state).map_err(|e| e.to_string())?;
-    let unknowns = &plan.equations().unknowns[..plan.interest()];
+    let unknowns = &plan.equations().unknowns()[..plan.interest()];
     let space = reduced
         .solution_space(unknowns)
         .map_err(|e| e.to_string())?;
@@ -69,7 +69,7 @@ fn wheels_to_lift(
         return Ok(Vec::new());
     }
     Ok(problem
-        .wheels
+        .wheels()
         .iter()
         .filter(|w| w.normal.at(&lv.z) < n_min - NORMAL_TOLERANCE)
         .map(|w| w.contact.clone())
@@ -95,7 +95,7 @@ pub(crate) fn lift_off(
     t: &LiftContext,
     mut placement: Placement,
     corners: bool,
-) -> Result<Lifted, (&'static str, String, Placement)> {
+) -> Result<Lifted, (PositionStatus, String, Placement)> {
     let n_min = t.n_min;
     // Wheels that hang already (placed lifted because they cannot reach the terrain).
     let mut lifted: Vec<String> = placement
@@ -129,7 +129,7 @@ pub(crate) fn lift_off(
             Some(
                 t.lifts
                     .get(t.model, &removed, &doubled)
-                    .map_err(|e| (status::NO_PLACEMENT, e, placement.clone()))?,
+                    .map_err(|e| (PositionStatus::NoPlacement, e, placement.clone()))?,
             )
         };
         let (model, plan, state) = match &sub {
@@ -148,9 +148,9 @@ pub(crate) fn lift_off(
             // With wheels lifted, a configuration the statics cannot balance is a rover that
             // would fall; with every wheel down it is a failure of the placement.
             let word = if lifted.is_empty() {
-                status::NO_PLACEMENT
+                PositionStatus::NoPlacement
             } else {
-                status::TIPS
+                PositionStatus::Tips
             };
             (word, e, placement.clone())
         })?;
@@ -193,7 +193,7 @@ pub(crate) fn lift_off(
         lifted.extend(lifting);
         if lifted.len() >= wheels {
             return Err((
-                status::TIPS,
+                PositionStatus::Tips,
                 "every wheel would lift: no quasi-static configuration".into(),
                 placement,
             ));
@@ -208,7 +208,7 @@ pub(crate) fn lift_off(
             .collect();
         placement = settle(t, &placement, placement.station, &indices).map_err(|e| {
             (
-                status::TIPS,
+                PositionStatus::Tips,
                 format!(
                     "with {} lifted, {e}: the rover would tip over or a suspension would swing",
                     lifted.join(", ")
@@ -218,7 +218,7 @@ pub(crate) fn lift_off(
         })?;
     }
     Err((
-        status::TIPS,
+        PositionStatus::Tips,
         "the wheels keep lifting: no quasi-static configuration".into(),
         placement,
     ))

@@ -185,7 +185,7 @@ pub(crate) fn snapshot(
             d_moving[m][1 + na + c] = 1.0;
         }
     }
-    for g in &model.closure.groups {
+    for g in &model.closure().groups {
         let s = g.sensitivity(&state.values);
         for (r, dep) in g.dependent.iter().enumerate() {
             let Some(m) = rover.moving.iter().position(|v| v == dep) else {
@@ -535,7 +535,7 @@ pub(crate) fn finish(
             }),
         });
     }
-    let closure_residual = model.closure.residual(&state);
+    let closure_residual = model.closure().residual(&state);
     Placement {
         station,
         state,

@@ -6,18 +6,92 @@ use quasistatic_optimize::{ChainReport, ChainStatus};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// The status words of a position.
-pub mod status {
+/// What a position is: its wheels' contact with the terrain and whether it stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum PositionStatus {
     /// Every wheel on the terrain, and an equilibrium with every `N_i >= n_min` exists.
-    pub const PLACED: &str = "placed";
+    Placed,
     /// Some wheels lift (listed in `lifted`); the rest carry the rover, settled.
-    pub const LIFT_OFF: &str = "lift_off";
+    LiftOff,
     /// Some wheels would need a pulling normal force, and without them no quasi-static
     /// configuration exists: the rover would tip over or a suspension would swing.
-    pub const TIPS: &str = "tips";
+    Tips,
     /// No configuration puts every wheel on the terrain (out of the suspension's reach, off
     /// the terrain, a loop that cannot close): `message` says why.
-    pub const NO_PLACEMENT: &str = "no_placement";
+    NoPlacement,
+}
+
+impl PositionStatus {
+    /// The status's word, as serialised (`placed`, `lift_off`, `tips`, `no_placement`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PositionStatus::Placed => "placed",
+            PositionStatus::LiftOff => "lift_off",
+            PositionStatus::Tips => "tips",
+            PositionStatus::NoPlacement => "no_placement",
+        }
+    }
+
+    /// True where the rover stands on the terrain with its chains run (`placed`, `lift_off`).
+    pub fn stands(self) -> bool {
+        matches!(self, PositionStatus::Placed | PositionStatus::LiftOff)
+    }
+}
+
+impl std::fmt::Display for PositionStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
+/// The outcome of one chain at a position: the chain's own [`ChainStatus`], or `error`
+/// where it gave no result (the report's `message` says why).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum StrategyStatus {
+    /// Valid, verified torques (see [`ChainStatus::Solved`]).
+    Solved,
+    /// The rolling-resistance linearisation did not settle (see [`ChainStatus::NotConverged`]).
+    NotConverged,
+    /// No torques satisfy the limits and `N_i >= n_min` (see [`ChainStatus::Infeasible`]).
+    Infeasible,
+    /// No stage produced a valid solution (see [`ChainStatus::Failed`]).
+    Failed,
+    /// The chain gave no result: an error, in `message`.
+    Error,
+}
+
+impl StrategyStatus {
+    /// The status's word, as serialised.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StrategyStatus::Solved => "solved",
+            StrategyStatus::NotConverged => "not_converged",
+            StrategyStatus::Infeasible => "infeasible",
+            StrategyStatus::Failed => "failed",
+            StrategyStatus::Error => "error",
+        }
+    }
+}
+
+impl From<ChainStatus> for StrategyStatus {
+    fn from(s: ChainStatus) -> StrategyStatus {
+        match s {
+            ChainStatus::Solved => StrategyStatus::Solved,
+            ChainStatus::NotConverged => StrategyStatus::NotConverged,
+            ChainStatus::Infeasible => StrategyStatus::Infeasible,
+            _ => StrategyStatus::Failed,
+        }
+    }
+}
+
+impl std::fmt::Display for StrategyStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
 }
 
 /// A part's world pose: `world = rotation * nominal + translation`.
@@ -72,9 +146,8 @@ pub struct BehindPose {
 pub struct ClimbReport {
     /// The contacts of the wheels that touch at two points.
     pub corners: Vec<String>,
-    /// `placed`, `lift_off`, `tips` or `no_placement` (see [`status`]), for the climbing
-    /// configuration.
-    pub status: String,
+    /// The climbing configuration's status.
+    pub status: PositionStatus,
     /// Why, for `tips` and `no_placement`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
@@ -85,8 +158,8 @@ pub struct ClimbReport {
 /// One chain's result at a position.
 #[derive(Debug, Clone, Serialize)]
 pub struct StrategyReport {
-    /// `solved`, `infeasible`, `failed`, `not_converged`, or `error` (with `message`).
-    pub status: String,
+    /// The chain's outcome (`error` with `message`).
+    pub status: StrategyStatus,
     /// The largest slip ratio of the chain's own measure (`measure`), when solved: what the
     /// chain minimised.
     pub max_ratio: Option<f64>,
@@ -136,8 +209,8 @@ pub struct StrategyReport {
 pub struct PositionReport {
     /// The root's world x.
     pub s: f64,
-    /// See [`status`].
-    pub status: String,
+    /// What the position is.
+    pub status: PositionStatus,
     /// Why, for `no_placement` and `tips`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
@@ -187,7 +260,7 @@ pub struct Summary {
     /// points, `required_mu` elsewhere), or null where some position failed.
     pub climb_mu: BTreeMap<String, Option<f64>>,
     /// Positions by status.
-    pub statuses: BTreeMap<String, usize>,
+    pub statuses: BTreeMap<PositionStatus, usize>,
 }
 
 /// A whole sweep.
@@ -226,13 +299,7 @@ impl StrategyReport {
         let solved = r.status == ChainStatus::Solved;
         let contacts = &r.contacts;
         StrategyReport {
-            status: match r.status {
-                ChainStatus::Solved => "solved",
-                ChainStatus::Infeasible => "infeasible",
-                ChainStatus::NotConverged => "not_converged",
-                _ => "failed",
-            }
-            .into(),
+            status: r.status.into(),
             max_ratio: solved.then_some(r.max_ratio),
             required_mu: solved.then(|| required_friction(r)),
             measure,
@@ -282,7 +349,7 @@ impl StrategyReport {
     /// The report of a chain that gave no result.
     pub(crate) fn error(measure: &'static str, message: String) -> StrategyReport {
         StrategyReport {
-            status: "error".into(),
+            status: StrategyStatus::Error,
             max_ratio: None,
             required_mu: None,
             measure,

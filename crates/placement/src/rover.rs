@@ -31,20 +31,20 @@ pub struct WheelSlot {
 #[derive(Debug, Clone)]
 pub struct Rover {
     /// The attitude angles' state variables, outermost first, with their (unit) axes.
-    pub attitude: Vec<(usize, Vector3<f64>)>,
+    pub(crate) attitude: Vec<(usize, Vector3<f64>)>,
     /// The joint angles solved for (independent: outside loops, or a loop's independent ones).
-    pub coordinates: Vec<usize>,
+    pub(crate) coordinates: Vec<usize>,
     /// Every joint angle that moves parts (the coordinates and the dependent loop angles).
-    pub moving: Vec<usize>,
+    pub(crate) moving: Vec<usize>,
     /// The wheels, in contact order.
-    pub wheels: Vec<WheelSlot>,
+    pub(crate) wheels: Vec<WheelSlot>,
     /// The parts with mass: (part index, mass).
-    pub masses: Vec<(usize, f64)>,
+    pub(crate) masses: Vec<(usize, f64)>,
     /// Gravity, world frame.
-    pub gravity: Vector3<f64>,
+    pub(crate) gravity: Vector3<f64>,
     /// The angles (state variables) of the springs on moving joints, in the order of the
     /// spring torques of an evaluation ([`Rover::evaluate`]).
-    pub springs: Vec<usize>,
+    pub(crate) springs: Vec<usize>,
     /// Outputs per evaluation: block A (wheel centres, axles, centres of mass, spring torques),
     /// then its derivatives with respect to each of `moving`.
     tape: Tape,
@@ -54,7 +54,7 @@ pub struct Rover {
     parts: usize,
     joints: usize,
     /// Planar model (world vectors reported as `[x, z]`).
-    pub planar: bool,
+    pub(crate) planar: bool,
 }
 
 /// A part's rotation and translation, mapping its nominal coordinates.
@@ -77,8 +77,8 @@ pub struct Evaluation {
 }
 
 fn bare(model: &Model, e: ExprId) -> Option<usize> {
-    match model.pool.node(e) {
-        Node::Symbol(s) => match model.pool.symbols()[s as usize].kind {
+    match model.pool().node(e) {
+        Node::Symbol(s) => match model.pool().symbols()[s as usize].kind {
             SymbolKind::State(k) => Some(k),
             SymbolKind::Parameter(_) => None,
         },
@@ -87,6 +87,47 @@ fn bare(model: &Model, e: ExprId) -> Option<usize> {
 }
 
 impl Rover {
+    /// The attitude angles' state variables, outermost first, with their (unit) axes.
+    pub fn attitude(&self) -> &[(usize, Vector3<f64>)] {
+        &self.attitude
+    }
+
+    /// The joint angles solved for (independent: outside loops, or a loop's independent ones).
+    pub fn coordinates(&self) -> &[usize] {
+        &self.coordinates
+    }
+
+    /// Every joint angle that moves parts (the coordinates and the dependent loop angles).
+    pub fn moving(&self) -> &[usize] {
+        &self.moving
+    }
+
+    /// The wheels, in contact order.
+    pub fn wheels(&self) -> &[WheelSlot] {
+        &self.wheels
+    }
+
+    /// The parts with mass: (part index, mass).
+    pub fn masses(&self) -> &[(usize, f64)] {
+        &self.masses
+    }
+
+    /// Gravity, world frame.
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+
+    /// The angles (state variables) of the springs on moving joints, in the order of the
+    /// spring torques of an evaluation ([`Rover::evaluate`]).
+    pub fn springs(&self) -> &[usize] {
+        &self.springs
+    }
+
+    /// True for a planar model (world vectors reported as `[x, z]`).
+    pub fn planar(&self) -> bool {
+        self.planar
+    }
+
     /// The largest wheel radius, m (0 for a rover without wheels).
     pub fn max_wheel_radius(&self) -> f64 {
         self.wheels.iter().map(|w| w.radius).fold(0.0f64, f64::max)
@@ -103,20 +144,20 @@ impl Rover {
     /// The placement structure of `model`.
     pub fn new(model: &Model) -> Result<Rover, PlacementError> {
         let mut attitude = Vec::new();
-        for (axis, angle) in &model.attitude {
+        for (axis, angle) in model.attitude() {
             let Some(k) = bare(model, *angle) else {
                 return Err(PlacementError::Model(format!(
                     "placement solves for the attitude angles, but an attitude angle of model `{}` is an expression: make each attitude angle a state variable",
-                    model.name
+                    model.name()
                 )));
             };
             let a = Vector3::from(axis.map(|c| model.constant_value(c)));
             let n = a.norm();
             attitude.push((k, a / n));
         }
-        let dependent: Vec<usize> = model.closure.dependent().collect();
+        let dependent: Vec<usize> = model.closure().dependent().collect();
         let mut moving = Vec::new();
-        for c in model.joints.iter().flat_map(|j| &j.coordinates) {
+        for c in model.joints().iter().flat_map(|j| &j.coordinates) {
             if let Some(k) = bare(model, c.value)
                 && !moving.contains(&k)
             {
@@ -134,8 +175,8 @@ impl Rover {
             .filter(|k| !dependent.contains(k) && !contact_vars.contains(k))
             .collect();
         let mut wheels = Vec::new();
-        let mut pool = model.pool.clone();
-        let kin = &model.kinematics;
+        let mut pool = model.pool().clone();
+        let kin = &model.kinematics();
         let mut block_a: Vec<ExprId> = Vec::new();
         let mut centres = Vec::new();
         let mut axles = Vec::new();
@@ -168,7 +209,7 @@ impl Rover {
             block_a.extend_from_slice(a);
         }
         let mut masses = Vec::new();
-        for (p, part) in model.parts.iter().enumerate() {
+        for (p, part) in model.parts().iter().enumerate() {
             let m = model.constant_value(part.mass);
             if m > 0.0 {
                 masses.push((p, m));
@@ -176,7 +217,7 @@ impl Rover {
             }
         }
         let mut springs = Vec::new();
-        for j in &model.joints {
+        for j in model.joints() {
             if let Some(s) = &j.spring
                 && let Some(c) = j.coordinates.iter().find(|c| c.axis == s.axis)
                 && let Some(k) = bare(model, c.value)
@@ -194,7 +235,7 @@ impl Rover {
         let params = model.parameter_values();
         let tape = Tape::compile(&pool, &outputs, &params);
         let mut pose_out = Vec::new();
-        for p in 0..model.parts.len() {
+        for p in 0..model.parts().len() {
             for row in &kin.part_rotation[p] {
                 pose_out.extend_from_slice(row);
             }
@@ -205,7 +246,7 @@ impl Rover {
         }
         let pose_tape = Tape::compile(&pool, &pose_out, &params);
         check_square(model, wheels.len(), &attitude, &coordinates)?;
-        let g = model.gravity.map(|c| model.constant_value(c));
+        let g = model.gravity().map(|c| model.constant_value(c));
         Ok(Rover {
             attitude,
             coordinates,
@@ -217,9 +258,9 @@ impl Rover {
             tape,
             block,
             pose_tape,
-            parts: model.parts.len(),
-            joints: model.joints.len(),
-            planar: model.space == quasistatic_model::Space::Planar,
+            parts: model.parts().len(),
+            joints: model.joints().len(),
+            planar: model.space() == quasistatic_model::Space::Planar,
         })
     }
 
@@ -234,12 +275,12 @@ impl Rover {
         v.extend(
             self.attitude
                 .iter()
-                .map(|(k, _)| model.state[*k].name.clone()),
+                .map(|(k, _)| model.state_variables()[*k].name.clone()),
         );
         v.extend(
             self.coordinates
                 .iter()
-                .map(|k| model.state[*k].name.clone()),
+                .map(|k| model.state_variables()[*k].name.clone()),
         );
         v
     }
@@ -339,8 +380,16 @@ fn check_square(
     let unknowns = 1 + attitude.len() + coordinates.len();
     if wheels != unknowns {
         let mut names = vec!["the height z".to_string()];
-        names.extend(attitude.iter().map(|(k, _)| model.state[*k].name.clone()));
-        names.extend(coordinates.iter().map(|k| model.state[*k].name.clone()));
+        names.extend(
+            attitude
+                .iter()
+                .map(|(k, _)| model.state_variables()[*k].name.clone()),
+        );
+        names.extend(
+            coordinates
+                .iter()
+                .map(|k| model.state_variables()[*k].name.clone()),
+        );
         let (what, fix) = if wheels > unknowns {
             (
                 "over-determined: the wheels cannot all touch an uneven terrain",
@@ -354,7 +403,7 @@ fn check_square(
         };
         return Err(PlacementError::Model(format!(
             "model `{}` has {} wheels and {unknowns} placement unknowns ({}): {what}; {fix}",
-            model.name,
+            model.name(),
             wheels,
             names.join(", ")
         )));

@@ -126,7 +126,7 @@ impl LiftCache {
             .into_iter()
             .map(|(of, name, angle_name)| {
                 let angle = sub
-                    .state
+                    .state_variables()
                     .iter()
                     .position(|v| v.name == angle_name)
                     .ok_or_else(|| format!("the sub-model lost the angle `{angle_name}`"))?;
@@ -216,7 +216,7 @@ mod tests {
         let a = cache.get(&nominal, &lifted, &[]).unwrap();
         let b = cache.get(&heavy, &lifted, &[]).unwrap();
         let m_body = |m: &Model| {
-            m.parameters
+            m.parameters()
                 .iter()
                 .find(|p| p.name == "m_body")
                 .unwrap()
@@ -241,7 +241,11 @@ mod tests {
         assert_eq!(sub.second.len(), 1);
         let second = &sub.second[0];
         assert_eq!(second.name, "contact_front_behind");
-        assert_eq!(second.angle, model.state.len(), "appended after the state");
+        assert_eq!(
+            second.angle,
+            model.state_variables().len(),
+            "appended after the state"
+        );
         let error = cache
             .get(&model, &[], &["contact_nowhere".to_string()])
             .err()

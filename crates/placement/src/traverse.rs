@@ -5,8 +5,8 @@
 use crate::lift::{LiftContext, lift_off};
 use crate::place::{Placement, Station, place};
 use crate::report::{
-    BehindPose, ClimbReport, ContactPose, JointPose, PartPose, PositionReport, StrategyReport,
-    Summary, TraverseReport, lifted_of, status,
+    BehindPose, ClimbReport, ContactPose, JointPose, PartPose, PositionReport, PositionStatus,
+    StrategyReport, Summary, TraverseReport, lifted_of,
 };
 use crate::rover::Rover;
 use crate::submodel::LiftCache;
@@ -44,11 +44,11 @@ fn vector(planar: bool, v: &nalgebra::Vector3<f64>) -> Vec<f64> {
 }
 
 /// The status of a placement that lift-off accepted: `lift_off` where wheels hang.
-fn settled_status(p: &Placement) -> &'static str {
+fn settled_status(p: &Placement) -> PositionStatus {
     if p.wheels.iter().any(|w| w.lifted) {
-        status::LIFT_OFF
+        PositionStatus::LiftOff
     } else {
-        status::PLACED
+        PositionStatus::Placed
     }
 }
 
@@ -146,7 +146,7 @@ impl Traversal<'_> {
     ) -> PositionReport {
         let mut report = PositionReport {
             s: station.x,
-            status: status::NO_PLACEMENT.into(),
+            status: PositionStatus::NoPlacement,
             message: None,
             lifted: Vec::new(),
             events: Vec::new(),
@@ -171,13 +171,13 @@ impl Traversal<'_> {
         let (placement, sub) = match lift_off(&self.lift_context(), placement, true) {
             Ok(x) => x,
             Err((word, message, placement)) => {
-                report.status = word.into();
+                report.status = word;
                 report.message = Some(message);
                 self.describe(&mut report, &placement);
                 return report;
             }
         };
-        report.status = settled_status(&placement).into();
+        report.status = settled_status(&placement);
         self.describe(&mut report, &placement);
         report.strategies = self.strategies(&placement, sub.as_deref());
         // Wheels whose two points both carry the rover: the climbing figure releases the
@@ -230,7 +230,7 @@ impl Traversal<'_> {
                 }
                 return ClimbReport {
                     corners,
-                    status: word.into(),
+                    status: word,
                     message: Some(message),
                     lifted,
                 };
@@ -242,7 +242,7 @@ impl Traversal<'_> {
         }
         ClimbReport {
             corners,
-            status: settled_status(&placement).into(),
+            status: settled_status(&placement),
             message: None,
             lifted: lifted_of(&placement),
         }
@@ -285,14 +285,14 @@ impl Traversal<'_> {
         report.lifted = lifted_of(p);
         report.state = self
             .model
-            .state
+            .state_variables()
             .iter()
             .zip(&p.state.values)
             .map(|(v, x)| (v.name.clone(), *x))
             .collect();
         let (parts, joints) = self.rover.poses(&p.state);
         let t = p.translation();
-        for (part, (r, tr)) in self.model.parts.iter().zip(parts) {
+        for (part, (r, tr)) in self.model.parts().iter().zip(parts) {
             let rot = p.rotation * r;
             let trans = p.rotation * tr + t;
             report.parts.insert(
@@ -303,7 +303,7 @@ impl Traversal<'_> {
                 },
             );
         }
-        for (joint, o) in self.model.joints.iter().zip(joints) {
+        for (joint, o) in self.model.joints().iter().zip(joints) {
             if joint.contact.is_some() {
                 continue;
             }
@@ -386,7 +386,7 @@ impl Traversal<'_> {
             positions.push(r?);
         }
         Ok(TraverseReport {
-            model: self.model.name.clone(),
+            model: self.model.name().to_string(),
             terrain: self.terrain.to_string(),
             summary: self.summary(&positions),
             positions,
@@ -415,7 +415,7 @@ impl Traversal<'_> {
         let climb_mu = worst(&StrategyReport::passing_mu);
         let mut statuses = BTreeMap::new();
         for p in positions {
-            *statuses.entry(p.status.clone()).or_insert(0) += 1;
+            *statuses.entry(p.status).or_insert(0) += 1;
         }
         Summary {
             required_mu,

@@ -279,7 +279,7 @@ impl PyPipeline {
     /// The model's name.
     #[getter]
     fn name(&self) -> String {
-        self.inner.model().name.clone()
+        self.inner.model().name().to_string()
     }
 
     /// The model's named states.
@@ -287,7 +287,7 @@ impl PyPipeline {
     fn states(&self) -> Vec<String> {
         self.inner
             .model()
-            .scenarios
+            .scenarios()
             .iter()
             .map(|s| s.name.clone())
             .collect()
@@ -334,7 +334,7 @@ impl PyPipeline {
     /// (rows x cols) and `R` as NumPy arrays.
     fn reduce<'py>(&self, py: Python<'py>, state: &PyState) -> PyResult<Bound<'py, PyDict>> {
         let p = &self.inner;
-        let unknowns = &p.plan().equations().unknowns[..p.plan().interest()];
+        let unknowns = &p.plan().equations().unknowns()[..p.plan().interest()];
         let (reduced, space) = py
             .detach(|| -> Result<_, quasistatic::Error> {
                 let reduced = p.reduce(&state.inner)?;
@@ -347,13 +347,13 @@ impl PyPipeline {
         let numpy = py.import("numpy")?;
         let m = numpy
             .call_method1("array", (reduced.m(),))?
-            .call_method1("reshape", ((reduced.rows, reduced.cols),))?;
-        let r = numpy.call_method1("array", (reduced.r.clone(),))?;
+            .call_method1("reshape", ((reduced.rows(), reduced.cols()),))?;
+        let r = numpy.call_method1("array", (reduced.r().to_vec(),))?;
         let names: Vec<&str> = unknowns.iter().map(|u| u.name.as_str()).collect();
         let d = PyDict::new(py);
-        d.set_item("model", &p.model().name)?;
-        d.set_item("rows", reduced.rows)?;
-        d.set_item("cols", reduced.cols)?;
+        d.set_item("model", p.model().name())?;
+        d.set_item("rows", reduced.rows())?;
+        d.set_item("cols", reduced.cols())?;
         d.set_item("rank", space.rank)?;
         d.set_item("solution_dim", space.dimension)?;
         d.set_item("consistent", space.consistent)?;
@@ -683,7 +683,7 @@ fn traverse_columns<'py>(py: Python<'py>, r: &TraverseReport) -> PyResult<Bound<
     d.set_item("s", ps.iter().map(|p| p.s).collect::<Vec<_>>())?;
     d.set_item(
         "status",
-        ps.iter().map(|p| p.status.clone()).collect::<Vec<_>>(),
+        ps.iter().map(|p| p.status.as_str()).collect::<Vec<_>>(),
     )?;
     d.set_item(
         "lifted",
@@ -714,7 +714,7 @@ fn traverse_columns<'py>(py: Python<'py>, r: &TraverseReport) -> PyResult<Bound<
         d.set_item(
             format!("{c}_status"),
             ps.iter()
-                .map(|p| p.strategy(c).map(|s| s.status.clone()).unwrap_or_default())
+                .map(|p| p.strategy(c).map_or("", |s| s.status.as_str()))
                 .collect::<Vec<_>>(),
         )?;
         // The numeric columns of a chain, read from its report without copying it.

@@ -13,8 +13,8 @@
 //! let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
 //! let plan = ReductionPlan::new(&model); // once per model
 //! let reduced = plan.reduce(&model, &model.state(Some("slope"))?)?; // per state
-//! assert_eq!((reduced.rows, reduced.cols), (5, 6));
-//! let space = reduced.solution_space(&plan.equations().unknowns)?;
+//! assert_eq!((reduced.rows(), reduced.cols()), (5, 6));
+//! let space = reduced.solution_space(&plan.equations().unknowns())?;
 //! assert_eq!(space.dimension, 1);
 //! // Any point of the space balances every part once the internal forces are recovered.
 //! let u = space.point(&[0.3]);

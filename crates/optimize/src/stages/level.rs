@@ -274,8 +274,8 @@ mod tests {
     /// A random closed state: contact angles within 0.4 rad, the rest within 0.2.
     fn random_state(model: &Model, rng: &mut Rng) -> Option<State> {
         let mut state = model.default_state();
-        let dependent: Vec<usize> = model.closure.dependent().collect();
-        for (k, var) in model.state.iter().enumerate() {
+        let dependent: Vec<usize> = model.closure().dependent().collect();
+        for (k, var) in model.state_variables().iter().enumerate() {
             if !dependent.contains(&k) {
                 let range = if var.name.starts_with("delta") {
                     0.4

@@ -256,7 +256,7 @@ impl ChainState {
 ///         "zero"
 ///     }
 ///     fn run(&self, problem: &Problem, _state: &ChainState) -> Result<StageReport, StageError> {
-///         Ok(StageReport::with_point(self.name(), problem, vec![0.0; problem.dim], 0, "z = 0"))
+///         Ok(StageReport::with_point(self.name(), problem, vec![0.0; problem.dim()], 0, "z = 0"))
 ///     }
 /// }
 ///

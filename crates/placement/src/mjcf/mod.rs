@@ -179,7 +179,7 @@ impl Writer<'_> {
 
     /// The part's mass as exported, and whether it is a stand-in for a massless part.
     fn mass(&self, p: PartId) -> (f64, bool) {
-        let m = self.model().constant_value(self.model().parts[p.0].mass);
+        let m = self.model().constant_value(self.model().parts()[p.0].mass);
         if m > 0.0 {
             (m, false)
         } else {
@@ -193,7 +193,7 @@ impl Writer<'_> {
         let (r, t) = self.world.parts[p.0];
         let com_w = r * com + t;
         let mut reach: f64 = 0.02;
-        for (j, joint) in self.model().joints.iter().enumerate() {
+        for (j, joint) in self.model().joints().iter().enumerate() {
             if joint.parent == Body::Part(p) || joint.child == Body::Part(p) {
                 reach = reach.max((self.world.origins[j] - com_w).norm());
             }
@@ -204,7 +204,7 @@ impl Writer<'_> {
     fn body(&mut self, p: PartId, depth: usize) -> Result<(), MjcfError> {
         let model = self.request.model;
         let pad = "  ".repeat(depth);
-        let part = &model.parts[p.0];
+        let part = &model.parts()[p.0];
         let (r, t) = self.world.parts[p.0];
         let (pos, rot) = match self.tree.parent[p.0] {
             Some((q, _)) => {
@@ -255,8 +255,8 @@ impl Writer<'_> {
     /// The root's freedoms: a free joint, or for a planar model slides along x and z and a
     /// hinge about y (the rover stays in the x-z plane).
     fn root(&mut self, pad: &str) {
-        let (r, t) = self.world.parts[self.model().root.0];
-        if self.model().space == Space::Planar {
+        let (r, t) = self.world.parts[self.model().root().0];
+        if self.model().space() == Space::Planar {
             let _ = writeln!(
                 self.xml,
                 r#"{pad}  <joint name="root_x" type="slide" axis="{}"/>"#,
@@ -284,7 +284,7 @@ impl Writer<'_> {
     /// positive generalised force is the model's positive torque or force on its second part.
     fn joints(&mut self, p: PartId, j: usize, pad: &str) {
         let model = self.request.model;
-        let joint = &model.joints[j];
+        let joint = &model.joints()[j];
         let (r, t) = self.world.parts[p.0];
         let sign = if joint.child == Body::Part(p) {
             1.0
@@ -370,7 +370,7 @@ impl Writer<'_> {
     /// actuator (named `spring:JOINT`) instead, with a note.
     fn spring(&mut self, j: usize, d: Dof) -> String {
         let model = self.request.model;
-        let joint = &model.joints[j];
+        let joint = &model.joints()[j];
         let Some(spring) = joint.spring.as_ref().filter(|s| s.axis == d) else {
             return String::new();
         };
@@ -422,7 +422,7 @@ impl Writer<'_> {
             if contact.wheel != p {
                 continue;
             }
-            let joint = &model.joints[j.0];
+            let joint = &model.joints()[j.0];
             let state = &self.request.pose.state;
             let centre = Vector3::from(contact.center.map(|e| model.value_at(e, state)));
             let radius = model.value_at(contact.radius, state);
@@ -466,7 +466,7 @@ impl Writer<'_> {
                 num(rho),
                 vec3(&(centre + shift * la))
             );
-            if contact.lateral || model.space == Space::Planar {
+            if contact.lateral || model.space() == Space::Planar {
                 let _ = writeln!(self.xml, "{pad}  {sphere}");
                 continue;
             }
@@ -532,7 +532,7 @@ impl Writer<'_> {
         let model = self.request.model;
         let mut eq = String::new();
         for &j in &self.tree.chords.clone() {
-            let joint = &model.joints[j];
+            let joint = &model.joints()[j];
             let (Some(a), Some(b)) = (joint.parent.part(), joint.child.part()) else {
                 continue;
             };
@@ -549,8 +549,8 @@ impl Writer<'_> {
                 let _ = writeln!(
                     eq,
                     r#"    <weld name="{jn}" body1="{}" body2="{}"/>"#,
-                    name(&model.parts[a.0].name),
-                    name(&model.parts[b.0].name)
+                    name(&model.parts()[a.0].name),
+                    name(&model.parts()[b.0].name)
                 );
                 continue;
             }
@@ -585,7 +585,7 @@ impl Writer<'_> {
     fn place_sites(&mut self) {
         let model = self.request.model;
         for (part, site) in std::mem::take(&mut self.sites) {
-            let tag = format!(r#"<body name="{}" "#, name(&model.parts[part.0].name));
+            let tag = format!(r#"<body name="{}" "#, name(&model.parts()[part.0].name));
             if let Some(at) = self.xml.find(&tag)
                 && let Some(end) = self.xml[at..].find('\n')
             {
@@ -601,8 +601,8 @@ impl Writer<'_> {
 /// The state variable an expression is, if it is a bare one.
 fn bare_state(model: &Model, e: quasistatic_model::expr::ExprId) -> Option<usize> {
     use quasistatic_model::expr::{Node, SymbolKind};
-    match model.pool.node(e) {
-        Node::Symbol(s) => match model.pool.symbols()[s as usize].kind {
+    match model.pool().node(e) {
+        Node::Symbol(s) => match model.pool().symbols()[s as usize].kind {
             SymbolKind::State(k) => Some(k),
             SymbolKind::Parameter(_) => None,
         },
@@ -624,7 +624,7 @@ pub fn to_mjcf(request: &MjcfRequest) -> Result<String, MjcfError> {
     let world = world(model, request.pose)?;
     let tree = tree(model)?;
     let lightest = model
-        .parts
+        .parts()
         .iter()
         .map(|p| model.constant_value(p.mass))
         .filter(|m| *m > 0.0)
@@ -645,20 +645,20 @@ pub fn to_mjcf(request: &MjcfRequest) -> Result<String, MjcfError> {
         light,
         sites: Vec::new(),
     };
-    w.body(model.root, 2)?;
+    w.body(model.root(), 2)?;
     let equality = w.chords();
     w.place_sites();
     let radii: BTreeMap<String, f64> = model
         .contacts()
         .map(|(j, c)| {
             let r = model.value_at(c.radius, &request.pose.state);
-            (model.joints[j.0].name.clone(), r)
+            (model.joints()[j.0].name.clone(), r)
         })
         .collect();
     let (ground_xml, assets) = ground::geometry(&request.ground, &radii)?;
-    let g = Vector3::from(model.gravity.map(|c| model.constant_value(c)));
+    let g = Vector3::from(model.gravity().map(|c| model.constant_value(c)));
     let mut out = String::new();
-    let _ = writeln!(out, r#"<mujoco model="{}">"#, name(&model.name));
+    let _ = writeln!(out, r#"<mujoco model="{}">"#, name(model.name()));
     header(&mut out, request, &w);
     let _ = writeln!(out, r#"  <compiler angle="radian" autolimits="true"/>"#);
     let _ = writeln!(out, r#"  <option {OPTION} gravity="{}"/>"#, vec3(&g));
@@ -711,7 +711,7 @@ fn header(out: &mut String, request: &MjcfRequest, w: &Writer) {
     let _ = writeln!(
         out,
         "  <!-- {} exported by quasistatic in its pose; load the keyframe qs_pose for the pose and",
-        comment(&model.name)
+        comment(model.name())
     );
     let _ = writeln!(
         out,

@@ -18,17 +18,17 @@ pub(super) struct World {
 
 /// The part poses of `model` at `state` in the root frame (rotation, translation).
 fn part_poses(model: &Model, state: &State) -> Vec<(Matrix3<f64>, Vector3<f64>)> {
-    let kin = &model.kinematics;
-    let mut outputs = Vec::with_capacity(12 * model.parts.len());
-    for p in 0..model.parts.len() {
+    let kin = &model.kinematics();
+    let mut outputs = Vec::with_capacity(12 * model.parts().len());
+    for p in 0..model.parts().len() {
         for row in &kin.part_rotation[p] {
             outputs.extend_from_slice(row);
         }
         outputs.extend_from_slice(&kin.part_translation[p]);
     }
-    let tape = Tape::compile(&model.pool, &outputs, &model.parameter_values());
+    let tape = Tape::compile(model.pool(), &outputs, &model.parameter_values());
     let out = tape.eval(&state.values);
-    (0..model.parts.len())
+    (0..model.parts().len())
         .map(|p| {
             let b = 12 * p;
             let r = Matrix3::from_row_slice(&out[b..b + 9]);
@@ -41,7 +41,7 @@ fn part_poses(model: &Model, state: &State) -> Vec<(Matrix3<f64>, Vector3<f64>)>
 /// first.
 pub fn attitude(model: &Model, state: &State) -> Matrix3<f64> {
     let mut r = Matrix3::identity();
-    for (axis, angle) in &model.attitude {
+    for (axis, angle) in model.attitude() {
         let a = Vector3::from(axis.map(|c| model.constant_value(c)));
         let angle = model.value_at(*angle, state);
         if let Some(u) = nalgebra::Unit::try_new(a, 1e-12) {
@@ -52,7 +52,7 @@ pub fn attitude(model: &Model, state: &State) -> Matrix3<f64> {
 }
 
 pub(super) fn world(model: &Model, pose: &MjcfPose) -> Result<World, MjcfError> {
-    let evaluated = PoseEvaluator::new(model, &model.kinematics)
+    let evaluated = PoseEvaluator::new(model, model.kinematics())
         .pose(model, &pose.state)
         .map_err(|e| MjcfError::Pose(e.to_string()))?;
     let (r, t) = (pose.rotation, pose.translation);
@@ -125,7 +125,7 @@ pub fn pose_on_ground(
         .iter()
         .map(|&j| {
             (
-                model.joints[j].name.clone(),
+                model.joints()[j].name.clone(),
                 w.origins[j] + shift,
                 w.axes[j][2],
             )

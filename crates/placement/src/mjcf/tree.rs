@@ -27,9 +27,9 @@ pub(super) struct Tree {
 }
 
 pub(super) fn tree(model: &Model) -> Result<Tree, MjcfError> {
-    let n = model.parts.len();
+    let n = model.parts().len();
     let mut internal = Vec::new();
-    for (j, joint) in model.joints.iter().enumerate() {
+    for (j, joint) in model.joints().iter().enumerate() {
         if joint.contact.is_some() {
             continue;
         }
@@ -58,10 +58,10 @@ pub(super) fn tree(model: &Model) -> Result<Tree, MjcfError> {
     for &(_, j, a, b) in &internal {
         let (ra, rb) = (find(&mut set, a.0), find(&mut set, b.0));
         if ra == rb {
-            if chord_rank(model.joints[j].dofs).is_none() {
+            if chord_rank(model.joints()[j].dofs).is_none() {
                 return Err(MjcfError::Loop {
-                    joint: model.joints[j].name.clone(),
-                    dofs: dof_names(model.joints[j].dofs),
+                    joint: model.joints()[j].name.clone(),
+                    dofs: dof_names(model.joints()[j].dofs),
                 });
             }
             chords.push(j);
@@ -74,9 +74,9 @@ pub(super) fn tree(model: &Model) -> Result<Tree, MjcfError> {
     chords.sort();
     let mut parent = vec![None; n];
     let mut children = vec![Vec::new(); n];
-    let mut order = vec![model.root];
+    let mut order = vec![model.root()];
     let mut seen = vec![false; n];
-    seen[model.root.0] = true;
+    seen[model.root().0] = true;
     let mut k = 0;
     while k < order.len() {
         let p = order[k];

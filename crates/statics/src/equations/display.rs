@@ -83,17 +83,17 @@ pub(crate) struct Views {
 
 impl Views {
     pub(crate) fn new(model: &Model, pool: &mut ExprPool) -> Views {
-        let kin = &model.kinematics;
+        let kin = &model.kinematics();
         let zero = pool.zero();
-        let pivot = (0..model.parts.len())
-            .map(|p| match model.tree.parent_joint[p] {
-                Some(j) => (model.joints[j.0].name.clone(), kin.joint_origin[j.0]),
+        let pivot = (0..model.parts().len())
+            .map(|p| match model.tree().parent_joint[p] {
+                Some(j) => (model.joints()[j.0].name.clone(), kin.joint_origin[j.0]),
                 None => ("its frame's origin".to_string(), [zero; 3]),
             })
             .collect();
         let mut local = Vec::new();
-        for &j in &model.tree.chords {
-            let joint = &model.joints[j.0];
+        for &j in &model.tree().chords {
+            let joint = &model.joints()[j.0];
             for body in [joint.parent, joint.child] {
                 if let Body::Part(p) = body
                     && Some(p) != joint.carrier()
@@ -104,7 +104,7 @@ impl Views {
                 }
             }
         }
-        let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+        let names: Vec<&str> = model.joints().iter().map(|j| j.name.as_str()).collect();
         Views {
             rotation: kin.part_rotation.clone(),
             com: kin.com.clone(),
@@ -112,7 +112,7 @@ impl Views {
             origin: kin.joint_origin.clone(),
             local,
             carrier: model
-                .joints
+                .joints()
                 .iter()
                 .map(|j| j.carrier().map(|p| p.0))
                 .collect(),

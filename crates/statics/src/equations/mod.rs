@@ -90,21 +90,21 @@ pub struct Equation {
 pub struct Equations {
     /// The expression pool: the model's, plus the coefficients (and one rolling-resistance
     /// coefficient symbol per contact, a per-state input after the model's state variables).
-    pub pool: ExprPool,
+    pub(crate) pool: ExprPool,
     /// Unknowns: first those of interest (contacts, ground joints, motors), then internal.
-    pub unknowns: Vec<Unknown>,
+    pub(crate) unknowns: Vec<Unknown>,
     /// Number of unknowns of interest.
-    pub interest: usize,
+    pub(crate) interest: usize,
     /// Equations, part by part, in component order.
-    pub equations: Vec<Equation>,
+    pub(crate) equations: Vec<Equation>,
     /// Space.
-    pub space: Space,
+    pub(crate) space: Space,
     /// Part names.
-    pub part_names: Vec<String>,
+    pub(crate) part_names: Vec<String>,
     /// Per part: the sparse coefficient block (unknown, 6 coefficients) and the 6 constants.
     pub(crate) blocks: Vec<PartBlock>,
     /// Rolling coefficient symbols, one per contact (by joint index), if it has rolling data.
-    pub rolling_symbols: Vec<(JointId, ExprId)>,
+    pub(crate) rolling_symbols: Vec<(JointId, ExprId)>,
     /// What printing a part's equations along its own axes and about another point needs.
     pub(crate) views: display::Views,
 }
@@ -116,7 +116,7 @@ pub(crate) struct PartBlock {
 }
 
 fn unknown_name(model: &Model, j: JointId, d: Dof, kind: UnknownKind) -> String {
-    let joint = &model.joints[j.0];
+    let joint = &model.joints()[j.0];
     match kind {
         UnknownKind::Normal => format!("N_{}", joint.name),
         UnknownKind::Tangential => format!("T_{}", joint.name),
@@ -131,12 +131,14 @@ fn unknown_name(model: &Model, j: JointId, d: Dof, kind: UnknownKind) -> String 
 /// and other ground reactions, then motor torques, then internal reactions.
 pub fn unknowns(model: &Model) -> Vec<Unknown> {
     let mut out = Vec::new();
-    let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+    let names: Vec<&str> = model.joints().iter().map(|j| j.name.as_str()).collect();
     let labels = short_labels(&names);
     let mk = |j: usize, d: Dof, kind: UnknownKind, interest: bool| {
-        let joint = &model.joints[j];
-        let part_name =
-            |p: Option<PartId>| p.map(|p| model.parts[p.0].name.clone()).unwrap_or_default();
+        let joint = &model.joints()[j];
+        let part_name = |p: Option<PartId>| {
+            p.map(|p| model.parts()[p.0].name.clone())
+                .unwrap_or_default()
+        };
         let part = part_name(joint.child.part().or(joint.parent.part()));
         let frame = if joint.contact.is_some() {
             "contact".to_string()
@@ -157,7 +159,7 @@ pub fn unknowns(model: &Model) -> Vec<Unknown> {
             joint_id: j,
         }
     };
-    for (j, joint) in model.joints.iter().enumerate() {
+    for (j, joint) in model.joints().iter().enumerate() {
         if !joint.is_ground() {
             continue;
         }
@@ -187,12 +189,12 @@ pub fn unknowns(model: &Model) -> Vec<Unknown> {
             }
         }
     }
-    for (j, joint) in model.joints.iter().enumerate() {
+    for (j, joint) in model.joints().iter().enumerate() {
         if let Some(m) = &joint.motor {
             out.push(mk(j, m.axis, UnknownKind::Torque, true));
         }
     }
-    for (j, joint) in model.joints.iter().enumerate() {
+    for (j, joint) in model.joints().iter().enumerate() {
         if joint.is_ground() {
             continue;
         }
@@ -235,6 +237,42 @@ fn wrench(
 }
 
 impl Equations {
+    /// The expression pool: the model's, plus the coefficients (and one rolling-resistance
+    /// coefficient symbol per contact, a per-state input after the model's state variables).
+    pub fn pool(&self) -> &ExprPool {
+        &self.pool
+    }
+
+    /// Unknowns: first those of interest (contacts, ground joints, motors), then internal.
+    pub fn unknowns(&self) -> &[Unknown] {
+        &self.unknowns
+    }
+
+    /// Number of unknowns of interest.
+    pub fn interest(&self) -> usize {
+        self.interest
+    }
+
+    /// Equations, part by part, in component order.
+    pub fn equations(&self) -> &[Equation] {
+        &self.equations
+    }
+
+    /// Spatial or planar.
+    pub fn space(&self) -> Space {
+        self.space
+    }
+
+    /// Part names.
+    pub fn part_names(&self) -> &[String] {
+        &self.part_names
+    }
+
+    /// Rolling coefficient symbols, one per contact (by joint index), if it has rolling data.
+    pub fn rolling_symbols(&self) -> &[(JointId, ExprId)] {
+        &self.rolling_symbols
+    }
+
     /// Generates the equations of `model`, their coefficients
     /// [simplified](quasistatic_model::expr::Simplifier).
     ///
@@ -250,11 +288,11 @@ impl Equations {
     }
 
     fn build(model: &Model, simplify: bool) -> Equations {
-        let mut pool = model.pool.clone();
-        let kin: &Kinematics = &model.kinematics;
+        let mut pool = model.pool().clone();
+        let kin: &Kinematics = model.kinematics();
         let unknowns = unknowns(model);
         let interest = unknowns.iter().filter(|u| u.of_interest).count();
-        let n = model.parts.len();
+        let n = model.parts().len();
         let zero = pool.zero();
         let one = pool.one();
         let minus = pool.neg(one);
@@ -268,7 +306,7 @@ impl Equations {
             blocks[p.0].entries.push((col, w));
         };
         for (col, u) in unknowns.iter().enumerate() {
-            let joint = &model.joints[u.joint_id];
+            let joint = &model.joints()[u.joint_id];
             let o = kin.joint_origin[u.joint_id];
             let axes = kin.joint_axes[u.joint_id];
             for (body, s) in [(joint.child, one), (joint.parent, minus)] {
@@ -280,12 +318,12 @@ impl Equations {
         }
         // Rolling resistance: a torque -rho*N about the wheel axis on the wheel.
         let mut rolling_symbols = Vec::new();
-        let mut next_slot = model.state.len();
+        let mut next_slot = model.state_variables().len();
         for (j, contact) in model.contacts() {
             if contact.rolling.is_none() {
                 continue;
             }
-            let name = format!("rho_{}", model.joints[j.0].name);
+            let name = format!("rho_{}", model.joints()[j.0].name);
             let sym = pool.symbol(&name, quasistatic_model::expr::SymbolKind::State(next_slot));
             next_slot += 1;
             rolling_symbols.push((j, sym));
@@ -306,15 +344,15 @@ impl Equations {
             }
         }
         // Known terms: gravity and springs.
-        for (p, part) in model.parts.iter().enumerate() {
+        for (p, part) in model.parts().iter().enumerate() {
             let g = kin.gravity.map(|x| pool.mul(part.mass, x));
             for k in 0..3 {
                 blocks[p].constant[k] = pool.add(blocks[p].constant[k], g[k]);
             }
         }
-        let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+        let names: Vec<&str> = model.joints().iter().map(|j| j.name.as_str()).collect();
         let labels = short_labels(&names);
-        for (j, joint) in model.joints.iter().enumerate() {
+        for (j, joint) in model.joints().iter().enumerate() {
             let Some(spring) = &joint.spring else {
                 continue;
             };
@@ -346,7 +384,7 @@ impl Equations {
             }
         }
         let views = display::Views::new(model, &mut pool);
-        let rows = model.space.active_rows();
+        let rows = model.space().active_rows();
         let mut equations = Vec::new();
         for (p, block) in blocks.iter().enumerate() {
             for &k in rows {
@@ -369,8 +407,8 @@ impl Equations {
             unknowns,
             interest,
             equations,
-            space: model.space,
-            part_names: model.parts.iter().map(|p| p.name.clone()).collect(),
+            space: model.space(),
+            part_names: model.parts().iter().map(|p| p.name.clone()).collect(),
             blocks,
             rolling_symbols,
             views,
@@ -390,8 +428,8 @@ impl Equations {
             .symbols()
             .iter()
             .map(|s| match s.kind {
-                SymbolKind::Parameter(p) => model.parameters.get(p).map_or(f64::NAN, |p| p.value),
-                SymbolKind::State(k) if k < model.state.len() => {
+                SymbolKind::Parameter(p) => model.parameters().get(p).map_or(f64::NAN, |p| p.value),
+                SymbolKind::State(k) if k < model.state_variables().len() => {
                     state.get(k).copied().unwrap_or(f64::NAN)
                 }
                 SymbolKind::State(_) => 0.0,

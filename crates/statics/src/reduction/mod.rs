@@ -150,7 +150,7 @@ pub struct RollingData {
 ///     model.set(&mut state, "pitch", pitch)?;
 ///     let reduced = plan.reduce(&model, &state)?;
 ///     // Two wheels on a body: five reduced equations over N, T of each wheel and two torques.
-///     assert_eq!((reduced.rows, reduced.cols), (5, 6));
+///     assert_eq!((reduced.rows(), reduced.cols()), (5, 6));
 /// }
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
@@ -215,21 +215,21 @@ enum RowSpec {
 }
 
 /// The reduced system at one state: `M U = R`, with what is needed to recover the internal
-/// forces.
+/// forces. Read-only: a reduction is only ever the plan's output for one state.
 #[derive(Debug, Clone)]
 pub struct ReducedSystem {
     /// Number of rows.
-    pub rows: usize,
+    pub(crate) rows: usize,
     /// Number of columns (unknowns of interest).
-    pub cols: usize,
+    pub(crate) cols: usize,
     /// Right-hand side.
-    pub r: Vec<f64>,
+    pub(crate) r: Vec<f64>,
     /// Sparse rows of `M`: `row_start[i]..row_start[i + 1]` index `entries`.
-    pub row_start: Vec<usize>,
+    pub(crate) row_start: Vec<usize>,
     /// (column, value) pairs of `M`, row by row.
-    pub entries: Vec<(usize, f64)>,
+    pub(crate) entries: Vec<(usize, f64)>,
     /// Ranks of the chord groups (loops); a deficit means indeterminate loop forces.
-    pub loop_rank_deficit: usize,
+    pub(crate) loop_rank_deficit: usize,
     /// Fingerprint of the model it was reduced for.
     fingerprint: u64,
     /// Accumulated subtree wrenches (per part position: per slot 6 values), for recovery.
@@ -289,6 +289,38 @@ impl ReducedSystem {
             group_blocks: Vec::new(),
             coefficients: Vec::new(),
         }
+    }
+
+    /// Number of rows of `M`.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of columns of `M` (the unknowns of interest).
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// The right-hand side `R`.
+    pub fn r(&self) -> &[f64] {
+        &self.r
+    }
+
+    /// Where each sparse row of `M` starts in [`ReducedSystem::entries`]: row `i` is
+    /// `entries[row_start[i]..row_start[i + 1]]`.
+    pub fn row_start(&self) -> &[usize] {
+        &self.row_start
+    }
+
+    /// The (column, value) pairs of `M`, row by row.
+    pub fn entries(&self) -> &[(usize, f64)] {
+        &self.entries
+    }
+
+    /// The rank deficit of the chord groups (loops): a deficit means indeterminate loop
+    /// forces.
+    pub fn loop_rank_deficit(&self) -> usize {
+        self.loop_rank_deficit
     }
 
     /// `M` as dense row-major data (`rows x cols`).
@@ -422,7 +454,7 @@ impl ReductionPlan {
             return Err(StaticsError::WrongModel {
                 what: "reduction plan",
                 planned: self.model_name.clone(),
-                given: model.name.clone(),
+                given: model.name().to_string(),
             });
         }
         Ok(())

@@ -38,7 +38,7 @@ pub(super) struct NumericScratch {
 impl ReductionPlan {
     pub(super) fn degenerate(&self, model: &Model, output: usize) -> quasistatic_model::ModelError {
         if output >= self.cond_out {
-            let (j, _) = model.kinematics.conditions[output - self.cond_out];
+            let (j, _) = model.kinematics().conditions[output - self.cond_out];
             return quasistatic_model::kinematics::degenerate(model, j);
         }
         if output >= self.joint_out {
@@ -50,7 +50,7 @@ impl ReductionPlan {
             return quasistatic_model::ModelError::state(
                 format!(
                     "the centre of mass of part `{}` is not finite in this state",
-                    model.parts[p].name
+                    model.parts()[p].name
                 ),
                 "check the part's expressions and the joint angles on its path",
             );
@@ -69,7 +69,7 @@ impl ReductionPlan {
         let entries = &self.equations.blocks[p].entries;
         let k = (output - start) / 6;
         let component = crate::equations::COMPONENTS[(output - start) % 6];
-        let name = &model.parts[p].name;
+        let name = &model.parts()[p].name;
         let what = match entries.get(k) {
             Some((col, _)) => format!(
                 "the coefficient of `{}` in equation {name}.{component}",

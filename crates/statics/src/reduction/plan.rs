@@ -39,7 +39,7 @@ impl ReductionPlan {
         let parts = subtree_plans(model, &equations, &layout);
         let (rows, row_origins) = reduced_rows(model, &parts);
         let (groups, plain_rows) = loop_groups(&rows, &parts, interest, total);
-        let active = model.space.active_rows();
+        let active = model.space().active_rows();
         let OutputLayout {
             block_ranges,
             com_out,
@@ -80,13 +80,13 @@ impl ReductionPlan {
             })
             .collect();
         ReductionPlan {
-            model_name: model.name.clone(),
+            model_name: model.name().to_string(),
             fingerprint: model.fingerprint(),
             block_ranges,
             motor_limits,
             rolling,
             tape,
-            n_state: model.state.len(),
+            n_state: model.state_variables().len(),
             n_rolling,
             interest,
             total,
@@ -109,7 +109,7 @@ impl ReductionPlan {
 /// The tape's outputs: coefficients block by block, then centres of mass, joint frames and
 /// the geometric conditions.
 fn output_layout(model: &Model, equations: &Equations) -> OutputLayout {
-    let n = model.parts.len();
+    let n = model.parts().len();
     let mut outputs: Vec<ExprId> = Vec::new();
     let mut own_index: Vec<Vec<usize>> = Vec::with_capacity(n);
     let mut const_index = Vec::with_capacity(n);
@@ -126,18 +126,18 @@ fn output_layout(model: &Model, equations: &Equations) -> OutputLayout {
         outputs.extend_from_slice(&block.constant);
     }
     let com_out = outputs.len();
-    for c in &model.kinematics.com {
+    for c in &model.kinematics().com {
         outputs.extend_from_slice(c);
     }
     let joint_out = outputs.len();
-    for j in 0..model.joints.len() {
-        outputs.extend_from_slice(&model.kinematics.joint_origin[j]);
-        for a in &model.kinematics.joint_axes[j] {
+    for j in 0..model.joints().len() {
+        outputs.extend_from_slice(&model.kinematics().joint_origin[j]);
+        for a in &model.kinematics().joint_axes[j] {
             outputs.extend_from_slice(a);
         }
     }
     let cond_out = outputs.len();
-    outputs.extend(model.kinematics.conditions.iter().map(|(_, e)| *e));
+    outputs.extend(model.kinematics().conditions.iter().map(|(_, e)| *e));
     OutputLayout {
         outputs,
         own_index,
@@ -157,7 +157,7 @@ fn column_touches(model: &Model, equations: &Equations) -> Vec<Vec<usize>> {
         .unknowns
         .iter()
         .map(|u| {
-            if model.joints[u.joint_id].is_ground() {
+            if model.joints()[u.joint_id].is_ground() {
                 vec![usize::MAX]
             } else {
                 Vec::new()
@@ -177,18 +177,18 @@ fn column_touches(model: &Model, equations: &Equations) -> Vec<Vec<usize>> {
 /// Per part position (breadth-first order): the columns its subtree accumulates, where its own
 /// entries and its children's slots land, and the tree joint above it.
 fn subtree_plans(model: &Model, equations: &Equations, layout: &OutputLayout) -> Vec<PartPlan> {
-    let n = model.parts.len();
+    let n = model.parts().len();
     let touches = column_touches(model, equations);
     let (own_index, const_index) = (&layout.own_index, &layout.const_index);
     // Subtree membership via the BFS order: position of each part, children lists.
-    let order = &model.tree.order;
+    let order = &model.tree().order;
     let mut pos_of = vec![0usize; n];
     for (i, p) in order.iter().enumerate() {
         pos_of[p.0] = i;
     }
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
     for &p in order.iter().skip(1) {
-        if let Some(parent) = model.tree.parent[p.0] {
+        if let Some(parent) = model.tree().parent[p.0] {
             children[pos_of[parent.0]].push(pos_of[p.0]);
         }
     }
@@ -232,7 +232,7 @@ fn subtree_plans(model: &Model, equations: &Equations, layout: &OutputLayout) ->
                 (c, map)
             })
             .collect();
-        let joint = model.tree.parent_joint[p].map(|j| j.0);
+        let joint = model.tree().parent_joint[p].map(|j| j.0);
         let skip: Vec<usize> = match joint {
             Some(j) => columns
                 .iter()
@@ -272,24 +272,24 @@ fn reduced_rows(model: &Model, parts: &[PartPlan]) -> (Vec<RowSpec>, Vec<RowOrig
     for pos in (1..n).rev() {
         let plan = &parts[pos];
         if let Some(j) = plan.joint {
-            for dof in model.joints[j]
+            for dof in model.joints()[j]
                 .dofs
                 .free()
                 .filter(|d| model.space_dofs().contains(d))
             {
                 rows.push(RowSpec::Joint { pos, joint: j, dof });
                 row_origins.push(RowOrigin {
-                    part: model.parts[plan.part].name.clone(),
-                    joint: Some(model.joints[j].name.clone()),
+                    part: model.parts()[plan.part].name.clone(),
+                    joint: Some(model.joints()[j].name.clone()),
                     axis: dof.name().to_string(),
                 });
             }
         }
     }
-    for &k in model.space.active_rows() {
+    for &k in model.space().active_rows() {
         rows.push(RowSpec::Global { pos: 0, k });
         row_origins.push(RowOrigin {
-            part: model.parts[parts[0].part].name.clone(),
+            part: model.parts()[parts[0].part].name.clone(),
             joint: None,
             axis: crate::equations::COMPONENTS[k].to_string(),
         });
