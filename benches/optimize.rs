@@ -134,10 +134,10 @@ fn batch_1000(c: &mut Criterion) {
             p.state(
                 None,
                 &[
-                    &format!("pitch={}", 0.1 * a),
-                    &format!("delta_front={a}"),
-                    &format!("delta_left_front={}", 0.5 * a + b),
-                    &format!("delta_right_rear={b}"),
+                    ("pitch", 0.1 * a),
+                    ("delta_front", a),
+                    ("delta_left_front", 0.5 * a + b),
+                    ("delta_right_rear", b),
                 ],
             )
             .expect("state")
@@ -151,8 +151,9 @@ fn batch_1000(c: &mut Criterion) {
             .num_threads(threads)
             .build()
             .expect("a thread pool");
+        let on = quasistatic::Parallelism::Pool(std::sync::Arc::new(pool));
         group.bench_function(format!("exact_chain_{threads}_threads"), |b| {
-            b.iter(|| pool.install(|| black_box(p.optimize_batch(black_box(&states), &exact))))
+            b.iter(|| black_box(p.optimize_batch(black_box(&states), &exact, &on)))
         });
     }
     group.finish();
@@ -167,9 +168,9 @@ fn batch(c: &mut Criterion) {
             p.state(
                 None,
                 &[
-                    &format!("pitch={}", 0.1 * a),
-                    &format!("delta_front={a}"),
-                    &format!("delta_left_front={}", 0.5 * a),
+                    ("pitch", 0.1 * a),
+                    ("delta_front", a),
+                    ("delta_left_front", 0.5 * a),
                 ],
             )
             .expect("state")
@@ -179,7 +180,7 @@ fn batch(c: &mut Criterion) {
     paper.settings.reference = false;
     let mut group = c.benchmark_group("batch/shrimp_64_states");
     group.bench_function("paper_chain_parallel", |b| {
-        b.iter(|| black_box(p.optimize_batch(black_box(&states), &paper)))
+        b.iter(|| black_box(p.optimize_batch(black_box(&states), &paper, &Default::default())))
     });
     group.bench_function("paper_chain_sequential", |b| {
         b.iter(|| {

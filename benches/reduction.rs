@@ -27,7 +27,9 @@ fn generated(c: &mut Criterion) {
         let model = quasistatic::families::bogie_train(modules).expect("generated model validates");
         let parts = model.parts().len();
         let p = Pipeline::new(model);
-        let s = p.state(None, &["pitch=0.05", "roll=0.02"]).expect("state");
+        let s = p
+            .state(None, &[("pitch", 0.05), ("roll", 0.02)])
+            .expect("state");
         group.bench_with_input(BenchmarkId::from_parameter(parts), &s, |b, s| {
             b.iter(|| black_box(p.reduce(black_box(s)).expect("reduces")))
         });

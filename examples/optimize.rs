@@ -5,7 +5,8 @@
 
 use quasistatic::Pipeline;
 use quasistatic::optimize::{
-    Chain, ChainState, Condition, Problem, Stage, StageError, StageReport, StageStatus,
+    Chain, ChainState, Condition, Problem, Stage, StageError, StageReport, StageScratch,
+    StageStatus,
 };
 
 /// A user-defined stage: reports the slip ratio of the current point.
@@ -16,7 +17,12 @@ impl Stage for Report {
         "report"
     }
 
-    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
+    fn run(
+        &self,
+        problem: &Problem,
+        state: &ChainState,
+        _scratch: &mut StageScratch,
+    ) -> Result<StageReport, StageError> {
         Ok(match state.current() {
             Some(z) => {
                 StageReport::with_point(self.name(), problem, z.to_vec(), 0, "current point")
@@ -28,7 +34,7 @@ impl Stage for Report {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let p = Pipeline::load("models/shrimp.ron")?;
-    let state = p.state(Some("step_front"), &["pitch=0.1"])?;
+    let state = p.state(Some("step_front"), &[("pitch", 0.1)])?;
     let mut chain = Chain::paper();
     chain.push(Report, Condition::Always);
     let report = p.optimize(&state, &chain)?;

@@ -24,7 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let states = (0..n)
         .map(|i| {
             let pitch = 0.1 * i as f64 / n as f64;
-            pipeline.state(Some("step_front"), &[&format!("pitch={pitch}")])
+            pipeline.state(Some("step_front"), &[("pitch", pitch)])
         })
         .collect::<Result<Vec<_>, _>>()?;
     // The best of ten runs, as the Python benchmark reports.
@@ -32,7 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut solved = 0;
     for _ in 0..10 {
         let start = std::time::Instant::now();
-        let reports = pipeline.optimize_batch(&states, &chain);
+        let reports = pipeline.optimize_batch(&states, &chain, &Default::default());
         best = best.min(start.elapsed().as_secs_f64());
         solved = reports
             .iter()

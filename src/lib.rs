@@ -9,7 +9,7 @@
 //! ```
 //! use quasistatic::model::examples::TWO_WHEELS;
 //! let pipeline = quasistatic::Pipeline::from_str(TWO_WHEELS, "two_wheels.ron")?;
-//! let state = pipeline.state(Some("slope"), &["pitch=0.12"])?;
+//! let state = pipeline.state(Some("slope"), &[("pitch", 0.12)])?;
 //! let mobility = pipeline.mobility(&state)?;
 //! assert_eq!(mobility.grubler.formula, "MO = 3*3 - 2*4 = 1");
 //! let reduced = pipeline.reduce(&state)?;
@@ -34,12 +34,14 @@ pub use quasistatic_placement as placement;
 pub use quasistatic_statics as statics;
 pub use quasistatic_terrain as terrain;
 
-pub use quasistatic_placement::{NamedChain, Path, Station, TraverseSettings};
+pub use quasistatic_placement::{NamedChain, Parallelism, Path, Station, TraverseSettings};
 pub use quasistatic_terrain::Terrain;
 
 /// What most programs use, in one import: `use quasistatic::prelude::*;`.
 pub mod prelude {
-    pub use crate::{Error, NamedChain, Path, Pipeline, Station, Terrain, TraverseSettings};
+    pub use crate::{
+        Error, NamedChain, Parallelism, Path, Pipeline, Station, Terrain, TraverseSettings,
+    };
     pub use quasistatic_optimize::{Chain, ChainStatus};
 }
 
@@ -101,7 +103,7 @@ pub enum Error {
 /// // A model is text (or a file, with `Pipeline::load`); this one ships with the library.
 /// let text = quasistatic::model::examples::TWO_WHEELS;
 /// let pipeline = Pipeline::from_str(text, "two_wheels.ron")?;
-/// let state = pipeline.state(Some("slope"), &["pitch=0.1"])?;
+/// let state = pipeline.state(Some("slope"), &[("pitch", 0.1)])?;
 /// let report = pipeline.optimize(&state, &Chain::exact())?;
 /// assert_eq!(report.status, ChainStatus::Solved);
 /// // On a slope of angle a with every wheel driven, the optimum is tan(a).
@@ -252,12 +254,22 @@ impl Pipeline {
         &self.plan
     }
 
-    /// A state: the named one (or the defaults), then `VAR=VALUE` assignments, with its
+    /// A state: the named scenario (or the defaults), then each `(variable, value)` of
+    /// `values` set (checked: the variable exists and the value is finite), with its
     /// kinematic loops closed (the dependent angles solved for, see [`Model::close`]).
-    pub fn state(&self, name: Option<&str>, assignments: &[&str]) -> Result<State, Error> {
-        let mut state = self.model.state(name)?;
-        for a in assignments {
-            self.model.assign(&mut state, a)?;
+    ///
+    /// ```
+    /// let p = quasistatic::Pipeline::from_str(quasistatic::model::examples::TWO_WHEELS, "m.ron")?;
+    /// let state = p.state(Some("slope"), &[("pitch", 0.12)])?;
+    /// assert_eq!(state.get("pitch"), Some(0.12));
+    /// assert!(p.state(None, &[("pitchh", 0.1)]).is_err(), "no such variable");
+    /// assert!(p.state(None, &[("pitch", f64::NAN)]).is_err(), "not a number");
+    /// # Ok::<(), quasistatic::Error>(())
+    /// ```
+    pub fn state(&self, scenario: Option<&str>, values: &[(&str, f64)]) -> Result<State, Error> {
+        let mut state = self.model.state(scenario)?;
+        for (name, value) in values {
+            self.model.set(&mut state, name, *value)?;
         }
         self.model.close(&mut state)?;
         Ok(state)
@@ -293,12 +305,11 @@ impl Pipeline {
         state: &State,
         chain: &quasistatic_optimize::Chain,
     ) -> Result<quasistatic_optimize::ChainReport, Error> {
-        Ok(quasistatic_optimize::optimize(
-            &self.model,
-            &self.plan,
-            state,
-            chain,
-        )?)
+        // The workspaces are the pipeline's, shared with its traversals.
+        let run = |ws: &mut quasistatic_optimize::Workspace| {
+            quasistatic_optimize::optimize_in(ws, &self.model, &self.plan, state, chain)
+        };
+        Ok(self.lifts.workspaces().with(run)?)
     }
 
     /// Every unknown (internal joint forces included) of an optimisation result, with the
@@ -502,16 +513,22 @@ impl Pipeline {
         })?)
     }
 
-    /// Runs a chain over many states in parallel (all cores); results keep the input order.
+    /// Runs a chain over many states on the threads of `parallelism`
+    /// ([`Parallelism::Global`]: rayon's pool, a thread per core); results keep the input
+    /// order. Each thread works in a workspace of the pipeline's, so that a batch allocates
+    /// nothing per state in the reduction after its first states.
     pub fn optimize_batch<S: std::borrow::Borrow<State> + Sync>(
         &self,
         states: &[S],
         chain: &quasistatic_optimize::Chain,
+        parallelism: &Parallelism,
     ) -> Vec<Result<quasistatic_optimize::ChainReport, Error>> {
         use rayon::prelude::*;
-        states
-            .par_iter()
-            .map(|s| self.optimize(s.borrow(), chain))
-            .collect()
+        parallelism.install(|| {
+            states
+                .par_iter()
+                .map(|s| self.optimize(s.borrow(), chain))
+                .collect()
+        })
     }
 }

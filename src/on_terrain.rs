@@ -102,7 +102,7 @@ impl Pipeline {
             terrain,
             chains: &chains,
             lifts: &self.lifts,
-            settings: *settings,
+            settings: settings.clone(),
         };
         let stations = path.stations();
         let report = if settings.events {

@@ -176,7 +176,7 @@ fn inconsistent_equilibrium_is_not_reported_solved() {
     // body: the traction must vanish (horizontal balance) but must also balance the motor
     // torque that holds the body's weight about the axle.
     let p = Pipeline::new(load_str(BASE, "bad.ron").unwrap());
-    let state = p.state(None, &["pitch=0.1"]).unwrap();
+    let state = p.state(None, &[("pitch", 0.1)]).unwrap();
     let reduced = p.reduce(&state).unwrap();
     let space = reduced
         .solution_space(&p.plan().equations().unknowns()[..p.plan().interest()])
@@ -512,7 +512,7 @@ fn degenerate_state_never_panics() {
         std::f64::consts::FRAC_PI_2 - 1e-7,
         std::f64::consts::PI,
     ] {
-        let state = p.state(None, &[&format!("roll={roll}")]).unwrap();
+        let state = p.state(None, &[("roll", roll)]).unwrap();
         let _ = p.reduce(&state);
         let _ = p.mobility(&state);
         let _ = p.optimize(&state, &Chain::paper());

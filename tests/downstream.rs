@@ -7,7 +7,8 @@ use quasistatic::model::examples::TWO_WHEELS;
 use quasistatic::model::schema::{Axis, DofSpec};
 use quasistatic::model::{ModelBuilder, Space};
 use quasistatic::optimize::{
-    Chain, ChainState, ChainStatus, Condition, Problem, Stage, StageError, StageReport, StageStatus,
+    Chain, ChainState, ChainStatus, Condition, Problem, Stage, StageError, StageReport,
+    StageScratch, StageStatus,
 };
 use quasistatic::{Error, Pipeline};
 
@@ -87,7 +88,12 @@ impl Stage for Shrink {
     fn name(&self) -> &str {
         "shrink"
     }
-    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
+    fn run(
+        &self,
+        problem: &Problem,
+        state: &ChainState,
+        _scratch: &mut StageScratch,
+    ) -> Result<StageReport, StageError> {
         let Some(z) = state.valid_point() else {
             return Ok(StageReport::new(
                 self.name(),
@@ -146,7 +152,7 @@ fn a_batch_equals_single_runs_in_input_order() -> Result<(), Error> {
         })
         .collect();
     let chain = Chain::paper();
-    let batch = p.optimize_batch(&states, &chain);
+    let batch = p.optimize_batch(&states, &chain, &Default::default());
     for (state, result) in states.iter().zip(batch) {
         let single = p.optimize(state, &chain)?;
         let result = result?;

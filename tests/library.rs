@@ -139,3 +139,33 @@ fn a_planar_model_on_a_turned_path_is_an_error() -> Result<(), quasistatic::Erro
     assert!(e.to_string().contains("planar"), "{e}");
     Ok(())
 }
+
+/// The threads are the caller's choice, and they change no number: a traversal on one thread
+/// and on a pool of two gives the same report, and a batch the same results as one state at a
+/// time.
+#[test]
+fn the_threads_asked_for_change_no_result() -> Result<(), Box<dyn std::error::Error>> {
+    use quasistatic::prelude::*;
+    let pipeline = Pipeline::load("models/three_wheels.ron")?;
+    let terrain = Terrain::step(0.4, 0.05)?;
+    let path = Path::new(0.0, 0.5, 0.05)?;
+    let chains = [NamedChain::exact(), NamedChain::paper()];
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build()?;
+    let on = |parallelism: Parallelism| {
+        let settings = TraverseSettings::default().with_parallelism(parallelism);
+        pipeline.traverse(&terrain, &path, &chains, &settings)
+    };
+    let one = serde_json::to_string(&on(Parallelism::Sequential)?)?;
+    let two = serde_json::to_string(&on(Parallelism::Pool(std::sync::Arc::new(pool)))?)?;
+    assert_eq!(one, two);
+    let states: Vec<_> = (0..6)
+        .map(|k| pipeline.state(None, &[("pitch", 0.02 * k as f64)]))
+        .collect::<Result<_, _>>()?;
+    let chain = Chain::exact();
+    let batch = pipeline.optimize_batch(&states, &chain, &Parallelism::Sequential);
+    for (state, b) in states.iter().zip(batch) {
+        let single = pipeline.optimize(state, &chain)?;
+        assert_eq!(b?.torques, single.torques);
+    }
+    Ok(())
+}

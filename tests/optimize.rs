@@ -442,7 +442,7 @@ fn batch_runs_equal_single_runs_in_input_order() {
         states.push(p.state(Some("slope10"), &[]).unwrap());
         states.push(p.state(Some("flat"), &[]).unwrap());
         let chain = Chain::paper();
-        let batch = p.optimize_batch(&states, &chain);
+        let batch = p.optimize_batch(&states, &chain, &Default::default());
         assert_eq!(
             batch.len(),
             states.len(),
@@ -518,22 +518,22 @@ fn gradient_descends_from_the_simplex_vertex_to_near_the_optimum() {
         p.state(
             None,
             &[
-                "pitch=0.044264036896565224",
-                "fork=-0.0889992470167818",
-                "delta_front=0.033731199937949555",
-                "delta_middle=0.0738393179693525",
-                "delta_rear=0.006825302761328186",
+                ("pitch", 0.044264036896565224),
+                ("fork", -0.0889992470167818),
+                ("delta_front", 0.033731199937949555),
+                ("delta_middle", 0.0738393179693525),
+                ("delta_rear", 0.006825302761328186),
             ],
         )
         .unwrap(),
         p.state(
             None,
             &[
-                "pitch=0.09101737815794148",
-                "fork=-0.05493138161566633",
-                "delta_front=0.09373221317285216",
-                "delta_middle=0.0977557651117302",
-                "delta_rear=0.09756736546078118",
+                ("pitch", 0.09101737815794148),
+                ("fork", -0.05493138161566633),
+                ("delta_front", 0.09373221317285216),
+                ("delta_middle", 0.0977557651117302),
+                ("delta_rear", 0.09756736546078118),
             ],
         )
         .unwrap(),

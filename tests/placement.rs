@@ -124,13 +124,7 @@ fn shrimp_bogie_links_stay_parallel_to_the_body_vertical() {
     let rover = Rover::new(p.model()).unwrap();
     for angle in [-0.5f64, -0.2, 0.1, 0.35, 0.6] {
         let state = p
-            .state(
-                None,
-                &[
-                    &format!("bogie_left={angle}"),
-                    &format!("bogie_right={}", -angle),
-                ],
-            )
+            .state(None, &[("bogie_left", angle), ("bogie_right", -angle)])
             .unwrap();
         assert!(p.model().closure().residual(&state) < 1e-10);
         let (parts, _) = rover.poses(&state);

@@ -13,7 +13,7 @@ use quasistatic::model::schema::{Axis, DofSpec};
 use quasistatic::model::{ModelBuilder, ModelError, Space, load_file, load_str};
 use quasistatic::optimize::{
     Certificate, Chain, ChainState, ChainStatus, Condition, OptimizeError, Problem, ReportedPoint,
-    Stage, StageError, StageReport, StageStatus,
+    Stage, StageError, StageReport, StageScratch, StageStatus,
 };
 
 fn model_text(name: &str) -> String {
@@ -204,7 +204,12 @@ impl Stage for Liar {
     fn name(&self) -> &str {
         "liar"
     }
-    fn run(&self, problem: &Problem, _state: &ChainState) -> Result<StageReport, StageError> {
+    fn run(
+        &self,
+        problem: &Problem,
+        _state: &ChainState,
+        _scratch: &mut StageScratch,
+    ) -> Result<StageReport, StageError> {
         let mut r = StageReport::with_point(self.name(), problem, vec![1e3; problem.dim()], 0, "");
         r.status = StageStatus::Solved;
         r.certificate = Some(Certificate {
@@ -465,14 +470,14 @@ fn a_slightly_infeasible_lp_point_does_not_end_the_exact_stage() {
         .state(
             None,
             &[
-                "pitch=0.0796765890651007",
-                "roll=0.03798817055868762",
-                "delta_front=-0.09915015406072136",
-                "delta_rear=0.012838361517702998",
-                "delta_left_front=0.0925689298592117",
-                "delta_left_rear=-0.06029121448941876",
-                "delta_right_front=-0.06166233797137358",
-                "delta_right_rear=0.09190067418716052",
+                ("pitch", 0.0796765890651007),
+                ("roll", 0.03798817055868762),
+                ("delta_front", -0.09915015406072136),
+                ("delta_rear", 0.012838361517702998),
+                ("delta_left_front", 0.0925689298592117),
+                ("delta_left_rear", -0.06029121448941876),
+                ("delta_right_front", -0.06166233797137358),
+                ("delta_right_rear", 0.09190067418716052),
             ],
         )
         .unwrap();

@@ -353,14 +353,14 @@ fn exact_chain_solves_where_the_paper_chain_does() {
         .state(
             None,
             &[
-                "pitch=-0.062189140357719636",
-                "roll=-0.0500601855262381",
-                "delta_front=-0.09579285203827902",
-                "delta_rear=-0.3256965300860164",
-                "delta_left_front=-0.16118217157573245",
-                "delta_left_rear=-0.1844852431528904",
-                "delta_right_front=0.05119758766861482",
-                "delta_right_rear=-0.384440529994094",
+                ("pitch", -0.062189140357719636),
+                ("roll", -0.0500601855262381),
+                ("delta_front", -0.09579285203827902),
+                ("delta_rear", -0.3256965300860164),
+                ("delta_left_front", -0.16118217157573245),
+                ("delta_left_rear", -0.1844852431528904),
+                ("delta_right_front", 0.05119758766861482),
+                ("delta_right_rear", -0.384440529994094),
             ],
         )
         .unwrap();

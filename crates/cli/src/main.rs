@@ -234,7 +234,12 @@ fn load(c: &Common) -> Result<(Pipeline, State)> {
         }
     }
     let pipeline = Pipeline::load_with(&c.model, &parameters)?;
-    let sets: Vec<&str> = c.set.iter().map(String::as_str).collect();
-    let state = pipeline.state(c.state.as_deref(), &sets)?;
+    // `--set VAR=VALUE` is the command line's syntax; the library takes numbers.
+    let model = pipeline.model();
+    let mut state = model.state(c.state.as_deref())?;
+    for assignment in &c.set {
+        model.assign(&mut state, assignment)?;
+    }
+    model.close(&mut state)?;
     Ok((pipeline, state))
 }

@@ -509,8 +509,18 @@ impl Model {
     /// Checks that every value of a state is a finite number and that its kinematic loops are
     /// closed ([`ClosurePlan::check`](crate::closure::ClosurePlan::check)).
     pub fn check_state(&self, state: &State) -> Result<(), ModelError> {
+        self.check_state_in(state, &mut crate::closure::ClosureScratch::default())
+    }
+
+    /// [`Model::check_state`] in the closure check's buffers `buffers` (see
+    /// [`ClosurePlan::check_in`](crate::closure::ClosurePlan::check_in)).
+    pub fn check_state_in(
+        &self,
+        state: &State,
+        buffers: &mut crate::closure::ClosureScratch,
+    ) -> Result<(), ModelError> {
         self.check_values(state)?;
-        self.closure.check(self, state)
+        self.closure.check_in(self, state, buffers)
     }
 
     /// Solves the kinematic loops at `state` for their dependent angles (see

@@ -45,6 +45,7 @@ pub use run::{
     Verification, optimize, optimize_in, problem_at,
 };
 pub use stages::{
-    Certificate, ChainState, LpBackend, Stage, StageError, StageReport, StageSettings, StageStatus,
+    Certificate, ChainState, LpBackend, Stage, StageError, StageReport, StageScratch,
+    StageSettings, StageStatus,
 };
-pub use workspace::Workspace;
+pub use workspace::{Workspace, WorkspacePool};

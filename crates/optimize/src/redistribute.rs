@@ -10,7 +10,7 @@
 //! wedging ratio.
 
 use crate::problem::{Affine, Constraint, Problem};
-use crate::stages::{ChainState, Exact, Stage};
+use crate::stages::{ChainState, Exact, Stage, StageScratch};
 
 /// A basis of the directions of `z` along which no motor torque changes (orthonormal), empty
 /// when every coordinate of `z` is pinned by the torques (the isostatic case).
@@ -46,13 +46,18 @@ pub(crate) fn self_stress_basis(problem: &Problem) -> Vec<Vec<f64>> {
 
 /// `z0` with its self-stress (along `basis`) chosen for the least slip ratio, the torques
 /// unchanged; `None` when that is no better than `z0` or fails (then `z0` stands).
-pub(crate) fn redistribute(problem: &Problem, basis: &[Vec<f64>], z0: &[f64]) -> Option<Vec<f64>> {
+pub(crate) fn redistribute(
+    problem: &Problem,
+    basis: &[Vec<f64>],
+    z0: &[f64],
+    scratch: &mut StageScratch,
+) -> Option<Vec<f64>> {
     if basis.is_empty() || z0.len() != problem.dim {
         return None;
     }
     let restricted = restrict(problem, basis, z0);
     let report = Exact::default()
-        .run(&restricted, &ChainState::default())
+        .run(&restricted, &ChainState::default(), scratch)
         .ok()?;
     let w = report.point?;
     let mut z = z0.to_vec();

@@ -4,7 +4,9 @@
 
 use crate::chain::{Chain, ChainSettings, Condition, OptimizeError};
 use crate::problem::Problem;
-use crate::stages::{Certificate, ChainState, Exact, Stage, StageReport, StageStatus, accept};
+use crate::stages::{
+    Certificate, ChainState, Exact, Stage, StageReport, StageScratch, StageStatus, accept,
+};
 use crate::violation::least_violation;
 use crate::workspace::{Current, Workspace};
 use quasistatic_model::{Model, State};
@@ -187,6 +189,7 @@ fn run_chain(
     reduced: &ReducedSystem,
     chain: &Chain,
     with_reference: bool,
+    scratch: &mut StageScratch,
 ) -> Result<(ChainState, Vec<StageReport>), OptimizeError> {
     let mut state = ChainState::default();
     let mut reports = Vec::new();
@@ -207,10 +210,10 @@ fn run_chain(
             continue;
         }
         let t = Instant::now();
-        let mut r = step.stage.run(problem, &state)?;
+        let mut r = step.stage.run(problem, &state, scratch)?;
         if !step.certifies
             && let Some(z) = &r.point
-            && let Some(better) = crate::redistribute::redistribute(problem, &stress, z)
+            && let Some(better) = crate::redistribute::redistribute(problem, &stress, z, scratch)
         {
             r.objective = Some(problem.objective(&better));
             if r.status == StageStatus::Invalid {
@@ -237,7 +240,7 @@ fn run_chain(
     }
     if with_reference && state.reference.is_none() {
         let t = Instant::now();
-        let mut r = Exact::default().run(problem, &state)?;
+        let mut r = Exact::default().run(problem, &state, scratch)?;
         r.micros = t.elapsed().as_secs_f64() * 1e6;
         r.name = "exact (reference)".into();
         if let Some(c) = &mut r.certificate {
@@ -288,12 +291,6 @@ struct Solved {
     reports: Vec<StageReport>,
 }
 
-thread_local! {
-    /// [`optimize`]'s workspace on this thread (a nested call, as for the rolling reference,
-    /// uses a fresh one).
-    static WORKSPACE: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::new());
-}
-
 /// Runs `chain` on `model` at `state`.
 ///
 /// When the model's contacts give rolling-resistance data, the Hertz-Foeppl torque
@@ -314,15 +311,12 @@ pub fn optimize(
     state: &State,
     chain: &Chain,
 ) -> Result<ChainReport, OptimizeError> {
-    WORKSPACE.with(|ws| match ws.try_borrow_mut() {
-        Ok(mut ws) => optimize_in(&mut ws, model, plan, state, chain),
-        Err(_) => optimize_in(&mut Workspace::new(), model, plan, state, chain),
-    })
+    optimize_in(&mut Workspace::new(), model, plan, state, chain)
 }
 
 /// [`optimize`] with the per-state buffers of `workspace` (reuse it for every state of a model:
-/// the reduction, the solution space and the torque problem then allocate nothing after the
-/// first state). [`optimize`] keeps such a workspace per thread by itself.
+/// the reduction, the solution space, the torque problem and the stages' solvers then allocate
+/// nothing after the first state). [`optimize`] makes a fresh workspace for its one state.
 pub fn optimize_in(
     workspace: &mut Workspace,
     model: &Model,
@@ -341,6 +335,9 @@ pub fn optimize_in(
     let mut rolling_report = None;
     let mut previous_change = f64::INFINITY;
     let mut iterations = 0;
+    // The stages' buffers leave the workspace while its problems are lent to them (an error
+    // drops them: the next state grows new ones).
+    let mut scratch = workspace.take_stage_scratch();
     let solved = loop {
         let (problem, reduced) = workspace.build(model, plan, state, &rho, &chain.settings)?;
         // Without rolling resistance the reference is of this very problem; with it, the
@@ -350,6 +347,7 @@ pub fn optimize_in(
             reduced,
             chain,
             chain.settings.reference && bases.is_empty(),
+            &mut scratch,
         )?;
         iterations += 1;
         let solved = Solved { state: cs, reports };
@@ -395,6 +393,7 @@ pub fn optimize_in(
             .map(|((_, base, _), n)| base * n.sqrt())
             .collect();
     };
+    workspace.put_stage_scratch(scratch);
     let converged = rolling_report.as_ref().is_none_or(|r| r.converged);
     let mut solved = solved;
     // With rolling resistance a chain's own certificate (an exact stage's) is of its last

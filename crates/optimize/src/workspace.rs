@@ -3,6 +3,7 @@
 
 use crate::chain::{ChainSettings, OptimizeError};
 use crate::problem::{Problem, SlipMeasure};
+use crate::stages::StageScratch;
 use quasistatic_model::{Model, State};
 use quasistatic_statics::{
     RecoveryScratch, ReducedSystem, ReductionPlan, ReductionWorkspace, SolutionScratch,
@@ -10,8 +11,8 @@ use quasistatic_statics::{
 };
 
 /// The per-state buffers of one thread: pass the same workspace for every state of a model
-/// ([`Workspace::problem_at`], [`crate::optimize_in`]). [`crate::optimize`] keeps one per
-/// thread by itself, so a batch over rayon's threads shares nothing between them.
+/// ([`Workspace::problem_at`], [`crate::optimize_in`]); a batch over several threads gives
+/// each thread its own.
 ///
 /// ```
 /// use quasistatic_model::examples::TWO_WHEELS;
@@ -39,6 +40,8 @@ pub struct Workspace {
     /// The verification's buffers: every unknown, and the recovery's scratch.
     full: Vec<f64>,
     recovery: RecoveryScratch,
+    /// The stages' solvers.
+    stages: StageScratch,
 }
 
 impl Workspace {
@@ -103,6 +106,16 @@ impl Workspace {
         Ok((problem, reduced))
     }
 
+    /// The stages' buffers, taken out while a problem of this workspace is lent to them.
+    pub(crate) fn take_stage_scratch(&mut self) -> StageScratch {
+        std::mem::take(&mut self.stages)
+    }
+
+    /// Gives the stages' buffers back.
+    pub(crate) fn put_stage_scratch(&mut self, scratch: StageScratch) {
+        self.stages = scratch;
+    }
+
     /// The problem and reduced system of the last successful [`Workspace::build`], with the
     /// verification's buffers.
     pub(crate) fn current(&mut self) -> Option<Current<'_>> {
@@ -112,6 +125,38 @@ impl Workspace {
             full: &mut self.full,
             recovery: &mut self.recovery,
         })
+    }
+}
+
+/// Workspaces kept for reuse by whoever optimises on several threads (a pipeline, a
+/// traversal): each call borrows one for its state and gives it back, so that a batch grows
+/// as many as it runs at once and allocates nothing per state after that. Nothing is kept per
+/// thread; a clone starts empty.
+#[derive(Debug, Default)]
+pub struct WorkspacePool(std::sync::Mutex<Vec<Workspace>>);
+
+impl Clone for WorkspacePool {
+    fn clone(&self) -> Self {
+        WorkspacePool::default()
+    }
+}
+
+impl WorkspacePool {
+    /// An empty pool.
+    pub fn new() -> WorkspacePool {
+        WorkspacePool::default()
+    }
+
+    /// Runs `f` with a workspace of the pool (a new one when all are in use).
+    pub fn with<T>(&self, f: impl FnOnce(&mut Workspace) -> T) -> T {
+        let taken = self.0.lock().ok().and_then(|mut kept| kept.pop());
+        let mut workspace = taken.unwrap_or_default();
+        let result = f(&mut workspace);
+        // A poisoned lock (a panic elsewhere) only loses the buffers.
+        if let Ok(mut kept) = self.0.lock() {
+            kept.push(workspace);
+        }
+        result
     }
 }
 

@@ -15,6 +15,7 @@
 
 mod lift;
 pub mod mjcf;
+mod parallel;
 mod path;
 mod place;
 mod report;
@@ -25,6 +26,7 @@ mod traverse;
 
 /// The matrix type of poses (nalgebra's).
 pub use nalgebra::{Matrix3, Vector3};
+pub use parallel::Parallelism;
 pub use path::{NamedChain, Path, PathError, TraverseSettings};
 pub use place::{
     GAP_TOLERANCE, MAX_STATIONS, PlaceFailure, Placement, Station, Touch, WheelPlacement, place,

@@ -175,8 +175,8 @@ impl NamedChain {
     }
 }
 
-/// How a traversal treats lift-off and contact events.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// How a traversal treats lift-off and contact events, and the threads it runs on.
+#[derive(Debug, Clone)]
 #[non_exhaustive]
 pub struct TraverseSettings {
     /// The normal force a wheel must be able to carry to stay down, N: a wheel whose normal
@@ -186,6 +186,8 @@ pub struct TraverseSettings {
     /// Add the positions just after every contact event, so that the required friction does
     /// not miss a peak between stations (default: true).
     pub events: bool,
+    /// The threads the positions are optimised on (default: rayon's global pool).
+    pub parallelism: crate::Parallelism,
 }
 
 impl Default for TraverseSettings {
@@ -193,6 +195,7 @@ impl Default for TraverseSettings {
         TraverseSettings {
             lift_n_min: None,
             events: true,
+            parallelism: crate::Parallelism::default(),
         }
     }
 }
@@ -202,6 +205,14 @@ impl TraverseSettings {
     pub fn with_lift_n_min(self, n_min: f64) -> TraverseSettings {
         TraverseSettings {
             lift_n_min: Some(n_min),
+            ..self
+        }
+    }
+
+    /// The settings with the positions optimised on `parallelism`.
+    pub fn with_parallelism(self, parallelism: crate::Parallelism) -> TraverseSettings {
+        TraverseSettings {
+            parallelism,
             ..self
         }
     }

@@ -66,9 +66,13 @@ impl SubModel {
 /// shared by the threads of a sweep. A model is known by its fingerprint (a hash of its whole
 /// schema, every parameter value included), so that one cache shared by the variants of a
 /// design never hands one variant another's sub-model.
+///
+/// It also keeps the workspaces the chains run in ([`LiftCache::workspaces`]), so that the
+/// positions of a sweep reuse their solvers' buffers instead of keeping them per thread.
 #[derive(Default)]
 pub struct LiftCache {
     map: Mutex<HashMap<SubModelKey, Arc<SubModel>>>,
+    workspaces: quasistatic_optimize::WorkspacePool,
 }
 
 impl std::fmt::Debug for LiftCache {
@@ -87,6 +91,11 @@ impl LiftCache {
     /// An empty cache.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// The workspaces the chains of a traversal run in.
+    pub fn workspaces(&self) -> &quasistatic_optimize::WorkspacePool {
+        &self.workspaces
     }
 
     /// The sub-model of `model` without the contacts `removed` and with a second contact for

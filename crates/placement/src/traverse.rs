@@ -11,7 +11,7 @@ use crate::report::{
 use crate::rover::Rover;
 use crate::submodel::LiftCache;
 use quasistatic_model::{Model, State};
-use quasistatic_optimize::{Chain, optimize};
+use quasistatic_optimize::{Chain, optimize_in};
 use quasistatic_statics::ReductionPlan;
 use quasistatic_terrain::Terrain;
 use std::collections::BTreeMap;
@@ -266,7 +266,11 @@ impl Traversal<'_> {
             .iter()
             .map(|(name, chain)| {
                 let measure = chain.settings.measure.name();
-                let strategy = match optimize(model, plan, state, chain) {
+                let run = self
+                    .lifts
+                    .workspaces()
+                    .with(|ws| optimize_in(ws, model, plan, state, chain));
+                let strategy = match run {
                     Ok(r) => StrategyReport::of(&r, measure),
                     Err(e) => StrategyReport::error(measure, e.to_string()),
                 };
@@ -332,10 +336,22 @@ impl Traversal<'_> {
         }
     }
 
-    /// Sweeps `stations`: placements in order, then the positions on all cores. A station
-    /// where the terrain refuses a wheel (off the terrain, a rover wider than a height map) is
-    /// an error naming it, not a position.
+    /// Sweeps `stations`: placements in order, then the positions on the settings' threads
+    /// ([`crate::TraverseSettings::parallelism`]). A station where the terrain refuses a wheel
+    /// (off the terrain, a rover wider than a height map) is an error naming it, not a
+    /// position.
     pub fn run(
+        &self,
+        stations: &[Station],
+        progress: &(dyn Fn() + Sync),
+    ) -> Result<TraverseReport, crate::PlaceFailure> {
+        self.settings
+            .parallelism
+            .install(|| self.run_here(stations, progress))
+    }
+
+    /// [`Traversal::run`] on the current rayon pool.
+    fn run_here(
         &self,
         stations: &[Station],
         progress: &(dyn Fn() + Sync),

@@ -431,20 +431,23 @@ impl PyPipeline {
         Ok(d)
     }
 
-    /// `optimize` over many states in parallel (all cores, the GIL released); results keep
-    /// the input order. The first state that cannot be optimised raises.
-    #[pyo3(signature = (states, chain = "paper", measure = None))]
+    /// `optimize` over many states in parallel (the GIL released): on every core, or on
+    /// `threads` threads; results keep the input order. The first state that cannot be
+    /// optimised raises.
+    #[pyo3(signature = (states, chain = "paper", measure = None, threads = None))]
     fn optimize_batch(
         &self,
         py: Python<'_>,
         states: Vec<PyRef<'_, PyState>>,
         chain: &str,
         measure: Option<&str>,
+        threads: Option<usize>,
     ) -> PyResult<Vec<PyOptimizeResult>> {
         let chain = with_measure(chain_of(py, chain, None)?, measure)?;
+        let parallelism = parallelism_of(threads)?;
         // Borrowed, not copied: the Python objects stay alive for the call.
         let states: Vec<&State> = states.iter().map(|s| &s.inner).collect();
-        let reports = py.detach(|| self.inner.optimize_batch(&states, &chain));
+        let reports = py.detach(|| self.inner.optimize_batch(&states, &chain, &parallelism));
         reports
             .into_iter()
             .map(|r| r.map(|report| PyOptimizeResult { report }).or_raise(py))
@@ -752,4 +755,24 @@ fn quasistatic_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ChainError", py.get_type::<ChainError>())?;
     m.add("PlacementError", py.get_type::<PlacementError>())?;
     Ok(())
+}
+
+/// The threads of a batch: every core (`None`), or `threads` of them.
+fn parallelism_of(threads: Option<usize>) -> PyResult<quasistatic::Parallelism> {
+    match threads {
+        None => Ok(quasistatic::Parallelism::Global),
+        Some(0) => Err(pyo3::exceptions::PyValueError::new_err(
+            "threads is 0: give at least 1, or None for every core",
+        )),
+        Some(1) => Ok(quasistatic::Parallelism::Sequential),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map(|pool| quasistatic::Parallelism::Pool(std::sync::Arc::new(pool)))
+            .map_err(|e| {
+                pyo3::exceptions::PyRuntimeError::new_err(format!(
+                    "cannot start a pool of {n} threads: {e}"
+                ))
+            }),
+    }
 }

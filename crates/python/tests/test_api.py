@@ -38,6 +38,12 @@ def test_a_batch_equals_the_states_one_by_one():
     one = [p.optimize(s, chain="exact") for s in states]
     assert [(b.status, b.max_ratio, b.torques) for b in batch] == [(o.status, o.max_ratio, o.torques) for o in one]
     assert all(b.status == "solved" for b in batch)
+    # The same results on the threads asked for; no thread at all is refused.
+    for threads in (1, 2):
+        on = p.optimize_batch(states, chain="exact", threads=threads)
+        assert [(b.status, b.max_ratio, b.torques) for b in on] == [(o.status, o.max_ratio, o.torques) for o in one]
+    with pytest.raises(ValueError, match="threads is 0"):
+        p.optimize_batch(states, chain="exact", threads=0)
 
 
 def test_bench_times_the_reduction_and_the_chain():

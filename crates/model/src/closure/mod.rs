@@ -33,7 +33,7 @@ use crate::schema::Space;
 
 pub(crate) mod solve;
 
-pub use solve::{ClosureFailure, ClosureReport};
+pub use solve::{ClosureFailure, ClosureReport, ClosureScratch};
 
 /// Largest closure residual (m, or the sine of an angle) of a state that counts as closed.
 pub const CLOSURE_TOLERANCE: f64 = 1e-9;

@@ -14,6 +14,14 @@ const MAX_ITERATIONS: usize = 60;
 /// loop that is not at a dead point.
 const SINGULAR: f64 = 1e-9;
 
+/// The buffers of a closure check: kept by a caller that checks state after state (the
+/// reduction's workspace), so that the check allocates nothing after the first state.
+#[derive(Debug, Clone, Default)]
+pub struct ClosureScratch {
+    scratch: Vec<f64>,
+    out: Vec<f64>,
+}
+
 /// How a closure went.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ClosureReport {
@@ -117,25 +125,13 @@ impl LoopGroup {
         out
     }
 
-    /// Largest closure residual at `values`.
-    ///
-    /// Evaluated in buffers kept per thread: this check runs for every state the statics
-    /// reduce, whose per-state path allocates nothing after the first state.
-    pub fn residual(&self, values: &[f64]) -> f64 {
-        thread_local! {
-            static BUFFERS: std::cell::RefCell<(Vec<f64>, Vec<f64>)> =
-                const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
-        }
-        BUFFERS.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut buffers) => {
-                let (scratch, out) = &mut *buffers;
-                self.tape.scratch_into(scratch);
-                out.resize(self.tape.len(), 0.0);
-                self.tape.eval_into(values, scratch, out);
-                max_abs(&out[..self.equations])
-            }
-            Err(_) => max_abs(&self.evaluate(values).residuals),
-        })
+    /// Largest closure residual at `values`, evaluated in `buffers`.
+    pub fn residual(&self, values: &[f64], buffers: &mut ClosureScratch) -> f64 {
+        let ClosureScratch { scratch, out } = buffers;
+        self.tape.scratch_into(scratch);
+        out.resize(self.tape.len(), 0.0);
+        self.tape.eval_into(values, scratch, out);
+        max_abs(&out[..self.equations])
     }
 
     /// Solves for the dependent angles in `values` (warm-started from their values there) by
@@ -288,7 +284,9 @@ impl ClosurePlan {
                 Ok(it) => report.iterations += it,
                 Err(failure) => return Err(failure_error(model, g, failure, &values)),
             }
-            report.residual = report.residual.max(g.residual(&values));
+            report.residual = report
+                .residual
+                .max(g.residual(&values, &mut ClosureScratch::default()));
         }
         state.values = values;
         Ok(report)
@@ -296,9 +294,10 @@ impl ClosurePlan {
 
     /// The largest closure residual at `state` (0 without moving loops).
     pub fn residual(&self, state: &State) -> f64 {
+        let mut buffers = ClosureScratch::default();
         self.groups
             .iter()
-            .map(|g| g.residual(&state.values))
+            .map(|g| g.residual(&state.values, &mut buffers))
             .fold(
                 0.0,
                 |a: f64, x| if x.is_nan() { f64::NAN } else { a.max(x) },
@@ -307,8 +306,19 @@ impl ClosurePlan {
 
     /// Checks that `state` is closed (within [`CLOSURE_TOLERANCE`]).
     pub fn check(&self, model: &Model, state: &State) -> Result<(), ModelError> {
+        self.check_in(model, state, &mut ClosureScratch::default())
+    }
+
+    /// [`ClosurePlan::check`] in the buffers of `buffers` (kept by a caller that checks state
+    /// after state, such as the reduction's workspace, so that the check allocates nothing).
+    pub fn check_in(
+        &self,
+        model: &Model,
+        state: &State,
+        buffers: &mut ClosureScratch,
+    ) -> Result<(), ModelError> {
         for g in &self.groups {
-            let r = g.residual(&state.values);
+            let r = g.residual(&state.values, buffers);
             if !(r <= CLOSURE_TOLERANCE) {
                 return Err(ModelError::state(
                     format!(

@@ -1,8 +1,6 @@
 //! The equal-torques stage: every motor gives the same torque (the start of the paper's chain).
 
-use super::{
-    ChainState, MinNormSolver, Stage, StageError, StageReport, StageSettings, StageStatus,
-};
+use super::{ChainState, Stage, StageError, StageReport, StageScratch, StageSettings, StageStatus};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
 
@@ -22,7 +20,12 @@ impl Stage for EqualTorques {
         "equal_torques"
     }
 
-    fn run(&self, problem: &Problem, _state: &ChainState) -> Result<StageReport, StageError> {
+    fn run(
+        &self,
+        problem: &Problem,
+        _state: &ChainState,
+        scratch: &mut StageScratch,
+    ) -> Result<StageReport, StageError> {
         let d = problem.dim;
         let k = problem.motors.len();
         if k == 0 {
@@ -45,10 +48,9 @@ impl Stage for EqualTorques {
             .collect();
         let mut z = Vec::new();
         if d > 0 {
-            MinNormSolver::with_thread_solver(|solver| {
-                solver.refactor(rows.chunks_exact(d), d);
-                solver.solve_into(&rhs, &mut z);
-            });
+            let solver = &mut scratch.min_norm;
+            solver.refactor(rows.chunks_exact(d), d);
+            solver.solve_into(&rhs, &mut z);
         }
         let residual = if d == 0 {
             rhs.iter().map(|b| b.abs()).fold(0.0, f64::max)

@@ -3,7 +3,7 @@
 use super::level::{LevelSolver, LpBackend};
 use super::{
     Certificate, ChainState, EqualTorques, FixedPoint, Gradient, Simplex, Stage, StageError,
-    StageReport, StageSettings, StageStatus,
+    StageReport, StageScratch, StageSettings, StageStatus,
 };
 use crate::conic::ConicStatus;
 use crate::dual::{BoundKind, LevelDual};
@@ -76,14 +76,18 @@ impl Exact {
         state: &ChainState,
         solves: &mut usize,
         level: &mut LevelSolver,
+        scratch: &mut StageScratch,
     ) -> Result<Start, StageError> {
         if let Some(z) = state.valid_point() {
             return Ok(Start::Point(z.to_vec()));
         }
-        let equal = EqualTorques::default().run(problem, &ChainState::default())?;
+        let equal = EqualTorques::default().run(problem, &ChainState::default(), scratch)?;
         if let Some(p) = equal.point.filter(|p| problem.is_valid(p)) {
-            let fixed =
-                FixedPoint::default().run(problem, &ChainState::starting_at(problem, p.clone()))?;
+            let fixed = FixedPoint::default().run(
+                problem,
+                &ChainState::starting_at(problem, p.clone()),
+                scratch,
+            )?;
             let best = match fixed.point {
                 Some(q)
                     if problem.is_valid(&q) && problem.objective(&q) <= problem.objective(&p) =>
@@ -101,7 +105,7 @@ impl Exact {
             Some(sol) if sol.status == ConicStatus::Solved => (StageStatus::Solved, Some(sol.x)),
             Some(sol) if sol.status == ConicStatus::Infeasible => (StageStatus::Infeasible, None),
             _ => {
-                let simplex = Simplex::default().run(problem, &ChainState::default())?;
+                let simplex = Simplex::default().run(problem, &ChainState::default(), scratch)?;
                 (simplex.status, simplex.point)
             }
         };
@@ -110,7 +114,11 @@ impl Exact {
                 // A simplex vertex can be far from the optimum (a wheel at N_min); a few cheap
                 // descent steps save Dinkelbach iterations.
                 let descended = Gradient::default()
-                    .run(problem, &ChainState::starting_at(problem, p.clone()))?
+                    .run(
+                        problem,
+                        &ChainState::starting_at(problem, p.clone()),
+                        scratch,
+                    )?
                     .point;
                 return Ok(Start::Point(match descended {
                     Some(q)
@@ -155,21 +163,21 @@ impl Stage for Exact {
         "exact"
     }
 
-    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
+    fn run(
+        &self,
+        problem: &Problem,
+        state: &ChainState,
+        scratch: &mut StageScratch,
+    ) -> Result<StageReport, StageError> {
         self.0.check(self.name())?;
-        // One dense solver per thread, its buffers kept from state to state.
-        LEVEL.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut level) => {
-                level.reset(self.0.lp);
-                self.run_with(problem, state, &mut level)
-            }
-            Err(_) => self.run_with(problem, state, &mut LevelSolver::new(self.0.lp)),
-        })
+        // The dense solver's buffers are kept in the scratch from state to state; the stages
+        // the start runs use the rest of it.
+        let mut level = std::mem::take(&mut scratch.level);
+        level.reset(self.0.lp);
+        let report = self.run_with(problem, state, &mut level, scratch);
+        scratch.level = level;
+        report
     }
-}
-
-thread_local! {
-    static LEVEL: std::cell::RefCell<LevelSolver> = std::cell::RefCell::new(LevelSolver::default());
 }
 
 impl Exact {
@@ -178,11 +186,12 @@ impl Exact {
         problem: &Problem,
         state: &ChainState,
         level: &mut LevelSolver,
+        scratch: &mut StageScratch,
     ) -> Result<StageReport, StageError> {
         let s = &self.0;
         let d = problem.dim;
         let mut solves = 0;
-        let mut z = match Exact::start(problem, state, &mut solves, level)? {
+        let mut z = match Exact::start(problem, state, &mut solves, level, scratch)? {
             Start::Point(z) => z,
             Start::Infeasible(note) => {
                 return Ok(StageReport {

@@ -1,9 +1,7 @@
 //! The fixed-point stage (the paper's Fig. 8): forces from the torques, an average friction
 //! coefficient from the forces, tractions from it, torques from the tractions, again.
 
-use super::{
-    ChainState, MinNormSolver, Stage, StageError, StageReport, StageSettings, StageStatus,
-};
+use super::{ChainState, Stage, StageError, StageReport, StageScratch, StageSettings, StageStatus};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
 
@@ -49,7 +47,12 @@ impl Stage for FixedPoint {
         "fixed_point"
     }
 
-    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
+    fn run(
+        &self,
+        problem: &Problem,
+        state: &ChainState,
+        scratch: &mut StageScratch,
+    ) -> Result<StageReport, StageError> {
         self.0.check(self.name())?;
         let Some(mut z) = state.current().map(<[f64]>::to_vec) else {
             return Ok(StageReport::new(
@@ -64,7 +67,7 @@ impl Stage for FixedPoint {
         let mut converged = false;
         // The tractions' gradients stay: factored once (in this thread's solver), solved at
         // each iteration.
-        let diverged = MinNormSolver::with_thread_solver(|solver| {
+        let diverged = (|solver: &mut super::MinNormSolver| {
             solver.refactor(problem.wheels.iter().map(|w| w.tangential.g.as_slice()), d);
             let (mut n, mut rhs, mut next) = (Vec::new(), Vec::new(), Vec::new());
             for _ in 0..self.0.iterations {
@@ -103,7 +106,7 @@ impl Stage for FixedPoint {
                 }
             }
             false
-        });
+        })(&mut scratch.min_norm);
         if diverged {
             let mut r = StageReport::with_point(
                 self.name(),

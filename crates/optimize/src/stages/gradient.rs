@@ -1,7 +1,7 @@
 //! The gradient stage: steepest descent of the slip measure from a valid start, inside the
 //! constraints, with the exact descent direction at kinks.
 
-use super::{ChainState, Stage, StageError, StageReport, StageSettings, StageStatus};
+use super::{ChainState, Stage, StageError, StageReport, StageScratch, StageSettings, StageStatus};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
 
@@ -51,7 +51,12 @@ impl Stage for Gradient {
         "gradient"
     }
 
-    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
+    fn run(
+        &self,
+        problem: &Problem,
+        state: &ChainState,
+        scratch: &mut StageScratch,
+    ) -> Result<StageReport, StageError> {
         let s = &self.0;
         s.check(self.name())?;
         let Some(z0) = state.valid_point().map(<[f64]>::to_vec) else {
@@ -68,15 +73,7 @@ impl Stage for Gradient {
             r.status = StageStatus::Solved;
             return Ok(r);
         }
-        // This thread's buffers (fresh ones if they are in use further up the stack).
-        thread_local! {
-            static BUFFERS: std::cell::RefCell<Buffers> =
-                std::cell::RefCell::new(Buffers::default());
-        }
-        let descent = BUFFERS.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut buffers) => self.descend(problem, &mut z, f, &mut buffers),
-            Err(_) => self.descend(problem, &mut z, f, &mut Buffers::default()),
-        });
+        let descent = self.descend(problem, &mut z, f, &mut scratch.gradient);
         let mut r =
             StageReport::with_point(self.name(), problem, z, descent.iterations, descent.note);
         if r.status == StageStatus::Solved {
@@ -89,7 +86,7 @@ impl Stage for Gradient {
 /// The gradient stage's buffers: the active gradients and the constraint normals (flat, `d`
 /// entries each), the direction, the trial point, the hull's.
 #[derive(Debug, Default)]
-struct Buffers {
+pub(crate) struct Buffers {
     grads: Vec<f64>,
     cone: Vec<f64>,
     h: Vec<f64>,

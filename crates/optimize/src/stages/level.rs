@@ -63,6 +63,7 @@ pub(crate) struct LevelSolver {
 }
 
 impl LevelSolver {
+    #[cfg(test)]
     /// A solver using `backend`.
     pub(crate) fn new(backend: LpBackend) -> Self {
         LevelSolver {

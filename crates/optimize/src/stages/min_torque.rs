@@ -1,6 +1,8 @@
 //! The minimum-torque stage: least total torque with the slip ratio kept below a bound.
 
-use super::{ChainState, Exact, Stage, StageError, StageReport, StageSettings, StageStatus};
+use super::{
+    ChainState, Exact, Stage, StageError, StageReport, StageScratch, StageSettings, StageStatus,
+};
 use crate::conic::ConicStatus;
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -35,7 +37,12 @@ impl Stage for MinTorque {
         "min_torque"
     }
 
-    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError> {
+    fn run(
+        &self,
+        problem: &Problem,
+        state: &ChainState,
+        scratch: &mut StageScratch,
+    ) -> Result<StageReport, StageError> {
         let d = problem.dim;
         let mut solves = 0;
         self.0.check(self.name())?;
@@ -45,7 +52,7 @@ impl Stage for MinTorque {
                 let upper = match state.reference() {
                     Some(c) => Some(c.upper),
                     None => {
-                        let r = Exact::default().run(problem, state)?;
+                        let r = Exact::default().run(problem, state, scratch)?;
                         solves += r.iterations;
                         r.certificate.map(|c| c.upper)
                     }

@@ -246,7 +246,9 @@ impl ChainState {
 /// [`StageStatus`], not an error; return `Err` only for bad settings.
 ///
 /// ```
-/// use quasistatic_optimize::{Chain, ChainState, Condition, Problem, Stage, StageError, StageReport};
+/// use quasistatic_optimize::{
+///     Chain, ChainState, Condition, Problem, Stage, StageError, StageReport, StageScratch,
+/// };
 ///
 /// /// Starts from zero torque perturbation: `z = 0`.
 /// struct Zero;
@@ -255,7 +257,12 @@ impl ChainState {
 ///     fn name(&self) -> &str {
 ///         "zero"
 ///     }
-///     fn run(&self, problem: &Problem, _state: &ChainState) -> Result<StageReport, StageError> {
+///     fn run(
+///         &self,
+///         problem: &Problem,
+///         _state: &ChainState,
+///         _scratch: &mut StageScratch,
+///     ) -> Result<StageReport, StageError> {
 ///         Ok(StageReport::with_point(self.name(), problem, vec![0.0; problem.dim()], 0, "z = 0"))
 ///     }
 /// }
@@ -267,8 +274,34 @@ impl ChainState {
 pub trait Stage: Send + Sync {
     /// Name shown in reports.
     fn name(&self) -> &str;
-    /// Runs on `problem`, reading `state`; returns the stage's report with its point, if any.
-    fn run(&self, problem: &Problem, state: &ChainState) -> Result<StageReport, StageError>;
+    /// Runs on `problem`, reading `state`, in the buffers of `scratch` (lent by the chain's
+    /// runner, kept from state to state; a stage of one's own may ignore it); returns the
+    /// stage's report with its point, if any.
+    fn run(
+        &self,
+        problem: &Problem,
+        state: &ChainState,
+        scratch: &mut StageScratch,
+    ) -> Result<StageReport, StageError>;
+}
+
+/// The buffers the built-in stages work in: the chain's runner keeps one in its
+/// [`crate::Workspace`] and lends it to every stage, so that a chain allocates nothing in its
+/// solvers after the first state, and nothing is kept per thread behind the caller's back. A
+/// stage that runs another passes it on; where two need the same buffer at once, the inner
+/// one works in fresh buffers.
+#[derive(Debug, Default)]
+pub struct StageScratch {
+    pub(crate) min_norm: MinNormSolver,
+    pub(crate) gradient: gradient::Buffers,
+    pub(crate) level: level::LevelSolver,
+}
+
+impl StageScratch {
+    /// Empty buffers; they grow on the first state.
+    pub fn new() -> StageScratch {
+        StageScratch::default()
+    }
 }
 
 /// Accepts a stage's point into the chain state, after checking it: a valid point replaces an
@@ -313,8 +346,7 @@ pub(crate) fn accept(problem: &Problem, state: &mut ChainState, report: &mut Sta
 
 /// Least squares for one small (possibly under- or over-determined) matrix and several
 /// right-hand sides, the matrix factored once; NaN when the data are not finite.
-/// [`MinNormSolver::with_thread_solver`] lends one kept per thread, whose buffers are reused
-/// from state to state.
+/// A [`StageScratch`] keeps one, whose buffers are reused from state to state.
 #[derive(Debug, Default)]
 pub(crate) struct MinNormSolver {
     d: usize,
@@ -339,18 +371,6 @@ impl MinNormSolver {
         if self.factored {
             self.factor.refactor(rows, d);
         }
-    }
-
-    /// Runs `f` with this thread's solver (a fresh one if it is in use further up the stack).
-    pub(crate) fn with_thread_solver<T>(f: impl FnOnce(&mut MinNormSolver) -> T) -> T {
-        thread_local! {
-            static SOLVER: std::cell::RefCell<MinNormSolver> =
-                std::cell::RefCell::new(MinNormSolver::default());
-        }
-        SOLVER.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut solver) => f(&mut solver),
-            Err(_) => f(&mut MinNormSolver::default()),
-        })
     }
 
     /// The solution for `rhs` into `x` (resized to the number of unknowns): zeros without
@@ -390,28 +410,22 @@ mod tests {
     use super::MinNormSolver;
 
     #[test]
-    fn the_thread_solver_lends_a_fresh_one_when_in_use() {
-        // x + y = 2, x - y = 0 -> (1, 1); nested, 2x = 4 -> 2; the outer solver unchanged.
-        let outer_rows = [1.0, 1.0, 1.0, -1.0];
+    fn a_min_norm_solver_refactors_and_flags_data_that_are_not_finite() {
+        // x + y = 2, x - y = 0 -> (1, 1); refactored, 2x = 4 -> 2.
+        let mut solver = MinNormSolver::default();
         let (mut outer, mut inner) = (Vec::new(), Vec::new());
-        MinNormSolver::with_thread_solver(|solver| {
-            solver.refactor(outer_rows.chunks_exact(2), 2);
-            MinNormSolver::with_thread_solver(|nested| {
-                nested.refactor([[2.0].as_slice()], 1);
-                nested.solve_into(&[4.0], &mut inner);
-            });
-            solver.solve_into(&[2.0, 0.0], &mut outer);
-        });
+        solver.refactor([1.0, 1.0, 1.0, -1.0].chunks_exact(2), 2);
+        solver.solve_into(&[2.0, 0.0], &mut outer);
         assert!(
             (outer[0] - 1.0).abs() < 1e-12 && (outer[1] - 1.0).abs() < 1e-12,
             "{outer:?}"
         );
+        solver.refactor([[2.0].as_slice()], 1);
+        solver.solve_into(&[4.0], &mut inner);
         assert!((inner[0] - 2.0).abs() < 1e-12, "{inner:?}");
         // Not finite: NaN, whatever the solver held before.
-        MinNormSolver::with_thread_solver(|solver| {
-            solver.refactor([[f64::NAN, 1.0].as_slice()], 2);
-            solver.solve_into(&[1.0], &mut outer);
-        });
+        solver.refactor([[f64::NAN, 1.0].as_slice()], 2);
+        solver.solve_into(&[1.0], &mut outer);
         assert!(outer.iter().all(|x| x.is_nan()));
     }
 }

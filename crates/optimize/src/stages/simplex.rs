@@ -1,8 +1,8 @@
 //! The simplex stage: a valid start that maximises the sum of the normal forces (an LP).
 
-use super::level::{LevelSolver, LpBackend};
+use super::level::LpBackend;
 use super::rows::{Z_BOX, box_rows, constraint_rows};
-use super::{ChainState, Stage, StageError, StageReport, StageSettings, StageStatus};
+use super::{ChainState, Stage, StageError, StageReport, StageScratch, StageSettings, StageStatus};
 use crate::conic::{ConicProgram, ConicStatus};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -23,10 +23,19 @@ impl Stage for Simplex {
         "simplex"
     }
 
-    fn run(&self, problem: &Problem, _state: &ChainState) -> Result<StageReport, StageError> {
+    fn run(
+        &self,
+        problem: &Problem,
+        _state: &ChainState,
+        scratch: &mut StageScratch,
+    ) -> Result<StageReport, StageError> {
         // The dense active-set solver gives a vertex, as the paper's simplex does (and its
         // answer is checked by its certificates); clarabel when it cannot decide.
-        let (status, x) = match LevelSolver::new(LpBackend::Dense).simplex(problem) {
+        let mut level = std::mem::take(&mut scratch.level);
+        level.reset(LpBackend::Dense);
+        let simplex = level.simplex(problem);
+        scratch.level = level;
+        let (status, x) = match simplex {
             Some(sol) => (sol.status, sol.x),
             None => {
                 let d = problem.dim;

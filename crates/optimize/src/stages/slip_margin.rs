@@ -1,6 +1,6 @@
 //! The slip-margin stage: the largest margin to slip for a known friction coefficient.
 
-use super::{ChainState, Stage, StageError, StageReport, StageSettings, StageStatus};
+use super::{ChainState, Stage, StageError, StageReport, StageScratch, StageSettings, StageStatus};
 use crate::conic::ConicStatus;
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -38,7 +38,12 @@ impl Stage for SlipMargin {
         "slip_margin"
     }
 
-    fn run(&self, problem: &Problem, _state: &ChainState) -> Result<StageReport, StageError> {
+    fn run(
+        &self,
+        problem: &Problem,
+        _state: &ChainState,
+        _scratch: &mut StageScratch,
+    ) -> Result<StageReport, StageError> {
         self.0.check(self.name())?;
         let mu = self.0.mu;
         let d = problem.dim;

@@ -109,10 +109,12 @@ class Pipeline:
         """
         return self._native.optimize(state, chain, measure)
 
-    def optimize_batch(self, states: Sequence[State], chain: str = "paper", measure: Optional[str] = None) -> List[OptimizeResult]:
-        """:meth:`optimize` over many states in parallel on all cores, with the GIL released;
-        the results keep the order of ``states``."""
-        return self._native.optimize_batch(list(states), chain, measure)
+    def optimize_batch(self, states: Sequence[State], chain: str = "paper", measure: Optional[str] = None,
+                       threads: Optional[int] = None) -> List[OptimizeResult]:
+        """:meth:`optimize` over many states in parallel, with the GIL released: on all cores,
+        or on ``threads`` threads (1: in order on one); the results keep the order of
+        ``states``. ``threads=0`` raises ValueError."""
+        return self._native.optimize_batch(list(states), chain, measure, threads)
 
     def bench(self, state: State, chain: str = "paper", repeat: int = 1000,
               measure: Optional[str] = None) -> Dict[str, Any]:

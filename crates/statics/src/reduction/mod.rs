@@ -249,6 +249,7 @@ pub struct ReductionWorkspace {
     input: Vec<f64>,
     scratch: Vec<f64>,
     numeric: numeric::NumericScratch,
+    closure: quasistatic_model::closure::ClosureScratch,
     reduced: Option<ReducedSystem>,
 }
 
@@ -423,9 +424,9 @@ impl ReductionPlan {
         workspace: &'w mut ReductionWorkspace,
     ) -> Result<&'w ReducedSystem, StaticsError> {
         self.check_model(model)?;
-        model.check_state(state)?;
-        check_len("the rolling coefficients", rolling.len(), self.n_rolling)?;
         let ws = workspace;
+        model.check_state_in(state, &mut ws.closure)?;
+        check_len("the rolling coefficients", rolling.len(), self.n_rolling)?;
         if ws.fingerprint != Some(self.fingerprint) {
             // Another plan's buffers: the tape's scratch holds its constants.
             ws.scratch.clear();
