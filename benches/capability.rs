@@ -5,23 +5,15 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use quasistatic::Pipeline;
-use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb, gradeability};
+use quasistatic::capability::{ClimbSettings, Obstacle, gradeability};
 use quasistatic::optimize::Chain;
-use quasistatic::placement::Rover;
 use rayon::prelude::*;
 use std::hint::black_box;
 
 fn capability(c: &mut Criterion) {
     let path = format!("{}/models/shrimp.ron", env!("CARGO_MANIFEST_DIR"));
     let p = Pipeline::load(&path).expect("loads");
-    let rover = Rover::new(p.model()).expect("placeable");
-    let chains = vec![("exact".to_string(), Chain::exact())];
-    let job = Climb {
-        model: p.model(),
-        plan: p.plan(),
-        rover: &rover,
-        chains: &chains,
-    };
+    let chains = [quasistatic::NamedChain::exact()];
     let settings = ClimbSettings {
         obstacle: Obstacle::Step,
         heights: (1..=30).map(|k| 0.005 * k as f64).collect(),
@@ -32,7 +24,7 @@ fn capability(c: &mut Criterion) {
     let mut group = c.benchmark_group("capability/shrimp");
     group.sample_size(10);
     group.bench_function("climb_30_heights_exact", |b| {
-        b.iter(|| black_box(climb(&job, &settings).expect("runs")))
+        b.iter(|| black_box(p.climb(&chains, &settings).expect("runs")))
     });
     let designs: Vec<Vec<(String, f64)>> = (0..10)
         .flat_map(|i| {

@@ -83,6 +83,10 @@ pub enum Error {
         "sweep over the terrain's extent only, and use a height map wider than the rover"
     ))]
     Position(#[from] quasistatic_placement::PlaceFailure),
+    /// A capability analysis ([`Pipeline::climb`], [`Pipeline::grade`]): its settings, or a
+    /// model or terrain it cannot place.
+    #[error(transparent)]
+    Capability(#[from] quasistatic_capability::CapabilityError),
     /// An MJCF export ([`Pipeline::to_mjcf`]).
     #[error(transparent)]
     Mjcf(#[from] quasistatic_placement::mjcf::MjcfError),

@@ -1,8 +1,12 @@
 //! The questions asked on a terrain, one entry point each: where the rover stands
-//! ([`Pipeline::place`]) and what it needs along a path ([`Pipeline::traverse`]). The command
-//! line, the Python module and the exporters call these; none of them assembles a traversal.
+//! ([`Pipeline::place`]), what it needs along a path ([`Pipeline::traverse`]), which
+//! obstacles it climbs ([`Pipeline::climb`]) and which slopes it holds ([`Pipeline::grade`]).
+//! The command line, the Python module and the exporters call these; none of them assembles a
+//! traversal.
 
 use crate::{Error, Pipeline};
+use quasistatic_capability::{Climb, ClimbReport, ClimbSettings, GradeReport};
+use quasistatic_optimize::Chain;
 use quasistatic_placement::{
     NamedChain, Path, PlaceFailure, PlacementError, PositionReport, Rover, Station, Traversal,
     TraverseReport, TraverseSettings,
@@ -111,5 +115,77 @@ impl Pipeline {
             traversal.run(&stations, progress)
         };
         Ok(report?)
+    }
+
+    /// The climbing envelope of the rover over an obstacle, per chain: the friction each
+    /// needs to climb each height, and the largest height each climbs for each friction
+    /// coefficient of `settings` (what `quasistatic climb` prints). Every height is a traversal
+    /// with events, sharing this pipeline's caches.
+    ///
+    /// ```
+    /// use quasistatic::capability::{ClimbSettings, Obstacle};
+    /// use quasistatic::NamedChain;
+    /// let p = quasistatic::Pipeline::load("models/three_wheels.ron")?;
+    /// let r = p.rover()?.max_wheel_radius();
+    /// let settings = ClimbSettings {
+    ///     obstacle: Obstacle::Step,
+    ///     heights: vec![0.25 * r, 0.5 * r],
+    ///     mus: vec![1.0],
+    ///     spacing: Some(0.25 * r),
+    ///     refine: 0,
+    /// };
+    /// let report = p.climb(&[NamedChain::exact()], &settings)?;
+    /// assert_eq!(report.heights.len(), 2);
+    /// for row in &report.heights {
+    ///     let mu = row.required_mu["exact"].expect("the exact chain climbs a low step");
+    ///     assert!(mu > 0.0 && mu < 1.0);
+    /// }
+    /// // A spacing that would step over the contact events is refused, not answered.
+    /// let coarse = ClimbSettings { spacing: Some(2.0 * r), ..settings };
+    /// assert!(p.climb(&[NamedChain::exact()], &coarse).is_err());
+    /// # Ok::<(), quasistatic::Error>(())
+    /// ```
+    pub fn climb(
+        &self,
+        chains: &[NamedChain],
+        settings: &ClimbSettings,
+    ) -> Result<ClimbReport, Error> {
+        let chains: Vec<(String, Chain)> = chains
+            .iter()
+            .map(|c| (c.name.clone(), c.chain.clone()))
+            .collect();
+        let job = Climb {
+            model: &self.model,
+            plan: &self.plan,
+            rover: self.rover()?,
+            chains: &chains,
+            lifts: &self.lifts,
+        };
+        Ok(quasistatic_capability::climb(&job, settings)?)
+    }
+
+    /// The rover's tip-over angles and the steepest slopes it holds with `chain`'s torques for
+    /// each friction coefficient of `mus`, uphill, downhill and across, each with what stops
+    /// it (what `quasistatic grade` prints).
+    ///
+    /// ```
+    /// let p = quasistatic::Pipeline::load("models/three_wheels.ron")?;
+    /// let report = p.grade(&quasistatic::optimize::Chain::exact(), &[0.5])?;
+    /// let held = &report.gradeability[0];
+    /// assert_eq!(held.mu, 0.5);
+    /// for slope in held.slopes.values() {
+    ///     // Friction alone would hold atan(0.5) = 26.57 degrees.
+    ///     assert!(slope.degrees > 0.0 && slope.degrees <= 26.57 + 0.01, "{slope:?}");
+    /// }
+    /// assert!(p.grade(&quasistatic::optimize::Chain::exact(), &[-1.0]).is_err());
+    /// # Ok::<(), quasistatic::Error>(())
+    /// ```
+    pub fn grade(&self, chain: &Chain, mus: &[f64]) -> Result<GradeReport, Error> {
+        Ok(quasistatic_capability::gradeability(
+            &self.model,
+            &self.plan,
+            chain,
+            mus,
+        )?)
     }
 }

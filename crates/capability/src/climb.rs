@@ -4,9 +4,7 @@
 
 use crate::CapabilityError;
 use crate::events::sweep_with_events;
-use quasistatic_placement::{
-    LiftCache, PlaceFailure, PositionStatus, Rover, Station, StrategyStatus, Traversal,
-};
+use quasistatic_placement::{LiftCache, PositionStatus, Rover, Station, StrategyStatus, Traversal};
 use quasistatic_terrain::{Terrain, TerrainKind};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -82,6 +80,9 @@ pub struct Climb<'a> {
     pub rover: &'a Rover,
     /// The strategies, by name.
     pub chains: &'a [(String, quasistatic_optimize::Chain)],
+    /// The sub-models of lift-off and corners and the chains' workspaces (a pipeline's, so
+    /// that every height and every climb of a model shares them).
+    pub lifts: &'a LiftCache,
 }
 
 impl Climb<'_> {
@@ -103,8 +104,7 @@ impl Climb<'_> {
                 y_max: None,
             },
         };
-        Terrain::from_kind(&kind, std::path::Path::new("."))
-            .map_err(|e| CapabilityError::Settings(e.to_string()))
+        Ok(Terrain::from_kind(&kind, std::path::Path::new("."))?)
     }
 
     /// The stations from the rover wholly before the obstacle to wholly past it; an error
@@ -132,8 +132,7 @@ impl Climb<'_> {
         let (from, to) = (-front - r, extent - rear + r);
         // The library's path bounds the count of positions (one bound for every sweep).
         let n = ((to - from) / spacing).ceil().max(1.0);
-        let path = quasistatic_placement::Path::new(from, from + n * spacing, spacing)
-            .map_err(|e| CapabilityError::Settings(format!("{}: {}", e.message, e.help)))?;
+        let path = quasistatic_placement::Path::new(from, from + n * spacing, spacing)?;
         Ok(path.stations())
     }
 
@@ -145,21 +144,17 @@ impl Climb<'_> {
         spacing: f64,
     ) -> Result<HeightRow, CapabilityError> {
         let terrain = self.terrain(obstacle, h)?;
-        let lifts = LiftCache::new();
         let t = Traversal {
             model: self.model,
             plan: self.plan,
             rover: self.rover,
             terrain: &terrain,
             chains: self.chains,
-            lifts: &lifts,
+            lifts: self.lifts,
             settings: Default::default(),
         };
         let stations = self.stations(obstacle, spacing)?;
-        let report = sweep_with_events(&t, &stations, &|| {}).map_err(|e| match e {
-            PlaceFailure::Terrain(m) | PlaceFailure::Geometry(m) => CapabilityError::Placement(m),
-            other => CapabilityError::Placement(other.to_string()),
-        })?;
+        let report = sweep_with_events(&t, &stations, &|| {})?;
         let r = self.rover.max_wheel_radius();
         let mut row = HeightRow {
             height: h,
@@ -222,46 +217,47 @@ impl Climb<'_> {
 /// refined by bisection between the two.
 pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, CapabilityError> {
     if settings.heights.is_empty() {
-        return Err(CapabilityError::Settings(
-            "the climb has no height: give a range H0:H1:DH with H0 <= H1".into(),
-        ));
+        return Err(CapabilityError::NoHeights);
     }
     if settings.heights.windows(2).any(|w| !(w[1] > w[0])) {
-        return Err(CapabilityError::Settings(
-            "the heights must increase".into(),
-        ));
+        return Err(CapabilityError::HeightsNotIncreasing);
     }
     if let Some(&h) = settings
         .heights
         .iter()
         .find(|h| !h.is_finite() || **h <= 0.0)
     {
-        return Err(CapabilityError::Settings(format!(
-            "the height {h} is not a positive number"
-        )));
+        return Err(CapabilityError::OutOfRange {
+            what: "height",
+            value: h,
+            expected: "a positive number",
+        });
     }
     if let Some(&m) = settings.mus.iter().find(|m| !m.is_finite() || **m <= 0.0) {
-        return Err(CapabilityError::Settings(format!(
-            "the friction coefficient {m} is not a positive number"
-        )));
+        return Err(CapabilityError::OutOfRange {
+            what: "friction coefficient",
+            value: m,
+            expected: "a positive number",
+        });
     }
     let r = c.rover.max_wheel_radius();
     let spacing = settings.spacing.unwrap_or(0.1 * r);
     if !(spacing > 0.0) {
-        return Err(CapabilityError::Settings(format!(
-            "the station spacing {spacing} is not positive"
-        )));
+        return Err(CapabilityError::OutOfRange {
+            what: "station spacing",
+            value: spacing,
+            expected: "positive",
+        });
     }
     // Events are found from the jumps of contact points between neighbouring stations: a
     // spacing past half the smallest wheel radius steps over them (at 0.3 m the Shrimp's
     // envelope came out as 0 everywhere).
     let smallest = c.rover.min_wheel_radius();
     if spacing > 0.5 * smallest {
-        return Err(CapabilityError::Settings(format!(
-            "the station spacing {spacing} m is coarser than half the smallest wheel radius ({} m): contact events between stations would be missed; give at most {} m",
-            smallest,
-            0.5 * smallest
-        )));
+        return Err(CapabilityError::SpacingTooCoarse {
+            spacing,
+            radius: smallest,
+        });
     }
     let rows = settings
         .heights

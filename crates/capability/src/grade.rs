@@ -223,9 +223,7 @@ fn steepest(
 /// The tip-over angles at the default state on flat ground (see the module documentation).
 fn tip_over(model: &Model) -> Result<BTreeMap<String, f64>, CapabilityError> {
     let state = model.default_state();
-    let pose = PoseEvaluator::new(model, model.kinematics())
-        .pose(model, &state)
-        .map_err(|e| CapabilityError::Settings(e.to_string()))?;
+    let pose = PoseEvaluator::new(model, model.kinematics()).pose(model, &state)?;
     let mut mass = 0.0;
     let mut com = [0.0; 3];
     for (p, part) in model.parts().iter().enumerate() {
@@ -236,9 +234,7 @@ fn tip_over(model: &Model) -> Result<BTreeMap<String, f64>, CapabilityError> {
         }
     }
     if !(mass > 0.0) {
-        return Err(CapabilityError::Settings(
-            "the model has no mass: no centre of mass to tip over".into(),
-        ));
+        return Err(CapabilityError::NoMass);
     }
     let com = com.map(|c| c / mass);
     let points: Vec<[f64; 3]> = model
@@ -286,9 +282,11 @@ pub fn gradeability(
     chain.settings.measure = quasistatic_optimize::SlipMeasure::FrictionCone;
     let chain = &chain;
     if let Some(&m) = mus.iter().find(|m| !m.is_finite() || **m <= 0.0) {
-        return Err(CapabilityError::Settings(format!(
-            "the friction coefficient {m} is not a positive number"
-        )));
+        return Err(CapabilityError::OutOfRange {
+            what: "friction coefficient",
+            value: m,
+            expected: "a positive number",
+        });
     }
     let tip = tip_over(model)?;
     let directions = [

@@ -19,13 +19,49 @@ pub use events::sweep_with_events;
 pub use grade::{GradeReport, Gradeability, SlopeLimit, gradeability};
 
 /// Why a capability analysis cannot run.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum CapabilityError {
-    /// The settings are not usable: `what` says which and how to fix it.
-    #[error("{0}")]
-    Settings(String),
+    /// A number outside its range: `what` it is, its value and what it must be.
+    #[error("the {what} {value} is not {expected}")]
+    OutOfRange {
+        /// The setting (`friction coefficient`, `height`, `station spacing`).
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be (`a positive number`).
+        expected: &'static str,
+    },
+    /// The climb was given no height.
+    #[error("the climb has no height: give a range H0:H1:DH with H0 <= H1")]
+    NoHeights,
+    /// The heights of a climb do not increase.
+    #[error("the heights must increase")]
+    HeightsNotIncreasing,
+    /// The station spacing would step over contact events between stations.
+    #[error(
+        "the station spacing {spacing} m is coarser than half the smallest wheel radius ({radius} m): contact events between stations would be missed; give at most {} m",
+        0.5 * .radius
+    )]
+    SpacingTooCoarse {
+        /// The spacing asked for, m.
+        spacing: f64,
+        /// The smallest wheel radius, m.
+        radius: f64,
+    },
+    /// The model has no mass, so no centre of mass to tip over.
+    #[error("the model has no mass: no centre of mass to tip over")]
+    NoMass,
+    /// The obstacle's terrain cannot be built.
+    #[error(transparent)]
+    Terrain(#[from] quasistatic_terrain::TerrainError),
+    /// The stations of a climb do not make a path (too many of them).
+    #[error(transparent)]
+    Path(#[from] quasistatic_placement::PathError),
     /// The model cannot be placed, or the terrain refuses a station.
-    #[error("{0}")]
-    Placement(String),
+    #[error(transparent)]
+    Placement(#[from] quasistatic_placement::PlaceFailure),
+    /// The model's pose cannot be evaluated.
+    #[error(transparent)]
+    Model(#[from] quasistatic_model::ModelError),
 }

@@ -361,11 +361,13 @@ fn capability(
                 spacing: None,
                 refine: 4,
             };
+            let lifts = LiftCache::new();
             let job = Climb {
                 model,
                 plan,
                 rover: &rover,
                 chains,
+                lifts: &lifts,
             };
             let c = climb(&job, &settings).map_err(|e| e.to_string())?;
             for (mu, per) in &c.h_max {

@@ -4,7 +4,7 @@ use crate::out::{Out, outln};
 use crate::traverse::chain_pairs;
 use crate::{Common, Exit, load};
 use miette::{IntoDiagnostic, Result, miette};
-use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb};
+use quasistatic::capability::{ClimbSettings, Obstacle};
 use quasistatic::placement::Rover;
 
 /// What `climb` was asked.
@@ -98,13 +98,9 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         refine: r.refine.min(30),
     };
     let chains = chain_pairs(r.chains)?;
-    let job = Climb {
-        model,
-        plan: p.plan(),
-        rover: &rover,
-        chains: &chains,
-    };
-    let report = climb(&job, &settings).map_err(|e| miette!("{e}"))?;
+    let report = p
+        .climb(&crate::traverse::named(&chains), &settings)
+        .map_err(|e| miette!("{e}"))?;
     if let Some(file) = r.csv {
         use crate::table::{field, number, write};
         let header: Vec<String> = ["height", "h_over_r", "strategy", "required_mu", "failure"]

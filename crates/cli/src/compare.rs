@@ -5,7 +5,7 @@ use crate::traverse::chains_of;
 use crate::{Exit, table};
 use miette::{IntoDiagnostic, Result, miette};
 use quasistatic::Pipeline;
-use quasistatic::capability::{Climb, ClimbSettings, Obstacle, climb};
+use quasistatic::capability::{ClimbSettings, Obstacle};
 use quasistatic::placement::Rover;
 use quasistatic::terrain::Terrain;
 use std::collections::BTreeMap;
@@ -118,13 +118,9 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
             spacing: None,
             refine: 4,
         };
-        let job = Climb {
-            model,
-            plan: p.plan(),
-            rover: &rover,
-            chains: &chains,
-        };
-        let c = climb(&job, &settings).map_err(|e| miette!("{}: {e}", path.display()))?;
+        let c = p
+            .climb(&crate::traverse::named(&chains), &settings)
+            .map_err(|e| miette!("{}: {e}", path.display()))?;
         curve = c
             .heights
             .iter()

@@ -46,6 +46,14 @@ pub(crate) fn chain_pairs(list: &str) -> Result<Vec<(String, quasistatic::optimi
         .collect())
 }
 
+/// `(name, chain)` pairs as the library's named chains.
+pub(crate) fn named(pairs: &[(String, quasistatic::optimize::Chain)]) -> Vec<NamedChain> {
+    pairs
+        .iter()
+        .map(|(name, chain)| NamedChain::new(name.clone(), chain.clone()))
+        .collect()
+}
+
 fn finite(name: &str, v: f64) -> Result<f64> {
     if v.is_finite() {
         Ok(v)

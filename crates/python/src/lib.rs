@@ -14,7 +14,7 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use quasistatic::capability::sweep;
-use quasistatic::capability::{Climb, ClimbSettings, Obstacle};
+use quasistatic::capability::{ClimbSettings, Obstacle};
 use quasistatic::model::State;
 use quasistatic::optimize::ChainReport;
 use quasistatic::placement::{NamedChain, Path, Station, TraverseReport};
@@ -564,7 +564,6 @@ impl PyPipeline {
         count: u64,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyAny>)> {
         let p = &self.inner;
-        let model = p.model();
         let rover = p.rover().or_raise(py)?;
         let radius = rover.max_wheel_radius();
         let obstacle = match obstacle {
@@ -602,16 +601,12 @@ impl PyPipeline {
         let specs: Vec<(String, Option<String>)> =
             chains.iter().map(|c| (c.clone(), None)).collect();
         let chains = strategies_of(py, &specs)?;
+        let named: Vec<quasistatic::NamedChain> = chains
+            .iter()
+            .map(|(name, chain)| quasistatic::NamedChain::new(name.clone(), chain.clone()))
+            .collect();
         let report = py
-            .detach(|| {
-                let job = Climb {
-                    model,
-                    plan: p.plan(),
-                    rover,
-                    chains: &chains,
-                };
-                quasistatic::capability::climb(&job, &settings)
-            })
+            .detach(|| p.climb(&named, &settings))
             .map_err(|e| PlacementError::new_err(e.to_string()))?;
         let d = PyDict::new(py);
         let mut height = Vec::new();
