@@ -220,6 +220,32 @@ impl Climb<'_> {
 /// The climbing envelope of `c` (see [`ClimbReport`]). Each height is a sweep with events;
 /// `h_max(mu)` is the last climbed height of the grid before the first one that is not,
 /// refined by bisection between the two.
+///
+/// ```
+/// use quasistatic_capability::{Climb, ClimbSettings, Obstacle, climb, sweep};
+/// use quasistatic_optimize::Chain;
+/// # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/three_wheels.ron");
+/// // The planar ThreeWheels of the repository's `models/`, wheel radius 0.1 m.
+/// let model = quasistatic_model::load_file(path)?;
+/// let plan = quasistatic_statics::ReductionPlan::new(&model);
+/// let rover = quasistatic_placement::Rover::new(&model)?;
+/// // The strategies as the sweeps run them: the exact chain minimises the friction cone.
+/// let chains = sweep::strategies(vec![("exact".to_string(), Chain::exact())]);
+/// let job = Climb { model: &model, plan: &plan, rover: &rover, chains: &chains };
+/// let settings = ClimbSettings {
+///     obstacle: Obstacle::Step,
+///     heights: vec![0.005, 0.01], // m
+///     mus: vec![0.3],
+///     spacing: Some(0.025), // at most half the smallest wheel radius
+///     refine: 0,
+/// };
+/// let report = climb(&job, &settings)?;
+/// let needed = report.heights[0].required_mu["exact"].expect("climbed");
+/// assert!(needed > 0.0 && needed <= 0.3);
+/// // With mu = 0.3 the lower step is climbed and the higher is not.
+/// assert_eq!(report.h_max["0.3"]["exact"], 0.005);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, CapabilityError> {
     if settings.heights.is_empty() {
         return Err(CapabilityError::Settings(

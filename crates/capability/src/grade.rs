@@ -276,6 +276,24 @@ fn tip_over(model: &Model) -> Result<BTreeMap<String, f64>, CapabilityError> {
 /// `chain` (its motor limits and `n_min` apply). The friction a slope needs is measured with
 /// the friction cone, `sqrt(T^2 + L^2)/N`, whatever the chain's measure: on a cross slope the
 /// lateral forces are most of it.
+///
+/// ```
+/// use quasistatic_capability::gradeability;
+/// use quasistatic_optimize::Chain;
+/// # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/three_wheels.ron");
+/// // The planar ThreeWheels of the repository's `models/`: every wheel is driven.
+/// let model = quasistatic_model::load_file(path)?;
+/// let plan = quasistatic_statics::ReductionPlan::new(&model);
+/// let report = gradeability(&model, &plan, &Chain::exact(), &[0.2])?;
+/// // Friction binds first: the slope held is atan(0.2) = 11.31 degrees, within 0.01.
+/// let uphill = &report.gradeability[0].slopes["uphill"];
+/// assert_eq!(uphill.limited_by, "friction");
+/// assert!((uphill.degrees - 0.2f64.atan().to_degrees()).abs() < 0.01);
+/// assert!(report.tip_over["uphill"] > uphill.degrees);
+/// // A planar model has no cross slopes.
+/// assert!(!report.tip_over.contains_key("cross_left_down"));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn gradeability(
     model: &Model,
     plan: &ReductionPlan,
