@@ -8,8 +8,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{
     CHART_HEIGHT, Chart, DESC_SIZE, ICON_W, LABEL_SIZE, Legend, Picture, SpaceSample, X_TICKS,
-    Y_TICKS, build_chart, caption_style, draw_err, draw_paths, fmt_num, padded_range, percentile,
-    text_style, tick_formatter, viridis,
+    Y_TICKS, axis_range, build_chart, caption_style, draw_err, draw_paths, extent, fmt_num,
+    half_magnitude, percentile, text_style, tick_formatter, viridis,
 };
 
 const BAR_WIDTH: u32 = 105;
@@ -39,9 +39,9 @@ impl<'a> SpacePicture<'a> {
     pub(super) fn new(s: &'a SpaceSample) -> Result<Self, String> {
         validate_grid(s)?;
         let finite = || s.values.iter().copied().filter(|v| v.is_finite());
-        let f_min = finite().fold(f64::INFINITY, f64::min);
+        let f_min = extent(finite()).0;
         let (c_lo, c_hi) = match percentile(finite(), 0.95) {
-            Some(p95) if f_min.is_finite() => padded_range(f_min, p95),
+            Some(p95) if f_min.is_finite() => axis_range((f_min, p95), 0.0, half_magnitude),
             _ => (0.0, 1.0),
         };
         let by = cell_bounds(&s.ys);
@@ -417,8 +417,8 @@ fn cell_bounds(points: &[f64]) -> Vec<f64> {
     match points {
         [] => vec![0.0, 1.0],
         [p] => {
-            let h = 0.5 * p.abs().max(1.0);
-            vec![p - h, p + h]
+            let (lo, hi) = axis_range((*p, *p), 0.0, half_magnitude);
+            vec![lo, hi]
         }
         _ => {
             let n = points.len();

@@ -327,14 +327,31 @@ fn percentile(values: impl Iterator<Item = f64>, p: f64) -> Option<f64> {
     finite.get(idx.min(finite.len() - 1)).copied()
 }
 
-/// A non-degenerate range containing `lo..hi`.
-fn padded_range(lo: f64, hi: f64) -> (f64, f64) {
+/// The smallest and the largest of `values`, NaN skipped; `(inf, -inf)` when there is none.
+fn extent(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    values
+        .into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        })
+}
+
+/// The range of an axis over data from `lo` to `hi`: `margin` times their span added on
+/// each side, or, where they span nothing (a single value), `single(lo)` either side of `lo`.
+/// Every picture's axes and colour scale come from here.
+fn axis_range((lo, hi): (f64, f64), margin: f64, single: impl FnOnce(f64) -> f64) -> (f64, f64) {
     if hi > lo {
-        (lo, hi)
+        let pad = margin * (hi - lo);
+        (lo - pad, hi + pad)
     } else {
-        let h = 0.5 * lo.abs().max(1.0);
+        let h = single(lo);
         (lo - h, lo + h)
     }
+}
+
+/// [`axis_range`]'s half-width about a single value `v`: half its magnitude, at least 0.5.
+fn half_magnitude(v: f64) -> f64 {
+    0.5 * v.abs().max(1.0)
 }
 
 /// Builds the chart of a picture on `area` over `x x y` with the shared margins, label

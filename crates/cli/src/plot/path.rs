@@ -2,8 +2,8 @@
 //! station, the contact events marked, and the terrain's profile underneath.
 
 use super::{
-    Chart, DESC_SIZE, LABEL_SIZE, Legend, Picture, WIDTH, X_TICKS, Y_TICKS, build_chart, draw_err,
-    draw_paths, line_icon, text_style, tick_formatter, viridis,
+    Chart, DESC_SIZE, LABEL_SIZE, Legend, Picture, WIDTH, X_TICKS, Y_TICKS, axis_range,
+    build_chart, draw_err, draw_paths, extent, line_icon, text_style, tick_formatter, viridis,
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -46,16 +46,11 @@ impl<'a> PathPicture<'a> {
             .iter()
             .flat_map(|(_, v)| v.iter().map(|(x, _)| *x))
             .chain(s.profile.iter().map(|(x, _)| *x));
-        let (mut x0, mut x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
-        });
-        if !(x1 > x0) {
-            if !x0.is_finite() {
-                return Err("the path has no station".into());
-            }
-            x0 -= 0.5;
-            x1 += 0.5;
+        let stations = extent(xs);
+        if !(stations.1 > stations.0) && !stations.0.is_finite() {
+            return Err("the path has no station".into());
         }
+        let x = axis_range(stations, 0.0, |_| 0.5);
         let top = s
             .strategies
             .iter()
@@ -71,23 +66,12 @@ impl<'a> PathPicture<'a> {
             .map(|(_, v)| v.iter().filter_map(|(_, r)| *r).fold(0.0f64, f64::max));
         let cap = exact.map_or(f64::INFINITY, |e| (2.0 * e).max(0.1));
         let y1 = top.min(cap).max(0.05) * 1.05;
-        let (z0, z1) = s
-            .profile
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (_, z)| {
-                (a.min(*z), b.max(*z))
-            });
-        let (z0, z1) = if z1 > z0 {
-            let pad = 0.1 * (z1 - z0);
-            (z0 - pad, z1 + pad)
-        } else {
-            (z0 - 0.05, z0 + 0.05)
-        };
+        let z = axis_range(extent(s.profile.iter().map(|(_, z)| *z)), 0.1, |_| 0.05);
         Ok(Self {
             s,
-            x: (x0, x1),
+            x,
             y: (0.0, y1),
-            z: (z0, z1),
+            z,
         })
     }
 

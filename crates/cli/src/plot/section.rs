@@ -7,8 +7,8 @@ use plotters::prelude::*;
 
 use super::{
     CHART_HEIGHT, Chart, DESC_SIZE, ICON_W, LABEL_SIZE, Legend, Picture, SpaceSample, X_TICKS,
-    Y_TICKS, build_chart, draw_err, draw_paths, fmt_num, line_icon, padded_range, percentile,
-    text_style, tick_formatter,
+    Y_TICKS, axis_range, build_chart, draw_err, draw_paths, extent, fmt_num, half_magnitude,
+    line_icon, percentile, text_style, tick_formatter,
 };
 
 const OPTIMUM: RGBColor = RGBColor(200, 0, 0);
@@ -62,10 +62,10 @@ impl<'a> SectionPicture<'a> {
                 (*x, f)
             })
             .collect();
-        let xs = s.section.iter().map(|(x, _)| *x);
-        let x = padded_range(
-            xs.clone().fold(f64::INFINITY, f64::min),
-            xs.fold(f64::NEG_INFINITY, f64::max),
+        let x = axis_range(
+            extent(s.section.iter().map(|(x, _)| *x)),
+            0.0,
+            half_magnitude,
         );
         let y_hi = match s.optimum {
             Some((_, _, of)) if of.is_finite() && of > 0.0 => 2.0 * of,

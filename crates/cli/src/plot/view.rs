@@ -1,7 +1,7 @@
 //! A side view (x-z) of the rover on the terrain at one position: parts as links between their
 //! joints, wheels as circles, contact forces as arrows scaled by magnitude.
 
-use super::{LABEL_SIZE, Picture, WIDTH, build_chart, draw_err, draw_paths, text_style};
+use super::{LABEL_SIZE, Picture, WIDTH, build_chart, draw_err, draw_paths, extent, text_style};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -37,18 +37,8 @@ impl<'a> ViewPicture<'a> {
                 .iter()
                 .flat_map(|((x, z), r, _)| [(x - r, z - r), (x + r, z + r)]),
         );
-        let (mut x0, mut x1, mut z0, mut z1) = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for (x, z) in pts {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            z0 = z0.min(z);
-            z1 = z1.max(z);
-        }
+        let (x0, x1) = extent(pts.clone().map(|(x, _)| x));
+        let (z0, z1) = extent(pts.map(|(_, z)| z));
         if !(x1 > x0) {
             return Err("the rover has no geometry to draw".into());
         }
@@ -83,24 +73,17 @@ pub(super) fn common_views(frames: &[ViewSample]) -> Result<Vec<ViewPicture<'_>>
         .iter()
         .map(ViewPicture::new)
         .collect::<Result<Vec<_>, _>>()?;
-    let x0 = views.iter().map(|v| v.x.0).fold(f64::INFINITY, f64::min);
-    let x1 = views
-        .iter()
-        .map(|v| v.x.1)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let z0 = views.iter().map(|v| v.z.0).fold(f64::INFINITY, f64::min);
-    let z1 = views
-        .iter()
-        .map(|v| v.z.1)
-        .fold(f64::NEG_INFINITY, f64::max);
+    // Each view's range runs from its `.0` up to its `.1`: their extent is the union.
+    let x = extent(views.iter().flat_map(|v| [v.x.0, v.x.1]));
+    let z = extent(views.iter().flat_map(|v| [v.z.0, v.z.1]));
     let scale = views
         .iter()
         .map(|v| v.scale)
         .filter(|s| *s > 0.0)
         .fold(f64::INFINITY, f64::min);
     for v in &mut views {
-        v.x = (x0, x1);
-        v.z = (z0, z1);
+        v.x = x;
+        v.z = z;
         if scale.is_finite() {
             v.scale = scale;
         }
