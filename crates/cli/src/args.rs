@@ -1,18 +1,29 @@
 //! The command line's arguments, one clap `Args` struct per command, each converting itself
-//! into its module's request and running it: `main` only dispatches.
+//! into its module's request and running it: `main` only dispatches. The options several
+//! commands share are groups of [`shared`], documented there once; the typed values are in
+//! [`values`].
+
+pub mod shared;
+pub mod values;
 
 use crate::out::Out;
 use crate::{
-    Common, Exit, Ground, Measure, bench, climb, compare, export, grade, inspect, optimize,
-    parse_param, relax, space, sweep, traverse,
+    Exit, bench, climb, compare, export, grade, inspect, optimize, parse_param, relax, space,
+    sweep, traverse,
 };
 use clap::Args;
 use miette::Result;
+use shared::{
+    Chain, Chains, Common, Format, Ground, Overwrite, Plot, Stations, Table, default_to, drawing,
+    rows,
+};
 use std::path::PathBuf;
+use values::Measure;
 
 /// The arguments of `quasistatic equations`.
 #[derive(Args, Debug)]
 pub struct EquationsArgs {
+    /// The model file, its state and `--json`.
     #[command(flatten)]
     pub common: Common,
     /// A LaTeX document instead of plain text.
@@ -38,12 +49,14 @@ impl EquationsArgs {
 
 /// The arguments of `quasistatic optimize`.
 #[derive(Args, Debug)]
+#[command(mut_arg("chain", default_to("paper")))]
 pub struct OptimizeArgs {
+    /// The model file, its state and `--json`.
     #[command(flatten)]
     pub common: Common,
-    /// `paper`, `exact`, `equal_torques` or a chain file (RON).
-    #[arg(long, default_value = "paper")]
-    pub chain: String,
+    /// `--chain`.
+    #[command(flatten)]
+    pub chain: Chain,
     /// The slip measure to minimise [default: paper, or the chain file's `measure`].
     #[arg(long, value_enum)]
     pub measure: Option<Measure>,
@@ -57,7 +70,7 @@ impl OptimizeArgs {
     pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
         let OptimizeArgs {
             common,
-            chain,
+            chain: Chain { chain },
             measure,
             internal,
         } = self;
@@ -67,7 +80,12 @@ impl OptimizeArgs {
 
 /// The arguments of `quasistatic climb`.
 #[derive(Args, Debug)]
+#[command(
+    mut_arg("csv", rows("height and strategy")),
+    mut_arg("plot", drawing("the envelope (required friction against height)"))
+)]
 pub struct ClimbArgs {
+    /// The model file, its state and `--json`.
     #[command(flatten)]
     pub common: Common,
     /// `step` or `stairs`.
@@ -85,24 +103,24 @@ pub struct ClimbArgs {
     /// Friction coefficients for the largest height climbed.
     #[arg(long, default_value = "0.5,0.8,1.0")]
     pub mu: String,
-    /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
-    #[arg(long, default_value = "equal_torques,paper,exact")]
-    pub chains: String,
+    /// `--chains`.
+    #[command(flatten)]
+    pub chains: Chains,
     /// Distance between stations, m [default: a tenth of the wheel radius].
     #[arg(long)]
     pub spacing: Option<f64>,
     /// Bisection steps of the search for the largest height.
     #[arg(long, default_value_t = 6)]
     pub refine: usize,
-    /// Also write a tidy table, one row per height and strategy, to this CSV file.
-    #[arg(long)]
-    pub csv: Option<PathBuf>,
-    /// Also draw the envelope (required friction against height): PREFIX.svg, PREFIX.png.
-    #[arg(long, value_name = "PREFIX")]
-    pub plot: Option<PathBuf>,
-    /// Replace an existing CSV file.
-    #[arg(long)]
-    pub force: bool,
+    /// `--csv`.
+    #[command(flatten)]
+    pub table: Table,
+    /// `--plot`.
+    #[command(flatten)]
+    pub plot: Plot,
+    /// `--force`.
+    #[command(flatten)]
+    pub overwrite: Overwrite,
 }
 
 impl ClimbArgs {
@@ -115,12 +133,12 @@ impl ClimbArgs {
             count,
             heights,
             mu,
-            chains,
+            chains: Chains { chains },
             spacing,
             refine,
-            csv,
-            plot,
-            force,
+            table: Table { csv },
+            plot: Plot { plot },
+            overwrite: Overwrite { force },
         } = self;
         climb::run(
             &common,
@@ -145,11 +163,12 @@ impl ClimbArgs {
 /// The arguments of `quasistatic bench`.
 #[derive(Args, Debug)]
 pub struct BenchArgs {
+    /// The model file, its state and `--json`.
     #[command(flatten)]
     pub common: Common,
-    /// `paper`, `exact`, `equal_torques` or a chain file (RON).
-    #[arg(long, default_value = "exact")]
-    pub chain: String,
+    /// `--chain`.
+    #[command(flatten)]
+    pub chain: Chain,
     /// Timed runs.
     #[arg(long, default_value_t = 200)]
     pub repeat: usize,
@@ -160,7 +179,7 @@ impl BenchArgs {
     pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
         let BenchArgs {
             common,
-            chain,
+            chain: Chain { chain },
             repeat,
         } = self;
         bench::run(&common, &chain, repeat, out)
@@ -170,26 +189,44 @@ impl BenchArgs {
 /// The arguments of `quasistatic grade`.
 #[derive(Args, Debug)]
 pub struct GradeArgs {
+    /// The model file, its state and `--json`.
     #[command(flatten)]
     pub common: Common,
     /// Friction coefficients.
     #[arg(long, default_value = "0.5,0.8,1.0")]
     pub mu: String,
-    /// `paper`, `exact`, `equal_torques` or a chain file (RON).
-    #[arg(long, default_value = "exact")]
-    pub chain: String,
+    /// `--chain`.
+    #[command(flatten)]
+    pub chain: Chain,
 }
 
 impl GradeArgs {
     /// Runs the command.
     pub(crate) fn run(self, out: &mut Out) -> Result<Exit> {
-        let GradeArgs { common, mu, chain } = self;
+        let GradeArgs {
+            common,
+            mu,
+            chain: Chain { chain },
+        } = self;
         grade::run(&common, &mu, &chain, out)
     }
 }
 
 /// The arguments of `quasistatic compare`.
 #[derive(Args, Debug)]
+#[command(
+    mut_arg("from", default_to("0")),
+    mut_arg("to", default_to("1")),
+    mut_arg("step", default_to("0.01")),
+    mut_arg("chains", default_to("equal_torques,exact")),
+    mut_arg("csv", rows("model")),
+    mut_arg(
+        "plot",
+        drawing(
+            "one curve per model (required friction along the path, or the climbing envelope)"
+        )
+    )
+)]
 pub struct CompareArgs {
     /// The model files (two or more).
     #[arg(required = true, num_args = 2..)]
@@ -197,18 +234,13 @@ pub struct CompareArgs {
     /// Overrides a parameter in every model, NAME=VALUE (repeatable).
     #[arg(long = "param", value_name = "NAME=VALUE")]
     pub param: Vec<String>,
-    /// A terrain to traverse (else the climb over `--obstacle`).
+    /// A terrain to traverse from --from to --to every --step (else the climb over
+    /// `--obstacle`).
     #[arg(long)]
     pub terrain: Option<String>,
-    /// Traverse: first station, m.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub from: f64,
-    /// Traverse: last station, m.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub to: f64,
-    /// Traverse: distance between stations, m.
-    #[arg(long, default_value_t = 0.01)]
-    pub step: f64,
+    /// `--from`, `--to`, `--step`.
+    #[command(flatten)]
+    pub stations: Stations,
     /// Climb: the obstacle (`step`).
     #[arg(long, default_value = "step")]
     pub obstacle: String,
@@ -218,22 +250,21 @@ pub struct CompareArgs {
     /// Climb: friction coefficients.
     #[arg(long, default_value = "0.5,0.8,1.0")]
     pub mu: String,
-    /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
-    #[arg(long, default_value = "equal_torques,exact")]
-    pub chains: String,
-    /// Also write a tidy table, one row per model, to this CSV file.
-    #[arg(long)]
-    pub csv: Option<PathBuf>,
-    /// Also draw one curve per model (required friction along the path, or the climbing
-    /// envelope): PREFIX.svg, PREFIX.png.
-    #[arg(long, value_name = "PREFIX")]
-    pub plot: Option<PathBuf>,
-    /// Replace an existing CSV file.
-    #[arg(long)]
-    pub force: bool,
-    /// Machine-readable JSON output.
-    #[arg(long)]
-    pub json: bool,
+    /// `--chains`.
+    #[command(flatten)]
+    pub chains: Chains,
+    /// `--csv`.
+    #[command(flatten)]
+    pub table: Table,
+    /// `--plot`.
+    #[command(flatten)]
+    pub plot: Plot,
+    /// `--force`.
+    #[command(flatten)]
+    pub overwrite: Overwrite,
+    /// `--json`.
+    #[command(flatten)]
+    pub format: Format,
 }
 
 impl CompareArgs {
@@ -243,17 +274,15 @@ impl CompareArgs {
             models,
             param,
             terrain,
-            from,
-            to,
-            step,
+            stations,
             obstacle,
             heights,
             mu,
-            chains,
-            csv,
-            plot,
-            force,
-            json,
+            chains: Chains { chains },
+            table: Table { csv },
+            plot: Plot { plot },
+            overwrite: Overwrite { force },
+            format: Format { json },
         } = self;
         compare::run(
             &compare::Request {
@@ -263,7 +292,7 @@ impl CompareArgs {
                     .map(|a| parse_param(a))
                     .collect::<Result<Vec<_>>>()?,
                 terrain: terrain.as_deref(),
-                range: (from, to, step),
+                range: stations.range(),
                 obstacle: &obstacle,
                 heights: &heights,
                 mus: &mu,
@@ -280,6 +309,13 @@ impl CompareArgs {
 
 /// The arguments of `quasistatic sweep`.
 #[derive(Args, Debug)]
+#[command(
+    mut_arg("chains", default_to("equal_torques,exact")),
+    mut_arg("from", default_to("0")),
+    mut_arg("to", default_to("1")),
+    mut_arg("step", default_to("0.01")),
+    mut_arg("csv", rows("design"))
+)]
 pub struct SweepArgs {
     /// The model file (RON).
     pub model: PathBuf,
@@ -295,33 +331,27 @@ pub struct SweepArgs {
     /// climb, gradeability: friction coefficients.
     #[arg(long, default_value = "0.5,0.8,1.0")]
     pub mu: String,
-    /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
-    #[arg(long, default_value = "equal_torques,exact")]
-    pub chains: String,
-    /// traverse: the terrain.
+    /// `--chains`.
+    #[command(flatten)]
+    pub chains: Chains,
+    /// traverse: the terrain, from --from to --to every --step.
     #[arg(long)]
     pub terrain: Option<String>,
-    /// traverse: first station, m.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub from: f64,
-    /// traverse: last station, m.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub to: f64,
-    /// traverse: distance between stations, m.
-    #[arg(long, default_value_t = 0.01)]
-    pub step: f64,
-    /// Also write a tidy table, one row per design, to this CSV file.
-    #[arg(long)]
-    pub csv: Option<PathBuf>,
-    /// Replace an existing CSV file.
-    #[arg(long)]
-    pub force: bool,
+    /// `--from`, `--to`, `--step`.
+    #[command(flatten)]
+    pub stations: Stations,
+    /// `--csv`.
+    #[command(flatten)]
+    pub table: Table,
+    /// `--force`.
+    #[command(flatten)]
+    pub overwrite: Overwrite,
     /// Run a grid larger than 1,000 designs.
     #[arg(long)]
     pub yes: bool,
-    /// Machine-readable JSON output.
-    #[arg(long)]
-    pub json: bool,
+    /// `--json`.
+    #[command(flatten)]
+    pub format: Format,
 }
 
 impl SweepArgs {
@@ -333,15 +363,13 @@ impl SweepArgs {
             metric,
             heights,
             mu,
-            chains,
+            chains: Chains { chains },
             terrain,
-            from,
-            to,
-            step,
-            csv,
-            force,
+            stations,
+            table: Table { csv },
+            overwrite: Overwrite { force },
             yes,
-            json,
+            format: Format { json },
         } = self;
         sweep::run(
             &sweep::Request {
@@ -352,7 +380,7 @@ impl SweepArgs {
                 mus: &mu,
                 chains: &chains,
                 terrain: terrain.as_deref(),
-                range: (from, to, step),
+                range: stations.range(),
                 csv: csv.as_ref(),
                 force,
                 yes,
@@ -365,7 +393,12 @@ impl SweepArgs {
 
 /// The arguments of `quasistatic export`.
 #[derive(Args, Debug)]
+#[command(
+    mut_arg("y", |a| a.requires("terrain")),
+    mut_arg("heading", |a| a.requires("terrain"))
+)]
 pub struct ExportArgs {
+    /// The model file, its state and `--json`.
     #[command(flatten)]
     pub common: Common,
     /// The MJCF file to write.
@@ -383,31 +416,18 @@ pub struct ExportArgs {
         requires = "terrain"
     )]
     pub at: f64,
-    /// World y of the root frame's origin, m.
-    #[arg(
-        long,
-        default_value_t = 0.0,
-        allow_negative_numbers = true,
-        requires = "terrain"
-    )]
-    pub y: f64,
-    /// Heading about the world vertical, rad.
-    #[arg(
-        long,
-        default_value_t = 0.0,
-        allow_negative_numbers = true,
-        requires = "terrain"
-    )]
-    pub heading: f64,
-    /// `paper`, `exact`, `equal_torques` or a chain file (RON): the torques exported.
-    #[arg(long, default_value = "exact")]
-    pub chain: String,
+    /// `--y`, `--heading` (with `--terrain`).
+    #[command(flatten)]
+    pub offset: shared::Offset,
+    /// `--chain`.
+    #[command(flatten)]
+    pub chain: Chain,
     /// Friction coefficient of the wheels.
     #[arg(long, default_value_t = 1.0)]
     pub mu: f64,
-    /// Replace an existing file (a symbolic link is never written through).
-    #[arg(long)]
-    pub force: bool,
+    /// `--force`.
+    #[command(flatten)]
+    pub overwrite: Overwrite,
     /// Where a wheel is in a step's corner, export the torques that climb it (the ground
     /// contact released) instead of those that hold the rover still on both points.
     #[arg(long, requires = "terrain")]
@@ -422,11 +442,10 @@ impl ExportArgs {
             mjcf,
             terrain,
             at,
-            y,
-            heading,
-            chain,
+            offset: shared::Offset { y, heading },
+            chain: Chain { chain },
             mu,
-            force,
+            overwrite: Overwrite { force },
             climbing,
         } = self;
         export::run(
@@ -448,8 +467,10 @@ impl ExportArgs {
 /// The arguments of `quasistatic place`.
 #[derive(Args, Debug)]
 pub struct PlaceArgs {
+    /// The model file, its state and `--json`.
     #[command(flatten)]
     pub common: Common,
+    /// `--terrain`, `--y`, `--heading`, `--chains`.
     #[command(flatten)]
     pub ground: Ground,
     /// World x of the root frame's origin, m.
@@ -465,11 +486,11 @@ impl PlaceArgs {
             &common,
             &traverse::Path {
                 terrain: &ground.terrain,
-                y: ground.y,
-                heading: ground.heading,
+                y: ground.offset.y,
+                heading: ground.offset.heading,
             },
             at,
-            &ground.chains,
+            &ground.chains.chains,
             out,
         )
     }
@@ -477,26 +498,26 @@ impl PlaceArgs {
 
 /// The arguments of `quasistatic traverse`.
 #[derive(Args, Debug)]
+#[command(
+    mut_arg("csv", rows("position")),
+    mut_arg("plot", drawing("the required friction along the path"))
+)]
 pub struct TraverseArgs {
+    /// The model file, its state and `--json`.
     #[command(flatten)]
     pub common: Common,
+    /// `--terrain`, `--y`, `--heading`, `--chains`.
     #[command(flatten)]
     pub ground: Ground,
-    /// First station (world x of the root frame's origin), m.
-    #[arg(long, allow_negative_numbers = true)]
-    pub from: f64,
-    /// Last station, m.
-    #[arg(long, allow_negative_numbers = true)]
-    pub to: f64,
-    /// Distance between stations, m.
-    #[arg(long)]
-    pub step: f64,
-    /// Also write a tidy table, one row per position, to this CSV file.
-    #[arg(long)]
-    pub csv: Option<PathBuf>,
-    /// Also draw the required friction along the path: PREFIX.svg and PREFIX.png.
-    #[arg(long, value_name = "PREFIX")]
-    pub plot: Option<PathBuf>,
+    /// `--from`, `--to`, `--step`.
+    #[command(flatten)]
+    pub stations: Stations,
+    /// `--csv`.
+    #[command(flatten)]
+    pub table: Table,
+    /// `--plot`.
+    #[command(flatten)]
+    pub plot: Plot,
     /// With --plot: side views of the rover at these stations (comma list, m):
     /// PREFIX_view_<S>.svg and .png.
     #[arg(long, value_name = "S,S,...", requires = "plot")]
@@ -504,9 +525,9 @@ pub struct TraverseArgs {
     /// Also write an animated GIF of the whole traversal (side views, at most 200 frames).
     #[arg(long, value_name = "FILE.gif")]
     pub animate: Option<PathBuf>,
-    /// Replace existing CSV or picture files.
-    #[arg(long)]
-    pub force: bool,
+    /// `--force`.
+    #[command(flatten)]
+    pub overwrite: Overwrite,
 }
 
 impl TraverseArgs {
@@ -515,24 +536,22 @@ impl TraverseArgs {
         let TraverseArgs {
             common,
             ground,
-            from,
-            to,
-            step,
-            csv,
-            plot,
+            stations,
+            table: Table { csv },
+            plot: Plot { plot },
             view,
             animate,
-            force,
+            overwrite: Overwrite { force },
         } = self;
         traverse::traverse(
             &common,
             &traverse::Path {
                 terrain: &ground.terrain,
-                y: ground.y,
-                heading: ground.heading,
+                y: ground.offset.y,
+                heading: ground.offset.heading,
             },
-            (from, to, step),
-            &ground.chains,
+            stations.range(),
+            &ground.chains.chains,
             traverse::Outputs {
                 csv: csv.as_deref(),
                 plot: plot.as_deref(),
@@ -548,6 +567,7 @@ impl TraverseArgs {
 /// The arguments of `quasistatic relax`.
 #[derive(Args, Debug)]
 pub struct RelaxArgs {
+    /// The model file, its state and `--json`.
     #[command(flatten)]
     pub common: Common,
     /// Largest number of suggestions (1 to 50).
@@ -559,9 +579,9 @@ pub struct RelaxArgs {
     /// Which suggestion --write writes, from 1.
     #[arg(long, default_value_t = 1)]
     pub pick: usize,
-    /// Replace an existing --write file (a symbolic link is never written through).
-    #[arg(long)]
-    pub force: bool,
+    /// `--force`.
+    #[command(flatten)]
+    pub overwrite: Overwrite,
     /// Check that the model is isostatic with mobility --mobility (and so minimal) instead.
     #[arg(long)]
     pub check: bool,
@@ -578,7 +598,7 @@ impl RelaxArgs {
             max,
             write,
             pick,
-            force,
+            overwrite: Overwrite { force },
             check,
             mobility,
         } = self;
@@ -600,17 +620,22 @@ impl RelaxArgs {
 /// The arguments of `quasistatic space`.
 #[derive(Args, Debug)]
 pub struct SpaceArgs {
+    /// The model file, its state and `--json`.
     #[command(flatten)]
     pub common: Common,
     /// Output prefix: writes PREFIX.svg, PREFIX.png, PREFIX_section.svg, PREFIX_section.png.
     #[arg(long, default_value = "space")]
     pub output: PathBuf,
     /// Grid points per axis, 3 to 2000.
-    #[arg(long, default_value_t = 161, value_parser = clap::value_parser!(u16).range(3..=2000))]
+    #[arg(
+        long,
+        default_value_t = 161,
+        value_parser = clap::value_parser!(u16).range(3..=2000)
+    )]
     pub resolution: u16,
-    /// Replace existing picture files (a symbolic link is never written through).
-    #[arg(long)]
-    pub force: bool,
+    /// `--force`.
+    #[command(flatten)]
+    pub overwrite: Overwrite,
 }
 
 impl SpaceArgs {
@@ -620,7 +645,7 @@ impl SpaceArgs {
             common,
             output,
             resolution,
-            force,
+            overwrite: Overwrite { force },
         } = self;
         space::space(&common, &output, usize::from(resolution), force, out).map(|()| Exit::Success)
     }

@@ -27,7 +27,7 @@ pub fn run(c: &Common, chain: &str, repeat: usize, out: &mut Out) -> Result<Exit
         ..
     } = p.bench(&state, &chain, repeat)?;
     let status = crate::optimize::status_name(report.status);
-    if c.json {
+    if c.format.json {
         out.json(
             &serde_json::to_value(serde_json::json!({
                 "model": p.model().name(),

@@ -29,7 +29,7 @@ pub struct Request<'a> {
     pub csv: Option<&'a std::path::Path>,
     /// `--plot PREFIX`.
     pub plot: Option<&'a std::path::Path>,
-    /// `--force` for the CSV file.
+    /// `--force` for the CSV file and the pictures.
     pub force: bool,
 }
 
@@ -138,7 +138,7 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         })
         .map_err(crate::files::output_error)?;
     }
-    if c.json {
+    if c.format.json {
         out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
         return Ok(Exit::Success);
     }

@@ -58,7 +58,7 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         std::fs::write(tmp, &xml).map_err(|e| e.to_string())
     })
     .map_err(crate::files::output_error)?;
-    if c.json {
+    if c.format.json {
         out.json(&serde_json::json!({ "mjcf": r.mjcf.display().to_string(), "bytes": xml.len() }))?;
     } else {
         outln!(out, "wrote {} ({} bytes)", r.mjcf.display(), xml.len());

@@ -17,7 +17,7 @@ pub fn run(c: &Common, mus: &str, chain: &str, out: &mut Out) -> Result<Exit> {
     }
     let chain = crate::optimize::load_chain(chain)?;
     let report = gradeability(p.model(), p.plan(), &chain, &mus).map_err(|e| miette!("{e}"))?;
-    if c.json {
+    if c.format.json {
         out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
         return Ok(Exit::Success);
     }

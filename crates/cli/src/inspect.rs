@@ -14,7 +14,7 @@ use crate::{Common, load};
 pub fn mobility(c: &Common, out: &mut Out) -> Result<()> {
     let (p, state) = load(c)?;
     let report = p.mobility(&state)?;
-    if c.json {
+    if c.format.json {
         return out.json(&serde_json::to_value(&report).into_diagnostic()?);
     }
     outln!(out, "model {}", report.model);
@@ -106,7 +106,7 @@ pub fn equations(c: &Common, latex: bool, full_names: bool, out: &mut Out) -> Re
     } else {
         Names::Short
     };
-    if c.json {
+    if c.format.json {
         // The printed equations, each coefficient as text and as its value at the state (no
         // rolling resistance).
         let display = eqs.display();
@@ -203,7 +203,7 @@ pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
     let m_rows: Vec<Vec<f64>> = (0..reduced.rows())
         .map(|i| dense[i * reduced.cols()..(i + 1) * reduced.cols()].to_vec())
         .collect();
-    if c.json {
+    if c.format.json {
         let affine: serde_json::Map<String, Value> = unknowns
             .iter()
             .zip(&space.affine)

@@ -18,14 +18,15 @@ mod sweep;
 mod table;
 mod traverse;
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use miette::Result;
 use quasistatic::Pipeline;
 use quasistatic::model::State;
 
+use crate::args::shared::Common;
+use crate::args::values::Measure;
 use crate::out::Out;
 
 /// The exit statuses, as shown by `--help`.
@@ -47,53 +48,6 @@ Exit status:
 struct Cli {
     #[command(subcommand)]
     command: Command,
-}
-
-#[derive(Args, Debug, Clone)]
-struct Common {
-    /// The model file (RON).
-    model: PathBuf,
-    /// A named state of the model file (default: every state variable at its default).
-    #[arg(long)]
-    state: Option<String>,
-    /// Sets a state variable, VAR=VALUE (repeatable).
-    #[arg(long = "set", value_name = "VAR=VALUE")]
-    set: Vec<String>,
-    /// Overrides a model parameter, NAME=VALUE (repeatable): a design variant without editing
-    /// the file.
-    #[arg(long = "param", value_name = "NAME=VALUE")]
-    param: Vec<String>,
-    /// Machine-readable JSON output.
-    #[arg(long)]
-    json: bool,
-}
-
-/// The terrain and the path's lateral offset, heading and chains.
-#[derive(Args, Debug, Clone)]
-struct Ground {
-    /// The terrain: `flat`, `step:at=X,height=H`, `ramp:at=X,length=L,rise=H`,
-    /// `sine:at=X,length=L,amplitude=A`, `stairs:at=X,rise=H,run=D,count=N`,
-    /// `profile:FILE.csv`, `heightmap:FILE.csv,...` or a terrain file (RON).
-    #[arg(long)]
-    terrain: String,
-    /// World y of the root frame's origin, m.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    y: f64,
-    /// Heading about the world vertical, rad.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    heading: f64,
-    /// Comma list of `equal_torques`, `paper`, `exact` or chain files.
-    #[arg(long, default_value = "equal_torques,paper,exact")]
-    chains: String,
-}
-
-/// The slip measure `optimize` minimises.
-#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-enum Measure {
-    /// The paper's `|T|/N` at every wheel.
-    Paper,
-    /// The friction cone `sqrt(T^2 + L^2)/N` where a contact carries a lateral force `L`.
-    Cone,
 }
 
 #[derive(Subcommand, Debug)]
@@ -204,7 +158,6 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
     }
 }
 
-/// The model of `c` and its state.
 /// `NAME=VALUE` of `--param`.
 fn parse_param(assignment: &str) -> Result<(String, f64)> {
     let parsed = assignment
@@ -218,6 +171,7 @@ fn parse_param(assignment: &str) -> Result<(String, f64)> {
     })
 }
 
+/// The model of `c` and its state.
 fn load(c: &Common) -> Result<(Pipeline, State)> {
     let parameters = c
         .param
@@ -237,4 +191,17 @@ fn load(c: &Common) -> Result<(Pipeline, State)> {
     let sets: Vec<&str> = c.set.iter().map(String::as_str).collect();
     let state = pipeline.state(c.state.as_deref(), &sets)?;
     Ok((pipeline, state))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+
+    /// clap's own checks of the command line: every `mut_arg` names an argument that exists,
+    /// `requires` names one too, and no two arguments clash.
+    #[test]
+    fn the_command_line_is_consistent() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+    }
 }

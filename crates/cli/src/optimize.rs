@@ -57,7 +57,7 @@ pub fn optimize(
         internal: internal_forces.as_ref(),
         code,
     };
-    if c.json {
+    if c.format.json {
         out.json(&view.json())?;
     } else {
         view.text(out);

@@ -38,7 +38,7 @@ pub fn relax(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
     if r.check {
         let report = check(model, r.mobility, 4, &MobilitySettings::default())
             .map_err(quasistatic::Error::from)?;
-        if c.json {
+        if c.format.json {
             out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
         } else {
             outln!(out, "model {}: {}", report.model, report.formula);
@@ -80,7 +80,7 @@ pub fn relax(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         })
         .map_err(crate::files::output_error)?;
     }
-    if c.json {
+    if c.format.json {
         let mut v = serde_json::to_value(&report).into_diagnostic()?;
         v["rules"] = serde_json::Value::from(RULES);
         out.json(&v)?;

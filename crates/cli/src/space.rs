@@ -150,7 +150,7 @@ pub fn space(
         }
     })
     .map_err(|e| miette::miette!("{e}"))?;
-    if c.json {
+    if c.format.json {
         return out.json(&json!({
             "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
             "optimum": opt.map(|(x, y, f)| json!({"x": x, "y": y, "max_ratio": f})),

@@ -76,7 +76,7 @@ pub fn place(c: &Common, path: &Path, at: f64, chains: &str, out: &mut Out) -> R
     let Some(position) = report.positions.first() else {
         return Err(miette!("no position was placed"));
     };
-    if c.json {
+    if c.format.json {
         out.json(&serde_json::to_value(position).into_diagnostic()?)?;
     } else {
         print_position(position, out)?;
@@ -125,7 +125,7 @@ pub fn traverse(
         let (p, _) = load(c)?;
         animate(&report, p.model(), &terrain, path.y, gif, files.force)?;
     }
-    if c.json {
+    if c.format.json {
         out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
         return Ok(Exit::Success);
     }
