@@ -18,7 +18,7 @@ use shared::{
     rows,
 };
 use std::path::PathBuf;
-use values::Measure;
+use values::{ClimbObstacle, CompareObstacle, Measure, SweepMetric};
 
 /// The arguments of `quasistatic equations`.
 #[derive(Args, Debug)]
@@ -88,9 +88,9 @@ pub struct ClimbArgs {
     /// The model file, its state and `--json`.
     #[command(flatten)]
     pub common: Common,
-    /// `step` or `stairs`.
-    #[arg(long, default_value = "step")]
-    pub obstacle: String,
+    /// The obstacle of each height.
+    #[arg(long, value_enum, default_value_t = ClimbObstacle::Step)]
+    pub obstacle: ClimbObstacle,
     /// Stairs: tread length, m.
     #[arg(long, default_value_t = 0.3)]
     pub run: f64,
@@ -143,9 +143,7 @@ impl ClimbArgs {
         climb::run(
             &common,
             &climb::Request {
-                obstacle: &obstacle,
-                run,
-                count,
+                obstacle: obstacle.with(run, count)?,
                 heights: &heights,
                 mus: &mu,
                 chains: &chains,
@@ -241,9 +239,9 @@ pub struct CompareArgs {
     /// `--from`, `--to`, `--step`.
     #[command(flatten)]
     pub stations: Stations,
-    /// Climb: the obstacle (`step`).
-    #[arg(long, default_value = "step")]
-    pub obstacle: String,
+    /// Climb: the obstacle.
+    #[arg(long, value_enum, default_value_t = CompareObstacle::Step)]
+    pub obstacle: CompareObstacle,
     /// Climb: heights H0:H1:DH, in metres or wheel radii.
     #[arg(long, default_value = "0.5r:4r:0.5r")]
     pub heights: String,
@@ -293,7 +291,7 @@ impl CompareArgs {
                     .collect::<Result<Vec<_>>>()?,
                 terrain: terrain.as_deref(),
                 range: stations.range(),
-                obstacle: &obstacle,
+                obstacle: obstacle.into(),
                 heights: &heights,
                 mus: &mu,
                 chains: &chains,
@@ -322,9 +320,9 @@ pub struct SweepArgs {
     /// A parameter's values, NAME=A:B:STEP (both ends included) or NAME=VALUE (repeatable).
     #[arg(long = "param", value_name = "NAME=A:B:STEP", required = true)]
     pub param: Vec<String>,
-    /// `climb`, `gradeability` or `traverse`.
-    #[arg(long)]
-    pub metric: String,
+    /// What to compute for each design.
+    #[arg(long, value_enum)]
+    pub metric: SweepMetric,
     /// climb: heights H0:H1:DH, in metres or wheel radii.
     #[arg(long, default_value = "0.5r:4r:0.5r")]
     pub heights: String,
@@ -375,7 +373,7 @@ impl SweepArgs {
             &sweep::Request {
                 model: &model,
                 params: &param,
-                metric: &metric,
+                metric,
                 heights: &heights,
                 mus: &mu,
                 chains: &chains,

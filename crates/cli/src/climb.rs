@@ -9,12 +9,8 @@ use quasistatic::placement::Rover;
 
 /// What `climb` was asked.
 pub struct Request<'a> {
-    /// `--obstacle`: `step` or `stairs`.
-    pub obstacle: &'a str,
-    /// `--run` (stairs).
-    pub run: f64,
-    /// `--count` (stairs).
-    pub count: u64,
+    /// `--obstacle`, with `--run` and `--count` for stairs.
+    pub obstacle: Obstacle,
     /// `--heights H0:H1:DH`, each a number of metres or of wheel radii (`1.5r`).
     pub heights: &'a str,
     /// `--mu LIST`.
@@ -68,28 +64,7 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
     let model = p.model();
     let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
     let radius = rover.max_wheel_radius();
-    let obstacle = match r.obstacle {
-        "step" => Obstacle::Step,
-        "stairs" => {
-            let run = r.run;
-            if !(run.is_finite() && run > 0.0) || r.count == 0 {
-                return Err(miette!(
-                    help = "for example --run 0.3 --count 3",
-                    "stairs need a positive --run and --count"
-                ));
-            }
-            Obstacle::Stairs {
-                run,
-                count: r.count,
-            }
-        }
-        other => {
-            return Err(miette!(
-                help = "give `step` or `stairs`",
-                "unknown obstacle `{other}`"
-            ));
-        }
-    };
+    let obstacle = r.obstacle;
     let settings = ClimbSettings {
         obstacle,
         heights: range(r.heights, radius)?,

@@ -22,7 +22,7 @@ pub struct Request<'a> {
     /// Traverse range.
     pub range: (f64, f64, f64),
     /// `--obstacle` (a climb per model) when no terrain.
-    pub obstacle: &'a str,
+    pub obstacle: Obstacle,
     /// `--heights`.
     pub heights: &'a str,
     /// `--mu`.
@@ -101,15 +101,7 @@ fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
             margin.is_finite().then_some(margin),
         );
     } else {
-        let obstacle = match r.obstacle {
-            "step" => Obstacle::Step,
-            other => {
-                return Err(miette!(
-                    help = "compare climbs over `step`; use climb for stairs",
-                    "unknown obstacle `{other}`"
-                ));
-            }
-        };
+        let obstacle = r.obstacle;
         let radius = rover.max_wheel_radius();
         let settings = ClimbSettings {
             obstacle,

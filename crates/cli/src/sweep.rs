@@ -1,6 +1,7 @@
 //! `sweep`: a grid of designs over model parameters, one metric per design, on all cores (the
 //! metrics are the library's, `quasistatic::capability::sweep`).
 
+use crate::args::values::SweepMetric;
 use crate::out::{Out, outln};
 use crate::traverse::chain_pairs;
 use crate::{Exit, table};
@@ -20,8 +21,8 @@ pub struct Request<'a> {
     pub model: &'a std::path::Path,
     /// `--param NAME=A:B:STEP` (or `NAME=VALUE`), repeatable.
     pub params: &'a [String],
-    /// `--metric`: `climb`, `gradeability` or `traverse`.
-    pub metric: &'a str,
+    /// `--metric`.
+    pub metric: SweepMetric,
     /// `--heights` (climb).
     pub heights: &'a str,
     /// `--mu` (climb, gradeability).
@@ -138,14 +139,14 @@ fn json_of(v: sweep::Value) -> serde_json::Value {
 /// The metric of the request; what is wrong with its settings is every design's error.
 fn metric_of(r: &Request) -> std::result::Result<Metric, String> {
     match r.metric {
-        "gradeability" => Ok(Metric::Gradeability {
+        SweepMetric::Gradeability => Ok(Metric::Gradeability {
             mus: crate::climb::mus(r.mus).map_err(|e| e.to_string())?,
         }),
-        "climb" => Ok(Metric::Climb {
+        SweepMetric::Climb => Ok(Metric::Climb {
             heights: r.heights.to_string(),
             mus: crate::climb::mus(r.mus).map_err(|e| e.to_string())?,
         }),
-        "traverse" => {
+        SweepMetric::Traverse => {
             let Some(t) = r.terrain else {
                 return Err("the traverse metric needs --terrain".into());
             };
@@ -159,21 +160,13 @@ fn metric_of(r: &Request) -> std::result::Result<Metric, String> {
                 step,
             })
         }
-        other => Err(format!("unknown metric `{other}`")),
     }
 }
 
 /// `quasistatic sweep`.
 pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
     use rayon::prelude::*;
-    if !matches!(r.metric, "climb" | "gradeability" | "traverse") {
-        return Err(miette!(
-            help = "give `climb`, `gradeability` or `traverse`",
-            "unknown metric `{}`",
-            r.metric
-        ));
-    }
-    if r.metric == "traverse" {
+    if r.metric == SweepMetric::Traverse {
         let Some(t) = r.terrain else {
             return Err(miette!(
                 help = "add --terrain T --from S0 --to S1 --step DS",
@@ -282,7 +275,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
                 serde_json::json!({"parameters": params, "metrics": row})
             })
             .collect();
-        out.json(&serde_json::json!({"metric": r.metric, "designs": designs_json}))?;
+        out.json(&serde_json::json!({"metric": r.metric.name(), "designs": designs_json}))?;
         return Ok(Exit::Success);
     }
     let header: Vec<String> = param_columns

@@ -1,11 +1,53 @@
-//! The command line's arguments: the option groups several commands share keep each
-//! command's defaults and words.
+//! The command line's arguments: the words of `--metric` and `--obstacle` are checked by clap
+//! with the list of possible values, and the option groups several commands share keep each
+//! command's defaults.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
-use common::run;
+use common::{model, run};
+
+#[test]
+fn a_bogus_metric_lists_the_possible_values() {
+    let m = model("three_wheels");
+    let (code, stdout, stderr) = run(&["sweep", &m, "--param", "max_trq=1", "--metric", "bogus"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stdout.is_empty());
+    assert!(
+        stderr.contains("invalid value 'bogus' for '--metric <METRIC>'")
+            && stderr.contains("[possible values: climb, gradeability, traverse]"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_bogus_obstacle_lists_the_possible_values() {
+    let m = model("three_wheels");
+    for (args, values) in [
+        (
+            vec!["climb", &m, "--obstacle", "bogus"],
+            "[possible values: step, stairs]",
+        ),
+        // `compare` climbs a step only.
+        (
+            vec!["compare", &m, &m, "--obstacle", "bogus"],
+            "[possible values: step]",
+        ),
+        (
+            vec!["compare", &m, &m, "--obstacle", "stairs"],
+            "[possible values: step]",
+        ),
+    ] {
+        let (code, stdout, stderr) = run(&args);
+        assert_eq!(code, Some(2), "{args:?}: {stderr}");
+        assert!(stdout.is_empty(), "{args:?}");
+        assert!(
+            stderr.contains("for '--obstacle <OBSTACLE>'") && stderr.contains(values),
+            "{args:?}: {stderr}"
+        );
+    }
+}
 
 /// The shared groups are adjusted per command: their defaults and what their files hold.
 #[test]

@@ -65,7 +65,6 @@ fn bad_climb_arguments_are_errors() {
         vec!["climb", &m, "--heights", "0.1:0.2"],
         vec!["climb", &m, "--heights", "0:0.2:0.1"],
         vec!["climb", &m, "--heights", "1e-4:10:1e-4"],
-        vec!["climb", &m, "--obstacle", "wall"],
         vec!["climb", &m, "--mu", "0.5,-1"],
         vec!["climb", &m, "--obstacle", "stairs", "--count", "0"],
     ] {

@@ -73,7 +73,6 @@ fn bad_sweeps_are_errors() {
             "--metric",
             "gradeability",
         ],
-        vec!["sweep", &m, "--param", "max_trq=1:3:1", "--metric", "speed"],
         vec![
             "sweep",
             &m,
