@@ -1,7 +1,7 @@
 //! The command line's arguments, one clap `Args` struct per command, each converting itself
 //! into its module's request and running it: `main` only dispatches. The options several
-//! commands share are groups of [`shared`], documented there once; the typed values are in
-//! [`values`].
+//! commands share are groups of [`shared`], documented there once; the typed values and the
+//! parsers of numbers are in [`values`].
 
 pub mod shared;
 pub mod values;
@@ -18,7 +18,7 @@ use shared::{
     rows,
 };
 use std::path::PathBuf;
-use values::{ClimbObstacle, CompareObstacle, Measure, SweepMetric};
+use values::{ClimbObstacle, CompareObstacle, Measure, SweepMetric, number, numbers};
 
 /// The arguments of `quasistatic equations`.
 #[derive(Args, Debug)]
@@ -92,25 +92,25 @@ pub struct ClimbArgs {
     #[arg(long, value_enum, default_value_t = ClimbObstacle::Step)]
     pub obstacle: ClimbObstacle,
     /// Stairs: tread length, m.
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, allow_hyphen_values = true, value_parser = number::<f64>)]
     pub run: f64,
     /// Stairs: number of steps.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, allow_hyphen_values = true, value_parser = number::<u64>)]
     pub count: u64,
     /// Heights H0:H1:DH (both ends included), in metres or wheel radii (`0.5r:4r:0.5r`).
-    #[arg(long, default_value = "0.5r:4r:0.5r")]
+    #[arg(long, default_value = "0.5r:4r:0.5r", allow_hyphen_values = true, value_parser = numbers)]
     pub heights: String,
     /// Friction coefficients for the largest height climbed.
-    #[arg(long, default_value = "0.5,0.8,1.0")]
+    #[arg(long, default_value = "0.5,0.8,1.0", allow_hyphen_values = true, value_parser = numbers)]
     pub mu: String,
     /// `--chains`.
     #[command(flatten)]
     pub chains: Chains,
     /// Distance between stations, m [default: a tenth of the wheel radius].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = number::<f64>)]
     pub spacing: Option<f64>,
     /// Bisection steps of the search for the largest height.
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = 6, allow_hyphen_values = true, value_parser = number::<usize>)]
     pub refine: usize,
     /// `--csv`.
     #[command(flatten)]
@@ -168,7 +168,7 @@ pub struct BenchArgs {
     #[command(flatten)]
     pub chain: Chain,
     /// Timed runs.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, allow_hyphen_values = true, value_parser = number::<usize>)]
     pub repeat: usize,
 }
 
@@ -191,7 +191,7 @@ pub struct GradeArgs {
     #[command(flatten)]
     pub common: Common,
     /// Friction coefficients.
-    #[arg(long, default_value = "0.5,0.8,1.0")]
+    #[arg(long, default_value = "0.5,0.8,1.0", allow_hyphen_values = true, value_parser = numbers)]
     pub mu: String,
     /// `--chain`.
     #[command(flatten)]
@@ -243,10 +243,10 @@ pub struct CompareArgs {
     #[arg(long, value_enum, default_value_t = CompareObstacle::Step)]
     pub obstacle: CompareObstacle,
     /// Climb: heights H0:H1:DH, in metres or wheel radii.
-    #[arg(long, default_value = "0.5r:4r:0.5r")]
+    #[arg(long, default_value = "0.5r:4r:0.5r", allow_hyphen_values = true, value_parser = numbers)]
     pub heights: String,
     /// Climb: friction coefficients.
-    #[arg(long, default_value = "0.5,0.8,1.0")]
+    #[arg(long, default_value = "0.5,0.8,1.0", allow_hyphen_values = true, value_parser = numbers)]
     pub mu: String,
     /// `--chains`.
     #[command(flatten)]
@@ -324,10 +324,10 @@ pub struct SweepArgs {
     #[arg(long, value_enum)]
     pub metric: SweepMetric,
     /// climb: heights H0:H1:DH, in metres or wheel radii.
-    #[arg(long, default_value = "0.5r:4r:0.5r")]
+    #[arg(long, default_value = "0.5r:4r:0.5r", allow_hyphen_values = true, value_parser = numbers)]
     pub heights: String,
     /// climb, gradeability: friction coefficients.
-    #[arg(long, default_value = "0.5,0.8,1.0")]
+    #[arg(long, default_value = "0.5,0.8,1.0", allow_hyphen_values = true, value_parser = numbers)]
     pub mu: String,
     /// `--chains`.
     #[command(flatten)]
@@ -410,7 +410,8 @@ pub struct ExportArgs {
     #[arg(
         long,
         default_value_t = 0.0,
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
+        value_parser = number::<f64>,
         requires = "terrain"
     )]
     pub at: f64,
@@ -421,7 +422,7 @@ pub struct ExportArgs {
     #[command(flatten)]
     pub chain: Chain,
     /// Friction coefficient of the wheels.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true, value_parser = number::<f64>)]
     pub mu: f64,
     /// `--force`.
     #[command(flatten)]
@@ -472,7 +473,7 @@ pub struct PlaceArgs {
     #[command(flatten)]
     pub ground: Ground,
     /// World x of the root frame's origin, m.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = number::<f64>)]
     pub at: f64,
 }
 
@@ -518,7 +519,13 @@ pub struct TraverseArgs {
     pub plot: Plot,
     /// With --plot: side views of the rover at these stations (comma list, m):
     /// PREFIX_view_<S>.svg and .png.
-    #[arg(long, value_name = "S,S,...", requires = "plot")]
+    #[arg(
+        long,
+        value_name = "S,S,...",
+        requires = "plot",
+        allow_hyphen_values = true,
+        value_parser = numbers
+    )]
     pub view: Option<String>,
     /// Also write an animated GIF of the whole traversal (side views, at most 200 frames).
     #[arg(long, value_name = "FILE.gif")]
@@ -569,13 +576,13 @@ pub struct RelaxArgs {
     #[command(flatten)]
     pub common: Common,
     /// Largest number of suggestions (1 to 50).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, allow_hyphen_values = true, value_parser = number::<usize>)]
     pub max: usize,
     /// Write the relaxed model (suggestion --pick) to this file.
     #[arg(long)]
     pub write: Option<PathBuf>,
     /// Which suggestion --write writes, from 1.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = number::<usize>)]
     pub pick: usize,
     /// `--force`.
     #[command(flatten)]
@@ -584,7 +591,7 @@ pub struct RelaxArgs {
     #[arg(long)]
     pub check: bool,
     /// The intended mobility for --check.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = number::<usize>)]
     pub mobility: usize,
 }
 
@@ -628,6 +635,7 @@ pub struct SpaceArgs {
     #[arg(
         long,
         default_value_t = 161,
+        allow_hyphen_values = true,
         value_parser = clap::value_parser!(u16).range(3..=2000)
     )]
     pub resolution: u16,

@@ -1,12 +1,172 @@
-//! The command line's arguments: the words of `--metric` and `--obstacle` are checked by clap
-//! with the list of possible values, and the option groups several commands share keep each
-//! command's defaults.
+//! The command line's arguments: negative numbers after a space are values, the words of
+//! `--metric` and `--obstacle` are checked by clap with the list of possible values, and the
+//! option groups several commands share keep each command's defaults.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
-use common::{model, run};
+use common::{json, model, run};
+
+/// No numeric option makes clap suggest `-- -0.5`: the value is taken.
+fn no_tip(args: &[&str], stderr: &str) {
+    assert!(
+        !stderr.contains("tip:") && !stderr.contains("unexpected argument"),
+        "{args:?}: {stderr}"
+    );
+}
+
+#[test]
+fn a_negative_value_after_a_space_is_accepted() {
+    let m = model("three_wheels");
+    let v = json(&[
+        "traverse",
+        &m,
+        "--terrain",
+        "flat",
+        "--from",
+        "-0.1",
+        "--to",
+        "0.1",
+        "--step",
+        "0.1",
+        "--y",
+        "-0.5",
+        "--json",
+    ]);
+    let stations: Vec<f64> = v["positions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["s"].as_f64().unwrap())
+        .collect();
+    assert_eq!(stations, [-0.1, 0.0, 0.1]);
+    let v = json(&["place", &m, "--terrain", "flat", "--at", "-1e-1", "--json"]);
+    assert_eq!(v["s"].as_f64(), Some(-0.1));
+    for args in [
+        vec![
+            "sweep",
+            &m,
+            "--param",
+            "max_trq=2",
+            "--metric",
+            "traverse",
+            "--terrain",
+            "flat",
+            "--from",
+            "-0.1",
+            "--to",
+            "0",
+            "--step",
+            "0.1",
+            "--json",
+        ],
+        vec![
+            "compare",
+            &m,
+            &m,
+            "--terrain",
+            "flat",
+            "--from",
+            "-0.1",
+            "--to",
+            "0",
+            "--step",
+            "0.1",
+            "--json",
+        ],
+    ] {
+        let (code, _, stderr) = run(&args);
+        assert_eq!(code, Some(0), "{args:?}: {stderr}");
+    }
+    // Values the commands refuse reach them, and are refused with their own reasons.
+    for (args, reason) in [
+        (
+            vec![
+                "traverse",
+                &m,
+                "--terrain",
+                "flat",
+                "--from",
+                "0",
+                "--to",
+                "1",
+                "--step",
+                "-0.01",
+            ],
+            "step is -0.01",
+        ),
+        (
+            vec!["climb", &m, "--spacing", "-1e-3", "--heights", "1r:1r:1r"],
+            "-0.001",
+        ),
+        (vec!["climb", &m, "--mu", "-0.5,1"], "-0.5 is not positive"),
+    ] {
+        let (code, _, stderr) = run(&args);
+        no_tip(&args, &stderr);
+        assert_eq!(code, Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(reason), "{args:?}: {stderr}");
+    }
+    // A list of numbers may begin with a negative one.
+    let dir = std::env::temp_dir().join(format!("qs-args-view-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let prefix = dir.join("path");
+    let args = [
+        "traverse",
+        &m,
+        "--terrain",
+        "flat",
+        "--from",
+        "-0.1",
+        "--to",
+        "0.1",
+        "--step",
+        "0.05",
+        "--plot",
+        prefix.to_str().unwrap(),
+        "--view",
+        "-0.05,0.05",
+    ];
+    let (code, _, stderr) = run(&args);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(dir.join("path_view_-0.05.svg").is_file());
+    std::fs::remove_dir_all(&dir).ok();
+    // Integers too: clap's own message, not its tip.
+    let args = ["bench", &m, "--repeat", "-1"];
+    let (code, _, stderr) = run(&args);
+    no_tip(&args, &stderr);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("invalid value '-1' for '--repeat"),
+        "{stderr}"
+    );
+}
+
+/// An option where a number option's value should be is a missing value, not a number.
+#[test]
+fn an_option_in_place_of_a_number_is_a_missing_value() {
+    let m = model("three_wheels");
+    let args = [
+        "traverse",
+        &m,
+        "--terrain",
+        "flat",
+        "--from",
+        "0",
+        "--to",
+        "1",
+        "--step",
+        "--force",
+    ];
+    let (code, stdout, stderr) = run(&args);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stdout.is_empty());
+    assert!(
+        stderr.contains("invalid value '--force' for '--step <STEP>'")
+            && stderr.contains("the value is missing (`--force` is an option)"),
+        "{stderr}"
+    );
+}
 
 #[test]
 fn a_bogus_metric_lists_the_possible_values() {

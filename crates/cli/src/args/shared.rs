@@ -3,6 +3,7 @@
 //! through `#[command(mut_arg(ID, ...))]`: another default, or its own words for what an
 //! output file holds.
 
+use super::values::number;
 use clap::{Arg, Args};
 use std::path::PathBuf;
 
@@ -81,13 +82,13 @@ pub struct Plot {
 #[derive(Args, Debug, Clone, Copy)]
 pub struct Stations {
     /// First station (world x of the root frame's origin), m.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = number::<f64>)]
     pub from: f64,
     /// Last station, m.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = number::<f64>)]
     pub to: f64,
     /// Distance between stations, m.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = number::<f64>)]
     pub step: f64,
 }
 
@@ -102,10 +103,10 @@ impl Stations {
 #[derive(Args, Debug, Clone, Copy)]
 pub struct Offset {
     /// World y of the root frame's origin, m.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = number::<f64>)]
     pub y: f64,
     /// Heading about the world vertical, rad.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = number::<f64>)]
     pub heading: f64,
 }
 

@@ -1,9 +1,12 @@
 //! Typed values of the command line: the words `--measure`, `--obstacle` and `--metric`
-//! accept, converted into the library's types here.
+//! accept, converted into the library's types here, and the parsers of number options, which
+//! take negative numbers after a space (`--step -0.01`).
 
 use clap::ValueEnum;
 use miette::{Result, miette};
 use quasistatic::capability::Obstacle;
+use std::fmt::Display;
+use std::str::FromStr;
 
 /// The slip measure `optimize` minimises.
 #[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -78,9 +81,69 @@ impl SweepMetric {
     }
 }
 
+/// Whether `text`, the value of an option that accepts values beginning with `-`, is rather
+/// the next option (`--step --csv out.csv`, the step forgotten).
+fn is_option(text: &str) -> bool {
+    text.starts_with("--")
+        || text
+            .strip_prefix('-')
+            .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_alphabetic()))
+}
+
+/// The message for an option found where a value should be.
+fn missing(text: &str) -> String {
+    format!("the value is missing (`{text}` is an option)")
+}
+
+/// The value parser of a number option. Such options accept values that begin with `-`
+/// (`allow_hyphen_values`), since clap takes only some negative numbers for values otherwise
+/// (not `-1e-3`); an option given where the number should be is reported as such.
+pub fn number<T>(text: &str) -> std::result::Result<T, String>
+where
+    T: FromStr,
+    T::Err: Display,
+{
+    text.parse().map_err(|e: T::Err| {
+        if is_option(text) {
+            missing(text)
+        } else {
+            e.to_string()
+        }
+    })
+}
+
+/// The value parser of an option holding a list of numbers (`--mu 0.5,1`, `--view -0.2,0.4`),
+/// read by its command: as [`number`], it accepts a value beginning with `-` unless that is an
+/// option.
+pub fn numbers(text: &str) -> std::result::Result<String, String> {
+    // `-inf,1` begins with a number, which its command may refuse.
+    let first = text.split([',', ':']).next().unwrap_or_default();
+    if is_option(text) && first.parse::<f64>().is_err() {
+        Err(missing(text))
+    } else {
+        Ok(text.to_string())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn negative_numbers_are_numbers_and_options_are_not() {
+        assert_eq!(number::<f64>("-0.01"), Ok(-0.01));
+        assert_eq!(number::<f64>("-1e-3"), Ok(-1e-3));
+        assert_eq!(number::<f64>("-.5"), Ok(-0.5));
+        assert!(number::<f64>("--csv").is_err_and(|e| e.contains("`--csv` is an option")));
+        assert!(number::<f64>("-x").is_err_and(|e| e.contains("is an option")));
+        assert!(number::<f64>("abc").is_err_and(|e| !e.contains("option")));
+        assert!(number::<usize>("-1").is_err_and(|e| !e.contains("option")));
+        assert_eq!(numbers("-0.2,0.4").as_deref(), Ok("-0.2,0.4"));
+        assert!(numbers("--json").is_err());
+        assert!(numbers("-x").is_err());
+        assert_eq!(numbers("-inf,1").as_deref(), Ok("-inf,1"));
+        assert_eq!(numbers("-1r:2r:1r").as_deref(), Ok("-1r:2r:1r"));
+    }
 
     #[test]
     fn stairs_need_a_positive_run_and_count() {
