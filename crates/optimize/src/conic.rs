@@ -56,8 +56,6 @@ pub struct ConicSolution {
     /// Dual values of the cones' rows, three per cone, in order (in the cone: the first is at
     /// least the length of the other two).
     pub cone_duals: Vec<f64>,
-    /// Interior-point iterations.
-    pub iterations: u32,
 }
 
 impl ConicStatus {
@@ -248,7 +246,6 @@ impl ConicProgram {
                 .get(ne + ni..)
                 .map(<[f64]>::to_vec)
                 .unwrap_or_default(),
-            iterations: sol.iterations,
         }
     }
 }
@@ -260,7 +257,6 @@ fn failed(n: usize) -> ConicSolution {
         objective: f64::NAN,
         inequality_duals: Vec::new(),
         cone_duals: Vec::new(),
-        iterations: 0,
     }
 }
 

@@ -23,14 +23,14 @@
 
 pub mod certify;
 pub mod chain;
-pub mod conic;
-pub mod dense_lp;
+mod conic;
+mod dense_lp;
 mod dual;
-pub mod problem;
+mod problem;
 mod redistribute;
 pub mod run;
 pub mod stages;
-pub mod violation;
+mod violation;
 pub mod workspace;
 
 #[cfg(test)]
@@ -39,7 +39,10 @@ mod test_rng;
 pub use chain::{
     Chain, ChainSettings, ChainSpec, Condition, OptimizeError, RollingSettings, StageSpec, StepSpec,
 };
-pub use problem::{Problem, SlipMeasure};
+pub use conic::ConicStatus;
+pub use problem::{
+    Affine, Constraint, MARGIN, MotorVar, Problem, SlipMeasure, VALID_TOLERANCE, Wheel,
+};
 pub use run::{
     ChainReport, ChainStatus, ContactReport, Infeasibility, ReportedPoint, RollingReport,
     Verification, optimize, optimize_in, problem_at,
@@ -48,4 +51,5 @@ pub use stages::{
     Certificate, ChainState, LpBackend, Stage, StageError, StageReport, StageScratch,
     StageSettings, StageStatus,
 };
+pub use violation::{LeastViolation, least_violation};
 pub use workspace::{Workspace, WorkspacePool};

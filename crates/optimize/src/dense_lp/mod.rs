@@ -43,6 +43,7 @@ pub struct DenseLp {
 
 impl DenseLp {
     /// An empty program over `n` variables with a zero objective.
+    #[cfg(test)]
     pub fn new(n: usize) -> Self {
         let mut lp = DenseLp::default();
         lp.reset(n);
@@ -89,6 +90,7 @@ impl DenseLp {
     }
 
     /// Number of variables.
+    #[cfg(test)]
     pub fn variables(&self) -> usize {
         self.n
     }
@@ -104,6 +106,7 @@ impl DenseLp {
     }
 
     /// The objective.
+    #[cfg(test)]
     pub fn objective(&self) -> &[f64] {
         &self.c
     }
@@ -232,6 +235,7 @@ pub struct DenseLpSolver {
 
 impl DenseLpSolver {
     /// A solver with default settings.
+    #[cfg(test)]
     pub fn new() -> Self {
         DenseLpSolver::default()
     }
