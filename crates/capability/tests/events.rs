@@ -179,14 +179,11 @@ fn every_solved_position_of_an_event_sweep_loads_each_contact_with_at_least_n_mi
 /// The exact chain minimises the required friction over every admissible set of torques, so
 /// wherever the paper's chain is solved at a position of the sweep (holding still, or in the
 /// climbing configuration), the exact chain is solved too and needs no more friction
-/// (relative slack 1e-9).
+/// (relative slack 1e-9). Regression: at the event position s = 0.05182458... (both rear
+/// bogie wheels just touching the edge, at two points each) the exact stage started from a
+/// simplex vertex the LP called optimal but that violated the constraints, and ended
+/// `failed` at 1000 where the paper's chain needs 0.994.
 #[test]
-#[ignore = "bug: at the event position s = 0.05182458265518... (the Shrimp's rear bogie wheels \
-            just touching the step's edge, two points each) the exact chain, minimising the \
-            friction cone as the sweeps run it, reports `failed` (certificate upper bound 1000, \
-            uncertified) where the paper's chain is solved with 0.994 and the exact stage with \
-            the paper's measure finds 0.00066; the traverse summary's exact required friction \
-            is then null"]
 fn exact_chain_is_solved_wherever_the_paper_chain_is_along_an_event_sweep() {
     let (report, _, _) = sweep("shrimp", 0.05, Path::new(-0.35, 0.35, 0.02).unwrap());
     let mut failures = Vec::new();

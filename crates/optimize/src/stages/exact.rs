@@ -110,7 +110,10 @@ impl Exact {
             }
         };
         match (status, point) {
-            (StageStatus::Solved, Some(p)) => {
+            // A vertex the solver calls optimal may still sit outside the constraints, where
+            // free contact forces (a wheel in a corner) leave the LP badly scaled: the
+            // least-violation point below is then the start, not the invalid vertex.
+            (StageStatus::Solved, Some(p)) if problem.is_valid(&p) => {
                 // A simplex vertex can be far from the optimum (a wheel at N_min); a few cheap
                 // descent steps save Dinkelbach iterations.
                 let descended = Gradient::default()
