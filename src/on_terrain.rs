@@ -88,11 +88,10 @@ impl Pipeline {
     ) -> Result<TraverseReport, Error> {
         let rover = self.rover()?;
         if rover.planar() && path.heading() != 0.0 {
-            return Err(PlacementError::Model(format!(
-                "model `{}` is planar, so it cannot turn: the path's heading is {} (a planar model moves along x)",
-                self.model.name(),
-                path.heading()
-            ))
+            return Err(PlacementError::PlanarHeading {
+                model: self.model.name().to_string(),
+                heading: path.heading(),
+            }
             .into());
         }
         let chains: Vec<(String, quasistatic_optimize::Chain)> = chains

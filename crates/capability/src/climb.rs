@@ -40,6 +40,7 @@ pub struct ClimbSettings {
 
 /// One height of a climb.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct HeightRow {
     /// Obstacle height, m.
     pub height: f64,
@@ -56,6 +57,7 @@ pub struct HeightRow {
 
 /// What [`climb`] finds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct ClimbReport {
     /// Model name.
     pub model: String,

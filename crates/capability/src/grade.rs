@@ -20,6 +20,7 @@ use std::collections::BTreeMap;
 
 /// The steepest slope held in one direction.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct SlopeLimit {
     /// The angle, degrees (within 0.01 degree).
     pub degrees: f64,
@@ -32,6 +33,7 @@ pub struct SlopeLimit {
 
 /// What [`gradeability`] finds for one friction coefficient.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct Gradeability {
     /// The friction coefficient.
     pub mu: f64,
@@ -42,6 +44,7 @@ pub struct Gradeability {
 
 /// The tip-over angles and the gradeability per friction coefficient.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct GradeReport {
     /// Model name.
     pub model: String,

@@ -47,6 +47,7 @@ pub enum ReportedPoint {
 
 /// Forces at one wheel.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct ContactReport {
     /// Wheel part.
     pub wheel: String,
@@ -71,6 +72,7 @@ pub struct ContactReport {
 
 /// Why a problem is infeasible.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct Infeasibility {
     /// The largest relative violation at the least-violation point, the point that minimises
     /// the largest violation (negative: every constraint holds with that margin).
@@ -83,6 +85,7 @@ pub struct Infeasibility {
 
 /// Rolling-resistance iteration outcome.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct RollingReport {
     /// Linearisations solved.
     pub iterations: usize,
@@ -97,6 +100,7 @@ pub struct RollingReport {
 
 /// The re-check of a solution against the full model.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct Verification {
     /// Largest per-part equilibrium residual with every internal force recovered, relative to
     /// the largest term of its equation (and to 1 N).

@@ -44,8 +44,50 @@ pub use traverse::Traversal;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum PlacementError {
-    /// The model's form does not allow placement (an attitude or contact angle that is an
-    /// expression, or as many unknowns as wheels missing).
-    #[error("{0}")]
-    Model(String),
+    /// An attitude angle is an expression, so placement cannot solve for it.
+    #[error(
+        "placement solves for the attitude angles, but an attitude angle of model `{model}` is an expression: make each attitude angle a state variable"
+    )]
+    AttitudeExpression {
+        /// The model.
+        model: String,
+    },
+    /// A contact angle is an expression, so placement cannot set it.
+    #[error(
+        "placement sets the contact angles, but the angle of contact `{contact}` is an expression: give it a state variable of its own"
+    )]
+    ContactAngleExpression {
+        /// The contact.
+        contact: String,
+    },
+    /// The wheels and the placement unknowns (the height, the attitude angles, the
+    /// independent joint angles) are not as many.
+    #[error(
+        "model `{model}` has {wheels} wheels and {} placement unknowns ({}): {}",
+        .unknowns.len(),
+        .unknowns.join(", "),
+        if .wheels > &.unknowns.len() {
+            "over-determined: the wheels cannot all touch an uneven terrain; free a suspension joint (a joint angle) for each extra wheel"
+        } else {
+            "under-determined: the wheels do not fix the pose; fix the extra joint angles (make them parameters) or add wheels"
+        }
+    )]
+    Unknowns {
+        /// The model.
+        model: String,
+        /// Its wheels.
+        wheels: usize,
+        /// The placement unknowns, by name.
+        unknowns: Vec<String>,
+    },
+    /// A planar model was asked to turn.
+    #[error(
+        "model `{model}` is planar, so it cannot turn: the path's heading is {heading} (a planar model moves along x)"
+    )]
+    PlanarHeading {
+        /// The model.
+        model: String,
+        /// The heading asked for, rad.
+        heading: f64,
+    },
 }

@@ -96,6 +96,7 @@ impl std::fmt::Display for StrategyStatus {
 
 /// A part's world pose: `world = rotation * nominal + translation`.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct PartPose {
     /// 3x3 rotation, rows.
     pub rotation: [[f64; 3]; 3],
@@ -105,6 +106,7 @@ pub struct PartPose {
 
 /// A joint's world origin.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct JointPose {
     /// Origin (`[x, z]` for planar models).
     pub origin: Vec<f64>,
@@ -112,6 +114,7 @@ pub struct JointPose {
 
 /// A wheel at a position.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct ContactPose {
     /// Wheel centre.
     pub centre: Vec<f64>,
@@ -129,6 +132,7 @@ pub struct ContactPose {
 
 /// The rearmost point of a wheel that touches the terrain at two.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct BehindPose {
     /// The point.
     pub point: Vec<f64>,
@@ -143,6 +147,7 @@ pub struct BehindPose {
 /// wheel on its foremost point only (the ground contact's normal force at zero, the lift-off
 /// condition of climbing a step), lift-off and settling as usual.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct ClimbReport {
     /// The contacts of the wheels that touch at two points.
     pub corners: Vec<String>,
@@ -157,6 +162,7 @@ pub struct ClimbReport {
 
 /// One chain's result at a position.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct StrategyReport {
     /// The chain's outcome (`error` with `message`).
     pub status: StrategyStatus,
@@ -206,6 +212,7 @@ pub struct StrategyReport {
 
 /// One position of a sweep.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct PositionReport {
     /// The root's world x.
     pub s: f64,
@@ -250,6 +257,7 @@ impl PositionReport {
 
 /// Summary of a sweep.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct Summary {
     /// Per chain: the largest `required_mu` along the path (the friction the chain's torques
     /// need to hold the rover still at each position, lateral forces included), or null where
@@ -265,6 +273,7 @@ pub struct Summary {
 
 /// A whole sweep.
 #[derive(Debug, Clone, Serialize)]
+#[non_exhaustive]
 pub struct TraverseReport {
     /// Model name.
     pub model: String,
@@ -328,14 +337,12 @@ impl StrategyReport {
                 max / min
             }),
             message: None,
-            certificate: r
-                .reference
-                .as_ref()
-                .map(|c| quasistatic_optimize::Certificate {
-                    // The duals were checked when the bound was made; a report keeps the bounds.
-                    duals: Vec::new(),
-                    ..c.clone()
-                }),
+            certificate: r.reference.as_ref().map(|c| {
+                // The duals were checked when the bound was made; a report keeps the bounds.
+                let mut c = c.clone();
+                c.duals.clear();
+                c
+            }),
             verification: r.verification.clone(),
             climb: None,
         }

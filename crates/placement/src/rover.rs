@@ -146,10 +146,9 @@ impl Rover {
         let mut attitude = Vec::new();
         for (axis, angle) in model.attitude() {
             let Some(k) = bare(model, *angle) else {
-                return Err(PlacementError::Model(format!(
-                    "placement solves for the attitude angles, but an attitude angle of model `{}` is an expression: make each attitude angle a state variable",
-                    model.name()
-                )));
+                return Err(PlacementError::AttitudeExpression {
+                    model: model.name().to_string(),
+                });
             };
             let a = Vector3::from(axis.map(|c| model.constant_value(c)));
             let n = a.norm();
@@ -183,9 +182,9 @@ impl Rover {
         for (j, c) in model.contacts() {
             let name = &model.joint(j).name;
             let Some(angle_var) = bare(model, c.angle) else {
-                return Err(PlacementError::Model(format!(
-                    "placement sets the contact angles, but the angle of contact `{name}` is an expression: give it a state variable of its own"
-                )));
+                return Err(PlacementError::ContactAngleExpression {
+                    contact: name.clone(),
+                });
             };
             let w = c.wheel.0;
             let centre = {
@@ -390,23 +389,11 @@ fn check_square(
                 .iter()
                 .map(|k| model.state_variables()[*k].name.clone()),
         );
-        let (what, fix) = if wheels > unknowns {
-            (
-                "over-determined: the wheels cannot all touch an uneven terrain",
-                "free a suspension joint (a joint angle) for each extra wheel",
-            )
-        } else {
-            (
-                "under-determined: the wheels do not fix the pose",
-                "fix the extra joint angles (make them parameters) or add wheels",
-            )
-        };
-        return Err(PlacementError::Model(format!(
-            "model `{}` has {} wheels and {unknowns} placement unknowns ({}): {what}; {fix}",
-            model.name(),
+        return Err(PlacementError::Unknowns {
+            model: model.name().to_string(),
             wheels,
-            names.join(", ")
-        )));
+            unknowns: names,
+        });
     }
     Ok(())
 }

@@ -23,6 +23,17 @@ pub(crate) fn error(py: Python<'_>, e: &quasistatic::Error) -> PyErr {
         | quasistatic::Error::Mjcf(_)
         | quasistatic::Error::Position(_) => PlacementError::new_err(message),
         quasistatic::Error::Path(_) => pyo3::exceptions::PyValueError::new_err(message),
+        // A capability analysis by the kind of its cause: what it was given, or the model,
+        // terrain or placement it stands on.
+        quasistatic::Error::Capability(c) => {
+            use quasistatic::capability::CapabilityError as C;
+            match c {
+                C::Model(_) => ModelError::new_err(message),
+                C::Terrain(_) => TerrainError::new_err(message),
+                C::Placement(_) => PlacementError::new_err(message),
+                _ => pyo3::exceptions::PyValueError::new_err(message),
+            }
+        }
         _ => QuasistaticError::new_err(message),
     };
     let location = match e {

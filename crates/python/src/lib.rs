@@ -605,9 +605,7 @@ impl PyPipeline {
             .iter()
             .map(|(name, chain)| quasistatic::NamedChain::new(name.clone(), chain.clone()))
             .collect();
-        let report = py
-            .detach(|| p.climb(&named, &settings))
-            .map_err(|e| PlacementError::new_err(e.to_string()))?;
+        let report = py.detach(|| p.climb(&named, &settings)).or_raise(py)?;
         let d = PyDict::new(py);
         let mut height = Vec::new();
         let mut h_over_r = Vec::new();

@@ -43,3 +43,11 @@ def test_bad_chains_and_terrains():
         qs.sweep(model("three_wheels"), params={"no_such": [1.0]})
     with pytest.raises(ValueError, match="metric"):
         qs.sweep(model("three_wheels"), params={"max_trq": [1.0]}, metric="speed")
+
+
+
+def test_capability_errors_are_raised_by_kind():
+    p = qs.Pipeline.load(model("three_wheels"))
+    # A spacing that would step over the contact events is a bad argument, not a placement.
+    with pytest.raises(ValueError, match="coarser than half the smallest wheel radius"):
+        p.climb(heights="0.1r:0.2r:0.1r", mus=[1.0], chains=["exact"], spacing=1.0)
