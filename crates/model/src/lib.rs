@@ -38,6 +38,7 @@ pub mod examples;
 pub mod expr;
 pub mod kinematics;
 pub mod model;
+pub mod parts;
 pub mod schema;
 mod validate;
 

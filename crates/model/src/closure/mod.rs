@@ -31,36 +31,14 @@ use crate::kinematics::{add3, dot, mat_vec, sub3};
 use crate::model::{Body, JointId, Model, PartId, Vec3};
 use crate::schema::Space;
 
+pub mod plan;
 pub(crate) mod solve;
 
+pub use plan::{ClosurePlan, LoopGroup};
 pub use solve::{ClosureFailure, ClosureReport, ClosureScratch};
 
 /// Largest closure residual (m, or the sine of an angle) of a state that counts as closed.
 pub const CLOSURE_TOLERANCE: f64 = 1e-9;
-
-/// The loops that move together, with their independent and dependent angles.
-#[derive(Debug, Clone)]
-pub struct LoopGroup {
-    /// The name of the model's `loops` entry for this group, if any.
-    pub name: Option<String>,
-    /// The loop-closing joints (chords) of the group.
-    pub chords: Vec<JointId>,
-    /// Every joint on the group's loops (chords included), in model order.
-    pub joints: Vec<JointId>,
-    /// The state variables of the group's joint angles, in declaration order.
-    pub variables: Vec<usize>,
-    /// The angles that are given.
-    pub independent: Vec<usize>,
-    /// The angles that follow from the closure.
-    pub dependent: Vec<usize>,
-    /// True when the framework chose the independent angles (no `loops` entry names them).
-    pub chosen: bool,
-    /// Number of closure equations.
-    pub equations: usize,
-    /// Outputs: the residuals, then for each variable of `variables` its column of the
-    /// Jacobian.
-    tape: Tape,
-}
 
 impl LoopGroup {
     /// A readable name: the `loops` entry's name, or the chords' names.
@@ -89,38 +67,12 @@ impl LoopGroup {
     }
 }
 
-/// The loop closure of a model: built once with the model.
-#[derive(Debug, Clone, Default)]
-pub struct ClosurePlan {
-    /// The groups of loops whose angles move, in the order of their first chord.
-    pub groups: Vec<LoopGroup>,
-}
-
 /// A group found from the tree, before its independent angles are decided.
 pub(crate) struct RawGroup {
     pub(crate) chords: Vec<JointId>,
     pub(crate) joints: Vec<JointId>,
     pub(crate) variables: Vec<usize>,
     pub(crate) residuals: Vec<ExprId>,
-}
-
-impl ClosurePlan {
-    /// True when no loop moves.
-    pub fn is_empty(&self) -> bool {
-        self.groups.is_empty()
-    }
-
-    /// The dependent state variables of every group.
-    pub fn dependent(&self) -> impl Iterator<Item = usize> + '_ {
-        self.groups.iter().flat_map(|g| g.dependent.iter().copied())
-    }
-
-    /// The independent state variables of every group.
-    pub fn independent(&self) -> impl Iterator<Item = usize> + '_ {
-        self.groups
-            .iter()
-            .flat_map(|g| g.independent.iter().copied())
-    }
 }
 
 /// The joints of the kinematic loop that `chord` closes: the spanning tree's path between its

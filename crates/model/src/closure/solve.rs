@@ -382,3 +382,28 @@ fn failure_error(
         ),
     }
 }
+
+impl Model {
+    /// Checks that every value of a state is a finite number and that its kinematic loops are
+    /// closed ([`ClosurePlan::check`](crate::closure::plan::ClosurePlan::check)).
+    pub fn check_state(&self, state: &State) -> Result<(), ModelError> {
+        self.check_state_in(state, &mut ClosureScratch::default())
+    }
+
+    /// [`Model::check_state`] in the closure check's buffers `buffers` (see
+    /// [`ClosurePlan::check_in`](crate::closure::plan::ClosurePlan::check_in)).
+    pub fn check_state_in(
+        &self,
+        state: &State,
+        buffers: &mut ClosureScratch,
+    ) -> Result<(), ModelError> {
+        self.check_values(state)?;
+        self.closure.check_in(self, state, buffers)
+    }
+
+    /// Solves the kinematic loops at `state` for their dependent angles (see
+    /// [`ClosurePlan::close`](crate::closure::plan::ClosurePlan::close)).
+    pub fn close(&self, state: &mut State) -> Result<ClosureReport, ModelError> {
+        self.closure.close(self, state)
+    }
+}

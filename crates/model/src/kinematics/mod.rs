@@ -10,33 +10,9 @@ use crate::error::ModelError;
 use crate::expr::{ExprId, ExprPool, Func, Tape, short_labels};
 use crate::model::{Body, JointId, Model, PartId, State, Vec3};
 
-/// A 3x3 matrix of expressions, row-major.
-pub type Mat3 = [[ExprId; 3]; 3];
+pub mod frames;
 
-/// Symbolic poses of every part, joint frame and contact frame, in the root part's frame.
-#[derive(Debug, Clone, Default)]
-pub struct Kinematics {
-    /// Rotation of each part relative to its nominal pose.
-    pub part_rotation: Vec<Mat3>,
-    /// Translation of each part relative to its nominal pose.
-    pub part_translation: Vec<Vec3>,
-    /// Centre of mass of each part.
-    pub com: Vec<Vec3>,
-    /// Origin of each joint; for contacts the contact point.
-    pub joint_origin: Vec<Vec3>,
-    /// Frame axes (x, y, z) of each joint; for contacts (tangent, lateral, normal).
-    pub joint_axes: Vec<[Vec3; 3]>,
-    /// Gravity acceleration.
-    pub gravity: Vec3,
-    /// Unit downward vertical.
-    pub down: Vec3,
-    /// Quantities that must stay clear of zero for the geometry to be defined: for each contact
-    /// whose wheel axis may tilt, the length of the vertical projected into the wheel plane.
-    pub conditions: Vec<(JointId, ExprId)>,
-}
-
-/// Smallest admissible value of a [`Kinematics::conditions`] entry.
-pub const DEGENERACY_LIMIT: f64 = 1e-6;
+pub use frames::{DEGENERACY_LIMIT, Kinematics, Mat3};
 
 /// `m v` symbolically.
 pub fn mat_vec(pool: &mut ExprPool, m: &Mat3, v: Vec3) -> Vec3 {
