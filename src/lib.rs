@@ -65,6 +65,7 @@ pub enum Error {
     Statics(#[from] quasistatic_statics::StaticsError),
     /// Optimisation.
     #[error(transparent)]
+    #[diagnostic(transparent)]
     Optimize(#[from] quasistatic_optimize::OptimizeError),
     /// A terrain file or shorthand.
     #[error(transparent)]

@@ -527,6 +527,7 @@ fn chain_file_with_an_unknown_stage() {
         line,
         column,
         message,
+        ..
     } = &e
     else {
         panic!("expected ChainFile, got {e:?}");
@@ -539,6 +540,16 @@ fn chain_file_with_an_unknown_stage() {
         "lists the stages: {message}"
     );
     assert!(e.to_string().starts_with("bad_chain.ron:1:24: "), "{e}");
+    // Rendered as model errors are: the file's excerpt with the offending token marked.
+    use miette::Diagnostic;
+    assert!(e.source_code().is_some(), "an excerpt");
+    let marked = e.labels().and_then(|mut l| l.next()).expect("a label");
+    let rendered = format!("{:?}", miette::Report::new(e));
+    assert!(
+        rendered.contains("[(stage: Bogus"),
+        "the excerpt: {rendered}"
+    );
+    assert_eq!(marked.len(), 1);
 }
 
 #[test]

@@ -12,10 +12,12 @@ use std::sync::Arc;
 
 /// Errors of the optimisation stage (bad chains and settings, unusable states); infeasibility is
 /// a result, not an error.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
 #[non_exhaustive]
 pub enum OptimizeError {
-    /// A chain file could not be read or parsed.
+    /// A chain file could not be parsed, or names a setting that is not valid: located by the
+    /// RON parser's span (or the offending stage's or setting's), with an excerpt of the file
+    /// (as model errors are).
     #[error("{file}:{line}:{column}: {message}")]
     ChainFile {
         /// File.
@@ -26,6 +28,12 @@ pub enum OptimizeError {
         column: usize,
         /// What is wrong.
         message: String,
+        /// The excerpt of the file around the error.
+        #[source_code]
+        src: Option<miette::NamedSource<String>>,
+        /// Where in the excerpt.
+        #[label("here")]
+        span: Option<miette::SourceSpan>,
     },
     /// A chain file could not be read (missing, not a regular file, too large, not UTF-8).
     #[error("cannot read chain file {file}: {source}")]
@@ -332,23 +340,37 @@ impl Chain {
     /// Parses a chain file (RON); `file` names it in errors, which carry the line and column of
     /// the offending stage or setting.
     pub fn from_ron(text: &str, file: &str) -> Result<Chain, OptimizeError> {
+        let source = quasistatic_model::SourceFile {
+            name: file.into(),
+            text: text.into(),
+        };
         let located = |offset: Option<usize>, message: String| {
-            let (line, column) = line_column(text, offset.unwrap_or(0));
+            let offset = offset.unwrap_or(0);
+            let (line, column) = line_column(text, offset);
+            let (src, span) = source.excerpt(offset, 1);
             OptimizeError::ChainFile {
                 file: file.into(),
                 line,
                 column,
                 message,
+                src: Some(src),
+                span: Some(span),
             }
         };
         let spec: ChainSpec = ron::Options::default()
             .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
             .from_str(text)
-            .map_err(|e| OptimizeError::ChainFile {
-                file: file.into(),
-                line: e.span.start.line,
-                column: e.span.start.col,
-                message: format!("{}; the stages are EqualTorques, FixedPoint, Simplex, Gradient, Exact, MinTorque, SlipMargin", e.code),
+            .map_err(|e| {
+                let offset = source.offset_of(e.span.start.line, e.span.start.col);
+                let (src, span) = source.excerpt(offset, 1);
+                OptimizeError::ChainFile {
+                    file: file.into(),
+                    line: e.span.start.line,
+                    column: e.span.start.col,
+                    message: format!("{}; the stages are EqualTorques, FixedPoint, Simplex, Gradient, Exact, MinTorque, SlipMargin", e.code),
+                    src: Some(src),
+                    span: Some(span),
+                }
             })?;
         if spec.stages.is_empty() {
             return Err(located(
