@@ -346,7 +346,8 @@ impl Chain {
         };
         let located = |offset: Option<usize>, message: String| {
             let offset = offset.unwrap_or(0);
-            let (line, column) = line_column(text, offset);
+            let at = source.location(offset, 1);
+            let (line, column) = (at.line, at.column);
             let (src, span) = source.excerpt(offset, 1);
             OptimizeError::ChainFile {
                 file: file.into(),
@@ -414,18 +415,6 @@ impl Chain {
     pub(crate) fn steps(&self) -> &[Step] {
         &self.steps
     }
-}
-
-/// The 1-based line and column (in characters) of a byte offset of `text`.
-fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let mut offset = offset.min(text.len());
-    while !text.is_char_boundary(offset) {
-        offset -= 1;
-    }
-    let before = &text[..offset];
-    let line = before.matches('\n').count() + 1;
-    let start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
-    (line, before[start..].chars().count() + 1)
 }
 
 impl ChainSpec {
