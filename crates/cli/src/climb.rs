@@ -1,7 +1,7 @@
 //! `climb`: the climbing envelope of a rover over a step or stairs.
 
 use crate::out::{Out, outln};
-use crate::traverse::chain_pairs;
+use crate::traverse::chains_of;
 use crate::{Common, Exit, load};
 use miette::{IntoDiagnostic, Result, miette};
 use quasistatic::capability::{ClimbSettings, Obstacle};
@@ -72,10 +72,8 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         spacing: r.spacing,
         refine: r.refine.min(30),
     };
-    let chains = chain_pairs(r.chains)?;
-    let report = p
-        .climb(&crate::traverse::named(&chains), &settings)
-        .map_err(|e| miette!("{e}"))?;
+    let chains = chains_of(r.chains)?;
+    let report = p.climb(&chains, &settings).map_err(|e| miette!("{e}"))?;
     if let Some(file) = r.csv {
         use crate::table::{field, number, write};
         let header: Vec<String> = ["height", "h_over_r", "strategy", "required_mu", "failure"]
@@ -85,15 +83,17 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
             .heights
             .iter()
             .flat_map(|h| {
-                chains.iter().map(move |(name, _)| {
-                    vec![
-                        number(Some(h.height)),
-                        number(Some(h.h_over_r)),
-                        name.clone(),
-                        number(h.required_mu[name]),
-                        field(h.failure[name].as_deref().unwrap_or("")),
-                    ]
-                })
+                chains
+                    .iter()
+                    .map(move |quasistatic::NamedChain { name, .. }| {
+                        vec![
+                            number(Some(h.height)),
+                            number(Some(h.h_over_r)),
+                            name.clone(),
+                            number(h.required_mu[name]),
+                            field(h.failure[name].as_deref().unwrap_or("")),
+                        ]
+                    })
             })
             .collect();
         write(file, r.force, &header, &rows)?;
@@ -127,7 +127,7 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         out,
         "the friction to climb: the largest along the path, with a wheel in the obstacle's corner on the obstacle alone (the ground contact's normal force at zero, the lift-off condition)"
     );
-    let names: Vec<&String> = chains.iter().map(|(n, _)| n).collect();
+    let names: Vec<&String> = chains.iter().map(|c| &c.name).collect();
     let mut header = format!("{:>9} {:>6}", "height", "h/r");
     for n in &names {
         header.push_str(&format!(" {n:>14}"));
@@ -160,7 +160,7 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
 /// The climbing envelope as a picture: the required friction against the height, per strategy.
 fn quasistatic_plot_sample(
     report: &quasistatic::capability::ClimbReport,
-    chains: &[(String, quasistatic::optimize::Chain)],
+    chains: &[quasistatic::NamedChain],
 ) -> crate::plot::PathSample {
     crate::plot::PathSample {
         title: format!("{}: climbing envelope", report.model),
@@ -168,7 +168,7 @@ fn quasistatic_plot_sample(
         y_label: "friction to climb max sqrt(T_i^2 + L_i^2)/N_i".into(),
         strategies: chains
             .iter()
-            .map(|(name, _)| {
+            .map(|quasistatic::NamedChain { name, .. }| {
                 (
                     name.clone(),
                     report
