@@ -16,7 +16,10 @@ fn capability(c: &mut Criterion) {
     let chains = [quasistatic::NamedChain::exact()];
     let settings = ClimbSettings {
         obstacle: Obstacle::Step,
-        heights: (1..=30).map(|k| 0.005 * k as f64).collect(),
+        heights: (1..=30)
+            .map(|k| 0.005 * k as f64)
+            .collect::<Vec<_>>()
+            .into(),
         mus: vec![0.8],
         spacing: None,
         refine: 0,

@@ -25,17 +25,17 @@ fn traverse(c: &mut Criterion) {
     group.bench_function("place_cold", |b| {
         b.iter(|| black_box(place(model, &rover, &step, black_box(at), None).expect("placed")))
     });
-    let chains = vec![("exact".to_string(), Chain::exact())];
+    let chains = vec![quasistatic::NamedChain::new("exact", Chain::exact())];
     let lifts = LiftCache::new();
-    let t = Traversal {
+    let t = Traversal::new(
         model,
-        plan: p.plan(),
-        rover: &rover,
-        terrain: &step,
-        chains: &chains,
-        lifts: &lifts,
-        settings: Default::default(),
-    };
+        p.plan(),
+        &rover,
+        &step,
+        &chains,
+        &lifts,
+        Default::default(),
+    );
     let stations: Vec<Station> = (0..1000)
         .map(|i| Station {
             x: 0.001 * i as f64,

@@ -20,6 +20,7 @@
 #[cfg(feature = "families")]
 pub mod families;
 mod on_terrain;
+mod sweeps;
 
 /// The README's Rust examples, compiled and run as doctests.
 #[cfg(doctest)]
@@ -36,6 +37,7 @@ pub use quasistatic_terrain as terrain;
 
 pub use quasistatic_placement::{NamedChain, Parallelism, Path, Station, TraverseSettings};
 pub use quasistatic_terrain::Terrain;
+pub use sweeps::{Answer, CompareReport, Compared, DesignReport, SweepReport};
 
 /// What most programs use, in one import: `use quasistatic::prelude::*;`.
 pub mod prelude {
@@ -76,7 +78,7 @@ pub enum Error {
     Placement(#[from] quasistatic_placement::PlacementError),
     /// A path that cannot be swept (its range).
     #[error(transparent)]
-    #[diagnostic(help("{}", .0.help))]
+    #[diagnostic(help("{}", .0.help()))]
     Path(#[from] quasistatic_placement::PathError),
     /// A station the terrain refuses (off its extent, a rover wider than a height map).
     #[error(transparent)]
@@ -91,6 +93,15 @@ pub enum Error {
     /// An MJCF export ([`Pipeline::to_mjcf`]).
     #[error(transparent)]
     Mjcf(#[from] quasistatic_placement::mjcf::MjcfError),
+    /// One rover of a comparison ([`Pipeline::compare`]) could not be analysed.
+    #[error("{model}: {source}")]
+    Compared {
+        /// The model's name.
+        model: String,
+        /// Why.
+        #[source]
+        source: Box<Error>,
+    },
     /// [`Pipeline::bench`] was asked for no timed run.
     #[error("the number of timed runs is 0")]
     #[diagnostic(help("give at least 1"))]
@@ -194,10 +205,10 @@ pub struct MjcfExport<'a> {
         &'a quasistatic_terrain::Terrain,
         quasistatic_placement::Station,
     )>,
-    /// The chain whose torques become the controls.
-    pub chain: &'a quasistatic_optimize::Chain,
-    /// Its name, for the file's comment.
-    pub chain_name: &'a str,
+    /// The chain whose torques become the controls, with its name for the file's comment (the
+    /// reference chain minimises the friction cone, as `place` runs it, so that the exported
+    /// torques are the reported ones).
+    pub chain: &'a quasistatic_placement::NamedChain,
     /// The wheels' friction coefficient.
     pub mu: f64,
     /// Where a wheel is in a step's corner, export the climbing configuration's torques (the
@@ -396,17 +407,13 @@ impl Pipeline {
     pub fn to_mjcf(&self, export: &MjcfExport) -> Result<String, Error> {
         use quasistatic_placement::mjcf::{self, Ground, MjcfError, MjcfPose, MjcfRequest};
         let model = &self.model;
-        let name = export.chain_name.to_string();
+        let name = export.chain.name.clone();
         let (pose, ground, torques, rolling): (_, _, _, std::collections::BTreeMap<String, f64>) =
             match export.terrain {
                 Some((terrain, station)) => {
                     let rover = self.rover()?;
-                    // The chain as `place` runs it (the built-in exact strategy minimises the
-                    // friction cone), so that the exported torques are the reported ones.
-                    let chain =
-                        quasistatic_placement::NamedChain::new(name.clone(), export.chain.clone())
-                            .for_sweeps();
-                    let position = self.place(terrain, station, &[chain], &Default::default())?;
+                    let chains = std::slice::from_ref(export.chain);
+                    let position = self.place(terrain, station, chains, &Default::default())?;
                     let (Some(z), true) = (position.z, position.status.stands()) else {
                         return Err(MjcfError::Pose(format!(
                             "the rover has no placement at s = {}: {} ({})",
@@ -484,7 +491,7 @@ impl Pipeline {
                 }
                 None => {
                     let (pose, ground) = mjcf::pose_on_ground(model, export.state)?;
-                    let report = self.optimize(export.state, export.chain)?;
+                    let report = self.optimize(export.state, &export.chain.chain)?;
                     if report.status != quasistatic_optimize::ChainStatus::Solved {
                         return Err(MjcfError::Torques(format!(
                             "the `{name}` chain has no solved torques at this state: {:?}",

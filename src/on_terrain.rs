@@ -94,19 +94,15 @@ impl Pipeline {
             }
             .into());
         }
-        let chains: Vec<(String, quasistatic_optimize::Chain)> = chains
-            .iter()
-            .map(|c| (c.name.clone(), c.chain.clone()))
-            .collect();
-        let traversal = Traversal {
-            model: &self.model,
-            plan: &self.plan,
+        let traversal = Traversal::new(
+            &self.model,
+            &self.plan,
             rover,
             terrain,
-            chains: &chains,
-            lifts: &self.lifts,
-            settings: settings.clone(),
-        };
+            chains,
+            &self.lifts,
+            settings.clone(),
+        );
         let stations = path.stations();
         let report = if settings.events {
             quasistatic_capability::sweep_with_events(&traversal, &stations, progress)
@@ -128,7 +124,7 @@ impl Pipeline {
     /// let r = p.rover()?.max_wheel_radius();
     /// let settings = ClimbSettings {
     ///     obstacle: Obstacle::Step,
-    ///     heights: vec![0.05 * r, 0.1 * r],
+    ///     heights: vec![0.05 * r, 0.1 * r].into(),
     ///     mus: vec![1.0],
     ///     spacing: Some(0.25 * r),
     ///     refine: 0,
@@ -149,17 +145,7 @@ impl Pipeline {
         chains: &[NamedChain],
         settings: &ClimbSettings,
     ) -> Result<ClimbReport, Error> {
-        let chains: Vec<(String, Chain)> = chains
-            .iter()
-            .map(|c| (c.name.clone(), c.chain.clone()))
-            .collect();
-        let job = Climb {
-            model: &self.model,
-            plan: &self.plan,
-            rover: self.rover()?,
-            chains: &chains,
-            lifts: &self.lifts,
-        };
+        let job = Climb::new(&self.model, &self.plan, self.rover()?, chains, &self.lifts);
         Ok(quasistatic_capability::climb(&job, settings)?)
     }
 

@@ -7,13 +7,13 @@
 
 mod common;
 
-use quasistatic::Pipeline;
 use quasistatic::optimize::{Chain, ChainStatus};
 use quasistatic::placement::{
     LiftCache, PositionReport, PositionStatus, Rover, Station, StrategyStatus, Traversal,
     TraverseReport, place,
 };
 use quasistatic::terrain::Terrain;
+use quasistatic::{NamedChain, Pipeline};
 use std::path::Path;
 
 const SHRIMP_STEP: &str = "step:at=0.5,height=0.1";
@@ -29,10 +29,7 @@ fn terrain(arg: &str) -> Terrain {
 /// The exact chain (minimising the friction cone, as the command line's) and the paper's at
 /// `xs` along `ground`.
 fn sweep(p: &Pipeline, ground: &Terrain, xs: &[f64]) -> TraverseReport {
-    let chains = quasistatic::capability::sweep::strategies(vec![
-        ("exact".to_string(), Chain::exact()),
-        ("paper".to_string(), Chain::paper()),
-    ]);
+    let chains = [NamedChain::exact(), NamedChain::paper()];
     common::sweep_chains(p, ground, &chains, xs.iter().copied())
 }
 
@@ -113,9 +110,7 @@ fn holding_still_in_a_corner_is_an_equilibrium_of_both_contacts() {
         .unwrap();
     let two = Pipeline::new(sub.model.clone());
     let state = sub.state(&placed);
-    let chain = quasistatic::capability::sweep::strategies(vec![("exact".into(), Chain::exact())])
-        .remove(0)
-        .1;
+    let chain = NamedChain::exact().chain;
     let report = two.optimize(&state, &chain).unwrap();
     assert_eq!(report.status, ChainStatus::Solved);
     let defects = common::solved_defects(
@@ -146,15 +141,15 @@ fn the_friction_to_drive_a_path_is_the_climbing_figure_at_its_corners() {
     let p = pipeline("three_wheels");
     let xs: Vec<f64> = (0..=45).map(|i| 0.02 * i as f64).collect();
     let report = quasistatic::capability::sweep_with_events(
-        &Traversal {
-            model: p.model(),
-            plan: p.plan(),
-            rover: &Rover::new(p.model()).unwrap(),
-            terrain: &terrain("step:at=0.8,height=0.02"),
-            chains: &[("exact".to_string(), Chain::exact())],
-            lifts: &LiftCache::new(),
-            settings: Default::default(),
-        },
+        &Traversal::new(
+            p.model(),
+            p.plan(),
+            &Rover::new(p.model()).unwrap(),
+            &terrain("step:at=0.8,height=0.02"),
+            &[NamedChain::new("exact", Chain::exact())],
+            &LiftCache::new(),
+            Default::default(),
+        ),
         &xs.iter()
             .map(|&x| Station {
                 x,

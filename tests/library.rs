@@ -115,7 +115,7 @@ fn a_path_refuses_a_range_it_cannot_sweep() {
         (0.0, 1e12, 1e-6),
     ] {
         let e = Path::new(from, to, step).expect_err("refused");
-        assert!(!e.message.is_empty() && !e.help.is_empty(), "{e:?}");
+        assert!(!e.to_string().is_empty() && !e.help().is_empty(), "{e:?}");
     }
     assert!(Path::new(0.0, 1.0, 0.5).is_ok_and(|p| p.stations().len() == 3));
     assert!(Path::at(0.2).is_ok_and(|p| p.with_y(f64::NAN).is_err()));

@@ -4,7 +4,6 @@
 //! `crates/python/tests/test_mujoco.py`.)
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use quasistatic::optimize::Chain;
 use quasistatic::placement::Station;
 use quasistatic::placement::mjcf::MjcfError;
 use quasistatic::terrain::Terrain;
@@ -19,6 +18,12 @@ fn pipeline(name: &str) -> Pipeline {
 
 fn export(p: &Pipeline, state: &str, terrain: Option<(&Terrain, f64)>) -> Result<String, Error> {
     let state = p.state(Some(state), &[])?;
+    // As the command line runs it: the reference chain on a terrain, the chain as given
+    // without one.
+    let chain = match terrain {
+        Some(_) => quasistatic::NamedChain::exact(),
+        None => quasistatic::NamedChain::new("exact", quasistatic::optimize::Chain::exact()),
+    };
     p.to_mjcf(&MjcfExport {
         state: &state,
         terrain: terrain.map(|(t, x)| {
@@ -31,8 +36,7 @@ fn export(p: &Pipeline, state: &str, terrain: Option<(&Terrain, f64)>) -> Result
                 },
             )
         }),
-        chain: &Chain::exact(),
-        chain_name: "exact",
+        chain: &chain,
         mu: 1.0,
         climbing: false,
     })
@@ -216,8 +220,7 @@ fn a_friction_coefficient_that_is_not_positive_is_an_error() {
         .to_mjcf(&MjcfExport {
             state: &state,
             terrain: None,
-            chain: &Chain::exact(),
-            chain_name: "exact",
+            chain: &quasistatic::NamedChain::exact(),
             mu: 0.0,
             climbing: false,
         })

@@ -23,7 +23,12 @@ fn pipeline(name: &str) -> Pipeline {
 
 /// Sweeps `p` over `ground` at world x = `xs` with the exact chain.
 fn sweep(p: &Pipeline, ground: &Terrain, xs: impl Iterator<Item = f64>) -> TraverseReport {
-    common::sweep_chains(p, ground, &[("exact".to_string(), Chain::exact())], xs)
+    common::sweep_chains(
+        p,
+        ground,
+        &[quasistatic::NamedChain::new("exact", Chain::exact())],
+        xs,
+    )
 }
 
 /// Distances between the joints of every part stay those of the nominal model: the loops are

@@ -280,21 +280,21 @@ pub fn proptest_config(cases: u32) -> proptest::test_runner::Config {
 pub fn sweep_chains(
     p: &Pipeline,
     ground: &quasistatic::terrain::Terrain,
-    chains: &[(String, quasistatic::optimize::Chain)],
+    chains: &[quasistatic::NamedChain],
     xs: impl Iterator<Item = f64>,
 ) -> quasistatic::placement::TraverseReport {
     use quasistatic::placement::{LiftCache, Rover, Station, Traversal};
     let rover = Rover::new(p.model()).expect("a placeable model");
     let lifts = LiftCache::new();
-    let t = Traversal {
-        model: p.model(),
-        plan: p.plan(),
-        rover: &rover,
-        terrain: ground,
+    let t = Traversal::new(
+        p.model(),
+        p.plan(),
+        &rover,
+        ground,
         chains,
-        lifts: &lifts,
-        settings: Default::default(),
-    };
+        &lifts,
+        Default::default(),
+    );
     let stations: Vec<Station> = xs
         .map(|x| Station {
             x,

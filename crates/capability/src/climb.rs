@@ -2,9 +2,11 @@
 //! rover over an obstacle of a given height, and the largest height it climbs for a given
 //! friction coefficient.
 
-use crate::CapabilityError;
 use crate::events::sweep_with_events;
-use quasistatic_placement::{LiftCache, PositionStatus, Rover, Station, StrategyStatus, Traversal};
+use crate::{CapabilityError, Heights};
+use quasistatic_placement::{
+    LiftCache, NamedChain, PositionStatus, Rover, Station, StrategyStatus, Traversal,
+};
 use quasistatic_terrain::{Terrain, TerrainKind};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -28,8 +30,8 @@ pub enum Obstacle {
 pub struct ClimbSettings {
     /// The obstacle.
     pub obstacle: Obstacle,
-    /// The heights, m, increasing.
-    pub heights: Vec<f64>,
+    /// The heights (metres, or wheel radii resolved against the rover's largest wheel).
+    pub heights: Heights,
     /// The friction coefficients for which `h_max` is searched.
     pub mus: Vec<f64>,
     /// Distance between stations, m (default: a tenth of the largest wheel radius).
@@ -72,19 +74,36 @@ pub struct ClimbReport {
     pub h_max: BTreeMap<String, BTreeMap<String, f64>>,
 }
 
-/// A climb in progress: the model, its placement structure and the strategies.
+/// A climb in progress: the model, its placement structure, the strategies and the caches it
+/// shares with the model's other climbs and traversals. A program asks
+/// `quasistatic::Pipeline::climb`, which builds one from what the pipeline owns.
 pub struct Climb<'a> {
-    /// The model.
-    pub model: &'a quasistatic_model::Model,
-    /// Its reduction plan.
-    pub plan: &'a quasistatic_statics::ReductionPlan,
-    /// Its placement structure.
-    pub rover: &'a Rover,
-    /// The strategies, by name.
-    pub chains: &'a [(String, quasistatic_optimize::Chain)],
-    /// The sub-models of lift-off and corners and the chains' workspaces (a pipeline's, so
-    /// that every height and every climb of a model shares them).
-    pub lifts: &'a LiftCache,
+    model: &'a quasistatic_model::Model,
+    plan: &'a quasistatic_statics::ReductionPlan,
+    rover: &'a Rover,
+    chains: &'a [NamedChain],
+    lifts: &'a LiftCache,
+}
+
+impl<'a> Climb<'a> {
+    /// A climb of `model` (with its `plan` and `rover` structure) judged by `chains`, sharing
+    /// the sub-models and workspaces of `lifts` (so that every height and every climb of a
+    /// model reuses them).
+    pub fn new(
+        model: &'a quasistatic_model::Model,
+        plan: &'a quasistatic_statics::ReductionPlan,
+        rover: &'a Rover,
+        chains: &'a [NamedChain],
+        lifts: &'a LiftCache,
+    ) -> Climb<'a> {
+        Climb {
+            model,
+            plan,
+            rover,
+            chains,
+            lifts,
+        }
+    }
 }
 
 impl Climb<'_> {
@@ -146,15 +165,15 @@ impl Climb<'_> {
         spacing: f64,
     ) -> Result<HeightRow, CapabilityError> {
         let terrain = self.terrain(obstacle, h)?;
-        let t = Traversal {
-            model: self.model,
-            plan: self.plan,
-            rover: self.rover,
-            terrain: &terrain,
-            chains: self.chains,
-            lifts: self.lifts,
-            settings: Default::default(),
-        };
+        let t = Traversal::new(
+            self.model,
+            self.plan,
+            self.rover,
+            &terrain,
+            self.chains,
+            self.lifts,
+            Default::default(),
+        );
         let stations = self.stations(obstacle, spacing)?;
         let report = sweep_with_events(&t, &stations, &|| {})?;
         let r = self.rover.max_wheel_radius();
@@ -164,7 +183,7 @@ impl Climb<'_> {
             required_mu: BTreeMap::new(),
             failure: BTreeMap::new(),
         };
-        for (name, _) in self.chains {
+        for NamedChain { name, .. } in self.chains {
             let mut worst: f64 = 0.0;
             let mut failure: Option<String> = None;
             for p in &report.positions {
@@ -219,20 +238,20 @@ impl Climb<'_> {
 /// refined by bisection between the two.
 ///
 /// ```
-/// use quasistatic_capability::{Climb, ClimbSettings, Obstacle, climb, sweep};
-/// use quasistatic_optimize::Chain;
+/// use quasistatic_capability::{Climb, ClimbSettings, Obstacle, climb};
+/// use quasistatic_placement::NamedChain;
 /// # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/three_wheels.ron");
 /// // The planar ThreeWheels of the repository's `models/`, wheel radius 0.1 m.
 /// let model = quasistatic_model::load_file(path)?;
 /// let plan = quasistatic_statics::ReductionPlan::new(&model);
 /// let rover = quasistatic_placement::Rover::new(&model)?;
-/// // The strategies as the sweeps run them: the exact chain minimises the friction cone.
-/// let chains = sweep::strategies(vec![("exact".to_string(), Chain::exact())]);
+/// // The certified optimum, minimising the friction-cone measure.
+/// let chains = [NamedChain::exact()];
 /// let lifts = quasistatic_placement::LiftCache::new();
-/// let job = Climb { model: &model, plan: &plan, rover: &rover, chains: &chains, lifts: &lifts };
+/// let job = Climb::new(&model, &plan, &rover, &chains, &lifts);
 /// let settings = ClimbSettings {
 ///     obstacle: Obstacle::Step,
-///     heights: vec![0.005, 0.01], // m
+///     heights: vec![0.005, 0.01].into(), // m
 ///     mus: vec![0.3],
 ///     spacing: Some(0.025), // at most half the smallest wheel radius
 ///     refine: 0,
@@ -245,23 +264,8 @@ impl Climb<'_> {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, CapabilityError> {
-    if settings.heights.is_empty() {
-        return Err(CapabilityError::NoHeights);
-    }
-    if settings.heights.windows(2).any(|w| !(w[1] > w[0])) {
-        return Err(CapabilityError::HeightsNotIncreasing);
-    }
-    if let Some(&h) = settings
-        .heights
-        .iter()
-        .find(|h| !h.is_finite() || **h <= 0.0)
-    {
-        return Err(CapabilityError::OutOfRange {
-            what: "height",
-            value: h,
-            expected: "a positive number",
-        });
-    }
+    let r = c.rover.max_wheel_radius();
+    let heights = settings.heights.resolve(r)?;
     if let Some(&m) = settings.mus.iter().find(|m| !m.is_finite() || **m <= 0.0) {
         return Err(CapabilityError::OutOfRange {
             what: "friction coefficient",
@@ -269,7 +273,6 @@ pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, Capabil
             expected: "a positive number",
         });
     }
-    let r = c.rover.max_wheel_radius();
     let spacing = settings.spacing.unwrap_or(0.1 * r);
     if !(spacing > 0.0) {
         return Err(CapabilityError::OutOfRange {
@@ -288,23 +291,22 @@ pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, Capabil
             radius: smallest,
         });
     }
-    let rows = settings
-        .heights
+    let rows = heights
         .iter()
         .map(|&h| c.at_height(settings.obstacle, h, spacing))
         .collect::<Result<Vec<_>, _>>()?;
     let mut h_max = BTreeMap::new();
     for &mu in &settings.mus {
         let mut per = BTreeMap::new();
-        for (name, _) in c.chains {
+        for NamedChain { name, .. } in c.chains {
             let climbs = |row: &HeightRow| row.required_mu[name].is_some_and(|m| m <= mu);
             let first_fail = rows.iter().position(|row| !climbs(row));
             let value = match first_fail {
-                None => settings.heights[settings.heights.len() - 1],
+                None => heights[heights.len() - 1],
                 Some(0) => 0.0,
                 Some(k) => {
                     // Bisect between the last climbed height and the first one that is not.
-                    let (mut lo, mut hi) = (settings.heights[k - 1], settings.heights[k]);
+                    let (mut lo, mut hi) = (heights[k - 1], heights[k]);
                     for _ in 0..settings.refine {
                         let mid = 0.5 * (lo + hi);
                         let row = c.at_height(settings.obstacle, mid, spacing)?;

@@ -44,7 +44,7 @@ fn jumped(a: &[Vec<f64>], b: &[Vec<f64>], limit: f64) -> bool {
 
 /// The placement warm start of a reported position: its state and height.
 fn warm_start(t: &Traversal, p: &PositionReport) -> Option<(quasistatic_model::State, f64)> {
-    let mut state = t.model.default_state();
+    let mut state = t.model().default_state();
     for (name, v) in &p.state {
         state.set(name, *v).ok()?;
     }
@@ -65,7 +65,7 @@ pub fn sweep_with_events(
         return Ok(report);
     }
     let spacing = (stations[1].x - stations[0].x).abs();
-    let radius = t.rover.max_wheel_radius();
+    let radius = t.rover().max_wheel_radius();
     let limit = 2.0 * spacing + 0.1 * radius;
     let mut extra: Vec<PositionReport> = Vec::new();
     for k in 1..report.positions.len() {
@@ -80,7 +80,13 @@ pub fn sweep_with_events(
             continue;
         };
         let station = stations[k - 1];
-        let Ok(first) = place(t.model, t.rover, t.terrain, station, Some((&state, z))) else {
+        let Ok(first) = place(
+            t.model(),
+            t.rover(),
+            t.terrain(),
+            station,
+            Some((&state, z)),
+        ) else {
             continue;
         };
         // Bisect: `lo` keeps the contacts of the earlier position; `hi` is past the jump.
@@ -94,7 +100,13 @@ pub fn sweep_with_events(
             if mid.x <= lo.station.x || mid.x >= hi_x {
                 break;
             }
-            let Ok(m) = place(t.model, t.rover, t.terrain, mid, Some((&lo.state, lo.z))) else {
+            let Ok(m) = place(
+                t.model(),
+                t.rover(),
+                t.terrain(),
+                mid,
+                Some((&lo.state, lo.z)),
+            ) else {
                 hi_x = mid.x;
                 continue;
             };
@@ -147,7 +159,7 @@ const PEAK_STEPS: usize = 24;
 /// 3.5%. `path` gives the stations' `y` and heading. Returns the best position found per chain where it beats the samples.
 fn refine_peaks(t: &Traversal, path: Station, positions: &[PositionReport]) -> Vec<PositionReport> {
     let mut found: Vec<PositionReport> = Vec::new();
-    for (name, _) in t.chains {
+    for quasistatic_placement::NamedChain { name, .. } in t.chains() {
         let figure = |p: &PositionReport| p.strategy(name).and_then(|s| s.passing_mu());
         let values: Vec<Option<f64>> = positions.iter().map(figure).collect();
         let Some((k, best)) = values
@@ -167,7 +179,7 @@ fn refine_peaks(t: &Traversal, path: Station, positions: &[PositionReport]) -> V
         };
         let evaluate = |x: f64| -> Option<(f64, PositionReport)> {
             let st = Station { x, ..path };
-            let placed = place(t.model, t.rover, t.terrain, st, Some((&state, z))).ok()?;
+            let placed = place(t.model(), t.rover(), t.terrain(), st, Some((&state, z))).ok()?;
             let p = t.position(st, Ok(placed));
             Some((figure(&p)?, p))
         };

@@ -12,11 +12,22 @@
 mod climb;
 mod events;
 mod grade;
+mod heights;
 pub mod sweep;
 
 pub use climb::{Climb, ClimbReport, ClimbSettings, HeightRow, Obstacle, climb};
 pub use events::sweep_with_events;
 pub use grade::{GradeReport, Gradeability, SlopeLimit, gradeability};
+pub use heights::{Heights, Length, MAX_HEIGHTS, steps};
+
+/// `text` as an error quotes it: at most 60 characters, an ellipsis marking the cut.
+pub(crate) fn excerpt(text: &str) -> String {
+    const MAX: usize = 60;
+    match text.char_indices().nth(MAX) {
+        Some((cut, _)) => format!("{}...", &text[..cut]),
+        None => text.to_string(),
+    }
+}
 
 /// Why a capability analysis cannot run.
 #[derive(Debug, thiserror::Error)]
@@ -38,6 +49,38 @@ pub enum CapabilityError {
     /// The heights of a climb do not increase.
     #[error("the heights must increase")]
     HeightsNotIncreasing,
+    /// A height range whose upper end is below its lower end.
+    #[error("the height range is reversed: {to} m < {from} m; write the lower height first")]
+    HeightsReversed {
+        /// The lower end, m.
+        from: f64,
+        /// The upper end, m.
+        to: f64,
+    },
+    /// A height range that is not `H0:H1:DH`.
+    #[error(
+        "`{text}` is not a height range: write H0:H1:DH, for example 0.05:0.2:0.05 or 0.5r:4r:0.5r"
+    )]
+    NotARange {
+        /// The text, quoted up to 60 characters.
+        text: String,
+    },
+    /// A length that is neither metres nor wheel radii.
+    #[error("`{text}` is not a length: write metres (0.05) or wheel radii (1.5r), finite")]
+    NotALength {
+        /// The text, quoted up to 60 characters.
+        text: String,
+    },
+    /// More items than a capability analysis runs.
+    #[error("{count} {what} are more than {max}: use a larger step or a shorter range")]
+    TooMany {
+        /// What is counted (`heights`, `designs`).
+        what: &'static str,
+        /// How many were asked for.
+        count: f64,
+        /// The bound.
+        max: usize,
+    },
     /// The station spacing would step over contact events between stations.
     #[error(
         "the station spacing {spacing} m is coarser than half the smallest wheel radius ({radius} m): contact events between stations would be missed; give at most {} m",

@@ -4,12 +4,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use quasistatic_capability::{
-    CapabilityError, Climb, ClimbReport, ClimbSettings, Obstacle, climb, sweep,
-};
+use quasistatic_capability::{CapabilityError, Climb, ClimbReport, ClimbSettings, Obstacle, climb};
 use quasistatic_model::Model;
-use quasistatic_optimize::Chain;
-use quasistatic_placement::Rover;
+use quasistatic_placement::{NamedChain, Rover};
 use quasistatic_statics::ReductionPlan;
 
 /// Relative slack of "the exact optimum is never above a heuristic": both are solved to
@@ -22,15 +19,12 @@ fn model(name: &str) -> Model {
 }
 
 /// The three built-in strategies, as the command line runs them along a sweep.
-fn strategies() -> Vec<(String, Chain)> {
-    sweep::strategies(vec![
-        ("exact".to_string(), Chain::exact()),
-        ("paper".to_string(), Chain::paper()),
-        (
-            "equal_torques".to_string(),
-            sweep::builtin_chain("equal_torques").unwrap().unwrap(),
-        ),
-    ])
+fn strategies() -> Vec<NamedChain> {
+    vec![
+        NamedChain::exact(),
+        NamedChain::paper(),
+        NamedChain::equal_torques(),
+    ]
 }
 
 /// The model with what a climb needs.
@@ -38,12 +32,12 @@ struct Job {
     model: Model,
     plan: ReductionPlan,
     rover: Rover,
-    chains: Vec<(String, Chain)>,
+    chains: Vec<NamedChain>,
     lifts: quasistatic_placement::LiftCache,
 }
 
 impl Job {
-    fn new(name: &str, chains: Vec<(String, Chain)>) -> Job {
+    fn new(name: &str, chains: Vec<NamedChain>) -> Job {
         let model = model(name);
         let plan = ReductionPlan::new(&model);
         let rover = Rover::new(&model).unwrap();
@@ -57,13 +51,13 @@ impl Job {
     }
 
     fn climb(&self, settings: &ClimbSettings) -> Result<ClimbReport, CapabilityError> {
-        let c = Climb {
-            model: &self.model,
-            plan: &self.plan,
-            rover: &self.rover,
-            chains: &self.chains,
-            lifts: &self.lifts,
-        };
+        let c = Climb::new(
+            &self.model,
+            &self.plan,
+            &self.rover,
+            &self.chains,
+            &self.lifts,
+        );
         climb(&c, settings)
     }
 }
@@ -71,7 +65,7 @@ impl Job {
 fn step(heights: &[f64], mus: &[f64], spacing: f64, refine: usize) -> ClimbSettings {
     ClimbSettings {
         obstacle: Obstacle::Step,
-        heights: heights.to_vec(),
+        heights: heights.to_vec().into(),
         mus: mus.to_vec(),
         spacing: Some(spacing),
         refine,
@@ -97,7 +91,7 @@ fn assert_rows_well_formed(job: &Job, report: &ClimbReport) {
             "h = {}",
             row.height
         );
-        for (name, _) in &job.chains {
+        for NamedChain { name, .. } in &job.chains {
             let mu = row.required_mu[name];
             let failure = &row.failure[name];
             assert!(
@@ -208,7 +202,7 @@ fn h_max_is_the_last_grid_height_climbed_before_the_first_that_is_not() {
     for mu in mus {
         let per = &report.h_max[&format!("{mu}")];
         assert_eq!(per.len(), job.chains.len());
-        for (name, _) in &job.chains {
+        for NamedChain { name, .. } in &job.chains {
             let climbs: Vec<bool> = report
                 .heights
                 .iter()
@@ -238,7 +232,7 @@ fn h_max_is_the_last_grid_height_climbed_before_the_first_that_is_not() {
 /// the first that is not, and a climb of that very height needs no more than `mu`.
 #[test]
 fn refined_h_max_is_a_climbed_height_between_the_grid_neighbours() {
-    let exact = sweep::strategies(vec![("exact".to_string(), Chain::exact())]);
+    let exact = vec![NamedChain::exact()];
     let job = Job::new("three_wheels", exact);
     let (lo, hi, mu, refine) = (0.005, 0.01, 0.3, 3);
     let report = job.climb(&step(&[lo, hi], &[mu], 0.025, refine)).unwrap();

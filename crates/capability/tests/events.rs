@@ -6,7 +6,6 @@
 
 use quasistatic_capability::sweep_with_events;
 use quasistatic_model::Model;
-use quasistatic_optimize::Chain;
 use quasistatic_placement::{
     LiftCache, NamedChain, Path, PositionReport, Rover, StrategyReport, StrategyStatus, Traversal,
     TraverseReport,
@@ -20,11 +19,8 @@ fn model(name: &str) -> Model {
 }
 
 /// The exact and the paper's chains, as the sweeps run them.
-fn chains() -> Vec<(String, Chain)> {
-    [NamedChain::exact(), NamedChain::paper()]
-        .into_iter()
-        .map(|c| (c.name, c.chain))
-        .collect()
+fn chains() -> Vec<NamedChain> {
+    vec![NamedChain::exact(), NamedChain::paper()]
 }
 
 /// The sweep of `name` over a step of `height` at x = 0 along `path`, with events; also the
@@ -36,15 +32,15 @@ fn sweep(name: &str, height: f64, path: Path) -> (TraverseReport, f64, Vec<f64>)
     let terrain = Terrain::step(0.0, height).unwrap();
     let chains = chains();
     let lifts = LiftCache::new();
-    let t = Traversal {
-        model: &m,
-        plan: &plan,
-        rover: &rover,
-        terrain: &terrain,
-        chains: &chains,
-        lifts: &lifts,
-        settings: Default::default(),
-    };
+    let t = Traversal::new(
+        &m,
+        &plan,
+        &rover,
+        &terrain,
+        &chains,
+        &lifts,
+        Default::default(),
+    );
     let stations = path.stations();
     let report = sweep_with_events(&t, &stations, &|| {}).unwrap();
     (

@@ -4,8 +4,7 @@ use crate::out::{Out, outln};
 use crate::traverse::chains_of;
 use crate::{Common, Exit, load};
 use miette::{IntoDiagnostic, Result, miette};
-use quasistatic::capability::{ClimbSettings, Obstacle};
-use quasistatic::placement::Rover;
+use quasistatic::capability::{ClimbSettings, Heights, Obstacle};
 
 /// What `climb` was asked.
 pub struct Request<'a> {
@@ -30,9 +29,9 @@ pub struct Request<'a> {
 }
 
 /// `H0:H1:DH`, both ends included, each a number of metres or of wheel radii (`1.5r`).
-pub(crate) fn range(text: &str, radius: f64) -> Result<Vec<f64>> {
-    quasistatic::capability::sweep::heights(text, radius)
-        .map_err(|e| miette!(help = e.help, "{}", e.message))
+pub(crate) fn range(text: &str) -> Result<Heights> {
+    text.parse::<Heights>()
+        .map_err(|e| miette!("`--heights`: {}", quasistatic::Error::from(e)))
 }
 
 pub(crate) fn mus(text: &str) -> Result<Vec<f64>> {
@@ -61,13 +60,10 @@ pub(crate) fn mus(text: &str) -> Result<Vec<f64>> {
 /// `quasistatic climb`.
 pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
     let (p, _) = load(c)?;
-    let model = p.model();
-    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
-    let radius = rover.max_wheel_radius();
     let obstacle = r.obstacle;
     let settings = ClimbSettings {
         obstacle,
-        heights: range(r.heights, radius)?,
+        heights: range(r.heights)?,
         mus: mus(r.mus)?,
         spacing: r.spacing,
         refine: r.refine.min(30),

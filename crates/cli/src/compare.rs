@@ -4,10 +4,10 @@ use crate::out::{Out, outln};
 use crate::traverse::chains_of;
 use crate::{Exit, table};
 use miette::{IntoDiagnostic, Result, miette};
-use quasistatic::Pipeline;
+use quasistatic::capability::sweep::{Metric, Value};
 use quasistatic::capability::{ClimbSettings, Obstacle};
-use quasistatic::placement::Rover;
 use quasistatic::terrain::Terrain;
+use quasistatic::{Answer, Compared, Pipeline};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -39,93 +39,53 @@ pub struct Request<'a> {
     pub json: bool,
 }
 
-/// One model's metrics, by column.
-/// A model's metrics by column, and its curve for the plot (the required friction of the
-/// exact chain, or of the last chain, along the path or against the height).
-type Metrics = (BTreeMap<String, Option<f64>>, Vec<crate::plot::Sample>);
-
-/// The chain a comparison plot follows: `exact` when it runs, else the last one.
-fn plotted(chains: &[(String, quasistatic::optimize::Chain)]) -> String {
-    chains
-        .iter()
-        .find(|(n, _)| n == "exact")
-        .or(chains.last())
-        .map(|(n, _)| n.clone())
-        .unwrap_or_default()
+/// A model's curve for the plot: the friction the followed chain needs, along the path or
+/// against the height.
+fn curve(rover: &Compared, chain: &str) -> Vec<crate::plot::Sample> {
+    match &rover.answer {
+        Answer::Traverse(rep) => rep
+            .positions
+            .iter()
+            .map(|q| (q.s, q.strategies.get(chain).and_then(|s| s.passing_mu())))
+            .collect(),
+        Answer::Climb(c) => c
+            .heights
+            .iter()
+            .map(|h| (h.height, h.required_mu.get(chain).copied().flatten()))
+            .collect(),
+        _ => Vec::new(),
+    }
 }
 
-fn metrics(r: &Request, path: &std::path::Path) -> Result<Metrics> {
-    let p = Pipeline::load_with(path, r.params)?;
-    let model = p.model();
-    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
-    let chains = crate::traverse::chain_pairs(r.chains)?;
-    let mut row = BTreeMap::new();
-    let curve: Vec<crate::plot::Sample>;
-    let chain = plotted(&chains);
-    if let Some(t) = r.terrain {
-        let terrain = Terrain::parse_arg(t, std::path::Path::new("."))?;
-        let (from, to, step) = r.range;
-        let stations = crate::traverse::path_of(
-            from,
-            to,
-            step,
-            &crate::traverse::Path {
-                terrain: "",
-                y: 0.0,
-                heading: 0.0,
-            },
-        )?;
-        let named = chains_of(r.chains)?;
-        let rep = p
-            .traverse(&terrain, &stations, &named, &Default::default())
-            .map_err(|e| miette!("{}: {e}", path.display()))?;
-        for (chain, mu) in &rep.summary.required_mu {
-            row.insert(format!("required_mu_{chain}"), *mu);
+/// The question of the request: a traversal of `--terrain`, else a climb of `--obstacle`.
+fn metric(r: &Request) -> Result<Metric> {
+    Ok(match r.terrain {
+        Some(t) => {
+            let (from, to, step) = r.range;
+            let path = crate::traverse::path_of(
+                from,
+                to,
+                step,
+                &crate::traverse::Path {
+                    terrain: "",
+                    y: 0.0,
+                    heading: 0.0,
+                },
+            )?;
+            Metric::Traverse {
+                terrain: Terrain::parse_arg(t, std::path::Path::new("."))?,
+                path,
+                settings: Default::default(),
+            }
         }
-        for (chain, mu) in &rep.summary.climb_mu {
-            row.insert(format!("climb_mu_{chain}"), *mu);
-        }
-        // The friction to drive the path (climbing where a wheel is in a corner).
-        curve = rep
-            .positions
-            .iter()
-            .map(|q| (q.s, q.strategies.get(&chain).and_then(|s| s.passing_mu())))
-            .collect();
-        let margin = rep
-            .positions
-            .iter()
-            .filter_map(|q| q.stability.as_ref().map(|s| s.static_margin))
-            .fold(f64::INFINITY, f64::min);
-        row.insert(
-            "min_static_margin".into(),
-            margin.is_finite().then_some(margin),
-        );
-    } else {
-        let obstacle = r.obstacle;
-        let radius = rover.max_wheel_radius();
-        let settings = ClimbSettings {
-            obstacle,
-            heights: crate::climb::range(r.heights, radius)?,
+        None => Metric::Climb(ClimbSettings {
+            obstacle: r.obstacle,
+            heights: crate::climb::range(r.heights)?,
             mus: crate::climb::mus(r.mus)?,
             spacing: None,
             refine: 4,
-        };
-        let c = p
-            .climb(&crate::traverse::named(&chains), &settings)
-            .map_err(|e| miette!("{}: {e}", path.display()))?;
-        curve = c
-            .heights
-            .iter()
-            .map(|h| (h.height, h.required_mu.get(&chain).copied().flatten()))
-            .collect();
-        for (mu, per) in &c.h_max {
-            for (chain, h) in per {
-                row.insert(format!("h_max_{chain}_mu{mu}"), Some(*h));
-                row.insert(format!("h_max_over_r_{chain}_mu{mu}"), Some(*h / radius));
-            }
-        }
-    }
-    Ok((row, curve))
+        }),
+    })
 }
 
 /// `quasistatic compare`.
@@ -136,19 +96,29 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             "compare needs several models"
         ));
     }
-    let mut rows: Vec<(String, BTreeMap<String, Option<f64>>)> = Vec::new();
-    let mut curves: Vec<(String, Vec<crate::plot::Sample>)> = Vec::new();
-    for path in r.models {
-        let name = Pipeline::load_with(path, r.params)?
-            .model()
-            .name()
-            .to_string();
-        let (row, curve) = metrics(r, path)?;
-        rows.push((name.clone(), row));
-        curves.push((name, curve));
-    }
+    let pipelines = r
+        .models
+        .iter()
+        .map(|path| Pipeline::load_with(path, r.params))
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    let chains = chains_of(r.chains)?;
+    let metric = metric(r)?;
+    let report = Pipeline::compare(&pipelines, &metric, &chains)?;
+    let chain = report.followed.clone().unwrap_or_default();
+    let rows: Vec<(String, BTreeMap<String, Value>)> = report
+        .rovers
+        .iter()
+        .map(|c| {
+            let values = c.rows.iter().flat_map(|row| row.values.clone()).collect();
+            (c.model.clone(), values)
+        })
+        .collect();
+    let curves: Vec<(String, Vec<crate::plot::Sample>)> = report
+        .rovers
+        .iter()
+        .map(|c| (c.model.clone(), curve(c, &chain)))
+        .collect();
     if let Some(prefix) = r.plot {
-        let chain = plotted(&crate::traverse::chain_pairs(r.chains)?);
         let sample = crate::plot::PathSample {
             title: match r.terrain {
                 Some(t) => format!("required friction ({chain}) on {t}"),
@@ -188,11 +158,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             .iter()
             .map(|(name, row)| {
                 let mut c = vec![table::field(name)];
-                c.extend(
-                    columns
-                        .iter()
-                        .map(|k| table::number(row.get(k).copied().flatten())),
-                );
+                c.extend(columns.iter().map(|k| cell(row.get(k), table::number)));
                 c
             })
             .collect();
@@ -223,14 +189,24 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
         let cells: Vec<String> = rows
             .iter()
             .map(|(_, row)| {
-                let v = row.get(k).copied().flatten();
-                format!(
-                    "{:>width$}",
-                    v.map_or("-".to_string(), |x| format!("{x:.4}"))
-                )
+                let v = cell(row.get(k), |x| {
+                    x.map_or("-".to_string(), |x| format!("{x:.4}"))
+                });
+                format!("{v:>width$}")
             })
             .collect();
         outln!(out, "{k:<key$} {}", cells.join(" "));
     }
     Ok(Exit::Success)
+}
+
+/// A cell as text: numbers through `number` (which also writes a missing one), counts as
+/// integers, text as it is.
+fn cell(v: Option<&Value>, number: impl Fn(Option<f64>) -> String) -> String {
+    match v {
+        Some(Value::Number(x)) => number(Some(*x)),
+        Some(Value::Count(n)) => n.to_string(),
+        Some(Value::Text(t)) => table::field(t),
+        Some(Value::Missing) | None => number(None),
+    }
 }

@@ -40,7 +40,22 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         ));
     }
     let (pipeline, state) = load(c)?;
-    let chain = crate::optimize::load_chain(r.chain)?;
+    // On a terrain the chain runs as `place` runs it (the built-in exact chain as the
+    // reference, minimising the friction cone); without one as `optimize` runs it, as given.
+    let chain = match r.terrain {
+        Some(_) => crate::traverse::chains_of(r.chain)?,
+        None => vec![quasistatic::NamedChain::new(
+            r.chain,
+            crate::optimize::load_chain(r.chain)?,
+        )],
+    };
+    let [chain] = chain.as_slice() else {
+        return Err(miette::miette!(
+            help = "give one of `equal_torques`, `paper`, `exact` or a chain file",
+            "`--chain` names {} chains",
+            chain.len()
+        ));
+    };
     let terrain = match r.terrain {
         Some(t) => Some(Terrain::parse_arg(t, std::path::Path::new("."))?),
         None => None,
@@ -49,8 +64,7 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
     let xml = pipeline.to_mjcf(&MjcfExport {
         state: &state,
         terrain: terrain.as_ref().map(|t| (t, station)),
-        chain: &chain,
-        chain_name: r.chain,
+        chain,
         mu: r.mu,
         climbing: r.climbing,
     })?;

@@ -184,8 +184,8 @@ fn internal_table(p: &Pipeline, state: &State, report: &ChainReport) -> Result<I
 
 /// A chain by name: `equal_torques`, `paper`, `exact`, or the path of a chain file (RON).
 pub(crate) fn load_chain(spec: &str) -> Result<Chain> {
-    match quasistatic::capability::sweep::builtin_chain(spec) {
-        Some(chain) => Ok(chain.map_err(Error::from)?),
+    match Chain::builtin(spec) {
+        Some(chain) => Ok(chain),
         None => Ok(Chain::load_file(spec).map_err(|e| match e {
             // Unreadable (missing, not a regular file, too large): say what else to give.
             quasistatic::optimize::OptimizeError::ChainRead { .. } => miette::miette!(

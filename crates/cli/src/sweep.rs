@@ -3,11 +3,12 @@
 
 use crate::args::values::SweepMetric;
 use crate::out::{Out, outln};
-use crate::traverse::chain_pairs;
+use crate::traverse::chains_of;
 use crate::{Exit, table};
 use miette::{Result, miette};
 use quasistatic::Pipeline;
-use quasistatic::capability::sweep::{self, Metric};
+use quasistatic::capability::sweep::{self, Metric, Value};
+use quasistatic::capability::{ClimbSettings, Obstacle};
 use quasistatic::terrain::Terrain;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -73,28 +74,14 @@ fn axis(spec: &str) -> Result<(String, Vec<f64>)> {
         [v] => vec![num(v)?],
         [a, b, d] => {
             let (a, b, d) = (num(a)?, num(b)?, num(d)?);
-            if !(d > 0.0) {
-                return Err(miette!(
-                    help = "give a positive step",
-                    "the step of `--param {spec}` is {d}"
-                ));
-            }
             if b < a {
                 return Err(miette!(
                     help = "write the smaller value first",
                     "`--param {spec}` is reversed: {b} < {a}"
                 ));
             }
-            let n = ((b - a) / d + 1e-9).floor() + 1.0;
-            if !(n <= 1e6) {
-                return Err(miette!(
-                    help = "use a larger step",
-                    "`--param {spec}` has {n} values"
-                ));
-            }
-            (0..n as usize)
-                .map(|i| sweep::tidy(a + d * i as f64))
-                .collect()
+            quasistatic::capability::steps(a, b, d, "values", 1_000_000)
+                .map_err(|e| miette!("`--param {spec}`: {e}"))?
         }
         _ => {
             return Err(miette!(
@@ -106,82 +93,54 @@ fn axis(spec: &str) -> Result<(String, Vec<f64>)> {
     Ok((name, list))
 }
 
-/// One design's metrics, by column name; an error becomes the `error` column.
-fn evaluate(
-    r: &Request,
-    metric: &std::result::Result<Metric, String>,
-    design: &[(String, f64)],
-) -> BTreeMap<String, serde_json::Value> {
-    let result: std::result::Result<BTreeMap<String, serde_json::Value>, String> = (|| {
-        let p = Pipeline::load_with(r.model, design).map_err(|e| e.to_string())?;
-        let chains = chain_pairs(r.chains).map_err(|e| e.to_string())?;
-        let metric = metric.as_ref().map_err(Clone::clone)?;
-        let rows = sweep::evaluate(p.model(), p.plan(), metric, &chains);
-        Ok(rows
-            .into_iter()
-            .flat_map(|row| row.values)
-            .map(|(k, v)| (k, json_of(v)))
-            .collect())
-    })();
-    result.unwrap_or_else(|e| BTreeMap::from([("error".to_string(), e.into())]))
-}
-
-/// A cell as JSON (a number that is not finite, or a missing one, is null).
-fn json_of(v: sweep::Value) -> serde_json::Value {
-    match v {
-        sweep::Value::Number(x) => x.into(),
-        sweep::Value::Count(n) => n.into(),
-        sweep::Value::Text(s) => s.into(),
-        sweep::Value::Missing => serde_json::Value::Null,
-    }
-}
-
-/// The metric of the request; what is wrong with its settings is every design's error.
-fn metric_of(r: &Request) -> std::result::Result<Metric, String> {
-    match r.metric {
-        SweepMetric::Gradeability => Ok(Metric::Gradeability {
-            mus: crate::climb::mus(r.mus).map_err(|e| e.to_string())?,
-        }),
-        SweepMetric::Climb => Ok(Metric::Climb {
-            heights: r.heights.to_string(),
-            mus: crate::climb::mus(r.mus).map_err(|e| e.to_string())?,
+/// The metric of the request, checked before any design runs.
+fn metric_of(r: &Request) -> Result<Metric> {
+    Ok(match r.metric {
+        SweepMetric::Gradeability => Metric::Gradeability {
+            mus: crate::climb::mus(r.mus)?,
+        },
+        SweepMetric::Climb => Metric::Climb(ClimbSettings {
+            obstacle: Obstacle::Step,
+            heights: crate::climb::range(r.heights)?,
+            mus: crate::climb::mus(r.mus)?,
+            spacing: None,
+            refine: 4,
         }),
         SweepMetric::Traverse => {
             let Some(t) = r.terrain else {
-                return Err("the traverse metric needs --terrain".into());
+                return Err(miette!(
+                    help = "add --terrain T --from S0 --to S1 --step DS",
+                    "the traverse metric needs a terrain"
+                ));
             };
-            let terrain =
-                Terrain::parse_arg(t, std::path::Path::new(".")).map_err(|e| e.to_string())?;
             let (from, to, step) = r.range;
-            Ok(Metric::Traverse {
-                terrain,
-                from,
-                to,
-                step,
-            })
+            Metric::Traverse {
+                terrain: Terrain::parse_arg(t, std::path::Path::new("."))
+                    .map_err(quasistatic::Error::from)?,
+                path: quasistatic::placement::Path::new(from, to, step)
+                    .map_err(quasistatic::Error::from)?,
+                settings: Default::default(),
+            }
         }
+    })
+}
+
+/// A cell as text: numbers through `number` (which also writes a missing one).
+fn cell(v: Option<&Value>, number: impl Fn(Option<f64>) -> String) -> String {
+    match v {
+        Some(Value::Number(x)) => number(Some(*x)),
+        Some(Value::Count(n)) => n.to_string(),
+        Some(Value::Text(t)) => t.clone(),
+        Some(Value::Missing) | None => number(None),
     }
 }
 
 /// `quasistatic sweep`.
 pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
-    use rayon::prelude::*;
-    if r.metric == SweepMetric::Traverse {
-        let Some(t) = r.terrain else {
-            return Err(miette!(
-                help = "add --terrain T --from S0 --to S1 --step DS",
-                "the traverse metric needs a terrain"
-            ));
-        };
-        Terrain::parse_arg(t, std::path::Path::new(".")).map_err(quasistatic::Error::from)?;
-        let (a, b, d) = r.range;
-        // The library's path checks and bounds the range (as `traverse` and `compare`).
-        quasistatic::placement::Path::new(a, b, d)
-            .map_err(|e| miette!(help = e.help, "{}", e.message))?;
-    }
+    let metric = metric_of(r)?;
     // Check the model and the chains once, with their located errors.
-    Pipeline::load(r.model)?;
-    chain_pairs(r.chains)?;
+    let base = Pipeline::load(r.model)?;
+    let chains = chains_of(r.chains)?;
     if r.params.is_empty() {
         return Err(miette!(
             help = "for example --param k_fork=0.1:0.5:0.1",
@@ -200,32 +159,28 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             "the grid has {size} designs, more than {MAX_DESIGNS}"
         ));
     }
-    let designs = sweep::grid(&axes);
+    let designs = sweep::grid(&axes).map_err(quasistatic::Error::from)?;
     // Unknown parameter names and values the model refuses are errors before the sweep runs.
     if let Some(first) = designs.first() {
-        Pipeline::load_with(r.model, first)?;
+        base.with_parameters(first)?;
     }
     let bar = indicatif::ProgressBar::with_draw_target(
         Some(designs.len() as u64),
         indicatif::ProgressDrawTarget::stderr(),
     );
-    let metric = metric_of(r);
-    let rows: Vec<BTreeMap<String, serde_json::Value>> = designs
-        .par_iter()
-        .map(|d| {
-            let row = evaluate(r, &metric, d);
-            bar.inc(1);
-            row
-        })
-        .collect();
+    let report =
+        base.sweep_with_progress(&designs, &metric, &chains, &Default::default(), &|| {
+            bar.inc(1)
+        })?;
     bar.finish_and_clear();
+    let rows: Vec<BTreeMap<String, Value>> = report
+        .designs
+        .iter()
+        .map(|d| d.rows.iter().flat_map(|row| row.values.clone()).collect())
+        .collect();
     // A sweep none of whose designs could be evaluated is an error, not a table of errors.
     if !rows.is_empty() && rows.iter().all(|row| row.contains_key("error")) {
-        let first = rows[0]
-            .get("error")
-            .and_then(|e| e.as_str())
-            .unwrap_or("unknown error")
-            .to_string();
+        let first = cell(rows[0].get("error"), |_| "unknown error".into());
         return Err(miette!(
             help = "fix the error above; it is the first design's, and every design failed",
             "none of the {} designs could be evaluated: {first}",
@@ -255,10 +210,8 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
                 let mut cells: Vec<String> =
                     d.iter().map(|(_, v)| table::number(Some(*v))).collect();
                 cells.extend(metric_columns.iter().map(|c| match row.get(c) {
-                    None | Some(serde_json::Value::Null) => String::new(),
-                    Some(serde_json::Value::String(s)) => table::field(s),
-                    Some(serde_json::Value::Number(n)) => table::number(n.as_f64()),
-                    Some(v) => v.to_string(),
+                    Some(Value::Text(s)) => table::field(s),
+                    v => cell(v, table::number),
                 }));
                 cells
             })
@@ -286,13 +239,16 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
     outln!(out, "{}", header.join("  "));
     for (d, row) in designs.iter().zip(&rows) {
         let mut cells: Vec<String> = d.iter().map(|(_, v)| format!("{v:.4}")).collect();
-        cells.extend(metric_columns.iter().map(|c| match row.get(c) {
-            None | Some(serde_json::Value::Null) => "-".to_string(),
-            Some(serde_json::Value::Number(n)) => {
-                n.as_f64().map_or(n.to_string(), |x| format!("{x:.4}"))
-            }
-            Some(serde_json::Value::String(s)) => s.clone(),
-            Some(v) => v.to_string(),
+        cells.extend(metric_columns.iter().map(|c| {
+            cell(row.get(c), |x| {
+                x.map_or("-".to_string(), |x| {
+                    if x.is_finite() {
+                        format!("{x:.4}")
+                    } else {
+                        format!("{x}")
+                    }
+                })
+            })
         }));
         outln!(out, "{}", cells.join("  "));
     }

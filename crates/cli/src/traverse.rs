@@ -20,14 +20,16 @@ fn terrain_of(arg: &str) -> Result<Terrain> {
     Ok(Terrain::parse_arg(arg, std::path::Path::new("."))?)
 }
 
-/// The chains of a comma list of `equal_torques`, `paper`, `exact` or chain files; all but
-/// `exact` without the reference (the exact chain gives it).
+/// The chains of a comma list of `equal_torques`, `paper`, `exact` or chain files: the
+/// built-in `exact` is the reference, the others are compared against it (so they need not
+/// compute the certified reference again at every position).
 pub(crate) fn chains_of(list: &str) -> Result<Vec<NamedChain>> {
     let mut out = Vec::new();
     for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        // Along a sweep the exact chain gives the certified reference; the others need not
-        // compute it again at every position.
-        out.push(NamedChain::new(name, crate::optimize::load_chain(name)?).for_sweeps());
+        out.push(match NamedChain::builtin(name) {
+            Some(chain) => chain,
+            None => NamedChain::compared(name, crate::optimize::load_chain(name)?),
+        });
     }
     if out.is_empty() {
         return Err(miette!(
@@ -36,22 +38,6 @@ pub(crate) fn chains_of(list: &str) -> Result<Vec<NamedChain>> {
         ));
     }
     Ok(out)
-}
-
-/// [`chains_of`] as `(name, chain)` pairs, for the capability functions.
-pub(crate) fn chain_pairs(list: &str) -> Result<Vec<(String, quasistatic::optimize::Chain)>> {
-    Ok(chains_of(list)?
-        .into_iter()
-        .map(|c| (c.name, c.chain))
-        .collect())
-}
-
-/// `(name, chain)` pairs as the library's named chains.
-pub(crate) fn named(pairs: &[(String, quasistatic::optimize::Chain)]) -> Vec<NamedChain> {
-    pairs
-        .iter()
-        .map(|(name, chain)| NamedChain::new(name.clone(), chain.clone()))
-        .collect()
 }
 
 fn finite(name: &str, v: f64) -> Result<f64> {
@@ -70,7 +56,7 @@ pub(crate) fn path_of(
     step: f64,
     path: &Path,
 ) -> Result<quasistatic::placement::Path> {
-    let error = |e: quasistatic::placement::PathError| miette!(help = e.help, "{}", e.message);
+    let error = |e: quasistatic::placement::PathError| miette!(help = e.help(), "{e}");
     quasistatic::placement::Path::new(from, to, step)
         .and_then(|p| p.with_y(path.y))
         .and_then(|p| p.with_heading(path.heading))

@@ -122,6 +122,28 @@ pub fn load_str_with(
     Validator::new(&spec, Some(&source)).validate()
 }
 
+impl Model {
+    /// The same model with parameters overridden (see [`load_str_with`]), validated again from
+    /// its schema and its file's text (so errors keep their locations), without reading or
+    /// parsing the file again: a design of a sweep.
+    ///
+    /// ```
+    /// use quasistatic_model::examples::TWO_WHEELS;
+    /// let base = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
+    /// let weak = base.with_parameters(&[("max_trq".into(), 0.5)])?;
+    /// let limit = weak.motors().next().map(|(_, m)| weak.constant_value(m.limit));
+    /// assert_eq!(limit, Some(0.5));
+    /// assert_ne!(weak.fingerprint(), base.fingerprint());
+    /// # Ok::<(), quasistatic_model::ModelError>(())
+    /// ```
+    pub fn with_parameters(&self, parameters: &[(String, f64)]) -> Result<Model, ModelError> {
+        let mut spec = self.spec().clone();
+        let file = self.source().map_or("<model>", |s| s.name.as_str());
+        override_parameters(&mut spec, parameters, file)?;
+        Validator::new(&spec, self.source()).validate()
+    }
+}
+
 /// Replaces parameter definitions of `spec` by numbers.
 fn override_parameters(
     spec: &mut ModelFile,

@@ -276,13 +276,34 @@ impl Chain {
 
     /// Only the certified global optimum.
     pub fn exact() -> Chain {
+        Chain::single(StageSpec::Exact(ExactSettings::default()))
+    }
+
+    /// The equal-torque stage alone (the paper's first check, as a strategy of its own).
+    pub fn equal_torques() -> Chain {
+        Chain::single(StageSpec::EqualTorques(Default::default()))
+    }
+
+    /// One built-in stage with its default settings, always run.
+    fn single(stage: StageSpec) -> Chain {
         Chain::build(&ChainSpec {
             stages: vec![StepSpec {
-                stage: StageSpec::Exact(ExactSettings::default()),
+                stage,
                 when: Condition::Always,
             }],
             settings: ChainSettings::default(),
         })
+    }
+
+    /// The built-in chain called `name`: `exact`, `paper` or `equal_torques`; `None` for any
+    /// other name (a chain file, for the caller to read).
+    pub fn builtin(name: &str) -> Option<Chain> {
+        match name {
+            "exact" => Some(Chain::exact()),
+            "paper" => Some(Chain::paper()),
+            "equal_torques" => Some(Chain::equal_torques()),
+            _ => None,
+        }
     }
 
     /// A chain that runs `stages` one after the other, each always, with default settings.

@@ -6,12 +6,58 @@ use quasistatic_optimize::{Chain, SlipMeasure};
 
 /// Why a path cannot be swept.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{message}")]
-pub struct PathError {
-    /// What is wrong, with the numbers.
-    pub message: String,
+#[non_exhaustive]
+pub enum PathError {
+    /// A number of the path that is not finite.
+    #[error("the path's `{name}` is {value}")]
+    NotFinite {
+        /// Which number (`from`, `to`, `step`, `y`, `heading`).
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A step that is not positive.
+    #[error("the path's step is {step}")]
+    StepNotPositive {
+        /// The step, m.
+        step: f64,
+    },
+    /// An end before the start.
+    #[error("the path ends at {to}, before its start {from}")]
+    Reversed {
+        /// The start, m.
+        from: f64,
+        /// The end, m.
+        to: f64,
+    },
+    /// More stations than a traversal runs.
+    #[error("the path from {from} to {to} every {step} has {count} positions, more than {max}")]
+    TooManyStations {
+        /// The start, m.
+        from: f64,
+        /// The end, m.
+        to: f64,
+        /// The step, m.
+        step: f64,
+        /// The stations it would have.
+        count: f64,
+        /// The bound, [`MAX_STATIONS`].
+        max: usize,
+    },
+}
+
+impl PathError {
     /// How to fix it.
-    pub help: &'static str,
+    pub fn help(&self) -> &'static str {
+        match self {
+            PathError::NotFinite { .. } => {
+                "give finite numbers, in metres (radians for the heading)"
+            }
+            PathError::StepNotPositive { .. } => "give a positive step, in metres",
+            PathError::Reversed { .. } => "sweep forwards: give an end at or beyond the start",
+            PathError::TooManyStations { .. } => "use a larger step or a shorter path",
+        }
+    }
 }
 
 /// A straight path of stations: the root frame's origin at world x = `from, from + step, ...`
@@ -38,33 +84,25 @@ impl Path {
     /// # Ok::<(), quasistatic_placement::PathError>(())
     /// ```
     pub fn new(from: f64, to: f64, step: f64) -> Result<Path, PathError> {
-        for (name, v) in [("from", from), ("to", to), ("step", step)] {
-            if !v.is_finite() {
-                return Err(PathError {
-                    message: format!("the path's `{name}` is {v}"),
-                    help: "give finite numbers, in metres",
-                });
+        for (name, value) in [("from", from), ("to", to), ("step", step)] {
+            if !value.is_finite() {
+                return Err(PathError::NotFinite { name, value });
             }
         }
         if !(step > 0.0) {
-            return Err(PathError {
-                message: format!("the path's step is {step}"),
-                help: "give a positive step, in metres",
-            });
+            return Err(PathError::StepNotPositive { step });
         }
         if to < from {
-            return Err(PathError {
-                message: format!("the path ends at {to}, before its start {from}"),
-                help: "sweep forwards: give an end at or beyond the start",
-            });
+            return Err(PathError::Reversed { from, to });
         }
         let count = Station::count_along(from, to, step);
         if !(count <= MAX_STATIONS as f64) {
-            return Err(PathError {
-                message: format!(
-                    "the path from {from} to {to} every {step} has {count} positions, more than {MAX_STATIONS}"
-                ),
-                help: "use a larger step or a shorter path",
+            return Err(PathError::TooManyStations {
+                from,
+                to,
+                step,
+                count,
+                max: MAX_STATIONS,
             });
         }
         Ok(Path {
@@ -91,14 +129,11 @@ impl Path {
         self.with("heading", heading).map(|p| Path { heading, ..p })
     }
 
-    fn with(self, name: &str, v: f64) -> Result<Path, PathError> {
-        if v.is_finite() {
+    fn with(self, name: &'static str, value: f64) -> Result<Path, PathError> {
+        if value.is_finite() {
             Ok(self)
         } else {
-            Err(PathError {
-                message: format!("the path's `{name}` is {v}"),
-                help: "give a finite number",
-            })
+            Err(PathError::NotFinite { name, value })
         }
     }
 
@@ -133,45 +168,79 @@ impl Path {
     }
 }
 
-/// A chain with the name its results are reported under.
+/// A chain with the name its results are reported under, and whether it is the reference:
+/// the certified optimum the other chains are judged against.
 #[derive(Debug, Clone)]
 pub struct NamedChain {
     /// The name (`exact`, `paper`, a file's name...).
     pub name: String,
     /// The chain.
     pub chain: Chain,
+    /// Whether this is the reference chain (see [`NamedChain::reference`]); comparisons and
+    /// plots follow it.
+    pub reference: bool,
 }
 
 impl NamedChain {
-    /// `chain` under `name`, as given.
+    /// `chain` under `name`, as given, not the reference.
     pub fn new(name: impl Into<String>, chain: Chain) -> NamedChain {
         NamedChain {
             name: name.into(),
             chain,
+            reference: false,
         }
     }
 
-    /// The chain as the sweeps run it: the one named `exact` minimises the friction-cone
+    /// `chain` under `name` as the reference of a comparison: it minimises the friction-cone
     /// measure (so that its required friction is the least friction that holds the rover,
-    /// lateral forces included; the paper's measure on planar models), every other skips the
-    /// certified reference that the exact chain gives.
-    pub fn for_sweeps(mut self) -> NamedChain {
-        if self.name == "exact" {
-            self.chain.settings.measure = SlipMeasure::FrictionCone;
-        } else {
-            self.chain.settings.reference = false;
+    /// lateral forces included; the paper's measure on planar models) and keeps its certified
+    /// reference.
+    pub fn reference(name: impl Into<String>, mut chain: Chain) -> NamedChain {
+        chain.settings.measure = SlipMeasure::FrictionCone;
+        NamedChain {
+            name: name.into(),
+            chain,
+            reference: true,
         }
-        self
     }
 
-    /// The certified optimum, as the sweeps run it (see [`NamedChain::for_sweeps`]).
+    /// `chain` under `name` as a strategy compared against the reference: without the
+    /// certified reference of its own, which the reference chain gives.
+    pub fn compared(name: impl Into<String>, mut chain: Chain) -> NamedChain {
+        chain.settings.reference = false;
+        NamedChain::new(name, chain)
+    }
+
+    /// The certified optimum as the reference (see [`NamedChain::reference`]).
     pub fn exact() -> NamedChain {
-        NamedChain::new("exact", Chain::exact()).for_sweeps()
+        NamedChain::reference("exact", Chain::exact())
     }
 
-    /// The paper's chain, as the sweeps run it.
+    /// The paper's chain, compared against the reference.
     pub fn paper() -> NamedChain {
-        NamedChain::new("paper", Chain::paper()).for_sweeps()
+        NamedChain::compared("paper", Chain::paper())
+    }
+
+    /// The equal-torque stage alone, compared against the reference.
+    pub fn equal_torques() -> NamedChain {
+        NamedChain::compared("equal_torques", Chain::equal_torques())
+    }
+
+    /// The built-in chain called `name` (see [`Chain::builtin`]) as a traversal runs it: the
+    /// certified `exact` chain as the reference, the others compared against it; `None` for
+    /// any other name (a chain file, for the caller to read).
+    pub fn builtin(name: &str) -> Option<NamedChain> {
+        let chain = Chain::builtin(name)?;
+        Some(if name == "exact" {
+            NamedChain::reference(name, chain)
+        } else {
+            NamedChain::compared(name, chain)
+        })
+    }
+
+    /// The chain a comparison follows among `chains`: the reference, else the last one.
+    pub fn followed(chains: &[NamedChain]) -> Option<&NamedChain> {
+        chains.iter().find(|c| c.reference).or(chains.last())
     }
 }
 

@@ -3,6 +3,7 @@
 //! optimiser chains; the report that `quasistatic traverse --json` prints.
 
 use crate::lift::{LiftContext, lift_off};
+use crate::path::NamedChain;
 use crate::place::{Placement, Station, place};
 use crate::report::{
     BehindPose, ClimbReport, ContactPose, JointPose, PartPose, PositionReport, PositionStatus,
@@ -11,28 +12,85 @@ use crate::report::{
 use crate::rover::Rover;
 use crate::submodel::LiftCache;
 use quasistatic_model::{Model, State};
-use quasistatic_optimize::{Chain, optimize_in};
+use quasistatic_optimize::optimize_in;
 use quasistatic_statics::ReductionPlan;
 use quasistatic_terrain::Terrain;
 use std::collections::BTreeMap;
 
 /// What a traversal needs: the model with its plan and placement structure, the terrain and
-/// the named chains.
+/// the named chains, with the caches it shares with other traversals of the same model.
+///
+/// This is the placement crate's own entry point, for the crates above it; a program asks
+/// `quasistatic::Pipeline::traverse`, which builds one from what the pipeline owns.
 pub struct Traversal<'a> {
+    model: &'a Model,
+    plan: &'a ReductionPlan,
+    rover: &'a Rover,
+    terrain: &'a Terrain,
+    chains: &'a [NamedChain],
+    lifts: &'a LiftCache,
+    settings: crate::TraverseSettings,
+}
+
+impl<'a> Traversal<'a> {
+    /// A traversal of `terrain` by `model` (with its `plan` and `rover` structure) running
+    /// `chains` at every position, reusing the sub-models and workspaces of `lifts`, which
+    /// must have been made for this model (a cache checks the fingerprint of the model it is
+    /// asked for).
+    pub fn new(
+        model: &'a Model,
+        plan: &'a ReductionPlan,
+        rover: &'a Rover,
+        terrain: &'a Terrain,
+        chains: &'a [NamedChain],
+        lifts: &'a LiftCache,
+        settings: crate::TraverseSettings,
+    ) -> Traversal<'a> {
+        Traversal {
+            model,
+            plan,
+            rover,
+            terrain,
+            chains,
+            lifts,
+            settings,
+        }
+    }
+
     /// The model.
-    pub model: &'a Model,
-    /// Its reduction plan.
-    pub plan: &'a ReductionPlan,
-    /// Its placement structure.
-    pub rover: &'a Rover,
+    pub fn model(&self) -> &'a Model {
+        self.model
+    }
+
+    /// The model's reduction plan.
+    pub fn plan(&self) -> &'a ReductionPlan {
+        self.plan
+    }
+
+    /// The model's placement structure.
+    pub fn rover(&self) -> &'a Rover {
+        self.rover
+    }
+
     /// The terrain.
-    pub terrain: &'a Terrain,
+    pub fn terrain(&self) -> &'a Terrain {
+        self.terrain
+    }
+
     /// The chains, by name.
-    pub chains: &'a [(String, Chain)],
-    /// Sub-models without lifted wheels, built once per set of lifted wheels.
-    pub lifts: &'a LiftCache,
-    /// Lift-off and events.
-    pub settings: crate::TraverseSettings,
+    pub fn chains(&self) -> &'a [NamedChain] {
+        self.chains
+    }
+
+    /// The caches shared with the model's other traversals.
+    pub fn lifts(&self) -> &'a LiftCache {
+        self.lifts
+    }
+
+    /// Lift-off, events and threads.
+    pub fn settings(&self) -> &crate::TraverseSettings {
+        &self.settings
+    }
 }
 
 fn vector(planar: bool, v: &nalgebra::Vector3<f64>) -> Vec<f64> {
@@ -75,7 +133,7 @@ impl Traversal<'_> {
             let smallest = self
                 .chains
                 .iter()
-                .map(|(_, c)| c.settings.n_min)
+                .map(|c| c.chain.settings.n_min)
                 .fold(f64::INFINITY, f64::min);
             if smallest.is_finite() { smallest } else { 0.01 }
         })
@@ -264,7 +322,7 @@ impl Traversal<'_> {
         };
         self.chains
             .iter()
-            .map(|(name, chain)| {
+            .map(|NamedChain { name, chain, .. }| {
                 let measure = chain.settings.measure.name();
                 let run = self
                     .lifts
@@ -414,7 +472,7 @@ impl Traversal<'_> {
     pub fn summary(&self, positions: &[PositionReport]) -> Summary {
         let worst = |figure: &dyn Fn(&StrategyReport) -> Option<f64>| {
             let mut out = BTreeMap::new();
-            for (name, _) in self.chains {
+            for NamedChain { name, .. } in self.chains {
                 let mut worst: Option<f64> = (!positions.is_empty()).then_some(0.0);
                 for p in positions {
                     let ratio = p.strategies.get(name).and_then(figure);

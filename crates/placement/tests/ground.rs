@@ -28,18 +28,17 @@ fn model(name: &str) -> Model {
 fn traverse(m: &Model, terrain: &Terrain, stations: &[Station]) -> TraverseReport {
     let plan = ReductionPlan::new(m);
     let rover = Rover::new(m).unwrap();
-    let exact = NamedChain::exact();
-    let chains = vec![(exact.name, exact.chain)];
+    let chains = vec![NamedChain::exact()];
     let lifts = LiftCache::new();
-    let t = Traversal {
-        model: m,
-        plan: &plan,
-        rover: &rover,
+    let t = Traversal::new(
+        m,
+        &plan,
+        &rover,
         terrain,
-        chains: &chains,
-        lifts: &lifts,
-        settings: Default::default(),
-    };
+        &chains,
+        &lifts,
+        Default::default(),
+    );
     t.run(stations, &|| {}).unwrap()
 }
 

@@ -44,18 +44,17 @@ fn a_station_off_the_terrain_is_an_error_not_a_panic() {
             other => panic!("station {x}: {other:?}"),
         }
     }
-    let exact = NamedChain::exact();
-    let chains = vec![(exact.name, exact.chain)];
+    let chains = vec![NamedChain::exact()];
     let lifts = LiftCache::new();
-    let t = Traversal {
-        model: &m,
-        plan: &plan,
-        rover: &rover,
-        terrain: &terrain,
-        chains: &chains,
-        lifts: &lifts,
-        settings: Default::default(),
-    };
+    let t = Traversal::new(
+        &m,
+        &plan,
+        &rover,
+        &terrain,
+        &chains,
+        &lifts,
+        Default::default(),
+    );
     match t.run(&[at(0.0), at(5.0)], &|| {}) {
         Err(PlaceFailure::Terrain(message)) => {
             assert!(message.contains("s = 5"), "{message}")
@@ -78,8 +77,8 @@ fn a_station_off_the_terrain_is_an_error_not_a_panic() {
 fn refused(result: Result<Path, PathError>, what: &str) {
     match result {
         Err(e) => {
-            assert!(!e.message.is_empty(), "{what}: no message");
-            assert!(!e.help.is_empty(), "{what}: no help");
+            assert!(!e.to_string().is_empty(), "{what}: no message");
+            assert!(!e.help().is_empty(), "{what}: no help");
         }
         Ok(p) => panic!("{what}: accepted, {} stations", p.stations().len()),
     }
@@ -113,9 +112,12 @@ fn path_new_refuses_a_zero_nan_or_reversed_range() {
     refused(p.with_y(f64::NAN), "y NaN");
     refused(p.with_heading(f64::INFINITY), "heading inf");
     let e = Path::new(1.0, 0.0, 0.1).unwrap_err();
-    assert!(e.message.contains("before"), "{}", e.message);
+    assert!(matches!(e, PathError::Reversed { .. }), "{e}");
+    assert!(e.to_string().contains("before"), "{e}");
     let e = Path::new(0.0, 1.0, 0.0).unwrap_err();
-    assert!(e.message.contains("step"), "{}", e.message);
+    assert!(matches!(e, PathError::StepNotPositive { .. }), "{e}");
+    let e = Path::new(0.0, 1e12, 1e-6).unwrap_err();
+    assert!(matches!(e, PathError::TooManyStations { .. }), "{e}");
 }
 
 /// The paths that are accepted give their stations from `from` to `to`, both included, every

@@ -3,6 +3,7 @@
 
 use crate::{ChainError, ModelError, PlacementError, QuasistaticError, TerrainError};
 use pyo3::prelude::*;
+use quasistatic::NamedChain;
 use quasistatic::capability::sweep;
 use quasistatic::optimize::{Chain, ChainStatus, SlipMeasure};
 use quasistatic::terrain::Terrain;
@@ -89,8 +90,8 @@ pub(crate) fn chain_of(py: Python<'_>, spec: &str, text: Option<&str>) -> PyResu
     if let Some(text) = text {
         return Chain::from_ron(text, spec).or_raise(py);
     }
-    match sweep::builtin_chain(spec) {
-        Some(chain) => chain.or_raise(py),
+    match Chain::builtin(spec) {
+        Some(chain) => Ok(chain),
         None => Chain::load_file(spec).map_err(|e| {
             let message = match &e {
                 quasistatic::optimize::OptimizeError::ChainRead { .. } => format!(
@@ -123,23 +124,28 @@ pub(crate) fn with_measure(mut chain: Chain, measure: Option<&str>) -> PyResult<
     Ok(chain)
 }
 
-/// The strategies of a comma list or a list of names (files allowed), without the reference
-/// except for `exact`, as the command line's `--chains`.
+/// The strategies of a list of names (files allowed), as the command line's `--chains`: the
+/// built-in `exact` as the reference, the others compared against it.
 pub(crate) fn strategies_of(
     py: Python<'_>,
     specs: &[(String, Option<String>)],
-) -> PyResult<Vec<(String, Chain)>> {
+) -> PyResult<Vec<NamedChain>> {
     if specs.is_empty() {
         return Err(argument(
             "no chain given".into(),
             "for example chains=[\"equal_torques\", \"paper\", \"exact\"]",
         ));
     }
-    let chains = specs
+    specs
         .iter()
-        .map(|(name, text)| Ok((name.clone(), chain_of(py, name, text.as_deref())?)))
-        .collect::<PyResult<Vec<_>>>()?;
-    Ok(sweep::strategies(chains))
+        .map(|(name, text)| match (text, NamedChain::builtin(name)) {
+            (None, Some(chain)) => Ok(chain),
+            _ => Ok(NamedChain::compared(
+                name.clone(),
+                chain_of(py, name, text.as_deref())?,
+            )),
+        })
+        .collect()
 }
 
 pub(crate) fn terrain_of(py: Python<'_>, arg: &str, text: Option<&str>) -> PyResult<Terrain> {

@@ -13,7 +13,6 @@
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use quasistatic::capability::sweep;
 use quasistatic::capability::{ClimbSettings, Obstacle};
 use quasistatic::model::State;
 use quasistatic::optimize::ChainReport;
@@ -495,7 +494,12 @@ impl PyPipeline {
         mu: f64,
         climbing: bool,
     ) -> PyResult<String> {
-        let spec = chain_of(py, chain, None)?;
+        // On a terrain the chain runs as `place` runs it (the built-in exact chain as the
+        // reference), without one as `optimize` runs it, as given.
+        let spec = match terrain {
+            Some(_) => strategies_of(py, &[(chain.to_string(), None)])?,
+            None => vec![NamedChain::new(chain, chain_of(py, chain, None)?)],
+        };
         let terrain = terrain.map(|t| terrain_of(py, t, None)).transpose()?;
         if let Some(v) = [at, y, heading, mu].into_iter().find(|v| !v.is_finite()) {
             return Err(argument(
@@ -515,8 +519,7 @@ impl PyPipeline {
         let export = quasistatic::MjcfExport {
             state,
             terrain: terrain.as_ref().map(|t| (t, station)),
-            chain: &spec,
-            chain_name: chain,
+            chain: &spec[0],
             mu,
             climbing,
         };
@@ -564,8 +567,6 @@ impl PyPipeline {
         count: u64,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyAny>)> {
         let p = &self.inner;
-        let rover = p.rover().or_raise(py)?;
-        let radius = rover.max_wheel_radius();
         let obstacle = match obstacle {
             "step" => Obstacle::Step,
             "stairs" if run.is_finite() && run > 0.0 && count > 0 => {
@@ -590,7 +591,7 @@ impl PyPipeline {
                 "give positive numbers",
             ));
         }
-        let heights = sweep::heights(heights, radius).map_err(|e| argument(e.message, e.help))?;
+        let heights: quasistatic::capability::Heights = heights.parse().or_raise(py)?;
         let settings = ClimbSettings {
             obstacle,
             heights,
@@ -601,11 +602,7 @@ impl PyPipeline {
         let specs: Vec<(String, Option<String>)> =
             chains.iter().map(|c| (c.clone(), None)).collect();
         let chains = strategies_of(py, &specs)?;
-        let named: Vec<quasistatic::NamedChain> = chains
-            .iter()
-            .map(|(name, chain)| quasistatic::NamedChain::new(name.clone(), chain.clone()))
-            .collect();
-        let report = py.detach(|| p.climb(&named, &settings)).or_raise(py)?;
+        let report = py.detach(|| p.climb(&chains, &settings)).or_raise(py)?;
         let d = PyDict::new(py);
         let mut height = Vec::new();
         let mut h_over_r = Vec::new();
@@ -613,18 +610,18 @@ impl PyPipeline {
         let mut required = Vec::new();
         let mut failure = Vec::new();
         for h in &report.heights {
-            for (name, _) in &chains {
+            for NamedChain { name, .. } in &chains {
                 height.push(h.height);
                 h_over_r.push(h.h_over_r);
                 strategy.push(name.clone());
                 required.push(
                     h.required_mu
-                        .get(name)
+                        .get(name.as_str())
                         .copied()
                         .flatten()
                         .unwrap_or(f64::NAN),
                 );
-                failure.push(h.failure.get(name).cloned().flatten());
+                failure.push(h.failure.get(name.as_str()).cloned().flatten());
             }
         }
         d.set_item("height", height)?;
@@ -649,10 +646,7 @@ impl PyPipeline {
         let terrain = terrain_of(py, terrain, None)?;
         let specs: Vec<(String, Option<String>)> =
             chains.iter().map(|c| (c.clone(), None)).collect();
-        let chains: Vec<NamedChain> = strategies_of(py, &specs)?
-            .into_iter()
-            .map(|(name, chain)| NamedChain::new(name, chain))
-            .collect();
+        let chains = strategies_of(py, &specs)?;
         py.detach(|| {
             self.inner
                 .traverse(&terrain, path, &chains, &Default::default())
@@ -666,7 +660,7 @@ fn path_of(from: f64, to: f64, step: f64, y: f64, heading: f64) -> PyResult<Path
     Path::new(from, to, step)
         .and_then(|p| p.with_y(y))
         .and_then(|p| p.with_heading(heading))
-        .map_err(|e| argument(e.message, e.help))
+        .map_err(|e| argument(e.to_string(), e.help()))
 }
 
 /// The columns of the command line's traverse table.

@@ -1,10 +1,12 @@
 //! The design sweeps of `quasistatic.sweep` and `quasistatic.dask.sweep`: one function that
 //! evaluates rows of designs with the metrics of `capability::sweep`.
 
-use crate::convert::{argument, chain_of, strategies_of, terrain_of, with_measure};
+use crate::convert::{OrRaise, argument, chain_of, strategies_of, terrain_of, with_measure};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quasistatic::capability::sweep::{self, Metric, Value};
+use quasistatic::capability::sweep::{Design, Metric, Row, Value};
+use quasistatic::capability::{ClimbSettings, Obstacle};
+use quasistatic::{Parallelism, Path};
 
 /// A chain named `name`, with the RON text of its file when it is one.
 type ChainSpec = (String, Option<String>);
@@ -35,7 +37,6 @@ pub(crate) fn evaluate_designs<'py>(
     path: (f64, f64, f64),
     parallel: bool,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    use rayon::prelude::*;
     if let Some(mu) = mus.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
         return Err(argument(
             format!("the friction coefficient {mu} is not positive"),
@@ -47,7 +48,13 @@ pub(crate) fn evaluate_designs<'py>(
             states,
             chain: with_measure(chain_of(py, &chain.0, chain.1.as_deref())?, measure)?,
         },
-        "climb" => Metric::Climb { heights, mus },
+        "climb" => Metric::Climb(ClimbSettings {
+            obstacle: Obstacle::Step,
+            heights: heights.parse().or_raise(py)?,
+            mus,
+            spacing: None,
+            refine: 4,
+        }),
         "gradeability" => Metric::Gradeability { mus },
         "traverse" => {
             let Some((arg, text)) = terrain else {
@@ -57,17 +64,10 @@ pub(crate) fn evaluate_designs<'py>(
                 ));
             };
             let (from, to, step) = path;
-            if !(step > 0.0) || !(to >= from) || !from.is_finite() || !to.is_finite() {
-                return Err(argument(
-                    "the traverse path is empty or reversed".into(),
-                    "give path=(start, stop, step) with start <= stop and step > 0",
-                ));
-            }
             Metric::Traverse {
                 terrain: terrain_of(py, &arg, text.as_deref())?,
-                from,
-                to,
-                step,
+                path: Path::new(from, to, step).map_err(|e| argument(e.to_string(), e.help()))?,
+                settings: Default::default(),
             }
         }
         other => {
@@ -88,37 +88,41 @@ pub(crate) fn evaluate_designs<'py>(
             "give one value per parameter name",
         ));
     }
-    let one = |values: &Vec<f64>| -> Vec<sweep::Row> {
-        let design: Vec<(String, f64)> =
-            names.iter().cloned().zip(values.iter().copied()).collect();
-        match quasistatic::model::load_str_with(text, file, &design) {
-            Ok(model) => {
-                let p = quasistatic::Pipeline::new(model);
-                sweep::evaluate(p.model(), p.plan(), &metric, &chains)
+    let designs: Vec<Design> = designs
+        .iter()
+        .map(|values| names.iter().cloned().zip(values.iter().copied()).collect())
+        .collect();
+    let parallelism = if parallel {
+        Parallelism::Global
+    } else {
+        Parallelism::Sequential
+    };
+    let result = py.detach(|| -> Result<Vec<Vec<Row>>, quasistatic::Error> {
+        match quasistatic::Pipeline::from_str(text, file) {
+            Ok(base) => {
+                let report = base.sweep(&designs, &metric, &chains, &parallelism)?;
+                Ok(report.designs.into_iter().map(|d| d.rows).collect())
             }
+            // The model as it is written does not load: every design's rows say why.
             Err(e) => {
-                let message = quasistatic::Error::from(e).to_string();
-                let state_names: Vec<Option<String>> = match &metric {
+                let message = e.to_string();
+                let states: Vec<Option<String>> = match &metric {
                     Metric::Optimize { states, .. } => states.clone(),
                     _ => vec![None],
                 };
-                state_names
-                    .into_iter()
-                    .map(|state| sweep::Row {
-                        state,
-                        values: [("error".to_string(), Value::Text(message.clone()))].into(),
+                Ok(designs
+                    .iter()
+                    .map(|_| {
+                        states
+                            .iter()
+                            .map(|state| Row::error(state.clone(), message.clone()))
+                            .collect()
                     })
-                    .collect()
+                    .collect())
             }
         }
-    };
-    let rows: Vec<Vec<sweep::Row>> = py.detach(|| {
-        if parallel {
-            designs.par_iter().map(one).collect()
-        } else {
-            designs.iter().map(one).collect()
-        }
     });
+    let rows = result.or_raise(py)?;
     let mut out = Vec::new();
     for (i, per) in rows.into_iter().enumerate() {
         for row in per {
