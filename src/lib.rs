@@ -82,9 +82,7 @@ pub enum Error {
     Path(#[from] quasistatic_placement::PathError),
     /// A station the terrain refuses (off its extent, a rover wider than a height map).
     #[error(transparent)]
-    #[diagnostic(help(
-        "sweep over the terrain's extent only, and use a height map wider than the rover"
-    ))]
+    #[diagnostic(help("{}", .0.help()))]
     Position(#[from] quasistatic_placement::PlaceFailure),
     /// A capability analysis ([`Pipeline::climb`], [`Pipeline::grade`]): its settings, or a
     /// model or terrain it cannot place.
@@ -415,12 +413,11 @@ impl Pipeline {
                     let chains = std::slice::from_ref(export.chain);
                     let position = self.place(terrain, station, chains, &Default::default())?;
                     let (Some(z), true) = (position.z, position.status.stands()) else {
-                        return Err(MjcfError::Pose(format!(
-                            "the rover has no placement at s = {}: {} ({})",
-                            station.x,
-                            position.status,
-                            position.message.unwrap_or_default()
-                        ))
+                        return Err(MjcfError::NoPlacement {
+                            station: station.x,
+                            status: position.status,
+                            reason: position.message,
+                        }
                         .into());
                     };
                     let mut state = model.default_state();
@@ -433,19 +430,14 @@ impl Pipeline {
                         (true, Some(s)) => match (&position.climb, &s.climb) {
                             (Some(c), Some(climb)) if c.lifted.is_empty() => Some(climb.as_ref()),
                             (Some(c), Some(_)) => {
-                                return Err(MjcfError::Pose(format!(
-                                    "the climbing configuration at s = {} lifts {}, a pose the export does not have: export the rover holding still",
-                                    station.x,
-                                    c.lifted.join(", ")
-                                ))
+                                return Err(MjcfError::ClimbLifts {
+                                    station: station.x,
+                                    lifted: c.lifted.clone(),
+                                }
                                 .into());
                             }
                             _ => {
-                                return Err(MjcfError::Pose(format!(
-                                    "no wheel is in a corner at s = {}, so there is no climbing configuration: drop the climbing option",
-                                    station.x
-                                ))
-                                .into());
+                                return Err(MjcfError::NoCorner { station: station.x }.into());
                             }
                         },
                         (true, None) => None,
@@ -473,11 +465,11 @@ impl Pipeline {
                             (s.torques.clone(), rolling)
                         }
                         s => {
-                            return Err(MjcfError::Torques(format!(
-                                "the `{name}` chain has no solved torques at s = {}: {}",
-                                station.x,
-                                s.map_or("no result", |s| s.status.as_str())
-                            ))
+                            return Err(MjcfError::NoTorquesAt {
+                                chain: name,
+                                station: station.x,
+                                status: s.map(|s| s.status),
+                            }
                             .into());
                         }
                     };
@@ -493,10 +485,10 @@ impl Pipeline {
                     let (pose, ground) = mjcf::pose_on_ground(model, export.state)?;
                     let report = self.optimize(export.state, &export.chain.chain)?;
                     if report.status != quasistatic_optimize::ChainStatus::Solved {
-                        return Err(MjcfError::Torques(format!(
-                            "the `{name}` chain has no solved torques at this state: {:?}",
-                            report.status
-                        ))
+                        return Err(MjcfError::NoTorques {
+                            chain: name,
+                            status: report.status,
+                        }
                         .into());
                     }
                     let rolling = report

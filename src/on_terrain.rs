@@ -42,7 +42,7 @@ impl Pipeline {
             .positions
             .into_iter()
             .next()
-            .ok_or_else(|| Error::Position(PlaceFailure::Terrain("no position was placed".into())))
+            .ok_or(Error::Position(PlaceFailure::NoPosition))
     }
 
     /// The rover placed at every station of `path` on `terrain` with every chain's result at

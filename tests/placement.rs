@@ -326,7 +326,7 @@ fn a_station_off_the_terrain_is_an_error_not_a_position() {
     )
     .unwrap_err();
     assert!(
-        matches!(e, quasistatic::placement::PlaceFailure::Terrain(_)),
+        matches!(e, quasistatic::placement::PlaceFailure::Terrain { .. }),
         "{e}"
     );
     std::fs::remove_dir_all(&dir).ok();

@@ -49,12 +49,36 @@ pub enum MobilityError {
         cols: usize,
     },
     /// Invalid settings.
-    #[error("invalid mobility settings: {0}")]
-    Settings(String),
+    #[error("invalid mobility settings: {setting} is {value}, it must be {expected}")]
+    Settings {
+        /// The setting.
+        setting: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        expected: &'static str,
+    },
     /// The structured rank analysis met a broken internal invariant (a bug: please report it
     /// with the model).
     #[error("internal error in the structured rank analysis: {0}")]
-    Structure(String),
+    Structure(&'static str),
+    /// The structured rank analysis gave counts that do not add up (a bug: please report it
+    /// with the model).
+    #[error(
+        "internal error in the structured rank analysis: rank {rank}, mobility {mobility} and hyperstatism {hyperstatism} do not add up to {equations} equations and {columns} columns"
+    )]
+    Inconsistent {
+        /// The rank found.
+        rank: usize,
+        /// The mobility found.
+        mobility: usize,
+        /// The hyperstatism found.
+        hyperstatism: usize,
+        /// Equations.
+        equations: usize,
+        /// Unknowns.
+        columns: usize,
+    },
     /// The dense rank analysis would not fit in memory or finish in reasonable time.
     #[error(
         "the dense rank analysis of `{model}` (the reference check, or the relax assistant's self-stress basis) needs a {rows}x{cols} equilibrium matrix ({megabytes} MB for the matrix and its factors), more than the limit of {limit} entries: it is refused rather than left to exhaust the memory; `mobility` (by structure), `reduce` and `optimize` still work on this model"
@@ -98,10 +122,11 @@ impl MobilitySettings {
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), MobilityError> {
         if !(self.rank_tolerance > 0.0 && self.rank_tolerance < 1.0) {
-            return Err(MobilityError::Settings(format!(
-                "rank_tolerance is {}, it must lie strictly between 0 and 1",
-                self.rank_tolerance
-            )));
+            return Err(MobilityError::Settings {
+                setting: "rank_tolerance",
+                value: self.rank_tolerance,
+                expected: "strictly between 0 and 1",
+            });
         }
         Ok(())
     }
@@ -109,6 +134,7 @@ impl MobilitySettings {
 
 /// Grübler's count.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[non_exhaustive]
 pub struct GrublerCount {
     /// Moving parts `n`.
     pub parts: usize,
@@ -181,6 +207,7 @@ pub struct MobilityReport {
 
 /// A group of kinematic loops whose angles move together.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[non_exhaustive]
 pub struct LoopReport {
     /// The `loops` entry's name, or the loop-closing joints' names.
     pub name: String,
@@ -421,9 +448,13 @@ fn analyse_with(
     let mobility = main.mobility;
     let hyperstatism = main.hyperstatism;
     if rank + hyperstatism != c || mobility + rank != equations {
-        return Err(MobilityError::Structure(format!(
-            "rank {rank}, mobility {mobility} and hyperstatism {hyperstatism} do not add up to {equations} equations and {c} columns"
-        )));
+        return Err(MobilityError::Inconsistent {
+            rank,
+            mobility,
+            hyperstatism,
+            equations,
+            columns: c,
+        });
     }
     let redundant_joints = joints_of(model, &columns, &main, &all);
     let moving_parts: Vec<String> = model

@@ -50,6 +50,7 @@ pub struct Suggestion {
 
 /// What [`suggest`] finds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct RelaxReport {
     /// Model name.
     pub model: String,
@@ -520,6 +521,7 @@ pub fn suggest(
 
 /// What [`check`] finds about a hand-relaxed model.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct CheckReport {
     /// Model name.
     pub model: String,

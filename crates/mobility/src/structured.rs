@@ -174,8 +174,8 @@ pub(crate) fn facts(
     Ok(facts)
 }
 
-fn internal(what: &str) -> MobilityError {
-    MobilityError::Structure(what.to_string())
+fn internal(what: &'static str) -> MobilityError {
+    MobilityError::Structure(what)
 }
 
 /// Running totals of the upward pass.

@@ -82,23 +82,10 @@ fn report(model: &Model, state: &State) -> MobilityReport {
         .unwrap_or_else(|e| panic!("{} at {:?}: {e}", model.name(), state.values))
 }
 
-/// A small linear congruential generator: uniform in [0, 1).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// `n` deterministic pseudo-random states: attitudes within +-0.5 rad, contact angles within
 /// +-1 rad, other variables (joint angles) within +-0.3 rad.
 fn random_states(model: &Model, seed: u64, n: usize) -> Vec<State> {
-    let mut rng = Lcg(seed);
+    let mut rng = quasistatic_testkit::Rng::new(seed);
     (0..n)
         .map(|_| {
             let mut state = model.default_state();
@@ -108,7 +95,7 @@ fn random_states(model: &Model, seed: u64, n: usize) -> Vec<State> {
                     name if name.starts_with("delta") => 1.0,
                     _ => 0.3,
                 };
-                let value = range * (2.0 * rng.next() - 1.0);
+                let value = range * rng.symmetric();
                 model
                     .set(&mut state, &var.name, value)
                     .unwrap_or_else(|e| panic!("{}: {e}", var.name));

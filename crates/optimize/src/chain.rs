@@ -3,8 +3,8 @@
 use crate::problem::SlipMeasure;
 use crate::stages::{
     EqualTorques, EqualTorquesSettings, Exact, ExactSettings, FixedPoint, FixedPointSettings,
-    Gradient, GradientSettings, MinTorque, MinTorqueSettings, Simplex, SimplexSettings, SlipMargin,
-    SlipMarginSettings, Stage, StageError, StageSettings,
+    Gradient, GradientSettings, MinTorque, MinTorqueSettings, SettingError, Simplex,
+    SimplexSettings, SlipMargin, SlipMarginSettings, Stage, StageError, StageSettings,
 };
 use quasistatic_statics::StaticsError;
 use serde::{Deserialize, Serialize};
@@ -44,9 +44,15 @@ pub enum OptimizeError {
         #[source]
         source: std::io::Error,
     },
-    /// Invalid settings.
-    #[error("invalid optimiser settings: {0}")]
-    Settings(String),
+    /// Invalid settings: of a stage (named), or of the chain.
+    #[error("invalid optimiser settings: {}{source}", stage.map(|s| format!("stage {s}: ")).unwrap_or_default())]
+    Settings {
+        /// The stage whose settings are wrong, or none for the chain's own.
+        stage: Option<&'static str>,
+        /// What is wrong.
+        #[source]
+        source: SettingError,
+    },
     /// A stage refused its settings.
     #[error(transparent)]
     Stage(#[from] StageError),
@@ -124,7 +130,10 @@ impl StageSpec {
     pub fn validate(&self) -> Result<(), OptimizeError> {
         self.settings()
             .validate()
-            .map_err(|m| OptimizeError::Settings(format!("stage {}: {m}", self.variant_name())))
+            .map_err(|source| OptimizeError::Settings {
+                stage: Some(self.variant_name()),
+                source,
+            })
     }
 
     fn build(&self) -> Arc<dyn Stage> {
@@ -200,18 +209,19 @@ impl Default for ChainSettings {
 impl ChainSettings {
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), OptimizeError> {
-        if !(self.n_min > 0.0 && self.n_min.is_finite()) {
-            return Err(OptimizeError::Settings(format!(
-                "n_min is {}, it must be a positive number of newtons",
-                self.n_min
-            )));
-        }
-        if self.rolling.iterations == 0 || !(self.rolling.tolerance > 0.0) {
-            return Err(OptimizeError::Settings(
-                "rolling.iterations must be at least 1 and rolling.tolerance positive".into(),
-            ));
-        }
-        Ok(())
+        let chain = |source| OptimizeError::Settings {
+            stage: None,
+            source,
+        };
+        SettingError::check(
+            self.n_min > 0.0 && self.n_min.is_finite(),
+            "n_min",
+            self.n_min,
+            "a positive number of newtons",
+        )
+        .map_err(chain)?;
+        SettingError::at_least_one("rolling.iterations", self.rolling.iterations).map_err(chain)?;
+        SettingError::positive("rolling.tolerance", self.rolling.tolerance).map_err(chain)
     }
 }
 

@@ -33,9 +33,6 @@ pub mod stages;
 mod violation;
 pub mod workspace;
 
-#[cfg(test)]
-mod test_rng;
-
 pub use chain::{
     Chain, ChainSettings, ChainSpec, Condition, OptimizeError, RollingSettings, StageSpec, StepSpec,
 };
@@ -48,7 +45,7 @@ pub use run::{
     Verification, optimize, optimize_in, problem_at,
 };
 pub use stages::{
-    Certificate, ChainState, LpBackend, Stage, StageError, StageReport, StageScratch,
+    Certificate, ChainState, LpBackend, SettingError, Stage, StageError, StageReport, StageScratch,
     StageSettings, StageStatus,
 };
 pub use violation::{LeastViolation, least_violation};

@@ -120,21 +120,88 @@ impl Placement {
 }
 
 /// Why a placement failed; the traversal reports it as a status. A `std::error::Error`, so
-/// that `?` takes it into any error type.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// that `?` takes it into any error type, with the terrain's or the model's error as its
+/// source.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum PlaceFailure {
-    /// A wheel or the rover is off the terrain, or the terrain refuses a query.
-    #[error("{0}")]
-    Terrain(String),
-    /// The loops or the geometry fail (a loop cannot close).
-    #[error("{0}")]
-    Geometry(String),
+    /// A wheel is off the terrain, or the terrain refuses a query.
+    #[error("{}wheel of contact `{contact}`: {source}", at(*.station))]
+    Terrain {
+        /// The wheel's contact joint.
+        contact: String,
+        /// The station (root x), m, where the traversal knows it.
+        station: Option<f64>,
+        /// The terrain's error.
+        #[source]
+        source: quasistatic_terrain::TerrainError,
+    },
+    /// The loops cannot close in the pose the placement tried.
+    #[error("{}the loops do not close: {source}", at(*.station))]
+    Loops {
+        /// The station (root x), m, where the traversal knows it.
+        station: Option<f64>,
+        /// The closure's error.
+        #[source]
+        source: quasistatic_model::ModelError,
+    },
+    /// A planar model asked to turn.
+    #[error("a planar model moves in its x-z plane: its heading must be 0, not {heading}")]
+    PlanarHeading {
+        /// The heading asked for, rad.
+        heading: f64,
+    },
     /// Newton's method did not bring every wheel onto the terrain.
     #[error("no placement puts every wheel on the terrain here (a gap of {gap:.3e} m remains)")]
     NoConvergence {
         /// The largest gap reached.
         gap: f64,
     },
+    /// A path that gave no position (a station refused before any was placed).
+    #[error("no position was placed")]
+    NoPosition,
+}
+
+/// `at s = x: ` where the station is known.
+fn at(station: Option<f64>) -> String {
+    station.map_or_else(String::new, |x| format!("at s = {x}: "))
+}
+
+impl PlaceFailure {
+    /// How to fix it.
+    pub fn help(&self) -> &'static str {
+        match self {
+            PlaceFailure::Terrain { .. } => {
+                "sweep over the terrain's extent only, and use a height map wider than the rover"
+            }
+            PlaceFailure::Loops { .. } => {
+                "check the model's joint angles and loop geometry at this pose"
+            }
+            PlaceFailure::PlanarHeading { .. } => "give a heading of 0 for a planar model",
+            PlaceFailure::NoConvergence { .. } => {
+                "try a nearby station, or sweep to it in small steps so that each placement starts from the last"
+            }
+            PlaceFailure::NoPosition => "give a path with at least one station on the terrain",
+        }
+    }
+
+    /// The same failure, located at station `x` (root x, m).
+    pub fn at_station(self, x: f64) -> PlaceFailure {
+        match self {
+            PlaceFailure::Terrain {
+                contact, source, ..
+            } => PlaceFailure::Terrain {
+                contact,
+                station: Some(x),
+                source,
+            },
+            PlaceFailure::Loops { source, .. } => PlaceFailure::Loops {
+                station: Some(x),
+                source,
+            },
+            other => other,
+        }
+    }
 }
 
 /// The numbers of the rover at one point `u` of the unknowns.
@@ -172,7 +239,10 @@ pub(crate) fn snapshot(
     }
     model
         .close(&mut state)
-        .map_err(|e| PlaceFailure::Geometry(e.to_string()))?;
+        .map_err(|source| PlaceFailure::Loops {
+            station: None,
+            source,
+        })?;
     let eval = rover.evaluate(&state);
     let (rotation, d_rotation) = rover.world_rotation(&state, station.heading);
     let translation = Vector3::new(station.x, station.y, u[0]);
@@ -231,8 +301,11 @@ pub(crate) fn snapshot(
             radius: w.radius,
             forward: forward.into(),
         };
-        let contact = vertical_contact(terrain, wheel)
-            .map_err(|e| PlaceFailure::Terrain(format!("wheel of contact `{}`: {e}", w.contact)))?;
+        let contact = vertical_contact(terrain, wheel).map_err(|source| PlaceFailure::Terrain {
+            contact: w.contact.clone(),
+            station: None,
+            source,
+        })?;
         contacts.push(contact);
     }
     Ok(Snapshot {
@@ -396,9 +469,9 @@ pub fn place(
     start: Option<(&State, f64)>,
 ) -> Result<Placement, PlaceFailure> {
     if rover.planar && station.heading != 0.0 {
-        return Err(PlaceFailure::Geometry(
-            "a planar model moves in its x-z plane: its heading must be 0".into(),
-        ));
+        return Err(PlaceFailure::PlanarHeading {
+            heading: station.heading,
+        });
     }
     let direct = place_from(model, rover, terrain, station, start);
     if start.is_some() || !matches!(direct, Err(PlaceFailure::NoConvergence { .. })) {

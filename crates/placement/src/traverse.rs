@@ -419,13 +419,7 @@ impl Traversal<'_> {
         let mut results: Vec<(usize, Result<PositionReport, crate::PlaceFailure>)> =
             Vec::with_capacity(n);
         let finish = |i: usize, p: Result<Placement, crate::PlaceFailure>| match p {
-            Err(crate::PlaceFailure::Terrain(m)) => (
-                i,
-                Err(crate::PlaceFailure::Terrain(format!(
-                    "at s = {}: {m}",
-                    stations[i].x
-                ))),
-            ),
+            Err(e @ crate::PlaceFailure::Terrain { .. }) => (i, Err(e.at_station(stations[i].x))),
             p => {
                 let r = self.position(stations[i], p);
                 progress();

@@ -40,7 +40,7 @@ fn a_station_off_the_terrain_is_an_error_not_a_panic() {
     place(&m, &rover, &terrain, at(0.0), None).unwrap();
     for x in [5.0, -3.0] {
         match place(&m, &rover, &terrain, at(x), None) {
-            Err(PlaceFailure::Terrain(message)) => assert!(!message.is_empty(), "{x}"),
+            Err(e @ PlaceFailure::Terrain { .. }) => assert!(!e.to_string().is_empty(), "{x}"),
             other => panic!("station {x}: {other:?}"),
         }
     }
@@ -56,7 +56,8 @@ fn a_station_off_the_terrain_is_an_error_not_a_panic() {
         Default::default(),
     );
     match t.run(&[at(0.0), at(5.0)], &|| {}) {
-        Err(PlaceFailure::Terrain(message)) => {
+        Err(e @ PlaceFailure::Terrain { .. }) => {
+            let message = e.to_string();
             assert!(message.contains("s = 5"), "{message}")
         }
         Err(e) => panic!("not a terrain error: {e}"),
@@ -70,7 +71,7 @@ fn a_station_off_the_terrain_is_an_error_not_a_panic() {
     let rover = Rover::new(&shrimp).unwrap();
     assert!(matches!(
         place(&shrimp, &rover, &terrain, at(5.0), None),
-        Err(PlaceFailure::Terrain(_))
+        Err(PlaceFailure::Terrain { .. })
     ));
 }
 

@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use super::*;
+use quasistatic_testkit::Rng;
 
 fn setup(names: &[&str]) -> (ExprPool, HashMap<String, ExprId>) {
     let mut pool = ExprPool::new();
@@ -85,24 +86,6 @@ fn a_quotient_by_a_vouched_non_zero_divides_out() {
     assert_eq!(pool.to_text(s), "x");
 }
 
-/// A small deterministic generator.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n
-    }
-    fn uniform(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// A random trigonometric polynomial in `symbols`, of the shapes the kinematics builds:
 /// products of rotations, lever arms and parameters, summed.
 fn random_expr(pool: &mut ExprPool, symbols: &[ExprId], rng: &mut Rng, depth: u32) -> ExprId {
@@ -134,7 +117,7 @@ fn random_expr(pool: &mut ExprPool, symbols: &[ExprId], rng: &mut Rng, depth: u3
 
 #[test]
 fn simplified_expressions_keep_their_values() {
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut rng = Rng::new(0x9e37_79b9_7f4a_7c15);
     let mut changed = 0;
     for case in 0..400 {
         let (mut pool, map) = setup(&["a", "b", "c"]);

@@ -156,15 +156,15 @@ fn an_objective_of_zero_accepts_the_feasible_start() {
     assert_eq!(s.x, vec![0.3]);
 }
 
-use crate::test_rng::Rng;
+use quasistatic_testkit::Rng;
 
 /// A random bounded LP: a box, random rows around a random interior point, a random objective.
 fn random_lp(rng: &mut Rng, n: usize, m: usize) -> (DenseLp, ConicProgram, Vec<f64>) {
     let mut p = DenseLp::new(n);
-    let c: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+    let c: Vec<f64> = (0..n).map(|_| rng.symmetric()).collect();
     p.set_objective(&c);
     let mut q = ConicProgram::new(n, c);
-    let centre: Vec<f64> = (0..n).map(|_| 0.5 * rng.next()).collect();
+    let centre: Vec<f64> = (0..n).map(|_| 0.5 * rng.symmetric()).collect();
     for k in 0..n {
         for s in [1.0, -1.0] {
             let mut a = vec![0.0; n];
@@ -174,8 +174,8 @@ fn random_lp(rng: &mut Rng, n: usize, m: usize) -> (DenseLp, ConicProgram, Vec<f
         }
     }
     for _ in 0..m {
-        let a: Vec<f64> = (0..n).map(|_| rng.next()).collect();
-        let slack = 0.1 + rng.next().abs();
+        let a: Vec<f64> = (0..n).map(|_| rng.symmetric()).collect();
+        let slack = 0.1 + rng.symmetric().abs();
         let b = a.iter().zip(&centre).map(|(u, v)| u * v).sum::<f64>() + slack;
         p.push_row(&a, b);
         q.inequalities.push((a, b));
@@ -185,7 +185,7 @@ fn random_lp(rng: &mut Rng, n: usize, m: usize) -> (DenseLp, ConicProgram, Vec<f
 
 #[test]
 fn agrees_with_clarabel_on_random_lps_cold_and_warm() {
-    let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+    let mut rng = Rng::new(0x2545_F491_4F6C_DD1D);
     let mut solver = DenseLpSolver::new();
     let mut agreed = 0;
     for trial in 0..300 {
@@ -217,7 +217,7 @@ fn agrees_with_clarabel_on_random_lps_cold_and_warm() {
 
 #[test]
 fn badly_scaled_rows_are_solved_or_left_undecided_never_wrong() {
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let mut rng = Rng::new(0x9E37_79B9_7F4A_7C15);
     for trial in 0..100 {
         let (mut p, mut q, _) = random_lp(&mut rng, 4, 12);
         // Scale rows by factors between 1e-6 and 1e6.

@@ -2,8 +2,8 @@
 
 use super::level::{LevelSolver, LpBackend};
 use super::{
-    Certificate, ChainState, EqualTorques, FixedPoint, Gradient, Simplex, Stage, StageError,
-    StageReport, StageScratch, StageSettings, StageStatus,
+    Certificate, ChainState, EqualTorques, FixedPoint, Gradient, SettingError, Simplex, Stage,
+    StageError, StageReport, StageScratch, StageSettings, StageStatus,
 };
 use crate::conic::ConicStatus;
 use crate::dual::{BoundKind, LevelDual};
@@ -38,11 +38,20 @@ impl Default for ExactSettings {
 impl StageSettings for ExactSettings {
     /// Checks the settings: a positive relative tolerance, a non-negative absolute one, and at
     /// least two solves.
-    fn validate(&self) -> Result<(), String> {
-        if !(self.tolerance > 0.0) || !(self.absolute_tolerance >= 0.0) || self.max_solves < 2 {
-            return Err("tolerance must be positive, absolute_tolerance non-negative and max_solves at least 2".into());
-        }
-        Ok(())
+    fn validate(&self) -> Result<(), SettingError> {
+        SettingError::positive("tolerance", self.tolerance)?;
+        SettingError::check(
+            self.absolute_tolerance >= 0.0,
+            "absolute_tolerance",
+            self.absolute_tolerance,
+            "non-negative",
+        )?;
+        SettingError::check(
+            self.max_solves >= 2,
+            "max_solves",
+            self.max_solves as f64,
+            "at least 2",
+        )
     }
 }
 

@@ -1,7 +1,10 @@
 //! The fixed-point stage (the paper's Fig. 8): forces from the torques, an average friction
 //! coefficient from the forces, tractions from it, torques from the tractions, again.
 
-use super::{ChainState, Stage, StageError, StageReport, StageScratch, StageSettings, StageStatus};
+use super::{
+    ChainState, SettingError, Stage, StageError, StageReport, StageScratch, StageSettings,
+    StageStatus,
+};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
 
@@ -26,14 +29,9 @@ impl Default for FixedPointSettings {
 
 impl StageSettings for FixedPointSettings {
     /// Checks the settings: at least one iteration, a positive tolerance.
-    fn validate(&self) -> Result<(), String> {
-        if self.iterations == 0 || !(self.tolerance > 0.0) {
-            return Err(format!(
-                "iterations is {} and tolerance {}: iterations must be at least 1 and tolerance positive",
-                self.iterations, self.tolerance
-            ));
-        }
-        Ok(())
+    fn validate(&self) -> Result<(), SettingError> {
+        SettingError::at_least_one("iterations", self.iterations)?;
+        SettingError::positive("tolerance", self.tolerance)
     }
 }
 

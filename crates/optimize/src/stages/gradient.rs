@@ -1,7 +1,10 @@
 //! The gradient stage: steepest descent of the slip measure from a valid start, inside the
 //! constraints, with the exact descent direction at kinks.
 
-use super::{ChainState, Stage, StageError, StageReport, StageScratch, StageSettings, StageStatus};
+use super::{
+    ChainState, SettingError, Stage, StageError, StageReport, StageScratch, StageSettings,
+    StageStatus,
+};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
 
@@ -29,13 +32,10 @@ impl Default for GradientSettings {
 
 impl StageSettings for GradientSettings {
     /// Checks the settings: at least one iteration, positive tolerances.
-    fn validate(&self) -> Result<(), String> {
-        if self.iterations == 0 || !(self.active_tolerance > 0.0) || !(self.tolerance > 0.0) {
-            return Err(
-                "iterations must be at least 1, active_tolerance and tolerance positive".into(),
-            );
-        }
-        Ok(())
+    fn validate(&self) -> Result<(), SettingError> {
+        SettingError::at_least_one("iterations", self.iterations)?;
+        SettingError::positive("active_tolerance", self.active_tolerance)?;
+        SettingError::positive("tolerance", self.tolerance)
     }
 }
 

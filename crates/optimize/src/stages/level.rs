@@ -270,7 +270,7 @@ mod tests {
         (model, plan)
     }
 
-    use crate::test_rng::Rng;
+    use quasistatic_testkit::Rng;
 
     /// A random closed state: contact angles within 0.4 rad, the rest within 0.2.
     fn random_state(model: &Model, rng: &mut Rng) -> Option<State> {
@@ -283,7 +283,9 @@ mod tests {
                 } else {
                     0.2
                 };
-                model.set(&mut state, &var.name, range * rng.next()).ok()?;
+                model
+                    .set(&mut state, &var.name, range * rng.symmetric())
+                    .ok()?;
             }
         }
         model.close(&mut state).ok()?;
@@ -344,7 +346,7 @@ mod tests {
         for (m, name) in MODELS.iter().enumerate() {
             let (model, plan) = load(name);
             let rolling = vec![0.0; plan.rolling_inputs()];
-            let mut rng = Rng(0x5EED_0000 + m as u64);
+            let mut rng = Rng::new(0x5EED_0000 + m as u64);
             let mut compared = 0;
             for _ in 0..4 * states_per_model {
                 if compared == states_per_model {

@@ -1,7 +1,8 @@
 //! The minimum-torque stage: least total torque with the slip ratio kept below a bound.
 
 use super::{
-    ChainState, Exact, Stage, StageError, StageReport, StageScratch, StageSettings, StageStatus,
+    ChainState, Exact, SettingError, Stage, StageError, StageReport, StageScratch, StageSettings,
+    StageStatus,
 };
 use crate::conic::ConicStatus;
 use crate::problem::Problem;
@@ -18,12 +19,15 @@ pub struct MinTorqueSettings {
 
 impl StageSettings for MinTorqueSettings {
     /// Checks the settings: `mu_max`, when given, is a non-negative number.
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), SettingError> {
         match self.mu_max {
-            Some(m) if !(m >= 0.0 && m.is_finite()) => {
-                Err(format!("mu_max is {m}, it must be a non-negative number"))
-            }
-            _ => Ok(()),
+            Some(m) => SettingError::check(
+                m >= 0.0 && m.is_finite(),
+                "mu_max",
+                m,
+                "a non-negative number",
+            ),
+            None => Ok(()),
         }
     }
 }

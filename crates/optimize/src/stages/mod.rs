@@ -120,12 +120,13 @@ impl StageReport {
 #[non_exhaustive]
 pub enum StageError {
     /// Invalid settings.
-    #[error("stage `{stage}`: {message}")]
+    #[error("stage `{stage}`: {source}")]
     Settings {
         /// Stage.
         stage: String,
         /// What is wrong.
-        message: String,
+        #[source]
+        source: SettingError,
     },
     /// Any other error of a stage (for stages of your own: an I/O error, a solver of yours).
     #[error("stage `{stage}`: {source}")]
@@ -388,18 +389,62 @@ impl MinNormSolver {
     }
 }
 
+/// A setting outside its range: which one, its value and what it must be.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{setting} is {value}, it must be {expected}")]
+pub struct SettingError {
+    /// The setting (`tolerance`, `n_min`, ...).
+    pub setting: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// What it must be (`positive`, `at least 1`, ...).
+    pub expected: &'static str,
+}
+
+impl SettingError {
+    /// `Ok` when `ok`, else the error of `setting` at `value`.
+    pub fn check(
+        ok: bool,
+        setting: &'static str,
+        value: f64,
+        expected: &'static str,
+    ) -> Result<(), SettingError> {
+        if ok {
+            Ok(())
+        } else {
+            Err(SettingError {
+                setting,
+                value,
+                expected,
+            })
+        }
+    }
+}
+
+impl SettingError {
+    /// `value` must be positive.
+    pub fn positive(setting: &'static str, value: f64) -> Result<(), SettingError> {
+        SettingError::check(value > 0.0, setting, value, "positive")
+    }
+
+    /// A count that must be at least 1.
+    pub fn at_least_one(setting: &'static str, count: usize) -> Result<(), SettingError> {
+        SettingError::check(count >= 1, setting, count as f64, "at least 1")
+    }
+}
+
 /// The settings of a stage: checked when a chain is built and again before the stage runs.
 pub trait StageSettings {
-    /// Checks the settings; the message says which value is wrong and what it must be.
-    fn validate(&self) -> Result<(), String> {
+    /// Checks the settings; the error says which value is wrong and what it must be.
+    fn validate(&self) -> Result<(), SettingError> {
         Ok(())
     }
 
     /// [`StageSettings::validate`] as a stage error naming `stage`.
     fn check(&self, stage: &str) -> Result<(), StageError> {
-        self.validate().map_err(|message| StageError::Settings {
+        self.validate().map_err(|source| StageError::Settings {
             stage: stage.into(),
-            message,
+            source,
         })
     }
 }

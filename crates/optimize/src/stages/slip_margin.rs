@@ -1,6 +1,9 @@
 //! The slip-margin stage: the largest margin to slip for a known friction coefficient.
 
-use super::{ChainState, Stage, StageError, StageReport, StageScratch, StageSettings, StageStatus};
+use super::{
+    ChainState, SettingError, Stage, StageError, StageReport, StageScratch, StageSettings,
+    StageStatus,
+};
 use crate::conic::ConicStatus;
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -21,11 +24,13 @@ impl Default for SlipMarginSettings {
 
 impl StageSettings for SlipMarginSettings {
     /// Checks the settings: `mu` is a positive number.
-    fn validate(&self) -> Result<(), String> {
-        if !(self.mu > 0.0 && self.mu.is_finite()) {
-            return Err(format!("mu is {}, it must be a positive number", self.mu));
-        }
-        Ok(())
+    fn validate(&self) -> Result<(), SettingError> {
+        SettingError::check(
+            self.mu > 0.0 && self.mu.is_finite(),
+            "mu",
+            self.mu,
+            "a positive number",
+        )
     }
 }
 

@@ -93,9 +93,9 @@ pub(super) fn geometry(
             ny,
             heights,
         } => Ok(grid(x0, y0, [dx, dy], [nx, ny], heights)),
-        _ => Err(MjcfError::Terrain(format!(
-            "terrain `{terrain}` has a kind the MJCF export does not know"
-        ))),
+        _ => Err(MjcfError::TerrainKind {
+            terrain: terrain.to_string(),
+        }),
     }
 }
 

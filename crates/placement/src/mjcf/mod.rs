@@ -91,7 +91,7 @@ pub struct MjcfRequest<'a> {
 }
 
 /// Why a model cannot be exported.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum MjcfError {
     /// A joint closes a loop that no spanning tree avoids, and MuJoCo's equality constraints
@@ -111,15 +111,65 @@ pub enum MjcfError {
     /// The friction coefficient is not a positive number.
     #[error("the friction coefficient is {0}: give a positive number")]
     Friction(f64),
-    /// The pose or the state is not usable (not finite, degenerate, wheels not on one plane).
-    #[error("{0}")]
-    Pose(String),
-    /// The chain gave no torques to export.
-    #[error("{0}")]
-    Torques(String),
-    /// The terrain cannot be built as geometry.
-    #[error("{0}")]
-    Terrain(String),
+    /// The state's pose cannot be evaluated.
+    #[error("the pose cannot be evaluated: {0}")]
+    Evaluation(#[source] quasistatic_model::ModelError),
+    /// The pose is not finite.
+    #[error("the pose is not finite: check the state and the placement")]
+    NotFinite,
+    /// The model has no wheel contact to stand on.
+    #[error("the model has no wheel contact")]
+    NoContact,
+    /// The rover has no placement at the station.
+    #[error("the rover has no placement at s = {station}: {status}{}", reason.as_ref().map(|r| format!(" ({r})")).unwrap_or_default())]
+    NoPlacement {
+        /// The station, m.
+        station: f64,
+        /// The position's status.
+        status: crate::PositionStatus,
+        /// The position's message, where it has one.
+        reason: Option<String>,
+    },
+    /// The climbing configuration asked for lifts wheels, a pose the export does not have.
+    #[error("the climbing configuration at s = {station} lifts {}, a pose the export does not have: export the rover holding still", lifted.join(", "))]
+    ClimbLifts {
+        /// The station, m.
+        station: f64,
+        /// The contacts it lifts.
+        lifted: Vec<String>,
+    },
+    /// The climbing configuration asked for where no wheel is in a corner.
+    #[error(
+        "no wheel is in a corner at s = {station}, so there is no climbing configuration: drop the climbing option"
+    )]
+    NoCorner {
+        /// The station, m.
+        station: f64,
+    },
+    /// The chain gave no solved torques at the station.
+    #[error("the `{chain}` chain has no solved torques at s = {station}: {}", status.map_or("no result", |s| s.as_str()))]
+    NoTorquesAt {
+        /// The chain's name.
+        chain: String,
+        /// The station, m.
+        station: f64,
+        /// Its status there, if it ran.
+        status: Option<crate::StrategyStatus>,
+    },
+    /// The chain gave no solved torques at the state.
+    #[error("the `{chain}` chain has no solved torques at this state: {status:?}")]
+    NoTorques {
+        /// The chain's name.
+        chain: String,
+        /// Its status.
+        status: quasistatic_optimize::ChainStatus,
+    },
+    /// The terrain has a kind the export cannot build as geometry.
+    #[error("terrain `{terrain}` has a kind the MJCF export does not know")]
+    TerrainKind {
+        /// The terrain's description.
+        terrain: String,
+    },
 }
 
 /// A number with full precision, in exponent form when very small or large.

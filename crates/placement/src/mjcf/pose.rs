@@ -54,7 +54,7 @@ pub fn attitude(model: &Model, state: &State) -> Matrix3<f64> {
 pub(super) fn world(model: &Model, pose: &MjcfPose) -> Result<World, MjcfError> {
     let evaluated = PoseEvaluator::new(model, model.kinematics())
         .pose(model, &pose.state)
-        .map_err(|e| MjcfError::Pose(e.to_string()))?;
+        .map_err(MjcfError::Evaluation)?;
     let (r, t) = (pose.rotation, pose.translation);
     let parts = part_poses(model, &pose.state)
         .into_iter()
@@ -82,9 +82,7 @@ pub(super) fn world(model: &Model, pose: &MjcfPose) -> Result<World, MjcfError> 
         .all(|(r, t)| r.iter().all(|x| x.is_finite()) && t.iter().all(|x| x.is_finite()))
         && t.iter().all(|x| x.is_finite());
     if !finite {
-        return Err(MjcfError::Pose(
-            "the pose is not finite: check the state and the placement".into(),
-        ));
+        return Err(MjcfError::NotFinite);
     }
     Ok(w)
 }
@@ -106,7 +104,7 @@ pub fn pose_on_ground(
     let w = world(model, &pose)?;
     let contacts: Vec<usize> = model.contacts().map(|(j, _)| j.0).collect();
     let Some(&first) = contacts.first() else {
-        return Err(MjcfError::Pose("the model has no wheel contact".into()));
+        return Err(MjcfError::NoContact);
     };
     let shift = Vector3::new(0.0, 0.0, -w.origins[first].z);
     pose.translation = shift;
