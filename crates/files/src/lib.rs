@@ -1,7 +1,9 @@
 //! Bounded reading of input files, the one reader of every file quasistatic takes as input
 //! (models, terrains, chains, profiles): a device, a FIFO or a directory is refused before it
 //! is opened, a file larger than the bound before it is read, and at most the bound plus one
-//! byte is ever read (a file that grows while it is read is caught too).
+//! byte is ever read (a file that grows while it is read is caught too). [`source`] turns
+//! offsets in such a file into lines and columns and cuts the bounded excerpts that errors
+//! quote.
 //!
 //! ```
 //! let dir = std::env::temp_dir();
@@ -12,6 +14,8 @@
 //! assert!(quasistatic_files::read_text(&dir, "note", 1024).is_err());
 //! # std::fs::remove_file(&path).unwrap();
 //! ```
+
+pub mod source;
 
 use std::io::{Error, ErrorKind, Read};
 use std::path::Path;

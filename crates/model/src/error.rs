@@ -166,7 +166,7 @@ impl ModelError {
 
 /// The widest line an error excerpt shows, in bytes; a longer one is cut to a window around
 /// the span.
-pub const EXCERPT_WIDTH: usize = 160;
+pub use quasistatic_files::source::EXCERPT_WIDTH;
 
 /// The text of a model file with its name, to turn byte offsets into locations.
 #[derive(Debug, Clone)]
@@ -180,37 +180,19 @@ pub struct SourceFile {
 impl SourceFile {
     /// Line and column of a byte offset.
     pub fn location(&self, offset: usize, len: usize) -> Location {
-        let mut offset = offset.min(self.text.len());
-        while !self.text.is_char_boundary(offset) {
-            offset -= 1;
-        }
-        let before = &self.text[..offset];
-        let line = before.matches('\n').count() + 1;
-        let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
-        let column = before[line_start..].chars().count() + 1;
+        let at = quasistatic_files::source::position(&self.text, offset);
         Location {
             file: self.name.clone(),
-            line,
-            column,
-            offset,
+            line: at.line,
+            column: at.column,
+            offset: at.offset,
             len: len.max(1),
         }
     }
 
     /// Byte offset of a 1-based line and column.
     pub fn offset_of(&self, line: usize, column: usize) -> usize {
-        let mut offset = 0;
-        for (i, l) in self.text.split_inclusive('\n').enumerate() {
-            if i + 1 == line {
-                return offset
-                    + l.char_indices()
-                        .nth(column.saturating_sub(1))
-                        .map(|(b, _)| b)
-                        .unwrap_or(l.len());
-            }
-            offset += l.len();
-        }
-        self.text.len()
+        quasistatic_files::source::offset_of(&self.text, line, column)
     }
 
     /// The first quoted occurrence of `text` at or after byte `from`, as the span of the
@@ -218,28 +200,15 @@ impl SourceFile {
     pub fn find_quoted(&self, text: &str, from: usize) -> Option<(usize, usize)> {
         let needle = format!("\"{text}\"");
         let from = from.min(self.text.len());
-        self.text[from..]
+        self.text
+            .get(from..)?
             .find(&needle)
             .map(|i| (from + i + 1, text.len()))
     }
 
     /// The first occurrence of `key:` at or after byte `from`.
     pub fn find_key(&self, key: &str, from: usize) -> Option<(usize, usize)> {
-        let from = from.min(self.text.len());
-        let hay = &self.text[from..];
-        let mut start = 0;
-        while let Some(i) = hay[start..].find(key) {
-            let at = start + i;
-            let before_ok = at == 0
-                || !hay.as_bytes()[at - 1].is_ascii_alphanumeric()
-                    && hay.as_bytes()[at - 1] != b'_';
-            let after = hay[at + key.len()..].trim_start();
-            if before_ok && after.starts_with(':') {
-                return Some((from + at, key.len()));
-            }
-            start = at + key.len();
-        }
-        None
+        quasistatic_files::source::find_key(&self.text, key, from)
     }
 
     /// A named source for miette excerpts: the whole text.
@@ -251,67 +220,12 @@ impl SourceFile {
     /// text with every line but the span's and its two neighbours on each side emptied, and
     /// lines longer than [`EXCERPT_WIDTH`] cut to a window around the span (marked `…`), so
     /// that line numbers stay right and an error on a line of ten million values prints a
-    /// short message quickly (it printed 20 MB).
+    /// short message quickly (it printed 20 MB); see [`quasistatic_files::source::excerpt`].
     pub fn excerpt(&self, offset: usize, len: usize) -> (NamedSource<String>, SourceSpan) {
-        let text = &self.text;
-        let floor = |mut i: usize, s: &str| {
-            i = i.min(s.len());
-            while !s.is_char_boundary(i) {
-                i -= 1;
-            }
-            i
-        };
-        let ceil = |mut i: usize, s: &str| {
-            i = i.min(s.len());
-            while !s.is_char_boundary(i) {
-                i += 1;
-            }
-            i
-        };
-        let offset = floor(offset, text);
-        let end = ceil(offset.saturating_add(len.max(1)), text);
-        let span_line = text[..offset].matches('\n').count();
-        let mut out = String::new();
-        let mut span = (0, 1);
-        let mut start = 0;
-        for (i, line) in text.split_inclusive('\n').enumerate() {
-            let content = line.strip_suffix('\n').unwrap_or(line);
-            let newline = &line[content.len()..];
-            if i + 2 >= span_line && i <= span_line + 2 {
-                if i == span_line {
-                    let (at, to) = (offset - start, (end - start).min(content.len()));
-                    let (a, b) = if content.len() <= EXCERPT_WIDTH {
-                        (0, content.len())
-                    } else {
-                        let half = EXCERPT_WIDTH / 2;
-                        (
-                            floor(at.saturating_sub(half), content),
-                            ceil(to.max(at) + half, content),
-                        )
-                    };
-                    if a > 0 {
-                        out.push('…');
-                    }
-                    let base = out.len();
-                    out.push_str(&content[a..b]);
-                    span = (base + at - a, to.saturating_sub(at).clamp(1, b - at + 1));
-                    if b < content.len() {
-                        out.push('…');
-                    }
-                } else if content.len() <= EXCERPT_WIDTH {
-                    out.push_str(content);
-                } else {
-                    out.push_str(&content[..floor(EXCERPT_WIDTH, content)]);
-                    out.push('…');
-                }
-            }
-            out.push_str(newline);
-            start += line.len();
-        }
-        let span = (
-            span.0.min(out.len()),
-            span.1.min(out.len() - span.0.min(out.len())).max(1),
-        );
-        (NamedSource::new(&self.name, out), span.into())
+        let e = quasistatic_files::source::excerpt(&self.text, offset, len);
+        (
+            NamedSource::new(&self.name, e.text),
+            (e.offset, e.len).into(),
+        )
     }
 }

@@ -1,6 +1,7 @@
 //! Errors of the terrain crate, with file, line and column and a hint, rendered by miette.
 
 use miette::{Diagnostic, NamedSource, SourceSpan};
+use quasistatic_files::source;
 use thiserror::Error;
 
 /// Where in a terrain file, CSV file or command-line argument something is: the file, the
@@ -85,7 +86,7 @@ pub enum TerrainError {
 
     /// A command-line terrain shorthand (`step:at=0.5,height=0.1`) is malformed: an unknown
     /// kind or key, a missing key, a value that is not a number.
-    #[error("invalid terrain `{arg}`: {message}")]
+    #[error("invalid terrain `{}`: {message}", source::quote(.arg, source::QUOTE_WIDTH))]
     #[diagnostic(code(quasistatic::terrain::shorthand))]
     Shorthand {
         /// The argument as given.
@@ -175,56 +176,24 @@ pub(crate) struct SourceText<'a> {
 impl SourceText<'_> {
     /// Line and column of a byte span.
     pub fn location(&self, offset: usize, len: usize) -> Location {
-        let mut offset = offset.min(self.text.len());
-        while !self.text.is_char_boundary(offset) {
-            offset -= 1;
-        }
-        let before = &self.text[..offset];
-        let line = before.matches('\n').count() + 1;
-        let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
-        let column = before[line_start..].chars().count() + 1;
+        let at = source::position(self.text, offset);
         Location {
             file: self.name.to_string(),
-            line,
-            column,
-            offset,
+            line: at.line,
+            column: at.column,
+            offset: at.offset,
             len: len.max(1),
         }
     }
 
     /// Byte offset of a 1-based line and column (in characters).
     pub fn offset_of(&self, line: usize, column: usize) -> usize {
-        let mut offset = 0;
-        for (i, l) in self.text.split_inclusive('\n').enumerate() {
-            if i + 1 == line {
-                return offset
-                    + l.char_indices()
-                        .nth(column.saturating_sub(1))
-                        .map(|(b, _)| b)
-                        .unwrap_or(l.len());
-            }
-            offset += l.len();
-        }
-        self.text.len()
+        source::offset_of(self.text, line, column)
     }
 
     /// The first occurrence of `key:` (as a whole word) at or after byte `from`.
     pub fn find_key(&self, key: &str, from: usize) -> Option<(usize, usize)> {
-        let from = from.min(self.text.len());
-        let hay = &self.text[from..];
-        let mut start = 0;
-        while let Some(i) = hay[start..].find(key) {
-            let at = start + i;
-            let bytes = hay.as_bytes();
-            let before_ok =
-                at == 0 || !(bytes[at - 1].is_ascii_alphanumeric() || bytes[at - 1] == b'_');
-            let after = hay[at + key.len()..].trim_start();
-            if before_ok && after.starts_with(':') {
-                return Some((from + at, key.len()));
-            }
-            start = at + key.len();
-        }
-        None
+        source::find_key(self.text, key, from)
     }
 
     /// An invalid-terrain error at a byte span.
@@ -236,18 +205,25 @@ impl SourceText<'_> {
         help: impl Into<String>,
     ) -> TerrainError {
         let location = self.location(offset, len);
+        let (src, span) = self.excerpt(location.offset, location.len);
         TerrainError::Invalid {
-            span: Some((location.offset, location.len).into()),
+            span: Some(span),
             location: Some(location),
             message: message.into(),
             help: Some(help.into()),
-            src: Some(self.named()),
+            src: Some(src),
         }
     }
 
-    /// A named source for miette excerpts.
-    pub fn named(&self) -> NamedSource<String> {
-        NamedSource::new(self.name, self.text.to_string())
+    /// The excerpt miette shows for the span `(offset, len)`, and the span in it: a bounded
+    /// window of the file around the span ([`source::excerpt`]), so that an error on a line of
+    /// ten million values does not print the line.
+    pub fn excerpt(&self, offset: usize, len: usize) -> (NamedSource<String>, SourceSpan) {
+        let e = source::excerpt(self.text, offset, len);
+        (
+            NamedSource::new(self.name, e.text),
+            (e.offset, e.len).into(),
+        )
     }
 }
 
@@ -259,8 +235,14 @@ pub fn did_you_mean<'a>(
     candidates: impl IntoIterator<Item = &'a str>,
 ) -> Option<&'a str> {
     let lower = name.to_ascii_lowercase();
+    let length = name.chars().count();
     let mut best: Option<(usize, &str)> = None;
     for c in candidates {
+        // The distance is at least the difference of the lengths, more than the limit when
+        // `name` is over twice as long: a huge token is not compared character by character.
+        if length > 2 * c.chars().count() + 1 {
+            continue;
+        }
         let d = strsim::osa_distance(&lower, &c.to_ascii_lowercase());
         let limit = (name.len().max(c.len()) / 3).max(1);
         if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
@@ -268,6 +250,13 @@ pub fn did_you_mean<'a>(
         }
     }
     best.map(|(_, c)| c)
+}
+
+/// A token of the user's input (a name, a key, a value) as a message quotes it: at most
+/// [`source::QUOTE_WIDTH`] characters, so that a field of ten million characters is not
+/// repeated in full.
+pub(crate) fn quoted(token: &str) -> std::borrow::Cow<'_, str> {
+    source::quote(token, source::QUOTE_WIDTH)
 }
 
 /// The name a shorthand's source has in diagnostics.
@@ -280,12 +269,17 @@ pub(crate) fn shorthand_error(
     message: String,
     help: String,
 ) -> TerrainError {
+    let (src, span) = SourceText {
+        name: ARG_NAME,
+        text: arg,
+    }
+    .excerpt(offset, len);
     TerrainError::Shorthand {
         arg: arg.to_string(),
         message,
         help: Some(help),
-        src: NamedSource::new(ARG_NAME, arg.to_string()),
-        span: (offset, len.max(1)).into(),
+        src,
+        span,
     }
 }
 

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use crate::error::{SourceText, TerrainError};
+use crate::error::{SourceText, TerrainError, quoted};
 use crate::{MAX_FILE_BYTES, MAX_GRID_CELLS, MAX_PROFILE_POINTS};
 
 /// Reads a text file of at most [`MAX_FILE_BYTES`], refusing anything that is not a regular
@@ -77,7 +77,11 @@ fn number(
         Err(_) => Err(source.invalid_at(
             offset,
             field.len(),
-            format!("row {} has `{field}`, which is not a number", row.number),
+            format!(
+                "row {} has `{}`, which is not a number",
+                row.number,
+                quoted(field)
+            ),
             "a row holds comma-separated numbers; only the first line may be a header",
         )),
     }

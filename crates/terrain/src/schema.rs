@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{SourceText, TerrainError, did_you_mean};
+use crate::error::{SourceText, TerrainError, did_you_mean, quoted};
 
 /// A terrain file: an optional name and the kind of ground.
 ///
@@ -238,12 +238,13 @@ pub(crate) fn parse_source(source: &SourceText) -> Result<TerrainFile, TerrainEr
             .max(offset + 1);
         let (message, help) = describe(&e.code);
         let location = source.location(offset, end - offset);
+        let (src, span) = source.excerpt(location.offset, location.len);
         TerrainError::Syntax {
-            span: (location.offset, location.len).into(),
+            span,
             location,
             message,
             help,
-            src: source.named(),
+            src,
         }
     })
 }
@@ -260,7 +261,10 @@ fn describe(code: &ron::Error) -> (String, Option<String>) {
                 Some(s) => format!("did you mean `{s}`? the kinds are: {list}"),
                 None => format!("the kinds are: {list}"),
             };
-            (format!("unknown terrain kind `{found}`"), Some(help))
+            (
+                format!("unknown terrain kind `{}`", quoted(found)),
+                Some(help),
+            )
         }
         E::NoSuchStructField {
             expected,
@@ -273,7 +277,10 @@ fn describe(code: &ron::Error) -> (String, Option<String>) {
                 Some(s) => format!("did you mean `{s}`? the fields of `{outer}` are: {list}"),
                 None => format!("the fields of `{outer}` are: {list}"),
             };
-            (format!("unknown field `{found}` in `{outer}`"), Some(help))
+            (
+                format!("unknown field `{}` in `{outer}`", quoted(found)),
+                Some(help),
+            )
         }
         E::MissingStructField { field, outer } => {
             let outer = outer.as_deref().unwrap_or("Terrain");
@@ -297,15 +304,24 @@ fn describe(code: &ron::Error) -> (String, Option<String>) {
             )),
         ),
         E::ExpectedDifferentStructName { found, .. } => (
-            format!("a terrain file holds `Terrain(...)`, not `{found}(...)`"),
+            format!(
+                "a terrain file holds `Terrain(...)`, not `{}(...)`",
+                quoted(found)
+            ),
             Some("write `Terrain(name: \"...\", kind: ...)`".into()),
         ),
         _ => (lowercase(&code.to_string()), None),
     }
 }
 
-/// RON's message with a lowercase first letter and no trailing period.
+/// The most characters of RON's own message an error repeats (a message that quotes a huge
+/// value is cut in the middle).
+const MESSAGE_WIDTH: usize = 240;
+
+/// RON's message with a lowercase first letter and no trailing period, at most about
+/// [`MESSAGE_WIDTH`] characters.
 fn lowercase(message: &str) -> String {
+    let message = quasistatic_files::source::elide(message, MESSAGE_WIDTH);
     let message = message.trim_end_matches('.');
     let mut chars = message.chars();
     match chars.next() {

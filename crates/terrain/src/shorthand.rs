@@ -17,7 +17,7 @@
 use std::path::Path;
 
 use crate::build::Origin;
-use crate::error::{TerrainError, did_you_mean, shorthand_error as error};
+use crate::error::{TerrainError, did_you_mean, quoted, shorthand_error as error};
 use crate::schema::{Pair, TerrainKind};
 use crate::terrain::Terrain;
 
@@ -75,7 +75,7 @@ impl Terrain {
             return Err(error(
                 arg,
                 (0, kind.len()),
-                format!("no terrain kind or file is named `{kind}`"),
+                format!("no terrain kind or file is named `{}`", quoted(kind)),
                 help,
             ));
         }
@@ -149,7 +149,7 @@ impl<'a> Items<'a> {
                 return Err(error(
                     arg,
                     (start, trimmed.len()),
-                    format!("`{trimmed}` is not `key=value`"),
+                    format!("`{}` is not `key=value`", quoted(trimmed)),
                     format!("the keys of a {kind} are: {}", keys.join(", ")),
                 ));
             };
@@ -165,7 +165,7 @@ impl<'a> Items<'a> {
                 return Err(error(
                     arg,
                     (start, key.len()),
-                    format!("unknown key `{key}` for a {kind}"),
+                    format!("unknown key `{}` for a {kind}", quoted(key)),
                     help,
                 ));
             }
@@ -173,7 +173,7 @@ impl<'a> Items<'a> {
                 return Err(error(
                     arg,
                     (start, key.len()),
-                    format!("the key `{key}` is given twice"),
+                    format!("the key `{}` is given twice", quoted(key)),
                     "keep one of them".into(),
                 ));
             }
@@ -192,13 +192,13 @@ impl<'a> Items<'a> {
             Ok(_) => Err(error(
                 self.arg,
                 (at, value.len()),
-                format!("`{key}={value}` is not a finite number"),
+                format!("`{key}={}` is not a finite number", quoted(value)),
                 "give a finite number in metres".into(),
             )),
             Err(_) => Err(error(
                 self.arg,
                 (at, value.len()),
-                format!("`{key}={value}` is not a number"),
+                format!("`{key}={}` is not a number", quoted(value)),
                 format!("give `{key}` as a number in metres, e.g. `{key}=0.1`"),
             )),
         }
@@ -242,7 +242,7 @@ impl<'a> Items<'a> {
             error(
                 self.arg,
                 (at, value.len()),
-                format!("`{key}={value}` is not a whole number"),
+                format!("`{key}={}` is not a whole number", quoted(value)),
                 format!("give the number of steps, e.g. `{key}=3`"),
             )
         })

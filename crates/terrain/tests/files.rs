@@ -192,3 +192,88 @@ fn off_terrain_heights_name_the_point_and_the_extent() {
     );
     assert!(e.help().is_some());
 }
+
+/// The excerpt an error carries, its span and its rendered message (help included).
+fn excerpt_of(e: &TerrainError) -> (String, usize, String) {
+    let (src, span) = match e {
+        TerrainError::Syntax { src, span, .. } | TerrainError::Shorthand { src, span, .. } => {
+            (src, span)
+        }
+        TerrainError::Invalid {
+            src: Some(src),
+            span: Some(span),
+            ..
+        } => (src, span),
+        other => panic!("no excerpt: {other}"),
+    };
+    let help = e.help().map(|h| h.to_string()).unwrap_or_default();
+    (src.inner().clone(), span.offset(), format!("{e}\n{help}"))
+}
+
+/// An error on a line of ten million characters (a terrain file, a profile CSV, a shorthand)
+/// quotes a bounded excerpt with the offending token marked, and a bounded message: a model
+/// error on such a line took 159 s and printed 20 MB.
+#[test]
+fn an_error_on_a_huge_line_quotes_a_bounded_excerpt() {
+    let dir = scratch("huge");
+    let filler = "0, ".repeat(3_400_000);
+    let cases = [
+        // A syntax error (a stray token) at the end of a huge inline profile.
+        (
+            "huge.ron",
+            format!(
+                "// a profile\nTerrain(name: \"p\", kind: Profile(points: [{}(1, 0)] oops))\n",
+                "(0, 0), ".repeat(1_000_000)
+            ),
+            "oops",
+        ),
+        // A CSV row whose field is a huge non-number.
+        (
+            "huge.csv",
+            format!("x,z\n0,0\n1,{}bad\n", "9".repeat(10_000_000)),
+            "9999",
+        ),
+        // A CSV row with too many fields on a huge line.
+        ("wide.csv", format!("x,z\n0,0\n1,{filler}2\n"), "1"),
+    ];
+    for (name, text, token) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, &text).unwrap();
+        let arg = if name.ends_with(".csv") {
+            format!("profile:{}", path.display())
+        } else {
+            path.display().to_string()
+        };
+        let e = Terrain::parse_arg(&arg, Path::new(".")).expect_err(name);
+        assert!(e.location().is_some(), "{name}: located: {e}");
+        let (excerpt, at, message) = excerpt_of(&e);
+        assert!(
+            excerpt.len() < 2_000,
+            "{name}: {} bytes quoted",
+            excerpt.len()
+        );
+        assert!(
+            message.len() < 2_000,
+            "{name}: {} bytes of message",
+            message.len()
+        );
+        assert_eq!(
+            excerpt.lines().count(),
+            text.lines().count(),
+            "{name}: line numbers kept"
+        );
+        assert!(
+            excerpt[at..].starts_with(token),
+            "{name}: the span marks `{token}`: {:?}",
+            &excerpt[at.saturating_sub(20)..(at + 20).min(excerpt.len())]
+        );
+    }
+    // A shorthand with a huge value.
+    let arg = format!("step:at=0.5,height={}x", "1".repeat(10_000_000));
+    let e = Terrain::parse_arg(&arg, Path::new(".")).expect_err("not a number");
+    let (excerpt, at, message) = excerpt_of(&e);
+    assert!(excerpt.len() < 2_000, "{} bytes quoted", excerpt.len());
+    assert!(message.len() < 2_000, "{} bytes of message", message.len());
+    assert!(excerpt[at..].starts_with("111"), "the span marks the value");
+    let _ = std::fs::remove_dir_all(&dir);
+}
