@@ -46,7 +46,8 @@ impl Validator<'_> {
         let name = cs.name.as_str();
         Err(self.invalid(
             InvalidKind::Structure,
-            At::item_key("contacts", name, "angle"),
+            // The shared variable itself, as written in this contact.
+            At::item_quoted("contacts", name, text),
             format!(
                 "contacts `{}` and `{name}` share the contact angle `{variable}`",
                 other.name

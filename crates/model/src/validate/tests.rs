@@ -95,3 +95,45 @@ fn contacts_sharing_an_angle_variable_are_refused() {
         "{message}"
     );
 }
+
+/// In the Shrimp, `contact_rear` given the front contact's angle variable is refused at that
+/// variable (file, line and column of `"delta_front"` in the rear contact), naming both
+/// contacts, with a hint that names the variable to declare: a step set the angle for one
+/// wheel and not the other, and the forces came out 3 N off as `solved`.
+#[test]
+fn contacts_sharing_an_angle_variable_are_located_with_a_hint() {
+    use miette::Diagnostic;
+    let shrimp = include_str!("../../../../models/shrimp.ron");
+    let rear = r#"(name: "contact_rear", wheel: "wheel_rear", radius: "r", angle: "delta_rear""#;
+    assert!(
+        shrimp.contains(rear),
+        "the Shrimp's rear contact is as expected"
+    );
+    let text = shrimp.replacen(
+        rear,
+        r#"(name: "contact_rear", wheel: "wheel_rear", radius: "r", angle: "delta_front""#,
+        1,
+    );
+    let e = crate::load_str(&text, "shrimp.ron").expect_err("a shared angle");
+    let at = e.location().expect("located");
+    let line_start = text.find(r#"(name: "contact_rear""#).unwrap();
+    let line = text[..line_start].matches('\n').count() + 1;
+    let value = line_start + text[line_start..].find(r#""delta_front""#).unwrap() + 1;
+    let column = value - text[..value].rfind('\n').map_or(0, |i| i + 1) + 1;
+    assert_eq!(
+        (at.file.as_str(), at.line, at.column),
+        ("shrimp.ron", line, column)
+    );
+    assert_eq!(at.len, "delta_front".len());
+    let message = e.to_string();
+    assert!(
+        message.starts_with(&format!("shrimp.ron:{line}:{column}: "))
+            && message.contains("`contact_front` and `contact_rear` share the contact angle"),
+        "{message}"
+    );
+    let help = e.help().map(|h| h.to_string()).unwrap_or_default();
+    assert!(
+        help.contains("its own state variable") && help.contains("`delta_rear`"),
+        "{help}"
+    );
+}
