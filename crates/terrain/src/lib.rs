@@ -28,6 +28,7 @@
 //! # Ok::<(), quasistatic_terrain::TerrainError>(())
 //! ```
 
+mod blocks;
 mod build;
 pub mod contact;
 pub mod error;

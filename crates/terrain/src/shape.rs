@@ -1,6 +1,7 @@
 //! The validated ground surfaces: a plane, an extruded polyline, a sine bump and a height grid,
 //! with their heights and extents.
 
+use crate::blocks::{Blocks, merge_narrow};
 use crate::error::TerrainError;
 
 /// The lateral range `[min, max]` of an analytic feature; infinite ends when unbounded.
@@ -32,7 +33,9 @@ impl YRange {
 
 /// A polyline of (x, z) vertices with x non-decreasing, extruded along y. Equal consecutive
 /// x make a vertical face; the height at a face is the value after it (right-continuous).
-/// Unless `bounded`, the first and last heights continue to infinity.
+/// Unless `bounded`, the first and last heights continue to infinity. Vertices closer in x
+/// than [`MERGE_WIDTH`](crate::blocks::MERGE_WIDTH) are merged into a vertical face, and the
+/// segments carry a tree of height ranges for the contact queries ([`Blocks`]).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Polyline {
     /// x of the vertices, non-decreasing, at least one.
@@ -45,16 +48,21 @@ pub(crate) struct Polyline {
     pub z_min: f64,
     /// Highest z.
     pub z_max: f64,
+    /// Height ranges over runs of segments.
+    pub blocks: Blocks,
 }
 
 impl Polyline {
-    /// A polyline from its vertices (at least one, x non-decreasing: checked by the caller).
+    /// A polyline from its vertices (at least one, x non-decreasing: checked by the caller),
+    /// with runs narrower than [`MERGE_WIDTH`](crate::blocks::MERGE_WIDTH) merged.
     pub fn new(points: Vec<[f64; 2]>, bounded: bool) -> Polyline {
+        let points = merge_narrow(points, bounded);
         let xs: Vec<f64> = points.iter().map(|p| p[0]).collect();
         let zs: Vec<f64> = points.iter().map(|p| p[1]).collect();
         let z_min = zs.iter().copied().fold(f64::INFINITY, f64::min);
         let z_max = zs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         Polyline {
+            blocks: Blocks::new(&zs),
             xs,
             zs,
             bounded,

@@ -456,3 +456,72 @@ fn unit(seed: &mut u64) -> f64 {
         .wrapping_add(1_442_695_040_888_963_407);
     (*seed >> 11) as f64 / (1u64 << 53) as f64
 }
+
+/// Whether two contacts agree to `tolerance` (points, angles, gaps and touching points).
+fn same_contact(a: &WheelContact, b: &WheelContact, tolerance: f64) -> bool {
+    let touching = a.touching().len() == b.touching().len()
+        && a.touching().iter().zip(b.touching()).all(|(p, q)| {
+            close(&p.point, &q.point, tolerance) && (p.angle - q.angle).abs() <= tolerance
+        });
+    (a.gap - b.gap).abs() <= tolerance
+        && close(&a.point, &b.point, tolerance)
+        && close(&a.normal, &b.normal, tolerance)
+        && close(&a.gradient, &b.gradient, tolerance)
+        && (a.angle - b.angle).abs() <= tolerance
+        && touching
+}
+
+/// A flight of 10,000 stairs gives, over its first steps, the contacts of a flight of ten
+/// (whose walk visits every segment under the wheel): the large terrain's query visits only
+/// the segments near the wheel, and misses none of them. Upright, yawed and tilted wheels,
+/// resting on a tread, in a corner and against a nosing, and above the stairs.
+#[test]
+fn large_stairs_give_the_contacts_of_small_ones() {
+    let small = terrain("stairs:at=0.5,rise=0.1,run=0.3,count=10");
+    let large = terrain("stairs:at=0.5,rise=0.1,run=0.3,count=10000");
+    let r = 0.15;
+    let mut compared = 0;
+    for i in 0..400 {
+        let x = 0.2 + 2.0 * f64::from(i) / 400.0;
+        let ground = small.height(x, 0.0).unwrap();
+        for lift in [0.0, 0.01, 0.3] {
+            for (yaw, tilt) in [(0.0, 0.0), (0.3, 0.0), (0.2, 0.15)] {
+                let mut wheel = Wheel::new([x, 0.0, ground + r + lift], axle(yaw, tilt), r);
+                wheel.forward = [yaw.cos(), yaw.sin(), 0.0];
+                let (a, b) = (contact(&small, wheel), contact(&large, wheel));
+                // Upright or yawed, the two walks are the same to the last bit; tilted, the
+                // window reaches over the whole height of the flight, whose ends differ.
+                let tolerance = if tilt == 0.0 { 0.0 } else { EXACT };
+                assert!(
+                    same_contact(&a, &b, tolerance),
+                    "x = {x}, lift {lift}, yaw {yaw}, tilt {tilt}: {a:?} against {b:?}"
+                );
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 3600);
+}
+
+/// Stairs of 10,000 steps with a run of 1e-12 m are a wall 1,000 m high: their vertices,
+/// closer than the touching tolerance, are merged into faces, and the contacts are a step's.
+#[test]
+fn stairs_with_a_degenerate_run_are_a_step() {
+    let stairs = terrain("stairs:at=0.5,rise=0.1,run=1e-12,count=10000");
+    let step = terrain("step:at=0.5,height=1000");
+    let r = 0.1;
+    for (x, z) in [
+        (0.3, r),
+        (0.5 - r, r),
+        (0.5 - r, 0.5),
+        (0.45, r),
+        (0.6, 1000.0 + r),
+    ] {
+        let wheel = upright(x, z, r);
+        let (a, b) = (contact(&stairs, wheel), contact(&step, wheel));
+        assert!(
+            same_contact(&a, &b, 1e-8),
+            "({x}, {z}): {a:?} against {b:?}"
+        );
+    }
+}

@@ -10,6 +10,7 @@
 //! the rest (the side faces are left out: a discontinuity of the section).
 
 use super::{Candidate, Collector, Frame, TOUCH_TOLERANCE, WheelContact, tangent_gradient};
+use crate::blocks::{Node, Visitor};
 use crate::error::TerrainError;
 use crate::shape::{Polyline, Shape, YRange};
 
@@ -44,6 +45,18 @@ pub(super) fn contact(
     line: &Polyline,
     range: YRange,
     frame: &Frame,
+) -> Result<WheelContact, TerrainError> {
+    walk_section(shape, line, range, frame, true)
+}
+
+/// [`contact`], skipping the runs of segments too far from the wheel to matter when `prune`
+/// (the tests compare it with the walk of every segment).
+fn walk_section(
+    shape: &Shape,
+    line: &Polyline,
+    range: YRange,
+    frame: &Frame,
+    prune: bool,
 ) -> Result<WheelContact, TerrainError> {
     let [cx, cy, cz] = frame.c;
     let [fx, fy, _] = frame.f;
@@ -108,17 +121,25 @@ pub(super) fn contact(
     } else {
         Keep::All
     };
-    let points = start
-        .into_iter()
-        .chain((k_lo..k_hi).map(|k| (line.xs[k], line.zs[k])))
-        .chain(end);
-    let mut previous: Option<Vertex> = None;
-    for (s, z) in points {
-        let vertex = to_plane(s, z);
+    let mut previous = start.map(|(s, z)| to_plane(s, z));
+    if k_lo < k_hi {
+        let vertex = |k: usize| to_plane(line.xs[k], line.zs[k]);
         if let Some(p) = previous {
-            walk.segment(p, vertex, keep);
+            walk.segment(p, vertex(k_lo), keep);
         }
-        previous = Some(vertex);
+        let mut visitor = Interior {
+            frame,
+            keep,
+            prune,
+            walk: &mut walk,
+            vertex,
+            last: None,
+        };
+        line.blocks.visit(&line.xs, (k_lo, k_hi - 1), &mut visitor);
+        previous = Some(vertex(k_hi - 1));
+    }
+    if let (Some(p), Some((s, z))) = (previous, end) {
+        walk.segment(p, to_plane(s, z), keep);
     }
     walk.break_chain();
     if ranged {
@@ -140,6 +161,75 @@ pub(super) fn contact(
         .finish(frame, cz < ground, |normal, _, best| {
             tangent_gradient(normal, &a, &best.edge)
         })
+}
+
+/// The walk over the polyline's inner segments, in order, skipping the runs of segments that lie
+/// too far from the centre to matter: farther than both the nearest point found so far and
+/// the rim's touching band (with a margin of a touching tolerance for rounding), or wholly
+/// outside the window. A skipped run cannot hold the nearest point nor a touching point, and
+/// its vertices next to the walked segments are not touching, so breaking the chain there
+/// changes no local minimum: the result is the same as walking every segment, and the cost is
+/// that of the segments near the wheel plus a logarithm of the polyline's size (stairs of
+/// 10,000 steps under one wheel had every step walked at every query).
+struct Interior<'w, 'f, F> {
+    frame: &'f Frame,
+    keep: Keep,
+    /// Whether to skip at all.
+    prune: bool,
+    walk: &'w mut Walk<'f>,
+    vertex: F,
+    /// The last vertex computed, with its index, for the next segment's start.
+    last: Option<(usize, Vertex)>,
+}
+
+impl<F: Fn(usize) -> Vertex> Visitor for Interior<'_, '_, F> {
+    fn skip(&mut self, node: &Node) -> bool {
+        if !self.prune {
+            return false;
+        }
+        let frame = self.frame;
+        let [cx, _, cz] = frame.c;
+        let (fx, ex, ez) = (frame.f[0], frame.e[0], frame.e[2]);
+        // The node's box in plane coordinates, by interval arithmetic: v from z (e_z > 0),
+        // then u from x and v.
+        let v = [(node.z[0] - cz) / ez, (node.z[1] - cz) / ez];
+        let shift = [v[0] * ex, v[1] * ex];
+        let n = [
+            node.x[0] - cx - shift[0].max(shift[1]),
+            node.x[1] - cx - shift[0].min(shift[1]),
+        ];
+        let u = if fx > 0.0 {
+            [n[0] / fx, n[1] / fx]
+        } else {
+            [n[1] / fx, n[0] / fx]
+        };
+        // The distance of an interval from 0.
+        let off = |[lo, hi]: [f64; 2]| lo.max(0.0) + (-hi).max(0.0);
+        let (du, dv) = (off(u), off(v));
+        if du > frame.window() + TOUCH_TOLERANCE {
+            return true;
+        }
+        let needed = self
+            .walk
+            .collector
+            .best_distance()
+            .max(frame.r + 2.0 * TOUCH_TOLERANCE);
+        (du * du + dv * dv).sqrt() > needed * (1.0 + 1e-12) + TOUCH_TOLERANCE
+    }
+
+    fn segment(&mut self, k: usize) {
+        let p = match self.last {
+            Some((i, v)) if i == k => v,
+            _ => (self.vertex)(k),
+        };
+        let q = (self.vertex)(k + 1);
+        self.walk.segment(p, q, self.keep);
+        self.last = Some((k + 1, q));
+    }
+
+    fn skipped(&mut self) {
+        self.walk.break_chain();
+    }
 }
 
 /// An off-terrain error unless the bounded polyline's section covers the window.
@@ -285,7 +375,88 @@ fn clip((lo, hi): (f64, f64), w0: f64, dw: f64, w_min: f64, w_max: f64) -> (f64,
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::expect_used)]
+
     use super::*;
+    use crate::contact::Wheel;
+    use crate::{Pair, Terrain, TerrainKind};
+    use std::path::Path;
+
+    /// Pruning the walk never changes a contact: over stairs (fine, merged and coarse), a
+    /// rough profile and one-sided features, for wheels near the surface at random heights,
+    /// headings and tilts, the pruned walk gives exactly the contact of the walk of every
+    /// segment.
+    #[test]
+    fn pruned_walks_give_the_contacts_of_the_full_walk() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut random = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut points = Vec::new();
+        for i in 0..3000 {
+            points.push([i as f64 * 1e-3, 0.02 * random()]);
+        }
+        let terrains = [
+            Terrain::parse_arg("stairs:at=0.5,rise=0.1,run=0.3,count=300", Path::new(".")),
+            Terrain::parse_arg(
+                "stairs:at=0.5,rise=0.01,run=0.002,count=3000",
+                Path::new("."),
+            ),
+            Terrain::parse_arg(
+                "stairs:at=0.5,rise=0.1,run=1e-12,count=10000",
+                Path::new("."),
+            ),
+            Terrain::parse_arg(
+                "stairs:at=0.5,rise=-0.05,run=0.05,count=500,y_min=0,y_max=0.3",
+                Path::new("."),
+            ),
+            Terrain::parse_arg(
+                "step:at=0.5,height=0.1,y_min=-0.1,y_max=0.2",
+                Path::new("."),
+            ),
+            Terrain::from_kind(
+                &TerrainKind::Profile {
+                    points: Some(points.iter().map(|p| Pair(*p)).collect()),
+                    file: None,
+                },
+                Path::new("."),
+            ),
+        ];
+        let mut compared = 0;
+        for terrain in terrains {
+            let terrain = terrain.expect("a valid terrain");
+            let Shape::Extruded { line, y } = &terrain.shape else {
+                panic!("{terrain} is extruded");
+            };
+            for _ in 0..400 {
+                let r = 0.02 + 0.2 * random();
+                let x = 0.3 + 2.4 * random();
+                let wy = 0.4 * random() - 0.1;
+                let ground = terrain.height(x, wy).unwrap_or(0.0);
+                let z = ground + r * (0.5 + 1.5 * random());
+                let heading: f64 = 0.6 * (random() - 0.5);
+                let tilt: f64 = 0.4 * (random() - 0.5);
+                let axle = [-heading.sin(), heading.cos() * tilt.cos(), tilt.sin()];
+                let mut wheel = Wheel::new([x, wy, z], axle, r);
+                wheel.forward = [heading.cos(), heading.sin(), 0.0];
+                let frame = Frame::new(&wheel).expect("a valid wheel");
+                let pruned = walk_section(&terrain.shape, line, *y, &frame, true);
+                let full = walk_section(&terrain.shape, line, *y, &frame, false);
+                match (pruned, full) {
+                    (Ok(p), Ok(f)) => {
+                        assert_eq!(p, f, "{terrain}, wheel {wheel:?}");
+                        compared += 1;
+                    }
+                    (Err(_), Err(_)) => {}
+                    (p, f) => panic!("{terrain}, wheel {wheel:?}: {p:?} against {f:?}"),
+                }
+            }
+        }
+        assert!(compared > 2000, "{compared} contacts compared");
+    }
 
     #[test]
     fn clip_keeps_the_parameters_inside_the_bounds() {

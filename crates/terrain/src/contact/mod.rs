@@ -312,6 +312,11 @@ impl Collector {
         }
     }
 
+    /// The distance of the nearest point so far (infinite before the first).
+    pub fn best_distance(&self) -> f64 {
+        self.best.map_or(f64::INFINITY, |b| b.dist)
+    }
+
     /// A local minimum of the distance along the section: a touching point if it is at the rim
     /// and not already found.
     pub fn local_min(&mut self, c: Candidate, frame: &Frame) {
