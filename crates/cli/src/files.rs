@@ -2,7 +2,9 @@
 //! beside it and renamed into place only once every one of them has been rendered; an existing
 //! file is replaced only when asked to, and a symbolic link is never written through.
 
-use std::fs::{self, OpenOptions};
+pub mod interrupt;
+
+use std::fs;
 use std::io::ErrorKind;
 use std::path::{Path, PathBuf};
 
@@ -12,7 +14,8 @@ use std::path::{Path, PathBuf};
 /// Before anything is rendered, each target is checked: a symbolic link is refused, and so is
 /// an existing file unless `force`. If a rendering fails, every temporary is deleted and no
 /// target is touched. The temporary of `dir/name.ext` is `dir/.name.tmp-<pid>.ext` (the
-/// picture backends choose the format from the extension, so it stays last).
+/// picture backends choose the format from the extension, so it stays last); the temporaries
+/// are on the process's list of [`interrupt`], which removes them on SIGINT and SIGTERM.
 pub fn write_all<F>(targets: &[PathBuf], force: bool, mut render: F) -> Result<(), String>
 where
     F: FnMut(usize, &Path) -> Result<(), String>,
@@ -22,17 +25,13 @@ where
     for t in targets {
         let tmp = temporary_path(t);
         // `create_new` reserves the name and never opens an existing file or link.
-        OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)
-            .map_err(|e| {
-                format!(
-                    "cannot write {}: cannot create the temporary file {}: {e}",
-                    t.display(),
-                    tmp.display()
-                )
-            })?;
+        interrupt::create(&tmp).map_err(|e| {
+            format!(
+                "cannot write {}: cannot create the temporary file {}: {e}",
+                t.display(),
+                tmp.display()
+            )
+        })?;
         temps.0.push(tmp);
     }
     for (k, (t, tmp)) in targets.iter().zip(&temps.0).enumerate() {
@@ -45,7 +44,7 @@ where
     }
     let mut done: Vec<&Path> = Vec::new();
     for (t, tmp) in targets.iter().zip(&temps.0) {
-        if let Err(e) = fs::rename(tmp, t) {
+        if let Err(e) = interrupt::rename(tmp, t) {
             let written = if done.is_empty() {
                 String::new()
             } else {
@@ -156,7 +155,7 @@ struct Temporaries(Vec<PathBuf>);
 impl Drop for Temporaries {
     fn drop(&mut self) {
         for p in &self.0 {
-            let _ = fs::remove_file(p);
+            interrupt::remove(p);
         }
     }
 }
@@ -225,6 +224,33 @@ mod tests {
             )
         );
         assert!(entries(&dir).is_empty(), "{:?}", entries(&dir));
+        let _ = fs::remove_dir_all(&dir);
+    }
+
+    /// The temporaries are on the process's list while they exist, so that SIGINT and
+    /// SIGTERM remove them, and off it once renamed or removed.
+    #[test]
+    fn temporaries_are_listed_while_they_exist() {
+        let dir = fresh_dir("listed");
+        let targets = [dir.join("a.svg"), dir.join("b.svg")];
+        let mut seen = Vec::new();
+        let r = write_all(&targets, false, |k, tmp| {
+            seen.push(interrupt::listed(tmp));
+            if k == 1 {
+                return Err("no".into());
+            }
+            fs::write(tmp, "x").map_err(|e| e.to_string())
+        });
+        assert!(r.is_err());
+        assert_eq!(seen, [true, true]);
+        let mut written = Vec::new();
+        write_all(&targets, false, |_, tmp| {
+            written.push(tmp.to_path_buf());
+            fs::write(tmp, "x").map_err(|e| e.to_string())
+        })
+        .unwrap();
+        assert!(written.iter().all(|t| !interrupt::listed(t) && !t.exists()));
+        assert_eq!(entries(&dir), ["a.svg", "b.svg"]);
         let _ = fs::remove_dir_all(&dir);
     }
 

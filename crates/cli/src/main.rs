@@ -113,6 +113,9 @@ impl From<Exit> for ExitCode {
 }
 
 fn main() -> ExitCode {
+    // Before any thread starts, so that every thread leaves SIGINT and SIGTERM to the one
+    // that removes the temporary output files.
+    files::interrupt::install();
     // Usage errors end here with status 2, `--help` and `--version` with 0.
     let cli = Cli::parse();
     unwrapped_errors_unless_terminal();
