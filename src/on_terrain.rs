@@ -27,6 +27,19 @@ impl Pipeline {
 
     /// The rover placed on `terrain` at `station`, with every chain's result: the report of
     /// `quasistatic place --json`. An error where the station is off the terrain.
+    ///
+    /// ```
+    /// use quasistatic::placement::PositionStatus;
+    /// use quasistatic::{NamedChain, Pipeline, Station, Terrain};
+    /// let p = Pipeline::load("models/three_wheels.ron")?;
+    /// let at = Station { x: 0.2, ..Default::default() };
+    /// let position = p.place(&Terrain::flat(), at, &[NamedChain::exact()], &Default::default())?;
+    /// assert_eq!(position.status, PositionStatus::Placed);
+    /// let exact = position.strategy("exact").expect("a result per chain");
+    /// // On flat ground with every wheel driven the rover holds still with no friction.
+    /// assert!(exact.required_mu.is_some_and(|mu| mu < 1e-9));
+    /// # Ok::<(), quasistatic::Error>(())
+    /// ```
     pub fn place(
         &self,
         terrain: &Terrain,
@@ -118,13 +131,14 @@ impl Pipeline {
     /// with events, sharing this pipeline's caches.
     ///
     /// ```
-    /// use quasistatic::capability::{ClimbSettings, Obstacle};
+    /// use quasistatic::capability::{ClimbSettings, Heights, Length, Obstacle};
     /// use quasistatic::NamedChain;
     /// let p = quasistatic::Pipeline::load("models/three_wheels.ron")?;
     /// let r = p.rover()?.max_wheel_radius();
     /// let settings = ClimbSettings {
     ///     obstacle: Obstacle::Step,
-    ///     heights: vec![0.05 * r, 0.1 * r].into(),
+    ///     // 0.05 and 0.1 wheel radii (the text form "0.05r:0.1r:0.05r" parses to this).
+    ///     heights: Heights::range(Length::Radii(0.05), Length::Radii(0.1), Length::Radii(0.05)),
     ///     mus: vec![1.0],
     ///     spacing: Some(0.25 * r),
     ///     refine: 0,

@@ -14,9 +14,11 @@
 //! vertices' memory.
 
 /// Vertices whose x differ by less than this from the first of a run are one vertical face,
-/// m: it is the contact's touching tolerance, so no distance moves by more than the contact
-/// resolves (stairs of 10,000 steps with a run of 1e-12 m had every step under each wheel).
-pub(crate) const MERGE_WIDTH: f64 = crate::contact::TOUCH_TOLERANCE;
+/// m: the contact's touching tolerance ([`crate::TOUCH_TOLERANCE`], equal by a test; not
+/// imported, so that the profile does not depend on the contact that queries it), so no
+/// distance moves by more than the contact resolves (stairs of 10,000 steps with a run of
+/// 1e-12 m had every step under each wheel).
+pub(crate) const MERGE_WIDTH: f64 = 1e-9;
 
 /// Segments per leaf of the tree.
 pub(crate) const LEAF: usize = 16;
@@ -180,6 +182,11 @@ pub(crate) trait Visitor {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn narrow_runs_merge_at_the_contacts_touching_tolerance() {
+        assert_eq!(MERGE_WIDTH, crate::contact::TOUCH_TOLERANCE);
+    }
 
     #[test]
     fn narrow_runs_become_one_face_covering_their_heights() {
