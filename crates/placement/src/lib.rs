@@ -29,7 +29,8 @@ pub use nalgebra::{Matrix3, Vector3};
 pub use parallel::Parallelism;
 pub use path::{NamedChain, Path, PathError, TraverseSettings};
 pub use place::{
-    GAP_TOLERANCE, MAX_STATIONS, PlaceFailure, Placement, Station, Touch, WheelPlacement, place,
+    GAP_TOLERANCE, MAX_STATIONS, PlaceFailure, Placement, Station, Touch, Unreachable,
+    WheelPlacement, place,
 };
 pub use report::{
     BehindPose, ClimbReport, ContactPose, JointPose, PartPose, PositionReport, PositionStatus,

@@ -339,7 +339,9 @@ fn settle(
     if !stable(&jac, k, n) {
         return Err("the balance of the weights and springs is unstable".into());
     }
-    Ok(finish(t.model, rover, station, snap, &u, 0, lifted))
+    let placement = finish(t.model, rover, station, snap, &u, 0, lifted);
+    crate::place::reachable(t.terrain, &placement).map_err(|e| e.to_string())?;
+    Ok(placement)
 }
 
 /// The settling residual's Jacobian: forward differences in the unknowns, exact in the

@@ -160,6 +160,69 @@ pub enum PlaceFailure {
     /// A path that gave no position (a station refused before any was placed).
     #[error("no position was placed")]
     NoPosition,
+    /// The wheels reach the terrain only in a pose the rover cannot be in.
+    #[error("{}no reachable placement: {reason}", at(*.station))]
+    Unreachable {
+        /// The station (root x), m, where the traversal knows it.
+        station: Option<f64>,
+        /// What is impossible about the pose.
+        reason: Unreachable,
+    },
+}
+
+/// Why a pose that puts every wheel on the terrain is not one the rover can be in.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Unreachable {
+    /// The rover would be upside down (its up axis turned past the horizontal).
+    #[error("the rover would be upside down (its up axis {tilt:.3} rad from the vertical)")]
+    UpsideDown {
+        /// The angle between the root's up axis and the world's, rad.
+        tilt: f64,
+    },
+    /// A wheel's centre would be inside the terrain (behind a step's face, under its top).
+    #[error(
+        "the wheel of contact `{contact}` would be inside the terrain ({depth:.4} m under its surface)"
+    )]
+    WheelInside {
+        /// The wheel's contact joint.
+        contact: String,
+        /// How far its centre is under the surface, m.
+        depth: f64,
+    },
+}
+
+/// Checks that a placement that puts every wheel on the terrain is a pose the rover can be
+/// in: upright (its up axis above the horizontal) and no wheel centre inside the terrain (a
+/// wheel can touch a face or an edge from outside only). Newton's method finds any pose
+/// whose wheels touch, including the rover turned over onto the top of a wall or wheels
+/// through a step's face; those are not placements.
+pub(crate) fn reachable(terrain: &Terrain, placement: &Placement) -> Result<(), PlaceFailure> {
+    let unreachable = |reason| PlaceFailure::Unreachable {
+        station: None,
+        reason,
+    };
+    let up = placement.rotation * Vector3::z();
+    if !(up.z > 0.0) {
+        return Err(unreachable(Unreachable::UpsideDown {
+            tilt: up.z.clamp(-1.0, 1.0).acos(),
+        }));
+    }
+    for w in &placement.wheels {
+        let Ok(surface) = terrain.height(w.centre.x, w.centre.y) else {
+            continue;
+        };
+        // A centre on a vertical face is not inside: the surface there is the lower side's
+        // height or the upper's, by rounding; only a clear depth counts.
+        let depth = surface - w.centre.z;
+        if depth > 1e-6 {
+            return Err(unreachable(Unreachable::WheelInside {
+                contact: w.contact.clone(),
+                depth,
+            }));
+        }
+    }
+    Ok(())
 }
 
 /// `at s = x: ` where the station is known.
@@ -182,6 +245,9 @@ impl PlaceFailure {
                 "try a nearby station, or sweep to it in small steps so that each placement starts from the last"
             }
             PlaceFailure::NoPosition => "give a path with at least one station on the terrain",
+            PlaceFailure::Unreachable { .. } => {
+                "the rover cannot stand here: choose a station before or after the obstacle, or a lower one"
+            }
         }
     }
 
@@ -198,6 +264,10 @@ impl PlaceFailure {
             PlaceFailure::Loops { source, .. } => PlaceFailure::Loops {
                 station: Some(x),
                 source,
+            },
+            PlaceFailure::Unreachable { reason, .. } => PlaceFailure::Unreachable {
+                station: Some(x),
+                reason,
             },
             other => other,
         }
@@ -482,6 +552,9 @@ pub fn place(
     // a wheel radius with warm starts.
     let r = rover.max_wheel_radius();
     let (sin, cos) = station.heading.sin_cos();
+    // Where an approach reaches the station only in an impossible pose, that is the reason
+    // to report, rather than the cold start's stall.
+    let mut unreachable = None;
     for back in [2.0, 4.0, -2.0, -4.0, 8.0, -8.0] {
         let mut previous: Option<Placement> = None;
         let steps = (4.0 * f64::abs(back)) as usize;
@@ -496,7 +569,10 @@ pub fn place(
             let warm = previous.as_ref().map(|p| (&p.state, p.z));
             match place_from(model, rover, terrain, st, warm) {
                 Ok(p) => previous = Some(p),
-                Err(_) => {
+                Err(e) => {
+                    if k == 0 && matches!(e, PlaceFailure::Unreachable { .. }) {
+                        unreachable = Some(e);
+                    }
                     ok = false;
                     break;
                 }
@@ -507,7 +583,7 @@ pub fn place(
             return Ok(p);
         }
     }
-    direct
+    unreachable.map_or(direct, Err)
 }
 
 /// One Newton placement from `start` (or the defaults).
@@ -555,7 +631,9 @@ fn place_from(
         };
         (u, snap, f, j, norm) = (trial, s, tf, tj, tn);
     }
-    Ok(finish(model, rover, station, snap, &u, iterations, &[]))
+    let placement = finish(model, rover, station, snap, &u, iterations, &[]);
+    reachable(terrain, &placement)?;
+    Ok(placement)
 }
 
 /// The placement from a converged snapshot: contact angles written into the state, wheels and

@@ -1,0 +1,92 @@
+//! A placement is a pose the rover can be in: upright, and no wheel centre inside the
+//! terrain. Newton's method finds any pose whose wheels touch; the Shrimp straddling a wall of
+//! 1 m at its face was `placed` upside down (pitch 3.45 rad) and `solved`.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use quasistatic_model::Model;
+use quasistatic_placement::{
+    LiftCache, NamedChain, Placement, PositionStatus, Rover, Station, Traversal, place,
+};
+use quasistatic_statics::ReductionPlan;
+use quasistatic_terrain::Terrain;
+
+fn model(name: &str) -> Model {
+    let path = format!("{}/../../models/{name}.ron", env!("CARGO_MANIFEST_DIR"));
+    quasistatic_model::load_file(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+fn at(x: f64) -> Station {
+    Station {
+        x,
+        ..Default::default()
+    }
+}
+
+/// The invariants of a placement: its up axis above the horizontal, every wheel centre on
+/// or above the terrain under it (to 1e-6 m), every wheel one radius from the terrain.
+fn assert_reachable(p: &Placement, terrain: &Terrain, what: &str) {
+    let up = p.rotation * nalgebra::Vector3::z();
+    assert!(up.z > 0.0, "{what}: upside down, up axis {up:?}");
+    for w in &p.wheels {
+        let surface = terrain.height(w.centre.x, w.centre.y).unwrap();
+        assert!(
+            w.centre.z >= surface - 1e-6,
+            "{what}: wheel {} centre {:.4} m under the surface",
+            w.contact,
+            surface - w.centre.z
+        );
+    }
+}
+
+#[test]
+fn the_shrimp_straddling_a_wall_has_no_placement_rather_than_an_upside_down_one() {
+    let m = model("shrimp");
+    let rover = Rover::new(&m).unwrap();
+    let wall = Terrain::step(0.5, 1.0).unwrap();
+    if let Ok(p) = place(&m, &rover, &wall, at(0.5), None) {
+        assert_reachable(&p, &wall, "shrimp at a 1 m wall");
+    }
+    // Through a traversal (warm starts, lift-off, events) the station is not placed either.
+    let plan = ReductionPlan::new(&m);
+    let chains = [NamedChain::exact()];
+    let lifts = LiftCache::new();
+    let t = Traversal::new(
+        &m,
+        &plan,
+        &rover,
+        &wall,
+        &chains,
+        &lifts,
+        Default::default(),
+    );
+    let report = t.run(&[at(0.5)], &|| {}).unwrap();
+    assert_eq!(report.positions[0].status, PositionStatus::NoPlacement);
+}
+
+/// Along paths over steps from low to taller than the rover, from cold and warm starts,
+/// every placement found is reachable.
+#[test]
+fn every_placement_over_steps_of_any_height_is_upright_and_outside_the_terrain() {
+    for name in ["shrimp", "rocker_bogie", "three_wheels"] {
+        let m = model(name);
+        let rover = Rover::new(&m).unwrap();
+        let r = rover.max_wheel_radius();
+        for height in [0.5 * r, 2.0 * r, 10.0 * r] {
+            let step = Terrain::step(0.0, height).unwrap();
+            let mut warm: Option<Placement> = None;
+            for k in 0..=24 {
+                let x = -1.2 + 0.1 * k as f64;
+                let what = format!("{name} over a step of {height} m at x = {x}");
+                if let Ok(p) = place(&m, &rover, &step, at(x), None) {
+                    assert_reachable(&p, &step, &format!("{what}, cold"));
+                }
+                let start = warm.as_ref().map(|p| (&p.state, p.z));
+                warm = place(&m, &rover, &step, at(x), start).ok();
+                if let Some(p) = &warm {
+                    assert_reachable(p, &step, &format!("{what}, warm"));
+                }
+            }
+        }
+    }
+}
