@@ -18,6 +18,8 @@ pub mod mjcf;
 mod parallel;
 mod path;
 mod place;
+mod placed;
+mod reach;
 mod report;
 mod rover;
 mod stability;

@@ -90,3 +90,44 @@ fn every_placement_over_steps_of_any_height_is_upright_and_outside_the_terrain()
         }
     }
 }
+
+/// A tilted wheel beside a one-sided ramp: the contact in the wheel's plane sees flat ground,
+/// while the rim passes 8 cm into the ramp's side. It is refused, with the wheel named,
+/// rather than placed through the wall.
+#[test]
+fn a_wheel_through_the_side_wall_of_a_one_sided_ramp_is_refused() {
+    use quasistatic_placement::{PlaceFailure, Unreachable};
+    use quasistatic_terrain::TerrainKind;
+    let m = model("shrimp");
+    let rover = Rover::new(&m).unwrap();
+    let ramp = Terrain::from_kind(
+        &TerrainKind::Ramp {
+            at: 0.961,
+            length: 2.676,
+            rise: 0.31596,
+            y_min: Some(0.009),
+            y_max: Some(0.188),
+        },
+        std::path::Path::new("."),
+    )
+    .unwrap();
+    let station = Station {
+        x: 1.2284,
+        y: 0.006,
+        heading: 0.0,
+    };
+    match place(&m, &rover, &ramp, station, None) {
+        Err(PlaceFailure::Unreachable {
+            reason: Unreachable::RimThrough { contact, depth, .. },
+            ..
+        }) => {
+            assert_eq!(contact, "contact_front");
+            assert!(depth > 0.05, "{depth}");
+        }
+        other => panic!("not refused for its rim: {other:?}"),
+    }
+    // Clear of the ramp's side the same wheel is placed.
+    let clear = Station { y: -0.3, ..station };
+    let p = place(&m, &rover, &ramp, clear, None).unwrap();
+    assert_reachable(&p, &ramp, "shrimp clear of the ramp's side");
+}
