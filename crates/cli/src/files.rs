@@ -3,6 +3,7 @@
 //! file is replaced only when asked to, and a symbolic link is never written through.
 
 pub mod interrupt;
+pub mod stdio;
 
 use std::fs;
 use std::io::ErrorKind;
@@ -105,7 +106,7 @@ fn check_directory(target: &Path) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!(
-            "cannot write {}: the directory {} does not exist",
+            "cannot write {}: the directory {} does not exist; create it first, or name a file in an existing directory",
             target.display(),
             dir.display()
         ))
@@ -125,7 +126,7 @@ fn check_target(target: &Path, force: bool) -> Result<(), String> {
     }
     match fs::symlink_metadata(target) {
         Ok(m) if m.file_type().is_symlink() => Err(format!(
-            "{} is a symbolic link: refusing to write through it",
+            "{} is a symbolic link: refusing to write through it; name the file it points to, or another file",
             target.display()
         )),
         Ok(m) if m.is_dir() => Err(format!(
@@ -282,7 +283,7 @@ mod tests {
             assert!(
                 write(true)
                     .unwrap_err()
-                    .ends_with("is a symbolic link: refusing to write through it")
+                    .contains("is a symbolic link: refusing to write through it")
             );
             assert_eq!(fs::read_to_string(&victim).unwrap(), "keep");
             assert_eq!(entries(&dir), ["a.svg", "victim.txt"]);

@@ -119,6 +119,12 @@ fn main() -> ExitCode {
     // Usage errors end here with status 2, `--help` and `--version` with 0.
     let cli = Cli::parse();
     unwrapped_errors_unless_terminal();
+    if files::stdio::stdout_closed() {
+        out::error_line(format_args!(
+            "Error: standard output is closed, so the report would be lost\n  help: redirect it to a file or to /dev/null"
+        ));
+        return Exit::Error.into();
+    }
     let mut out = Out::default();
     match run(cli.command, &mut out) {
         Ok(code) => out::finish(&out, code),

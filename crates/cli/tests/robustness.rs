@@ -543,3 +543,29 @@ fn param_overrides_a_model_parameter() {
     assert_eq!(code, 1);
     assert!(stderr.contains("NAME=VALUE"), "{stderr}");
 }
+
+/// With standard output closed the report cannot be given: an error, not exit 0 with the
+/// report lost (Rust's runtime puts `/dev/null` there, where writes succeed); a standard
+/// output sent to `/dev/null` on purpose is fine.
+#[test]
+fn a_closed_standard_output_is_an_error_and_dev_null_is_not() {
+    let args = format!(
+        "exec \"$0\" traverse {} --terrain flat --from 0 --to 0.1 --step 0.1",
+        model("three_wheels")
+    );
+    let exe = env!("CARGO_BIN_EXE_quasistatic");
+    for (redirect, ok) in [(">&-", false), (">/dev/null", true)] {
+        let out = Command::new("sh")
+            .arg("-c")
+            .arg(format!("{args} {redirect}"))
+            .arg(exe)
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.success(), ok, "{redirect}: {stderr}");
+        if !ok {
+            assert!(stderr.contains("standard output is closed"), "{stderr}");
+        }
+    }
+}

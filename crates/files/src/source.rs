@@ -212,6 +212,40 @@ fn ceil_boundary(s: &str, i: usize) -> usize {
     i
 }
 
+/// A hint for a RON syntax error that the parser's message alone does not explain, from the
+/// message and the text at the error's byte `offset`: an unclosed comment, a decimal number
+/// where a whole one is expected (RON reads `2.5` as `2` and then stops at the point), a
+/// bare word where text is expected.
+///
+/// ```
+/// use quasistatic_files::source::syntax_hint;
+/// let text = "Stairs(count: 2.5)";
+/// let hint = syntax_hint(text, 15, "Expected comma").unwrap();
+/// assert!(hint.contains("whole number"));
+/// assert!(syntax_hint("(a: 1) /* x", 7, "Unclosed block comment").unwrap().contains("*/"));
+/// ```
+pub fn syntax_hint(text: &str, offset: usize, message: &str) -> Option<&'static str> {
+    let message = message.to_ascii_lowercase();
+    let at = text.get(offset..).and_then(|t| t.chars().next());
+    let after_digit = text
+        .get(..offset)
+        .and_then(|t| t.chars().next_back())
+        .is_some_and(|c| c.is_ascii_digit());
+    if message.contains("unclosed block comment") {
+        Some("close the comment with `*/` (comments are `// ...` to the line's end or `/* ... */`)")
+    } else if message.contains("unclosed line comment") {
+        Some("end the file with a newline after the comment")
+    } else if message.contains("expected integer")
+        || (message.contains("expected comma") && at == Some('.') && after_digit)
+    {
+        Some("a whole number is expected here: write it without a decimal point, e.g. `3`")
+    } else if message.contains("expected string") {
+        Some("write text in double quotes, e.g. \"m_body\"")
+    } else {
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -213,7 +213,9 @@ fn parse_spec(source: &SourceFile) -> Result<ModelFile, ModelError> {
             .offset_of(e.span.end.line, e.span.end.col)
             .max(offset + 1);
         let message = e.code.to_string();
-        let help = syntax_help(&message);
+        let help = syntax_help(&message).or_else(|| {
+            quasistatic_files::source::syntax_hint(&source.text, offset, &message).map(Into::into)
+        });
         let location = source.location(offset, end - offset);
         let (src, span) = source.excerpt(offset, end - offset);
         ModelError::Syntax {

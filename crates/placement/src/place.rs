@@ -356,7 +356,10 @@ fn place_from(
     let (mut f, mut j) = gaps(&snap, &all);
     let mut norm = merit(&f);
     let mut iterations = 0;
-    while max_abs(&f) > GAP_TOLERANCE {
+    // Far from the origin (flat ground at z = 2e5 m) a gap of 1e-11 m is below the rounding
+    // of the heights themselves: the tolerance grows with the height to a few ulps.
+    let tolerance = GAP_TOLERANCE.max(8.0 * f64::EPSILON * u[0].abs());
+    while max_abs(&f) > tolerance {
         if iterations >= MAX_ITERATIONS {
             return Err(PlaceFailure::NoConvergence { gap: norm });
         }

@@ -210,8 +210,12 @@ impl PlaceFailure {
     /// How to fix it.
     pub fn help(&self) -> &'static str {
         match self {
+            PlaceFailure::Terrain {
+                source: quasistatic_terrain::TerrainError::OffTerrain { .. },
+                ..
+            } => "sweep over the terrain's extent only, and use a height map wider than the rover",
             PlaceFailure::Terrain { .. } => {
-                "sweep over the terrain's extent only, and use a height map wider than the rover"
+                "check that the terrain's heights and the rover's state are finite and of the size of the rover"
             }
             PlaceFailure::Loops { .. } => {
                 "check the model's joint angles and loop geometry at this pose"

@@ -131,3 +131,28 @@ fn a_wheel_through_the_side_wall_of_a_one_sided_ramp_is_refused() {
     let p = place(&m, &rover, &ramp, clear, None).unwrap();
     assert_reachable(&p, &ramp, "shrimp clear of the ramp's side");
 }
+
+/// Far from the origin a gap of 1e-11 m is below the rounding of the heights: flat ground at
+/// z = 2e5 m gave a false `no_placement`. The wheels stand on it, one radius above.
+#[test]
+fn flat_ground_far_from_the_origin_is_placed() {
+    use quasistatic_terrain::TerrainKind;
+    let m = model("three_wheels");
+    let rover = Rover::new(&m).unwrap();
+    for height in [2e5, -3e7] {
+        let ground = Terrain::from_kind(
+            &TerrainKind::Flat {
+                height: Some(height),
+                y_min: None,
+                y_max: None,
+            },
+            std::path::Path::new("."),
+        )
+        .unwrap();
+        let p = place(&m, &rover, &ground, at(0.0), None).unwrap();
+        for w in &p.wheels {
+            let above = w.centre.z - height;
+            assert!((above - w.radius).abs() <= 1e-6, "{height}: {above}");
+        }
+    }
+}

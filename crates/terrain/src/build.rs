@@ -526,10 +526,22 @@ fn describe_lateral(y: &YRange) -> String {
     }
 }
 
-/// A number for a description: up to four decimals, without trailing zeros.
+/// A number for a description: up to four decimals, without trailing zeros; in exponent
+/// form when very small or large (`1e300`, not 300 digits).
 pub(crate) fn num(v: f64) -> String {
     if v != 0.0 && v.abs() < 1e-3 {
         return format!("{v:.3e}");
+    }
+    if v.abs() >= 1e7 {
+        let s = format!("{v:.3e}");
+        // 1.000e300 -> 1e300
+        return match s.split_once('e') {
+            Some((m, e)) => {
+                let m = m.trim_end_matches('0').trim_end_matches('.');
+                format!("{m}e{e}")
+            }
+            None => s,
+        };
     }
     let s = format!("{v:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');

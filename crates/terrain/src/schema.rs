@@ -237,6 +237,9 @@ pub(crate) fn parse_source(source: &SourceText) -> Result<TerrainFile, TerrainEr
             .offset_of(e.span.end.line, e.span.end.col)
             .max(offset + 1);
         let (message, help) = describe(&e.code);
+        let help = help.or_else(|| {
+            quasistatic_files::source::syntax_hint(source.text, offset, &message).map(Into::into)
+        });
         let location = source.location(offset, end - offset);
         let (src, span) = source.excerpt(location.offset, location.len);
         TerrainError::Syntax {

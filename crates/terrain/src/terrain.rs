@@ -221,6 +221,15 @@ mod tests {
             ("Flat()", "flat ground"),
             ("Flat(height: 0.25)", "flat ground at z = 0.25 m"),
             ("Step(at: 0.5, height: -0.1)", "drop of 0.1 m at x = 0.5 m"),
+            // Huge numbers in a short form, not 300 digits.
+            (
+                "Step(at: 1e300, height: 0.1)",
+                "step of 0.1 m at x = 1e300 m",
+            ),
+            (
+                "Step(at: 0, height: 1.25e30)",
+                "step of 1.25e30 m at x = 0 m",
+            ),
             (
                 "Step(at: 1, height: 0.1, y_min: 0, y_max: 1)",
                 "step of 0.1 m at x = 1 m for y in [0, 1] m",

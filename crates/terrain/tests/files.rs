@@ -277,3 +277,22 @@ fn an_error_on_a_huge_line_quotes_a_bounded_excerpt() {
     assert!(excerpt[at..].starts_with("111"), "the span marks the value");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// RON syntax errors that the parser's message does not explain carry a hint: a decimal
+/// number where a whole one is expected (RON stops at the point with "expected comma") and an
+/// unclosed comment.
+#[test]
+fn syntax_errors_of_a_decimal_count_and_an_unclosed_comment_say_how_to_fix_them() {
+    use miette::Diagnostic;
+    for (text, hint) in [
+        (
+            "Terrain(kind: Stairs(at: 0.5, rise: 0.1, run: 0.3, count: 2.5))",
+            "whole number",
+        ),
+        ("Terrain(kind: Flat() /* forgot to close", "*/"),
+    ] {
+        let e = Terrain::load_str(text, "t.ron", Path::new(".")).unwrap_err();
+        let help = e.help().map(|h| h.to_string()).unwrap_or_default();
+        assert!(help.contains(hint), "{text}: {e} (help: {help})");
+    }
+}
