@@ -24,7 +24,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SecondOrderConeT,
     SolverStatus, SupportedConeT, ZeroConeT,
 };
-use common::XorShift;
+use common::Rng;
 use quasistatic::Pipeline;
 use quasistatic::model::State;
 use quasistatic::optimize::{Chain, ChainStatus, SlipMeasure};
@@ -193,7 +193,7 @@ struct Tally {
 }
 
 /// A random closed state: contact angles within 0.6 rad, the rest within 0.25.
-fn random_state(p: &Pipeline, rng: &mut XorShift) -> Option<State> {
+fn random_state(p: &Pipeline, rng: &mut Rng) -> Option<State> {
     common::random_state_within(p.model(), rng, 0.6, 0.25)
 }
 
@@ -271,7 +271,7 @@ fn check(p: &Pipeline, state: &State, measure: SlipMeasure, label: &str, tally: 
 fn campaign(pipelines: &[(String, Pipeline)], states: usize, measures: &[SlipMeasure]) -> Tally {
     let mut tally = Tally::default();
     for (d, (name, p)) in pipelines.iter().enumerate() {
-        let mut rng = XorShift::new(0xCE57 + d as u64);
+        let mut rng = Rng::mixed(0xCE57 + d as u64);
         let mut done = 0;
         for attempt in 0..4 * states {
             if done == states {
@@ -320,7 +320,7 @@ fn binding_campaign(states: usize, measures: &[SlipMeasure]) -> Tally {
     let mut variants: std::collections::HashMap<(usize, u64), Pipeline> = Default::default();
     for (m, name) in SHIPPED.iter().enumerate() {
         let nominal = common::load(name);
-        let mut rng = XorShift::new(0xB1D + m as u64);
+        let mut rng = Rng::mixed(0xB1D + m as u64);
         let mut done = 0;
         for attempt in 0..4 * states {
             if done == states {
@@ -338,7 +338,7 @@ fn binding_campaign(states: usize, measures: &[SlipMeasure]) -> Tally {
             }
             done += 1;
             // Three significant digits, so that nearby draws share a design.
-            let limit = format!("{:.2e}", largest * (0.55 + 0.45 * rng.next()));
+            let limit = format!("{:.2e}", largest * (0.55 + 0.45 * rng.unit()));
             let limit: f64 = limit.parse().unwrap();
             let p = variants
                 .entry((m, limit.to_bits()))

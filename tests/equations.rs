@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{XorShift, dense_system, load, printed_residuals, random_state};
+use common::{Rng, dense_system, load, printed_residuals, random_state};
 use quasistatic::model::Model;
 use quasistatic::statics::equations::Names;
 use quasistatic::statics::{Equations, ReductionPlan};
@@ -38,7 +38,7 @@ fn simplification_changes_no_number() {
         let plain_plan = ReductionPlan::with_equations(model, plain.clone());
         let simple = p.plan().equations();
         assert_eq!(simple.equations().len(), plain.equations().len(), "{name}");
-        let mut rng = XorShift::new(7 + m as u64);
+        let mut rng = Rng::mixed(7 + m as u64);
         for _ in 0..25 {
             // The reduced system at a valid (closed) state.
             let state = random_state(model, &mut rng);
@@ -59,7 +59,7 @@ fn simplification_changes_no_number() {
             let mut values = simple.symbol_values(model, &state.values);
             for (v, s) in values.iter_mut().zip(simple.pool().symbols()) {
                 if matches!(s.kind, quasistatic::model::expr::SymbolKind::State(_)) {
-                    *v = rng.symmetric(2.0);
+                    *v = rng.within(2.0);
                 }
             }
             let (va, vb) = (values_of(simple, &values), values_of(&plain, &values));
@@ -91,7 +91,7 @@ fn printed_equations_hold_for_the_recovered_forces() {
         let eqs = p.plan().equations();
         let display = eqs.display();
         assert_eq!(display.equations.len(), eqs.equations().len(), "{name}");
-        let mut rng = XorShift::new(70 + m as u64);
+        let mut rng = Rng::mixed(70 + m as u64);
         for _ in 0..10 {
             let state = random_state(model, &mut rng);
             let reduced = p.reduce(&state).unwrap();
@@ -100,7 +100,7 @@ fn printed_equations_hold_for_the_recovered_forces() {
             if !space.consistent {
                 continue;
             }
-            let z: Vec<f64> = (0..space.dimension).map(|_| rng.symmetric(10.0)).collect();
+            let z: Vec<f64> = (0..space.dimension).map(|_| rng.within(10.0)).collect();
             let u = space.point(&z);
             let x = p.plan().recover(&reduced, &u).unwrap();
             let values = eqs.symbol_values(model, &state.values);

@@ -27,7 +27,7 @@ use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{XorShift, solved_defects};
+use common::{Rng, solved_defects};
 
 /// The mutation operators: token- and byte-level edits of a model text.
 #[path = "mutation/edits.rs"]
@@ -216,7 +216,7 @@ fn mutants() -> Vec<Mutant> {
             .map(|v| v.parse::<u64>().expect("a number"))
             .unwrap_or(default)
     };
-    let mut rng = XorShift::new(env("MUTATION_SEED", SEED));
+    let mut rng = Rng::mixed(env("MUTATION_SEED", SEED));
     let per_model = env("MUTATION_PER_MODEL", MUTANTS_PER_MODEL as u64);
     let mut out = Vec::new();
     for name in MODELS {
@@ -224,7 +224,7 @@ fn mutants() -> Vec<Mutant> {
         let text = std::fs::read_to_string(&path).unwrap();
         for _ in 0..per_model {
             let (m, edits) = mutant(&text, &mut rng);
-            out.push((name.to_string(), edits, m, rng.next()));
+            out.push((name.to_string(), edits, m, rng.unit()));
         }
     }
     out

@@ -29,18 +29,18 @@ const SHRIMP: Case = Case {
 };
 
 mod common;
-use common::{XorShift, load, random_state};
+use common::{Rng, load, random_state};
 
 /// A flat-ish state: a uniform slope `s` (pitch and every contact angle), contact angles
 /// perturbed by up to `noise`, the other variables (fork) within [-0.1, 0.1], no roll.
-fn slope_state(model: &Model, s: f64, noise: f64, rng: &mut XorShift) -> State {
+fn slope_state(model: &Model, s: f64, noise: f64, rng: &mut Rng) -> State {
     let mut state = model.default_state();
     for var in model.state_variables() {
         let value = match var.name.as_str() {
             "pitch" => s,
             "roll" => 0.0,
-            name if name.starts_with("delta") => s + rng.symmetric(noise),
-            _ => rng.symmetric(0.1),
+            name if name.starts_with("delta") => s + rng.within(noise),
+            _ => rng.within(0.1),
         };
         model.set(&mut state, &var.name, value).unwrap();
     }
@@ -142,7 +142,7 @@ fn check_solution(p: &Pipeline, case: &Case, state: &State, r: &ChainReport) {
 /// The paper's chain over random valid states: statics, limits, certificate and trace.
 fn paper_chain_over_random_states(case: &Case, seed: u64) {
     let p = load(case.name);
-    let mut rng = XorShift::new(seed);
+    let mut rng = Rng::mixed(seed);
     let chain = Chain::paper();
     assert!(
         chain.settings.reference,
@@ -310,10 +310,10 @@ fn unconstrained_optimum_equalises_the_slip_ratios() {
     // Fig. 6b: where no constraint is active at the optimum, the wheels' ratios are equal.
     for (case, seed) in [(&THREE_WHEELS, 21), (&SHRIMP, 22)] {
         let p = load(case.name);
-        let mut rng = XorShift::new(seed);
+        let mut rng = Rng::mixed(seed);
         let mut states = vec![slope_state(p.model(), 0.05, 0.0, &mut rng)];
         for k in 0..11 {
-            let s = 0.02 + 0.1 * rng.next();
+            let s = 0.02 + 0.1 * rng.unit();
             let noise = if k < 4 { 0.0 } else { 0.05 };
             states.push(slope_state(p.model(), s, noise, &mut rng));
         }
@@ -358,7 +358,7 @@ fn unconstrained_optimum_equalises_the_slip_ratios() {
 fn exact_over_random_states(check: impl Fn(&str, &ChainReport, (f64, f64))) {
     for (case, seed) in [(&THREE_WHEELS, 31), (&SHRIMP, 32)] {
         let p = load(case.name);
-        let mut rng = XorShift::new(seed);
+        let mut rng = Rng::mixed(seed);
         let mut certified = 0;
         for _ in 0..12 {
             let state = random_state(p.model(), &mut rng);
@@ -437,7 +437,7 @@ fn same_f64(a: f64, b: f64) -> bool {
 fn batch_runs_equal_single_runs_in_input_order() {
     for (case, seed) in [(&THREE_WHEELS, 41), (&SHRIMP, 42)] {
         let p = load(case.name);
-        let mut rng = XorShift::new(seed);
+        let mut rng = Rng::mixed(seed);
         let mut states: Vec<State> = (0..6).map(|_| random_state(p.model(), &mut rng)).collect();
         states.push(p.state(Some("slope10"), &[]).unwrap());
         states.push(p.state(Some("flat"), &[]).unwrap());

@@ -91,11 +91,11 @@ const MODELS: [Expected; 4] = [
 ];
 
 mod common;
-use common::{XorShift, load};
+use common::{Rng, load};
 
 /// A random state over the variables the model has: contact angles in [-0.6, 0.6], pitch and
 /// roll in [-0.3, 0.3], joint angles (the ThreeWheels fork) in [-0.3, 0.3].
-fn random_state(model: &Model, rng: &mut XorShift) -> State {
+fn random_state(model: &Model, rng: &mut Rng) -> State {
     let mut state = model.default_state();
     for var in model.state_variables() {
         let range = match var.name.as_str() {
@@ -104,7 +104,7 @@ fn random_state(model: &Model, rng: &mut XorShift) -> State {
             _ => 0.3,
         };
         model
-            .set(&mut state, &var.name, rng.symmetric(range))
+            .set(&mut state, &var.name, rng.within(range))
             .unwrap_or_else(|e| panic!("{}: {e}", var.name));
     }
     model.close(&mut state).unwrap();
@@ -235,7 +235,7 @@ fn isostatic_counts_hold_at_every_state() {
             continue;
         };
         let p = load(e.name);
-        let mut rng = XorShift::new(100 + m as u64);
+        let mut rng = Rng::mixed(100 + m as u64);
         let named: Vec<State> = p
             .model()
             .scenarios()
@@ -265,7 +265,7 @@ fn isostatic_counts_hold_at_every_state() {
 fn recovered_internal_forces_balance_every_part() {
     for (m, e) in MODELS.iter().enumerate() {
         let p = load(e.name);
-        let mut rng = XorShift::new(1 + m as u64);
+        let mut rng = Rng::mixed(1 + m as u64);
         for _ in 0..20 {
             let state = random_state(p.model(), &mut rng);
             let reduced = p.reduce(&state).unwrap();
@@ -277,9 +277,7 @@ fn recovered_internal_forces_balance_every_part() {
             );
             // A random point of the solution space, spread over the scale of the forces.
             let spread = norm(&space.particular).max(1.0);
-            let z: Vec<f64> = (0..space.dimension)
-                .map(|_| rng.symmetric(spread))
-                .collect();
+            let z: Vec<f64> = (0..space.dimension).map(|_| rng.within(spread)).collect();
             let u = space.point(&z);
             let (res, scale) = system_residual(&reduced, &u);
             assert!(
@@ -438,7 +436,7 @@ fn reorder(from: &[Unknown], to: &[Unknown], values: &[f64]) -> Vec<f64> {
 fn reduction_is_invariant_to_the_order_of_parts_and_joints() {
     for (m, e) in MODELS.iter().enumerate() {
         let a = load(e.name);
-        let mut rng = XorShift::new(50 + m as u64);
+        let mut rng = Rng::mixed(50 + m as u64);
         let mut spec = a.model().spec().clone();
         spec.root = Some("body".into());
         rng.shuffle(&mut spec.parts);

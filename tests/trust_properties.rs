@@ -12,7 +12,7 @@ use quasistatic::statics::StaticsError;
 use quasistatic::{Error, Pipeline};
 
 mod common;
-use common::{XorShift, load, random_state, solved_defects};
+use common::{Rng, load, random_state, solved_defects};
 
 /// Slack of the certificate's lower bound against a chain's value.
 const LOWER_SLACK: f64 = 1e-9;
@@ -178,7 +178,7 @@ fn run_states(p: &Pipeline, label: &str, seed: u64, count: usize) -> (Tally, Vec
     let seed = seed.wrapping_add(env("TRUST_SEED").unwrap_or(0));
     let limit = parameter(p, "max_trq");
     let (paper_chain, exact_chain) = (Chain::paper(), Chain::exact());
-    let mut rng = XorShift::new(seed);
+    let mut rng = Rng::mixed(seed);
     let mut tally = Tally::default();
     let mut defects = Vec::new();
     for _ in 0..count {

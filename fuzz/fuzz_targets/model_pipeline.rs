@@ -28,7 +28,7 @@ fuzz_target!(|data: &[u8]| {
     };
     let p = Pipeline::new(model);
     let state = p.model().default_state();
-    if p.model().parts.len() <= MOBILITY_MAX_PARTS {
+    if p.model().parts().len() <= MOBILITY_MAX_PARTS {
         let _ = p.mobility(&state);
     }
     if p.reduce(&state).is_err() {

@@ -10,39 +10,8 @@ pub fn load(name: &str) -> Pipeline {
     Pipeline::load(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
-/// A small xorshift generator: uniform in [0, 1).
-pub struct XorShift(u64);
-
-impl XorShift {
-    pub fn new(seed: u64) -> Self {
-        XorShift(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-
-    pub fn next(&mut self) -> f64 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.0 = x;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in [-a, a].
-    pub fn symmetric(&mut self, a: f64) -> f64 {
-        a * (2.0 * self.next() - 1.0)
-    }
-
-    pub fn below(&mut self, n: usize) -> usize {
-        ((self.next() * n as f64) as usize).min(n - 1)
-    }
-
-    pub fn shuffle<T>(&mut self, v: &mut [T]) {
-        for i in (1..v.len()).rev() {
-            let j = self.below(i + 1);
-            v.swap(i, j);
-        }
-    }
-}
+/// The tests' one random number generator.
+pub use quasistatic_testkit::Rng;
 
 // ---------------------------------------------------------------------------------------------
 // Re-checks of a `solved` chain report, shared by `tests/trust_properties.rs`,
@@ -192,10 +161,7 @@ pub fn solved_defects(
 
 /// A random valid state: contact angles within [-0.4, 0.4], attitude within [-0.2, 0.2], joint
 /// angles (the ThreeWheels fork) within [-0.2, 0.2].
-pub fn random_state(
-    model: &quasistatic::model::Model,
-    rng: &mut XorShift,
-) -> quasistatic::model::State {
+pub fn random_state(model: &quasistatic::model::Model, rng: &mut Rng) -> quasistatic::model::State {
     random_state_within(model, rng, 0.4, 0.2).unwrap()
 }
 
@@ -203,7 +169,7 @@ pub fn random_state(
 /// variables within `[-other, other]`, or `None` when its loops do not close.
 pub fn random_state_within(
     model: &quasistatic::model::Model,
-    rng: &mut XorShift,
+    rng: &mut Rng,
     contact: f64,
     other: f64,
 ) -> Option<quasistatic::model::State> {
@@ -218,9 +184,7 @@ pub fn random_state_within(
         } else {
             other
         };
-        model
-            .set(&mut state, &var.name, rng.symmetric(range))
-            .ok()?;
+        model.set(&mut state, &var.name, rng.within(range)).ok()?;
     }
     model.close(&mut state).ok()?;
     Some(state)

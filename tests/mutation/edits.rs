@@ -2,7 +2,7 @@
 //! deeply nested and byte-level edits of a model text, drawn from a seeded generator.
 
 use super::{DEEP, PAREN_DEPTH};
-use crate::common::XorShift;
+use crate::common::Rng;
 
 /// Replacements of a number.
 const NUMBERS: [&str; 12] = [
@@ -146,8 +146,8 @@ pub(crate) fn boundary(text: &str, mut i: usize) -> usize {
     i
 }
 
-fn pick<'a, T>(rng: &mut XorShift, v: &'a [T]) -> Option<&'a T> {
-    (!v.is_empty()).then(|| &v[rng.below(v.len())])
+fn pick<'a, T>(rng: &mut Rng, v: &'a [T]) -> Option<&'a T> {
+    (!v.is_empty()).then(|| &v[rng.index(v.len())])
 }
 
 fn replace(text: &str, (a, b): (usize, usize), with: &str) -> String {
@@ -159,8 +159,8 @@ type Edit = Result<(String, String), &'static str>;
 
 /// One edit of `text`; returns the new text and what was done.
 /// `deep` allows the deep-nesting edit (one per mutant, so that two do not add up).
-fn mutate_once(text: &str, rng: &mut XorShift, deep: bool) -> (String, String, bool) {
-    let op = match rng.below(18) {
+fn mutate_once(text: &str, rng: &mut Rng, deep: bool) -> (String, String, bool) {
+    let op = match rng.index(18) {
         10 if !deep => 15,
         op => op,
     };
@@ -179,14 +179,14 @@ fn mutate_once(text: &str, rng: &mut XorShift, deep: bool) -> (String, String, b
 }
 
 /// Delete, duplicate or swap lines.
-fn edit_lines(text: &str, rng: &mut XorShift, op: usize) -> Edit {
+fn edit_lines(text: &str, rng: &mut Rng, op: usize) -> Edit {
     let lines: Vec<&str> = text.split_inclusive('\n').collect();
     let n = lines.len().max(1);
     let join = |v: &[&str]| v.concat();
     Ok({
         match op {
             0 => {
-                let k = rng.below(n);
+                let k = rng.index(n);
                 let mut v = lines.clone();
                 if k < v.len() {
                     v.remove(k);
@@ -194,7 +194,7 @@ fn edit_lines(text: &str, rng: &mut XorShift, op: usize) -> Edit {
                 (join(&v), format!("delete line {}", k + 1))
             }
             1 => {
-                let k = rng.below(n);
+                let k = rng.index(n);
                 let mut v = lines.clone();
                 if k < v.len() {
                     v.insert(k, lines[k]);
@@ -202,7 +202,7 @@ fn edit_lines(text: &str, rng: &mut XorShift, op: usize) -> Edit {
                 (join(&v), format!("duplicate line {}", k + 1))
             }
             _ => {
-                let (a, b) = (rng.below(n), rng.below(n));
+                let (a, b) = (rng.index(n), rng.index(n));
                 let mut v = lines.clone();
                 if a < v.len() && b < v.len() {
                     v.swap(a, b);
@@ -214,7 +214,7 @@ fn edit_lines(text: &str, rng: &mut XorShift, op: usize) -> Edit {
 }
 
 /// Replace a number by an extreme one, or scale it.
-fn edit_number(text: &str, rng: &mut XorShift, op: usize) -> Edit {
+fn edit_number(text: &str, rng: &mut Rng, op: usize) -> Edit {
     Ok({
         match op {
             3..=5 => {
@@ -256,7 +256,7 @@ fn edit_number(text: &str, rng: &mut XorShift, op: usize) -> Edit {
 }
 
 /// Change a `Revolute(..)` into another degree-of-freedom shorthand.
-fn edit_dofs(text: &str, rng: &mut XorShift) -> Edit {
+fn edit_dofs(text: &str, rng: &mut Rng) -> Edit {
     Ok({
         let starts: Vec<(usize, usize)> = text
             .match_indices("Revolute(")
@@ -274,12 +274,12 @@ fn edit_dofs(text: &str, rng: &mut XorShift) -> Edit {
 }
 
 /// Rename an identifier or a quoted name, or put another quoted expression in its place.
-fn edit_name(text: &str, rng: &mut XorShift, op: usize) -> Edit {
+fn edit_name(text: &str, rng: &mut Rng, op: usize) -> Edit {
     Ok({
         match op {
             7..=8 => {
                 // Rename an identifier or a quoted name: a typo, another name of the file, empty.
-                let ids = if rng.next() < 0.5 {
+                let ids = if rng.unit() < 0.5 {
                     quoted_spans(text)
                 } else {
                     identifier_spans(text)
@@ -288,7 +288,7 @@ fn edit_name(text: &str, rng: &mut XorShift, op: usize) -> Edit {
                     return Err("no identifier");
                 };
                 let old = &text[span.0..span.1];
-                let with = match rng.below(4) {
+                let with = match rng.index(4) {
                     0 => format!("{old}x"),
                     1 => String::new(),
                     2 => old.chars().rev().collect(),
@@ -320,7 +320,7 @@ fn edit_name(text: &str, rng: &mut XorShift, op: usize) -> Edit {
 }
 
 /// Deep nesting inside a quoted expression.
-fn edit_deep(text: &str, rng: &mut XorShift) -> Edit {
+fn edit_deep(text: &str, rng: &mut Rng) -> Edit {
     Ok({
         // Deep nesting inside a quoted expression.
         let q = quoted_spans(text);
@@ -328,7 +328,7 @@ fn edit_deep(text: &str, rng: &mut XorShift) -> Edit {
             return Err("no quoted string");
         };
         let old = &text[span.0..span.1];
-        let (with, what) = match rng.below(4) {
+        let (with, what) = match rng.index(4) {
             0 => (
                 format!(
                     "{}{old}{}",
@@ -355,7 +355,7 @@ fn edit_deep(text: &str, rng: &mut XorShift) -> Edit {
 }
 
 /// Delete a bracket, append garbage, insert a byte-order mark, truncate, or edit a byte.
-fn edit_bytes(text: &str, rng: &mut XorShift, op: usize) -> Edit {
+fn edit_bytes(text: &str, rng: &mut Rng, op: usize) -> Edit {
     Ok({
         match op {
             9 => {
@@ -377,10 +377,10 @@ fn edit_bytes(text: &str, rng: &mut XorShift, op: usize) -> Edit {
                 (format!("{text}{g}"), format!("append {g:?}"))
             }
             12 => {
-                let at = if rng.next() < 0.5 {
+                let at = if rng.unit() < 0.5 {
                     0
                 } else {
-                    boundary(text, rng.below(text.len() + 1))
+                    boundary(text, rng.index(text.len() + 1))
                 };
                 (
                     format!("{}\u{FEFF}{}", &text[..at], &text[at..]),
@@ -388,20 +388,20 @@ fn edit_bytes(text: &str, rng: &mut XorShift, op: usize) -> Edit {
                 )
             }
             13 => {
-                let at = boundary(text, rng.below(text.len() + 1));
+                let at = boundary(text, rng.index(text.len() + 1));
                 (text[..at].to_string(), format!("truncate at byte {at}"))
             }
             _ => {
                 // A random byte-level edit: delete, or insert one ASCII character.
-                let at = boundary(text, rng.below(text.len() + 1));
-                if rng.next() < 0.5 && at < text.len() {
+                let at = boundary(text, rng.index(text.len() + 1));
+                if rng.unit() < 0.5 && at < text.len() {
                     let end = at + text[at..].chars().next().map_or(1, char::len_utf8);
                     (
                         replace(text, (at, end), ""),
                         format!("delete byte {at} `{}`", &text[at..end]),
                     )
                 } else {
-                    let c = (b' ' + rng.below(95) as u8) as char;
+                    let c = (b' ' + rng.index(95) as u8) as char;
                     (
                         format!("{}{c}{}", &text[..at], &text[at..]),
                         format!("insert `{c}` at byte {at}"),
@@ -413,8 +413,8 @@ fn edit_bytes(text: &str, rng: &mut XorShift, op: usize) -> Edit {
 }
 
 /// A mutant: one to three edits.
-pub(crate) fn mutant(text: &str, rng: &mut XorShift) -> (String, Vec<String>) {
-    let edits = match rng.below(20) {
+pub(crate) fn mutant(text: &str, rng: &mut Rng) -> (String, Vec<String>) {
+    let edits = match rng.index(20) {
         0..=11 => 1,
         12..=16 => 2,
         _ => 3,

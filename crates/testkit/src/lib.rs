@@ -26,6 +26,12 @@ impl Rng {
         })
     }
 
+    /// A generator seeded with `seed` spread over the bits (multiplied by the golden ratio's
+    /// 64-bit constant, made odd), so that small consecutive seeds start far apart.
+    pub fn mixed(seed: u64) -> Rng {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         let mut x = self.0;
@@ -54,5 +60,23 @@ impl Rng {
     /// Uniform in `0..n` (`n > 0`; the modulo bias is negligible for test cases).
     pub fn below(&mut self, n: u64) -> u64 {
         self.next_u64() % n.max(1)
+    }
+
+    /// Uniform in `[-a, a)`.
+    pub fn within(&mut self, a: f64) -> f64 {
+        a * self.symmetric()
+    }
+
+    /// An index uniform in `0..n` from [`Rng::unit`] (`n > 0`).
+    pub fn index(&mut self, n: usize) -> usize {
+        ((self.unit() * n as f64) as usize).min(n.saturating_sub(1))
+    }
+
+    /// `v` in a random order (Fisher-Yates).
+    pub fn shuffle<T>(&mut self, v: &mut [T]) {
+        for i in (1..v.len()).rev() {
+            let j = self.index(i + 1);
+            v.swap(i, j);
+        }
     }
 }
