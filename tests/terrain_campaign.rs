@@ -38,10 +38,13 @@ fn value(rng: &mut Rng, sensible: (f64, f64)) -> String {
     }
 }
 
+/// A key of a terrain kind with the range of its sensible values.
+type Key = (&'static str, (f64, f64));
+
 /// A terrain shorthand from the grammar `kind:key=value,...`, with keys sometimes dropped,
 /// doubled or unknown, and one-sided bounds sometimes.
 fn shorthand(rng: &mut Rng) -> String {
-    let kinds: [(&str, &[(&str, (f64, f64))]); 5] = [
+    let kinds: [(&str, &[Key]); 5] = [
         ("flat", &[("height", (-0.2, 0.2))]),
         ("step", &[("at", (0.0, 1.5)), ("height", (-0.15, 0.25))]),
         (
@@ -118,13 +121,13 @@ fn position_defects(
                 3 => (c[0], c[1], c[2]),
                 _ => (c[0], 0.0, c[1]),
             };
-            if let Ok(surface) = terrain.height(x, y) {
-                if z < surface - 1e-6 {
-                    defects.push(format!(
-                        "{contact}: centre {:.4} m under the terrain",
-                        surface - z
-                    ));
-                }
+            if let Ok(surface) = terrain.height(x, y)
+                && z < surface - 1e-6
+            {
+                defects.push(format!(
+                    "{contact}: centre {:.4} m under the terrain",
+                    surface - z
+                ));
             }
         }
     }
@@ -137,10 +140,10 @@ fn position_defects(
     for (id, motor) in model.motors() {
         let name = &model.joint(id).name;
         let limit = model.constant_value(motor.limit);
-        if let Some(t) = s.torques.get(name) {
-            if !t.is_finite() || t.abs() > limit * (1.0 + 1e-6) + 1e-9 {
-                defects.push(format!("torque {name} = {t} beyond {limit}"));
-            }
+        if let Some(t) = s.torques.get(name)
+            && (!t.is_finite() || t.abs() > limit * (1.0 + 1e-6) + 1e-9)
+        {
+            defects.push(format!("torque {name} = {t} beyond {limit}"));
         }
     }
     let n_min = NamedChain::exact().chain.settings.n_min;
