@@ -268,3 +268,61 @@ pub fn sweep_chains(
     t.run(&stations, &|| {})
         .expect("every station on the terrain")
 }
+
+// ---------------------------------------------------------------------------------------------
+// Re-checks of a traversed position, shared by `tests/terrain_campaign.rs` and the fuzz target
+// `fuzz/fuzz_targets/terrain_traversal.rs`.
+
+/// What is wrong with one traversed position, if anything: a placed wheel centre under the
+/// terrain; for the exact chain's solved result, torques beyond the motor limits, normal
+/// forces below `n_min`, figures that are not finite.
+pub fn position_defects(
+    p: &Pipeline,
+    terrain: &quasistatic::Terrain,
+    q: &quasistatic::placement::PositionReport,
+) -> Vec<String> {
+    let mut defects = Vec::new();
+    let model = p.model();
+    if q.status == quasistatic::placement::PositionStatus::Placed {
+        for (contact, pose) in &q.contacts {
+            let c = &pose.centre;
+            let (x, y, z) = match c.len() {
+                3 => (c[0], c[1], c[2]),
+                _ => (c[0], 0.0, c[1]),
+            };
+            if let Ok(surface) = terrain.height(x, y)
+                && z < surface - 1e-6
+            {
+                defects.push(format!(
+                    "{contact}: centre {:.4} m under the terrain",
+                    surface - z
+                ));
+            }
+        }
+    }
+    let Some(s) = q.strategies.get("exact") else {
+        return defects;
+    };
+    if s.status != quasistatic::placement::StrategyStatus::Solved {
+        return defects;
+    }
+    for (id, motor) in model.motors() {
+        let name = &model.joint(id).name;
+        let limit = model.constant_value(motor.limit);
+        if let Some(t) = s.torques.get(name)
+            && (!t.is_finite() || t.abs() > limit * (1.0 + 1e-6) + 1e-9)
+        {
+            defects.push(format!("torque {name} = {t} beyond {limit}"));
+        }
+    }
+    let n_min = quasistatic::NamedChain::exact().chain.settings.n_min;
+    for (contact, n) in &s.normals {
+        if !n.is_finite() || *n < n_min * (1.0 - 1e-6) - 1e-9 {
+            defects.push(format!("normal {contact} = {n} below n_min {n_min}"));
+        }
+    }
+    if s.required_mu.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
+        defects.push(format!("required friction {:?}", s.required_mu));
+    }
+    defects
+}
