@@ -203,7 +203,28 @@ fn load(c: &Common) -> Result<(Pipeline, State)> {
     for assignment in &c.set {
         model.assign(&mut state, assignment)?;
     }
+    // A loop's dependent angle follows from the loop: the value set only picks the assembly
+    // branch the closure starts from. Say so where the closure moved it, rather than ignore
+    // the value silently.
+    let dependent: Vec<usize> = model.closure().dependent().collect();
+    let set_dependent: Vec<(usize, f64)> = c
+        .set
+        .iter()
+        .filter_map(|a| a.split_once('=').map(|(n, _)| n.trim()))
+        .filter_map(|n| model.state_variables().iter().position(|v| v.name == n))
+        .filter(|i| dependent.contains(i))
+        .map(|i| (i, state.values[i]))
+        .collect();
     model.close(&mut state)?;
+    for (i, given) in set_dependent {
+        let closed = state.values[i] + 0.0;
+        if (closed - given).abs() > 1e-9 * given.abs().max(1.0) {
+            out::error_line(format_args!(
+                "warning: `{}` follows from its kinematic loop: it was set to {given} and the loop closes at {closed:.6} (a dependent angle's value only picks the loop's assembly branch; set an independent angle instead)",
+                model.state_variables()[i].name
+            ));
+        }
+    }
     Ok((pipeline, state))
 }
 

@@ -569,3 +569,20 @@ fn a_closed_standard_output_is_an_error_and_dev_null_is_not() {
         }
     }
 }
+
+/// `--set` of a loop's dependent angle is not silently ignored: the closure moves it, and a
+/// warning says so (the value only picks the assembly branch); an independent angle is set
+/// without one.
+#[test]
+fn setting_a_dependent_loop_angle_warns_that_the_loop_decides_it() {
+    let shrimp = model("shrimp");
+    let (code, _, stderr) = run(&["optimize", &shrimp, "--set", "fork_lower=0.3"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("`fork_lower` follows from its kinematic loop"),
+        "{stderr}"
+    );
+    let (code, _, stderr) = run(&["optimize", &shrimp, "--set", "fork=0.1"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!stderr.contains("warning"), "{stderr}");
+}
