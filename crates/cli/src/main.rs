@@ -199,6 +199,13 @@ fn load(c: &Common) -> Result<(Pipeline, State)> {
     let pipeline = Pipeline::load_with(&c.model, &parameters)?;
     // `--set VAR=VALUE` is the command line's syntax; the library takes numbers.
     let model = pipeline.model();
+    for (part, joint) in model.wheels_without_contact() {
+        out::error_line(format_args!(
+            "warning: part `{}` is driven by `{}` but has no contact: a wheel that touches nothing spins freely and the rover loses that support; add a contact for it under `contacts`",
+            model.part(part).name,
+            model.joint(joint).name
+        ));
+    }
     let mut state = model.state(c.state.as_deref())?;
     for assignment in &c.set {
         model.assign(&mut state, assignment)?;

@@ -586,3 +586,36 @@ fn setting_a_dependent_loop_angle_warns_that_the_loop_decides_it() {
     assert_eq!(code, 0, "{stderr}");
     assert!(!stderr.contains("warning"), "{stderr}");
 }
+
+/// A driven wheel whose contact is missing is named: every command that loads the model warns
+/// that the part touches nothing, before its own answer (here, no equilibrium).
+#[test]
+fn a_driven_wheel_without_a_contact_is_named() {
+    let text = std::fs::read_to_string(model("three_wheels")).unwrap();
+    let text: String = text
+        .lines()
+        .filter(|l| {
+            !l.contains("(name: \"contact_front\"") && !l.contains("\"delta_front\": (default")
+        })
+        .map(|l| {
+            format!(
+                "{}\n",
+                l.replace(", \"delta_front\": 0.9", "")
+                    .replace("\"delta_front\": 0.1745, ", "")
+            )
+        })
+        .collect();
+    let dir = fresh_dir("no_contact");
+    let file = dir.0.join("no_front_contact.ron");
+    std::fs::write(&file, text).unwrap();
+    let file = file.to_string_lossy().to_string();
+    for command in ["mobility", "optimize"] {
+        let (_, _, stderr) = run(&[command, &file]);
+        assert!(
+            stderr.contains("part `wheel_front` is driven by `axle_front` but has no contact"),
+            "{command}: {stderr}"
+        );
+    }
+    let (_, _, stderr) = run(&["mobility", &model("three_wheels")]);
+    assert!(!stderr.contains("warning"), "{stderr}");
+}

@@ -227,6 +227,36 @@ impl Model {
             .filter_map(|(i, j)| j.motor.as_ref().map(|m| (JointId(i), m)))
     }
 
+    /// The parts that look like wheels without a contact: a part whose only joint is a
+    /// motor's, and that touches nothing (a driven wheel whose contact is missing spins
+    /// freely and leaves the rover without that support). Each with its motor's joint.
+    ///
+    /// ```
+    /// use quasistatic_model::examples::TWO_WHEELS;
+    /// let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
+    /// assert!(model.wheels_without_contact().is_empty());
+    /// # Ok::<(), quasistatic_model::ModelError>(())
+    /// ```
+    pub fn wheels_without_contact(&self) -> Vec<(PartId, JointId)> {
+        let part_of = |b: Body| match b {
+            Body::Part(p) => Some(p),
+            Body::Ground => None,
+        };
+        (0..self.parts.len())
+            .map(PartId)
+            .filter_map(|p| {
+                let mut joints =
+                    self.joints.iter().enumerate().filter(|(_, j)| {
+                        part_of(j.parent) == Some(p) || part_of(j.child) == Some(p)
+                    });
+                let (only, joint) = joints.next()?;
+                let leaf = joints.next().is_none();
+                (leaf && joint.motor.is_some() && joint.contact.is_none())
+                    .then_some((p, JointId(only)))
+            })
+            .collect()
+    }
+
     /// Parameter values in declaration order.
     pub fn parameter_values(&self) -> Vec<f64> {
         self.parameters.iter().map(|p| p.value).collect()
