@@ -240,6 +240,21 @@ fn overrides(params: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, f64)>>
         .collect()
 }
 
+/// A `UserWarning` per driven wheel without a contact, as the command line warns.
+fn warn_wheels_without_contact(py: Python<'_>, model: &quasistatic::model::Model) -> PyResult<()> {
+    for (part, joint) in model.wheels_without_contact() {
+        let message = std::ffi::CString::new(format!(
+            "part `{}` is driven by `{}` but has no contact: a wheel that touches nothing spins freely and the rover loses that support; add a contact for it under `contacts`",
+            model.part(part).name,
+            model.joint(joint).name
+        ))
+        .unwrap_or_default();
+        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+        PyErr::warn(py, &category, &message, 1)?;
+    }
+    Ok(())
+}
+
 #[pymethods]
 impl PyPipeline {
     /// Loads a model file, with parameters overridden by `params` (a design variant).
@@ -254,6 +269,7 @@ impl PyPipeline {
         let p = py
             .detach(|| quasistatic::Pipeline::load_with(&path, &params))
             .or_raise(py)?;
+        warn_wheels_without_contact(py, p.model())?;
         Ok(PyPipeline { inner: Arc::new(p) })
     }
 
@@ -270,6 +286,7 @@ impl PyPipeline {
         let model = py
             .detach(|| quasistatic::model::load_str_with(text, file, &params))
             .or_raise(py)?;
+        warn_wheels_without_contact(py, &model)?;
         Ok(PyPipeline {
             inner: Arc::new(quasistatic::Pipeline::new(model)),
         })

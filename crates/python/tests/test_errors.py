@@ -51,3 +51,22 @@ def test_capability_errors_are_raised_by_kind():
     # A spacing that would step over the contact events is a bad argument, not a placement.
     with pytest.raises(ValueError, match="coarser than half the smallest wheel radius"):
         p.climb(heights="0.1r:0.2r:0.1r", mus=[1.0], chains=["exact"], spacing=1.0)
+
+
+def test_a_driven_wheel_without_a_contact_is_named_in_a_warning():
+    """As the command line does: a part whose only joint is a motor's and that touches
+    nothing is a wheel without a contact, named with its motor; shipped models warn nothing."""
+    import warnings
+
+    with open(model("three_wheels"), encoding="utf-8") as f:
+        lines = f.read().splitlines()
+    kept = [
+        l.replace(', "delta_front": 0.9', "").replace('"delta_front": 0.1745, ', "")
+        for l in lines
+        if '(name: "contact_front"' not in l and '"delta_front": (default' not in l
+    ]
+    with pytest.warns(UserWarning, match="part `wheel_front` is driven by `axle_front` but has no contact"):
+        qs.Pipeline.from_str("\n".join(kept), file="no_front_contact.ron")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        qs.Pipeline.load(model("three_wheels"))
