@@ -188,7 +188,7 @@ impl Pipeline {
         let one = |parameters: &Design| {
             let rows = match self.with_parameters(parameters) {
                 Ok(p) => p.rows(metric, chains),
-                Err(e) => error_rows(metric, &e),
+                Err(e) => Row::errors(metric, &e.to_string()),
             };
             progress();
             DesignReport {
@@ -208,7 +208,7 @@ impl Pipeline {
     pub fn rows(&self, metric: &Metric, chains: &[NamedChain]) -> Vec<Row> {
         match self.answer(metric, chains) {
             Ok(answer) => answer.rows(),
-            Err(e) => error_rows(metric, &e),
+            Err(e) => Row::errors(metric, &e.to_string()),
         }
     }
 
@@ -260,17 +260,5 @@ impl Pipeline {
             followed: NamedChain::followed(chains).map(|c| c.name.clone()),
             rovers,
         })
-    }
-}
-
-/// The rows of a design that failed: one per state of [`Metric::Optimize`], else one.
-fn error_rows(metric: &Metric, e: &Error) -> Vec<Row> {
-    let message = e.to_string();
-    match metric {
-        Metric::Optimize { states, .. } => states
-            .iter()
-            .map(|s| Row::error(s.clone(), message.clone()))
-            .collect(),
-        _ => vec![Row::error(None, message)],
     }
 }

@@ -22,11 +22,7 @@ pub use heights::{Heights, Length, MAX_HEIGHTS, steps};
 
 /// `text` as an error quotes it: at most 60 characters, an ellipsis marking the cut.
 pub(crate) fn excerpt(text: &str) -> String {
-    const MAX: usize = 60;
-    match text.char_indices().nth(MAX) {
-        Some((cut, _)) => format!("{}...", &text[..cut]),
-        None => text.to_string(),
-    }
+    quasistatic_files::source::quote(text, 60).into_owned()
 }
 
 /// Why a capability analysis cannot run.

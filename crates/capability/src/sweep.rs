@@ -105,6 +105,18 @@ impl Row {
         Row { state, values }
     }
 
+    /// The rows of a design that could not be evaluated: one per state of
+    /// [`Metric::Optimize`], else one, each with `message` as its `error` column.
+    pub fn errors(metric: &Metric, message: &str) -> Vec<Row> {
+        match metric {
+            Metric::Optimize { states, .. } => states
+                .iter()
+                .map(|s| Row::error(s.clone(), message.to_string()))
+                .collect(),
+            _ => vec![Row::error(None, message.to_string())],
+        }
+    }
+
     /// The row's error message, if it is the row of a failure.
     pub fn error_message(&self) -> Option<&str> {
         match self.values.get("error") {

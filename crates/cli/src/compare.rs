@@ -158,7 +158,10 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             .iter()
             .map(|(name, row)| {
                 let mut c = vec![table::field(name)];
-                c.extend(columns.iter().map(|k| cell(row.get(k), table::number)));
+                c.extend(columns.iter().map(|k| match row.get(k) {
+                    Some(Value::Text(s)) => table::field(s),
+                    v => table::cell(v, table::number),
+                }));
                 c
             })
             .collect();
@@ -189,7 +192,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
         let cells: Vec<String> = rows
             .iter()
             .map(|(_, row)| {
-                let v = cell(row.get(k), |x| {
+                let v = table::cell(row.get(k), |x| {
                     x.map_or("-".to_string(), |x| format!("{x:.4}"))
                 });
                 format!("{v:>width$}")
@@ -198,15 +201,4 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
         outln!(out, "{k:<key$} {}", cells.join(" "));
     }
     Ok(Exit::Success)
-}
-
-/// A cell as text: numbers through `number` (which also writes a missing one), counts as
-/// integers, text as it is.
-fn cell(v: Option<&Value>, number: impl Fn(Option<f64>) -> String) -> String {
-    match v {
-        Some(Value::Number(x)) => number(Some(*x)),
-        Some(Value::Count(n)) => n.to_string(),
-        Some(Value::Text(t)) => table::field(t),
-        Some(Value::Missing) | None => number(None),
-    }
 }

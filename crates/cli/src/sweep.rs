@@ -125,16 +125,6 @@ fn metric_of(r: &Request) -> Result<Metric> {
     })
 }
 
-/// A cell as text: numbers through `number` (which also writes a missing one).
-fn cell(v: Option<&Value>, number: impl Fn(Option<f64>) -> String) -> String {
-    match v {
-        Some(Value::Number(x)) => number(Some(*x)),
-        Some(Value::Count(n)) => n.to_string(),
-        Some(Value::Text(t)) => t.clone(),
-        Some(Value::Missing) | None => number(None),
-    }
-}
-
 /// `quasistatic sweep`.
 pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
     let metric = metric_of(r)?;
@@ -180,7 +170,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
         .collect();
     // A sweep none of whose designs could be evaluated is an error, not a table of errors.
     if !rows.is_empty() && rows.iter().all(|row| row.contains_key("error")) {
-        let first = cell(rows[0].get("error"), |_| "unknown error".into());
+        let first = table::cell(rows[0].get("error"), |_| "unknown error".into());
         return Err(miette!(
             help = "fix the error above; it is the first design's, and every design failed",
             "none of the {} designs could be evaluated: {first}",
@@ -211,7 +201,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
                     d.iter().map(|(_, v)| table::number(Some(*v))).collect();
                 cells.extend(metric_columns.iter().map(|c| match row.get(c) {
                     Some(Value::Text(s)) => table::field(s),
-                    v => cell(v, table::number),
+                    v => table::cell(v, table::number),
                 }));
                 cells
             })
@@ -240,7 +230,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
     for (d, row) in designs.iter().zip(&rows) {
         let mut cells: Vec<String> = d.iter().map(|(_, v)| format!("{v:.4}")).collect();
         cells.extend(metric_columns.iter().map(|c| {
-            cell(row.get(c), |x| {
+            table::cell(row.get(c), |x| {
                 x.map_or("-".to_string(), |x| {
                     if x.is_finite() {
                         format!("{x:.4}")

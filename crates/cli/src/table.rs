@@ -14,6 +14,21 @@ pub fn field(s: &str) -> String {
     }
 }
 
+/// A sweep's or a comparison's cell as text: numbers (and a missing one) through `number`,
+/// counts as integers, text as it is.
+pub fn cell(
+    v: Option<&quasistatic::capability::sweep::Value>,
+    number: impl Fn(Option<f64>) -> String,
+) -> String {
+    use quasistatic::capability::sweep::Value;
+    match v {
+        Some(Value::Number(x)) => number(Some(*x)),
+        Some(Value::Count(n)) => n.to_string(),
+        Some(Value::Text(t)) => t.clone(),
+        Some(Value::Missing) | None => number(None),
+    }
+}
+
 /// A number as a CSV cell (empty for none): the shortest round-trip form, in exponent form
 /// for very small or very large magnitudes, `0` for minus zero.
 pub fn number(v: Option<f64>) -> String {

@@ -105,20 +105,8 @@ pub(crate) fn evaluate_designs<'py>(
             }
             // The model as it is written does not load: every design's rows say why.
             Err(e) => {
-                let message = e.to_string();
-                let states: Vec<Option<String>> = match &metric {
-                    Metric::Optimize { states, .. } => states.clone(),
-                    _ => vec![None],
-                };
-                Ok(designs
-                    .iter()
-                    .map(|_| {
-                        states
-                            .iter()
-                            .map(|state| Row::error(state.clone(), message.clone()))
-                            .collect()
-                    })
-                    .collect())
+                let rows = Row::errors(&metric, &e.to_string());
+                Ok(designs.iter().map(|_| rows.clone()).collect())
             }
         }
     });
