@@ -220,6 +220,32 @@ fn unknown_part_in_a_joint_suggests_the_closest_name() {
     assert_at(&e, &text, "\"wheeel\"", 0, 1);
 }
 
+/// `bogy` is one edit from `body` and two from `bogie`; the joint that misspells it leaves
+/// `bogie` connected by no joint, so `bogie` is suggested first, `body` beside it.
+#[test]
+fn unknown_part_suggests_the_part_no_joint_connects_before_a_nearer_name() {
+    let text = defect(
+        r#"(name: "wheel", mass: 0.5, com: [0.0, 0.1]),"#,
+        r#"(name: "wheel", mass: 0.5, com: [0.0, 0.1]),
+        (name: "bogie", mass: 1.0, com: [0.0, 0.2]),"#,
+    )
+    .replacen(
+        r#"    ],
+    contacts"#,
+        r#"        (name: "pivot", parts: ("body", "bogy"), origin: [0.0, 0.2], dofs: Revolute(Y)),
+    ],
+    contacts"#,
+        1,
+    );
+    let e = load_err(&text);
+    assert!(e.to_string().contains("unknown part `bogy`"), "{e}");
+    assert_eq!(
+        help(&e),
+        "did you mean `bogie`? no joint connects it yet (`body` is also close)"
+    );
+    assert_at(&e, &text, "\"bogy\"", 0, 1);
+}
+
 #[test]
 fn duplicate_part_name_points_at_the_second() {
     let line = r#"        (name: "wheel", mass: 0.5, com: [0.0, 0.1]),"#;

@@ -72,6 +72,38 @@ pub struct ClimbReport {
     /// Per friction coefficient (as text, `"0.5"`), per strategy: the largest height climbed,
     /// m (0 when not even the lowest; the top of the range when every height is climbed).
     pub h_max: BTreeMap<String, BTreeMap<String, f64>>,
+    /// Per friction coefficient and strategy, as `h_max`: why the envelope ends there, at the
+    /// lowest height found not climbed (the friction it needs, or the strategy's failure and
+    /// its reason); none where every height of the range is climbed.
+    pub limit: BTreeMap<String, BTreeMap<String, Option<ClimbLimit>>>,
+}
+
+/// Why a climbing envelope ends where it does: at `height`, the lowest height found not
+/// climbed (the first of the grid, or the bisection's upper end).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct ClimbLimit {
+    /// The height, m.
+    pub height: f64,
+    /// The friction the strategy needs there, where it climbs with more friction than given.
+    pub required_mu: Option<f64>,
+    /// Why the strategy fails there, where friction is not the reason (as
+    /// [`HeightRow::failure`]).
+    pub failure: Option<String>,
+}
+
+impl std::fmt::Display for ClimbLimit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match (&self.failure, self.required_mu) {
+            (Some(why), _) => write!(f, "at {:.4} m: {why}", self.height),
+            (None, Some(mu)) => write!(
+                f,
+                "at {:.4} m, where it needs friction {mu:.4}",
+                self.height
+            ),
+            (None, None) => write!(f, "at {:.4} m", self.height),
+        }
+    }
 }
 
 /// A climb in progress: the model, its placement structure, the strategies and the caches it
@@ -213,11 +245,16 @@ impl Climb<'_> {
                             worst = worst.max(s.required_mu.unwrap_or(f64::INFINITY));
                             None
                         }
-                        Some(s) if s.status == StrategyStatus::Infeasible => Some(format!(
-                            "infeasible at s = {:.4} m: no torques within the motor limits keep every wheel loaded",
-                            p.s
+                        Some(s) => Some(format!(
+                            "{} at s = {:.4} m{}: {}",
+                            s.status,
+                            p.s,
+                            if p.climb.is_some() { " (climbing)" } else { "" },
+                            s.reason
+                                .as_deref()
+                                .or(s.message.as_deref())
+                                .unwrap_or("no reason given")
                         )),
-                        Some(s) => Some(format!("{} at s = {:.4} m", s.status, p.s)),
                         None => Some(format!("no result at s = {:.4} m", p.s)),
                     }
                 };
@@ -296,32 +333,41 @@ pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, Capabil
         .map(|&h| c.at_height(settings.obstacle, h, spacing))
         .collect::<Result<Vec<_>, _>>()?;
     let mut h_max = BTreeMap::new();
+    let mut limit = BTreeMap::new();
     for &mu in &settings.mus {
         let mut per = BTreeMap::new();
+        let mut why = BTreeMap::new();
         for NamedChain { name, .. } in c.chains {
             let climbs = |row: &HeightRow| row.required_mu[name].is_some_and(|m| m <= mu);
+            let end = |row: &HeightRow| ClimbLimit {
+                height: row.height,
+                required_mu: row.required_mu[name],
+                failure: row.failure[name].clone(),
+            };
             let first_fail = rows.iter().position(|row| !climbs(row));
-            let value = match first_fail {
-                None => heights[heights.len() - 1],
-                Some(0) => 0.0,
+            let (value, ends) = match first_fail {
+                None => (heights[heights.len() - 1], None),
+                Some(0) => (0.0, Some(end(&rows[0]))),
                 Some(k) => {
                     // Bisect between the last climbed height and the first one that is not.
-                    let (mut lo, mut hi) = (heights[k - 1], heights[k]);
+                    let (mut lo, mut hi) = (heights[k - 1], end(&rows[k]));
                     for _ in 0..settings.refine {
-                        let mid = 0.5 * (lo + hi);
+                        let mid = 0.5 * (lo + hi.height);
                         let row = c.at_height(settings.obstacle, mid, spacing)?;
                         if climbs(&row) {
                             lo = mid;
                         } else {
-                            hi = mid;
+                            hi = end(&row);
                         }
                     }
-                    lo
+                    (lo, Some(hi))
                 }
             };
             per.insert(name.clone(), value);
+            why.insert(name.clone(), ends);
         }
         h_max.insert(format!("{mu}"), per);
+        limit.insert(format!("{mu}"), why);
     }
     Ok(ClimbReport {
         model: c.model.name().to_string(),
@@ -329,5 +375,6 @@ pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, Capabil
         radius: r,
         heights: rows,
         h_max,
+        limit,
     })
 }

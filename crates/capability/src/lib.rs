@@ -15,7 +15,7 @@ mod grade;
 mod heights;
 pub mod sweep;
 
-pub use climb::{Climb, ClimbReport, ClimbSettings, HeightRow, Obstacle, climb};
+pub use climb::{Climb, ClimbLimit, ClimbReport, ClimbSettings, HeightRow, Obstacle, climb};
 pub use events::sweep_with_events;
 pub use grade::{GradeReport, Gradeability, SlopeLimit, gradeability};
 pub use heights::{Heights, Length, MAX_HEIGHTS, steps};

@@ -180,6 +180,9 @@ pub fn optimize_columns(report: &ChainReport) -> BTreeMap<String, Value> {
     let mut values = BTreeMap::new();
     values.insert("status".into(), Value::Text(status_name(report.status)));
     values.insert("max_ratio".into(), report.solution_ratio().into());
+    if let Some(why) = report.reason() {
+        values.insert("reason".into(), Value::Text(why));
+    }
     for (joint, t) in &report.torques {
         values.insert(format!("torque_{joint}"), Value::Number(*t));
     }
@@ -196,6 +199,12 @@ pub fn climb_columns(report: &ClimbReport) -> BTreeMap<String, Value> {
                 format!("h_max_over_r_{chain}_mu{mu}"),
                 Value::Number(*h / report.radius),
             );
+            if let Some(Some(end)) = report.limit.get(mu).and_then(|per| per.get(chain)) {
+                row.insert(
+                    format!("limit_{chain}_mu{mu}"),
+                    Value::Text(end.to_string()),
+                );
+            }
         }
     }
     row
@@ -226,6 +235,40 @@ pub fn traverse_columns(report: &TraverseReport) -> BTreeMap<String, Value> {
     }
     for (status, count) in &report.summary.statuses {
         row.insert(format!("positions_{status}"), Value::Count(*count));
+    }
+    // Where a chain's figure is missing, why: its first position without a solution.
+    for (chain, mu) in &report.summary.required_mu {
+        if mu.is_some() {
+            continue;
+        }
+        let first = report.positions.iter().find_map(|q| {
+            if !q.status.stands() {
+                return Some(format!(
+                    "{} at s = {:.4} m{}",
+                    q.status,
+                    q.s,
+                    q.message
+                        .as_ref()
+                        .map(|m| format!(": {m}"))
+                        .unwrap_or_default()
+                ));
+            }
+            let s = q.strategies.get(chain)?;
+            (s.status != quasistatic_placement::StrategyStatus::Solved).then(|| {
+                format!(
+                    "{} at s = {:.4} m: {}",
+                    s.status,
+                    q.s,
+                    s.reason
+                        .as_deref()
+                        .or(s.message.as_deref())
+                        .unwrap_or("no reason given")
+                )
+            })
+        });
+        if let Some(why) = first {
+            row.insert(format!("failure_{chain}"), Value::Text(why));
+        }
     }
     let margin = report
         .positions

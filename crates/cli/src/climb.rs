@@ -59,6 +59,7 @@ pub(crate) fn mus(text: &str) -> Result<Vec<f64>> {
 
 /// `quasistatic climb`.
 pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
+    crate::files::check_outputs(&output_names(r.csv, r.plot), r.force)?;
     let (p, _) = load(c)?;
     let obstacle = r.obstacle;
     let settings = ClimbSettings {
@@ -96,11 +97,8 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
     }
     if let Some(prefix) = r.plot {
         let sample = quasistatic_plot_sample(&report, &chains);
-        let mut svg = prefix.as_os_str().to_owned();
-        svg.push(".svg");
-        let mut png = prefix.as_os_str().to_owned();
-        png.push(".png");
-        crate::files::write_all(&[svg.into(), png.into()], r.force, |_, tmp| {
+        let targets = crate::files::with_extensions(prefix, &["svg", "png"]);
+        crate::files::write_all(&targets, r.force, |_, tmp| {
             crate::plot::render_path(&sample, tmp)
         })
         .map_err(crate::files::output_error)?;
@@ -149,6 +147,12 @@ pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
             .map(|n| format!("{n} {:.4}", per[*n]))
             .collect();
         outln!(out, "  mu = {mu:<6} {}", cells.join(", "));
+        // Why each envelope ends where it does (none where the whole range is climbed).
+        for n in &names {
+            if let Some(Some(end)) = report.limit.get(mu).and_then(|per| per.get(*n)) {
+                outln!(out, "{:>14}{n} ends {end}", "");
+            }
+        }
     }
     Ok(Exit::Success)
 }
@@ -178,4 +182,17 @@ fn quasistatic_plot_sample(
         events: Vec::new(),
         profile: Vec::new(),
     }
+}
+
+/// Every file of `--csv FILE` and `--plot PREFIX` (`PREFIX.svg`, `PREFIX.png`), checked
+/// together before the work.
+pub(crate) fn output_names(
+    csv: Option<&std::path::Path>,
+    plot: Option<&std::path::Path>,
+) -> Vec<std::path::PathBuf> {
+    let mut names: Vec<std::path::PathBuf> = csv.iter().map(|f| f.to_path_buf()).collect();
+    if let Some(prefix) = plot {
+        names.extend(crate::files::with_extensions(prefix, &["svg", "png"]));
+    }
+    names
 }

@@ -96,6 +96,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             "compare needs several models"
         ));
     }
+    crate::files::check_outputs(&crate::climb::output_names(r.csv, r.plot), r.force)?;
     let pipelines = r
         .models
         .iter()
@@ -134,11 +135,8 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             events: Vec::new(),
             profile: Vec::new(),
         };
-        let mut svg = prefix.as_os_str().to_owned();
-        svg.push(".svg");
-        let mut png = prefix.as_os_str().to_owned();
-        png.push(".png");
-        crate::files::write_all(&[svg.into(), png.into()], r.force, |_, tmp| {
+        let targets = crate::files::with_extensions(prefix, &["svg", "png"]);
+        crate::files::write_all(&targets, r.force, |_, tmp| {
             crate::plot::render_path(&sample, tmp)
         })
         .map_err(crate::files::output_error)?;
@@ -188,7 +186,13 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             .collect::<Vec<_>>()
             .join(" ")
     );
-    for k in &columns {
+    // Texts (why an envelope ends, why a chain fails) do not fit a column: they follow the
+    // table, one line per rover, and the table marks them.
+    let is_text = |k: &String| {
+        rows.iter()
+            .any(|(_, row)| matches!(row.get(k), Some(Value::Text(_))))
+    };
+    for k in columns.iter().filter(|k| !is_text(k)) {
         let cells: Vec<String> = rows
             .iter()
             .map(|(_, row)| {
@@ -199,6 +203,13 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             })
             .collect();
         outln!(out, "{k:<key$} {}", cells.join(" "));
+    }
+    for k in columns.iter().filter(|k| is_text(k)) {
+        for (name, row) in &rows {
+            if let Some(Value::Text(why)) = row.get(k) {
+                outln!(out, "{name} {k}: {why}");
+            }
+        }
     }
     Ok(Exit::Success)
 }

@@ -60,9 +60,6 @@ where
     Ok(())
 }
 
-/// Whether every target may be written: its directory exists, and it is not a symbolic link,
-/// nor an existing file unless `force`. [`write_all`] checks this too; calling it first
-/// refuses before any long computation.
 /// The diagnostic of an output that cannot be written: `--force` is suggested only where it
 /// helps (a file that exists); the other messages (a symbolic link, a device, a missing
 /// directory, `-`) say themselves what to do.
@@ -74,12 +71,57 @@ pub fn output_error(message: String) -> miette::Report {
     }
 }
 
+/// Whether every target may be written: its directory exists, and it is not a symbolic link,
+/// nor an existing file unless `force`, and no two are one file. [`write_all`] checks this too; calling it first
+/// refuses before any long computation.
 pub fn check(targets: &[PathBuf], force: bool) -> Result<(), String> {
+    // Two outputs of one run with one name: the second would replace the first (with
+    // `--force`) or be refused after the first was written.
+    for (k, t) in targets.iter().enumerate() {
+        if targets[..k].iter().any(|u| same_file_name(t, u)) {
+            return Err(format!(
+                "{} is named for two outputs of this run: give each output its own name",
+                t.display()
+            ));
+        }
+    }
     for t in targets {
         check_directory(t)?;
         check_target(t, force)?;
     }
     Ok(())
+}
+
+/// Whether two output names are one file: equal paths, or equal names in one directory (as
+/// `a/b.svg` and `./a/b.svg`).
+fn same_file_name(a: &Path, b: &Path) -> bool {
+    let dir = |p: &Path| {
+        let d = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        fs::canonicalize(d).unwrap_or_else(|_| d.to_path_buf())
+    };
+    a == b || (a.file_name() == b.file_name() && dir(a) == dir(b))
+}
+
+/// `prefix.ext` for each extension (`plot` and `plot.svg`, `plot.png` for a prefix `plot`).
+pub fn with_extensions(prefix: &Path, extensions: &[&str]) -> Vec<PathBuf> {
+    extensions
+        .iter()
+        .map(|ext| {
+            let mut s = prefix.as_os_str().to_owned();
+            s.push(".");
+            s.push(ext);
+            PathBuf::from(s)
+        })
+        .collect()
+}
+
+/// Every output of a run checked together before any is computed or written (see [`check`]),
+/// as the command's diagnostic.
+pub fn check_outputs(targets: &[PathBuf], force: bool) -> miette::Result<()> {
+    check(targets, force).map_err(output_error)
 }
 
 /// The temporary file beside `target`: `dir/.name.tmp-<pid>.ext`.

@@ -117,7 +117,10 @@ fn main() -> ExitCode {
     // that removes the temporary output files.
     files::interrupt::install();
     // Usage errors end here with status 2, `--help` and `--version` with 0.
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return args::values::usage_error(e, std::env::args().skip(1)),
+    };
     unwrapped_errors_unless_terminal();
     if files::stdio::stdout_closed() {
         out::error_line(format_args!(
@@ -125,7 +128,7 @@ fn main() -> ExitCode {
         ));
         return Exit::Error.into();
     }
-    let mut out = Out::default();
+    let mut out = Out::for_stdout();
     match run(cli.command, &mut out) {
         Ok(code) => out::finish(&out, code),
         Err(report) => {

@@ -425,7 +425,7 @@ impl View<'_> {
                 out,
                 "{:<20} {:<16} {f} {:>6} {:>10.1}  {}",
                 s.name,
-                format!("{:?}", s.status).to_lowercase(),
+                s.status.as_str(),
                 s.iterations,
                 s.micros,
                 s.note

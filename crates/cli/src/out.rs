@@ -15,9 +15,22 @@ use crate::Exit;
 #[derive(Debug, Default)]
 pub struct Out {
     text: String,
+    /// JSON indented for reading (a terminal) rather than on one line (a file or a pipe).
+    pretty: bool,
 }
 
 impl Out {
+    /// The output of a command run from `main`: JSON is indented where standard output is a
+    /// terminal, and written on one line where it goes to a file or a pipe, where a traverse
+    /// report is a third of the size (a reader such as `jq` indents it again).
+    pub fn for_stdout() -> Out {
+        use std::io::IsTerminal;
+        Out {
+            text: String::new(),
+            pretty: io::stdout().is_terminal(),
+        }
+    }
+
     /// Appends one formatted line (see [`outln!`]).
     pub fn line(&mut self, args: fmt::Arguments<'_>) {
         // Writing into a `String` cannot fail (only a broken `Display` impl could make it).
@@ -30,9 +43,14 @@ impl Out {
         self.text.push_str(text);
     }
 
-    /// Appends a value as pretty-printed JSON and a newline.
+    /// Appends a value as JSON (indented on a terminal, see [`Out::for_stdout`]) and a newline.
     pub fn json(&mut self, v: &Value) -> Result<()> {
-        let text = serde_json::to_string_pretty(v).into_diagnostic()?;
+        let text = if self.pretty {
+            serde_json::to_string_pretty(v)
+        } else {
+            serde_json::to_string(v)
+        }
+        .into_diagnostic()?;
         self.raw(&text);
         self.text.push('\n');
         Ok(())
@@ -116,7 +134,14 @@ mod tests {
         outln!(out);
         out.raw("b");
         assert!(out.json(&serde_json::json!({"k": 2})).is_ok());
-        assert_eq!(out.as_str(), "a 1\n\nb{\n  \"k\": 2\n}\n");
+        // Not a terminal: JSON on one line; on a terminal it is indented.
+        assert_eq!(out.as_str(), "a 1\n\nb{\"k\":2}\n");
+        let mut pretty = Out {
+            pretty: true,
+            ..Out::default()
+        };
+        assert!(pretty.json(&serde_json::json!({"k": 2})).is_ok());
+        assert_eq!(pretty.as_str(), "{\n  \"k\": 2\n}\n");
         let mut sink = Vec::new();
         assert_eq!(
             end(&out, Exit::Infeasible, &mut sink).ok(),

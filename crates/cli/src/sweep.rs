@@ -127,6 +127,11 @@ fn metric_of(r: &Request) -> Result<Metric> {
 
 /// `quasistatic sweep`.
 pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
+    // The table's name is checked before the designs are computed.
+    crate::files::check_outputs(
+        &crate::climb::output_names(r.csv.map(|p| p.as_path()), None),
+        r.force,
+    )?;
     let metric = metric_of(r)?;
     // Check the model and the chains once, with their located errors.
     let base = Pipeline::load(r.model)?;

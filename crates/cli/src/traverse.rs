@@ -94,6 +94,9 @@ pub fn traverse(
         .view
         .map(|list| view_stations(list, from, to))
         .transpose()?;
+    // Every output name is checked before the sweep and before any file is written: a name
+    // given twice (`--csv p.svg --plot p`) or one that cannot be written refuses the run.
+    crate::files::check_outputs(&output_names(&files, views.as_deref()), files.force)?;
     let report = sweep(c, path, &stations, chains, true)?;
     if let Some(file) = files.csv {
         write_csv(&report, file, files.force)?;
@@ -175,14 +178,6 @@ pub struct Outputs<'a> {
     pub animate: Option<&'a std::path::Path>,
     /// `--force`.
     pub force: bool,
-}
-
-/// `prefix` with `.ext` appended (a prefix may hold dots, as in `view_0.25`).
-fn appended(prefix: &std::path::Path, ext: &str) -> std::path::PathBuf {
-    let mut s = prefix.as_os_str().to_owned();
-    s.push(".");
-    s.push(ext);
-    s.into()
 }
 
 /// The terrain's profile between `lo` and `hi` at lateral `y`.
@@ -311,6 +306,46 @@ fn view_stations(list: &str, from: f64, to: f64) -> Result<Vec<(&str, f64)>> {
     Ok(views)
 }
 
+/// Every file a traversal writes for its `--csv`, `--plot`, `--view` and `--animate`.
+fn output_names(files: &Outputs, views: Option<&[(&str, f64)]>) -> Vec<std::path::PathBuf> {
+    let mut names: Vec<std::path::PathBuf> = files.csv.iter().map(|f| f.to_path_buf()).collect();
+    if let Some(prefix) = files.plot {
+        names.extend(path_targets(prefix));
+        for (item, _) in views.unwrap_or_default() {
+            names.extend(view_targets(prefix, item));
+        }
+    }
+    names.extend(files.animate.map(|f| f.to_path_buf()));
+    names
+}
+
+/// The files of `--plot PREFIX`: the friction along the path and the stability margin.
+fn path_targets(prefix: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let stab = prefix.with_file_name(format!(
+        "{}_stability",
+        prefix
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("path")
+    ));
+    let mut names = crate::files::with_extensions(prefix, &["svg", "png"]);
+    names.extend(crate::files::with_extensions(&stab, &["svg", "png"]));
+    names
+}
+
+/// The files of the side view `--view ITEM` with `--plot PREFIX`.
+fn view_targets(prefix: &std::path::Path, item: &str) -> Vec<std::path::PathBuf> {
+    let base = prefix.with_file_name(format!(
+        "{}_view_{}",
+        prefix
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("view"),
+        item
+    ));
+    crate::files::with_extensions(&base, &["svg", "png"])
+}
+
 /// Side views at the positions nearest the `views` stations (PREFIX_view_S.svg, .png).
 fn draw_views(
     r: &TraverseReport,
@@ -332,15 +367,7 @@ fn draw_views(
             return Err(miette!("no placed position to draw at s = {s}"));
         };
         let sample = view_sample(r, p, model, &rover, terrain, y);
-        let base = prefix.with_file_name(format!(
-            "{}_view_{}",
-            prefix
-                .file_name()
-                .and_then(|n| n.to_str())
-                .unwrap_or("view"),
-            item
-        ));
-        let targets = [appended(&base, "svg"), appended(&base, "png")];
+        let targets = view_targets(prefix, item);
         crate::files::write_all(&targets, force, |_, tmp| {
             crate::plot::render_view(&sample, tmp)
         })
@@ -439,19 +466,7 @@ fn draw_path(
         events,
         profile,
     };
-    let stab = prefix.with_file_name(format!(
-        "{}_stability",
-        prefix
-            .file_name()
-            .and_then(|n| n.to_str())
-            .unwrap_or("path")
-    ));
-    let targets = [
-        appended(prefix, "svg"),
-        appended(prefix, "png"),
-        appended(&stab, "svg"),
-        appended(&stab, "png"),
-    ];
+    let targets = path_targets(prefix);
     crate::files::write_all(&targets, force, |k, tmp| {
         crate::plot::render_path(if k < 2 { &sample } else { &stability }, tmp)
     })
@@ -628,6 +643,24 @@ fn print_traverse(r: &TraverseReport, out: &mut Out) -> Result<()> {
             ));
         }
         outln!(out, "{line}");
+        // Why: a position without a placement, and every chain without a solution.
+        if let Some(m) = &p.message {
+            outln!(out, "{:>12}{m}", "");
+        }
+        for n in &names {
+            if let Some(s) = p.strategies.get(*n)
+                && s.status != quasistatic::placement::StrategyStatus::Solved
+            {
+                let why = s.reason.as_deref().or(s.message.as_deref());
+                outln!(
+                    out,
+                    "{:>12}{n} {}: {}",
+                    "",
+                    s.status,
+                    why.unwrap_or("no reason given")
+                );
+            }
+        }
     }
     let corners = r.positions.iter().any(|p| p.climb.is_some());
     outln!(
@@ -639,8 +672,15 @@ fn print_traverse(r: &TraverseReport, out: &mut Out) -> Result<()> {
             ""
         }
     );
-    let none = || "- (some position has no solution)".to_string();
     for (n, v) in &r.summary.required_mu {
+        let first = r
+            .positions
+            .iter()
+            .find(|p| p.strategies.get(n).is_none_or(|s| s.required_mu.is_none()));
+        let none = || match first {
+            Some(p) => format!("- (no solution at s = {:.4} m)", p.s),
+            None => "- (some position has no solution)".to_string(),
+        };
         let drive = r.summary.climb_mu.get(n).copied().flatten();
         if corners {
             outln!(

@@ -239,3 +239,37 @@ fn shared_options_keep_each_commands_defaults_and_words() {
     // The stations stay required where the path is the command's subject.
     assert!(help("traverse").contains("--from <FROM> --to <TO> --step <STEP>"));
 }
+
+/// A negative number left without its option (`--set pitch -0.1`, meant as `pitch=-0.1`) is a
+/// usage error that says where the number goes, not clap's tip to write `-- -0`.
+#[test]
+fn a_stray_negative_number_is_explained_without_the_dash_dash_tip() {
+    let m = model("three_wheels");
+    for args in [
+        vec!["optimize", m.as_str(), "--set", "pitch", "-0.1"],
+        vec![
+            "sweep",
+            m.as_str(),
+            "--param",
+            "r",
+            "-0.1",
+            "--metric",
+            "gradeability",
+        ],
+    ] {
+        let (code, _, stderr) = run(&args);
+        assert_eq!(code, Some(2), "{args:?}: {stderr}");
+        assert!(!stderr.contains("'-- -0'"), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("unexpected value '-0.1'") && stderr.contains("--set pitch=-0.1"),
+            "{args:?}: {stderr}"
+        );
+    }
+    // Other usage errors keep clap's message.
+    let (code, _, stderr) = run(&["optimize", &m, "--no-such-option"]);
+    assert_eq!(code, Some(2));
+    assert!(
+        stderr.contains("unexpected argument '--no-such-option'"),
+        "{stderr}"
+    );
+}

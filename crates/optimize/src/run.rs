@@ -184,6 +184,72 @@ impl ChainReport {
     pub fn solution_ratio(&self) -> Option<f64> {
         (self.status == ChainStatus::Solved).then_some(self.max_ratio)
     }
+
+    /// Why the chain gave no solution, in one line; `None` when it is solved.
+    ///
+    /// Infeasible: the constraints that bind at the least-violation point (the proof that no
+    /// torques exist). Failed: what each of the chain's stages that ran found wrong with its
+    /// point (the constraints it violates, a divergence, a failed verification). Not
+    /// converged: the rolling-resistance linearisation.
+    pub fn reason(&self) -> Option<String> {
+        /// Constraints named in a reason; the rest are counted.
+        const NAMED: usize = 3;
+        let listed = |names: &[String]| {
+            let mut text = names[..names.len().min(NAMED)].join(", ");
+            if names.len() > NAMED {
+                text.push_str(&format!(" and {} more", names.len() - NAMED));
+            }
+            text
+        };
+        match self.status {
+            ChainStatus::Solved => None,
+            ChainStatus::NotConverged => Some(
+                "the rolling-resistance linearisation did not settle, so the torques balance only its last step".into(),
+            ),
+            ChainStatus::Infeasible => Some(match &self.infeasibility {
+                Some(inf) if !inf.binding.is_empty() => format!(
+                    "no torques within the motor limits keep every wheel loaded: {} bind",
+                    listed(&inf.binding)
+                ),
+                _ => "no torques within the motor limits keep every wheel loaded".into(),
+            }),
+            ChainStatus::Failed => {
+                let mut why: Vec<String> = self
+                    .stages
+                    .iter()
+                    .filter(|r| !r.name.ends_with("(reference)"))
+                    .filter(|r| !matches!(r.status, StageStatus::Solved | StageStatus::Skipped))
+                    .map(|r| {
+                        let note = r.note.strip_prefix("violates ").map_or_else(
+                            || r.note.clone(),
+                            |names| {
+                                let names: Vec<String> =
+                                    names.split(", ").map(String::from).collect();
+                                format!("violates {}", listed(&names))
+                            },
+                        );
+                        if note.is_empty() {
+                            format!("{} {}", r.name, r.status)
+                        } else {
+                            format!("{} {} ({note})", r.name, r.status)
+                        }
+                    })
+                    .collect();
+                for w in &self.warnings {
+                    if w.contains("failed verification") {
+                        why.push(w.clone());
+                    } else if w.contains("one exists") {
+                        why.push("valid torques exist (the exact chain finds them)".into());
+                    }
+                }
+                Some(if why.is_empty() {
+                    "no stage produced a valid point".into()
+                } else {
+                    why.join("; ")
+                })
+            }
+        }
+    }
 }
 
 /// Runs the steps of `chain` on `problem`; the chain, not the stages, decides what becomes

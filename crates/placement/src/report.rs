@@ -192,9 +192,13 @@ pub struct StrategyReport {
     pub warning: Option<String>,
     /// `N_max / N_min` over the loaded wheels, when solved.
     pub load_spread: Option<f64>,
-    /// Why there is no result.
+    /// Why there is no result: the error, for `error`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
+    /// Why the chain found no solution, for `infeasible`, `failed` and `not_converged` (see
+    /// `ChainReport::reason`): the constraints that bind, or what each stage found wrong.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
     /// The certified bounds on the optimum (`lower`, `upper`, `certified`), where the chain
     /// computed them (the exact chain).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -337,6 +341,7 @@ impl StrategyReport {
                 max / min
             }),
             message: None,
+            reason: r.reason(),
             certificate: r.reference.as_ref().map(|c| {
                 // The duals were checked when the bound was made; a report keeps the bounds.
                 let mut c = c.clone();
@@ -368,6 +373,7 @@ impl StrategyReport {
             rolling: BTreeMap::new(),
             load_spread: None,
             message: Some(message),
+            reason: None,
             certificate: None,
             verification: None,
             climb: None,

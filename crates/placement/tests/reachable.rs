@@ -156,3 +156,96 @@ fn flat_ground_far_from_the_origin_is_placed() {
         }
     }
 }
+
+/// The deepest point of a wheel's rim under the terrain, sampled finer than the placement's
+/// own check (720 points) and without its tolerance for vertical faces: the depth where every
+/// neighbour 1 mm around is under the surface too.
+fn rim_depth(terrain: &Terrain, w: &quasistatic_placement::WheelPlacement) -> f64 {
+    let axle = w.axle.normalize();
+    let u = axle.cross(&nalgebra::Vector3::z()).normalize();
+    let v = axle.cross(&u);
+    let mut deepest = 0.0f64;
+    for k in 0..720 {
+        let a = std::f64::consts::TAU * k as f64 / 720.0;
+        let p = w.centre + w.radius * (a.cos() * u + a.sin() * v);
+        let depth = [
+            (0.0, 0.0),
+            (1e-3, 0.0),
+            (-1e-3, 0.0),
+            (0.0, 1e-3),
+            (0.0, -1e-3),
+        ]
+        .iter()
+        .filter_map(|(dx, dy)| terrain.height(p.x + dx, p.y + dy).ok())
+        .fold(f64::INFINITY, f64::min)
+            - p.z;
+        if depth.is_finite() {
+            deepest = deepest.max(depth);
+        }
+    }
+    deepest
+}
+
+/// A rocker-bogie crossing a one-sided step at a heading, its wheels on one side passing
+/// the step's side wall at an angle (the rear wheels cross the wall's line, the front ones
+/// stay clear): 24 such positions were `placed` with a rim through the wall. Every position
+/// placed now has no rim point deeper than 2 mm in the terrain, by a check finer than the
+/// placement's own, and the positions against the wall are refused with the rim named.
+#[test]
+fn a_rocker_bogie_crossing_a_one_sided_step_at_a_heading_keeps_its_rims_outside() {
+    use quasistatic_placement::{PlaceFailure, Unreachable};
+    use quasistatic_terrain::TerrainKind;
+    let m = model("rocker_bogie");
+    let rover = Rover::new(&m).unwrap();
+    let r = rover.max_wheel_radius();
+    let (mut placed, mut refused) = (0, 0);
+    // The right wheels run at y = -0.35 m, the left at 0.35 m.
+    for (heading, y_max) in [(0.2, -0.37), (0.6, -0.37), (0.2, 0.31)] {
+        let step = Terrain::from_kind(
+            &TerrainKind::Step {
+                at: 0.0,
+                height: 1.5 * r,
+                y_min: None,
+                y_max: Some(y_max),
+            },
+            std::path::Path::new("."),
+        )
+        .unwrap();
+        let mut warm: Option<Placement> = None;
+        for k in 0..=80 {
+            let station = Station {
+                x: -1.0 + 0.025 * k as f64,
+                y: 0.0,
+                heading,
+            };
+            let what = format!("heading {heading}, y_max {y_max}, x = {}", station.x);
+            let start = warm.as_ref().map(|p| (&p.state, p.z));
+            let result = place(&m, &rover, &step, station, start);
+            if let Err(PlaceFailure::Unreachable {
+                reason: Unreachable::RimThrough { depth, .. },
+                ..
+            }) = &result
+            {
+                assert!(*depth > 1e-4, "{what}: refused for a rim {depth} m deep");
+                refused += 1;
+            }
+            warm = result.ok();
+            if let Some(p) = &warm {
+                placed += 1;
+                assert_reachable(p, &step, &what);
+                for w in &p.wheels {
+                    let depth = rim_depth(&step, w);
+                    assert!(
+                        depth < 2e-3,
+                        "{what}: {} rim {depth:.4} m in the step",
+                        w.contact
+                    );
+                }
+            }
+        }
+    }
+    // The crossings meet the wall (the class is exercised) and are mostly placeable (the
+    // check is not passed by refusing everything).
+    assert!(refused >= 20, "only {refused} positions against the wall");
+    assert!(placed > 120, "only {placed} of 243 positions placed");
+}

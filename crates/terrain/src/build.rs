@@ -214,7 +214,7 @@ fn profile(
         (Some(points), None) => (inline_profile(points, check)?, String::new(), "points"),
         (None, Some(file)) => {
             let path = base_dir.join(file);
-            let text = files::read_text(&path)?;
+            let text = check.table(file, &path)?;
             let name = path.display().to_string();
             let source = SourceText {
                 name: &name,
@@ -266,6 +266,24 @@ pub(crate) struct Check<'a> {
 }
 
 impl Check<'_> {
+    /// The text of the table `file` that the terrain names (at `path`): a table that cannot
+    /// be read is an error at the terrain's `file` field, so that it names the terrain file
+    /// and its line as well as the table.
+    fn table(&self, file: &str, path: &Path) -> Result<String, TerrainError> {
+        files::read_text(path).map_err(|e| match e {
+            TerrainError::Io { source, .. } => self.field(
+                "file",
+                format!(
+                    "cannot read the table `{file}` of the {} ({}): {source}",
+                    self.kind,
+                    path.display()
+                ),
+                "check the name: a table's path is relative to the terrain file's directory",
+            ),
+            other => other,
+        })
+    }
+
     /// An error about `field`, located at it when the kind came from a file or an argument.
     fn field(&self, field: &str, message: String, help: &str) -> TerrainError {
         match self.origin {
@@ -279,19 +297,15 @@ impl Check<'_> {
         }
     }
 
-    /// `value`, if finite.
+    /// `value`, if finite and within [`MAX_COORDINATE`](crate::MAX_COORDINATE).
     fn finite(&self, field: &str, value: f64) -> Result<f64, TerrainError> {
-        if value.is_finite() {
-            Ok(value)
-        } else {
-            Err(self.field(
+        match files::coordinate_problem(value) {
+            None => Ok(value),
+            Some(problem) => Err(self.field(
                 field,
-                format!(
-                    "`{field}` of the {} is {value}, not a finite number",
-                    self.kind
-                ),
-                "give a finite number in metres",
-            ))
+                format!("`{field}` of the {} is {problem}", self.kind),
+                "give a finite number in metres, at most 1e9 in magnitude",
+            )),
         }
     }
 
@@ -348,16 +362,16 @@ fn inline_profile(points: &[Pair], check: &Check) -> Result<Vec<[f64; 2]>, Terra
         ));
     }
     for (k, p) in points.iter().enumerate() {
-        if !(p.0[0].is_finite() && p.0[1].is_finite()) {
+        if let Some(problem) =
+            files::coordinate_problem(p.0[0]).or(files::coordinate_problem(p.0[1]))
+        {
             return Err(check.field(
                 "points",
                 format!(
-                    "point {} of the profile, ({}, {}), is not finite",
-                    k + 1,
-                    p.0[0],
-                    p.0[1]
+                    "a coordinate of point {} of the profile is {problem}",
+                    k + 1
                 ),
-                "give finite numbers",
+                "give finite numbers in metres, at most 1e9 in magnitude",
             ));
         }
     }
@@ -415,7 +429,7 @@ fn height_map(
     let (values, nx, ny, from) = match (file, heights) {
         (Some(file), None) => {
             let path = base_dir.join(file);
-            let text = files::read_text(&path)?;
+            let text = check.table(file, &path)?;
             let name = path.display().to_string();
             let source = SourceText {
                 name: &name,
@@ -499,16 +513,19 @@ fn inline_grid(rows: &[Vec<f64>], check: &Check) -> Result<(Vec<f64>, usize, usi
                 "a height map is rectangular: give every row the same number of values",
             ));
         }
-        if let Some(i) = row.iter().position(|v| !v.is_finite()) {
+        if let Some((i, problem)) = row
+            .iter()
+            .enumerate()
+            .find_map(|(i, v)| Some((i, files::coordinate_problem(*v)?)))
+        {
             return Err(check.field(
                 "heights",
                 format!(
-                    "value {} of row {} of the height map is {}, not a finite number",
+                    "value {} of row {} of the height map is {problem}",
                     i + 1,
-                    j + 1,
-                    row[i]
+                    j + 1
                 ),
-                "give finite heights in metres",
+                "give finite heights in metres, at most 1e9 in magnitude",
             ));
         }
         values.extend_from_slice(row);

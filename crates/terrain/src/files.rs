@@ -57,23 +57,38 @@ fn rows<'a>(text: &'a str) -> impl Iterator<Item = Row<'a>> {
     })
 }
 
-/// A field as a finite number, or an error naming the row, line and column.
+/// What is wrong with a coordinate or height `v`, if anything: not finite, or beyond
+/// [`MAX_COORDINATE`](crate::MAX_COORDINATE).
+pub(crate) fn coordinate_problem(v: f64) -> Option<String> {
+    if !v.is_finite() {
+        Some(format!("{v}, not a finite number"))
+    } else if v.abs() > crate::MAX_COORDINATE {
+        Some(format!(
+            "{v:e}, beyond the {:e} m a terrain may reach",
+            crate::MAX_COORDINATE
+        ))
+    } else {
+        None
+    }
+}
+
+/// A field as a finite number within [`MAX_COORDINATE`](crate::MAX_COORDINATE), or an error
+/// naming the row, line and column.
 fn number(
     source: &SourceText,
     row: &Row,
     (offset, field): (usize, &str),
 ) -> Result<f64, TerrainError> {
     match field.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        Ok(v) => Err(source.invalid_at(
-            offset,
-            field.len(),
-            format!(
-                "row {} has the value {v}, which is not a finite number",
-                row.number
-            ),
-            "give finite numbers",
-        )),
+        Ok(v) => match coordinate_problem(v) {
+            None => Ok(v),
+            Some(problem) => Err(source.invalid_at(
+                offset,
+                field.len(),
+                format!("row {} has the value {problem}", row.number),
+                "give finite numbers in metres, at most 1e9 in magnitude",
+            )),
+        },
         Err(_) => Err(source.invalid_at(
             offset,
             field.len(),

@@ -60,3 +60,8 @@ pub const MAX_PROFILE_POINTS: usize = 4_000_000;
 
 /// Most steps of a flight of stairs.
 pub const MAX_STAIRS: u64 = 10_000;
+
+/// Largest magnitude of a terrain coordinate or height, m (a million kilometres): far past
+/// any terrain, and far enough inside the range of `f64` that the placement's squares and
+/// sums of coordinates stay finite (a step of 1e308 m placed a wheel at a height of NaN).
+pub const MAX_COORDINATE: f64 = 1e9;

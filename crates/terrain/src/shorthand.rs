@@ -422,9 +422,8 @@ mod tests {
             parse("no/such/terrain.ron"),
             Err(TerrainError::Io { .. })
         ));
-        assert!(matches!(
-            parse("profile:no_such.csv"),
-            Err(TerrainError::Io { .. })
-        ));
+        // A table that cannot be read is named with the terrain that reads it.
+        let (message, _, _) = message_and_span("profile:no_such.csv");
+        assert!(message.starts_with("cannot read the table `no_such.csv` of the Profile"));
     }
 }

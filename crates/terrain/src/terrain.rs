@@ -221,15 +221,9 @@ mod tests {
             ("Flat()", "flat ground"),
             ("Flat(height: 0.25)", "flat ground at z = 0.25 m"),
             ("Step(at: 0.5, height: -0.1)", "drop of 0.1 m at x = 0.5 m"),
-            // Huge numbers in a short form, not 300 digits.
-            (
-                "Step(at: 1e300, height: 0.1)",
-                "step of 0.1 m at x = 1e300 m",
-            ),
-            (
-                "Step(at: 0, height: 1.25e30)",
-                "step of 1.25e30 m at x = 0 m",
-            ),
+            // Large numbers in a short form, not nine digits.
+            ("Step(at: 5e8, height: 0.1)", "step of 0.1 m at x = 5e8 m"),
+            ("Step(at: 0, height: 1.25e8)", "step of 1.25e8 m at x = 0 m"),
             (
                 "Step(at: 1, height: 0.1, y_min: 0, y_max: 1)",
                 "step of 0.1 m at x = 1 m for y in [0, 1] m",
@@ -285,6 +279,25 @@ mod tests {
         assert!(e.is_some_and(|e| e.to_string().contains("must be less than `y_max`")));
     }
 
+    /// Coordinates past 1e9 m are refused where they are given: a step of 1e308 m placed a
+    /// wheel at a height of NaN.
+    #[test]
+    fn coordinates_beyond_a_million_kilometres_are_refused() {
+        for text in [
+            "Terrain(kind: Step(at: 0.5, height: 1e308))",
+            "Terrain(kind: Ramp(at: -2e9, length: 1, rise: 0.1))",
+            "Terrain(kind: Profile(points: [(0, 0), (1, -1e10)]))",
+            "Terrain(kind: HeightMap(heights: [[0, 0], [0, 5e9]], spacing: [1, 1]))",
+        ] {
+            let e = kind(text).err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(
+                e.contains("beyond the 1e9 m a terrain may reach"),
+                "{text}: {e}"
+            );
+        }
+        assert!(kind("Terrain(kind: Flat(height: -9e8))").is_ok());
+    }
+
     #[test]
     fn profiles_and_grids_are_checked() {
         let e = kind("Terrain(kind: Profile(points: [(0, 0), (1, 0), (0.5, 0)]))").err();
@@ -305,6 +318,21 @@ mod tests {
         }));
         let e = kind("Terrain(kind: HeightMap(heights: [[0, 0]], spacing: [1, 1]))").err();
         assert!(e.is_some_and(|e| e.to_string().contains("smaller than 2 x 2")));
+    }
+
+    /// A table that cannot be read is an error at the `file` field of the terrain file that
+    /// names it (file, line, column), not only the table's path.
+    #[test]
+    fn a_missing_table_is_located_in_the_terrain_file() {
+        let text = "Terrain(\n  kind: HeightMap(file: \"nowhere.csv\", spacing: [1, 1]),\n)";
+        let e = Terrain::load_str(text, "map.ron", Path::new("/nonexistent")).err();
+        let location = e.as_ref().and_then(|e| e.location()).map(|l| l.to_string());
+        assert_eq!(location.as_deref(), Some("map.ron:2:19"));
+        let message = e.map(|e| e.to_string()).unwrap_or_default();
+        assert!(
+            message.contains("cannot read the table `nowhere.csv` of the HeightMap"),
+            "{message}"
+        );
     }
 
     #[test]

@@ -129,7 +129,12 @@ fn missing_and_malformed_csv_files_name_the_file_and_line() {
     let dir = scratch("csv");
     let missing = "Terrain(kind: Profile(file: \"nowhere.csv\"))";
     let e = Terrain::load_str(missing, "p.ron", &dir).unwrap_err();
-    assert!(matches!(e, TerrainError::Io { .. }), "{e}");
+    // Located at the terrain file's `file` field, naming the table.
+    assert_eq!(
+        e.location().map(|l| l.to_string()).as_deref(),
+        Some("p.ron:1:23"),
+        "{e}"
+    );
     assert!(e.to_string().contains("nowhere.csv"), "{e}");
 
     std::fs::write(dir.join("ragged.csv"), "# map\n0,0,0\n0,1,0\n0,0\n").unwrap();

@@ -125,6 +125,29 @@ pub fn numbers(text: &str) -> std::result::Result<String, String> {
     }
 }
 
+/// Ends the program on a usage error. clap's own message, but where the unexpected argument
+/// is a negative number (`--set pitch -0.1`, where `pitch=-0.1` was meant), clap's tip to
+/// write `-- -0` is wrong for this program: the message says where a negative number goes.
+pub fn usage_error(e: clap::Error, args: impl Iterator<Item = String>) -> std::process::ExitCode {
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    if e.kind() == ErrorKind::UnknownArgument
+        && let Some(ContextValue::String(found)) = e.get(ContextKind::InvalidArg)
+    {
+        // clap names only the short-flag part of `-0.1` (`-0`): find the whole token.
+        let number = args.filter(|a| a.starts_with(found.as_str())).find(|a| {
+            a.parse::<f64>()
+                .is_ok_and(|v| v < 0.0 || a.starts_with('-'))
+        });
+        if let Some(number) = number {
+            crate::out::error_line(format_args!(
+                "error: unexpected value '{number}': a negative number is the value of the option before it\n\n  tip: give it to its option, as `--step {number}` or `--step={number}`; `--set` and `--param` take NAME=VALUE, as `--set pitch={number}`\n\nFor more information, try '--help'."
+            ));
+            return std::process::ExitCode::from(2);
+        }
+    }
+    e.exit()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

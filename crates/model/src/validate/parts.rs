@@ -52,10 +52,7 @@ impl Validator<'_> {
                 let mut candidates: Vec<&str> = self.part_index.keys().copied().collect();
                 candidates.sort_unstable();
                 candidates.push("ground");
-                let help = match did_you_mean(name, candidates.iter().copied()) {
-                    Some(s) => format!("did you mean `{s}`?"),
-                    None => format!("the parts are: {}", candidates.join(", ")),
-                };
+                let help = self.part_suggestion(name, &candidates);
                 Err(self.invalid(
                     InvalidKind::UnknownName,
                     at,
@@ -63,6 +60,36 @@ impl Validator<'_> {
                     help,
                 ))
             }
+        }
+    }
+
+    /// The hint for an unknown part `name`. The nearest name by edit distance can be the
+    /// wrong one (`bogy` is one edit from `body`, two from `bogie`); a misspelt part name in
+    /// a joint usually leaves the meant part connected by no joint at all, so a close name
+    /// among those parts comes first, and the nearest overall is named beside it.
+    fn part_suggestion(&self, name: &str, candidates: &[&str]) -> String {
+        let joined = |part: &str| {
+            self.spec
+                .joints
+                .iter()
+                .any(|j| j.parts.0 == part || j.parts.1 == part)
+        };
+        let loose = |c: &str| {
+            let limit = (name.chars().count().max(c.chars().count()) / 2).max(1);
+            strsim::levenshtein(name, c) <= limit
+        };
+        let unjoined = candidates
+            .iter()
+            .copied()
+            .filter(|c| *c != "ground" && !joined(c) && loose(c))
+            .min_by_key(|c| strsim::levenshtein(name, c));
+        match (unjoined, did_you_mean(name, candidates.iter().copied())) {
+            (Some(u), Some(n)) if u != n => {
+                format!("did you mean `{u}`? no joint connects it yet (`{n}` is also close)")
+            }
+            (Some(u), _) => format!("did you mean `{u}`? no joint connects it yet"),
+            (None, Some(n)) => format!("did you mean `{n}`?"),
+            (None, None) => format!("the parts are: {}", candidates.join(", ")),
         }
     }
 

@@ -48,6 +48,27 @@ pub enum StageStatus {
     Failed,
 }
 
+impl StageStatus {
+    /// The status's word, as serialised (`solved`, `invalid`, `iteration_limit`, ...).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StageStatus::Solved => "solved",
+            StageStatus::Invalid => "invalid",
+            StageStatus::Infeasible => "infeasible",
+            StageStatus::Diverged => "diverged",
+            StageStatus::IterationLimit => "iteration_limit",
+            StageStatus::Skipped => "skipped",
+            StageStatus::Failed => "failed",
+        }
+    }
+}
+
+impl std::fmt::Display for StageStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
 /// What one stage reports.
 #[derive(Debug, Clone, Serialize)]
 #[non_exhaustive]
