@@ -578,9 +578,11 @@ pub struct RelaxArgs {
     /// Largest number of suggestions (1 to 50).
     #[arg(long, default_value_t = 3, allow_hyphen_values = true, value_parser = number::<usize>)]
     pub max: usize,
-    /// Write the relaxed model (suggestion --pick) to this file.
-    #[arg(long)]
-    pub write: Option<PathBuf>,
+    /// Write suggestion --pick into the model file itself (its comments and layout kept, each
+    /// change marked with a comment), or, with a FILE, into a new file (or over one with
+    /// --force).
+    #[arg(long, num_args = 0..=1, value_name = "FILE")]
+    pub write: Option<Option<PathBuf>>,
     /// Which suggestion --write writes, from 1.
     #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = number::<usize>)]
     pub pick: usize,

@@ -4,15 +4,15 @@ use crate::out::{Out, outln};
 use crate::{Common, Exit, files, load};
 use miette::{IntoDiagnostic, Result, miette};
 use quasistatic::mobility::MobilitySettings;
-use quasistatic::mobility::relax::{RULES, RelaxSettings, apply, check, suggest};
+use quasistatic::mobility::relax::{RULES, RelaxSettings, check, edit_source, suggest};
 use std::path::PathBuf;
 
 /// What `relax` was asked.
 pub struct Request {
     /// `--max`.
     pub max: usize,
-    /// `--write`.
-    pub write: Option<PathBuf>,
+    /// `--write [FILE]`: `Some(None)` writes into the model file itself.
+    pub write: Option<Option<PathBuf>>,
     /// `--pick` (1-based).
     pub pick: usize,
     /// `--force`.
@@ -63,23 +63,32 @@ pub fn relax(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
         ..RelaxSettings::default()
     };
     let report = suggest(model, &state, &settings).map_err(quasistatic::Error::from)?;
-    if let Some(path) = &r.write {
-        let Some(s) = report.suggestions.get(r.pick.saturating_sub(1)) else {
-            return Err(miette!(
-                help = "relax prints the suggestions; --pick chooses one of them, from 1",
-                "there is no suggestion {} to write (the model has {})",
-                r.pick,
-                report.suggestions.len()
-            ));
-        };
-        let text = apply(model, s)
-            .to_ron()
-            .map_err(|e| miette!("cannot write the relaxed model: {e}"))?;
-        files::write_all(std::slice::from_ref(path), r.force, |_, tmp| {
-            std::fs::write(tmp, &text).map_err(|e| e.to_string())
-        })
-        .map_err(crate::files::output_error)?;
-    }
+    let written = match &r.write {
+        Some(target) => {
+            let Some(s) = report.suggestions.get(r.pick.saturating_sub(1)) else {
+                return Err(miette!(
+                    help = "relax prints the suggestions; --pick chooses one of them, from 1",
+                    "there is no suggestion {} to write (the model has {})",
+                    r.pick,
+                    report.suggestions.len()
+                ));
+            };
+            // The model's own text with the changes in place: its comments, layout, name and
+            // description kept. Into the model file itself that is the request (no --force
+            // needed); another file follows the usual rules.
+            let text = edit_source(model, s).map_err(quasistatic::Error::from)?;
+            let (path, force) = match target {
+                Some(path) => (path.clone(), r.force),
+                None => (c.model.clone(), true),
+            };
+            files::write_all(std::slice::from_ref(&path), force, |_, tmp| {
+                std::fs::write(tmp, &text).map_err(|e| e.to_string())
+            })
+            .map_err(crate::files::output_error)?;
+            Some(path)
+        }
+        None => None,
+    };
     if c.format.json {
         let mut v = serde_json::to_value(&report).into_diagnostic()?;
         v["rules"] = serde_json::Value::from(RULES);
@@ -96,6 +105,10 @@ pub fn relax(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
     if !report.note.is_empty() {
         outln!(out, "{}", report.note);
     }
+    // Each cause (a loop's redundancy) is stated once, under the suggestions, and the
+    // changes refer to it by number: suggestions that free several joints of one loop share
+    // it.
+    let mut causes: Vec<&str> = Vec::new();
     for (k, s) in report.suggestions.iter().enumerate() {
         outln!(
             out,
@@ -106,21 +119,50 @@ pub fn relax(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
             s.states_checked
         );
         for ch in &s.changes {
+            let mut groups: Vec<(usize, Vec<&str>)> = Vec::new();
+            for r in &ch.reasons {
+                let n = match causes.iter().position(|c| *c == r.cause) {
+                    Some(n) => n,
+                    None => {
+                        causes.push(&r.cause);
+                        causes.len() - 1
+                    }
+                };
+                match groups.iter_mut().find(|(m, _)| *m == n) {
+                    Some((_, axes)) => axes.push(r.dof.name()),
+                    None => groups.push((n, vec![r.dof.name()])),
+                }
+            }
+            let why: Vec<String> = groups
+                .iter()
+                .map(|(n, axes)| format!("frees {} [{}]", axes.join(", "), n + 1))
+                .collect();
             outln!(
                 out,
                 "  {:<28} {} -> {}: {}",
                 ch.joint,
                 dofs(&ch.from),
                 dofs(&ch.to),
-                ch.explanation
+                why.join("; ")
             );
+        }
+    }
+    if !causes.is_empty() {
+        outln!(out, "why:");
+        for (n, cause) in causes.iter().enumerate() {
+            outln!(out, "  [{}] {cause}", n + 1);
         }
     }
     if !report.suggestions.is_empty() {
         outln!(out, "ranking: {RULES}");
     }
-    if let Some(path) = &r.write {
-        outln!(out, "wrote suggestion {} to {}", r.pick, path.display());
+    if let Some(path) = &written {
+        outln!(
+            out,
+            "wrote suggestion {} into {} (each change marked with a comment)",
+            r.pick,
+            path.display()
+        );
     }
     Ok(Exit::Success)
 }

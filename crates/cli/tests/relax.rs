@@ -91,3 +91,60 @@ fn an_isostatic_model_has_nothing_to_relax_and_bad_arguments_are_errors() {
     }
     assert!(!std::path::Path::new("/tmp/never.ron").exists());
 }
+
+/// `relax --write` without a file edits the model file itself: only the changed `dofs:` and
+/// `lateral:` values are replaced, each marked with a comment; every other line (comments,
+/// name, description, layout) is kept, and the result is isostatic.
+#[test]
+fn writing_in_place_keeps_the_file_and_marks_each_change() {
+    let dir = std::env::temp_dir().join(format!("qs-relax-in-place-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("rigid.ron");
+    let original = std::fs::read_to_string(model("shrimp_rigid")).unwrap();
+    std::fs::write(&path, &original).unwrap();
+    let p = path.to_str().unwrap();
+    let (code, stdout, stderr) = run(&["relax", p, "--write"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(stdout.contains("wrote suggestion 1 into"), "{stdout}");
+    let edited = std::fs::read_to_string(&path).unwrap();
+    let (old, new): (Vec<&str>, Vec<&str>) = original
+        .lines()
+        .zip(edited.lines())
+        .filter(|(a, b)| a != b)
+        .unzip();
+    assert_eq!(original.lines().count(), edited.lines().count());
+    assert!(!old.is_empty());
+    for (a, b) in old.iter().zip(&new) {
+        assert!(b.contains("/* relaxed by quasistatic relax: was "), "{b}");
+        assert!(
+            a.contains("dofs:") || a.contains("lateral:"),
+            "an unrelated line changed: {a}"
+        );
+    }
+    // The comments at the top and the name are the designer's still.
+    assert_eq!(original.lines().next(), edited.lines().next());
+    assert!(edited.contains("name: \"ShrimpRigid\""));
+    let (code, stdout, stderr) = run(&["relax", "--check", p]);
+    assert_eq!(code, Some(0), "{stdout}{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The human output states each loop's redundancy once, numbered, and the changes refer to
+/// it.
+#[test]
+fn each_cause_is_stated_once() {
+    let (code, stdout, _) = run(&["relax", &model("shrimp_rigid"), "--max", "3"]);
+    assert_eq!(code, Some(0));
+    let why = stdout.split("why:\n").nth(1).expect("a why section");
+    let causes: Vec<&str> = why.lines().take_while(|l| l.starts_with("  [")).collect();
+    assert!(causes.len() >= 3, "{stdout}");
+    for c in &causes {
+        let sentence = c.split("] ").nth(1).unwrap();
+        assert_eq!(
+            stdout.matches(sentence).count(),
+            1,
+            "{sentence} is repeated"
+        );
+    }
+    assert!(stdout.contains("frees Rx, Rz [1]"), "{stdout}");
+}

@@ -58,6 +58,14 @@ pub enum MobilityError {
         /// What it must be.
         expected: &'static str,
     },
+    /// `relax --write` could not edit the model's text for a suggestion.
+    #[error("cannot write the suggestion into the model's text at `{item}`: {reason}")]
+    Edit {
+        /// The joint, contact or model.
+        item: String,
+        /// Why.
+        reason: &'static str,
+    },
     /// The structured rank analysis met a broken internal invariant (a bug: please report it
     /// with the model).
     #[error("internal error in the structured rank analysis: {0}")]

@@ -19,6 +19,9 @@ use quasistatic_model::schema::{DofSpec, ModelFile};
 use quasistatic_model::{Dof, JointDofs, Model, PoseEvaluator, State};
 use serde::Serialize;
 
+mod edit;
+pub use edit::edit_source;
+
 /// How the suggestions are ranked, in words (also printed by the command line).
 pub const RULES: &str = "suggestions with the fewest joints changed first, then the fewest added translations; each is built from rotations of pins first, then wheels' lateral translations (or these first, in a second family), then translations of pins, a joint already changed before a new one and the left or right twin of a changed joint next (symmetry kept); joints with a motor or a spring are left alone; each further suggestion of a family avoids the first joint of the ones before";
 
@@ -31,8 +34,26 @@ pub struct Relaxation {
     pub from: Vec<Dof>,
     /// Its free axes after.
     pub to: Vec<Dof>,
-    /// Which redundancy the change removes.
+    /// Which redundancy the change removes, in one line (the `reasons` joined).
     pub explanation: String,
+    /// Per freed axis, the redundancy it removes: suggestions that free several joints of one
+    /// loop share the loop's cause, which a report states once.
+    pub reasons: Vec<Reason>,
+}
+
+/// Why freeing one axis removes a redundancy.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Reason {
+    /// The freed axis.
+    pub dof: Dof,
+    /// The redundancy, in words (the same sentence for every joint of one loop).
+    pub cause: String,
+}
+
+impl std::fmt::Display for Reason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "frees {}: {}", self.dof.name(), self.cause)
+    }
 }
 
 /// A set of changes that makes the model isostatic.
@@ -314,13 +335,14 @@ pub fn random_states(model: &Model, n: usize, seed: u64) -> Vec<State> {
 /// Why freeing `c` removes a redundancy, in words: the smallest kinematic loop through its
 /// joint (planar or with parallel geometry), or the loop through the ground that the wheel
 /// contacts close.
-fn explain(model: &Model, pose: &quasistatic_model::Pose, c: &Candidate) -> String {
-    let what = if model.joints()[c.joint].contact.is_some() {
-        return format!(
-            "frees {}: the wheels' lateral forces held the rover's sideways motion more than once, so one was undetermined",
-            c.dof.name()
+fn explain(model: &Model, pose: &quasistatic_model::Pose, c: &Candidate) -> Reason {
+    let reason = |cause: String| Reason { dof: c.dof, cause };
+    if model.joints()[c.joint].contact.is_some() {
+        return reason(
+            "the wheels' lateral forces held the rover's sideways motion more than once, so one was undetermined".into(),
         );
-    } else if c.dof.is_rotation() {
+    }
+    let what = if c.dof.is_rotation() {
         format!("the moment about {}", &c.dof.name()[1..])
     } else {
         format!("the force along {}", &c.dof.name()[1..])
@@ -334,10 +356,9 @@ fn explain(model: &Model, pose: &quasistatic_model::Pose, c: &Candidate) -> Stri
         .filter(|l| l.contains(&j))
         .min_by_key(|l| l.len());
     let Some(lp) = smallest else {
-        return format!(
-            "frees {}: {what} at this joint was constrained again through the ground by the wheel contacts",
-            c.dof.name()
-        );
+        return reason(format!(
+            "{what} at this joint was constrained again through the ground by the wheel contacts"
+        ));
     };
     let names: Vec<&str> = lp
         .iter()
@@ -353,17 +374,15 @@ fn explain(model: &Model, pose: &quasistatic_model::Pose, c: &Candidate) -> Stri
         }
     });
     if out_of_plane {
-        format!(
-            "frees {}: the loop {} is planar, so built in space its out-of-plane constraints repeat; this removes one of them ({what})",
-            c.dof.name(),
+        reason(format!(
+            "the loop {} is planar, so built in space its out-of-plane constraints repeat (each freed axis removes one)",
             names.join(" - ")
-        )
+        ))
     } else {
-        format!(
-            "frees {}: the loop {} constrains {what} twice (its geometry makes the constraints dependent, as in a parallelogram)",
-            c.dof.name(),
+        reason(format!(
+            "the loop {} constrains {what} twice (its geometry makes the constraints dependent, as in a parallelogram)",
             names.join(" - ")
-        )
+        ))
     }
 }
 
@@ -413,16 +432,21 @@ fn describe(
         .iter()
         .map(|(j, dofs)| {
             let joint = &model.joints()[*j];
+            let reasons: Vec<Reason> = chosen
+                .iter()
+                .filter(|c| c.joint == *j)
+                .map(|c| explain(model, pose, c))
+                .collect();
             Relaxation {
                 joint: joint.name.clone(),
                 from: joint.dofs.free().collect(),
                 to: dofs.free().collect(),
-                explanation: chosen
+                explanation: reasons
                     .iter()
-                    .filter(|c| c.joint == *j)
-                    .map(|c| explain(model, pose, c))
+                    .map(Reason::to_string)
                     .collect::<Vec<_>>()
                     .join("; "),
+                reasons,
             }
         })
         .collect()
