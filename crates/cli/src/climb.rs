@@ -162,20 +162,21 @@ fn quasistatic_plot_sample(
         title: format!("{}: climbing envelope", report.model),
         x_label: format!("obstacle height [m] (wheel radius {} m)", report.radius),
         y_label: "friction to climb max sqrt(T_i^2 + L_i^2)/N_i".into(),
-        strategies: chains
+        curves: chains
             .iter()
             .map(|quasistatic::NamedChain { name, .. }| {
-                (
-                    name.clone(),
-                    report
-                        .heights
-                        .iter()
-                        .map(|h| (h.height, h.required_mu[name]))
-                        .collect(),
-                )
+                let points = report
+                    .heights
+                    .iter()
+                    .map(|h| (h.height, h.required_mu[name]))
+                    .collect();
+                crate::plot::Curve::new(name.clone(), points, |i| {
+                    report.heights[i].failure.get(name).cloned().flatten()
+                })
             })
             .collect(),
         events: Vec::new(),
         profile: Vec::new(),
+        features: Vec::new(),
     }
 }

@@ -40,20 +40,35 @@ pub struct Request<'a> {
 }
 
 /// A model's curve for the plot: the friction the followed chain needs, along the path or
-/// against the height.
-fn curve(rover: &Compared, chain: &str) -> Vec<crate::plot::Sample> {
+/// against the height, each end with its reason where the report gives one.
+fn curve(rover: &Compared, chain: &str) -> crate::plot::Curve {
+    let name = rover.model.clone();
     match &rover.answer {
-        Answer::Traverse(rep) => rep
-            .positions
-            .iter()
-            .map(|q| (q.s, q.strategies.get(chain).and_then(|s| s.passing_mu())))
-            .collect(),
-        Answer::Climb(c) => c
-            .heights
-            .iter()
-            .map(|h| (h.height, h.required_mu.get(chain).copied().flatten()))
-            .collect(),
-        _ => Vec::new(),
+        Answer::Traverse(rep) => {
+            let points = rep
+                .positions
+                .iter()
+                .map(|q| (q.s, q.strategies.get(chain).and_then(|s| s.passing_mu())))
+                .collect();
+            crate::plot::Curve::new(name, points, |i| {
+                let q = &rep.positions[i];
+                match q.strategies.get(chain) {
+                    Some(s) => s.message.clone().or_else(|| Some(s.status.as_str().into())),
+                    None => q.message.clone().or_else(|| Some(q.status.to_string())),
+                }
+            })
+        }
+        Answer::Climb(c) => {
+            let points = c
+                .heights
+                .iter()
+                .map(|h| (h.height, h.required_mu.get(chain).copied().flatten()))
+                .collect();
+            crate::plot::Curve::new(name, points, |i| {
+                c.heights[i].failure.get(chain).cloned().flatten()
+            })
+        }
+        _ => crate::plot::Curve::new(name, Vec::new(), |_| None),
     }
 }
 
@@ -113,11 +128,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             (c.model.clone(), values)
         })
         .collect();
-    let curves: Vec<(String, Vec<crate::plot::Sample>)> = report
-        .rovers
-        .iter()
-        .map(|c| (c.model.clone(), curve(c, &chain)))
-        .collect();
+    let curves: Vec<crate::plot::Curve> = report.rovers.iter().map(|c| curve(c, &chain)).collect();
     if let Some(prefix) = r.plot {
         let sample = crate::plot::PathSample {
             title: match r.terrain {
@@ -130,9 +141,10 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
                 "step height [m]".into()
             },
             y_label: "required friction max |T_i|/N_i".into(),
-            strategies: curves,
+            curves,
             events: Vec::new(),
             profile: Vec::new(),
+            features: Vec::new(),
         };
         let mut svg = prefix.as_os_str().to_owned();
         svg.push(".svg");

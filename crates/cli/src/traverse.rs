@@ -3,8 +3,10 @@
 use crate::out::{Out, outln};
 use crate::{Common, Exit, load};
 use miette::{IntoDiagnostic, Result, miette};
-use quasistatic::placement::{NamedChain, PositionReport, Rover, TraverseReport};
+use quasistatic::placement::{NamedChain, PositionReport, TraverseReport};
 use quasistatic::terrain::Terrain;
+
+mod pictures;
 
 /// Where the rover goes: the terrain argument and the station's lateral offset and heading.
 pub struct Path<'a> {
@@ -100,24 +102,18 @@ pub fn traverse(
     }
     if let Some(prefix) = files.plot {
         let terrain = terrain_of(path.terrain)?;
-        draw_path(&report, &terrain, path.y, prefix, files.force)?;
+        pictures::draw_path(&report, &terrain, path.y, prefix, files.force)?;
         if let Some(views) = &views {
             let (p, _) = load(c)?;
-            draw_views(
-                &report,
-                p.model(),
-                &terrain,
-                path.y,
-                views,
-                prefix,
-                files.force,
-            )?;
+            let drawing = pictures::Drawing::new(p.model(), path.y, path.heading)?;
+            pictures::draw_views(&report, &drawing, &terrain, views, prefix, files.force)?;
         }
     }
     if let Some(gif) = files.animate {
         let terrain = terrain_of(path.terrain)?;
         let (p, _) = load(c)?;
-        animate(&report, p.model(), &terrain, path.y, gif, files.force)?;
+        let drawing = pictures::Drawing::new(p.model(), path.y, path.heading)?;
+        pictures::animate(&report, &drawing, &terrain, gif, files.force)?;
     }
     if c.format.json {
         out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
@@ -185,108 +181,6 @@ fn appended(prefix: &std::path::Path, ext: &str) -> std::path::PathBuf {
     s.into()
 }
 
-/// The terrain's profile between `lo` and `hi` at lateral `y`.
-fn profile(terrain: &Terrain, y: f64, lo: f64, hi: f64) -> Vec<(f64, f64)> {
-    if !(hi > lo) {
-        return Vec::new();
-    }
-    (0..=400)
-        .filter_map(|i| {
-            let x = lo + (hi - lo) * i as f64 / 400.0;
-            terrain.height(x, y).ok().map(|z| (x, z))
-        })
-        .collect()
-}
-
-/// A part's outline in the side view: its joints in order of angle round their centre, closed
-/// (two joints: the link between them).
-fn outline(mut points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
-    if points.len() < 3 {
-        return points;
-    }
-    let n = points.len() as f64;
-    let (cx, cz) = points
-        .iter()
-        .fold((0.0, 0.0), |(a, b), (x, z)| (a + x / n, b + z / n));
-    points.sort_by(|a, b| {
-        (a.1 - cz)
-            .atan2(a.0 - cx)
-            .total_cmp(&(b.1 - cz).atan2(b.0 - cx))
-    });
-    points.push(points[0]);
-    points
-}
-
-/// The side view of position `p`.
-fn view_sample(
-    r: &TraverseReport,
-    p: &PositionReport,
-    model: &quasistatic::model::Model,
-    rover: &quasistatic::placement::Rover,
-    terrain: &Terrain,
-    y: f64,
-) -> crate::plot::ViewSample {
-    let xz = |v: &[f64]| {
-        if v.len() == 3 {
-            (v[0], v[2])
-        } else {
-            (v[0], v[1])
-        }
-    };
-    let links = model
-        .parts()
-        .iter()
-        .enumerate()
-        .map(|(k, _)| {
-            model
-                .joints()
-                .iter()
-                .filter(|j| {
-                    j.contact.is_none()
-                        && (j.parent.part().map(|x| x.0) == Some(k)
-                            || j.child.part().map(|x| x.0) == Some(k))
-                })
-                .filter_map(|j| p.joints.get(&j.name).map(|o| xz(&o.origin)))
-                .collect::<Vec<_>>()
-        })
-        .filter(|l| l.len() >= 2)
-        .map(outline)
-        .collect();
-    let strategy = p.strategies.get("exact").or_else(|| {
-        p.strategies
-            .values()
-            .find(|s| s.status == quasistatic::placement::StrategyStatus::Solved)
-    });
-    let mut wheels = Vec::new();
-    let mut forces = Vec::new();
-    for w in rover.wheels() {
-        let Some(c) = p.contacts.get(&w.contact) else {
-            continue;
-        };
-        let (cx, cz) = xz(&c.centre);
-        let (px, pz) = xz(&c.point);
-        wheels.push(((cx, cz), w.radius, c.lifted));
-        if let Some(st) = strategy {
-            let n = st.normals.get(&w.contact).copied().unwrap_or(0.0);
-            let t = st.tractions.get(&w.contact).copied().unwrap_or(0.0);
-            let len = ((cx - px).powi(2) + (cz - pz).powi(2)).sqrt().max(1e-12);
-            let (nx, nz) = ((cx - px) / len, (cz - pz) / len);
-            forces.push(((px, pz), (n * nx + t * nz, n * nz - t * nx)));
-        }
-    }
-    let (lo, hi) = wheels.iter().fold(
-        (f64::INFINITY, f64::NEG_INFINITY),
-        |(a, b), ((x, _), r, _)| (a.min(x - 3.0 * r), b.max(x + 3.0 * r)),
-    );
-    crate::plot::ViewSample {
-        title: format!("{} at s = {:.3} m ({})", r.model, p.s, p.status),
-        links,
-        wheels,
-        forces,
-        profile: profile(terrain, y, lo, hi),
-    }
-}
-
 /// The stations of `--view` (a comma list), each a number on the path from `from` to `to`:
 /// NaN, an infinity or a station far off the path would be drawn at the nearest position
 /// under its own name.
@@ -309,153 +203,6 @@ fn view_stations(list: &str, from: f64, to: f64) -> Result<Vec<(&str, f64)>> {
         views.push((item, s));
     }
     Ok(views)
-}
-
-/// Side views at the positions nearest the `views` stations (PREFIX_view_S.svg, .png).
-fn draw_views(
-    r: &TraverseReport,
-    model: &quasistatic::model::Model,
-    terrain: &Terrain,
-    y: f64,
-    views: &[(&str, f64)],
-    prefix: &std::path::Path,
-    force: bool,
-) -> Result<()> {
-    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
-    for &(item, s) in views {
-        let Some(p) = r
-            .positions
-            .iter()
-            .filter(|p| !p.contacts.is_empty())
-            .min_by(|a, b| (a.s - s).abs().total_cmp(&(b.s - s).abs()))
-        else {
-            return Err(miette!("no placed position to draw at s = {s}"));
-        };
-        let sample = view_sample(r, p, model, &rover, terrain, y);
-        let base = prefix.with_file_name(format!(
-            "{}_view_{}",
-            prefix
-                .file_name()
-                .and_then(|n| n.to_str())
-                .unwrap_or("view"),
-            item
-        ));
-        let targets = [appended(&base, "svg"), appended(&base, "png")];
-        crate::files::write_all(&targets, force, |_, tmp| {
-            crate::plot::render_view(&sample, tmp)
-        })
-        .map_err(crate::files::output_error)?;
-    }
-    Ok(())
-}
-
-/// Largest number of frames of an animation: longer sweeps are subsampled.
-const MAX_FRAMES: usize = 200;
-
-/// An animated GIF of the whole traversal (every placed position, at most [`MAX_FRAMES`]).
-fn animate(
-    r: &TraverseReport,
-    model: &quasistatic::model::Model,
-    terrain: &Terrain,
-    y: f64,
-    file: &std::path::Path,
-    force: bool,
-) -> Result<()> {
-    let rover = Rover::new(model).map_err(quasistatic::Error::from)?;
-    let placed: Vec<&PositionReport> = r
-        .positions
-        .iter()
-        .filter(|p| !p.contacts.is_empty())
-        .collect();
-    if placed.is_empty() {
-        return Err(miette!("no placed position to animate"));
-    }
-    let every = placed.len().div_ceil(MAX_FRAMES);
-    let frames: Vec<crate::plot::ViewSample> = placed
-        .iter()
-        .step_by(every)
-        .map(|p| view_sample(r, p, model, &rover, terrain, y))
-        .collect();
-    crate::files::write_all(&[file.to_path_buf()], force, |_, tmp| {
-        crate::plot::render_animation(&frames, tmp, 80)
-    })
-    .map_err(crate::files::output_error)
-}
-
-/// Draws the required friction along the path (PREFIX.svg, PREFIX.png).
-fn draw_path(
-    r: &TraverseReport,
-    terrain: &Terrain,
-    y: f64,
-    prefix: &std::path::Path,
-    force: bool,
-) -> Result<()> {
-    let strategies = r
-        .summary
-        .required_mu
-        .keys()
-        .map(|name| {
-            let points = r
-                .positions
-                .iter()
-                .map(|p| (p.s, p.strategies.get(name).and_then(|s| s.required_mu)))
-                .collect();
-            (name.clone(), points)
-        })
-        .collect();
-    let events: Vec<f64> = r
-        .positions
-        .iter()
-        .filter(|p| !p.events.is_empty())
-        .map(|p| p.s)
-        .collect();
-    // The profile under every wheel along the path: from the rearmost to the foremost contact.
-    let xs = r
-        .positions
-        .iter()
-        .flat_map(|p| p.contacts.values().map(|c| c.point[0]));
-    let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-        (a.min(x), b.max(x))
-    });
-    let profile = profile(terrain, y, lo, hi);
-    let margins: Vec<(f64, Option<f64>)> = r
-        .positions
-        .iter()
-        .map(|p| (p.s, p.stability.as_ref().map(|s| s.static_margin)))
-        .collect();
-    let stability = crate::plot::PathSample {
-        title: format!("{} on {}: static stability margin", r.model, r.terrain),
-        x_label: "station s (root x) [m]".into(),
-        y_label: "static stability margin [m]".into(),
-        strategies: vec![("static margin".into(), margins)],
-        events: events.clone(),
-        profile: Vec::new(),
-    };
-    let sample = crate::plot::PathSample {
-        title: format!("{} on {}", r.model, r.terrain),
-        x_label: "station s (root x) [m]".into(),
-        y_label: "required friction max |T_i|/N_i".into(),
-        strategies,
-        events,
-        profile,
-    };
-    let stab = prefix.with_file_name(format!(
-        "{}_stability",
-        prefix
-            .file_name()
-            .and_then(|n| n.to_str())
-            .unwrap_or("path")
-    ));
-    let targets = [
-        appended(prefix, "svg"),
-        appended(prefix, "png"),
-        appended(&stab, "svg"),
-        appended(&stab, "png"),
-    ];
-    crate::files::write_all(&targets, force, |k, tmp| {
-        crate::plot::render_path(if k < 2 { &sample } else { &stability }, tmp)
-    })
-    .map_err(crate::files::output_error)
 }
 
 /// The traversal as a tidy table: one row per position.

@@ -3,13 +3,22 @@
 //! `section`), and the required friction along a traversal (`path`), as SVG or PNG; this module
 //! holds the shared font, output, axis and legend code.
 
+mod animation;
+mod axis;
+mod geometry;
 mod map;
 mod path;
 mod section;
 mod view;
 
-pub use path::{PathSample, Sample};
-pub use view::ViewSample;
+#[cfg(test)]
+mod checks;
+#[cfg(test)]
+#[path = "../../tests/common/svg.rs"]
+pub(crate) mod svg;
+
+pub use path::{Curve, PathSample};
+pub use view::{ViewPanel, ViewPart, ViewSample, ViewWheel};
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -72,21 +81,17 @@ pub fn render_view(sample: &ViewSample, path: &Path) -> Result<(), String> {
 }
 
 /// Renders `frames` as an animated GIF, `delay_ms` between frames, all on one frame of
-/// reference.
-pub fn render_animation(frames: &[ViewSample], path: &Path, delay_ms: u32) -> Result<(), String> {
+/// reference; the frames are rendered in parallel, and `tick` is called once per frame
+/// rendered (from any thread).
+pub fn render_animation(
+    frames: &[ViewSample],
+    path: &Path,
+    delay_ms: u32,
+    tick: &(dyn Fn() + Sync),
+) -> Result<(), String> {
     ensure_font()?;
     let views = view::common_views(frames)?;
-    let Some(first) = views.first() else {
-        return Err("the animation has no frame".into());
-    };
-    let root = BitMapBackend::gif(path, first.size(), delay_ms)
-        .map_err(draw_err)?
-        .into_drawing_area();
-    for v in &views {
-        v.draw(&root)?;
-        root.present().map_err(draw_err)?;
-    }
-    Ok(())
+    animation::write_gif(&views, path, delay_ms, tick)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -130,16 +135,37 @@ fn draw_err<E: std::fmt::Display>(e: E) -> String {
     format!("plotting failed: {e}")
 }
 
-/// Draws polylines in data coordinates, all in one style.
+/// Draws polylines in data coordinates, all in one style, each clipped to the chart's range
+/// (plotters would clamp the points outside onto the border instead).
 fn draw_paths<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     paths: Vec<Vec<(f64, f64)>>,
     style: ShapeStyle,
 ) -> Result<(), String> {
+    let (x, y) = (chart.x_range(), chart.y_range());
+    let pieces = paths
+        .iter()
+        .flat_map(|p| geometry::clip_to_box(p, (x.start, x.end), (y.start, y.end)));
     chart
-        .draw_series(paths.into_iter().map(|p| PathElement::new(p, style)))
+        .draw_series(pieces.map(|p| PathElement::new(p, style)))
         .map_err(draw_err)?;
     Ok(())
+}
+
+/// The colour of the frame drawn round every chart's plotting area (the tests find the
+/// plotting area by it).
+pub(crate) const FRAME: RGBColor = RGBColor(90, 90, 90);
+
+/// Draws the frame round the chart's plotting area.
+fn draw_frame<DB: DrawingBackend>(chart: &mut Chart<'_, DB>) -> Result<(), String> {
+    let (x, y) = (chart.x_range(), chart.y_range());
+    chart
+        .plotting_area()
+        .draw(&Rectangle::new(
+            [(x.start, y.end), (x.end, y.start)],
+            FRAME.stroke_width(1),
+        ))
+        .map_err(draw_err)
 }
 
 /// Something that can be drawn onto any plotters backend.

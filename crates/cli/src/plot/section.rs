@@ -36,6 +36,8 @@ pub(super) struct SectionPicture<'a> {
     y: (f64, f64),
     /// The optimum if its x is inside the chart.
     optimum_in_view: Option<(f64, f64, f64)>,
+    /// The largest finite ratio, where it is above the chart (the curves are cut there).
+    cut_peak: Option<f64>,
 }
 
 impl<'a> SectionPicture<'a> {
@@ -74,7 +76,14 @@ impl<'a> SectionPicture<'a> {
                 .map_or(1.0, |m| 2.0 * m),
         };
         let optimum_in_view = s.optimum.filter(|(ox, _, _)| (x.0..=x.1).contains(ox));
+        let cut_peak = super::axis::peak(
+            s.section
+                .iter()
+                .flat_map(|(_, ratios)| ratios.iter().map(|r| r.1)),
+        )
+        .filter(|p| *p > y_hi);
         Ok(Self {
+            cut_peak,
             s,
             names,
             max_line,
@@ -98,6 +107,18 @@ impl<'a> SectionPicture<'a> {
                 line_icon(p, MAX_COLOR.stroke_width(MAX_WIDTH))
             })?;
         }
+        if let Some(peak) = self.cut_peak {
+            let label = format!(
+                "cut at {} (the ratios rise to {} as some N_i falls to 0)",
+                fmt_num(self.y.1),
+                fmt_num(peak)
+            );
+            legend.entry(label, |p| {
+                let c = ICON_W / 2;
+                EmptyElement::at(p)
+                    + PathElement::new(vec![(c - 6, 4), (c, -4), (c + 6, 4)], BLACK.stroke_width(2))
+            })?;
+        }
         if let Some((ox, _, of)) = self.optimum_in_view {
             let dash =
                 |a: i32, b: i32| PathElement::new(vec![(a, 0), (b, 0)], OPTIMUM.stroke_width(2));
@@ -117,9 +138,8 @@ impl<'a> SectionPicture<'a> {
     /// The max (= f) as a broad band underneath, so the active wheel's line stays visible,
     /// then one line per wheel.
     fn draw_lines<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>) -> Result<(), String> {
-        let (y_lo, y_hi) = self.y;
         if !self.names.is_empty() {
-            let band = clip_polyline(&self.max_line, y_lo, y_hi);
+            let band = vec![self.max_line.clone()];
             draw_paths(chart, band, MAX_COLOR.stroke_width(MAX_WIDTH))?;
         }
         for i in 0..self.names.len() {
@@ -130,7 +150,7 @@ impl<'a> SectionPicture<'a> {
                 .map(|(x, ratios)| (*x, ratios.get(i).map_or(f64::NAN, |r| r.1)))
                 .collect();
             let style = wheel_colour(i).stroke_width(2);
-            draw_paths(chart, clip_polyline(&points, y_lo, y_hi), style)?;
+            draw_paths(chart, vec![points], style)?;
         }
         Ok(())
     }
@@ -184,7 +204,9 @@ fn wheel_colour(i: usize) -> RGBColor {
 impl Picture for SectionPicture<'_> {
     fn legend_entries(&self) -> usize {
         let n = self.names.len();
-        n + usize::from(n > 0) + usize::from(self.optimum_in_view.is_some())
+        n + usize::from(n > 0)
+            + usize::from(self.optimum_in_view.is_some())
+            + usize::from(self.cut_peak.is_some())
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -253,85 +275,4 @@ fn validate_section(sample: &SpaceSample) -> Result<(), String> {
         return Err("cross-section x values must be increasing".to_string());
     }
     Ok(())
-}
-
-/// Splits a polyline into runs of finite points and clips them to `lo <= y <= hi`; kept
-/// because plotters clamps each point to the plotting area, which bends a line along the
-/// border instead of cutting it there.
-fn clip_polyline(points: &[(f64, f64)], lo: f64, hi: f64) -> Vec<Vec<(f64, f64)>> {
-    fn flush(cur: &mut Vec<(f64, f64)>, out: &mut Vec<Vec<(f64, f64)>>) {
-        if cur.len() >= 2 {
-            out.push(std::mem::take(cur));
-        } else {
-            cur.clear();
-        }
-    }
-    let mut out = Vec::new();
-    let mut cur: Vec<(f64, f64)> = Vec::new();
-    let mut prev: Option<(f64, f64)> = None;
-    for &(x, y) in points {
-        if !(x.is_finite() && y.is_finite()) {
-            flush(&mut cur, &mut out);
-            prev = None;
-            continue;
-        }
-        match prev {
-            None => {
-                if (lo..=hi).contains(&y) {
-                    cur.push((x, y));
-                }
-            }
-            Some((px, py)) => {
-                let range = if y == py {
-                    (lo..=hi).contains(&y).then_some((0.0, 1.0))
-                } else {
-                    let ta = (lo - py) / (y - py);
-                    let tb = (hi - py) / (y - py);
-                    let t0 = ta.min(tb).max(0.0);
-                    let t1 = ta.max(tb).min(1.0);
-                    (t0 <= t1).then_some((t0, t1))
-                };
-                match range {
-                    Some((t0, t1)) => {
-                        let at = |t: f64| (px + t * (x - px), py + t * (y - py));
-                        if t0 > 0.0 || cur.is_empty() {
-                            flush(&mut cur, &mut out);
-                            cur.push(at(t0));
-                        }
-                        cur.push(at(t1));
-                        if t1 < 1.0 {
-                            flush(&mut cur, &mut out);
-                        }
-                    }
-                    None => flush(&mut cur, &mut out),
-                }
-            }
-        }
-        prev = Some((x, y));
-    }
-    flush(&mut cur, &mut out);
-    out
-}
-
-#[cfg(test)]
-#[allow(clippy::unwrap_used, clippy::expect_used)]
-mod tests {
-    use super::clip_polyline;
-
-    #[test]
-    fn plot_clip_polyline_gaps_and_bounds() {
-        let pts = [
-            (0.0, 0.5),
-            (1.0, 1.5),
-            (2.0, 0.5),
-            (3.0, f64::NAN),
-            (4.0, 0.2),
-            (5.0, 0.4),
-        ];
-        let runs = clip_polyline(&pts, 0.0, 1.0);
-        assert_eq!(runs.len(), 3);
-        assert_eq!(runs[0], vec![(0.0, 0.5), (0.5, 1.0)]);
-        assert_eq!(runs[1], vec![(1.5, 1.0), (2.0, 0.5)]);
-        assert_eq!(runs[2], vec![(4.0, 0.2), (5.0, 0.4)]);
-    }
 }

@@ -2,6 +2,8 @@
 
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
+pub mod svg;
+
 use serde_json::Value;
 use std::process::Command;
 
