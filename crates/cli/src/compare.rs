@@ -6,6 +6,7 @@ use crate::{Exit, table};
 use miette::{IntoDiagnostic, Result, miette};
 use quasistatic::capability::sweep::{Metric, Value};
 use quasistatic::capability::{ClimbSettings, Obstacle};
+use quasistatic::placement::StrategyStatus;
 use quasistatic::terrain::Terrain;
 use quasistatic::{Answer, Compared, Pipeline};
 use std::collections::BTreeMap;
@@ -53,8 +54,16 @@ fn curve(rover: &Compared, chain: &str) -> crate::plot::Curve {
             crate::plot::Curve::new(name, points, |i| {
                 let q = &rep.positions[i];
                 match q.strategies.get(chain) {
-                    Some(s) => s.message.clone().or_else(|| Some(s.status.as_str().into())),
-                    None => q.message.clone().or_else(|| Some(q.status.to_string())),
+                    Some(s) => {
+                        // Solved to hold still, the climbing configuration failed.
+                        let s = match &s.climb {
+                            Some(c) if s.status == StrategyStatus::Solved => c,
+                            _ => s,
+                        };
+                        let status = s.status.as_str().replace('_', " ");
+                        Some(s.message.clone().unwrap_or(status))
+                    }
+                    None => Some(q.message.clone().unwrap_or_else(|| q.status.to_string())),
                 }
             })
         }

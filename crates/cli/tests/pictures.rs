@@ -77,11 +77,12 @@ fn assert_view_reads(svg: &Svg) {
     }
 }
 
-/// The x of the vertical jumps of a polyline (a step's face).
+/// The x of the steep jumps of a polyline (a step's face, between two samples of the
+/// profile a few pixels apart).
 fn jumps(p: &[Px]) -> Vec<f64> {
     p.windows(2)
-        .filter(|w| (w[0].0 - w[1].0).abs() <= 1.0 && (w[0].1 - w[1].1).abs() > 5.0)
-        .map(|w| w[0].0)
+        .filter(|w| (w[0].0 - w[1].0).abs() <= 3.0 && (w[0].1 - w[1].1).abs() > 5.0)
+        .map(|w| 0.5 * (w[0].0 + w[1].0))
         .collect()
 }
 

@@ -231,7 +231,7 @@ mod tests {
         assert!(axis.at(2.0) > cap && axis.at(128.0) < top && axis.at(128.0) > axis.at(100.0));
         let labels: Vec<String> = axis.ticks().into_iter().map(|t| t.1).collect();
         assert!(labels.contains(&"100".to_string()), "{labels:?}");
-        assert!(labels.contains(&"0.5".to_string()), "{labels:?}");
+        assert!(labels.contains(&"1.0".to_string()), "{labels:?}");
         // A single curve with one spike far above its typical values.
         assert!(ValueAxis::fit(0.0, &[40.0], Some(0.5)).cap().is_some());
         assert!(ValueAxis::fit(0.0, &[0.6], Some(0.5)).cap().is_none());

@@ -177,7 +177,9 @@ mod tests {
 
     /// The largest turn between consecutive segments of a closed polyline, in degrees.
     fn largest_turn(closed: &[Point]) -> f64 {
-        crate::plot::svg::turns(closed).into_iter().fold(0.0, f64::max)
+        crate::plot::svg::turns(closed)
+            .into_iter()
+            .fold(0.0, f64::max)
     }
 
     #[test]
@@ -200,7 +202,7 @@ mod tests {
             // Every joint is inside the outline's bounding box.
             let (lo_x, hi_x) = super::super::extent(outline.iter().map(|p| p.0));
             let (lo_y, hi_y) = super::super::extent(outline.iter().map(|p| p.1));
-            for &(x, y) in *points {
+            for &(x, y) in points {
                 assert!(x > lo_x && x < hi_x && y > lo_y && y < hi_y, "{points:?}");
             }
         }

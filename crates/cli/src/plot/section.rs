@@ -7,8 +7,8 @@ use plotters::prelude::*;
 
 use super::{
     CHART_HEIGHT, Chart, DESC_SIZE, ICON_W, LABEL_SIZE, Legend, Picture, SpaceSample, X_TICKS,
-    Y_TICKS, axis_range, build_chart, draw_err, draw_paths, extent, fmt_num, half_magnitude,
-    line_icon, percentile, text_style, tick_formatter,
+    Y_TICKS, axis_range, build_chart, draw_err, draw_frame, draw_paths, extent, fmt_num,
+    half_magnitude, line_icon, percentile, text_style, tick_formatter,
 };
 
 const OPTIMUM: RGBColor = RGBColor(200, 0, 0);
@@ -241,6 +241,7 @@ impl Picture for SectionPicture<'_> {
             .axis_desc_style(text_style(DESC_SIZE))
             .draw()
             .map_err(draw_err)?;
+        draw_frame(&mut chart)?;
 
         if let Some((ox, _, _)) = self.optimum_in_view {
             self.draw_optimum_line(&mut chart, ox)?;

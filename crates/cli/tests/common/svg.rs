@@ -124,11 +124,9 @@ impl Svg {
                 continue;
             }
             let mut text = String::new();
-            if tag == "text" {
-                if let Some(end) = rest.find("</text>") {
-                    text = decode(&rest[..end]);
-                    rest = &rest[end + 7..];
-                }
+            if let Some(end) = rest.find("</text>").filter(|_| tag == "text") {
+                text = decode(rest[..end].trim());
+                rest = &rest[end + 7..];
             }
             svg.elements.push(Element { tag, attrs, text });
         }
