@@ -6,6 +6,7 @@ use crate::{Exit, table};
 use miette::{IntoDiagnostic, Result, miette};
 use quasistatic::capability::sweep::{Metric, Value};
 use quasistatic::capability::{ClimbSettings, Obstacle};
+use quasistatic::placement::StrategyStatus;
 use quasistatic::terrain::Terrain;
 use quasistatic::{Answer, Compared, Pipeline};
 use std::collections::BTreeMap;
@@ -40,20 +41,48 @@ pub struct Request<'a> {
 }
 
 /// A model's curve for the plot: the friction the followed chain needs, along the path or
-/// against the height.
-fn curve(rover: &Compared, chain: &str) -> Vec<crate::plot::Sample> {
+/// against the height, each end with its reason where the report gives one.
+fn curve(rover: &Compared, chain: &str) -> crate::plot::Curve {
+    let name = rover.model.clone();
     match &rover.answer {
-        Answer::Traverse(rep) => rep
-            .positions
-            .iter()
-            .map(|q| (q.s, q.strategies.get(chain).and_then(|s| s.passing_mu())))
-            .collect(),
-        Answer::Climb(c) => c
-            .heights
-            .iter()
-            .map(|h| (h.height, h.required_mu.get(chain).copied().flatten()))
-            .collect(),
-        _ => Vec::new(),
+        Answer::Traverse(rep) => {
+            let points = rep
+                .positions
+                .iter()
+                .map(|q| (q.s, q.strategies.get(chain).and_then(|s| s.passing_mu())))
+                .collect();
+            crate::plot::Curve::new(name, points, |i| {
+                let q = &rep.positions[i];
+                match q.strategies.get(chain) {
+                    Some(s) => {
+                        // Solved to hold still, the climbing configuration failed.
+                        let s = match &s.climb {
+                            Some(c) if s.status == StrategyStatus::Solved => c,
+                            _ => s,
+                        };
+                        let status = s.status.as_str().replace('_', " ");
+                        Some(
+                            s.reason
+                                .clone()
+                                .or_else(|| s.message.clone())
+                                .unwrap_or(status),
+                        )
+                    }
+                    None => Some(q.message.clone().unwrap_or_else(|| q.status.to_string())),
+                }
+            })
+        }
+        Answer::Climb(c) => {
+            let points = c
+                .heights
+                .iter()
+                .map(|h| (h.height, h.required_mu.get(chain).copied().flatten()))
+                .collect();
+            crate::plot::Curve::new(name, points, |i| {
+                c.heights[i].failure.get(chain).cloned().flatten()
+            })
+        }
+        _ => crate::plot::Curve::new(name, Vec::new(), |_| None),
     }
 }
 
@@ -114,11 +143,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             (c.model.clone(), values)
         })
         .collect();
-    let curves: Vec<(String, Vec<crate::plot::Sample>)> = report
-        .rovers
-        .iter()
-        .map(|c| (c.model.clone(), curve(c, &chain)))
-        .collect();
+    let curves: Vec<crate::plot::Curve> = report.rovers.iter().map(|c| curve(c, &chain)).collect();
     if let Some(prefix) = r.plot {
         let sample = crate::plot::PathSample {
             title: match r.terrain {
@@ -131,9 +156,10 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
                 "step height [m]".into()
             },
             y_label: "required friction max |T_i|/N_i".into(),
-            strategies: curves,
+            curves,
             events: Vec::new(),
             profile: Vec::new(),
+            features: Vec::new(),
         };
         let targets = crate::files::with_extensions(prefix, &["svg", "png"]);
         crate::files::write_all(&targets, r.force, |_, tmp| {
