@@ -67,72 +67,27 @@ pub fn sweep_with_events(
     let spacing = (stations[1].x - stations[0].x).abs();
     let radius = t.rover().max_wheel_radius();
     let limit = 2.0 * spacing + 0.1 * radius;
-    let mut extra: Vec<PositionReport> = Vec::new();
-    for k in 1..report.positions.len() {
-        let (a, b) = (&report.positions[k - 1], &report.positions[k]);
-        if a.contacts.is_empty()
-            || b.contacts.is_empty()
-            || !jumped(&reported_points(a), &reported_points(b), limit)
-        {
-            continue;
-        }
-        let Some((state, z)) = warm_start(t, a) else {
-            continue;
-        };
-        let station = stations[k - 1];
-        let Ok(first) = place(
-            t.model(),
-            t.rover(),
-            t.terrain(),
-            station,
-            Some((&state, z)),
-        ) else {
-            continue;
-        };
-        // Bisect: `lo` keeps the contacts of the earlier position; `hi` is past the jump.
-        let (mut lo, mut hi_x) = (first, stations[k].x);
-        let mut hi: Option<quasistatic_placement::Placement> = None;
-        for _ in 0..EVENT_STEPS {
-            let mid = Station {
-                x: 0.5 * (lo.station.x + hi_x),
-                ..lo.station
-            };
-            if mid.x <= lo.station.x || mid.x >= hi_x {
-                break;
-            }
-            let Ok(m) = place(
-                t.model(),
-                t.rover(),
-                t.terrain(),
-                mid,
-                Some((&lo.state, lo.z)),
-            ) else {
-                hi_x = mid.x;
-                continue;
-            };
-            if jumped(&points(&lo), &points(&m), limit) {
-                hi_x = mid.x;
-                hi = Some(m);
-            } else {
-                lo = m;
-            }
-        }
-        if let Some(h) = hi {
-            // Both one-sided limits: the friction can peak on either side of the jump (a
-            // wheel meeting an edge peaks after it, one reaching the top of a face before).
-            if lo.station.x > stations[k - 1].x {
-                let mut before = t.position(lo.station, Ok(lo));
-                before
-                    .events
-                    .push("a contact point jumps just after this position".into());
-                extra.push(before);
-            }
-            let mut p = t.position(h.station, Ok(h));
-            p.events
-                .push("a contact point jumps just before this position".into());
-            extra.push(p);
-        }
-    }
+    // The jumps between neighbouring stations, each bisected on its own: on the
+    // traversal's threads, the positions kept in path order.
+    let jumps: Vec<usize> = (1..report.positions.len())
+        .filter(|&k| {
+            let (a, b) = (&report.positions[k - 1], &report.positions[k]);
+            !a.contacts.is_empty()
+                && !b.contacts.is_empty()
+                && jumped(&reported_points(a), &reported_points(b), limit)
+        })
+        .collect();
+    let positions = &report.positions;
+    let extra: Vec<PositionReport> = t.settings().parallelism.install(|| {
+        use rayon::prelude::*;
+        jumps
+            .par_iter()
+            .map(|&k| around_jump(t, stations, &positions[k - 1], k, limit))
+            .collect::<Vec<_>>()
+            .into_iter()
+            .flatten()
+            .collect()
+    });
     report.positions.extend(extra);
     sort(&mut report.positions);
     let peaks = refine_peaks(t, stations[0], &report.positions);
@@ -142,6 +97,76 @@ pub fn sweep_with_events(
     }
     report.summary = t.summary(&report.positions);
     Ok(report)
+}
+
+/// The positions just before and just after the jump between stations `k - 1` (whose report
+/// is `before`) and `k`, located by bisection on the station: none where the bisection finds
+/// no placement past the jump.
+fn around_jump(
+    t: &Traversal,
+    stations: &[Station],
+    before: &PositionReport,
+    k: usize,
+    limit: f64,
+) -> Vec<PositionReport> {
+    let mut extra = Vec::new();
+    let Some((state, z)) = warm_start(t, before) else {
+        return Vec::new();
+    };
+    let station = stations[k - 1];
+    let Ok(first) = place(
+        t.model(),
+        t.rover(),
+        t.terrain(),
+        station,
+        Some((&state, z)),
+    ) else {
+        return Vec::new();
+    };
+    // Bisect: `lo` keeps the contacts of the earlier position; `hi` is past the jump.
+    let (mut lo, mut hi_x) = (first, stations[k].x);
+    let mut hi: Option<quasistatic_placement::Placement> = None;
+    for _ in 0..EVENT_STEPS {
+        let mid = Station {
+            x: 0.5 * (lo.station.x + hi_x),
+            ..lo.station
+        };
+        if mid.x <= lo.station.x || mid.x >= hi_x {
+            break;
+        }
+        let Ok(m) = place(
+            t.model(),
+            t.rover(),
+            t.terrain(),
+            mid,
+            Some((&lo.state, lo.z)),
+        ) else {
+            hi_x = mid.x;
+            continue;
+        };
+        if jumped(&points(&lo), &points(&m), limit) {
+            hi_x = mid.x;
+            hi = Some(m);
+        } else {
+            lo = m;
+        }
+    }
+    if let Some(h) = hi {
+        // Both one-sided limits: the friction can peak on either side of the jump (a
+        // wheel meeting an edge peaks after it, one reaching the top of a face before).
+        if lo.station.x > stations[k - 1].x {
+            let mut before = t.position(lo.station, Ok(lo));
+            before
+                .events
+                .push("a contact point jumps just after this position".into());
+            extra.push(before);
+        }
+        let mut p = t.position(h.station, Ok(h));
+        p.events
+            .push("a contact point jumps just before this position".into());
+        extra.push(p);
+    }
+    extra
 }
 
 fn sort(positions: &mut [PositionReport]) {

@@ -35,7 +35,7 @@ pub(crate) struct LiftContext<'a> {
 }
 
 /// Largest normal force deficit (N) that still counts as `N_i >= n_min`.
-const NORMAL_TOLERANCE: f64 = 1e-9;
+pub(crate) const NORMAL_TOLERANCE: f64 = 1e-9;
 
 /// The contacts whose normal force cannot reach `n_min` at `state`, or an empty list when an
 /// equilibrium with every `N_i >= n_min` exists.

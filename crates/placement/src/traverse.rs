@@ -225,6 +225,25 @@ impl Traversal<'_> {
                 return report;
             }
         };
+        // Every wheel down at one point each: the chains run on the full model first. A chain
+        // whose verified torques load every wheel with at least the lift-off `n_min` proves
+        // what the lift-off check would find (an equilibrium with every `N_i >= n_min`
+        // exists, within tighter limits than its own), so the check is skipped; its
+        // reduction and least-violation program were half of a traversal's time. Otherwise
+        // the check runs, and where it lifts nothing these results stand.
+        let simple = placement
+            .wheels
+            .iter()
+            .all(|w| !w.lifted && w.behind.is_none());
+        let first = simple.then(|| self.strategies(&placement, None));
+        if let Some(strategies) = &first
+            && self.proves_every_wheel_down(strategies)
+        {
+            report.status = settled_status(&placement);
+            self.describe(&mut report, &placement);
+            report.strategies = first.unwrap_or_default();
+            return report;
+        }
         let climbing = placement.clone();
         let (placement, sub) = match lift_off(&self.lift_context(), placement, true) {
             Ok(x) => x,
@@ -237,7 +256,12 @@ impl Traversal<'_> {
         };
         report.status = settled_status(&placement);
         self.describe(&mut report, &placement);
-        report.strategies = self.strategies(&placement, sub.as_deref());
+        // Without a sub-model nothing was lifted or released: the placement is the one the
+        // chains already ran on.
+        report.strategies = match (first, &sub) {
+            (Some(strategies), None) => strategies,
+            _ => self.strategies(&placement, sub.as_deref()),
+        };
         // Wheels whose two points both carry the rover: the climbing figure releases the
         // rearmost (the ground contact's normal force at zero).
         let corners: Vec<&crate::SecondContact> = sub
@@ -260,6 +284,21 @@ impl Traversal<'_> {
             report.climb = Some(self.climb(climbing, &mut report.strategies));
         }
         report
+    }
+
+    /// Whether some chain's solved, verified result loads every wheel with at least the
+    /// lift-off `n_min` (to the lift-off check's tolerance): then an equilibrium with every
+    /// wheel down exists and nothing lifts.
+    fn proves_every_wheel_down(&self, strategies: &BTreeMap<String, StrategyReport>) -> bool {
+        let n_min = self.lift_n_min();
+        strategies.values().any(|s| {
+            s.status == crate::StrategyStatus::Solved
+                && s.verification.as_ref().is_some_and(|v| v.passed)
+                && !s.normals.is_empty()
+                && s.normals
+                    .values()
+                    .all(|n| *n >= n_min - crate::lift::NORMAL_TOLERANCE)
+        })
     }
 
     /// The climbing configuration of a position whose wheels touch at two points: every
@@ -490,5 +529,69 @@ impl Traversal<'_> {
             climb_mu,
             statuses,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+    use crate::lift::lift_off;
+
+    /// A position whose chains prove every wheel down skips the lift-off check; the check
+    /// itself, run on every such placement, lifts nothing and releases nothing, so the skip
+    /// changes no report (over the Shrimp crossing a step and a one-sided ramp, the rocker-
+    /// bogie over stairs).
+    #[test]
+    fn a_position_the_chains_prove_down_is_what_the_lift_off_check_finds() {
+        let cases = [
+            ("shrimp", "step:at=0.5,height=0.08"),
+            ("shrimp", "ramp:at=0.3,length=0.6,rise=0.1,y_min=0,y_max=1"),
+            ("rocker_bogie", "stairs:at=0.5,rise=0.08,run=0.3,count=2"),
+        ];
+        let mut skipped = 0;
+        for (name, terrain) in cases {
+            let path = format!("{}/../../models/{name}.ron", env!("CARGO_MANIFEST_DIR"));
+            let model = quasistatic_model::load_file(&path).unwrap();
+            let plan = quasistatic_statics::ReductionPlan::new(&model);
+            let rover = Rover::new(&model).unwrap();
+            let terrain =
+                quasistatic_terrain::Terrain::parse_arg(terrain, std::path::Path::new("."))
+                    .unwrap();
+            let chains = [NamedChain::exact(), NamedChain::paper()];
+            let lifts = LiftCache::new();
+            let t = Traversal::new(
+                &model,
+                &plan,
+                &rover,
+                &terrain,
+                &chains,
+                &lifts,
+                Default::default(),
+            );
+            let stations: Vec<Station> = (0..40)
+                .map(|k| Station {
+                    x: -0.2 + 0.03 * k as f64,
+                    ..Default::default()
+                })
+                .collect();
+            for p in t.place_all(&stations, &|| {}).into_iter().flatten() {
+                let simple = p.wheels.iter().all(|w| !w.lifted && w.behind.is_none());
+                let strategies = t.strategies(&p, None);
+                if !(simple && t.proves_every_wheel_down(&strategies)) {
+                    continue;
+                }
+                skipped += 1;
+                let (after, sub) = lift_off(&t.lift_context(), p.clone(), true)
+                    .unwrap_or_else(|(w, m, _)| panic!("{name}: lift-off says {w}: {m}"));
+                assert!(sub.is_none(), "{name}: lift-off changed the model");
+                assert_eq!(
+                    after.state.values, p.state.values,
+                    "{name}: lift-off moved the rover"
+                );
+            }
+        }
+        assert!(skipped > 60, "only {skipped} positions skipped the check");
     }
 }
