@@ -200,39 +200,37 @@ pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
     let unknowns = &p.plan().equations().unknowns()[..p.plan().interest()];
     let names: Vec<&str> = unknowns.iter().map(|u| u.name.as_str()).collect();
     let dense = reduced.m();
-    let m_rows: Vec<Vec<f64>> = (0..reduced.rows())
-        .map(|i| dense[i * reduced.cols()..(i + 1) * reduced.cols()].to_vec())
-        .collect();
     if c.format.json {
-        let affine: serde_json::Map<String, Value> = unknowns
-            .iter()
-            .zip(&space.affine)
-            .map(|(u, a)| {
-                let coefs: serde_json::Map<String, Value> = space
-                    .free
-                    .iter()
-                    .zip(&a.coefficients)
-                    .map(|(&f, &v)| (names[f].to_string(), json!(v)))
-                    .collect();
-                (
-                    u.name.clone(),
-                    json!({"offset": a.offset, "coefficients": coefs}),
-                )
-            })
-            .collect();
-        return out.json(&json!({
-            "model": p.model().name(),
-            "rows": reduced.rows(),
-            "cols": reduced.cols(),
-            "rank": space.rank,
-            "solution_dim": space.dimension,
-            "consistent": space.consistent,
-            "unknowns": unknowns.iter().map(|u| json!({"name": u.name, "part": u.part, "joint": u.joint, "kind": kind_name(u.kind)})).collect::<Vec<_>>(),
-            "M": m_rows,
-            "R": reduced.r(),
-            "free": space.free.iter().map(|&f| names[f]).collect::<Vec<_>>(),
-            "affine": affine,
-        }));
+        // Streamed to standard output as it is serialised: the dense `M` of a 10,000-part
+        // model is never copied into rows nor held as a JSON tree (which took 6.8 GB).
+        let report = ReduceJson {
+            model: p.model().name(),
+            rows: reduced.rows(),
+            cols: reduced.cols(),
+            rank: space.rank,
+            solution_dim: space.dimension,
+            consistent: space.consistent,
+            unknowns: unknowns
+                .iter()
+                .map(|u| UnknownJson {
+                    name: &u.name,
+                    part: &u.part,
+                    joint: &u.joint,
+                    kind: kind_name(u.kind),
+                })
+                .collect(),
+            m: Rows {
+                values: &dense,
+                cols: reduced.cols(),
+            },
+            r: reduced.r(),
+            free: space.free.iter().map(|&f| names[f]).collect(),
+            affine: Affine {
+                names: &names,
+                space: &space,
+            },
+        };
+        return out.stream_json(&report);
     }
     outln!(
         out,
@@ -261,7 +259,7 @@ pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
         );
     }
     outln!(out, "M | R:");
-    for (row, r) in m_rows.iter().zip(reduced.r()) {
+    for (row, r) in dense.chunks(reduced.cols().max(1)).zip(reduced.r()) {
         let cells: Vec<String> = row.iter().map(|x| format!("{x:>9.4}")).collect();
         outln!(out, "  {} | {r:>10.4}", cells.join(" "));
     }
@@ -289,4 +287,93 @@ pub fn reduce(c: &Common, out: &mut Out) -> Result<()> {
         outln!(out, "  {} = {s}", u.name);
     }
     Ok(())
+}
+
+/// `reduce --json`, serialised as it is written (see [`Out::stream_json`]).
+#[derive(serde::Serialize)]
+struct ReduceJson<'a> {
+    model: &'a str,
+    rows: usize,
+    cols: usize,
+    rank: usize,
+    solution_dim: usize,
+    consistent: bool,
+    unknowns: Vec<UnknownJson<'a>>,
+    #[serde(rename = "M")]
+    m: Rows<'a>,
+    #[serde(rename = "R")]
+    r: &'a [f64],
+    free: Vec<&'a str>,
+    affine: Affine<'a>,
+}
+
+/// One column of `M`.
+#[derive(serde::Serialize)]
+struct UnknownJson<'a> {
+    name: &'a str,
+    part: &'a str,
+    joint: &'a str,
+    kind: &'static str,
+}
+
+/// A dense row-major matrix as a list of rows, each serialised from the matrix itself.
+struct Rows<'a> {
+    values: &'a [f64],
+    cols: usize,
+}
+
+impl serde::Serialize for Rows<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeSeq;
+        let rows = self.values.len().checked_div(self.cols).unwrap_or(0);
+        let mut seq = s.serialize_seq(Some(rows))?;
+        for row in self.values.chunks(self.cols.max(1)).take(rows) {
+            seq.serialize_element(row)?;
+        }
+        seq.end()
+    }
+}
+
+/// Every unknown as `offset + sum coefficients * free`, by name.
+struct Affine<'a> {
+    names: &'a [&'a str],
+    space: &'a SolutionSpace,
+}
+
+impl serde::Serialize for Affine<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        /// One unknown's form.
+        struct Form<'b>(&'b Affine<'b>, &'b quasistatic::statics::AffineForm);
+        impl serde::Serialize for Form<'_> {
+            fn serialize<S: serde::Serializer>(
+                &self,
+                s: S,
+            ) -> std::result::Result<S::Ok, S::Error> {
+                let mut m = s.serialize_map(Some(2))?;
+                m.serialize_entry("offset", &self.1.offset)?;
+                m.serialize_entry("coefficients", &Coefficients(self.0, self.1))?;
+                m.end()
+            }
+        }
+        /// One unknown's coefficients by free torque.
+        struct Coefficients<'b>(&'b Affine<'b>, &'b quasistatic::statics::AffineForm);
+        impl serde::Serialize for Coefficients<'_> {
+            fn serialize<S: serde::Serializer>(
+                &self,
+                s: S,
+            ) -> std::result::Result<S::Ok, S::Error> {
+                let mut m = s.serialize_map(Some(self.1.coefficients.len()))?;
+                for (&f, v) in self.0.space.free.iter().zip(&self.1.coefficients) {
+                    m.serialize_entry(self.0.names[f], v)?;
+                }
+                m.end()
+            }
+        }
+        let mut m = s.serialize_map(Some(self.space.affine.len()))?;
+        for (name, a) in self.names.iter().zip(&self.space.affine) {
+            m.serialize_entry(name, &Form(self, a))?;
+        }
+        m.end()
+    }
 }

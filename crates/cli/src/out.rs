@@ -56,6 +56,34 @@ impl Out {
         Ok(())
     }
 
+    /// Writes the text so far and then `v` as JSON straight to standard output, as it is
+    /// serialised, so that a large report (a 10,000-part model's dense `M`) is never held as
+    /// text or as a JSON tree. A reader that went away ends the output quietly, as
+    /// [`finish`] does.
+    pub fn stream_json<T: serde::Serialize>(&mut self, v: &T) -> Result<()> {
+        let text = std::mem::take(&mut self.text);
+        let mut w = io::BufWriter::with_capacity(1 << 16, io::stdout().lock());
+        let written = w
+            .write_all(text.as_bytes())
+            .map_err(serde_json::Error::io)
+            .and_then(|()| {
+                if self.pretty {
+                    serde_json::to_writer_pretty(&mut w, v)
+                } else {
+                    serde_json::to_writer(&mut w, v)
+                }
+            })
+            .and_then(|()| {
+                w.write_all(b"\n")
+                    .and_then(|()| w.flush())
+                    .map_err(serde_json::Error::io)
+            });
+        match written {
+            Err(e) if e.io_error_kind() == Some(ErrorKind::BrokenPipe) => Ok(()),
+            r => r.into_diagnostic(),
+        }
+    }
+
     /// The text so far.
     #[cfg(test)]
     pub fn as_str(&self) -> &str {
