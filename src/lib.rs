@@ -28,6 +28,7 @@ mod sweeps;
 pub struct ReadmeDoctests;
 
 pub use quasistatic_capability as capability;
+pub use quasistatic_import as import;
 pub use quasistatic_mobility as mobility;
 pub use quasistatic_model as model;
 pub use quasistatic_optimize as optimize;

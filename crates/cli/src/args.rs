@@ -656,3 +656,99 @@ impl SpaceArgs {
         space::space(&common, &output, usize::from(resolution), force, out).map(|()| Exit::Success)
     }
 }
+
+/// The formats `import --format` takes.
+#[derive(clap::ValueEnum, Debug, Clone, Copy)]
+pub enum ImportFormat {
+    /// ROS URDF.
+    Urdf,
+    /// ROS xacro (expanded to URDF).
+    Xacro,
+    /// Gazebo SDFormat.
+    Sdf,
+    /// MuJoCo MJCF.
+    Mjcf,
+}
+
+/// `import`.
+#[derive(Args, Debug)]
+pub struct ImportArgs {
+    /// The description file (URDF, xacro, SDF or MJCF).
+    pub file: PathBuf,
+    /// Its format (default: from the file name and its root element).
+    #[arg(long, value_enum)]
+    pub format: Option<ImportFormat>,
+    /// The body link (default: the root of the link tree).
+    #[arg(long, value_name = "LINK")]
+    pub root: Option<String>,
+    /// The wheel links, comma-separated globs (default: links with cylinder collision
+    /// geometry on a hinge, else links named *wheel*).
+    #[arg(long, value_name = "LINK,...", value_delimiter = ',')]
+    pub wheels: Vec<String>,
+    /// Joints to make passive, comma-separated globs (a fixed or actuated joint freed).
+    #[arg(long, value_name = "JOINT,...", value_delimiter = ',')]
+    pub passive: Vec<String>,
+    /// Joints to lock, comma-separated globs.
+    #[arg(long, value_name = "JOINT,...", value_delimiter = ',')]
+    pub lock: Vec<String>,
+    /// Two rocker joints to couple by a differential (the right turns opposite the left),
+    /// for a description that does not close its differential (repeatable).
+    #[arg(long, value_name = "LEFT,RIGHT")]
+    pub differential: Vec<String>,
+    /// A xacro argument, NAME=VALUE (repeatable).
+    #[arg(long = "arg", value_name = "NAME=VALUE")]
+    pub arg: Vec<String>,
+    /// A ROS package's directory for `$(find NAME)`, NAME=DIR (repeatable).
+    #[arg(long, value_name = "NAME=DIR")]
+    pub package: Vec<String>,
+    /// A link's mass in kg, overriding the file's, LINK=KG (repeatable).
+    #[arg(long, value_name = "LINK=KG")]
+    pub mass: Vec<String>,
+    /// The wheels' radius, m, when their geometry does not give it.
+    #[arg(long, value_parser = number::<f64>)]
+    pub radius: Option<f64>,
+    /// The model file to write (default: the model on standard output).
+    #[arg(short = 'o', long = "output", value_name = "OUT.ron")]
+    pub output: Option<PathBuf>,
+    /// `--force`.
+    #[command(flatten)]
+    pub overwrite: Overwrite,
+    /// The model text (unless `-o`) and the diagnosis as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl ImportArgs {
+    /// Runs the command.
+    pub(crate) fn run(self, out: &mut Out) -> Result<crate::Exit> {
+        use quasistatic::import::Format;
+        let format = self.format.map(|f| match f {
+            ImportFormat::Urdf => Format::Urdf,
+            ImportFormat::Xacro => Format::Xacro,
+            ImportFormat::Sdf => Format::Sdf,
+            ImportFormat::Mjcf => Format::Mjcf,
+        });
+        let settings = crate::import::settings(
+            format,
+            self.root,
+            self.wheels,
+            self.passive,
+            self.lock,
+            &self.differential,
+            &self.arg,
+            &self.package,
+            &self.mass,
+            self.radius,
+        )?;
+        crate::import::run(
+            &crate::import::Request {
+                file: self.file,
+                settings,
+                output: self.output,
+                force: self.overwrite.force,
+                json: self.json,
+            },
+            out,
+        )
+    }
+}

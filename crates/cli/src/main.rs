@@ -8,6 +8,7 @@ mod compare;
 mod export;
 mod files;
 mod grade;
+mod import;
 mod inspect;
 mod optimize;
 mod out;
@@ -79,6 +80,9 @@ enum Command {
     /// actuators' controls (keyframe `qs_pose`): placed on a terrain (`--terrain`, `--at`) or
     /// a state on the plane of its contact points.
     Export(args::ExportArgs),
+    /// A rover description (URDF, xacro, SDF or MJCF) as a model file, with the diagnosis of
+    /// its mechanism: what every joint became, the mobility, masses, what was not imported.
+    Import(args::ImportArgs),
     /// The rover placed on a terrain at one station: pose, contacts and optimal torques.
     Place(args::PlaceArgs),
     /// The rover swept over a terrain: placement, lift-off and optimal torques per position.
@@ -160,6 +164,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
         Command::Compare(a) => a.run(out),
         Command::Sweep(a) => a.run(out),
         Command::Export(a) => a.run(out),
+        Command::Import(a) => a.run(out),
         Command::Place(a) => a.run(out),
         Command::Traverse(a) => a.run(out),
         Command::Relax(a) => a.run(out),
