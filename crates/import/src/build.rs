@@ -259,13 +259,12 @@ pub fn assemble(m: &Mechanism, settings: &ImportSettings) -> Result<Assembly, Im
         .collect();
     let mut parent: Vec<usize> = (0..m.links.len()).collect();
     for (j, role) in m.joints.iter().zip(&roles) {
-        if matches!(role, JointRole::Rigid | JointRole::Locked) {
-            if let (Some(&a), Some(&b)) =
+        if matches!(role, JointRole::Rigid | JointRole::Locked)
+            && let (Some(&a), Some(&b)) =
                 (index.get(j.parent.as_str()), index.get(j.child.as_str()))
-            {
-                let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
-                parent[rb] = ra;
-            }
+        {
+            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            parent[rb] = ra;
         }
     }
     // The root: the named link, else the first link no tree joint has as its child.
@@ -316,28 +315,31 @@ pub fn assemble(m: &Mechanism, settings: &ImportSettings) -> Result<Assembly, Im
     let mut seen = vec![false; nodes.len()];
     let mut tree_edge = vec![false; m.joints.len()];
     seen[0] = true;
-    let mut queue = VecDeque::from([nodes[0]]);
-    while let Some(n) = queue.pop_front() {
-        let mut edges: Vec<(usize, NodeIndex)> = graph
-            .edges(n)
-            .map(|e| {
-                (
-                    *e.weight(),
-                    if petgraph::visit::EdgeRef::source(&e) == n {
-                        petgraph::visit::EdgeRef::target(&e)
-                    } else {
-                        petgraph::visit::EdgeRef::source(&e)
-                    },
-                )
-            })
-            .collect();
-        edges.sort_by_key(|&(ji, _)| (m.joints[ji].closes_loop, ji));
-        for (ji, other) in edges {
-            let g = graph[other];
-            if !seen[g] {
-                seen[g] = true;
-                tree_edge[ji] = true;
-                queue.push_back(other);
+    // Twice: first along the file's own tree, then through the loop-closing joints for what
+    // only they reach, so that the joints the file closes its loops with stay the chords.
+    for with_loops in [false, true] {
+        let mut queue: VecDeque<NodeIndex> =
+            nodes.iter().copied().filter(|n| seen[graph[*n]]).collect();
+        while let Some(n) = queue.pop_front() {
+            let mut edges: Vec<(usize, NodeIndex)> = graph
+                .edges(n)
+                .map(|e| {
+                    let (s, t) = (
+                        petgraph::visit::EdgeRef::source(&e),
+                        petgraph::visit::EdgeRef::target(&e),
+                    );
+                    (*e.weight(), if s == n { t } else { s })
+                })
+                .filter(|(ji, _)| with_loops || !m.joints[*ji].closes_loop)
+                .collect();
+            edges.sort_by_key(|&(ji, _)| (m.joints[ji].closes_loop, ji));
+            for (ji, other) in edges {
+                let g = graph[other];
+                if !seen[g] {
+                    seen[g] = true;
+                    tree_edge[ji] = true;
+                    queue.push_back(other);
+                }
             }
         }
     }

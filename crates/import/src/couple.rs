@@ -95,7 +95,10 @@ pub fn differentials(
         );
         let center = Point3::new(x_p - 0.4 * span / 2.0, y_mid, z_p + h1);
         let d = 0.85 * span / 2.0;
-        let bar = unique(format!("differential_{}", crate::write::ident(&jl.name)));
+        let bar = unique(format!(
+            "differential_{}",
+            crate::mechanism::ident(&jl.name)
+        ));
         let pivot_angle = format!("q_{bar}");
         parts.push(PartSpec {
             name: bar.clone(),
@@ -131,7 +134,7 @@ pub fn differentials(
             let side = if p.y >= y_mid { 1.0 } else { -1.0 };
             let end = Point3::new(center.x, y_mid + side * d, center.z);
             let arm = Point3::new(p.x, end.y, p.z + h);
-            let rod = unique(format!("diff_link_{}", crate::write::ident(jn)));
+            let rod = unique(format!("diff_link_{}", crate::mechanism::ident(jn)));
             parts.push(PartSpec {
                 name: rod.clone(),
                 mass: ExprSrc::Number(0.0),
@@ -261,6 +264,10 @@ pub fn idle_rods(
             y: vec![num(y.x), num(y.y), num(y.z)],
         });
         j.dofs = DofSpec::Universal(Axis::Y, Axis::Z);
+        if let Some(ExprSrc::Text(old)) = j.angle.take() {
+            state.0.retain(|(n, _)| *n != old);
+        }
+        j.angle_axis = None;
         for (axis, k) in [(Dof::Ry, 1), (Dof::Rz, 2)] {
             let v = format!("q_{}_{k}", j.name);
             state.insert(

@@ -159,10 +159,10 @@ fn convert(doc: &roxmltree::Document, node: roxmltree::Node, file: &Arc<str>) ->
     for c in node.children() {
         if c.is_element() {
             children.push(Node::Elem(convert(doc, c, file)));
-        } else if c.is_text() {
-            if let Some(t) = c.text() {
-                children.push(Node::Text(t.to_string()));
-            }
+        } else if c.is_text()
+            && let Some(t) = c.text()
+        {
+            children.push(Node::Text(t.to_string()));
         }
     }
     Elem {

@@ -259,7 +259,7 @@ pub fn import_str(
         .file_name()
         .map(|f| f.to_string_lossy().to_string())
         .unwrap_or_else(|| path.display().to_string());
-    let written = write::write(&m, &assembly, settings, &source);
+    let written = write::write(&m, &assembly, &source);
     let mut diagnosis = diagnosis::describe(
         &m,
         &assembly,

@@ -242,3 +242,27 @@ pub fn unit(v: Vector3<f64>) -> Option<Vector3<f64>> {
     let n = v.norm();
     (n > 1e-12 && n.is_finite()).then(|| v / n)
 }
+
+/// A name the model language accepts: letters, digits and `_`, not starting with a digit.
+pub fn ident(s: &str) -> String {
+    let mut out: String = s
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    while out.contains("__") {
+        out = out.replace("__", "_");
+    }
+    let out = out.trim_matches('_').to_string();
+    match out.chars().next() {
+        None => "unnamed".into(),
+        Some(c) if c.is_ascii_digit() => format!("n_{out}"),
+        _ if matches!(out.as_str(), "ground" | "world" | "pi" | "g") => format!("{out}_link"),
+        _ => out,
+    }
+}

@@ -16,6 +16,9 @@ struct Compiler {
     eulerseq: String,
 }
 
+/// A body's mass, centre of mass and principal moments, as far as the file gives them.
+type Inertial = (Option<f64>, Point3<f64>, Option<[f64; 3]>);
+
 /// Default attributes by class, then element name.
 type Defaults = HashMap<String, HashMap<String, Vec<(String, String)>>>;
 
@@ -230,17 +233,18 @@ impl Reader<'_> {
         // A massless body that only slides along its parent's hinge and carries the wheel's
         // geometry is the tread of a wheel whose contact takes no lateral force (this
         // project's own export writes wheels so): it is merged into the wheel.
-        if let (Some(p), true, [j]) = (parent, gravcomp, joints.as_slice()) {
-            if self.get(j, "type", &class) == Some("slide") && b.all("body").next().is_none() {
-                let shapes = self.shapes(b, pose, &class)?;
-                if let Some(wheel) = self.m.links.iter_mut().find(|l| l.name == p) {
-                    if !shapes.is_empty() {
-                        wheel.shapes.extend(shapes);
-                        wheel.lateral_free = true;
-                        self.sites_of(b, pose, p, &class)?;
-                        return Ok(());
-                    }
-                }
+        if let (Some(p), true, [j]) = (parent, gravcomp, joints.as_slice())
+            && self.get(j, "type", &class) == Some("slide")
+            && b.all("body").next().is_none()
+        {
+            let shapes = self.shapes(b, pose, &class)?;
+            if let Some(wheel) = self.m.links.iter_mut().find(|l| l.name == p)
+                && !shapes.is_empty()
+            {
+                wheel.shapes.extend(shapes);
+                wheel.lateral_free = true;
+                self.sites_of(b, pose, p, &class)?;
+                return Ok(());
             }
         }
         let (mass, com, inertia) = self.inertial(b, pose, &class)?;
@@ -295,7 +299,7 @@ impl Reader<'_> {
         b: &Elem,
         pose: Isometry3<f64>,
         class: &str,
-    ) -> Result<(Option<f64>, Point3<f64>, Option<[f64; 3]>), ImportError> {
+    ) -> Result<Inertial, ImportError> {
         if let Some(i) = b.child("inertial") {
             let f = pose * self.frame(i, class)?;
             let mass = elem::attr_number(i, "mass")?;

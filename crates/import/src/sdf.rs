@@ -188,20 +188,20 @@ pub fn link(
     })
 }
 
+/// An `<axis>`: its direction (world frame), limits, effort and spring.
+type AxisData = (
+    Vector3<f64>,
+    Option<(f64, f64)>,
+    Option<f64>,
+    Option<(f64, f64)>,
+);
+
 fn axis_of(
     e: &Elem,
     tag: &str,
     frame: &Isometry3<f64>,
     parent_model: &Isometry3<f64>,
-) -> Result<
-    Option<(
-        Vector3<f64>,
-        Option<(f64, f64)>,
-        Option<f64>,
-        Option<(f64, f64)>,
-    )>,
-    ImportError,
-> {
+) -> Result<Option<AxisData>, ImportError> {
     let Some(a) = e.child(tag) else {
         return Ok(None);
     };

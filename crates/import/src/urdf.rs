@@ -178,10 +178,10 @@ fn raw_link(l: &Elem) -> Result<RawLink<'_>, ImportError> {
             if let Some(r) = elem::attr_number(cy, "radius")? {
                 shapes.push((true, r, o));
             }
-        } else if let Some(s) = g.child("sphere") {
-            if let Some(r) = elem::attr_number(s, "radius")? {
-                shapes.push((false, r, o));
-            }
+        } else if let Some(s) = g.child("sphere")
+            && let Some(r) = elem::attr_number(s, "radius")?
+        {
+            shapes.push((false, r, o));
         }
     }
     Ok(RawLink {

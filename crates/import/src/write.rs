@@ -4,42 +4,18 @@
 //! contacts and the states a rover's questions need.
 
 use crate::build::{Assembly, leftward, perpendicular};
-use crate::mechanism::{Freedom, Mechanism};
-use crate::{Finding, ImportSettings, JointRole};
+use crate::mechanism::{Freedom, Mechanism, ident};
+use crate::{Finding, JointRole};
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use quasistatic_model::Dof;
 use quasistatic_model::schema::{
-    AngleSpec, Axis, ContactSpec, DofSpec, ExprSrc, FrameSpec, JointSpec, LoopSpec, ModelFile,
-    MotorSpec, NamedMap, PartSpec, RotationSpec, Space, SpringSpec, StateVarSpec,
+    AngleSpec, Axis, ContactSpec, DofSpec, ExprSrc, FrameSpec, JointSpec, ModelFile, MotorSpec,
+    NamedMap, PartSpec, RotationSpec, Space, SpringSpec, StateVarSpec,
 };
-use std::collections::{BTreeSet, HashMap};
+use std::collections::BTreeSet;
 
 /// Torque limit written for a driven wheel whose file gives no usable effort limit, N m.
 pub const DEFAULT_TORQUE: f64 = 10.0;
-
-/// A name the model language accepts: letters, digits and `_`, not starting with a digit.
-pub fn ident(s: &str) -> String {
-    let mut out: String = s
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    while out.contains("__") {
-        out = out.replace("__", "_");
-    }
-    let out = out.trim_matches('_').to_string();
-    match out.chars().next() {
-        None => "unnamed".into(),
-        Some(c) if c.is_ascii_digit() => format!("n_{out}"),
-        _ if matches!(out.as_str(), "ground" | "world" | "pi" | "g") => format!("{out}_link"),
-        _ => out,
-    }
-}
 
 fn round(v: f64) -> f64 {
     let r = (v * 1e9).round() / 1e9;
@@ -177,7 +153,7 @@ pub struct Written {
 }
 
 /// Writes the model.
-pub fn write(m: &Mechanism, a: &Assembly, settings: &ImportSettings, source: &str) -> Written {
+pub fn write(m: &Mechanism, a: &Assembly, source: &str) -> Written {
     let (t, note) = nominal(m, a);
     let mut findings: Vec<Finding> = note.into_iter().map(Finding::note).collect();
     let mut used = BTreeSet::new();
@@ -305,79 +281,20 @@ pub fn write(m: &Mechanism, a: &Assembly, settings: &ImportSettings, source: &st
         }
         let angle_var = format!("q_{name}");
         let moves = role == JointRole::Passive && !chord;
-        match freedom {
-            Freedom::Hinges(axes) if axes.len() == 1 => {
-                let mut axis = t.rotation * axes[0];
-                if role == JointRole::Motor {
-                    // A motor's positive torque drives forward about the left-pointing axle.
-                    axis = leftward(axis);
-                }
-                let (frame, k) = axis_frame(axis);
-                spec.frame = frame;
-                spec.dofs = DofSpec::Revolute(k);
-                if moves {
-                    spec.angle = Some(ExprSrc::Text(angle_var.clone()));
-                    state.insert(
-                        &angle_var,
-                        var(format!("angle of joint `{}`", j.name), "rad"),
-                    );
-                }
-            }
-            Freedom::Hinges(axes) if axes.len() == 2 => {
-                spec.frame = Some(yz_frame(t.rotation * axes[0], t.rotation * axes[1]));
-                spec.dofs = DofSpec::Universal(Axis::Y, Axis::Z);
-                if moves {
-                    for (k, axis) in [(1, Dof::Ry), (2, Dof::Rz)] {
-                        let v = format!("{angle_var}_{k}");
-                        spec.angles.push(AngleSpec {
-                            axis,
-                            angle: ExprSrc::Text(v.clone()),
-                        });
-                        state.insert(&v, var(format!("angle {k} of joint `{}`", j.name), "rad"));
-                    }
-                }
-            }
-            Freedom::Hinges(_) | Freedom::Ball(None) => spec.dofs = DofSpec::Spherical,
-            Freedom::Ball(Some(s)) => {
-                let s = t.rotation * s;
-                let x = perpendicular(s);
-                spec.frame = Some(FrameSpec {
-                    x: vec3(x),
-                    y: vec3(s.cross(&x)),
-                });
-                spec.dofs = DofSpec::SphericalSlider(Axis::Z);
-            }
-            Freedom::Slide(s) | Freedom::Cylindrical(s) => {
-                let (frame, k) = axis_frame(t.rotation * s);
-                spec.frame = frame;
-                spec.dofs = if matches!(freedom, Freedom::Slide(_)) {
-                    DofSpec::Prismatic(k)
-                } else {
-                    DofSpec::Cylindrical(k)
-                };
-                if moves && matches!(freedom, Freedom::Slide(_)) {
-                    spec.angle = Some(ExprSrc::Text(angle_var.clone()));
-                    state.insert(
-                        &angle_var,
-                        var(format!("travel of joint `{}`", j.name), "m"),
-                    );
-                }
-            }
-            Freedom::Planar(nrm) => {
-                let nrm = t.rotation * nrm;
-                let x = perpendicular(nrm);
-                spec.frame = Some(FrameSpec {
-                    x: vec3(x),
-                    y: vec3(nrm.cross(&x)),
-                });
-                spec.dofs = DofSpec::Dofs(vec![Dof::Tx, Dof::Ty, Dof::Rz]);
-            }
-            Freedom::Fixed | Freedom::Free => spec.dofs = DofSpec::Fixed,
-        }
+        let ctx = FreedomContext {
+            m,
+            a,
+            ji,
+            t: &t,
+            role,
+            moves,
+            angle_var: &angle_var,
+        };
+        set_freedom(&mut spec, freedom, &ctx, &mut state);
         if role == JointRole::Motor {
             let (limit, ok) = motor_limit(j.effort);
             if !ok {
-                findings.push(Finding::warning(format!("wheel joint `{}` has no usable effort limit ({}): its motor gets {DEFAULT_TORQUE} N m", j.name, j.effort.map(|e| e.to_string()).unwrap_or("none".into())), Some(j.place.clone()), "set the real torque limit with --param max_trq=... or edit the model"));
+                findings.push(Finding::warning(format!("wheel joint `{}` has no usable effort limit ({}): its motor gets {DEFAULT_TORQUE} N m", j.name, j.effort.map(|e| format!("{e:.3e}")).unwrap_or("none".into())), Some(j.place.clone()), "set the real torque limit with --param max_trq=... or edit the model"));
             }
             spec.motor = Some(MotorSpec {
                 axis: None,
@@ -473,7 +390,6 @@ pub fn write(m: &Mechanism, a: &Assembly, settings: &ImportSettings, source: &st
     let mut side = NamedMap::default();
     side.insert("roll", 0.1745);
     states.insert("side_slope10", side);
-    let _ = settings;
     let file = ModelFile {
         name: ident(&m.name),
         description: format!(
@@ -521,6 +437,164 @@ pub fn write(m: &Mechanism, a: &Assembly, settings: &ImportSettings, source: &st
     }
 }
 
+/// What [`set_freedom`] needs to know about the joint.
+struct FreedomContext<'a> {
+    m: &'a Mechanism,
+    a: &'a Assembly,
+    ji: usize,
+    t: &'a Isometry3<f64>,
+    role: JointRole,
+    moves: bool,
+    angle_var: &'a str,
+}
+
+/// The frame, freedoms and angles of a joint from its freedoms in the description.
+fn set_freedom(
+    spec: &mut JointSpec,
+    freedom: Freedom,
+    ctx: &FreedomContext,
+    state: &mut NamedMap<StateVarSpec>,
+) {
+    let FreedomContext {
+        m,
+        a,
+        ji,
+        t,
+        role,
+        moves,
+        angle_var,
+    } = *ctx;
+    let j = &m.joints[ji];
+    let angle_var = angle_var.to_string();
+    let var = |doc: String, unit: &str| StateVarSpec {
+        default: 0.0,
+        unit: unit.into(),
+        doc,
+    };
+    match freedom {
+        Freedom::Hinges(axes) if axes.len() == 1 => {
+            let mut axis = t.rotation * axes[0];
+            if role == JointRole::Motor {
+                // A motor's positive torque drives forward about the left-pointing axle.
+                axis = leftward(axis);
+            }
+            let (frame, k) = axis_frame(axis);
+            spec.frame = frame;
+            spec.dofs = DofSpec::Revolute(k);
+            if moves {
+                spec.angle = Some(ExprSrc::Text(angle_var.clone()));
+                state.insert(
+                    &angle_var,
+                    var(format!("angle of joint `{}`", j.name), "rad"),
+                );
+            }
+        }
+        Freedom::Hinges(axes) if axes.len() == 2 => {
+            spec.frame = Some(yz_frame(t.rotation * axes[0], t.rotation * axes[1]));
+            spec.dofs = DofSpec::Universal(Axis::Y, Axis::Z);
+            if moves {
+                for (k, axis) in [(1, Dof::Ry), (2, Dof::Rz)] {
+                    let v = format!("{angle_var}_{k}");
+                    spec.angles.push(AngleSpec {
+                        axis,
+                        angle: ExprSrc::Text(v.clone()),
+                    });
+                    state.insert(&v, var(format!("angle {k} of joint `{}`", j.name), "rad"));
+                }
+            }
+        }
+        Freedom::Hinges(_) | Freedom::Ball(_) => {
+            // The frame's axes: the nominal ones, or z along a ball's slide.
+            let axes = match freedom {
+                Freedom::Ball(Some(s)) => {
+                    let s = t.rotation * s;
+                    let x = perpendicular(s);
+                    spec.frame = Some(FrameSpec {
+                        x: vec3(x),
+                        y: vec3(s.cross(&x)),
+                    });
+                    spec.dofs = DofSpec::SphericalSlider(Axis::Z);
+                    [x, s.cross(&x), s]
+                }
+                _ => {
+                    spec.dofs = DofSpec::Spherical;
+                    [Vector3::x(), Vector3::y(), Vector3::z()]
+                }
+            };
+            if moves {
+                // A ball on the spanning tree moves its loop about the axis of the pins
+                // beside it (a suspension's plane), which its angle follows.
+                let near = loop_axis(m, a, ji)
+                    .map(|v| t.rotation * v)
+                    .unwrap_or(Vector3::y());
+                let k = (0..3)
+                    .max_by(|&p, &q| {
+                        axes[p]
+                            .dot(&near)
+                            .abs()
+                            .total_cmp(&axes[q].dot(&near).abs())
+                    })
+                    .unwrap_or(1);
+                spec.angle = Some(ExprSrc::Text(angle_var.clone()));
+                spec.angle_axis = Some([Dof::Rx, Dof::Ry, Dof::Rz][k]);
+                state.insert(
+                    &angle_var,
+                    var(
+                        format!(
+                            "angle of joint `{}` about its {} axis",
+                            j.name,
+                            ["x", "y", "z"][k]
+                        ),
+                        "rad",
+                    ),
+                );
+            }
+        }
+        Freedom::Slide(s) | Freedom::Cylindrical(s) => {
+            let (frame, k) = axis_frame(t.rotation * s);
+            spec.frame = frame;
+            spec.dofs = if matches!(freedom, Freedom::Slide(_)) {
+                DofSpec::Prismatic(k)
+            } else {
+                DofSpec::Cylindrical(k)
+            };
+            if moves && matches!(freedom, Freedom::Slide(_)) {
+                spec.angle = Some(ExprSrc::Text(angle_var.clone()));
+                state.insert(
+                    &angle_var,
+                    var(format!("travel of joint `{}`", j.name), "m"),
+                );
+            }
+        }
+        Freedom::Planar(nrm) => {
+            let nrm = t.rotation * nrm;
+            let x = perpendicular(nrm);
+            spec.frame = Some(FrameSpec {
+                x: vec3(x),
+                y: vec3(nrm.cross(&x)),
+            });
+            spec.dofs = DofSpec::Dofs(vec![Dof::Tx, Dof::Ty, Dof::Rz]);
+        }
+        Freedom::Fixed | Freedom::Free => spec.dofs = DofSpec::Fixed,
+    }
+}
+
+/// The axis of a passive single-hinge joint on either link of joint `ji` (world frame).
+fn loop_axis(m: &Mechanism, a: &Assembly, ji: usize) -> Option<Vector3<f64>> {
+    let j = &m.joints[ji];
+    let groups = [a.group_of.get(&j.parent), a.group_of.get(&j.child)];
+    m.joints.iter().enumerate().find_map(|(k, o)| {
+        let touches = groups.contains(&a.group_of.get(&o.parent))
+            || groups.contains(&a.group_of.get(&o.child));
+        match (&o.freedom, a.roles[k]) {
+            (Freedom::Hinges(h), JointRole::Passive) if k != ji && touches && h.len() == 1 => {
+                Some(h[0])
+            }
+            _ => None,
+        }
+    })
+}
+
 /// The torque limit of a wheel motor from the file's effort, and whether the file's was used.
 pub fn motor_limit(effort: Option<f64>) -> (f64, bool) {
     match effort {
@@ -528,14 +602,3 @@ pub fn motor_limit(effort: Option<f64>) -> (f64, bool) {
         _ => (DEFAULT_TORQUE, false),
     }
 }
-
-/// The map from description link names to model part names.
-pub fn part_of<'a>(a: &'a Assembly, part_names: &'a [String]) -> HashMap<&'a str, &'a str> {
-    a.group_of
-        .iter()
-        .map(|(l, &g)| (l.as_str(), part_names[g].as_str()))
-        .collect()
-}
-
-/// `LoopSpec` re-exported for the coupling module.
-pub type Loop = LoopSpec;

@@ -121,17 +121,17 @@ impl Expander {
     /// The value of a text with substitutions: a number or a string.
     fn value(&mut self, text: &str, pos: &Pos) -> Result<Value, ImportError> {
         let t = text.trim();
-        if let Some(inner) = t.strip_prefix("${").and_then(|s| s.strip_suffix('}')) {
-            if !inner.contains('}') {
-                let inner = self.dollar_parens(inner, pos)?;
-                return eval::eval(&inner, &mut Lookup(self, pos)).map_err(|m| {
-                    Self::bad(
-                        pos,
-                        format!("in `${{{inner}}}`: {m}"),
-                        "fix the expression or define the property it names",
-                    )
-                });
-            }
+        if let Some(inner) = t.strip_prefix("${").and_then(|s| s.strip_suffix('}'))
+            && !inner.contains('}')
+        {
+            let inner = self.dollar_parens(inner, pos)?;
+            return eval::eval(&inner, &mut Lookup(self, pos)).map_err(|m| {
+                Self::bad(
+                    pos,
+                    format!("in `${{{inner}}}`: {m}"),
+                    "fix the expression or define the property it names",
+                )
+            });
         }
         let s = self.subst(text, pos)?;
         Ok(match s.trim().parse::<f64>() {
