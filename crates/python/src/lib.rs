@@ -51,6 +51,7 @@ pyo3::create_exception!(
 );
 
 mod convert;
+mod import;
 mod sweeps;
 
 use convert::{OrRaise, argument, chain_of, status_name, strategies_of, terrain_of, with_measure};
@@ -753,6 +754,7 @@ fn quasistatic_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyState>()?;
     m.add_class::<PyOptimizeResult>()?;
     m.add_function(wrap_pyfunction!(sweeps::evaluate_designs, m)?)?;
+    m.add_function(wrap_pyfunction!(import::import_model, m)?)?;
     m.add("QuasistaticError", py.get_type::<QuasistaticError>())?;
     m.add("ModelError", py.get_type::<ModelError>())?;
     m.add("TerrainError", py.get_type::<TerrainError>())?;

@@ -41,9 +41,47 @@ __all__ = [
     "ChainError",
     "PlacementError",
     "sweep",
+    "import_model",
 ]
 
 _STRATEGIES = ["equal_torques", "paper", "exact"]
+
+
+def import_model(
+    path: str,
+    format: Optional[str] = None,
+    *,
+    root: Optional[str] = None,
+    wheels: Optional[Sequence[str]] = None,
+    passive: Optional[Sequence[str]] = None,
+    lock: Optional[Sequence[str]] = None,
+    differential: Optional[Sequence[Tuple[str, str]]] = None,
+    args: Optional[Mapping[str, str]] = None,
+    packages: Optional[Mapping[str, str]] = None,
+    masses: Optional[Mapping[str, float]] = None,
+    radius: Optional[float] = None,
+) -> Dict[str, Any]:
+    """Imports a URDF, xacro, SDF or MJCF description, as ``quasistatic import`` does.
+
+    Returns ``{"text": ..., "diagnosis": ...}``: the RON model (give it to
+    :meth:`Pipeline.from_str`, or write it to a file) and what the importer found (the
+    mobility, every joint's role, what is wrong with the description as a mechanism). Joint
+    lists take globs (``"joint_STR_*"``); ``packages`` resolves ``$(find pkg)``. A bad file
+    raises :class:`ModelError` with its file, line and column.
+    """
+    return _native.import_model(
+        str(path),
+        format,
+        root,
+        list(wheels) if wheels else None,
+        list(passive) if passive else None,
+        list(lock) if lock else None,
+        [tuple(p) for p in differential] if differential else None,
+        dict(args) if args else None,
+        {k: str(v) for k, v in packages.items()} if packages else None,
+        dict(masses) if masses else None,
+        radius,
+    )
 
 
 class Pipeline:

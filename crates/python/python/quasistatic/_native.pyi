@@ -112,3 +112,18 @@ def evaluate_designs(
     parallel: bool = True,
 ) -> List[Dict[str, Any]]:
     """The rows of a chunk of designs: ``design``, ``state`` and the metric's columns."""
+
+def import_model(
+    path: str,
+    format: Optional[str] = None,
+    root: Optional[str] = None,
+    wheels: Optional[List[str]] = None,
+    passive: Optional[List[str]] = None,
+    lock: Optional[List[str]] = None,
+    differential: Optional[List[Tuple[str, str]]] = None,
+    args: Optional[Dict[str, str]] = None,
+    packages: Optional[Dict[str, str]] = None,
+    masses: Optional[Dict[str, float]] = None,
+    radius: Optional[float] = None,
+) -> Dict[str, Any]:
+    """A robot description as a model's text and its diagnosis (see ``quasistatic.import_model``)."""
