@@ -755,3 +755,30 @@ fn an_error_on_a_huge_line_quotes_a_bounded_excerpt() {
         "line numbers kept"
     );
 }
+
+/// A `range` bounds a joint's one `angle`: on a joint without one, or with its ends the wrong
+/// way round, it is an error at the range.
+#[test]
+fn a_joint_range_without_an_angle_or_reversed_is_an_error_at_the_range() {
+    let text = defect(
+        r#"dofs: Revolute(Y), motor: (limit: 2.0)),"#,
+        r#"dofs: Revolute(Y), motor: (limit: 2.0), range: (0, 1)),"#,
+    );
+    let e = load_err(&text);
+    assert!(
+        e.to_string()
+            .contains("joint `axle` has a `range` but not one `angle`"),
+        "{e}"
+    );
+    assert_at(&e, &text, "range", 0, 0);
+    let text = defect(
+        r#"dofs: Revolute(Y), motor: (limit: 2.0)),"#,
+        r#"dofs: Revolute(Y), motor: (limit: 2.0), angle: "delta", range: (0.5, -0.5)),"#,
+    );
+    let e = load_err(&text);
+    assert!(
+        e.to_string()
+            .contains("its lower end is not below its upper end"),
+        "{e}"
+    );
+}

@@ -94,6 +94,14 @@ fn curio_closes_its_differential_with_the_sdf_loop_in_gazebo() {
             .and_then(|m| m.suspension_freedoms),
         Some(3)
     );
+    // The file's joint limits are the model's joint ranges, which placement respects.
+    let bogie = imported
+        .model
+        .joints
+        .iter()
+        .find(|j| j.name == "left_bogie_joint")
+        .expect("the bogie joint");
+    assert!(bogie.range.is_some(), "{bogie:?}");
     check_model(&imported.text, "curio.ron");
 }
 

@@ -128,6 +128,7 @@ pub fn differentials(
             angle: Some(ExprSrc::Text(pivot_angle)),
             angle_axis: None,
             angles: Vec::new(),
+            range: None,
             doc: "differential pivot (added by the importer)".into(),
         });
         for (p, h, g, jn) in [(p1, h1, gl, &jl.name), (p2, h2, gf, &jf.name)] {
@@ -154,6 +155,7 @@ pub fn differentials(
                 angle: None,
                 angle_axis: None,
                 angles: Vec::new(),
+                range: None,
                 doc: "ball at the bar (closes the differential loop)".into(),
             });
             let along = arm - end;
@@ -187,6 +189,7 @@ pub fn differentials(
                 angle: None,
                 angle_axis: None,
                 angles,
+                range: None,
                 doc: "universal joint at the rocker's arm (the rod cannot spin)".into(),
             });
         }

@@ -270,6 +270,7 @@ pub fn write(m: &Mechanism, a: &Assembly, source: &str) -> Written {
             angle: None,
             angle_axis: None,
             angles: Vec::new(),
+            range: None,
             doc: format!("{} `{}` ({})", m.format.name(), j.name, j.file_type),
         };
         if let Some((lo, hi)) = j.limits {
@@ -291,6 +292,17 @@ pub fn write(m: &Mechanism, a: &Assembly, source: &str) -> Written {
             angle_var: &angle_var,
         };
         set_freedom(&mut spec, freedom, &ctx, &mut state);
+        // The file's limits bound a moving hinge's or slider's angle (the frame keeps the
+        // file's sign, and the nominal pose is the file's zero), where they contain it.
+        if let Some((lo, hi)) = j.limits
+            && spec.angle.is_some()
+            && role != JointRole::Motor
+            && matches!(spec.dofs, DofSpec::Revolute(_) | DofSpec::Prismatic(_))
+            && lo < 0.0
+            && 0.0 < hi
+        {
+            spec.range = Some((num(lo), num(hi)));
+        }
         if role == JointRole::Motor {
             let (limit, ok) = motor_limit(j.effort);
             if !ok {

@@ -120,6 +120,7 @@ impl ModelBuilder {
             angle: None,
             angle_axis: None,
             angles: Vec::new(),
+            range: None,
             doc: String::new(),
         });
         self

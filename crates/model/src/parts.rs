@@ -165,6 +165,8 @@ pub struct Joint {
     pub spring: Option<Spring>,
     /// Coordinates, applied in order from the first part to the second (usually none or one).
     pub coordinates: Vec<Coordinate>,
+    /// The range of its one coordinate (`range:` in the file), where the model gives one.
+    pub range: Option<(f64, f64)>,
     /// Contact data, for wheel-ground contacts.
     pub contact: Option<Contact>,
     /// Meaning.

@@ -376,6 +376,11 @@ pub struct JointSpec {
     /// angles of a universal joint): `angles: [(axis: Ry, angle: "a"), (axis: Rz, angle: "b")]`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub angles: Vec<AngleSpec>,
+    /// The range of `angle` (rad, or m along a translation), numbers or parameters:
+    /// `range: (-0.6, 0.4)`. A placement that needs the angle outside it is refused (the
+    /// suspension's end stops).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<(ExprSrc, ExprSrc)>,
     /// What the joint is.
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub doc: String,

@@ -340,7 +340,7 @@ fn settle(
         return Err("the balance of the weights and springs is unstable".into());
     }
     let placement = finish(t.model, rover, station, snap, &u, 0, lifted);
-    crate::reach::reachable(t.terrain, &placement).map_err(|e| e.to_string())?;
+    crate::reach::reachable(t.model, t.terrain, &placement).map_err(|e| e.to_string())?;
     Ok(placement)
 }
 

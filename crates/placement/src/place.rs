@@ -380,7 +380,7 @@ fn place_from(
         (u, snap, f, j, norm) = (trial, s, tf, tj, tn);
     }
     let placement = finish(model, rover, station, snap, &u, iterations, &[]);
-    reachable(terrain, &placement)?;
+    reachable(model, terrain, &placement)?;
     Ok(placement)
 }
 

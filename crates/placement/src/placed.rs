@@ -199,6 +199,20 @@ pub enum Unreachable {
         /// World y of that point, m.
         y: f64,
     },
+    /// A joint's angle would leave the range the model gives it (its end stops).
+    #[error(
+        "joint `{joint}` would need the angle {value:.4}, outside its range [{lo}, {hi}]: the suspension reaches its end stop"
+    )]
+    OutOfRange {
+        /// The joint.
+        joint: String,
+        /// The angle the pose needs (rad, or m along a translation).
+        value: f64,
+        /// The range's lower end.
+        lo: f64,
+        /// The range's upper end.
+        hi: f64,
+    },
 }
 
 /// `at s = x: ` where the station is known.
@@ -225,6 +239,12 @@ impl PlaceFailure {
                 "try a nearby station, or sweep to it in small steps so that each placement starts from the last"
             }
             PlaceFailure::NoPosition => "give a path with at least one station on the terrain",
+            PlaceFailure::Unreachable {
+                reason: Unreachable::OutOfRange { .. },
+                ..
+            } => {
+                "the suspension cannot bend this far: a lower obstacle, or a wider `range` in the model if the real joint allows it"
+            }
             PlaceFailure::Unreachable { .. } => {
                 "the rover cannot stand here: choose a station before or after the obstacle, or a lower one"
             }

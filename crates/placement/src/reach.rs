@@ -1,9 +1,10 @@
-//! Whether a pose that puts every wheel on the terrain is one the rover can be in: upright,
-//! no wheel centre inside the terrain, no rim through it (a tilted wheel against the side
+//! Whether a pose that puts every wheel on the terrain is one the rover can be in: its joints
+//! within their ranges, upright, no wheel centre inside the terrain, no rim through it (a tilted wheel against the side
 //! wall of a one-sided feature, which the contact in the wheel's plane does not see).
 
 use crate::placed::{PlaceFailure, Placement, Unreachable, WheelPlacement};
 use nalgebra::Vector3;
+use quasistatic_model::Model;
 use quasistatic_terrain::Terrain;
 
 /// Checks that a placement that puts every wheel on the terrain is a pose the rover can be
@@ -11,11 +12,31 @@ use quasistatic_terrain::Terrain;
 /// wheel can touch a face or an edge from outside only). Newton's method finds any pose
 /// whose wheels touch, including the rover turned over onto the top of a wall or wheels
 /// through a step's face; those are not placements.
-pub(crate) fn reachable(terrain: &Terrain, placement: &Placement) -> Result<(), PlaceFailure> {
+pub(crate) fn reachable(
+    model: &Model,
+    terrain: &Terrain,
+    placement: &Placement,
+) -> Result<(), PlaceFailure> {
     let unreachable = |reason| PlaceFailure::Unreachable {
         station: None,
         reason,
     };
+    // The joints' end stops, where the model gives them.
+    for j in model.joints() {
+        let (Some((lo, hi)), [c]) = (j.range, j.coordinates.as_slice()) else {
+            continue;
+        };
+        let value = model.value_at(c.value, &placement.state);
+        let slack = 1e-9 * (1.0 + lo.abs().max(hi.abs()));
+        if !(value >= lo - slack && value <= hi + slack) {
+            return Err(unreachable(Unreachable::OutOfRange {
+                joint: j.name.clone(),
+                value,
+                lo,
+                hi,
+            }));
+        }
+    }
     let up = placement.rotation * Vector3::z();
     if !(up.z > 0.0) {
         return Err(unreachable(Unreachable::UpsideDown {

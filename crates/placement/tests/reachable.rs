@@ -249,3 +249,82 @@ fn a_rocker_bogie_crossing_a_one_sided_step_at_a_heading_keeps_its_rims_outside(
     assert!(refused >= 20, "only {refused} positions against the wall");
     assert!(placed > 120, "only {placed} of 243 positions placed");
 }
+
+/// A joint's `range` is its end stops: a placement that needs the angle outside it is
+/// refused, naming the joint and the angle, where the model without the range places the
+/// rover (the rocker-bogie's middle wheels on a 0.1 m step bend the bogies by about 0.2 rad).
+#[test]
+fn a_placement_past_a_joints_range_is_refused_naming_the_joint() {
+    use quasistatic_placement::{PlaceFailure, Unreachable};
+    let path = format!(
+        "{}/../../models/rocker_bogie.ron",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    let bogie = r#"angle: "bogie_left")"#;
+    assert_eq!(text.matches(bogie).count(), 1);
+    let stopped = text.replace(bogie, r#"angle: "bogie_left", range: (-0.05, 0.05))"#);
+    let free = quasistatic_model::load_str(&text, "rocker_bogie.ron").unwrap();
+    let limited = quasistatic_model::load_str(&stopped, "stopped.ron").unwrap();
+    assert_eq!(
+        limited
+            .joints()
+            .iter()
+            .find(|j| j.name == "bogie_left_pivot")
+            .and_then(|j| j.range),
+        Some((-0.05, 0.05))
+    );
+    let step = Terrain::step(0.0, 0.1).unwrap();
+    let (mut refused, mut compared) = (0, 0);
+    for k in 0..30 {
+        let station = at(-0.6 + 0.04 * k as f64);
+        let Ok(p) = place(&free, &Rover::new(&free).unwrap(), &step, station, None) else {
+            continue;
+        };
+        let bend = free.value_at(
+            free.joints()
+                .iter()
+                .find(|j| j.name == "bogie_left_pivot")
+                .unwrap()
+                .coordinates[0]
+                .value,
+            &p.state,
+        );
+        compared += 1;
+        match place(
+            &limited,
+            &Rover::new(&limited).unwrap(),
+            &step,
+            station,
+            None,
+        ) {
+            Ok(q) => {
+                let j = limited
+                    .joints()
+                    .iter()
+                    .find(|j| j.name == "bogie_left_pivot")
+                    .unwrap();
+                let b = limited.value_at(j.coordinates[0].value, &q.state);
+                assert!(b.abs() <= 0.05 + 1e-9, "x = {}: bogie at {b}", station.x);
+            }
+            Err(PlaceFailure::Unreachable {
+                reason: Unreachable::OutOfRange { joint, value, .. },
+                ..
+            }) => {
+                assert_eq!(joint, "bogie_left_pivot");
+                assert!(value.abs() > 0.05, "{value}");
+                assert!(
+                    bend.abs() > 0.05,
+                    "refused at x = {} with a free bend of {bend}",
+                    station.x
+                );
+                refused += 1;
+            }
+            Err(e) => assert!(bend.abs() > 0.05, "x = {}: {e}", station.x),
+        }
+    }
+    assert!(
+        compared > 20 && refused > 0,
+        "{refused} refused of {compared}"
+    );
+}

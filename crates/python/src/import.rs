@@ -54,16 +54,14 @@ pub(crate) fn import_model<'py>(
     };
     settings.xacro.args = args.unwrap_or_default();
     settings.xacro.packages = packages.unwrap_or_default();
-    let imported = py
-        .detach(|| import_file(&path, &settings))
-        .map_err(|e| {
-            use miette::Diagnostic;
-            let mut message = e.to_string();
-            if let Some(h) = e.help() {
-                message.push_str(&format!("\nhelp: {h}"));
-            }
-            ModelError::new_err(message)
-        })?;
+    let imported = py.detach(|| import_file(&path, &settings)).map_err(|e| {
+        use miette::Diagnostic;
+        let mut message = e.to_string();
+        if let Some(h) = e.help() {
+            message.push_str(&format!("\nhelp: {h}"));
+        }
+        ModelError::new_err(message)
+    })?;
     let d = PyDict::new(py);
     d.set_item("text", &imported.text)?;
     d.set_item("diagnosis", pythonize::pythonize(py, &imported.diagnosis)?)?;

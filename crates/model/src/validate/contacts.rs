@@ -114,6 +114,7 @@ impl Validator<'_> {
             motor: None,
             spring: None,
             coordinates: Vec::new(),
+            range: None,
             contact: Some(Contact {
                 wheel,
                 radius,

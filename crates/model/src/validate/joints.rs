@@ -77,6 +77,7 @@ impl Validator<'_> {
         };
         let dofs = self.joint_dofs(js)?;
         let coordinates = self.coordinates(name, dofs, js)?;
+        let range = self.range(name, js, &coordinates)?;
         let motor = match &js.motor {
             None => None,
             Some(m) => {
@@ -117,6 +118,7 @@ impl Validator<'_> {
             motor,
             spring,
             coordinates,
+            range,
             contact: None,
             doc: js.doc.clone(),
         })
@@ -290,6 +292,60 @@ impl Validator<'_> {
             out.push(Coordinate { axis, value });
         }
         Ok(out)
+    }
+
+    /// The range of joint `js`'s angle: two numbers (or parameters), the first below the
+    /// second, on a joint with one `angle`.
+    fn range(
+        &mut self,
+        name: &str,
+        js: &crate::schema::JointSpec,
+        coordinates: &[Coordinate],
+    ) -> Result<Option<(f64, f64)>, ModelError> {
+        let Some((lo, hi)) = &js.range else {
+            return Ok(None);
+        };
+        let at = At::item_key("joints", name, "range");
+        if coordinates.len() != 1 || js.angle.is_none() {
+            return Err(self.invalid(
+                InvalidKind::Dofs,
+                at,
+                format!("joint `{name}` has a `range` but not one `angle`"),
+                "a range bounds the joint's `angle`: give the joint an angle, or remove the range",
+            ));
+        }
+        let mut bound = |src: &crate::schema::ExprSrc, which: &str| -> Result<f64, ModelError> {
+            let what = format!("the {which} end of the range of joint `{name}`");
+            let e = self.scalar(src, at, &what)?;
+            if self.pool.depends_on_state(e) {
+                return Err(self.invalid(
+                    InvalidKind::StateDependent,
+                    at,
+                    format!("{what} depends on the state"),
+                    "a range is a property of the robot: write it with numbers and parameters",
+                ));
+            }
+            let v = self.value(e);
+            if !v.is_finite() {
+                return Err(self.invalid(
+                    InvalidKind::BadValue,
+                    at,
+                    format!("{what} is {v}"),
+                    "give a finite number",
+                ));
+            }
+            Ok(v)
+        };
+        let (lo, hi) = (bound(lo, "lower")?, bound(hi, "upper")?);
+        if !(lo < hi) {
+            return Err(self.invalid(
+                InvalidKind::BadValue,
+                at,
+                format!("the range of joint `{name}` is ({lo}, {hi}): its lower end is not below its upper end"),
+                "give the range as (lower, upper)",
+            ));
+        }
+        Ok(Some((lo, hi)))
     }
 
     /// The spring of joint `name`: a given torque, or a torsion spring about the joint's
