@@ -193,3 +193,57 @@ fn a_shipped_model_exported_to_mjcf_imports_back_to_the_same_mechanism_and_optim
         }
     }
 }
+
+/// A joint's range goes out to MJCF as the joint's limits (shifted to the exported pose, whose
+/// angles are MuJoCo's zero) and comes back in as the imported joint's range.
+#[test]
+fn a_joint_range_survives_the_round_trip_through_mjcf() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/rocker_bogie.ron");
+    let text = std::fs::read_to_string(&path).expect("shipped model");
+    let stopped = text.replace(
+        r#"angle: "bogie_left")"#,
+        r#"angle: "bogie_left", range: (-0.3, 0.4))"#,
+    );
+    assert_ne!(stopped, text);
+    let original = Pipeline::from_str(&stopped, "stopped.ron").expect("the model loads");
+    let state = original.state(None, &[]).expect("state");
+    let chain = NamedChain::new("exact", Chain::exact());
+    let xml = original
+        .to_mjcf(&MjcfExport {
+            state: &state,
+            terrain: None,
+            chain: &chain,
+            mu: 1.0,
+            climbing: false,
+        })
+        .expect("export");
+    let line = xml
+        .lines()
+        .find(|l| l.contains(r#"name="bogie_left_pivot""#) && l.contains("<joint"))
+        .expect("the bogie's joint");
+    assert!(line.contains(r#"limited="true""#), "{line}");
+    let imported =
+        import_str(&xml, Path::new("exported.xml"), &ImportSettings::default()).expect("import");
+    let joint = imported
+        .model
+        .joints
+        .iter()
+        .find(|j| j.name == "bogie_left_pivot")
+        .expect("the bogie's joint comes back");
+    let range = joint.range.as_ref().expect("with its range");
+    let back = Pipeline::from_str(&imported.text, "back.ron").expect("the imported model loads");
+    let j = back
+        .model()
+        .joints()
+        .iter()
+        .find(|j| j.name == "bogie_left_pivot")
+        .expect("the bogie's joint");
+    let (lo, hi) = j.range.expect("a range");
+    // The same end stops, whichever sign the imported frame gives the angle.
+    let mut ends = [lo.abs(), hi.abs()];
+    ends.sort_by(f64::total_cmp);
+    assert!(
+        (ends[0] - 0.3).abs() < 1e-9 && (ends[1] - 0.4).abs() < 1e-9,
+        "{range:?}"
+    );
+}

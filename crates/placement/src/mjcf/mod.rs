@@ -14,6 +14,7 @@
 //! compensation, so that the statics is the model's.
 
 mod ground;
+mod joint_options;
 mod pose;
 mod tree;
 
@@ -360,7 +361,7 @@ impl Writer<'_> {
             }
             let axis = r.transpose() * self.world.axes[j][d.axis()] * sign;
             let kind = if d.is_rotation() { "hinge" } else { "slide" };
-            let extra = self.spring(j, d);
+            let extra = self.spring(j, d) + &self.range(j, d, sign);
             let _ = writeln!(
                 self.xml,
                 r#"{pad}  <joint name="{}" type="{kind}" pos="{}" axis="{}"{extra}/>"#,
@@ -411,54 +412,6 @@ impl Writer<'_> {
                 "{pad}  <!-- fixed joint {}: no freedom, the bodies move together -->",
                 comment(&joint.name)
             );
-        }
-    }
-
-    /// The stiffness and spring reference of a spring on axis `d` of joint `j`: the model's
-    /// torque `T(q)` linearised at the pose, `T = -k (q - q_ref)` with `q` the MuJoCo angle
-    /// (0 at the pose). A torque that does not fall with the angle is applied by a fixed
-    /// actuator (named `spring:JOINT`) instead, with a note.
-    fn spring(&mut self, j: usize, d: Dof) -> String {
-        let model = self.request.model;
-        let joint = &model.joints()[j];
-        let Some(spring) = joint.spring.as_ref().filter(|s| s.axis == d) else {
-            return String::new();
-        };
-        let state = &self.request.pose.state;
-        let t0 = model.value_at(spring.torque, state);
-        let var = joint
-            .coordinates
-            .iter()
-            .find(|c| c.axis == d)
-            .and_then(|c| bare_state(model, c.value));
-        let slope = var.map_or(0.0, |k| {
-            let h = 1e-6;
-            let mut plus = state.clone();
-            let mut minus = state.clone();
-            plus.values[k] += h;
-            minus.values[k] -= h;
-            (model.value_at(spring.torque, &plus) - model.value_at(spring.torque, &minus))
-                / (2.0 * h)
-        });
-        if slope < 0.0 {
-            let k = -slope;
-            format!(r#" stiffness="{}" springref="{}""#, num(k), num(t0 / k))
-        } else {
-            self.notes.push(format!(
-                "spring on {}: torque {t0} N m does not fall with the angle (slope {slope}); applied as the constant actuator spring:{}",
-                joint.name, joint.name
-            ));
-            let label = if joint.dofs.count() == 1 {
-                name(&joint.name)
-            } else {
-                format!("{}:{}", name(&joint.name), d.name())
-            };
-            self.actuators.push((
-                format!("spring:{}", name(&joint.name)),
-                format!(r#"joint="{label}" gear="1""#),
-                t0,
-            ));
-            String::new()
         }
     }
 
