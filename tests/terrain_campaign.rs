@@ -117,10 +117,7 @@ fn assert_no_defects(failures: &[String]) {
 
 #[test]
 fn hostile_terrains_and_paths_never_panic_and_solved_positions_are_physical() {
-    let cases: usize = std::env::var("TERRAIN_CAMPAIGN_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(CASES);
+    let cases = count("TERRAIN_CAMPAIGN_CASES", CASES);
     let rovers = [common::load("three_wheels"), common::load("rocker_bogie")];
     let mut rng = Rng::mixed(SEED);
     let mut traversed = 0;

@@ -250,10 +250,7 @@ impl Climb<'_> {
                             s.status,
                             p.s,
                             if p.climb.is_some() { " (climbing)" } else { "" },
-                            s.reason
-                                .as_deref()
-                                .or(s.message.as_deref())
-                                .unwrap_or("no reason given")
+                            s.why().unwrap_or("no reason given")
                         )),
                         None => Some(format!("no result at s = {:.4} m", p.s)),
                     }

@@ -259,10 +259,7 @@ pub fn traverse_columns(report: &TraverseReport) -> BTreeMap<String, Value> {
                     "{} at s = {:.4} m: {}",
                     s.status,
                     q.s,
-                    s.reason
-                        .as_deref()
-                        .or(s.message.as_deref())
-                        .unwrap_or("no reason given")
+                    s.why().unwrap_or("no reason given")
                 )
             })
         });

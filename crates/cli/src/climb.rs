@@ -59,7 +59,7 @@ pub(crate) fn mus(text: &str) -> Result<Vec<f64>> {
 
 /// `quasistatic climb`.
 pub fn run(c: &Common, r: &Request, out: &mut Out) -> Result<Exit> {
-    crate::files::check_outputs(&output_names(r.csv, r.plot), r.force)?;
+    crate::files::check_outputs(&crate::files::csv_and_plot(r.csv, r.plot), r.force)?;
     let (p, _) = load(c)?;
     let obstacle = r.obstacle;
     let settings = ClimbSettings {
@@ -183,17 +183,4 @@ fn quasistatic_plot_sample(
         profile: Vec::new(),
         features: Vec::new(),
     }
-}
-
-/// Every file of `--csv FILE` and `--plot PREFIX` (`PREFIX.svg`, `PREFIX.png`), checked
-/// together before the work.
-pub(crate) fn output_names(
-    csv: Option<&std::path::Path>,
-    plot: Option<&std::path::Path>,
-) -> Vec<std::path::PathBuf> {
-    let mut names: Vec<std::path::PathBuf> = csv.iter().map(|f| f.to_path_buf()).collect();
-    if let Some(prefix) = plot {
-        names.extend(crate::files::with_extensions(prefix, &["svg", "png"]));
-    }
-    names
 }

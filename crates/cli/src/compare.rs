@@ -61,12 +61,7 @@ fn curve(rover: &Compared, chain: &str) -> crate::plot::Curve {
                             _ => s,
                         };
                         let status = s.status.as_str().replace('_', " ");
-                        Some(
-                            s.reason
-                                .clone()
-                                .or_else(|| s.message.clone())
-                                .unwrap_or(status),
-                        )
+                        Some(s.why().map_or(status, String::from))
                     }
                     None => Some(q.message.clone().unwrap_or_else(|| q.status.to_string())),
                 }
@@ -125,7 +120,7 @@ pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
             "compare needs several models"
         ));
     }
-    crate::files::check_outputs(&crate::climb::output_names(r.csv, r.plot), r.force)?;
+    crate::files::check_outputs(&crate::files::csv_and_plot(r.csv, r.plot), r.force)?;
     let pipelines = r
         .models
         .iter()

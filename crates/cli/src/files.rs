@@ -118,6 +118,16 @@ pub fn with_extensions(prefix: &Path, extensions: &[&str]) -> Vec<PathBuf> {
         .collect()
 }
 
+/// Every file of `--csv FILE` and `--plot PREFIX` (`PREFIX.svg`, `PREFIX.png`), checked
+/// together before the work.
+pub fn csv_and_plot(csv: Option<&Path>, plot: Option<&Path>) -> Vec<PathBuf> {
+    let mut names: Vec<PathBuf> = csv.iter().map(|f| f.to_path_buf()).collect();
+    if let Some(prefix) = plot {
+        names.extend(with_extensions(prefix, &["svg", "png"]));
+    }
+    names
+}
+
 /// Every output of a run checked together before any is computed or written (see [`check`]),
 /// as the command's diagnostic.
 pub fn check_outputs(targets: &[PathBuf], force: bool) -> miette::Result<()> {

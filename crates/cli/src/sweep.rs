@@ -129,7 +129,7 @@ fn metric_of(r: &Request) -> Result<Metric> {
 pub fn run(r: &Request, out: &mut Out) -> Result<Exit> {
     // The table's name is checked before the designs are computed.
     crate::files::check_outputs(
-        &crate::climb::output_names(r.csv.map(|p| p.as_path()), None),
+        &crate::files::csv_and_plot(r.csv.map(|p| p.as_path()), None),
         r.force,
     )?;
     let metric = metric_of(r)?;

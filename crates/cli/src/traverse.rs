@@ -418,7 +418,7 @@ fn print_traverse(r: &TraverseReport, out: &mut Out) -> Result<()> {
             if let Some(s) = p.strategies.get(*n)
                 && s.status != quasistatic::placement::StrategyStatus::Solved
             {
-                let why = s.reason.as_deref().or(s.message.as_deref());
+                let why = s.why();
                 outln!(
                     out,
                     "{:>12}{n} {}: {}",

@@ -79,6 +79,17 @@ impl Elem {
         self.elems().filter(move |e| e.name == name)
     }
 
+    /// The elements whose geometry describes the link: its `<collision>`s, else its
+    /// `<visual>`s (URDF and SDF alike).
+    pub fn geometry_sources(&self) -> Vec<&Elem> {
+        let collisions: Vec<&Elem> = self.all("collision").collect();
+        if collisions.is_empty() {
+            self.all("visual").collect()
+        } else {
+            collisions
+        }
+    }
+
     /// The first child element named `name`.
     pub fn child(&self, name: &str) -> Option<&Elem> {
         self.elems().find(|e| e.name == name)

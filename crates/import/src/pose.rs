@@ -34,6 +34,19 @@ pub fn from_z(z: Vector3<f64>) -> Option<UnitQuaternion<f64>> {
     )
 }
 
+/// The principal moments of an `<inertia>` whose entries `ixx` ... `iyz` are read by `entry`
+/// (an attribute in URDF, a child element in SDF; a missing entry is 0).
+pub fn inertia_moments<E>(entry: impl Fn(&str) -> Result<f64, E>) -> Result<[f64; 3], E> {
+    Ok(principal_moments(
+        entry("ixx")?,
+        entry("iyy")?,
+        entry("izz")?,
+        entry("ixy")?,
+        entry("ixz")?,
+        entry("iyz")?,
+    ))
+}
+
 /// The principal moments of the inertia tensor with these entries, ascending.
 pub fn principal_moments(ixx: f64, iyy: f64, izz: f64, ixy: f64, ixz: f64, iyz: f64) -> [f64; 3] {
     let m = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);

@@ -5,7 +5,7 @@
 use crate::elem::{self, Elem};
 use crate::error::ImportError;
 use crate::mechanism::{Coupling, Drive, Format, Freedom, Joint, Link, Mechanism, Shape, unit};
-use crate::pose::{principal_moments, xyz_rpy};
+use crate::pose::{inertia_moments, xyz_rpy};
 use nalgebra::{Isometry3, Point3, Vector3};
 use std::collections::HashMap;
 
@@ -139,24 +139,11 @@ pub fn link(
                     .transpose()
                     .map(|v| v.unwrap_or(0.0))
             };
-            inertia = Some(principal_moments(
-                g("ixx")?,
-                g("iyy")?,
-                g("izz")?,
-                g("ixy")?,
-                g("ixz")?,
-                g("iyz")?,
-            ));
+            inertia = Some(inertia_moments(g)?);
         }
     }
     let mut shapes = Vec::new();
-    let collisions: Vec<&Elem> = e.all("collision").collect();
-    let sources = if collisions.is_empty() {
-        e.all("visual").collect()
-    } else {
-        collisions
-    };
-    for c in sources {
+    for c in e.geometry_sources() {
         let cp = pose_of(c, pose, poses, prefix)?;
         let Some(g) = c.child("geometry") else {
             continue;

@@ -5,7 +5,7 @@
 use crate::elem::{self, Elem};
 use crate::error::ImportError;
 use crate::mechanism::{Coupling, Drive, Format, Freedom, Joint, Link, Mechanism, Shape, unit};
-use crate::pose::{principal_moments, xyz_rpy};
+use crate::pose::{inertia_moments, xyz_rpy};
 use crate::sdf;
 use nalgebra::{Isometry3, Point3, Vector3};
 use std::collections::HashMap;
@@ -152,24 +152,11 @@ fn raw_link(l: &Elem) -> Result<RawLink<'_>, ImportError> {
         }
         if let Some(t) = i.child("inertia") {
             let g = |k: &str| elem::attr_number(t, k).map(|v| v.unwrap_or(0.0));
-            inertia = Some(principal_moments(
-                g("ixx")?,
-                g("iyy")?,
-                g("izz")?,
-                g("ixy")?,
-                g("ixz")?,
-                g("iyz")?,
-            ));
+            inertia = Some(inertia_moments(g)?);
         }
     }
     let mut shapes = Vec::new();
-    let collisions: Vec<&Elem> = l.all("collision").collect();
-    let sources = if collisions.is_empty() {
-        l.all("visual").collect()
-    } else {
-        collisions
-    };
-    for c in sources {
+    for c in l.geometry_sources() {
         let o = origin(c)?;
         let Some(g) = c.child("geometry") else {
             continue;

@@ -307,6 +307,12 @@ impl TraverseReport {
 }
 
 impl StrategyReport {
+    /// Why there is no solution, where the report says: the chain's `reason`, else the
+    /// error's `message`.
+    pub fn why(&self) -> Option<&str> {
+        self.reason.as_deref().or(self.message.as_deref())
+    }
+
     /// The report of a chain's result.
     pub(crate) fn of(r: &ChainReport, measure: &'static str) -> StrategyReport {
         let solved = r.status == ChainStatus::Solved;

@@ -134,10 +134,10 @@ pub fn usage_error(e: clap::Error, args: impl Iterator<Item = String>) -> std::p
         && let Some(ContextValue::String(found)) = e.get(ContextKind::InvalidArg)
     {
         // clap names only the short-flag part of `-0.1` (`-0`): find the whole token.
-        let number = args.filter(|a| a.starts_with(found.as_str())).find(|a| {
-            a.parse::<f64>()
-                .is_ok_and(|v| v < 0.0 || a.starts_with('-'))
-        });
+        // (`found` starts with `-`, so a token that parses is a negative number.)
+        let number = args
+            .filter(|a| a.starts_with(found.as_str()))
+            .find(|a| a.parse::<f64>().is_ok());
         if let Some(number) = number {
             crate::out::error_line(format_args!(
                 "error: unexpected value '{number}': a negative number is the value of the option before it\n\n  tip: give it to its option, as `--step {number}` or `--step={number}`; `--set` and `--param` take NAME=VALUE, as `--set pitch={number}`\n\nFor more information, try '--help'."

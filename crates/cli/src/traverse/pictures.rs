@@ -34,10 +34,8 @@ fn profile(terrain: &Terrain, y: f64, lo: f64, hi: f64) -> Vec<(f64, f64)> {
 fn reason(p: &PositionReport, name: &str) -> Option<String> {
     match p.strategies.get(name) {
         Some(s) if s.status != StrategyStatus::Solved => Some(
-            s.reason
-                .clone()
-                .or_else(|| s.message.clone())
-                .unwrap_or_else(|| s.status.as_str().replace('_', " ")),
+            s.why()
+                .map_or_else(|| s.status.as_str().replace('_', " "), String::from),
         ),
         Some(_) => None,
         None => Some(

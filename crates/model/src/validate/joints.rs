@@ -314,27 +314,10 @@ impl Validator<'_> {
                 "a range bounds the joint's `angle`: give the joint an angle, or remove the range",
             ));
         }
-        let mut bound = |src: &crate::schema::ExprSrc, which: &str| -> Result<f64, ModelError> {
+        let mut bound = |src, which: &str| {
             let what = format!("the {which} end of the range of joint `{name}`");
-            let e = self.scalar(src, at, &what)?;
-            if self.pool.depends_on_state(e) {
-                return Err(self.invalid(
-                    InvalidKind::StateDependent,
-                    at,
-                    format!("{what} depends on the state"),
-                    "a range is a property of the robot: write it with numbers and parameters",
-                ));
-            }
-            let v = self.value(e);
-            if !v.is_finite() {
-                return Err(self.invalid(
-                    InvalidKind::BadValue,
-                    at,
-                    format!("{what} is {v}"),
-                    "give a finite number",
-                ));
-            }
-            Ok(v)
+            self.constant_scalar(src, at, &what, Rule::Finite)
+                .map(|(_, v)| v)
         };
         let (lo, hi) = (bound(lo, "lower")?, bound(hi, "upper")?);
         if !(lo < hi) {

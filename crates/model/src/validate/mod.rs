@@ -52,6 +52,8 @@ enum Rule {
     /// A positive number of any size: material data, whose moduli are in Pa. A value that
     /// depends on the state is reported with its value, like a non-positive one.
     Material,
+    /// Any finite number (the ends of a joint's range).
+    Finite,
 }
 
 impl Rule {
@@ -61,6 +63,7 @@ impl Rule {
             Rule::Positive => v > 0.0 && v <= MAX_MAGNITUDE,
             Rule::NonNegative => (0.0..=MAX_MAGNITUDE).contains(&v),
             Rule::Material => v > 0.0,
+            Rule::Finite => v.is_finite(),
         }
     }
 
@@ -74,6 +77,7 @@ impl Rule {
             Rule::Material => {
                 "give a positive number (SI units) made of numbers and parameters".to_string()
             }
+            Rule::Finite => "give a finite number made of numbers and parameters".to_string(),
         }
     }
 }
