@@ -235,13 +235,11 @@ impl Traversal<'_> {
             .wheels
             .iter()
             .all(|w| !w.lifted && w.behind.is_none());
-        let first = simple.then(|| self.strategies(&placement, None));
-        if let Some(strategies) = &first
-            && self.proves_every_wheel_down(strategies)
-        {
+        let mut first = simple.then(|| self.strategies(&placement, None));
+        if let Some(strategies) = first.take_if(|s| self.proves_every_wheel_down(s)) {
             report.status = settled_status(&placement);
             self.describe(&mut report, &placement);
-            report.strategies = first.unwrap_or_default();
+            report.strategies = strategies;
             return report;
         }
         let climbing = placement.clone();
