@@ -251,6 +251,11 @@ impl Pipeline {
     /// Builds the plan of a model.
     pub fn new(model: Model) -> Pipeline {
         let plan = ReductionPlan::new(&model);
+        Pipeline::with_plan(model, plan)
+    }
+
+    /// A pipeline over `model` with its plan.
+    fn with_plan(model: Model, plan: ReductionPlan) -> Pipeline {
         Pipeline {
             model,
             plan,

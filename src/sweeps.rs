@@ -99,10 +99,16 @@ pub struct CompareReport {
 }
 
 impl Pipeline {
-    /// The same pipeline with parameters overridden: the model validated again from its
-    /// schema (see `Model::with_parameters`), with a plan and caches of its own.
+    /// The same pipeline with parameters overridden (a design): the model's structure and
+    /// this pipeline's plan shared, their numbers taken at the new values and every check of a
+    /// value made again (see `Model::with_parameters` and `ReductionPlan::for_design`), with
+    /// caches of its own.
     pub fn with_parameters(&self, parameters: &[(String, f64)]) -> Result<Pipeline, Error> {
-        Ok(Pipeline::new(self.model.with_parameters(parameters)?))
+        let model = self.model.with_parameters(parameters)?;
+        Ok(match self.plan.for_design(&model) {
+            Some(plan) => Pipeline::with_plan(model, plan),
+            None => Pipeline::new(model),
+        })
     }
 
     /// The model's report for `metric`, with `chains` as the strategies of the metrics that

@@ -289,6 +289,19 @@ fn an_unclosed_state_is_refused_by_the_reduction() {
     assert!(format!("{e}").contains("is open by"), "{e}");
     p.model().close(&mut state).unwrap();
     p.reduce(&state).unwrap();
+    // A closed state remembers its closure, but only for the loop angles it was closed with:
+    // a contact angle may change, a loop angle changed afterwards is checked again.
+    let mut contact = state.clone();
+    p.model().set(&mut contact, "delta_front", 0.3).unwrap();
+    p.reduce(&contact).unwrap();
+    let mut moved = state.clone();
+    p.model().set(&mut moved, "fork_lower", 0.1).unwrap();
+    let e = p.reduce(&moved).unwrap_err();
+    assert!(format!("{e}").contains("is open by"), "{e}");
+    // Nor does another model's closure count: a design with other fork links checks it.
+    let design = p.with_parameters(&[("fork_cz".into(), 0.2)]).unwrap();
+    let e = design.reduce(&state).unwrap_err();
+    assert!(format!("{e}").contains("is open by"), "{e}");
 }
 
 #[test]

@@ -31,6 +31,7 @@
 //! ```
 
 pub mod builder;
+mod checks;
 pub mod closure;
 pub mod dofs;
 pub mod error;
@@ -123,9 +124,13 @@ pub fn load_str_with(
 }
 
 impl Model {
-    /// The same model with parameters overridden (see [`load_str_with`]), validated again from
-    /// its schema and its file's text (so errors keep their locations), without reading or
-    /// parsing the file again: a design of a sweep.
+    /// The same model with parameters overridden (see [`load_str_with`]): a design of a sweep.
+    /// The structure (expressions, spanning tree, kinematics, closure plan) is this model's,
+    /// shared (see [`Model::structure`]); every check of a value the validation made (finite
+    /// values, positive masses and radii, bounded coordinates, non-zero directions,
+    /// perpendicular frames, ordered ranges, closed loops) is made again at the new values,
+    /// and the default state closed again. Where one fails, the overridden schema is validated
+    /// in full from its file's text, so that the error keeps its location.
     ///
     /// ```
     /// use quasistatic_model::examples::TWO_WHEELS;
@@ -140,7 +145,13 @@ impl Model {
         let mut spec = self.spec().clone();
         let file = self.source().map_or("<model>", |s| s.name.as_str());
         override_parameters(&mut spec, parameters, file)?;
-        Validator::new(&spec, self.source()).validate()
+        // The structure is the same for every value of the parameters: only the checks of
+        // values, the closure's choice of angles and the default state are made again. Where
+        // one of them comes out otherwise, the schema is validated in full, for its error.
+        match self.rebound(spec) {
+            Ok(model) => Ok(model),
+            Err(spec) => Validator::new(&spec, self.source()).validate(),
+        }
     }
 }
 

@@ -40,8 +40,8 @@ pub struct Model {
     pub(crate) description: String,
     /// Spatial or planar.
     pub(crate) space: Space,
-    /// All expressions.
-    pub(crate) pool: ExprPool,
+    /// All expressions, shared by the designs of one model (see [`Model::with_parameters`]).
+    pub(crate) pool: std::sync::Arc<ExprPool>,
     /// Parameters in declaration order.
     pub(crate) parameters: Vec<Parameter>,
     /// State variables in declaration order.
@@ -68,11 +68,13 @@ pub struct Model {
     /// it cannot drift from the validated model.
     pub(crate) spec: ModelFile,
     /// The file it came from, for error locations.
-    pub(crate) source: Option<SourceFile>,
+    pub(crate) source: Option<std::sync::Arc<SourceFile>>,
     /// A hash of the schema this model was validated from (see [`Model::fingerprint`]).
     pub(crate) fingerprint: u64,
     /// The state variables' names, shared by every state of the model.
     pub(crate) state_names: std::sync::Arc<[String]>,
+    /// The checks of values the validation made, for designs (see [`Model::with_parameters`]).
+    pub(crate) checks: std::sync::Arc<crate::checks::ValueChecks>,
 }
 
 impl Model {
@@ -153,7 +155,7 @@ impl Model {
 
     /// The file it came from, for error locations.
     pub fn source(&self) -> Option<&SourceFile> {
-        self.source.as_ref()
+        self.source.as_deref()
     }
 
     /// A hash of the model's schema, identical for two loads of the same text. Structures built
@@ -161,6 +163,14 @@ impl Model {
     /// error rather than silently wrong numbers.
     pub fn fingerprint(&self) -> u64 {
         self.fingerprint
+    }
+
+    /// The identity of this model's structure: the same for a model and its designs
+    /// ([`Model::with_parameters`]), which differ only in parameter values, and distinct for
+    /// every model validated in this process. Once-per-structure data (a reduction plan) built
+    /// for one design is valid for the others with their numbers.
+    pub fn structure(&self) -> u64 {
+        self.checks.structure()
     }
 
     /// The schema form the model was validated from: edit a copy and validate it again
@@ -290,6 +300,7 @@ impl Model {
         State {
             values: self.state.iter().map(|v| v.default).collect(),
             names: self.state_names.clone(),
+            closed: None,
         }
     }
 

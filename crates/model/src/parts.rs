@@ -211,12 +211,33 @@ pub struct SpanningTree {
 /// assert!(state.set("pich", 0.2).is_err()); // did you mean `pitch`?
 /// # Ok::<(), quasistatic_model::ModelError>(())
 /// ```
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct State {
     /// One value per state variable.
     pub values: Vec<f64>,
     /// The variables' names (shared with the model).
     pub(crate) names: std::sync::Arc<[String]>,
+    /// The model (fingerprint) whose closure closed these values (the hash of their loop
+    /// angles), so that the reduction does not check the closure again; a change of a loop
+    /// angle makes it stale.
+    pub(crate) closed: Option<(u64, u64)>,
+}
+
+/// States are equal when their values and names are, however they were closed.
+impl PartialEq for State {
+    fn eq(&self, other: &State) -> bool {
+        self.values == other.values && self.names == other.names
+    }
+}
+
+/// A hash of the bits of `values` (FNV-1a over each value's bits, with `-0.0` as `0.0`).
+pub(crate) fn values_hash(values: impl Iterator<Item = f64>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for v in values {
+        let bits = if v == 0.0 { 0 } else { v.to_bits() };
+        h = (h ^ bits).wrapping_mul(0x0100_0000_01b3);
+    }
+    h
 }
 
 impl State {
@@ -226,6 +247,7 @@ impl State {
         State {
             values,
             names: std::sync::Arc::from(Vec::new()),
+            closed: None,
         }
     }
 

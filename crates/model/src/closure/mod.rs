@@ -243,7 +243,7 @@ fn chord_residuals(model: &mut Model, c: JointId) -> Vec<ExprId> {
     let kin = &model.kinematics;
     let (ra, ta) = (kin.part_rotation[a.0], kin.part_translation[a.0]);
     let (rb, tb) = (kin.part_rotation[b.0], kin.part_translation[b.0]);
-    let pool = &mut model.pool;
+    let pool = std::sync::Arc::make_mut(&mut model.pool);
     let place = |pool: &mut crate::expr::ExprPool, r, t, x: Vec3| {
         let rx = mat_vec(pool, &r, x);
         add3(pool, rx, t)
@@ -323,7 +323,7 @@ pub(crate) fn compile_group(
 ) -> LoopGroup {
     let mut outputs = raw.residuals.clone();
     for &v in &raw.variables {
-        let column = model.pool.derivatives(&raw.residuals, v);
+        let column = std::sync::Arc::make_mut(&mut model.pool).derivatives(&raw.residuals, v);
         outputs.extend(column);
     }
     let tape = Tape::compile(&model.pool, &outputs, &model.parameter_values());

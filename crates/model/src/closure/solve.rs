@@ -1,7 +1,7 @@
 //! The numbers of the loop closure: Gauss-Newton on the dependent angles, the rank that decides
 //! how many angles are independent, and the sensitivities of the dependent angles.
 
-use super::{CLOSURE_TOLERANCE, ClosurePlan, LoopGroup, RawGroup};
+use super::{CLOSURE_TOLERANCE, ClosurePlan, LoopGroup};
 use crate::error::ModelError;
 use crate::model::{Model, State};
 
@@ -221,34 +221,33 @@ fn max_abs(v: &[f64]) -> f64 {
 /// that the first declared angles (those nearest the body, usually) stay independent.
 pub(crate) fn choose(
     model: &Model,
-    raw: &RawGroup,
+    variables: &[usize],
     group: &LoopGroup,
     declared_independent: Option<&[usize]>,
 ) -> Result<(Vec<usize>, Vec<usize>), (usize, usize)> {
     let mut values: Vec<f64> = model.state.iter().map(|v| v.default).collect();
-    for &v in &raw.variables {
+    for &v in variables {
         values[v] = 0.0;
     }
     let e = group.evaluate(&values);
     let m = group.equations;
-    let full = rank(m, raw.variables.len(), &e.jacobian);
+    let full = rank(m, variables.len(), &e.jacobian);
     match declared_independent {
         Some(ind) => {
-            let dep: Vec<usize> = raw
-                .variables
+            let dep: Vec<usize> = variables
                 .iter()
                 .copied()
                 .filter(|v| !ind.contains(v))
                 .collect();
             let jd = group.columns(&e, &dep);
             if dep.len() != full || rank(m, dep.len(), &jd) != full {
-                return Err((full, raw.variables.len() - full));
+                return Err((full, variables.len() - full));
             }
             Ok((ind.to_vec(), dep))
         }
         None => {
             let mut dep: Vec<usize> = Vec::new();
-            for &v in raw.variables.iter().rev() {
+            for &v in variables.iter().rev() {
                 if dep.len() == full {
                     break;
                 }
@@ -260,8 +259,7 @@ pub(crate) fn choose(
                 }
             }
             dep.sort();
-            let ind = raw
-                .variables
+            let ind = variables
                 .iter()
                 .copied()
                 .filter(|v| !dep.contains(v))
@@ -289,7 +287,16 @@ impl ClosurePlan {
                 .max(g.residual(&values, &mut ClosureScratch::default()));
         }
         state.values = values;
+        state.closed = (report.residual <= CLOSURE_TOLERANCE)
+            .then(|| (model.fingerprint(), self.angles_hash(&state.values)));
         Ok(report)
+    }
+
+    /// A hash of the loops' angles in `values`: what the closure depends on (a state's other
+    /// variables, such as its attitude and contact angles, may change without opening a loop).
+    fn angles_hash(&self, values: &[f64]) -> u64 {
+        let angles = self.groups.iter().flat_map(|g| g.variables.iter());
+        crate::parts::values_hash(angles.map(|&v| values.get(v).copied().unwrap_or(f64::NAN)))
     }
 
     /// The largest closure residual at `state` (0 without moving loops).
@@ -317,6 +324,12 @@ impl ClosurePlan {
         state: &State,
         buffers: &mut ClosureScratch,
     ) -> Result<(), ModelError> {
+        // A state this model's closure closed, unchanged since: closed by construction.
+        if self.groups.is_empty()
+            || state.closed == Some((model.fingerprint(), self.angles_hash(&state.values)))
+        {
+            return Ok(());
+        }
         for g in &self.groups {
             let r = g.residual(&state.values, buffers);
             if !(r <= CLOSURE_TOLERANCE) {

@@ -1,12 +1,15 @@
-//! Compiled expressions: the parameter-only part folded once, the rest a flat instruction list.
+//! Compiled expressions: the parameter-only part folded once per set of parameter values (a
+//! design), the rest a flat instruction list run per state.
 
 use super::{ExprId, ExprPool, Func, Node, SymbolKind};
+use std::sync::Arc;
 
 /// One tape instruction: the destination register first, then the operands' registers (or,
-/// for `State`, the index of the state variable).
+/// for `State` and `Parameter`, the index of the state variable or parameter).
 #[derive(Debug, Clone, Copy)]
 enum Instr {
     State(u32, u32),
+    Parameter(u32, u32),
     Neg(u32, u32),
     Add(u32, u32, u32),
     Mul(u32, u32, u32),
@@ -16,16 +19,40 @@ enum Instr {
     Atan2(u32, u32, u32),
 }
 
-/// A compiled set of expressions: the parameter-only part is folded at compile time, the
-/// state-dependent part is a flat instruction list.
+/// A compiled set of expressions: the parameter-only part is folded at compile time (and again
+/// by [`Tape::bind`] for other parameter values), the state-dependent part is a flat
+/// instruction list.
 ///
 /// Evaluation is allocation-free given a scratch buffer from [`Tape::scratch`], and costs one
-/// arithmetic operation per state-dependent node.
+/// arithmetic operation per state-dependent node. The instructions are shared between the
+/// tapes of one model's designs: a clone copies only the folded values.
 #[derive(Debug, Clone)]
 pub struct Tape {
     init: Vec<f64>,
-    instrs: Vec<Instr>,
-    outputs: Vec<u32>,
+    instrs: Arc<[Instr]>,
+    /// The parameter-dependent nodes that do not depend on the state, in pool order: what
+    /// [`Tape::bind`] folds again.
+    parameter_instrs: Arc<[Instr]>,
+    outputs: Arc<[u32]>,
+}
+
+/// The instruction that computes `node` into register `r`, its operands' registers from `g`;
+/// `None` for numbers.
+fn instruction(pool: &ExprPool, node: Node, r: u32, g: impl Fn(ExprId) -> u32) -> Option<Instr> {
+    Some(match node {
+        Node::Symbol(s) => match pool.symbols[s as usize].kind {
+            SymbolKind::State(k) => Instr::State(r, k as u32),
+            SymbolKind::Parameter(p) => Instr::Parameter(r, p as u32),
+        },
+        Node::Neg(a) => Instr::Neg(r, g(a)),
+        Node::Add(a, b) => Instr::Add(r, g(a), g(b)),
+        Node::Mul(a, b) => Instr::Mul(r, g(a), g(b)),
+        Node::Div(a, b) => Instr::Div(r, g(a), g(b)),
+        Node::Pow(a, b) => Instr::Pow(r, g(a), g(b)),
+        Node::Call(f, a) => Instr::Call(f, r, g(a)),
+        Node::Atan2(a, b) => Instr::Atan2(r, g(a), g(b)),
+        Node::Const(_) => return None,
+    })
 }
 
 impl Tape {
@@ -35,6 +62,7 @@ impl Tape {
         let mut reg = vec![u32::MAX; pool.len()];
         let mut init = Vec::new();
         let mut instrs = Vec::new();
+        let mut parameter_instrs = Vec::new();
         let mut values = vec![0.0; pool.len()];
         for (i, _) in needed.iter().enumerate().filter(|(_, n)| **n) {
             let id = ExprId(i as u32);
@@ -47,30 +75,42 @@ impl Tape {
             });
             values[i] = value;
             init.push(value);
+            let Some(ins) = instruction(pool, node, r, |e: ExprId| reg[e.index()]) else {
+                continue;
+            };
             if pool.depends_on_state(id) {
-                let g = |e: ExprId| reg[e.index()];
-                instrs.push(match node {
-                    Node::Symbol(s) => match pool.symbols[s as usize].kind {
-                        SymbolKind::State(k) => Instr::State(r, k as u32),
-                        SymbolKind::Parameter(_) => continue,
-                    },
-                    Node::Neg(a) => Instr::Neg(r, g(a)),
-                    Node::Add(a, b) => Instr::Add(r, g(a), g(b)),
-                    Node::Mul(a, b) => Instr::Mul(r, g(a), g(b)),
-                    Node::Div(a, b) => Instr::Div(r, g(a), g(b)),
-                    Node::Pow(a, b) => Instr::Pow(r, g(a), g(b)),
-                    Node::Call(f, a) => Instr::Call(f, r, g(a)),
-                    Node::Atan2(a, b) => Instr::Atan2(r, g(a), g(b)),
-                    Node::Const(_) => continue,
-                });
+                instrs.push(ins);
+            } else {
+                parameter_instrs.push(ins);
             }
         }
         let outputs = outputs.iter().map(|o| reg[o.index()]).collect();
         Tape {
             init,
-            instrs,
+            instrs: instrs.into(),
+            parameter_instrs: parameter_instrs.into(),
             outputs,
         }
+    }
+
+    /// Folds the parameter-only part again for other parameter values (`parameters[i]` the
+    /// value of parameter `i`): the same tape as [`Tape::compile`] with them, bit for bit, at
+    /// the cost of one operation per parameter-dependent node.
+    ///
+    /// ```
+    /// use quasistatic_model::expr::{ExprPool, SymbolKind, Tape};
+    /// let mut pool = ExprPool::new();
+    /// let (a, x) = (pool.symbol("a", SymbolKind::Parameter(0)), pool.symbol("x", SymbolKind::State(0)));
+    /// let a2 = pool.mul(a, a);
+    /// let e = pool.mul(a2, x);
+    /// let mut tape = Tape::compile(&pool, &[e], &[2.0]);
+    /// assert_eq!(tape.eval(&[3.0]), vec![12.0]);
+    /// tape.bind(&[5.0]);
+    /// assert_eq!(tape.eval(&[3.0]), Tape::compile(&pool, &[e], &[5.0]).eval(&[3.0]));
+    /// ```
+    pub fn bind(&mut self, parameters: &[f64]) {
+        let parameter = |p: u32| parameters.get(p as usize).copied().unwrap_or(f64::NAN);
+        run(&self.parameter_instrs, &mut self.init, &[], parameter);
     }
 
     /// Number of outputs.
@@ -101,31 +141,8 @@ impl Tape {
     /// Evaluates the tape for `state` (values of the state variables in declaration order) and
     /// writes the outputs into `out`, which must have [`Tape::len`] entries.
     pub fn eval_into(&self, state: &[f64], scratch: &mut [f64], out: &mut [f64]) {
-        for ins in &self.instrs {
-            match *ins {
-                Instr::State(d, k) => {
-                    scratch[d as usize] = state.get(k as usize).copied().unwrap_or(f64::NAN)
-                }
-                Instr::Neg(d, a) => scratch[d as usize] = -scratch[a as usize],
-                Instr::Add(d, a, b) => {
-                    scratch[d as usize] = scratch[a as usize] + scratch[b as usize]
-                }
-                Instr::Mul(d, a, b) => {
-                    scratch[d as usize] = scratch[a as usize] * scratch[b as usize]
-                }
-                Instr::Div(d, a, b) => {
-                    scratch[d as usize] = scratch[a as usize] / scratch[b as usize]
-                }
-                Instr::Pow(d, a, b) => {
-                    scratch[d as usize] = scratch[a as usize].powf(scratch[b as usize])
-                }
-                Instr::Call(f, d, a) => scratch[d as usize] = f.apply(scratch[a as usize]),
-                Instr::Atan2(d, a, b) => {
-                    scratch[d as usize] = scratch[a as usize].atan2(scratch[b as usize])
-                }
-            }
-        }
-        for (o, &r) in out.iter_mut().zip(&self.outputs) {
+        run(&self.instrs, scratch, state, |_| f64::NAN);
+        for (o, &r) in out.iter_mut().zip(self.outputs.iter()) {
             *o = scratch[r as usize];
         }
     }
@@ -136,5 +153,29 @@ impl Tape {
         let mut out = vec![0.0; self.outputs.len()];
         self.eval_into(state, &mut scratch, &mut out);
         out
+    }
+}
+
+/// Runs `instrs` over the registers `scratch`, with the state variables' values `state` and the
+/// parameters' values from `parameter`.
+fn run(instrs: &[Instr], scratch: &mut [f64], state: &[f64], parameter: impl Fn(u32) -> f64) {
+    for ins in instrs {
+        match *ins {
+            Instr::State(d, k) => {
+                scratch[d as usize] = state.get(k as usize).copied().unwrap_or(f64::NAN)
+            }
+            Instr::Parameter(d, p) => scratch[d as usize] = parameter(p),
+            Instr::Neg(d, a) => scratch[d as usize] = -scratch[a as usize],
+            Instr::Add(d, a, b) => scratch[d as usize] = scratch[a as usize] + scratch[b as usize],
+            Instr::Mul(d, a, b) => scratch[d as usize] = scratch[a as usize] * scratch[b as usize],
+            Instr::Div(d, a, b) => scratch[d as usize] = scratch[a as usize] / scratch[b as usize],
+            Instr::Pow(d, a, b) => {
+                scratch[d as usize] = scratch[a as usize].powf(scratch[b as usize])
+            }
+            Instr::Call(f, d, a) => scratch[d as usize] = f.apply(scratch[a as usize]),
+            Instr::Atan2(d, a, b) => {
+                scratch[d as usize] = scratch[a as usize].atan2(scratch[b as usize])
+            }
+        }
     }
 }

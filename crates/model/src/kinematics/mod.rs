@@ -186,7 +186,7 @@ fn plane_name(pool: &ExprPool, [u, w]: &[Vec3; 2]) -> Option<&'static str> {
 impl Kinematics {
     /// Builds the symbolic kinematics of `model` into its pool.
     pub fn build(model: &mut Model) -> Kinematics {
-        let pool = &mut model.pool;
+        let pool = std::sync::Arc::make_mut(&mut model.pool);
         let n = model.parts.len();
         let id = identity(pool);
         let zero = pool.zero();

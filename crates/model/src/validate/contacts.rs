@@ -1,6 +1,7 @@
 //! Contacts: each becomes a joint from the ground to its wheel.
 
 use super::{At, Rule, Validator};
+use crate::checks::ValueCheck;
 use crate::dofs::{Dof, JointDofs};
 use crate::error::{InvalidKind, ModelError};
 use crate::model::{Body, Contact, Joint, MAX_COORDINATE, Part, PartId, Rolling, Vec3};
@@ -80,6 +81,7 @@ impl Validator<'_> {
                 ),
             ));
         }
+        self.checks.push(ValueCheck::AtMost(radius, MAX_COORDINATE));
         let angle = self.scalar(
             &cs.angle,
             At::item_key("contacts", name, "angle"),

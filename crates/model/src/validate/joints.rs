@@ -1,6 +1,7 @@
 //! Joints with their frames, freedoms, angles, motors and springs.
 
 use super::{At, Rule, Validator, norm3};
+use crate::checks::ValueCheck;
 use crate::dofs::{Dof, JointDofs};
 use crate::error::{InvalidKind, ModelError};
 use crate::kinematics::orthonormal_frame;
@@ -165,6 +166,12 @@ impl Validator<'_> {
                 "in a planar model a frame's y must be [0, 1] direction or its opposite: give x in the plane and y = +-Y",
             ));
         }
+        self.checks.push(ValueCheck::Frame {
+            x,
+            y,
+            frame,
+            planar: self.spec.space == Space::Planar,
+        });
         Ok(frame)
     }
 
@@ -317,9 +324,10 @@ impl Validator<'_> {
         let mut bound = |src, which: &str| {
             let what = format!("the {which} end of the range of joint `{name}`");
             self.constant_scalar(src, at, &what, Rule::Finite)
-                .map(|(_, v)| v)
         };
         let (lo, hi) = (bound(lo, "lower")?, bound(hi, "upper")?);
+        let joint = self.spec.joints.iter().position(|j| j.name == name);
+        let ((lo_e, lo), (hi_e, hi)) = (lo, hi);
         if !(lo < hi) {
             return Err(self.invalid(
                 InvalidKind::BadValue,
@@ -327,6 +335,13 @@ impl Validator<'_> {
                 format!("the range of joint `{name}` is ({lo}, {hi}): its lower end is not below its upper end"),
                 "give the range as (lower, upper)",
             ));
+        }
+        if let Some(joint) = joint {
+            self.checks.push(ValueCheck::Range {
+                joint,
+                lo: lo_e,
+                hi: hi_e,
+            });
         }
         Ok(Some((lo, hi)))
     }

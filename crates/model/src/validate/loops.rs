@@ -3,6 +3,7 @@
 //! without an angle, a default state that does not close).
 
 use super::{At, Validator};
+use crate::checks::ValueCheck;
 use crate::closure::{self, ClosurePlan, LoopSetupError, solve};
 use crate::error::{InvalidKind, ModelError};
 use crate::model::Model;
@@ -11,7 +12,7 @@ use crate::schema::SpringSpec;
 impl Validator<'_> {
     /// Builds the closure plan of `model` (whose kinematics is built) and closes its default
     /// state.
-    pub(super) fn loops(&self, model: &mut Model) -> Result<(), ModelError> {
+    pub(super) fn loops(&mut self, model: &mut Model) -> Result<(), ModelError> {
         let (raw, rigid) = closure::raw_groups(model).map_err(|e| match e {
             LoopSetupError::NotVariable { joint } => {
                 let name = &model.joints[joint.0].name;
@@ -40,7 +41,7 @@ impl Validator<'_> {
             let name = entry.map(|(i, _, _)| self.spec.loops[*i].name.clone());
             let mut group = closure::compile_group(model, r, name, Vec::new(), Vec::new(), true);
             let ind = entry.map(|(_, _, vars)| vars.as_slice());
-            match solve::choose(model, r, &group, ind) {
+            match solve::choose(model, &r.variables, &group, ind) {
                 Ok((independent, dependent)) => {
                     group.independent = independent;
                     group.dependent = dependent;
@@ -91,7 +92,7 @@ impl Validator<'_> {
     /// Loops without a state-dependent angle keep their nominal geometry, which is closed,
     /// unless constant angles open it.
     fn rigid_loops_closed(
-        &self,
+        &mut self,
         model: &Model,
         rigid: &[closure::RigidLoop],
     ) -> Result<(), ModelError> {
@@ -109,6 +110,10 @@ impl Validator<'_> {
                     "give the loop's angles state variables, so that the closure can solve for them, or remove the constant angles",
                 ));
             }
+            self.checks.push(ValueCheck::RigidLoop(
+                residuals.clone(),
+                closure::CLOSURE_TOLERANCE,
+            ));
         }
         Ok(())
     }

@@ -17,7 +17,7 @@
 use crate::error::{InvalidKind, ModelError, SourceFile};
 use crate::expr::{self, ExprError, ExprId, ExprPool};
 use crate::kinematics::Kinematics;
-use crate::model::{MAX_COORDINATE, MAX_MAGNITUDE, MIN_DIRECTION, Model, PartId, Vec3};
+use crate::model::{MAX_COORDINATE, MIN_DIRECTION, Model, PartId, Vec3};
 use crate::schema::{ExprSrc, ModelFile, Space};
 use std::collections::HashMap;
 
@@ -27,7 +27,10 @@ mod loops;
 mod parameters;
 mod parts;
 mod tree;
+mod values;
 mod world;
+
+use crate::checks::{Rule, ValueCheck, ValueChecks};
 
 /// Turns a schema into a validated model. `source` gives error locations.
 pub(crate) struct Validator<'a> {
@@ -40,46 +43,8 @@ pub(crate) struct Validator<'a> {
     symbol_values: Vec<f64>,
     /// The parts by name, once their names are checked.
     part_index: HashMap<&'a str, PartId>,
-}
-
-/// What a constant scalar must be.
-#[derive(Clone, Copy, PartialEq)]
-enum Rule {
-    /// A positive number, at most [`MAX_MAGNITUDE`] (radius, motor limit).
-    Positive,
-    /// Zero or more, at most [`MAX_MAGNITUDE`] (mass).
-    NonNegative,
-    /// A positive number of any size: material data, whose moduli are in Pa. A value that
-    /// depends on the state is reported with its value, like a non-positive one.
-    Material,
-    /// Any finite number (the ends of a joint's range).
-    Finite,
-}
-
-impl Rule {
-    /// True when a value of a scalar that does not depend on the state passes.
-    fn admits(self, v: f64) -> bool {
-        match self {
-            Rule::Positive => v > 0.0 && v <= MAX_MAGNITUDE,
-            Rule::NonNegative => (0.0..=MAX_MAGNITUDE).contains(&v),
-            Rule::Material => v > 0.0,
-            Rule::Finite => v.is_finite(),
-        }
-    }
-
-    /// How to fix a value that does not pass.
-    fn help(self) -> String {
-        match self {
-            Rule::Positive => {
-                format!("give a positive number (SI units), at most {MAX_MAGNITUDE:e}")
-            }
-            Rule::NonNegative => format!("give zero or more (SI units), at most {MAX_MAGNITUDE:e}"),
-            Rule::Material => {
-                "give a positive number (SI units) made of numbers and parameters".to_string()
-            }
-            Rule::Finite => "give a finite number made of numbers and parameters".to_string(),
-        }
-    }
+    /// Every check of a value made so far, for the designs of the model (`values.rs`).
+    checks: Vec<ValueCheck>,
 }
 
 /// What an error points at in the file.
@@ -146,6 +111,7 @@ impl<'a> Validator<'a> {
             names: HashMap::new(),
             symbol_values: Vec::new(),
             part_index: HashMap::new(),
+            checks: Vec::new(),
         }
     }
 
@@ -168,7 +134,7 @@ impl<'a> Validator<'a> {
             name: spec.name.clone(),
             description: spec.description.clone(),
             space: spec.space,
-            pool: std::mem::take(&mut self.pool),
+            pool: std::sync::Arc::new(std::mem::take(&mut self.pool)),
             parameters,
             state,
             scenarios,
@@ -181,12 +147,22 @@ impl<'a> Validator<'a> {
             kinematics: Kinematics::default(),
             closure: Default::default(),
             spec: spec.clone(),
-            source: self.source.cloned(),
-            fingerprint: schema_fingerprint(spec),
+            source: self.source.cloned().map(std::sync::Arc::new),
+            fingerprint: 0,
             state_names: spec.state.iter().map(|(name, _)| name.clone()).collect(),
+            checks: std::sync::Arc::new(ValueChecks::empty()),
         };
         model.kinematics = Kinematics::build(&mut model);
         self.loops(&mut model)?;
+        let shape = shape_fingerprint(spec);
+        model.fingerprint = schema_fingerprint(shape, spec);
+        let checks = std::mem::take(&mut self.checks);
+        model.checks = std::sync::Arc::new(ValueChecks::new(
+            &model.pool,
+            &model.parameter_values(),
+            checks,
+            shape,
+        ));
         Ok(model)
     }
 
@@ -314,6 +290,7 @@ impl<'a> Validator<'a> {
                 "the value must be a finite number: look for a division by zero, the square root or logarithm of a negative number, asin or acos outside [-1, 1], or a number too large",
             ));
         }
+        self.checks.push(ValueCheck::Finite(e));
         Ok(e)
     }
 
@@ -346,6 +323,7 @@ impl<'a> Validator<'a> {
             };
             return Err(self.invalid(kind, at, format!("{what} is {v}"), rule.help()));
         }
+        self.checks.push(ValueCheck::Rule(e, rule));
         Ok((e, v))
     }
 
@@ -401,6 +379,7 @@ impl<'a> Validator<'a> {
                 format!("coordinates are limited to {MAX_COORDINATE:e} (SI units), which keeps the equilibrium inside floating-point range"),
             ));
         }
+        self.checks.push(ValueCheck::Coordinates(v));
         Ok(v)
     }
 
@@ -433,6 +412,7 @@ impl<'a> Validator<'a> {
                 "give a direction with a length between 1e-9 and 1e6, such as [0, 1, 0]",
             ));
         }
+        self.checks.push(ValueCheck::Direction(v));
         Ok(v)
     }
 
@@ -465,11 +445,24 @@ impl<'a> Validator<'a> {
     }
 }
 
-/// A deterministic hash of a schema (its debug form covers every field and number).
-fn schema_fingerprint(spec: &ModelFile) -> u64 {
+/// A deterministic hash of a schema (its debug form covers every field and number): of its
+/// [shape](shape_fingerprint) and its parameters, so that a design's is found from its
+/// parameters alone.
+pub(crate) fn schema_fingerprint(shape: u64, spec: &ModelFile) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut h = std::collections::hash_map::DefaultHasher::new();
-    format!("{spec:?}").hash(&mut h);
+    shape.hash(&mut h);
+    format!("{:?}", spec.parameters).hash(&mut h);
+    h.finish()
+}
+
+/// A deterministic hash of a schema but for its parameters section.
+fn shape_fingerprint(spec: &ModelFile) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut shape = spec.clone();
+    shape.parameters = Default::default();
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    format!("{shape:?}").hash(&mut h);
     h.finish()
 }
 

@@ -1,6 +1,7 @@
 //! Gravity and the root part's attitude: how the robot sits in the world.
 
 use super::{At, Validator};
+use crate::checks::ValueCheck;
 use crate::error::{InvalidKind, ModelError};
 use crate::expr::ExprId;
 use crate::kinematics::norm;
@@ -48,6 +49,9 @@ impl Validator<'_> {
                     "a planar model can only rotate about the y axis",
                     "use `axis: [0, 1, 0]` or `axis: [0, -1, 0]`",
                 ));
+            }
+            if spec.space == Space::Planar {
+                self.checks.push(ValueCheck::PlanarAxis(axis[1]));
             }
             attitude.push((axis, angle));
         }

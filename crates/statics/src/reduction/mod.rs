@@ -159,6 +159,8 @@ pub struct ReductionPlan {
     /// The model's name and fingerprint: the plan refuses other models.
     model_name: String,
     fingerprint: u64,
+    /// The model's structure (see `Model::structure`): the designs this plan serves.
+    structure: u64,
     /// Per part (by part index): the range of its coefficient outputs, entries then constants.
     block_ranges: Vec<(usize, usize)>,
     /// Torque limit of each motor column, in column order.
@@ -191,7 +193,8 @@ pub struct ReductionPlan {
     /// Row origins.
     row_origins: Vec<RowOrigin>,
     active: &'static [usize],
-    equations: Equations,
+    /// Shared by the plans of a model's designs.
+    equations: std::sync::Arc<Equations>,
 }
 
 /// Rows that share chord (loop-closing) unknowns, with the unknowns of interest they touch.

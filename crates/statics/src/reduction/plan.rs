@@ -56,32 +56,11 @@ impl ReductionPlan {
         for plan in &parts {
             part_constant[plan.part] = plan.constant;
         }
-        let motor_limits = model
-            .motors()
-            .map(|(_, m)| model.constant_value(m.limit))
-            .collect();
-        let rolling = equations
-            .rolling_symbols
-            .iter()
-            .filter_map(|(j, _)| {
-                let contact = model.joint(*j).contact.as_ref()?;
-                let r = contact.rolling.as_ref()?;
-                Some(RollingData {
-                    contact: model.joint(*j).name.clone(),
-                    normal_col: equations
-                        .unknowns
-                        .iter()
-                        .position(|u| u.joint_id == j.0 && u.kind == UnknownKind::Normal)?,
-                    radius: model.constant_value(contact.radius),
-                    contact_length: model.constant_value(r.contact_length),
-                    wheel_modulus: model.constant_value(r.wheel_modulus),
-                    ground_modulus: model.constant_value(r.ground_modulus),
-                })
-            })
-            .collect();
+        let (motor_limits, rolling) = numbers(model, &equations);
         ReductionPlan {
             model_name: model.name().to_string(),
             fingerprint: model.fingerprint(),
+            structure: model.structure(),
             block_ranges,
             motor_limits,
             rolling,
@@ -101,9 +80,70 @@ impl ReductionPlan {
             plain_rows,
             row_origins,
             active,
-            equations,
+            equations: std::sync::Arc::new(equations),
         }
     }
+
+    /// The plan of a design of this plan's model (a model with the same
+    /// [structure](Model::structure) and other parameter values, see
+    /// `Model::with_parameters`): this plan's structure, shared, with the design's numbers (the
+    /// tape folded at its parameters, the motor limits and the rolling data). `None` for a
+    /// model of another structure, which needs a plan of its own ([`ReductionPlan::new`]).
+    ///
+    /// Complexity: one operation per parameter-dependent node of the tape.
+    ///
+    /// ```
+    /// use quasistatic_model::examples::TWO_WHEELS;
+    /// use quasistatic_statics::ReductionPlan;
+    /// let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
+    /// let big = model.with_parameters(&[("r".into(), 0.3), ("max_trq".into(), 0.5)])?;
+    /// let plan = ReductionPlan::new(&model).for_design(&big).expect("a design of the model");
+    /// assert_eq!(plan.motor_limits(), [0.5, 0.5]);
+    /// let state = big.state(Some("slope"))?;
+    /// let built = ReductionPlan::new(&big).reduce(&big, &state)?;
+    /// assert_eq!(plan.reduce(&big, &state)?.m(), built.m());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn for_design(&self, model: &Model) -> Option<ReductionPlan> {
+        if model.structure() != self.structure || self.structure == 0 {
+            return None;
+        }
+        let mut plan = self.clone();
+        plan.tape.bind(&model.parameter_values());
+        (plan.motor_limits, plan.rolling) = numbers(model, &plan.equations);
+        plan.model_name = model.name().to_string();
+        plan.fingerprint = model.fingerprint();
+        Some(plan)
+    }
+}
+
+/// What the plan takes from the parameter values besides the tape: each motor column's torque
+/// limit and each rolling contact's data.
+fn numbers(model: &Model, equations: &Equations) -> (Vec<f64>, Vec<RollingData>) {
+    let motor_limits = model
+        .motors()
+        .map(|(_, m)| model.constant_value(m.limit))
+        .collect();
+    let rolling = equations
+        .rolling_symbols
+        .iter()
+        .filter_map(|(j, _)| {
+            let contact = model.joint(*j).contact.as_ref()?;
+            let r = contact.rolling.as_ref()?;
+            Some(RollingData {
+                contact: model.joint(*j).name.clone(),
+                normal_col: equations
+                    .unknowns
+                    .iter()
+                    .position(|u| u.joint_id == j.0 && u.kind == UnknownKind::Normal)?,
+                radius: model.constant_value(contact.radius),
+                contact_length: model.constant_value(r.contact_length),
+                wheel_modulus: model.constant_value(r.wheel_modulus),
+                ground_modulus: model.constant_value(r.ground_modulus),
+            })
+        })
+        .collect();
+    (motor_limits, rolling)
 }
 
 /// The tape's outputs: coefficients block by block, then centres of mass, joint frames and
