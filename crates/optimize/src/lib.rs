@@ -28,6 +28,7 @@ mod dense_lp;
 mod dual;
 mod problem;
 mod redistribute;
+pub mod report;
 pub mod run;
 pub mod stages;
 mod violation;
@@ -40,10 +41,11 @@ pub use conic::ConicStatus;
 pub use problem::{
     Affine, Constraint, MARGIN, MotorVar, Problem, SlipMeasure, VALID_TOLERANCE, Wheel,
 };
-pub use run::{
+pub use report::{
     ChainReport, ChainStatus, ContactReport, Infeasibility, ReportedPoint, RollingReport,
-    Verification, optimize, optimize_in, problem_at,
+    Verification,
 };
+pub use run::{optimize, optimize_in, problem_at};
 pub use stages::{
     Certificate, ChainState, LpBackend, SettingError, Stage, StageError, StageReport, StageScratch,
     StageSettings, StageStatus,

@@ -11,254 +11,26 @@ use crate::violation::least_violation;
 use crate::workspace::{Current, Workspace};
 use quasistatic_model::{Model, State};
 use quasistatic_statics::{RecoveryScratch, ReducedSystem, ReductionPlan, StaticsError};
-use serde::Serialize;
 use std::time::Instant;
 
-/// Overall outcome.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-#[non_exhaustive]
-pub enum ChainStatus {
-    /// A valid solution was found and verified: it satisfies the limits, `N_i >= n_min`, and
-    /// the equilibrium of every part with the internal forces recovered.
-    Solved,
-    /// The rolling-resistance linearisation stopped before the normal forces settled: the
-    /// point is valid for the last linearisation only, and nothing about it is certified.
-    NotConverged,
-    /// No torques satisfy the limits and positive normal forces.
-    Infeasible,
-    /// No stage produced a valid, verified solution although one may exist.
-    Failed,
-}
-
-/// Which point a report describes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-#[non_exhaustive]
-pub enum ReportedPoint {
-    /// The chain's solution.
-    Solution,
-    /// The point that violates the constraints least (an infeasible or failed run): not a
-    /// solution, shown to say how far from feasible the state is.
-    LeastViolation,
-    /// The chain's best point, which violates a constraint or failed verification.
-    BestInvalid,
-}
-
-/// Forces at one wheel.
-#[derive(Debug, Clone, Serialize)]
-#[non_exhaustive]
-pub struct ContactReport {
-    /// Wheel part.
-    pub wheel: String,
-    /// Contact.
-    pub contact: String,
-    /// Normal force.
-    pub normal: f64,
-    /// Traction.
-    pub tangential: f64,
-    /// Lateral force, where carried.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub lateral: Option<f64>,
-    /// Slip ratio of the chain's measure.
-    pub ratio: f64,
-    /// The friction-cone ratio `sqrt(T^2 + L^2) / N`, where the contact carries a lateral force.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub cone_ratio: Option<f64>,
-    /// Linear rolling-resistance coefficient used (torque `-rho N`), if any.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub rolling_coefficient: Option<f64>,
-}
-
-/// Why a problem is infeasible.
-#[derive(Debug, Clone, Serialize)]
-#[non_exhaustive]
-pub struct Infeasibility {
-    /// The largest relative violation at the least-violation point, the point that minimises
-    /// the largest violation (negative: every constraint holds with that margin).
-    pub least_violation: f64,
-    /// Constraints that bind at the least violation.
-    pub binding: Vec<String>,
-    /// Torques at the least violation.
-    pub torques: Vec<(String, f64)>,
-}
-
-/// Rolling-resistance iteration outcome.
-#[derive(Debug, Clone, Serialize)]
-#[non_exhaustive]
-pub struct RollingReport {
-    /// Linearisations solved.
-    pub iterations: usize,
-    /// Largest difference between the solution's normal forces and those of the linearisation,
-    /// relative to the largest normal force, in the last one.
-    pub change: f64,
-    /// True when `change` met the tolerance.
-    pub converged: bool,
-    /// Final alpha per contact (the square root of the normal force it was linearised at).
-    pub alpha: Vec<(String, f64)>,
-}
-
-/// The re-check of a solution against the full model.
-#[derive(Debug, Clone, Serialize)]
-#[non_exhaustive]
-pub struct Verification {
-    /// Largest per-part equilibrium residual with every internal force recovered, relative to
-    /// the largest term of its equation (and to 1 N).
-    pub max_relative_residual: f64,
-    /// Smallest normal force.
-    pub min_normal: f64,
-    /// Largest motor torque as a fraction of its limit.
-    pub max_torque_fraction: f64,
-    /// True when the residual is below 1e-6 and every `N_i >= n_min` and `|m| <= limit` holds
-    /// (to rounding: the optimiser keeps its constraints a margin inside these bounds).
-    pub passed: bool,
-}
-
-/// The result of a chain run: the outcome, the torques and forces of the reported point, the
-/// stage trace, the certificate and the verification.
-///
-/// ```
-/// use quasistatic_model::examples::TWO_WHEELS;
-/// use quasistatic_optimize::{Chain, ChainStatus, ReportedPoint, optimize};
-/// let model = quasistatic_model::load_str(TWO_WHEELS, "two_wheels.ron")?;
-/// let plan = quasistatic_statics::ReductionPlan::new(&model);
-/// let report = optimize(&model, &plan, &model.state(Some("slope"))?, &Chain::exact())?;
-/// assert_eq!((report.status, report.point), (ChainStatus::Solved, ReportedPoint::Solution));
-/// let front = report.contact("wheel_front").expect("a wheel of the model");
-/// assert!(front.normal > 0.0 && front.ratio <= report.max_ratio + 1e-12);
-/// let torque = report.torque("axle_rear").expect("a motor of the model");
-/// assert!(torque.abs() <= 2.0);
-/// # Ok::<(), Box<dyn std::error::Error>>(())
-/// ```
-#[derive(Debug, Clone, Serialize)]
-#[non_exhaustive]
-pub struct ChainReport {
-    /// Outcome.
-    pub status: ChainStatus,
-    /// Which point the numbers below describe.
-    pub point: ReportedPoint,
-    /// `f` at the reported point; a result only when the status is solved.
-    pub max_ratio: f64,
-    /// Torques per motor joint.
-    pub torques: Vec<(String, f64)>,
-    /// Forces per wheel.
-    pub contacts: Vec<ContactReport>,
-    /// Stage trace.
-    pub stages: Vec<StageReport>,
-    /// Bounds on the optimum, when computed; see [`Certificate::certified`].
-    pub reference: Option<Certificate>,
-    /// The unknowns of interest `U` of the reported point (in the reduced system's order).
-    pub unknowns: Vec<f64>,
-    /// Why it is infeasible or failed, when it is.
-    pub infeasibility: Option<Infeasibility>,
-    /// Rolling resistance, when the model has it.
-    pub rolling: Option<RollingReport>,
-    /// The re-check of a solution.
-    pub verification: Option<Verification>,
-    /// What the user should know: an indeterminate (hyperstatic) state, a torque space of
-    /// dimension zero, an unconverged linearisation.
-    pub warnings: Vec<String>,
-    /// Rolling coefficients used for the final reduction (pass to `reduce_with` to recover the
-    /// internal forces of this solution).
-    #[serde(skip)]
-    pub rolling_coefficients: Vec<f64>,
-}
-
-impl ChainReport {
-    /// The torque of motor joint `joint`.
-    pub fn torque(&self, joint: &str) -> Option<f64> {
-        self.torques
-            .iter()
-            .find(|(j, _)| j == joint)
-            .map(|(_, t)| *t)
-    }
-
-    /// The forces at the wheel part `wheel` (or the contact of that name).
-    pub fn contact(&self, wheel: &str) -> Option<&ContactReport> {
-        self.contacts
-            .iter()
-            .find(|c| c.wheel == wheel || c.contact == wheel)
-    }
-
-    /// `max_ratio` when the status is solved.
-    pub fn solution_ratio(&self) -> Option<f64> {
-        (self.status == ChainStatus::Solved).then_some(self.max_ratio)
-    }
-
-    /// Why the chain gave no solution, in one line; `None` when it is solved.
-    ///
-    /// Infeasible: the constraints that bind at the least-violation point (the proof that no
-    /// torques exist). Failed: what each of the chain's stages that ran found wrong with its
-    /// point (the constraints it violates, a divergence, a failed verification). Not
-    /// converged: the rolling-resistance linearisation.
-    pub fn reason(&self) -> Option<String> {
-        /// Constraints named in a reason; the rest are counted.
-        const NAMED: usize = 3;
-        let listed = |names: &[String]| {
-            let mut text = names[..names.len().min(NAMED)].join(", ");
-            if names.len() > NAMED {
-                text.push_str(&format!(" and {} more", names.len() - NAMED));
-            }
-            text
-        };
-        match self.status {
-            ChainStatus::Solved => None,
-            ChainStatus::NotConverged => Some(
-                "the rolling-resistance linearisation did not settle, so the torques balance only its last step".into(),
-            ),
-            ChainStatus::Infeasible => Some(match &self.infeasibility {
-                Some(inf) if !inf.binding.is_empty() => format!(
-                    "no torques within the motor limits keep every wheel loaded: {} bind",
-                    listed(&inf.binding)
-                ),
-                _ => "no torques within the motor limits keep every wheel loaded".into(),
-            }),
-            ChainStatus::Failed => {
-                let mut why: Vec<String> = self
-                    .stages
-                    .iter()
-                    .filter(|r| !r.name.ends_with("(reference)"))
-                    .filter(|r| !matches!(r.status, StageStatus::Solved | StageStatus::Skipped))
-                    .map(|r| {
-                        let note = r.note.strip_prefix("violates ").map_or_else(
-                            || r.note.clone(),
-                            |names| {
-                                let names: Vec<String> =
-                                    names.split(", ").map(String::from).collect();
-                                format!("violates {}", listed(&names))
-                            },
-                        );
-                        if note.is_empty() {
-                            format!("{} {}", r.name, r.status)
-                        } else {
-                            format!("{} {} ({note})", r.name, r.status)
-                        }
-                    })
-                    .collect();
-                for w in &self.warnings {
-                    if w.contains("failed verification") {
-                        why.push(w.clone());
-                    } else if w.contains("one exists") {
-                        why.push("valid torques exist (the exact chain finds them)".into());
-                    }
-                }
-                Some(if why.is_empty() {
-                    "no stage produced a valid point".into()
-                } else {
-                    why.join("; ")
-                })
-            }
-        }
-    }
-}
+// The report's types, also under this module's path as before they had a file of their own.
+pub use crate::report::{
+    ChainReport, ChainStatus, ContactReport, Infeasibility, ReportedPoint, RollingReport,
+    Verification,
+};
 
 /// Runs the steps of `chain` on `problem`; the chain, not the stages, decides what becomes
-/// current, and only the built-in exact stage's certificate becomes the reference.
+/// current, and only the built-in exact stage's certificate becomes the reference. With
+/// `confirm`, every certificate's lower bound is
+/// checked against `reduced` ([`crate::certify::confirm`]); a caller that runs intermediate
+/// problems (the rolling-resistance linearisations) confirms only the last one's
+/// ([`confirm_certificates`]).
 fn run_chain(
     problem: &Problem,
     reduced: &ReducedSystem,
     chain: &Chain,
     with_reference: bool,
+    confirm: bool,
     scratch: &mut StageScratch,
 ) -> Result<(ChainState, Vec<StageReport>), OptimizeError> {
     let mut state = ChainState::default();
@@ -301,7 +73,9 @@ fn run_chain(
         if step.certifies
             && let Some(c) = &mut r.certificate
         {
-            crate::certify::confirm(reduced, problem, c);
+            if confirm {
+                crate::certify::confirm(reduced, problem, c);
+            }
             state.reference = Some(c.clone());
         } else if !step.certifies {
             r.certificate = None;
@@ -323,6 +97,29 @@ fn run_chain(
         reports.push(r);
     }
     Ok((state, reports))
+}
+
+/// Confirms the certificates of a chain's run made without ([`run_chain`] with `confirm`
+/// false), as [`run_chain`] would have: each certifying step's, and the chain's reference
+/// taken from the last of them.
+fn confirm_certificates(
+    reduced: &ReducedSystem,
+    problem: &Problem,
+    chain: &Chain,
+    solved: &mut Solved,
+) {
+    let mut last = None;
+    for (step, r) in chain.steps().iter().zip(solved.reports.iter_mut()) {
+        if step.certifies
+            && let Some(c) = &mut r.certificate
+        {
+            crate::certify::confirm(reduced, problem, c);
+            last = Some(c.clone());
+        }
+    }
+    if let Some(c) = last {
+        solved.state.reference = Some(c);
+    }
 }
 
 /// Builds the torque problem of a model at a state, with given rolling coefficients (see
@@ -399,25 +196,110 @@ pub fn optimize_in(
         return Err(OptimizeError::NoMotors(model.name().to_string()));
     }
     let bases = rolling_bases(plan);
-    let mut rho = vec![0.0; bases.len()];
-    // The normal forces the current linearisation was made at (none before the first).
-    let mut linearised_at = vec![0.0; bases.len()];
-    let mut rolling_report = None;
-    let mut previous_change = f64::INFINITY;
-    let mut iterations = 0;
     // The stages' buffers leave the workspace while its problems are lent to them (an error
     // drops them: the next state grows new ones).
     let mut scratch = workspace.take_stage_scratch();
+    let mut run = |warm: bool| {
+        linearise(
+            workspace,
+            &mut scratch,
+            model,
+            plan,
+            state,
+            chain,
+            &bases,
+            warm,
+        )
+    };
+    // Warm starts save most of a linearisation's work; where they do not settle (an optimum
+    // on a face of the torque polytope, whose point can jump from one linearisation to the
+    // next), the linearisations run again each from its own start.
+    let mut linearised = run(!bases.is_empty())?;
+    if linearised.rolling.as_ref().is_some_and(|r| !r.converged) {
+        linearised = run(false)?;
+    }
+    scratch.relinearised = None;
+    workspace.put_stage_scratch(scratch);
+    let Linearised {
+        solved,
+        rolling: rolling_report,
+        rho,
+    } = linearised;
+    let converged = rolling_report.as_ref().is_none_or(|r| r.converged);
+    let mut solved = solved;
+    if !bases.is_empty()
+        && let Some(current) = workspace.current()
+    {
+        confirm_certificates(current.reduced, current.problem, chain, &mut solved);
+    }
+    // With rolling resistance a chain's own certificate (an exact stage's) is of its last
+    // linearisation; other chains get the exact chain's.
+    let from_chain = solved.state.reference.is_some();
+    if !bases.is_empty() && chain.settings.reference && !from_chain {
+        solved.state.reference = Some(rolling_reference(model, plan, state, &chain.settings)?);
+    }
+    let Some(current) = workspace.current() else {
+        return Err(StaticsError::Decomposition { rows: 0, cols: 0 }.into());
+    };
+    report(
+        plan,
+        current,
+        solved,
+        from_chain,
+        &bases,
+        rho,
+        rolling_report,
+        converged,
+    )
+}
+
+/// The chain run on the problem linearised at its own normal forces: the outcome, its
+/// rolling-resistance iteration and the last coefficients.
+struct Linearised {
+    solved: Solved,
+    rolling: Option<RollingReport>,
+    rho: Vec<f64>,
+}
+
+/// Runs `chain` at `state` until the rolling-resistance linearisation settles (see
+/// [`optimize`]); without rolling data, once. With `warm`, each linearisation's exact stage
+/// may start from the optimum of the one before (`StageScratch::relinearised`).
+#[allow(clippy::too_many_arguments)]
+fn linearise(
+    workspace: &mut Workspace,
+    scratch: &mut StageScratch,
+    model: &Model,
+    plan: &ReductionPlan,
+    state: &State,
+    chain: &Chain,
+    bases: &[(String, f64, usize)],
+    warm: bool,
+) -> Result<Linearised, OptimizeError> {
+    let mut rho = vec![0.0; bases.len()];
+    // The normal forces the current linearisation was made at (none before the first).
+    let mut linearised_at = vec![0.0; bases.len()];
+    let mut rolling = None;
+    let mut previous_change = f64::INFINITY;
+    let mut iterations = 0;
+    // The unknowns of the last linearisation's optimum, where the next one starts.
+    let mut previous: Option<Vec<f64>> = None;
     let solved = loop {
         let (problem, reduced) = workspace.build(model, plan, state, &rho, &chain.settings)?;
+        // The free unknowns' values are the coordinates (see `SolutionSpace::basis`).
+        scratch.relinearised = previous
+            .take()
+            .filter(|_| warm)
+            .map(|u| problem.space.free.iter().map(|&k| u[k]).collect());
         // Without rolling resistance the reference is of this very problem; with it, the
-        // intermediate linearisations need none (see below).
+        // intermediate linearisations need none, and the certificates are confirmed once
+        // the last is known (by the caller).
         let (cs, reports) = run_chain(
             problem,
             reduced,
             chain,
             chain.settings.reference && bases.is_empty(),
-            &mut scratch,
+            bases.is_empty(),
+            scratch,
         )?;
         iterations += 1;
         let solved = Solved { state: cs, reports };
@@ -429,6 +311,7 @@ pub fn optimize_in(
         };
         let u = problem.unknowns(z);
         let normals: Vec<f64> = bases.iter().map(|(_, _, col)| u[*col].max(0.0)).collect();
+        previous = Some(u);
         let scale = normals.iter().copied().fold(chain.settings.n_min, f64::max);
         let change = normals
             .iter()
@@ -437,7 +320,7 @@ pub fn optimize_in(
             .fold(0.0, f64::max)
             / scale;
         let converged = change <= chain.settings.rolling.tolerance;
-        rolling_report = Some(RollingReport {
+        rolling = Some(RollingReport {
             iterations,
             change,
             converged,
@@ -463,28 +346,11 @@ pub fn optimize_in(
             .map(|((_, base, _), n)| base * n.sqrt())
             .collect();
     };
-    workspace.put_stage_scratch(scratch);
-    let converged = rolling_report.as_ref().is_none_or(|r| r.converged);
-    let mut solved = solved;
-    // With rolling resistance a chain's own certificate (an exact stage's) is of its last
-    // linearisation; other chains get the exact chain's.
-    let from_chain = solved.state.reference.is_some();
-    if !bases.is_empty() && chain.settings.reference && !from_chain {
-        solved.state.reference = Some(rolling_reference(model, plan, state, &chain.settings)?);
-    }
-    let Some(current) = workspace.current() else {
-        return Err(StaticsError::Decomposition { rows: 0, cols: 0 }.into());
-    };
-    report(
-        plan,
-        current,
+    Ok(Linearised {
         solved,
-        from_chain,
-        &bases,
+        rolling,
         rho,
-        rolling_report,
-        converged,
-    )
+    })
 }
 
 /// The reference of a model with rolling resistance: the exact chain's own converged optimum.

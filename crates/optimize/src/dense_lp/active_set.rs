@@ -40,6 +40,9 @@ pub(super) struct Core {
     g: Vec<f64>,
 }
 
+/// The relative size of rounding in a slack, for the rows a warm start takes as active.
+const ROUNDING: f64 = 1e-13;
+
 impl Core {
     /// Runs from `start` (feasible to the tolerance) with the rows of `hint` that are active
     /// there as the initial working set.
@@ -94,7 +97,11 @@ impl Core {
             }
             // Only rows active to rounding: a row merely near the start would leave a gap
             // (its multiplier times its slack); the ratio test steps onto it exactly instead.
-            if self.slack(lp, i).abs() > tol * x_scale {
+            // Rounding is relative to the terms of the slack, `|b_i|` and `|a_i| |x|`: the
+            // LP's tolerance let in a row 1e-9 away, whose gap then failed the certificate
+            // (a rolling-resistance linearisation warm-started from the one before).
+            let rounding = ROUNDING * (x_scale + lp.row(i).1.abs() / self.norms[i]);
+            if self.slack(lp, i).abs() > rounding.min(tol * x_scale) {
                 continue;
             }
             self.working.push(i);

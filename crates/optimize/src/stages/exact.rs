@@ -66,6 +66,9 @@ impl StageSettings for ExactSettings {
 #[derive(Debug, Clone, Default)]
 pub struct Exact(pub ExactSettings);
 
+/// A slip ratio below which a warm start is compared with the cold one (see `Exact::start`).
+const NEAR_ZERO: f64 = 1e-6;
+
 /// Where the exact stage starts, or why it cannot.
 enum Start {
     /// A valid point.
@@ -90,6 +93,18 @@ impl Exact {
         if let Some(z) = state.valid_point() {
             return Ok(Start::Point(z.to_vec()));
         }
+        // A re-linearisation may start from the optimum of the linearisation before, which
+        // the small change of the rolling coefficients usually leaves valid and near the new
+        // optimum. Where that optimum needs almost no friction (flat ground), the
+        // equal-torques pair below may need none at all: the better of the two.
+        let warm = scratch.relinearised.take().filter(|z| problem.is_valid(z));
+        if let Some(w) = warm.as_ref().filter(|w| problem.objective(w) > NEAR_ZERO) {
+            return Ok(Start::Point(w.clone()));
+        }
+        let better = |p: Vec<f64>| match warm.as_ref() {
+            Some(w) if problem.objective(w) < problem.objective(&p) => w.clone(),
+            _ => p,
+        };
         let equal = EqualTorques::default().run(problem, &ChainState::default(), scratch)?;
         if let Some(p) = equal.point.filter(|p| problem.is_valid(p)) {
             let fixed = FixedPoint::default().run(
@@ -105,7 +120,10 @@ impl Exact {
                 }
                 _ => p,
             };
-            return Ok(Start::Point(best));
+            return Ok(Start::Point(better(best)));
+        }
+        if let Some(w) = warm {
+            return Ok(Start::Point(w));
         }
         // The simplex vertex: on the dense solver when it decides (a vertex, or a checked
         // Farkas vector), else the simplex stage on clarabel.
@@ -185,7 +203,8 @@ impl Stage for Exact {
         // The dense solver's buffers are kept in the scratch from state to state; the stages
         // the start runs use the rest of it.
         let mut level = std::mem::take(&mut scratch.level);
-        level.reset(self.0.lp);
+        // A re-linearised problem keeps the LPs' last working set (the same rows, in order).
+        level.reset(self.0.lp, scratch.relinearised.is_some());
         let report = self.run_with(problem, state, &mut level, scratch);
         scratch.level = level;
         report

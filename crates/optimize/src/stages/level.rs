@@ -74,9 +74,11 @@ impl LevelSolver {
 
     /// Starts a stage run with `backend`: the counters and the working set cleared, the buffers
     /// kept.
-    pub(crate) fn reset(&mut self, backend: LpBackend) {
+    pub(crate) fn reset(&mut self, backend: LpBackend, keep_working: bool) {
         self.backend = backend;
-        self.working.clear();
+        if !keep_working {
+            self.working.clear();
+        }
         self.session.clear();
         self.dense = 0;
         self.clarabel = 0;

@@ -317,6 +317,10 @@ pub struct StageScratch {
     pub(crate) min_norm: MinNormSolver,
     pub(crate) gradient: gradient::Buffers,
     pub(crate) level: level::LevelSolver,
+    /// Set by the runner when the problem re-linearises the one before (rolling resistance):
+    /// that problem's optimum in this problem's coordinates, where the exact stage starts
+    /// when it is valid, its LPs warm-started with the last working set.
+    pub(crate) relinearised: Option<Vec<f64>>,
 }
 
 impl StageScratch {

@@ -32,7 +32,7 @@ impl Stage for Simplex {
         // The dense active-set solver gives a vertex, as the paper's simplex does (and its
         // answer is checked by its certificates); clarabel when it cannot decide.
         let mut level = std::mem::take(&mut scratch.level);
-        level.reset(LpBackend::Dense);
+        level.reset(LpBackend::Dense, false);
         let simplex = level.simplex(problem);
         scratch.level = level;
         let (status, x) = match simplex {
