@@ -119,7 +119,9 @@ pub fn traverse(
         pictures::animate(&report, &drawing, &terrain, gif, files.force)?;
     }
     if c.format.json {
-        out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
+        // Streamed as it is serialised: a JSON tree of a long traversal cost a quarter of
+        // the run (its keys then sorted; now in the report's field order).
+        out.stream_json(&report)?;
         return Ok(Exit::Success);
     }
     print_traverse(&report, out)?;

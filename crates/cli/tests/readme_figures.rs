@@ -235,6 +235,13 @@ fn figures() -> BTreeMap<String, String> {
             number(&runs["step_rocker"], "/summary/required_mu/exact")
         ),
     );
+    put(
+        "rocker-step-climb-mu",
+        format!(
+            "{:.2}",
+            number(&runs["step_rocker"], "/summary/climb_mu/exact")
+        ),
+    );
     // Every rover wholly on the ramp needs tan 20 degrees; the README says so once.
     let ramp: Vec<f64> = ["ramp_shrimp", "ramp_rocker", "ramp_three"]
         .iter()
