@@ -1,5 +1,6 @@
 //! Benchmarks of the capability analyses: the Shrimp's climbing envelope over 30 step heights
-//! with the exact chain, and a sweep of 100 designs (gradeability) on all cores.
+//! with the exact chain on all cores and on one (issue 24's target: two cores at least 1.6x
+//! one), and a sweep of 100 designs (gradeability) on all cores.
 
 #![allow(clippy::expect_used)]
 
@@ -28,6 +29,13 @@ fn capability(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("climb_30_heights_exact", |b| {
         b.iter(|| black_box(p.climb(&chains, &settings).expect("runs")))
+    });
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a pool");
+    group.bench_function("climb_30_heights_exact_one_core", |b| {
+        b.iter(|| one.install(|| black_box(p.climb(&chains, &settings).expect("runs"))))
     });
     let designs: Vec<Vec<(String, f64)>> = (0..10)
         .flat_map(|i| {

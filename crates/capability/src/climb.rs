@@ -325,10 +325,15 @@ pub fn climb(c: &Climb, settings: &ClimbSettings) -> Result<ClimbReport, Capabil
             radius: smallest,
         });
     }
-    let rows = heights
-        .iter()
-        .map(|&h| c.at_height(settings.obstacle, h, spacing))
-        .collect::<Result<Vec<_>, _>>()?;
+    // The heights are independent traversals: on the caller's threads (rayon), in order. A
+    // traversal alone keeps about one core busy (its placements run in path order).
+    let rows = {
+        use rayon::prelude::*;
+        heights
+            .par_iter()
+            .map(|&h| c.at_height(settings.obstacle, h, spacing))
+            .collect::<Result<Vec<_>, _>>()?
+    };
     let mut h_max = BTreeMap::new();
     let mut limit = BTreeMap::new();
     for &mu in &settings.mus {

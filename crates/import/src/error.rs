@@ -104,6 +104,39 @@ impl ImportError {
         }
     }
 
+    /// This error with a hint naming the packages whose includes were left out (see
+    /// [`crate::Mechanism::missing_packages`]): the part of the mechanism it misses may be in
+    /// them.
+    pub(crate) fn with_missing_packages(self, missing: &[String]) -> Self {
+        if missing.is_empty() {
+            return self;
+        }
+        let list = missing
+            .iter()
+            .map(|m| format!("`{m}`"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let more = format!(
+            "; the includes of packages {list} were left out because they are not found: if the mechanism is in them, give each with --package NAME=DIR"
+        );
+        match self {
+            ImportError::Invalid {
+                place,
+                message,
+                hint,
+            } => ImportError::Invalid {
+                place,
+                message,
+                hint: hint + &more,
+            },
+            ImportError::Mechanism { message, hint } => ImportError::Mechanism {
+                message,
+                hint: hint + &more,
+            },
+            other => other,
+        }
+    }
+
     /// The place of a located error.
     pub fn place(&self) -> Option<&Place> {
         match self {

@@ -188,7 +188,16 @@ pub fn read_mechanism(
     let root = elem::parse(text, &name)?;
     match format {
         Format::Urdf => urdf::read(&root, Format::Urdf),
-        Format::Xacro => urdf::read(&xacro::expand(&root, path, &settings.xacro)?, Format::Xacro),
+        Format::Xacro => {
+            let expanded = xacro::expand(&root, path, &settings.xacro)?;
+            let mut mechanism = urdf::read(&expanded.root, Format::Xacro)
+                .map_err(|e| e.with_missing_packages(&expanded.missing))?;
+            for (element, note) in &expanded.skipped {
+                mechanism.skip(element, note.clone());
+            }
+            mechanism.missing_packages = expanded.missing;
+            Ok(mechanism)
+        }
         Format::Sdf => sdf::read(&root),
         Format::Mjcf => mjcf::read(&root),
     }
@@ -200,7 +209,17 @@ pub fn import_str(
     path: &Path,
     settings: &ImportSettings,
 ) -> Result<Imported, ImportError> {
-    let mut m = read_mechanism(text, path, settings)?;
+    let m = read_mechanism(text, path, settings)?;
+    let missing = m.missing_packages.clone();
+    import_mechanism(m, path, settings).map_err(|e| e.with_missing_packages(&missing))
+}
+
+/// The import of a mechanism read from the description at `path` (see [`import_str`]).
+fn import_mechanism(
+    mut m: Mechanism,
+    path: &Path,
+    settings: &ImportSettings,
+) -> Result<Imported, ImportError> {
     let mut overridden = Vec::new();
     for (link, kg) in &settings.masses {
         let l = m

@@ -201,6 +201,8 @@ pub struct Mechanism {
     pub unsupported: Vec<Unsupported>,
     /// The gravity vector the file gives, if any.
     pub gravity: Option<Vector3<f64>>,
+    /// The packages whose includes the xacro expansion left out (not found).
+    pub missing_packages: Vec<String>,
 }
 
 impl Mechanism {
@@ -214,6 +216,7 @@ impl Mechanism {
             couplings: Vec::new(),
             unsupported: Vec::new(),
             gravity: None,
+            missing_packages: Vec::new(),
         }
     }
 

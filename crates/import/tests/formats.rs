@@ -178,10 +178,76 @@ fn xacro_macros_blocks_math_conditions_and_packages_expand() {
         "--arg track=0.6 sets y = 0.3: {}",
         i.text
     );
-    // Without the package map the include is found from the package.xml-less layout: refused.
-    let e = import_file(&main, &ImportSettings::default()).expect_err("unknown package");
-    assert!(e.to_string().contains("package `my_pkg`"), "{e}");
+    // Without the package map the include cannot be found: it is left out with the calls of
+    // its macros, and the mechanism left (a body without wheels) is refused with a hint that
+    // names the package.
+    let e = import_file(&main, &ImportSettings::default()).expect_err("no wheels left");
+    let hint = format!("{e:?}");
+    assert!(
+        hint.contains("`my_pkg`") && hint.contains("--package"),
+        "{hint}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An include of a package that is not there (a sensor's description) is left out with the
+/// calls of the macros it would define, each named with its line in the diagnosis; the
+/// mechanism imports. A file that is missing is still an error, and so is a macro that no
+/// file defines when nothing was left out.
+#[test]
+fn an_include_of_a_missing_package_is_left_out_and_named() {
+    let xacro = |extra: &str| {
+        rocker_bogie("")
+            .replace(
+                "<robot name=",
+                r#"<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="#,
+            )
+            .replace("</robot>", &format!("\n{extra}\n</robot>"))
+    };
+    let rover = xacro(
+        r#"<xacro:include filename="$(find velodyne_description)/urdf/VLP-16.urdf.xacro"/>
+  <xacro:VLP-16 parent="body" name="velodyne"><origin xyz="0 0 0.5"/></xacro:VLP-16>"#,
+    );
+    let settings = ImportSettings {
+        format: Some(quasistatic_import::Format::Xacro),
+        ..Default::default()
+    };
+    let i =
+        quasistatic_import::import_str(&rover, std::path::Path::new("rover.urdf.xacro"), &settings)
+            .expect("imports without the sensor");
+    let text = i.diagnosis.to_text();
+    assert!(
+        text.contains("velodyne_description") && text.contains("xacro:VLP-16"),
+        "{text}"
+    );
+    assert!(
+        i.diagnosis
+            .unsupported
+            .iter()
+            .filter(|u| u.place.line > 1)
+            .count()
+            >= 2,
+        "{:?}",
+        i.diagnosis.unsupported
+    );
+    assert_eq!(i.diagnosis.wheels.len(), 6, "{text}");
+    // A missing file (no package involved) and an undefined macro stay errors.
+    let missing = xacro(r#"<xacro:include filename="no_such_file.xacro"/>"#);
+    let e = quasistatic_import::import_str(
+        &missing,
+        std::path::Path::new("rover.urdf.xacro"),
+        &settings,
+    )
+    .expect_err("a missing file");
+    assert!(e.to_string().contains("no_such_file.xacro"), "{e}");
+    let undefined = xacro(r#"<xacro:VLP-16 parent="body"/>"#);
+    let e = quasistatic_import::import_str(
+        &undefined,
+        std::path::Path::new("rover.urdf.xacro"),
+        &settings,
+    )
+    .expect_err("an undefined macro");
+    assert!(e.to_string().contains("VLP-16"), "{e}");
 }
 
 #[test]

@@ -47,10 +47,12 @@ def test_a_capability_metric_on_two_workers_equals_the_local_run(client):
 
 
 def test_a_worker_killed_mid_sweep_is_retried(client):
-    grid = {"max_trq": [1.0 + 0.01 * i for i in range(200)], "m_body": [8.0, 9.0, 10.0]}
+    # Enough work that a worker is still busy when the first chunk is back (a design costs
+    # a fraction of a millisecond since designs share the model's structure).
+    grid = {"max_trq": [1.0 + 0.002 * i for i in range(1000)], "m_body": [8.0, 9.0, 10.0]}
     states = ["step_front", "slope10", "flat"]
     job = qsd.submit(model("shrimp"), grid, metric="optimize", states=states, chain="exact",
-                     client=client, chunk=15)
+                     client=client, chunk=40)
     futures = job.futures
     before = client.run(os.getpid)
     deadline = time.time() + 120
@@ -64,5 +66,5 @@ def test_a_worker_killed_mid_sweep_is_retried(client):
     assert pending_at_kill > 0
     assert set(client.run(os.getpid).values()) != set(before.values()), "the worker was not replaced"
     local = qs.sweep(model("shrimp"), grid, metric="optimize", states=states, chain="exact")
-    assert len(remote) == 1800  # 200 x 3 designs, 3 states each
+    assert len(remote) == 9000  # 1000 x 3 designs, 3 states each
     pd.testing.assert_frame_equal(local, remote, check_exact=True)

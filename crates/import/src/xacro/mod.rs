@@ -47,7 +47,20 @@ struct Macro {
 }
 
 /// Expands `root`, the root element of the file at `path`.
-pub fn expand(root: &Elem, path: &Path, settings: &XacroSettings) -> Result<Elem, ImportError> {
+/// A file expanded, with what its expansion left out: the includes of packages that are not
+/// found (a sensor's or a simulator's description, which the mechanism does not need) and the
+/// calls of macros that only such an include could define, each with its element and why.
+pub struct Expanded {
+    /// The expanded robot.
+    pub root: Elem,
+    /// The elements left out, for the diagnosis.
+    pub skipped: Vec<(Elem, String)>,
+    /// The packages whose includes were left out.
+    pub missing: Vec<String>,
+}
+
+/// Expands the xacro file `root` (read from `path`).
+pub fn expand(root: &Elem, path: &Path, settings: &XacroSettings) -> Result<Expanded, ImportError> {
     let mut x = Expander {
         scopes: vec![HashMap::new()],
         macros: HashMap::new(),
@@ -66,6 +79,8 @@ pub fn expand(root: &Elem, path: &Path, settings: &XacroSettings) -> Result<Elem
         elements: 0,
         dirs: vec![path.parent().map(Path::to_path_buf).unwrap_or_default()],
         evaluating: 0,
+        skipped: Vec::new(),
+        missing: Vec::new(),
     };
     let mut children = Vec::new();
     x.nodes(&root.children, &mut children)?;
@@ -79,7 +94,14 @@ pub fn expand(root: &Elem, path: &Path, settings: &XacroSettings) -> Result<Elem
         let v = x.subst(v, &root.pos)?;
         out.attrs.push((k.clone(), v));
     }
-    Ok(out)
+    let mut missing = x.missing;
+    missing.sort();
+    missing.dedup();
+    Ok(Expanded {
+        root: out,
+        skipped: x.skipped,
+        missing,
+    })
 }
 
 struct Expander {
@@ -91,6 +113,10 @@ struct Expander {
     elements: usize,
     dirs: Vec<PathBuf>,
     evaluating: usize,
+    /// Elements left out, with why (see [`Expanded::skipped`]).
+    skipped: Vec<(Elem, String)>,
+    /// The packages whose includes were left out, for the calls of their macros.
+    missing: Vec<String>,
 }
 
 struct Lookup<'a>(&'a mut Expander, &'a Pos);
@@ -235,8 +261,19 @@ impl Expander {
     /// The directory of ROS package `name`: from the package map, else a `package.xml` naming
     /// it in a directory above the file being expanded or beside one of them.
     fn find_package(&self, name: &str, pos: &Pos) -> Result<PathBuf, ImportError> {
+        self.package_dir(name).ok_or_else(|| {
+            Self::bad(
+                pos,
+                format!("package `{name}` is not found"),
+                &format!("give its directory with `--package {name}=DIR`"),
+            )
+        })
+    }
+
+    /// The directory of ROS package `name`, if it is found (see [`Expander::find_package`]).
+    fn package_dir(&self, name: &str) -> Option<PathBuf> {
         if let Some(dir) = self.packages.get(name) {
-            return Ok(dir.clone());
+            return Some(dir.clone());
         }
         let names = |dir: &Path| -> bool {
             let Ok(text) = elem::read_file(&dir.join("package.xml")) else {
@@ -248,17 +285,31 @@ impl Expander {
         let start = std::fs::canonicalize(&start).unwrap_or(start);
         for dir in start.ancestors().take(5) {
             if names(dir) {
-                return Ok(dir.to_path_buf());
+                return Some(dir.to_path_buf());
             }
             if dir.join(name).is_dir() && names(&dir.join(name)) {
-                return Ok(dir.join(name));
+                return Some(dir.join(name));
             }
         }
-        Err(Self::bad(
-            pos,
-            format!("package `{name}` is not found"),
-            &format!("give its directory with `--package {name}=DIR`"),
-        ))
+        None
+    }
+
+    /// The packages an include's file name refers to (`$(find pkg)`, `package://pkg/`) that
+    /// are not found.
+    fn missing_packages(&self, file: &str) -> Vec<String> {
+        let mut names = Vec::new();
+        let mut rest = file;
+        while let Some(i) = rest.find("$(find ") {
+            let tail = &rest[i + 7..];
+            let end = tail.find(')').unwrap_or(tail.len());
+            names.push(tail[..end].trim().to_string());
+            rest = &tail[end..];
+        }
+        if let Some(tail) = file.trim().strip_prefix("package://") {
+            names.push(tail.split('/').next().unwrap_or(tail).to_string());
+        }
+        names.retain(|n| self.package_dir(n).is_none());
+        names
     }
 
     fn nodes(&mut self, nodes: &[Node], out: &mut Vec<Node>) -> Result<(), ImportError> {
@@ -445,6 +496,25 @@ impl Expander {
     }
 
     fn include(&mut self, e: &Elem, out: &mut Vec<Node>) -> Result<(), ImportError> {
+        // An include of a package that is not found (a sensor's, a simulator's) is left out
+        // and named in the diagnosis: the mechanism rarely needs it, and the import should
+        // not stop at a package the user does not have.
+        let missing = e
+            .attr("filename")
+            .map(|f| self.missing_packages(f))
+            .unwrap_or_default();
+        if !missing.is_empty() {
+            self.skipped.push((
+                e.clone(),
+                format!(
+                    "the include of `{}` is left out: package {} not found (give its directory with --package NAME=DIR to import it)",
+                    e.attr("filename").unwrap_or(""),
+                    missing.iter().map(|m| format!("`{m}`")).collect::<Vec<_>>().join(", "),
+                ),
+            ));
+            self.missing.extend(missing);
+            return Ok(());
+        }
         let file = self.required(e, "filename")?;
         let file = file.strip_prefix("file://").unwrap_or(&file).to_string();
         let path = match file.strip_prefix("package://") {
@@ -473,6 +543,17 @@ impl Expander {
 
     fn call(&mut self, name: &str, e: &Elem, out: &mut Vec<Node>) -> Result<(), ImportError> {
         let Some(m) = self.macros.get(name).cloned() else {
+            if !self.missing.is_empty() {
+                // Most likely a macro of an include left out above: left out too, and named.
+                self.skipped.push((
+                    e.clone(),
+                    format!(
+                        "the call of macro `xacro:{name}` is left out: no file read defines it, and it may come from the include of package {} left out",
+                        self.missing.iter().map(|m| format!("`{m}`")).collect::<Vec<_>>().join(", "),
+                    ),
+                ));
+                return Ok(());
+            }
             return Err(e.error(
                 format!("unknown xacro macro or directive `xacro:{name}`"),
                 "define the macro before it is used (or include the file that defines it)",

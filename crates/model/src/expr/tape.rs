@@ -113,6 +113,14 @@ impl Tape {
         run(&self.parameter_instrs, &mut self.init, &[], parameter);
     }
 
+    /// True when the tape reads parameter `p` (so that [`Tape::bind`] with another value of it
+    /// changes its outputs).
+    pub fn reads_parameter(&self, p: usize) -> bool {
+        self.parameter_instrs
+            .iter()
+            .any(|i| matches!(*i, Instr::Parameter(_, q) if q as usize == p))
+    }
+
     /// Number of outputs.
     pub fn len(&self) -> usize {
         self.outputs.len()

@@ -19,7 +19,21 @@ impl Model {
         let Some(values) = self.rebound_values(&spec) else {
             return Err(spec);
         };
-        let mut model = self.design(spec, values);
+        // A design that keeps every parameter the loops' closure reads has this model's
+        // closure, choice of angles and closed defaults, bit for bit: the same computation
+        // from the same numbers.
+        let changed: Vec<usize> = (0..self.parameters.len())
+            .filter(|&p| values.parameters[p].to_bits() != self.parameters[p].value.to_bits())
+            .collect();
+        let same_loops = self
+            .closure
+            .groups
+            .iter()
+            .all(|g| !changed.iter().any(|&p| g.tape.reads_parameter(p)));
+        let mut model = self.design(spec, values, same_loops);
+        if same_loops {
+            return Ok(model);
+        }
         match model.close_design() {
             Some(()) => Ok(model),
             None => Err(model.spec),
@@ -27,8 +41,9 @@ impl Model {
     }
 
     /// This model with the schema `spec` and the numbers of `values` (see
-    /// [`Model::rebound`]); the structure shared, the default state not closed yet.
-    fn design(&self, spec: ModelFile, values: DesignValues) -> Model {
+    /// [`Model::rebound`]); the structure shared. With `same_loops` the closure and the closed
+    /// defaults are this model's, else the defaults are the file's, not closed yet.
+    fn design(&self, spec: ModelFile, values: DesignValues, same_loops: bool) -> Model {
         let mut parameters = self.parameters.clone();
         for (p, v) in parameters.iter_mut().zip(&values.parameters) {
             p.value = *v;
@@ -38,12 +53,14 @@ impl Model {
             joints[joint].range = Some(range);
         }
         let mut state = self.state.clone();
-        for (var, d) in state.iter_mut().zip(&values.defaults) {
-            var.default = *d;
-        }
         let mut closure = self.closure.clone();
-        for g in &mut closure.groups {
-            g.tape.bind(&values.parameters);
+        if !same_loops {
+            for (var, d) in state.iter_mut().zip(&values.defaults) {
+                var.default = *d;
+            }
+            for g in &mut closure.groups {
+                g.tape.bind(&values.parameters);
+            }
         }
         Model {
             name: self.name.clone(),

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import os
+import pickle
 from typing import Any, Dict, List, Optional, Sequence
 
 from . import _native
@@ -24,10 +25,12 @@ from ._sweep import Job, prepare
 __all__ = ["sweep", "submit", "SweepFutures"]
 
 
-def _chunk_rows(text: str, job: Job, start: int, designs: List[List[float]]) -> List[Dict[str, Any]]:
+def _chunk_rows(text: str, job: Job, start: int, designs: List[List[float]]) -> bytes:
     """One task: the rows of a chunk of designs, on the worker's thread (Dask gives the
-    parallelism)."""
-    return job.run(designs, offset=start, parallel=False, text=text)
+    parallelism), pickled: Dask walks a returned list of dicts element by element, which cost
+    more than the designs themselves (1.1 s for 20,000 rows against 0.07 s as bytes)."""
+    rows = job.run(designs, offset=start, parallel=False, text=text)
+    return pickle.dumps(rows, protocol=pickle.HIGHEST_PROTOCOL)
 
 
 class SweepFutures:
@@ -43,7 +46,8 @@ class SweepFutures:
         """Waits for every chunk and returns the table (closing a cluster started for it)."""
         try:
             parts = self.client.gather(self.futures)
-            rows = [r for part in parts for r in part]
+            # The chunks' rows come pickled by this module's own tasks (`_chunk_rows`).
+            rows = [r for part in parts for r in pickle.loads(part)]
             return self.job.frame(rows)
         finally:
             if self._owned is not None:
