@@ -12,27 +12,37 @@ fn root() -> std::path::PathBuf {
     std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).to_path_buf()
 }
 
-#[test]
-fn a_public_xacro_imports_into_a_model_the_other_commands_take() {
-    let dir = std::env::temp_dir().join(format!("qs-cli-import-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let out = dir.join("curio.ron");
+/// Runs `quasistatic import ARGS -o OUT` in `cwd` and checks that it succeeds; returns what
+/// it printed.
+fn import_in(cwd: &std::path::Path, args: &[&str], out: &std::path::Path) -> String {
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_quasistatic"))
-        .current_dir(root())
-        .args([
-            "import",
-            "models/zoo/sources/curio/curio_description/urdf/curio.urdf.xacro",
-            "--package",
-            "curio_description=models/zoo/sources/curio/curio_description",
-            "-o",
-            out.to_str().unwrap(),
-        ])
+        .current_dir(cwd)
+        .arg("import")
+        .args(args)
+        .args(["-o", out.to_str().unwrap()])
         .output()
         .unwrap();
     assert!(
         status.status.success(),
         "{}",
         String::from_utf8_lossy(&status.stderr)
+    );
+    String::from_utf8_lossy(&status.stdout).into_owned()
+}
+
+#[test]
+fn a_public_xacro_imports_into_a_model_the_other_commands_take() {
+    let dir = std::env::temp_dir().join(format!("qs-cli-import-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("curio.ron");
+    import_in(
+        &root(),
+        &[
+            "models/zoo/sources/curio/curio_description/urdf/curio.urdf.xacro",
+            "--package",
+            "curio_description=models/zoo/sources/curio/curio_description",
+        ],
+        &out,
     );
     let m = out.to_str().unwrap();
     let v = json(&["mobility", m, "--json"]);
@@ -49,6 +59,22 @@ fn a_public_xacro_imports_into_a_model_the_other_commands_take() {
     ]);
     assert_eq!(v["status"], "placed", "{v}");
     assert_eq!(v["strategies"]["exact"]["status"], "solved", "{v}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A file named without a directory, run from its own folder, finds its package from the
+/// `package.xml` above it (the lookup started from an empty directory and found nothing).
+#[test]
+fn a_file_named_without_a_directory_finds_its_package_above_it() {
+    let dir = std::env::temp_dir().join(format!("qs-cli-import-here-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("curio.ron");
+    let here = root().join("models/zoo/sources/curio/curio_description/urdf");
+    let printed = import_in(&here, &["curio.urdf.xacro"], &out);
+    assert!(
+        !printed.contains("left out"),
+        "an include was left out: {printed}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

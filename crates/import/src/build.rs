@@ -155,6 +155,60 @@ pub fn wheels(m: &Mechanism, settings: &ImportSettings) -> Result<Vec<Wheel>, Im
     Ok(out)
 }
 
+/// The axes of fixed joints that `--passive` frees and that the file gives no axis (exporters
+/// write `0 0 0` for a fixed joint): the common spin axis of the wheels the joint carries, as
+/// a rocker pivot turns, with a note each; a joint that carries no wheels, or wheels on
+/// different axes, keeps none (and is refused by [`roles`]).
+pub fn passive_axes(m: &mut Mechanism, settings: &ImportSettings) -> Vec<String> {
+    let mut notes = Vec::new();
+    let Ok(found) = wheels(m, settings) else {
+        return notes;
+    };
+    for k in 0..m.joints.len() {
+        let j = &m.joints[k];
+        if !(matches!(j.freedom, Freedom::Fixed)
+            && j.axis.is_none()
+            && matches_any(&settings.passive, &j.name))
+        {
+            continue;
+        }
+        // The links below the joint (its child and what hangs from it).
+        let mut below = vec![j.child.clone()];
+        let mut i = 0;
+        while i < below.len() {
+            let link = below[i].clone();
+            for c in m
+                .joints
+                .iter()
+                .filter(|c| c.parent == link && !c.closes_loop)
+            {
+                if !below.contains(&c.child) {
+                    below.push(c.child.clone());
+                }
+            }
+            i += 1;
+        }
+        let axes: Vec<Vector3<f64>> = found
+            .iter()
+            .filter(|w| below.contains(&w.link))
+            .map(|w| w.axis)
+            .collect();
+        let Some(&first) = axes.first() else { continue };
+        if axes.iter().all(|a| a.cross(&first).norm() < 1e-3) {
+            notes.push(format!(
+                "`{}` freed by --passive turns about the spin axis of the {} wheel(s) it carries, [{:.3}, {:.3}, {:.3}] (the file gives it no axis)",
+                j.name,
+                axes.len(),
+                first.x,
+                first.y,
+                first.z
+            ));
+            m.joints[k].axis = Some(first);
+        }
+    }
+    notes
+}
+
 /// The role of each joint and why.
 pub fn roles(
     m: &Mechanism,
@@ -193,7 +247,7 @@ pub fn roles(
                         "--passive frees joint `{}`, which is fixed and gives no axis",
                         j.name
                     ),
-                    "give the joint an <axis> in the file",
+                    "give the joint an <axis> in the file (it carries no wheels whose spin axis it could take)",
                 ));
             }
             (JointRole::Passive, "passive by --passive".to_string())

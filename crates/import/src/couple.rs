@@ -86,8 +86,16 @@ pub fn differentials(
             ));
             continue;
         }
+        // `--differential` means turning opposite ways about the lateral axis, whatever the
+        // signs the file gives the two pins' axes (a mirrored description often flips one);
+        // a file's own coupling (`<mimic>`) is in its joints' coordinates.
+        let multiplier = if c.source == "--differential" {
+            -c.multiplier.abs() * (a1.y / a2.y).signum()
+        } else {
+            c.multiplier
+        };
         let h1 = 0.4 * span / 2.0;
-        let h2 = -(h1 * a1.y) / (c.multiplier * a2.y);
+        let h2 = -(h1 * a1.y) / (multiplier * a2.y);
         let (x_p, y_mid, z_p) = (
             (p1.x + p2.x) / 2.0,
             (p1.y + p2.y) / 2.0,
@@ -206,8 +214,8 @@ pub fn differentials(
             });
         }
         findings.push(Finding::note(format!(
-            "{} couples `{}` to `{}` (ratio {}): written as a differential bar with two rods",
-            c.source, c.follower, c.leader, c.multiplier
+            "{} couples `{}` to `{}` (ratio {multiplier} in the joints' angles): written as a differential bar with two rods",
+            c.source, c.follower, c.leader
         )));
     }
 }

@@ -273,6 +273,9 @@ fn import_mechanism(
         });
     }
     mark_loops(&mut m);
+    for note in build::passive_axes(&mut m, settings) {
+        overridden.push(Finding::note(note));
+    }
     let assembly = build::assemble(&m, settings)?;
     let source = path
         .file_name()

@@ -237,12 +237,19 @@ fn joint(
         }
         None => Vector3::x(),
     };
-    let axis = unit(pose.rotation * axis_local).ok_or_else(|| {
-        j.error(
-            format!("joint `{name}` has a zero axis"),
-            "give <axis xyz=\"...\"> a direction",
-        )
-    })?;
+    // A fixed joint needs no axis, and exporters write `0 0 0` for it (SolidWorks' does): only
+    // a joint that moves about or along its axis needs a direction.
+    let direction = unit(pose.rotation * axis_local);
+    let axis = match (direction, kind) {
+        (Some(a), _) => a,
+        (None, "fixed" | "floating") => Vector3::x(),
+        (None, _) => {
+            return Err(j.error(
+                format!("joint `{name}` has a zero axis"),
+                "give <axis xyz=\"...\"> a direction",
+            ));
+        }
+    };
     let freedom = match kind {
         "revolute" | "continuous" => Freedom::Hinges(vec![axis]),
         "prismatic" => Freedom::Slide(axis),
@@ -280,8 +287,9 @@ fn joint(
             place: mi.pos.place(),
         });
     }
-    // The axis is kept for a fixed joint too: the hinge it turns about when freed by --passive.
-    let file_axis = j.child("axis").is_some().then_some(axis);
+    // The axis is kept for a fixed joint too: the hinge it turns about when freed by --passive
+    // (none where the file gives a zero one).
+    let file_axis = (j.child("axis").is_some() && direction.is_some()).then_some(axis);
     m.joints.push(Joint {
         name: name.to_string(),
         file_type: kind.to_string(),

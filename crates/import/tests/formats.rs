@@ -407,3 +407,56 @@ fn bad_files_are_errors_not_panics() {
         Err(ImportError::Io { .. })
     ));
 }
+
+/// A description exported the way SolidWorks' exporter writes one: the rocker pivots fixed with
+/// a zero axis, the right side mirrored (its wheels spin about -y). A zero axis on a fixed
+/// joint is accepted; `--passive` frees such a pivot about the spin axis of the wheels it
+/// carries; and `--differential` couples the two rockers to turn opposite ways in the world,
+/// whatever the signs of their axes: the rocker-bogie's mobility (one with every wheel down,
+/// hyperstatism 0, three suspension freedoms), and the model loads.
+#[test]
+fn fixed_rockers_with_zero_axes_and_a_mirrored_side_import_as_a_differential() {
+    let text = rocker_bogie("")
+        .replace(
+            r#"type="revolute"><parent link="body"/><child link="rocker_left"/><origin xyz="0 0.3 0.3"/><axis xyz="0 1 0"/>"#,
+            r#"type="fixed"><parent link="body"/><child link="rocker_left"/><origin xyz="0 0.3 0.3"/><axis xyz="0 0 0"/>"#,
+        )
+        .replace(
+            r#"type="revolute"><parent link="body"/><child link="rocker_right"/><origin xyz="0 -0.3 0.3"/><axis xyz="0 1 0"/>"#,
+            r#"type="fixed"><parent link="body"/><child link="rocker_right"/><origin xyz="0 -0.3 0.3"/><axis xyz="0 0 0"/>"#,
+        );
+    // The right wheels turn about -y, as a mirrored export writes them.
+    let mut mirrored = String::new();
+    for (k, part) in text.split("<joint ").enumerate() {
+        if k > 0 {
+            mirrored.push_str("<joint ");
+        }
+        if part.starts_with(r#"name="wheel_right"#) {
+            mirrored.push_str(&part.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 -1 0"/>"#));
+        } else {
+            mirrored.push_str(part);
+        }
+    }
+    assert!(
+        mirrored.contains(r#"<axis xyz="0 -1 0"/>"#) && mirrored.contains(r#"<axis xyz="0 0 0"/>"#)
+    );
+    // As written: the fixed rockers leave the bogies only, and the file imports.
+    let rigid =
+        import(&mirrored, "exported.urdf").expect("a zero axis on a fixed joint is accepted");
+    assert_eq!(mobility(&rigid).2, Some(2), "{}", rigid.diagnosis.to_text());
+    let settings = ImportSettings {
+        passive: vec!["rocker_*_pivot".into()],
+        differential: vec![("rocker_left_pivot".into(), "rocker_right_pivot".into())],
+        ..Default::default()
+    };
+    let i = import_str(&mirrored, Path::new("exported.urdf"), &settings).expect("imports");
+    let text = i.diagnosis.to_text();
+    assert!(text.contains("spin axis"), "{text}");
+    let (mobility_down, hyperstatism, suspension) = mobility(&i);
+    assert_eq!(
+        (mobility_down, hyperstatism, suspension),
+        (1, 0, Some(3)),
+        "{text}"
+    );
+    quasistatic_model::load_str(&i.text, "exported.ron").expect("loads");
+}

@@ -281,7 +281,13 @@ impl Expander {
             };
             text.contains(&format!("<name>{name}</name>"))
         };
-        let start = self.dirs.first().cloned().unwrap_or_default();
+        // A file named without a directory (`rover.xacro`) is in the working directory.
+        let start = self
+            .dirs
+            .first()
+            .filter(|d| !d.as_os_str().is_empty())
+            .cloned()
+            .unwrap_or_else(|| PathBuf::from("."));
         let start = std::fs::canonicalize(&start).unwrap_or(start);
         for dir in start.ancestors().take(5) {
             if names(dir) {
