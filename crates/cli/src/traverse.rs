@@ -119,9 +119,10 @@ pub fn traverse(
         pictures::animate(&report, &drawing, &terrain, gif, files.force)?;
     }
     if c.format.json {
-        // Streamed as it is serialised: a JSON tree of a long traversal cost a quarter of
-        // the run (its keys then sorted; now in the report's field order).
-        out.stream_json(&report)?;
+        // Through a JSON tree, whose keys come sorted: the output stays byte for byte what it
+        // was (streaming the report would save a fifth of a long traversal, its keys then in
+        // the report's field order).
+        out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
         return Ok(Exit::Success);
     }
     print_traverse(&report, out)?;
