@@ -300,6 +300,27 @@ fn find(parent: &mut [usize], mut i: usize) -> usize {
     i
 }
 
+/// True where a joint merges its two links into one part: a rigid joint, and a locked one
+/// that cannot be written held at the state's angle (on a loop, or not one hinge or slide).
+pub(crate) fn joins_rigidly(j: &crate::mechanism::Joint, role: JointRole) -> bool {
+    match role {
+        JointRole::Rigid => true,
+        JointRole::Locked => !held(j),
+        _ => false,
+    }
+}
+
+/// True for a locked joint written as a fixed joint held at the state's angle (a servo): one
+/// hinge or slide, on no loop.
+pub(crate) fn held(j: &crate::mechanism::Joint) -> bool {
+    !j.closes_loop
+        && match &j.freedom {
+            Freedom::Hinges(h) => h.len() == 1,
+            Freedom::Slide(_) => true,
+            _ => false,
+        }
+}
+
 /// Groups links joined rigidly (fixed and locked joints), finds the root group and the
 /// spanning tree from it; joints not on the tree close loops.
 pub fn assemble(m: &Mechanism, settings: &ImportSettings) -> Result<Assembly, ImportError> {
@@ -313,7 +334,7 @@ pub fn assemble(m: &Mechanism, settings: &ImportSettings) -> Result<Assembly, Im
         .collect();
     let mut parent: Vec<usize> = (0..m.links.len()).collect();
     for (j, role) in m.joints.iter().zip(&roles) {
-        if matches!(role, JointRole::Rigid | JointRole::Locked)
+        if joins_rigidly(j, *role)
             && let (Some(&a), Some(&b)) =
                 (index.get(j.parent.as_str()), index.get(j.child.as_str()))
         {
@@ -356,7 +377,7 @@ pub fn assemble(m: &Mechanism, settings: &ImportSettings) -> Result<Assembly, Im
     order.sort_by_key(|&i| m.joints[i].closes_loop);
     for &ji in &order {
         let j = &m.joints[ji];
-        if matches!(roles[ji], JointRole::Rigid | JointRole::Locked) {
+        if joins_rigidly(j, roles[ji]) {
             continue;
         }
         if let (Some(&a), Some(&b)) = (index.get(j.parent.as_str()), index.get(j.child.as_str())) {
@@ -398,7 +419,7 @@ pub fn assemble(m: &Mechanism, settings: &ImportSettings) -> Result<Assembly, Im
         }
     }
     for (ji, role) in roles.iter().enumerate() {
-        chords[ji] = !matches!(role, JointRole::Rigid | JointRole::Locked) && !tree_edge[ji];
+        chords[ji] = !joins_rigidly(&m.joints[ji], *role) && !tree_edge[ji];
     }
     let mut groups = vec![Vec::new(); nodes.len()];
     let mut group_of = HashMap::new();

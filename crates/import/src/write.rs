@@ -246,7 +246,7 @@ pub fn write(m: &Mechanism, a: &Assembly, source: &str) -> Written {
             joint_names.push(None);
             continue;
         };
-        if matches!(role, JointRole::Rigid | JointRole::Locked) || gp == gc {
+        if role == JointRole::Rigid || gp == gc {
             joint_names.push(None);
             continue;
         }
@@ -281,7 +281,9 @@ pub fn write(m: &Mechanism, a: &Assembly, source: &str) -> Written {
             ));
         }
         let angle_var = format!("q_{name}");
-        let moves = role == JointRole::Passive && !chord;
+        // A locked joint is held at the state's angle (written `dofs: Fixed` with its angle).
+        let holds = role == JointRole::Locked;
+        let moves = (role == JointRole::Passive && !chord) || holds;
         let ctx = FreedomContext {
             m,
             a,
@@ -292,6 +294,9 @@ pub fn write(m: &Mechanism, a: &Assembly, source: &str) -> Written {
             angle_var: &angle_var,
         };
         set_freedom(&mut spec, freedom, &ctx, &mut state);
+        if holds {
+            hold(&mut spec, &mut state, &angle_var, &j.name);
+        }
         // The file's limits bound a moving hinge's or slider's angle (the frame keeps the
         // file's sign, and the nominal pose is the file's zero), where they contain it.
         if let Some((lo, hi)) = j.limits
@@ -461,6 +466,22 @@ struct FreedomContext<'a> {
 }
 
 /// The frame, freedoms and angles of a joint from its freedoms in the description.
+/// Turns a hinge or slide written by [`set_freedom`] into a fixed joint held at its angle (the
+/// servo's), its state variable saying so.
+fn hold(spec: &mut JointSpec, state: &mut NamedMap<StateVarSpec>, angle_var: &str, joint: &str) {
+    let axis = match spec.dofs {
+        DofSpec::Revolute(a) => a.rotation(),
+        DofSpec::Prismatic(a) => a.translation(),
+        _ => return,
+    };
+    spec.dofs = DofSpec::Fixed;
+    spec.angle_axis = Some(axis);
+    spec.range = None;
+    if let Some((_, v)) = state.0.iter_mut().find(|(name, _)| name == angle_var) {
+        v.doc = format!("angle at which a servo holds joint `{joint}` (locked: no freedom)");
+    }
+}
+
 fn set_freedom(
     spec: &mut JointSpec,
     freedom: Freedom,

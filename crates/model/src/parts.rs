@@ -107,10 +107,15 @@ pub struct Spring {
 /// The coordinate of a joint: moves the parts beyond it.
 #[derive(Debug, Clone)]
 pub struct Coordinate {
-    /// The free axis it moves along or about.
+    /// The free axis it moves along or about (the held axis of a fixed joint, see `held`).
     pub axis: Dof,
     /// Its value (usually a state variable).
     pub value: ExprId,
+    /// True for the angle of a fixed joint (`dofs: Fixed` with an `angle` and an
+    /// `angle_axis`): the joint is held at that angle, as a servo holds it. The angle is
+    /// set by the state; it is no freedom of the mechanism, no unknown of the placement and
+    /// no angle the loop closure solves for.
+    pub held: bool,
 }
 
 /// Hertz-Foeppl rolling resistance data of a contact.

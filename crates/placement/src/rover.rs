@@ -156,7 +156,13 @@ impl Rover {
         }
         let dependent: Vec<usize> = model.closure().dependent().collect();
         let mut moving = Vec::new();
-        for c in model.joints().iter().flat_map(|j| &j.coordinates) {
+        // A held angle (a fixed joint's servo) is the state's, not a placement unknown.
+        for c in model
+            .joints()
+            .iter()
+            .flat_map(|j| &j.coordinates)
+            .filter(|c| !c.held)
+        {
             if let Some(k) = bare(model, c.value)
                 && !moving.contains(&k)
             {

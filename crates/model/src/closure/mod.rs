@@ -140,6 +140,8 @@ pub(crate) enum LoopSetupError {
     NotVariable { joint: JointId },
     /// A loop-closing joint with several angles.
     ChordAngles { joint: JointId },
+    /// A held angle (a fixed joint's servo) on a loop.
+    HeldOnLoop { joint: JointId },
 }
 
 /// The groups of chords whose loops share angles, with their symbolic residuals. Loops with no
@@ -165,6 +167,9 @@ pub(crate) fn raw_groups(
         let mut vars = Vec::new();
         for &j in &joints {
             for coord in &model.joints[j.0].coordinates {
+                if coord.held {
+                    return Err(LoopSetupError::HeldOnLoop { joint: j });
+                }
                 if !model.pool.depends_on_state(coord.value) {
                     continue;
                 }

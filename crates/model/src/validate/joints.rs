@@ -280,9 +280,13 @@ impl Validator<'_> {
         }
         let mut out: Vec<Coordinate> = Vec::new();
         if let Some(src) = &js.angle {
-            let axis = self.free_axis(name, dofs, js.angle_axis, "angle")?;
+            // A fixed joint with an angle about a named axis is held there (a servo).
+            let (axis, held) = match (dofs.count(), js.angle_axis) {
+                (0, Some(axis)) => (axis, true),
+                _ => (self.free_axis(name, dofs, js.angle_axis, "angle")?, false),
+            };
             let value = self.scalar(src, at, &format!("the angle of joint `{name}`"))?;
-            out.push(Coordinate { axis, value });
+            out.push(Coordinate { axis, value, held });
         }
         for a in &js.angles {
             let at = At::item_key("joints", name, "angles");
@@ -296,7 +300,11 @@ impl Validator<'_> {
                 ));
             }
             let value = self.scalar(&a.angle, at, &format!("an angle of joint `{name}`"))?;
-            out.push(Coordinate { axis, value });
+            out.push(Coordinate {
+                axis,
+                value,
+                held: false,
+            });
         }
         Ok(out)
     }

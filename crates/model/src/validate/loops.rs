@@ -23,6 +23,15 @@ impl Validator<'_> {
                     "the loop closure solves for the angles of its joints: give the joint a state variable of its own as its angle",
                 )
             }
+            LoopSetupError::HeldOnLoop { joint } => {
+                let name = &model.joints[joint.0].name;
+                self.invalid(
+                    InvalidKind::Structure,
+                    At::item_key("joints", name, "angle"),
+                    format!("joint `{name}` is held at its angle (a fixed joint with an angle), but it is on a kinematic loop"),
+                    "a held angle is set by the state, and the loop closure would have to move it: give the joint a freedom on that axis, or hold a joint that is on no loop",
+                )
+            }
             LoopSetupError::ChordAngles { joint } => {
                 let name = &model.joints[joint.0].name;
                 self.invalid(
