@@ -277,3 +277,24 @@ def test_wheel_in_a_corner_holds_still_and_climbs_in_mujoco():
           f"{below[0] * 1e3:.1f} mm", end="")
     assert above[0] < 1e-5 and above[1] > 1e-3, above
     assert below[0] > 1e-2, below
+
+
+def test_a_rover_steered_by_held_joints_agrees_in_mujoco():
+    """The zoo's OSR with its front corners steered 0.3 rad (held joints, the angle its
+    servos hold) over a step's edge: the exported pose is welded at the held angles, and the
+    contact forces and the friction that holds it agree with MuJoCo as for any placed rover."""
+    with open(model("zoo/osr"), encoding="utf-8") as f:
+        text = f.read()
+    for joint in ("front_wheel_joint_L", "front_wheel_joint_R"):
+        unsteered = f'"q_{joint}": (default: 0.0'
+        assert unsteered in text
+        text = text.replace(unsteered, f'"q_{joint}": (default: 0.3')
+    p = qs.Pipeline.from_str(text, file="osr_steered.ron")
+    terrain, at = "step:at=0.5,height=0.05", 0.2
+    report = p.place(terrain, at=at, chains=["exact"])
+    assert report["status"] == "placed", report
+    exact = report["strategies"]["exact"]
+    assert exact["status"] == "solved", exact
+    tool = {c: (n, exact["tractions"][c], exact["laterals"].get(c, 0.0))
+            for c, n in exact["normals"].items()}
+    check(("osr-steered", terrain, at), tool, p.to_mjcf(terrain=terrain, at=at, chain="exact"))
