@@ -51,6 +51,19 @@ pub fn differentials(
             ));
             continue;
         };
+        // Two held joints (servos): the follower is held at the leader's angle times the
+        // multiplier, its own angle variable dropped.
+        if let (Some(ln), Some(fname)) = (&joint_names[li], &joint_names[fi])
+            && a.roles[li] == JointRole::Locked
+            && a.roles[fi] == JointRole::Locked
+            && hold_after(joints, state, ln, fname, c.multiplier)
+        {
+            findings.push(Finding::note(format!(
+                "{} couples `{}` to `{}`, both held: `{}` is held at {} times the angle of `{}`",
+                c.source, c.follower, c.leader, c.follower, c.multiplier, c.leader
+            )));
+            continue;
+        }
         let usable =
             |i: usize| a.roles[i] == JointRole::Passive && !a.chords[i] && joint_names[i].is_some();
         if !usable(li) || !usable(fi) {
@@ -218,6 +231,34 @@ pub fn differentials(
             c.source, c.follower, c.leader
         )));
     }
+}
+
+/// Holds the written joint `follower` at `multiplier` times the angle of the written joint
+/// `leader`, both held joints with an angle variable each; drops the follower's variable.
+/// False (nothing changed) where either is not such a joint.
+fn hold_after(
+    joints: &mut [JointSpec],
+    state: &mut NamedMap<StateVarSpec>,
+    leader: &str,
+    follower: &str,
+    multiplier: f64,
+) -> bool {
+    let held_var = |j: &JointSpec| match (&j.dofs, &j.angle) {
+        (DofSpec::Fixed, Some(ExprSrc::Text(v))) => Some(v.clone()),
+        _ => None,
+    };
+    let Some(lead) = joints.iter().find(|j| j.name == leader).and_then(held_var) else {
+        return false;
+    };
+    let Some(f) = joints.iter_mut().find(|j| j.name == follower) else {
+        return false;
+    };
+    let Some(own) = held_var(f) else {
+        return false;
+    };
+    f.angle = Some(ExprSrc::Text(format!("{multiplier:?} * {lead}")));
+    state.0.retain(|(name, _)| *name != own);
+    true
 }
 
 /// A part held only by two ball joints spins idly about the line through them: the ball that

@@ -460,3 +460,34 @@ fn fixed_rockers_with_zero_axes_and_a_mirrored_side_import_as_a_differential() {
     );
     quasistatic_model::load_str(&i.text, "exported.ron").expect("loads");
 }
+
+/// A `<mimic>` between two joints the import holds (locked) becomes the coupling it stands
+/// for: the follower is held at the multiplier times the leader's angle, without an angle of
+/// its own.
+#[test]
+fn a_mimic_between_held_joints_holds_the_follower_at_the_leaders_angle() {
+    let text = rocker_bogie(r#"<mimic joint="rocker_left_pivot" multiplier="-1"/>"#);
+    let settings = ImportSettings {
+        lock: vec!["rocker_*_pivot".into()],
+        ..Default::default()
+    };
+    let i = import_str(&text, Path::new("held.urdf"), &settings).expect("imports");
+    assert!(
+        i.text.contains(r#"angle: "-1.0 * q_rocker_left_pivot""#),
+        "{}",
+        i.text
+    );
+    let model = quasistatic_model::load_str(&i.text, "held.ron").expect("loads");
+    let names: Vec<&str> = model
+        .state_variables()
+        .iter()
+        .map(|v| v.name.as_str())
+        .collect();
+    assert!(names.contains(&"q_rocker_left_pivot"), "{names:?}");
+    assert!(!names.contains(&"q_rocker_right_pivot"), "{names:?}");
+    assert!(
+        i.diagnosis.to_text().contains("both held"),
+        "{}",
+        i.diagnosis.to_text()
+    );
+}
