@@ -20,17 +20,14 @@ pub use crate::report::{
 };
 
 /// Runs the steps of `chain` on `problem`; the chain, not the stages, decides what becomes
-/// current, and only the built-in exact stage's certificate becomes the reference. With
-/// `confirm`, every certificate's lower bound is
-/// checked against `reduced` ([`crate::certify::confirm`]); a caller that runs intermediate
-/// problems (the rolling-resistance linearisations) confirms only the last one's
-/// ([`confirm_certificates`]).
+/// current, and only the built-in exact stage's certificate becomes the reference. The
+/// certificates' lower bounds are not checked here: the caller confirms those of the last
+/// problem it runs ([`confirm_certificates`]; the rolling-resistance linearisations before it
+/// need none).
 fn run_chain(
     problem: &Problem,
-    reduced: &ReducedSystem,
     chain: &Chain,
     with_reference: bool,
-    confirm: bool,
     scratch: &mut StageScratch,
 ) -> Result<(ChainState, Vec<StageReport>), OptimizeError> {
     let mut state = ChainState::default();
@@ -73,9 +70,6 @@ fn run_chain(
         if step.certifies
             && let Some(c) = &mut r.certificate
         {
-            if confirm {
-                crate::certify::confirm(reduced, problem, c);
-            }
             state.reference = Some(c.clone());
         } else if !step.certifies {
             r.certificate = None;
@@ -87,9 +81,6 @@ fn run_chain(
         let mut r = Exact::default().run(problem, &state, scratch)?;
         r.micros = t.elapsed().as_secs_f64() * 1e6;
         r.name = "exact (reference)".into();
-        if let Some(c) = &mut r.certificate {
-            crate::certify::confirm(reduced, problem, c);
-        }
         state.reference = r.certificate.clone();
         // The reference answers "how good could it be"; its point does not replace the
         // chain's own answer.
@@ -99,18 +90,20 @@ fn run_chain(
     Ok((state, reports))
 }
 
-/// Confirms the certificates of a chain's run made without ([`run_chain`] with `confirm`
-/// false), as [`run_chain`] would have: each certifying step's, and the chain's reference
-/// taken from the last of them.
+/// Checks the lower bounds of a chain's run against `reduced` ([`crate::certify::confirm`]):
+/// each certifying step's certificate and the reference run after the steps, the chain's
+/// reference being the last of them.
 fn confirm_certificates(
     reduced: &ReducedSystem,
     problem: &Problem,
     chain: &Chain,
     solved: &mut Solved,
 ) {
+    let steps = chain.steps();
     let mut last = None;
-    for (step, r) in chain.steps().iter().zip(solved.reports.iter_mut()) {
-        if step.certifies
+    for (i, r) in solved.reports.iter_mut().enumerate() {
+        // A report past the steps is the reference `run_chain` ran.
+        if steps.get(i).is_none_or(|s| s.certifies)
             && let Some(c) = &mut r.certificate
         {
             crate::certify::confirm(reduced, problem, c);
@@ -227,9 +220,7 @@ pub fn optimize_in(
     } = linearised;
     let converged = rolling_report.as_ref().is_none_or(|r| r.converged);
     let mut solved = solved;
-    if !bases.is_empty()
-        && let Some(current) = workspace.current()
-    {
+    if let Some(current) = workspace.current() {
         confirm_certificates(current.reduced, current.problem, chain, &mut solved);
     }
     // With rolling resistance a chain's own certificate (an exact stage's) is of its last
@@ -284,7 +275,7 @@ fn linearise(
     // The unknowns of the last linearisation's optimum, where the next one starts.
     let mut previous: Option<Vec<f64>> = None;
     let solved = loop {
-        let (problem, reduced) = workspace.build(model, plan, state, &rho, &chain.settings)?;
+        let (problem, _) = workspace.build(model, plan, state, &rho, &chain.settings)?;
         // The free unknowns' values are the coordinates (see `SolutionSpace::basis`).
         scratch.relinearised = previous
             .take()
@@ -295,10 +286,8 @@ fn linearise(
         // the last is known (by the caller).
         let (cs, reports) = run_chain(
             problem,
-            reduced,
             chain,
             chain.settings.reference && bases.is_empty(),
-            bases.is_empty(),
             scratch,
         )?;
         iterations += 1;
