@@ -154,6 +154,9 @@ pub(crate) struct ValueChecks {
     pub(crate) structure: u64,
     /// The hash of the schema but for its parameters, the same for every design.
     pub(crate) shape: u64,
+    /// The parameters the loops' closure reads: a design that changes none of them keeps the
+    /// closure and closed defaults of its model.
+    pub(crate) loop_parameters: Vec<usize>,
 }
 
 /// The source of structure identities: one per validation in this process.
@@ -168,6 +171,7 @@ impl ValueChecks {
         parameters: &[f64],
         checks: Vec<ValueCheck>,
         shape: u64,
+        loop_parameters: Vec<usize>,
     ) -> ValueChecks {
         let mut outputs = Vec::new();
         let mut offsets = vec![0];
@@ -181,6 +185,7 @@ impl ValueChecks {
             offsets,
             structure: NEXT_STRUCTURE.fetch_add(1, Ordering::Relaxed),
             shape,
+            loop_parameters,
         }
     }
 
@@ -192,6 +197,7 @@ impl ValueChecks {
             offsets: vec![0],
             structure: 0,
             shape: 0,
+            loop_parameters: Vec::new(),
         }
     }
 

@@ -157,11 +157,21 @@ impl<'a> Validator<'a> {
         let shape = shape_fingerprint(spec);
         model.fingerprint = schema_fingerprint(shape, spec);
         let checks = std::mem::take(&mut self.checks);
+        let loop_parameters = (0..model.parameters.len())
+            .filter(|&p| {
+                model
+                    .closure
+                    .groups
+                    .iter()
+                    .any(|g| g.tape.reads_parameter(p))
+            })
+            .collect();
         model.checks = std::sync::Arc::new(ValueChecks::new(
             &model.pool,
             &model.parameter_values(),
             checks,
             shape,
+            loop_parameters,
         ));
         Ok(model)
     }

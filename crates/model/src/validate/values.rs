@@ -22,14 +22,11 @@ impl Model {
         // A design that keeps every parameter the loops' closure reads has this model's
         // closure, choice of angles and closed defaults, bit for bit: the same computation
         // from the same numbers.
-        let changed: Vec<usize> = (0..self.parameters.len())
-            .filter(|&p| values.parameters[p].to_bits() != self.parameters[p].value.to_bits())
-            .collect();
         let same_loops = self
-            .closure
-            .groups
+            .checks
+            .loop_parameters
             .iter()
-            .all(|g| !changed.iter().any(|&p| g.tape.reads_parameter(p)));
+            .all(|&p| values.parameters[p].to_bits() == self.parameters[p].value.to_bits());
         let mut model = self.design(spec, values, same_loops);
         if same_loops {
             return Ok(model);
