@@ -159,11 +159,8 @@ pub fn wheels(m: &Mechanism, settings: &ImportSettings) -> Result<Vec<Wheel>, Im
 /// write `0 0 0` for a fixed joint): the common spin axis of the wheels the joint carries, as
 /// a rocker pivot turns, with a note each; a joint that carries no wheels, or wheels on
 /// different axes, keeps none (and is refused by [`roles`]).
-pub fn passive_axes(m: &mut Mechanism, settings: &ImportSettings) -> Vec<String> {
+pub fn passive_axes(m: &mut Mechanism, found: &[Wheel], settings: &ImportSettings) -> Vec<String> {
     let mut notes = Vec::new();
-    let Ok(found) = wheels(m, settings) else {
-        return notes;
-    };
     for k in 0..m.joints.len() {
         let j = &m.joints[k];
         if !(matches!(j.freedom, Freedom::Fixed)
@@ -322,9 +319,13 @@ pub(crate) fn held(j: &crate::mechanism::Joint) -> bool {
 }
 
 /// Groups links joined rigidly (fixed and locked joints), finds the root group and the
-/// spanning tree from it; joints not on the tree close loops.
-pub fn assemble(m: &Mechanism, settings: &ImportSettings) -> Result<Assembly, ImportError> {
-    let wheels = wheels(m, settings)?;
+/// spanning tree from it; joints not on the tree close loops. `wheels` are the mechanism's
+/// ([`wheels`]).
+pub fn assemble(
+    m: &Mechanism,
+    wheels: Vec<Wheel>,
+    settings: &ImportSettings,
+) -> Result<Assembly, ImportError> {
     let (roles, reasons) = roles(m, &wheels, settings)?;
     let index: HashMap<&str, usize> = m
         .links

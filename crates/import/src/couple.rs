@@ -139,18 +139,14 @@ pub fn differentials(
             },
         );
         joints.push(JointSpec {
-            name: unique(format!("{bar}_pivot")),
-            parts: (part_names[gp].clone(), bar.clone()),
-            origin: pt(center),
-            frame: None,
-            dofs: DofSpec::Revolute(Axis::Z),
-            motor: None,
-            spring: None,
             angle: Some(ExprSrc::Text(pivot_angle)),
-            angle_axis: None,
-            angles: Vec::new(),
-            range: None,
             doc: "differential pivot (added by the importer)".into(),
+            ..JointSpec::new(
+                unique(format!("{bar}_pivot")),
+                (part_names[gp].clone(), bar.clone()),
+                pt(center),
+                DofSpec::Revolute(Axis::Z),
+            )
         });
         for (p, h, g, jn) in [(p1, h1, gl, &jl.name), (p2, h2, gf, &jf.name)] {
             let side = if p.y >= y_mid { 1.0 } else { -1.0 };
@@ -166,18 +162,13 @@ pub fn differentials(
                 ),
             });
             joints.push(JointSpec {
-                name: unique(format!("{rod}_bar")),
-                parts: (bar.clone(), rod.clone()),
-                origin: pt(end),
-                frame: None,
-                dofs: DofSpec::Spherical,
-                motor: None,
-                spring: None,
-                angle: None,
-                angle_axis: None,
-                angles: Vec::new(),
-                range: None,
                 doc: "ball at the bar (closes the differential loop)".into(),
+                ..JointSpec::new(
+                    unique(format!("{rod}_bar")),
+                    (bar.clone(), rod.clone()),
+                    pt(end),
+                    DofSpec::Spherical,
+                )
             });
             let along = arm - end;
             let mut angles = Vec::new();
@@ -197,21 +188,18 @@ pub fn differentials(
                 });
             }
             joints.push(JointSpec {
-                name: unique(format!("{rod}_arm")),
-                parts: (rod.clone(), part_names[g].clone()),
-                origin: pt(arm),
                 frame: Some(FrameSpec {
                     x: vec![num(along.x), num(along.y), num(along.z)],
                     y: vec![num(0.0), num(1.0), num(0.0)],
                 }),
-                dofs: DofSpec::Universal(Axis::Y, Axis::Z),
-                motor: None,
-                spring: None,
-                angle: None,
-                angle_axis: None,
                 angles,
-                range: None,
                 doc: "universal joint at the rocker's arm (the rod cannot spin)".into(),
+                ..JointSpec::new(
+                    unique(format!("{rod}_arm")),
+                    (rod.clone(), part_names[g].clone()),
+                    pt(arm),
+                    DofSpec::Universal(Axis::Y, Axis::Z),
+                )
             });
         }
         let independent = joints

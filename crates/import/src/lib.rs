@@ -273,10 +273,12 @@ fn import_mechanism(
         });
     }
     mark_loops(&mut m);
-    for note in build::passive_axes(&mut m, settings) {
+    // The wheels come from the wheel joints, which freeing a fixed pivot leaves as they are.
+    let wheels = build::wheels(&m, settings)?;
+    for note in build::passive_axes(&mut m, &wheels, settings) {
         overridden.push(Finding::note(note));
     }
-    let assembly = build::assemble(&m, settings)?;
+    let assembly = build::assemble(&m, wheels, settings)?;
     let source = path
         .file_name()
         .map(|f| f.to_string_lossy().to_string())

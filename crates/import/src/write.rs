@@ -260,18 +260,13 @@ pub fn write(m: &Mechanism, a: &Assembly, source: &str) -> Written {
             (f, _) => f.clone(),
         };
         let mut spec = JointSpec {
-            name: name.clone(),
-            parts: (part_names[gp].clone(), part_names[gc].clone()),
-            origin: point(t * j.origin),
-            frame: None,
-            dofs: DofSpec::Fixed,
-            motor: None,
-            spring: None,
-            angle: None,
-            angle_axis: None,
-            angles: Vec::new(),
-            range: None,
             doc: format!("{} `{}` ({})", m.format.name(), j.name, j.file_type),
+            ..JointSpec::new(
+                name.clone(),
+                (part_names[gp].clone(), part_names[gc].clone()),
+                point(t * j.origin),
+                DofSpec::Fixed,
+            )
         };
         if let Some((lo, hi)) = j.limits {
             spec.doc.push_str(&format!(

@@ -109,20 +109,12 @@ impl ModelBuilder {
         origin: &[ExprSrc],
         dofs: DofSpec,
     ) -> Self {
-        self.spec.joints.push(JointSpec {
-            name: name.into(),
-            parts: (first.into(), second.into()),
-            origin: origin.to_vec(),
-            frame: None,
+        self.spec.joints.push(JointSpec::new(
+            name,
+            (first.into(), second.into()),
+            origin.to_vec(),
             dofs,
-            motor: None,
-            spring: None,
-            angle: None,
-            angle_axis: None,
-            angles: Vec::new(),
-            range: None,
-            doc: String::new(),
-        });
+        ));
         self
     }
 

@@ -386,6 +386,32 @@ pub struct JointSpec {
     pub doc: String,
 }
 
+impl JointSpec {
+    /// A joint `name` between `parts` at `origin` with freedoms `dofs`, and nothing else (no
+    /// frame, motor, spring, angle, range or doc): the start of a joint written in code.
+    pub fn new(
+        name: impl Into<String>,
+        parts: (String, String),
+        origin: Vec<ExprSrc>,
+        dofs: DofSpec,
+    ) -> JointSpec {
+        JointSpec {
+            name: name.into(),
+            parts,
+            origin,
+            frame: None,
+            dofs,
+            motor: None,
+            spring: None,
+            angle: None,
+            angle_axis: None,
+            angles: Vec::new(),
+            range: None,
+            doc: String::new(),
+        }
+    }
+}
+
 /// One of several coordinates of a joint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
