@@ -6,6 +6,7 @@ use miette::{IntoDiagnostic, Result, miette};
 use quasistatic::placement::{NamedChain, PositionReport, TraverseReport};
 use quasistatic::terrain::Terrain;
 
+mod json;
 mod pictures;
 
 /// Where the rover goes: the terrain argument and the station's lateral offset and heading.
@@ -119,10 +120,7 @@ pub fn traverse(
         pictures::animate(&report, &drawing, &terrain, gif, files.force)?;
     }
     if c.format.json {
-        // Through a JSON tree, whose keys come sorted: the output stays byte for byte what it
-        // was (streaming the report would save a fifth of a long traversal, its keys then in
-        // the report's field order).
-        out.json(&serde_json::to_value(&report).into_diagnostic()?)?;
+        out.stream_json(&json::ReportJson(&report))?;
         return Ok(Exit::Success);
     }
     print_traverse(&report, out)?;
