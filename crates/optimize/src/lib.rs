@@ -23,6 +23,7 @@
 
 pub mod certify;
 pub mod chain;
+mod cone_ipm;
 mod conic;
 mod dense_lp;
 mod dual;

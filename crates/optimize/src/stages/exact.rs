@@ -407,12 +407,14 @@ impl Exact {
             format!("certified within [{lower:.9}, {mu:.9}]"),
         );
         let solvers = format!(
-            "; LPs: {} dense ({} steps), {} clarabel{}",
+            "; LPs: {} dense ({} steps), {} interior-point ({} iterations), {} clarabel{}",
             level.dense,
             level.steps,
+            level.interior,
+            level.interior_iterations,
             level.clarabel,
             if level.fallbacks > 0 {
-                format!(" ({} the dense solver could not decide)", level.fallbacks)
+                format!(" ({} the dense solvers could not decide)", level.fallbacks)
             } else {
                 String::new()
             }

@@ -1,21 +1,25 @@
-//! The LPs of the exact stage on the dense solver, warm-started from step to step, with
-//! clarabel as the fallback whenever the dense solver cannot decide and for the friction cone.
+//! The LPs of the exact stage on the dense solver, warm-started from step to step; its cone
+//! programs (the friction cone) on the dense interior-point method; clarabel as the fallback
+//! whenever either cannot decide.
 
 use super::rows::{Z_BOX, box_rows};
+use crate::cone_ipm::ConeIpm;
 use crate::conic::{ConicProgram, ConicSession, ConicStatus};
 use crate::dense_lp::{DenseLp, DenseLpSolver, LpStatus};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
 
-/// Which solver the exact stage uses for its LPs (the paper's measure `|T|/N`); the friction
-/// cone's second-order cone programs always go to clarabel.
+/// Which solvers the exact stage uses for its programs: the LPs of the paper's measure `|T|/N`
+/// and the second-order cone programs of the friction cone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum LpBackend {
-    /// The dense active-set solver, warm-started across the Dinkelbach steps, its answers
-    /// checked (primal and dual feasibility, duality gap); clarabel when it cannot decide.
+    /// The dense active-set solver for LPs, warm-started across the Dinkelbach steps, its
+    /// answers checked (primal and dual feasibility, duality gap), and a dense interior-point
+    /// method for cone programs, its answers within 1e-9 in residuals and gap; clarabel when
+    /// either cannot decide.
     #[default]
     Dense,
-    /// clarabel for every LP (the cross-check).
+    /// clarabel for every program (the cross-check).
     Clarabel,
 }
 
@@ -52,11 +56,16 @@ pub(crate) struct LevelSolver {
     /// clarabel, built for the first program of a stage run that goes to it and given new
     /// data for the next ones.
     session: ConicSession,
+    /// The dense interior-point method for the cone programs.
+    ipm: ConeIpm,
     /// LPs decided by the dense solver.
     pub(crate) dense: usize,
-    /// LPs that went to clarabel (cone programs, the clarabel backend, or fallbacks).
+    /// Cone programs decided by the interior-point method, and its iterations.
+    pub(crate) interior: usize,
+    pub(crate) interior_iterations: usize,
+    /// Programs that went to clarabel (the clarabel backend, or fallbacks).
     pub(crate) clarabel: usize,
-    /// Of those, the dense solver's undecided cases.
+    /// Of those, the dense solvers' undecided cases.
     pub(crate) fallbacks: usize,
     /// Active-set steps of the dense solves.
     pub(crate) steps: usize,
@@ -81,6 +90,8 @@ impl LevelSolver {
         }
         self.session.clear();
         self.dense = 0;
+        self.interior = 0;
+        self.interior_iterations = 0;
         self.clarabel = 0;
         self.fallbacks = 0;
         self.steps = 0;
@@ -120,12 +131,57 @@ impl LevelSolver {
                 return sol;
             }
         }
-        self.clarabel_solve(&super::rows::level_program(
-            problem,
-            mu,
-            Some(weights),
-            s_lower,
-        ))
+        let program = super::rows::level_program(problem, mu, Some(weights), s_lower);
+        if self.backend == LpBackend::Dense
+            && !program.cones.is_empty()
+            && let Some(sol) = self.interior_solve(&program, z, s_lower)
+        {
+            return sol;
+        }
+        self.clarabel_solve(&program)
+    }
+
+    /// The cone program on the interior-point method, from `z` with the least `s` its rows
+    /// allow; `None` when it cannot decide.
+    fn interior_solve(
+        &mut self,
+        program: &ConicProgram,
+        z: &[f64],
+        s_lower: f64,
+    ) -> Option<LevelSolution> {
+        let d = z.len();
+        let at = |a: &[f64]| -> f64 { a[..d].iter().zip(z).map(|(u, v)| u * v).sum() };
+        let mut s0 = s_lower;
+        for (a, b) in &program.inequalities {
+            if a[d] < 0.0 {
+                s0 = s0.max((at(a) - b) / -a[d]);
+            }
+        }
+        for [(a0, b0), (a1, b1), (a2, b2)] in &program.cones {
+            // b0 - a0 (z, s) >= |(b1 - a1 z, b2 - a2 z)|, a0's s entry negative.
+            if a0[d] < 0.0 {
+                let need = (b1 - at(a1)).hypot(b2 - at(a2));
+                s0 = s0.max((need - (b0 - at(a0))) / -a0[d]);
+            }
+        }
+        self.start.clear();
+        self.start.extend_from_slice(z);
+        self.start.push(s0);
+        let sol = self.ipm.solve(program, Some(&self.start));
+        self.interior_iterations += self.ipm.iterations;
+        let Some(sol) = sol else {
+            self.fallbacks += 1;
+            return None;
+        };
+        self.interior += 1;
+        Some(LevelSolution {
+            status: ConicStatus::Solved,
+            lower: sol.objective.min(self.ipm.dual_objective),
+            objective: sol.objective,
+            x: sol.x,
+            duals: sol.inequality_duals,
+            cone_duals: sol.cone_duals,
+        })
     }
 
     /// The simplex start: `max sum N_i` subject to the constraints (no start point known).
@@ -294,7 +350,7 @@ mod tests {
         Some(state)
     }
 
-    /// Solves every LP the exact stage would (the levels at `f(z)`, just below it and at
+    /// Solves every program the exact stage would (the levels at `f(z)`, just below it and at
     /// half of it, weighted and unweighted) with both solvers from a valid `z`; returns how
     /// many LPs agreed and the disagreements.
     fn compare(problem: &Problem, z: &[f64]) -> (usize, usize, Vec<String>) {
@@ -307,9 +363,9 @@ mod tests {
         for mu in [mu0, mu0 * (1.0 - 1e-6), 0.5 * mu0] {
             for weights in [&normals, &ones] {
                 let s_lower = -(1.0 + mu);
-                let decided = dense.dense;
+                let decided = dense.dense + dense.interior;
                 let a = dense.level(problem, mu, weights, s_lower, z);
-                if dense.dense == decided {
+                if dense.dense + dense.interior == decided {
                     // Went to clarabel: not a comparison (counted by the caller).
                     continue;
                 }
