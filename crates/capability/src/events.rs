@@ -15,6 +15,13 @@ use quasistatic_placement::{
 /// is the event's to the placement's own tolerance.
 const EVENT_STEPS: usize = 52;
 
+/// How far past the located jump the position just after it is placed, m: half the band in
+/// which a rim counts as touching a point ([`quasistatic_terrain::TOUCH_TOLERANCE`]). The
+/// bisection stops where the first wheel's second point enters that band, at its edge; a
+/// wheel that reaches its corner at the same station (the other of a symmetric pair) is then
+/// at the same edge, in or out of it by rounding. Half a band further, both are inside it.
+const PAST_JUMP: f64 = 0.5 * quasistatic_terrain::TOUCH_TOLERANCE;
+
 /// The contact points of a placement, in wheel order.
 fn points(p: &quasistatic_placement::Placement) -> Vec<Vec<f64>> {
     p.wheels
@@ -152,6 +159,24 @@ fn around_jump(
         }
     }
     if let Some(h) = hi {
+        // Inside the touching band rather than on its edge (see `PAST_JUMP`), where the
+        // placement there succeeds and is still short of the next station.
+        let inside = Station {
+            x: h.station.x + PAST_JUMP,
+            ..h.station
+        };
+        let h = match (inside.x < stations[k].x).then(|| {
+            place(
+                t.model(),
+                t.rover(),
+                t.terrain(),
+                inside,
+                Some((&h.state, h.z)),
+            )
+        }) {
+            Some(Ok(past)) => past,
+            _ => h,
+        };
         // Both one-sided limits: the friction can peak on either side of the jump (a
         // wheel meeting an edge peaks after it, one reaching the top of a face before).
         if lo.station.x > stations[k - 1].x {

@@ -205,3 +205,41 @@ fn exact_chain_is_solved_wherever_the_paper_chain_is_along_an_event_sweep() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert!(report.summary.required_mu["exact"].is_some());
 }
+
+/// A symmetric rover meets a step square-on: the wheels of each left/right pair reach their
+/// corners at the same station, so the position just after the event has both in the corner
+/// (the bisection stops where the first enters the touching band, at its edge; the position
+/// is placed half a band further, inside it for both). Before, one of a pair was in the
+/// corner and its twin on the ground by rounding, and the rocker-bogie's climbing figure at
+/// its rear wheels' corner went from 0.93 to 0.66 with the station spacing.
+#[test]
+fn the_wheels_of_a_symmetric_pair_reach_their_corners_together() {
+    for (name, from, to, spacing) in [
+        ("rocker_bogie", -1.2, 0.6, 0.01),
+        ("rocker_bogie", -1.2, 0.6, 0.013),
+        ("shrimp", -0.4, 0.4, 0.005),
+    ] {
+        let (report, _, _) = sweep(name, 0.1, Path::new(from, to, spacing).unwrap());
+        let mut corners = 0;
+        for p in &report.positions {
+            let Some(climb) = &p.climb else { continue };
+            corners += 1;
+            for c in &climb.corners {
+                let twin = if let Some(side) = c.strip_prefix("contact_left_") {
+                    format!("contact_right_{side}")
+                } else if let Some(side) = c.strip_prefix("contact_right_") {
+                    format!("contact_left_{side}")
+                } else {
+                    continue;
+                };
+                assert!(
+                    climb.corners.contains(&twin),
+                    "{name} (spacing {spacing}) at s = {}: {c} in its corner without {twin}: {:?}",
+                    p.s,
+                    climb.corners
+                );
+            }
+        }
+        assert!(corners > 0, "{name}: no corner position");
+    }
+}

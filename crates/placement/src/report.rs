@@ -421,12 +421,16 @@ fn paper_ratio(c: &quasistatic_optimize::ContactReport) -> f64 {
     }
 }
 
-/// A warning where the paper measure of the torques of `r` is more than 1% below the friction
-/// they need.
+/// A friction difference below which the paper measure is not said to understate the cone's:
+/// rounding (on flat ground both measures are about 1e-17), not lateral force.
+const UNDERSTATED_FLOOR: f64 = 1e-9;
+
+/// A warning where the paper measure of the torques of `r` is more than 1% (and more than
+/// [`UNDERSTATED_FLOOR`]) below the friction they need.
 fn understated(r: &ChainReport) -> Option<String> {
     let paper = r.contacts.iter().map(paper_ratio).fold(0.0, f64::max);
     let cone = required_friction(r);
-    (cone > 1.01 * paper).then(|| {
+    (cone > 1.01 * paper + UNDERSTATED_FLOOR).then(|| {
         format!(
             "the lateral forces matter here: |T|/N of these torques is {paper:.4}, but they need friction {cone:.4} (sqrt(T^2 + L^2)/N)"
         )

@@ -31,6 +31,7 @@ use crate::kinematics::{add3, dot, mat_vec, sub3};
 use crate::model::{Body, JointId, Model, PartId, Vec3};
 use crate::schema::Space;
 
+mod jacobi;
 pub mod plan;
 pub(crate) mod solve;
 

@@ -1,6 +1,7 @@
 //! The numbers of the loop closure: Gauss-Newton on the dependent angles, the rank that decides
 //! how many angles are independent, and the sensitivities of the dependent angles.
 
+use super::jacobi::{JACOBI_MAX, Jacobi};
 use super::{CLOSURE_TOLERANCE, ClosurePlan, LoopGroup};
 use crate::error::ModelError;
 use crate::model::{Model, State};
@@ -47,39 +48,93 @@ pub enum ClosureFailure {
 /// Least squares by the SVD: the `n` unknowns minimising `|A x - b|` for the `m x n` matrix
 /// `a` (column-major), with singular values below `SINGULAR` times the largest dropped. Also
 /// returns the smallest singular value relative to the largest (0 when rank deficient).
-/// The systems are tiny (a few angles), so faer's SVD runs sequentially (the workspace builds
-/// faer without rayon).
 pub(crate) fn least_squares(m: usize, n: usize, a: &[f64], b: &[f64]) -> (Vec<f64>, f64) {
     if n == 0 {
         return (Vec::new(), 1.0);
     }
-    let mat = faer::Mat::<f64>::from_fn(m, n, |i, k| a[k * m + i]);
-    let Ok(svd) = mat.thin_svd() else {
-        return (vec![0.0; n], 0.0);
-    };
-    let (u, s, v) = (svd.U(), svd.S().column_vector(), svd.V());
-    let k = m.min(n);
-    let smax = (0..k).map(|i| s[i]).fold(0.0f64, f64::max);
-    let mut x = vec![0.0; n];
-    let mut smin = f64::INFINITY;
-    for c in 0..k {
-        let sigma = s[c];
-        smin = smin.min(sigma);
-        if !(sigma > SINGULAR * smax) {
-            continue;
-        }
-        let ub: f64 = (0..m).map(|i| u[(i, c)] * b[i]).sum();
-        let w = ub / sigma;
-        for (r, xr) in x.iter_mut().enumerate() {
-            *xr += w * v[(r, c)];
-        }
+    match Decomposition::new(m, n, a) {
+        Some(d) => (d.solve(b), d.conditioning),
+        None => (vec![0.0; n], 0.0),
     }
-    let rel = if m < n || !(smax > 0.0) {
-        0.0
-    } else {
-        smin / smax
-    };
-    (x, rel)
+}
+
+/// The SVD `A = U diag(sigma) V'` of a closure Jacobian (`k` columns in `u` and `v`): by
+/// Jacobi rotations for the usual tiny ones ([`super::jacobi`]), by faer beyond.
+struct Decomposition {
+    m: usize,
+    n: usize,
+    u: Vec<f64>,
+    sigma: Vec<f64>,
+    v: Vec<f64>,
+    /// Singular values at or below it are dropped.
+    cut: f64,
+    /// The smallest of the `min(m, n)` singular values relative to the largest (0 when
+    /// `m < n`).
+    conditioning: f64,
+}
+
+impl Decomposition {
+    fn new(m: usize, n: usize, a: &[f64]) -> Option<Decomposition> {
+        let (u, sigma, v) = if m <= JACOBI_MAX && n <= JACOBI_MAX {
+            let j = Jacobi::new(m, n, a)?;
+            (j.u, j.sigma, j.v)
+        } else {
+            // The workspace builds faer without rayon: these run sequentially.
+            let mat = faer::Mat::<f64>::from_fn(m, n, |i, k| a[k * m + i]);
+            let svd = mat.thin_svd().ok()?;
+            let (su, ss, sv) = (svd.U(), svd.S().column_vector(), svd.V());
+            let k = m.min(n);
+            let u = (0..k)
+                .flat_map(|c| (0..m).map(move |i| su[(i, c)]))
+                .collect();
+            let v = (0..k)
+                .flat_map(|c| (0..n).map(move |i| sv[(i, c)]))
+                .collect();
+            (u, (0..k).map(|c| ss[c]).collect(), v)
+        };
+        let mut sorted = sigma.clone();
+        sorted.sort_by(|x, y| y.total_cmp(x));
+        let smax = sorted.first().copied().unwrap_or(0.0);
+        let smin = sorted[..m.min(n)]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let conditioning = if m < n || !(smax > 0.0) {
+            0.0
+        } else {
+            smin / smax
+        };
+        Some(Decomposition {
+            m,
+            n,
+            u,
+            sigma,
+            v,
+            cut: SINGULAR * smax,
+            conditioning,
+        })
+    }
+
+    /// `x = V diag(1/sigma) U' b` over the singular values kept.
+    fn solve(&self, b: &[f64]) -> Vec<f64> {
+        let (m, n) = (self.m, self.n);
+        let mut x = vec![0.0; n];
+        for (k, &sigma) in self.sigma.iter().enumerate() {
+            if !(sigma > self.cut) {
+                continue;
+            }
+            let ub: f64 = self.u[k * m..(k + 1) * m]
+                .iter()
+                .zip(b)
+                .map(|(u, b)| u * b)
+                .sum();
+            let w = ub / sigma;
+            for (xr, vr) in x.iter_mut().zip(&self.v[k * n..(k + 1) * n]) {
+                *xr += w * vr;
+            }
+        }
+        x
+    }
 }
 
 /// Numerical rank of the `m x n` column-major matrix `a`.
@@ -195,9 +250,12 @@ impl LoopGroup {
         let e = self.evaluate(values);
         let jd = self.columns(&e, &self.dependent);
         let mut out = vec![vec![0.0; self.independent.len()]; n];
+        // One decomposition for every independent angle's column.
+        let Some(d) = (n > 0).then(|| Decomposition::new(m, n, &jd)).flatten() else {
+            return out;
+        };
         for (c, &ind) in self.independent.iter().enumerate() {
-            let ji = self.columns(&e, &[ind]);
-            let (x, _) = least_squares(m, n, &jd, &ji);
+            let x = d.solve(&self.columns(&e, &[ind]));
             for r in 0..n {
                 out[r][c] = -x[r];
             }
