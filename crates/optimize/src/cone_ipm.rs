@@ -16,18 +16,33 @@
 //! themselves: the exact stage's bounds are checked against the original unknowns
 //! ([`crate::certify`]).
 
-use crate::conic::{ConicProgram, ConicSolution, ConicStatus};
+#[cfg(test)]
+use crate::conic::ConicProgram;
+use crate::conic::{ConicSolution, ConicStatus};
 
-/// Relative primal and dual feasibility, and the duality gap (absolute plus relative), at
-/// which a solve stops.
+/// The duality gap (absolute plus relative) at which a solve stops.
 pub(crate) const TOLERANCE: f64 = 1e-9;
+
+/// Relative dual feasibility at which a solve stops (clarabel's default): near the optimum
+/// the large scaling lets it grow back by rounding, and the bounds the exact stage claims
+/// are checked with their own multipliers (`crate::certify`), not with this residual.
+const DUAL_TOLERANCE: f64 = 1e-8;
+
+/// Relative primal feasibility, row by row, at which a solve stops: far below the exact
+/// stage's validity test (1e-11 of a constraint's scale), so that the point answered keeps
+/// every constraint as a vertex from the dense LP does (a point 1e-9 out could not be used
+/// where the start sits on a torque limit).
+const PRIMAL_TOLERANCE: f64 = 1e-12;
 
 /// Iteration cap: a solve takes 10-25 iterations; more means trouble (the caller falls back).
 const MAX_ITERATIONS: usize = 60;
 
 /// Refinement steps of the corrector's Newton direction (the predictor's only sets the
 /// centring and the second-order term, and is not refined).
-const REFINEMENTS: usize = 1;
+const REFINEMENTS: usize = 2;
+
+/// Relative residual of a Newton direction below which it is not refined further.
+const REFINED: f64 = 1e-14;
 
 /// Fraction of the step to the cone's boundary that is taken.
 const STEP_FRACTION: f64 = 0.99;
@@ -36,6 +51,8 @@ const STEP_FRACTION: f64 = 0.99;
 #[derive(Debug, Default)]
 pub(crate) struct ConeIpm {
     n: usize,
+    /// False when a row given since [`ConeIpm::begin`] was zero, non-finite or out of order.
+    valid: bool,
     /// Linear rows, then three rows per cone.
     ml: usize,
     nc: usize,
@@ -94,17 +111,121 @@ impl Direction {
 impl ConeIpm {
     /// Solves `program` (no equalities, no quadratic term) from `start` (any point; a valid
     /// one helps); `None` when the solve does not reach [`TOLERANCE`] or the program is not of
-    /// this solver's kind.
+    /// this solver's kind (the tests' entry; the exact stage fills the rows in place).
+    #[cfg(test)]
     pub(crate) fn solve(
         &mut self,
         program: &ConicProgram,
         start: Option<&[f64]>,
     ) -> Option<ConicSolution> {
         self.iterations = 0;
-        if !program.equalities.is_empty() || program.p.is_some() || program.n == 0 {
+        if !program.equalities.is_empty() || program.p.is_some() {
             return None;
         }
-        self.load(program)?;
+        self.begin(program.n, |j| program.q.get(j).copied().unwrap_or(0.0));
+        for (a, b) in &program.inequalities {
+            self.push_linear(*b, |j| a.get(j).copied().unwrap_or(0.0));
+        }
+        for [(a0, b0), (a1, b1), (a2, b2)] in &program.cones {
+            let e0 = |j: usize| a0.get(j).copied().unwrap_or(0.0);
+            let e1 = |j: usize| a1.get(j).copied().unwrap_or(0.0);
+            let e2 = |j: usize| a2.get(j).copied().unwrap_or(0.0);
+            self.push_cone([*b0, *b1, *b2], [&e0, &e1, &e2]);
+        }
+        self.solve_loaded(start)
+    }
+
+    /// Starts a program over `n` variables minimising `c · x` (`c(j)` its entries); its rows
+    /// follow, the linear ones first ([`ConeIpm::push_linear`], [`ConeIpm::push_cone`]).
+    pub(crate) fn begin(&mut self, n: usize, c: impl Fn(usize) -> f64) {
+        self.n = n;
+        self.ml = 0;
+        self.nc = 0;
+        self.valid = n > 0;
+        self.g.clear();
+        self.h.clear();
+        self.scale.clear();
+        self.c.clear();
+        self.c.extend((0..n).map(c));
+    }
+
+    /// Adds the row `a · x <= b` (`a(j)` its entries), scaled to unit length.
+    pub(crate) fn push_linear(&mut self, b: f64, a: impl Fn(usize) -> f64) {
+        if self.nc > 0 {
+            // Rows in the wrong order: refused at the solve.
+            self.valid = false;
+        }
+        let start = self.g.len();
+        self.g.extend((0..self.n).map(a));
+        let f = norm(&self.g[start..]);
+        if !(f > 0.0 && f.is_finite() && b.is_finite()) {
+            self.valid = false;
+        }
+        self.g[start..].iter_mut().for_each(|v| *v /= f);
+        self.h.push(b / f);
+        self.scale.push(f);
+        self.ml += 1;
+    }
+
+    /// Adds the cone `||(b1 - a1 x, b2 - a2 x)|| <= b0 - a0 x`, its three rows scaled by one
+    /// factor.
+    pub(crate) fn push_cone(&mut self, b: [f64; 3], a: [&dyn Fn(usize) -> f64; 3]) {
+        let start = self.g.len();
+        for row in a {
+            self.g.extend((0..self.n).map(row));
+        }
+        let n = self.n;
+        let f = (0..3)
+            .map(|k| norm(&self.g[start + k * n..start + (k + 1) * n]))
+            .fold(0.0, f64::max);
+        if !(f > 0.0 && f.is_finite() && b.iter().all(|v| v.is_finite())) {
+            self.valid = false;
+        }
+        self.g[start..].iter_mut().for_each(|v| *v /= f);
+        for bk in b {
+            self.h.push(bk / f);
+            self.scale.push(f);
+        }
+        self.nc += 1;
+    }
+
+    /// The least value of the variable `k` at which `x` (with that entry replaced) satisfies
+    /// every row, the others held: where a row bounds it below at all, else `floor`.
+    pub(crate) fn least_entry(&self, x: &[f64], k: usize, floor: f64) -> f64 {
+        let n = self.n;
+        let at = |i: usize| -> f64 {
+            self.g[i * n..(i + 1) * n]
+                .iter()
+                .zip(x)
+                .enumerate()
+                .map(|(j, (a, v))| if j == k { 0.0 } else { a * v })
+                .sum()
+        };
+        let mut least = floor;
+        for i in 0..self.ml {
+            let ak = self.g[i * n + k];
+            if ak < 0.0 {
+                least = least.max((at(i) - self.h[i]) / -ak);
+            }
+        }
+        for c in 0..self.nc {
+            let o = self.ml + 3 * c;
+            let ak = self.g[o * n + k];
+            if ak < 0.0 && self.g[(o + 1) * n + k] == 0.0 && self.g[(o + 2) * n + k] == 0.0 {
+                let need = (self.h[o + 1] - at(o + 1)).hypot(self.h[o + 2] - at(o + 2));
+                least = least.max((need - (self.h[o] - at(o))) / -ak);
+            }
+        }
+        least
+    }
+
+    /// Solves the program given by [`ConeIpm::begin`] and its rows, from `start`.
+    pub(crate) fn solve_loaded(&mut self, start: Option<&[f64]>) -> Option<ConicSolution> {
+        self.iterations = 0;
+        if !self.valid || !self.c.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        self.size_buffers();
         let (n, m) = (self.n, self.m());
         self.x.clear();
         match start {
@@ -122,7 +243,6 @@ impl ConeIpm {
         self.z.iter_mut().for_each(|v| *v = 0.0);
         shift_inside(&mut self.z, self.ml, self.nc);
         let degree = (self.ml + self.nc) as f64;
-        let hnorm = 1.0 + self.h.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let cnorm = 1.0 + self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for iteration in 0..MAX_ITERATIONS {
             self.iterations = iteration;
@@ -130,13 +250,18 @@ impl ConeIpm {
             let gap = dot(&self.s, &self.z);
             let pcost = dot(&self.c, &self.x);
             let dcost = -dot(&self.h, &self.z);
-            let pres = self.rz.iter().fold(0.0f64, |a, v| a.max(v.abs())) / hnorm;
+            // Row by row: a far bound (the artificial box's 1e6) must not loosen the others.
+            let pres = self
+                .rz
+                .iter()
+                .zip(&self.h)
+                .fold(0.0f64, |a, (r, h)| a.max(r.abs() / (1.0 + h.abs())));
             let dres = self.rx.iter().fold(0.0f64, |a, v| a.max(v.abs())) / cnorm;
             if !(gap.is_finite() && pres.is_finite() && dres.is_finite()) {
                 return None;
             }
-            if pres <= TOLERANCE
-                && dres <= TOLERANCE
+            if pres <= PRIMAL_TOLERANCE
+                && dres <= DUAL_TOLERANCE
                 && gap <= TOLERANCE * (1.0 + pcost.abs().min(dcost.abs()))
             {
                 self.dual_objective = dcost;
@@ -199,46 +324,9 @@ impl ConeIpm {
         &self.g[i * self.n..(i + 1) * self.n]
     }
 
-    /// The program's rows, each linear row and each cone's three rows scaled by one positive
-    /// factor (a cone is invariant under it); `None` for a zero row or cone, or a non-finite
-    /// entry.
-    fn load(&mut self, p: &ConicProgram) -> Option<()> {
-        let n = p.n;
-        self.n = n;
-        self.ml = p.inequalities.len();
-        self.nc = p.cones.len();
-        let m = self.m();
-        self.g.clear();
-        self.h.clear();
-        self.scale.clear();
-        let push = |g: &mut Vec<f64>, h: &mut Vec<f64>, a: &[f64], b: f64, f: f64| {
-            g.extend((0..n).map(|j| a.get(j).copied().unwrap_or(0.0) / f));
-            h.push(b / f);
-        };
-        for (a, b) in &p.inequalities {
-            let f = norm(a);
-            if !(f > 0.0 && f.is_finite() && b.is_finite()) {
-                return None;
-            }
-            push(&mut self.g, &mut self.h, a, *b, f);
-            self.scale.push(f);
-        }
-        for cone in &p.cones {
-            let f = cone.iter().map(|(a, _)| norm(a)).fold(0.0, f64::max);
-            if !(f > 0.0 && f.is_finite() && cone.iter().all(|(_, b)| b.is_finite())) {
-                return None;
-            }
-            for (a, b) in cone {
-                push(&mut self.g, &mut self.h, a, *b, f);
-                self.scale.push(f);
-            }
-        }
-        self.c.clear();
-        self.c
-            .extend((0..n).map(|j| p.q.get(j).copied().unwrap_or(0.0)));
-        if !self.c.iter().all(|v| v.is_finite()) {
-            return None;
-        }
+    /// The buffers sized for the program loaded.
+    fn size_buffers(&mut self) {
+        let (n, m) = (self.n, self.m());
         self.rx.resize(n, 0.0);
         self.rz.resize(m, 0.0);
         self.lambda.resize(m, 0.0);
@@ -248,7 +336,6 @@ impl ConeIpm {
         self.affine.resize(n, m);
         self.t.resize(m, 0.0);
         self.u.resize(m, 0.0);
-        Some(())
     }
 
     /// `rx = G'z + c`, `rz = Gx + s - h`.
@@ -415,6 +502,14 @@ impl ConeIpm {
             e2.extend_from_slice(&b2);
             for ((e, row), ti) in e2.iter_mut().zip(self.g.chunks_exact(n)).zip(&t) {
                 *e -= dot(row, &d.dx) - ti;
+            }
+            // Residuals at rounding level already: nothing left to refine.
+            let small = |e: &[f64], b: &[f64]| {
+                let size = b.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+                e.iter().all(|v| v.abs() <= REFINED * size)
+            };
+            if small(&e1, &b1) && small(&e2, &b2) {
+                break;
             }
             self.t = std::mem::take(&mut t);
             self.kkt(&e1, &e2, &mut cx, &mut cz);

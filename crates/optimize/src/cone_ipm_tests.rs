@@ -166,7 +166,7 @@ fn agrees_with_clarabel_on_random_cone_programs() {
             .chain(&sol.cone_duals)
             .fold(1.0f64, |m, v| m.max(v.abs()));
         assert!(
-            r.iter().all(|v| v.abs() <= 1e-8 * size),
+            r.iter().all(|v| v.abs() <= 1e-7 * size),
             "trial {trial}: dual residual {r:?}"
         );
         assert!((dual_objective - sol.objective).abs() <= 1e-7 * scale);

@@ -473,13 +473,18 @@ fn evidence(
 /// constraints, for a valid `z`: the constraints are half-spaces, so `t` is the least of their
 /// ratios (backed off until the point tests valid). The slip measure is quasi-convex, so the
 /// point is no worse than the worse of the two ends. `None` when no `t > 0` is found.
+///
+/// A constraint counts as kept within half its validity band ([`VALID_TOLERANCE`]): a valid
+/// `z` may itself lie a rounding past a bound it sits on (a torque at its limit), and the
+/// exact bound then left no `t > 0` at all.
 fn pull_inside(problem: &Problem, z: &[f64], target: &[f64]) -> Option<Vec<f64>> {
     let dot = |a: &[f64], x: &[f64]| a.iter().zip(x).map(|(u, v)| u * v).sum::<f64>();
     let mut t = 1.0f64;
     for c in &problem.constraints {
         let (from, to) = (dot(&c.a, z), dot(&c.a, target));
-        if to > c.b && to > from {
-            t = t.min(((c.b - from) / (to - from)).max(0.0));
+        let bound = c.b + 0.5 * crate::problem::VALID_TOLERANCE * c.scale.max(1e-12);
+        if to > bound && to > from {
+            t = t.min(((bound - from) / (to - from)).max(0.0));
         }
     }
     let at = |t: f64| -> Vec<f64> { z.iter().zip(target).map(|(a, b)| a + t * (b - a)).collect() };

@@ -131,44 +131,89 @@ impl LevelSolver {
                 return sol;
             }
         }
-        let program = super::rows::level_program(problem, mu, Some(weights), s_lower);
+        let cones = (0..problem.wheels.len()).any(|i| problem.uses_cone(i));
         if self.backend == LpBackend::Dense
-            && !program.cones.is_empty()
-            && let Some(sol) = self.interior_solve(&program, z, s_lower)
+            && cones
+            && let Some(sol) = self.interior_solve(problem, mu, weights, s_lower, z)
         {
             return sol;
         }
-        self.clarabel_solve(&program)
+        self.clarabel_solve(&super::rows::level_program(
+            problem,
+            mu,
+            Some(weights),
+            s_lower,
+        ))
     }
 
-    /// The cone program on the interior-point method, from `z` with the least `s` its rows
-    /// allow; `None` when it cannot decide.
+    /// The cone program of [`level_program`](super::rows::level_program) (same rows, same
+    /// order) on the interior-point method, filled in place, from `z` with the least `s` its
+    /// rows allow; `None` when it cannot decide.
     fn interior_solve(
         &mut self,
-        program: &ConicProgram,
-        z: &[f64],
+        problem: &Problem,
+        mu: f64,
+        weights: &[f64],
         s_lower: f64,
+        z: &[f64],
     ) -> Option<LevelSolution> {
-        let d = z.len();
-        let at = |a: &[f64]| -> f64 { a[..d].iter().zip(z).map(|(u, v)| u * v).sum() };
-        let mut s0 = s_lower;
-        for (a, b) in &program.inequalities {
-            if a[d] < 0.0 {
-                s0 = s0.max((at(a) - b) / -a[d]);
+        let d = problem.dim;
+        let ipm = &mut self.ipm;
+        ipm.begin(d + 1, |k| if k == d { 1.0 } else { 0.0 });
+        for c in &problem.constraints {
+            ipm.push_linear(c.b, |k| if k < d { c.a[k] } else { 0.0 });
+        }
+        if !problem.coordinates_bounded {
+            for k in 0..d {
+                for sign in [1.0, -1.0] {
+                    ipm.push_linear(Z_BOX, |j| if j == k { sign } else { 0.0 });
+                }
             }
         }
-        for [(a0, b0), (a1, b1), (a2, b2)] in &program.cones {
-            // b0 - a0 (z, s) >= |(b1 - a1 z, b2 - a2 z)|, a0's s entry negative.
-            if a0[d] < 0.0 {
-                let need = (b1 - at(a1)).hypot(b2 - at(a2));
-                s0 = s0.max((need - (b0 - at(a0))) / -a0[d]);
+        ipm.push_linear(-s_lower, |k| if k == d { -1.0 } else { 0.0 });
+        for (i, w) in problem.wheels.iter().enumerate() {
+            if problem.uses_cone(i) {
+                continue;
             }
+            let wi = weights[i];
+            for sign in [1.0, -1.0] {
+                ipm.push_linear(mu * w.normal.c0 - sign * w.tangential.c0, |k| {
+                    if k < d {
+                        sign * w.tangential.g[k] - mu * w.normal.g[k]
+                    } else {
+                        -wi
+                    }
+                });
+            }
+        }
+        for (i, w) in problem.wheels.iter().enumerate() {
+            if !problem.uses_cone(i) {
+                continue;
+            }
+            let wi = weights[i];
+            // The bound row mu N + wi s, then T and L, as `b - a x`.
+            let bound = |k: usize| if k < d { -mu * w.normal.g[k] } else { -wi };
+            let traction = |k: usize| if k < d { -w.tangential.g[k] } else { 0.0 };
+            let (lateral, l0) = match &w.lateral {
+                Some(l) => (Some(&l.g), l.c0),
+                None => (None, 0.0),
+            };
+            let side = |k: usize| match lateral {
+                Some(g) if k < d => -g[k],
+                _ => 0.0,
+            };
+            ipm.push_cone(
+                [mu * w.normal.c0, w.tangential.c0, l0],
+                [&bound, &traction, &side],
+            );
         }
         self.start.clear();
         self.start.extend_from_slice(z);
-        self.start.push(s0);
-        let sol = self.ipm.solve(program, Some(&self.start));
-        self.interior_iterations += self.ipm.iterations;
+        self.start.push(0.0);
+        let s0 = ipm.least_entry(&self.start, d, s_lower);
+        self.start[d] = s0;
+        let sol = ipm.solve_loaded(Some(&self.start));
+        self.interior_iterations += ipm.iterations;
         let Some(sol) = sol else {
             self.fallbacks += 1;
             return None;
