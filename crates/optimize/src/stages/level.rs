@@ -160,32 +160,7 @@ impl LevelSolver {
         let d = problem.dim;
         let ipm = &mut self.ipm;
         ipm.begin(d + 1, |k| if k == d { 1.0 } else { 0.0 });
-        for c in &problem.constraints {
-            ipm.push_linear(c.b, |k| if k < d { c.a[k] } else { 0.0 });
-        }
-        if !problem.coordinates_bounded {
-            for k in 0..d {
-                for sign in [1.0, -1.0] {
-                    ipm.push_linear(Z_BOX, |j| if j == k { sign } else { 0.0 });
-                }
-            }
-        }
-        ipm.push_linear(-s_lower, |k| if k == d { -1.0 } else { 0.0 });
-        for (i, w) in problem.wheels.iter().enumerate() {
-            if problem.uses_cone(i) {
-                continue;
-            }
-            let wi = weights[i];
-            for sign in [1.0, -1.0] {
-                ipm.push_linear(mu * w.normal.c0 - sign * w.tangential.c0, |k| {
-                    if k < d {
-                        sign * w.tangential.g[k] - mu * w.normal.g[k]
-                    } else {
-                        -wi
-                    }
-                });
-            }
-        }
+        linear_level_rows(problem, mu, weights, s_lower, |b, a| ipm.push_linear(b, a));
         for (i, w) in problem.wheels.iter().enumerate() {
             if !problem.uses_cone(i) {
                 continue;
@@ -324,30 +299,49 @@ impl LevelSolver {
         let d = problem.dim;
         let lp = &mut self.lp;
         lp.reset(d + 1);
-        for c in &problem.constraints {
-            lp.push_row_with(c.b, |k| if k < d { c.a[k] } else { 0.0 });
-        }
-        if !problem.coordinates_bounded {
-            for k in 0..d {
-                for sign in [1.0, -1.0] {
-                    lp.push_row_with(Z_BOX, |j| if j == k { sign } else { 0.0 });
-                }
-            }
-        }
-        lp.push_row_with(-s_lower, |k| if k == d { -1.0 } else { 0.0 });
-        for (i, w) in problem.wheels.iter().enumerate() {
-            let wi = weights[i];
-            for sign in [1.0, -1.0] {
-                lp.push_row_with(mu * w.normal.c0 - sign * w.tangential.c0, |k| {
-                    if k < d {
-                        sign * w.tangential.g[k] - mu * w.normal.g[k]
-                    } else {
-                        -wi
-                    }
-                });
-            }
-        }
+        linear_level_rows(problem, mu, weights, s_lower, |b, a| lp.push_row_with(b, a));
         lp.set_unit_objective(d);
+    }
+}
+
+/// The linear rows of [`level_program`](super::rows::level_program) over `(z, s)`, in its
+/// order: the constraints, the artificial box where the torques do not bound `z`,
+/// `s >= s_lower`, and `±T_i - mu N_i - w_i s <= 0` for each wheel without a friction cone;
+/// each as its right-hand side and its entries, for the dense LP and the interior-point
+/// method to fill themselves with.
+fn linear_level_rows(
+    problem: &Problem,
+    mu: f64,
+    weights: &[f64],
+    s_lower: f64,
+    mut push: impl FnMut(f64, &dyn Fn(usize) -> f64),
+) {
+    let d = problem.dim;
+    for c in &problem.constraints {
+        push(c.b, &|k| if k < d { c.a[k] } else { 0.0 });
+    }
+    if !problem.coordinates_bounded {
+        for k in 0..d {
+            for sign in [1.0, -1.0] {
+                push(Z_BOX, &|j| if j == k { sign } else { 0.0 });
+            }
+        }
+    }
+    push(-s_lower, &|k| if k == d { -1.0 } else { 0.0 });
+    for (i, w) in problem.wheels.iter().enumerate() {
+        if problem.uses_cone(i) {
+            continue;
+        }
+        let wi = weights[i];
+        for sign in [1.0, -1.0] {
+            push(mu * w.normal.c0 - sign * w.tangential.c0, &|k| {
+                if k < d {
+                    sign * w.tangential.g[k] - mu * w.normal.g[k]
+                } else {
+                    -wi
+                }
+            });
+        }
     }
 }
 
