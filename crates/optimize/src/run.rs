@@ -272,15 +272,14 @@ fn linearise(
     let mut rolling = None;
     let mut previous_change = f64::INFINITY;
     let mut iterations = 0;
-    // The unknowns of the last linearisation's optimum, where the next one starts.
+    // The contact forces of the last linearisation's optimum, where the next one starts.
     let mut previous: Option<Vec<f64>> = None;
     let solved = loop {
         let (problem, _) = workspace.build(model, plan, state, &rho, &chain.settings)?;
-        // The free unknowns' values are the coordinates (see `SolutionSpace::basis`).
         scratch.relinearised = previous
             .take()
             .filter(|_| warm)
-            .map(|u| problem.space.free.iter().map(|&k| u[k]).collect());
+            .and_then(|forces| matching_forces(problem, &forces));
         // Without rolling resistance the reference is of this very problem; with it, the
         // intermediate linearisations need none, and the certificates are confirmed once
         // the last is known (by the caller).
@@ -300,7 +299,7 @@ fn linearise(
         };
         let u = problem.unknowns(z);
         let normals: Vec<f64> = bases.iter().map(|(_, _, col)| u[*col].max(0.0)).collect();
-        previous = Some(u);
+        previous = Some(contact_forces(problem, z));
         let scale = normals.iter().copied().fold(chain.settings.n_min, f64::max);
         let change = normals
             .iter()
@@ -340,6 +339,50 @@ fn linearise(
         rolling,
         rho,
     })
+}
+
+/// The contact forces of `problem` at `z`: per wheel its normal and tangential forces, and its
+/// lateral one where it has one.
+fn contact_forces(problem: &Problem, z: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(3 * problem.wheels.len());
+    for w in &problem.wheels {
+        out.push(w.normal.at(z));
+        out.push(w.tangential.at(z));
+        if let Some(l) = &w.lateral {
+            out.push(l.at(z));
+        }
+    }
+    out
+}
+
+/// The coordinates of `problem` whose contact forces are nearest `forces` (least squares; see
+/// [`contact_forces`]): where a re-linearisation starts. The rolling resistance moves the
+/// torques that balance given forces, not the forces the optimum wants, so the previous
+/// optimum's forces (not its torques, which the free coordinates may be) land next to the new
+/// optimum. `None` where the problem's wheels do not match `forces` or the result is not
+/// finite.
+fn matching_forces(problem: &Problem, forces: &[f64]) -> Option<Vec<f64>> {
+    let d = problem.dim;
+    let mut rows: Vec<&[f64]> = Vec::with_capacity(forces.len());
+    let mut rhs = Vec::with_capacity(forces.len());
+    let mut f = forces.iter();
+    for w in &problem.wheels {
+        for a in [Some(&w.normal), Some(&w.tangential), w.lateral.as_ref()]
+            .into_iter()
+            .flatten()
+        {
+            rows.push(&a.g);
+            rhs.push(f.next()? - a.c0);
+        }
+    }
+    if f.next().is_some() || d == 0 {
+        return None;
+    }
+    let mut ls = quasistatic_statics::LeastSquares::default();
+    ls.refactor(rows.iter().copied(), d);
+    let mut z = vec![0.0; d];
+    ls.solve(&rhs, &mut z);
+    z.iter().all(|v| v.is_finite()).then_some(z)
 }
 
 /// The reference of a model with rolling resistance: the exact chain's own converged optimum.

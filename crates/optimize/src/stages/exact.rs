@@ -97,12 +97,21 @@ impl Exact {
         // the small change of the rolling coefficients usually leaves valid and near the new
         // optimum. Where that optimum needs almost no friction (flat ground), the
         // equal-torques pair below may need none at all: the better of the two.
-        let warm = scratch.relinearised.take().filter(|z| problem.is_valid(z));
+        let previous = scratch.relinearised.take();
+        let warm = previous.clone().filter(|z| problem.is_valid(z));
         if let Some(w) = warm.as_ref().filter(|w| problem.objective(w) > NEAR_ZERO) {
             return Ok(Start::Point(w.clone()));
         }
-        let better = |p: Vec<f64>| match warm.as_ref() {
-            Some(w) if problem.objective(w) < problem.objective(&p) => w.clone(),
+        // The previous linearisation's optimum, where it no longer keeps the constraints (a
+        // torque limit it sat on moved with the rolling resistance): the valid point nearest
+        // it on the segment from the cold start, no worse than that start (the measure is
+        // quasi-convex), and usually a Dinkelbach step or two from the optimum.
+        let better = |p: Vec<f64>| match (warm.as_ref(), previous.as_ref()) {
+            (Some(w), _) if problem.objective(w) < problem.objective(&p) => w.clone(),
+            (None, Some(stale)) => match pull_inside(problem, &p, stale) {
+                Some(q) if problem.objective(&q) < problem.objective(&p) => q,
+                _ => p,
+            },
             _ => p,
         };
         let equal = EqualTorques::default().run(problem, &ChainState::default(), scratch)?;
