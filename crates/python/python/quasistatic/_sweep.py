@@ -60,24 +60,54 @@ class Job:
     def frame(self, rows: List[Dict[str, Any]]):
         """One table of the rows of every design, in grid order: a column per parameter,
         ``state`` (the ``optimize`` metric only), then the metric's columns, sorted by name."""
-        rows = sorted(rows, key=lambda r: r["design"])
-        metric_columns = sorted({k for r in rows for k in r if k not in ("design", "state")})
-        columns: Dict[str, list] = {n: [] for n in self.names}
-        with_state = self.metric == "optimize"
-        if with_state:
-            columns["state"] = []
-        for c in metric_columns:
-            columns[c] = []
+        return self.frame_columns([columns_of(rows)])
+
+    def frame_columns(self, parts: Sequence[Dict[str, list]]):
+        """:meth:`frame` of rows given as columns (:func:`columns_of`), part by part (the
+        chunks of a Dask sweep, each its own columns): the parts are joined column by
+        column, with no loop over rows in Python."""
+        keys = sorted({k for part in parts for k in part if k not in ("design", "state")})
         nan = float("nan")
-        for r in rows:
-            design = self.designs[r["design"]]
-            for n, v in zip(self.names, design):
-                columns[n].append(v)
-            if with_state:
-                columns["state"].append(r["state"])
-            for c in metric_columns:
-                columns[c].append(r.get(c, None if c in ("error", "status") else nan))
+
+        def joined(key: str) -> list:
+            out: list = []
+            for part in parts:
+                if key in part:
+                    out.extend(part[key])
+                else:
+                    fill = None if key in ("error", "status") else nan
+                    out.extend([fill] * len(part["design"]))
+            return out
+
+        design = joined("design")
+        # Rows come in grid order from a local run and chunk by chunk; sorted (stably, the
+        # states of a design keeping their order) only where they do not.
+        order = None
+        if any(a > b for a, b in zip(design, design[1:])):
+            order = sorted(range(len(design)), key=design.__getitem__)
+        pick = (lambda v: v) if order is None else (lambda v: [v[i] for i in order])
+        design = pick(design)
+        columns: Dict[str, list] = {}
+        for k, n in enumerate(self.names):
+            columns[n] = [self.designs[d][k] for d in design]
+        if self.metric == "optimize":
+            columns["state"] = pick(joined("state"))
+        for c in keys:
+            columns[c] = pick(joined(c))
         return table(columns)
+
+
+def columns_of(rows: Sequence[Dict[str, Any]]) -> Dict[str, list]:
+    """Rows as columns: every key any row has, with ``None`` (``error``, ``status``) or NaN
+    where a row lacks it."""
+    keys = {k for r in rows for k in r}
+    nan = float("nan")
+    out = {}
+    for k in keys:
+        fill = None if k in ("error", "status") else nan
+        out[k] = [r.get(k, fill) for r in rows]
+    out.setdefault("design", [])
+    return out
 
 
 def prepare(model: Union[str, "os.PathLike[str]"], params: Mapping[str, Sequence[float]],

@@ -20,17 +20,19 @@ import pickle
 from typing import Any, Dict, List, Optional, Sequence
 
 from . import _native
-from ._sweep import Job, prepare
+from ._sweep import Job, columns_of, prepare
 
 __all__ = ["sweep", "submit", "SweepFutures"]
 
 
 def _chunk_rows(text: str, job: Job, start: int, designs: List[List[float]]) -> bytes:
     """One task: the rows of a chunk of designs, on the worker's thread (Dask gives the
-    parallelism), pickled: Dask walks a returned list of dicts element by element, which cost
-    more than the designs themselves (1.1 s for 20,000 rows against 0.07 s as bytes)."""
+    parallelism), as columns (the client then joins lists instead of walking 20,000 rows in
+    Python: 0.29 s of a 10,000-design sweep, on the client alone), pickled: Dask walks a
+    returned list or dict element by element, which cost more than the designs themselves
+    (1.1 s for 20,000 rows against 0.07 s as bytes)."""
     rows = job.run(designs, offset=start, parallel=False, text=text)
-    return pickle.dumps(rows, protocol=pickle.HIGHEST_PROTOCOL)
+    return pickle.dumps(columns_of(rows), protocol=pickle.HIGHEST_PROTOCOL)
 
 
 class SweepFutures:
@@ -46,9 +48,8 @@ class SweepFutures:
         """Waits for every chunk and returns the table (closing a cluster started for it)."""
         try:
             parts = self.client.gather(self.futures)
-            # The chunks' rows come pickled by this module's own tasks (`_chunk_rows`).
-            rows = [r for part in parts for r in pickle.loads(part)]
-            return self.job.frame(rows)
+            # The chunks' columns come pickled by this module's own tasks (`_chunk_rows`).
+            return self.job.frame_columns([pickle.loads(part) for part in parts])
         finally:
             if self._owned is not None:
                 client, cluster = self._owned
