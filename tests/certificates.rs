@@ -553,3 +553,58 @@ fn certificates_of_a_wheel_in_a_corner_hold_against_clarabel() {
     );
     assert_clean(&tally, 2 * corners - 2, false);
 }
+
+/// The Shrimp with its rear wheel against the face of a 0.195 m step and its other wheels on
+/// top, at stations 1e-11 m apart: the exact stage left some of them uncertified at 1.29,
+/// their optimum 0.49 (it stopped at its start, which sat a rounding past a torque limit where
+/// the level program's answer lay a rounding past the same limit). Each is certified now, at
+/// one optimum, and the certificates hold against clarabel in the original unknowns.
+#[test]
+fn a_start_on_a_torque_limit_does_not_stop_the_exact_stage() {
+    use quasistatic::placement::{Rover, Station, place};
+    use quasistatic::terrain::Terrain;
+    let p = Pipeline::load("models/shrimp.ron").unwrap();
+    let rover = Rover::new(p.model()).unwrap();
+    let terrain =
+        Terrain::parse_arg("step:at=0.5,height=0.195", std::path::Path::new(".")).unwrap();
+    let mut chain = Chain::exact();
+    chain.settings.measure = SlipMeasure::FrictionCone;
+    let mut tally = Tally::default();
+    let mut optima = Vec::new();
+    for x in [
+        0.64544487752,
+        0.64544487755,
+        0.64544488,
+        0.6454449,
+        0.645445,
+    ] {
+        let station = Station {
+            x,
+            ..Default::default()
+        };
+        let placed = place(p.model(), &rover, &terrain, station, None).unwrap();
+        let report = p.optimize(&placed.state, &chain).unwrap();
+        let c = report.reference.as_ref().unwrap();
+        assert!(
+            c.certified && report.status == ChainStatus::Solved,
+            "at {x}: {:?} [{}, {}] {}",
+            report.status,
+            c.lower,
+            c.upper,
+            c.note
+        );
+        optima.push(c.upper);
+        check(
+            &p,
+            &placed.state,
+            SlipMeasure::FrictionCone,
+            &format!("at {x}"),
+            &mut tally,
+        );
+    }
+    let (lo, hi) = optima
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    assert!(hi - lo <= 1e-5 * hi, "optima {optima:?}");
+    assert_clean(&tally, optima.len(), false);
+}
