@@ -421,8 +421,16 @@ mod tests {
                     continue;
                 }
                 let scale = 1.0 + b.objective.abs();
-                if (a.objective - b.objective).abs() > 1e-6 * scale
-                    || a.lower > b.objective + 1e-6 * scale
+                // Below clarabel's answer with a point that keeps every row: clarabel stopped
+                // short (its reduced accuracy on a badly scaled state), not a defect.
+                let better = a.objective < b.objective
+                    && feasible(
+                        &super::super::rows::level_program(problem, mu, Some(weights), s_lower),
+                        &a.x,
+                    );
+                if !better
+                    && ((a.objective - b.objective).abs() > 1e-6 * scale
+                        || a.lower > b.objective + 1e-6 * scale)
                 {
                     defects.push(format!(
                         "mu {mu}: dense {} (lower {}), clarabel {}",
@@ -434,6 +442,24 @@ mod tests {
             }
         }
         (agreed, dense.fallbacks, defects)
+    }
+
+    /// True when `x` keeps every row of `program` to 1e-9 of the row's size.
+    fn feasible(program: &ConicProgram, x: &[f64]) -> bool {
+        let value = |(a, b): &(Vec<f64>, f64)| {
+            let ax: f64 = a.iter().zip(x).map(|(u, v)| u * v).sum();
+            let size = 1.0 + b.abs() + a.iter().zip(x).map(|(u, v)| (u * v).abs()).sum::<f64>();
+            (b - ax, size)
+        };
+        program.inequalities.iter().all(|r| {
+            let (slack, size) = value(r);
+            slack >= -1e-9 * size
+        }) && program.cones.iter().all(|c| {
+            let (t, size) = value(&c[0]);
+            let (u, _) = value(&c[1]);
+            let (v, _) = value(&c[2]);
+            t - u.hypot(v) >= -1e-9 * size
+        })
     }
 
     fn agreement(states_per_model: usize) -> usize {
