@@ -5,16 +5,18 @@
 //! Hand-written because a measurement asked for it: on a 1,000-station Shrimp traversal,
 //! clarabel's solves of these programs (about 7 variables, 30 rows, 2 cones) were half of the
 //! run, most of it setup and sparse factorisations sized for programs a thousand times larger.
-//! Here a step is one dense `n x n` Cholesky factorisation, and the buffers are kept from
-//! program to program.
+//! Here a step is one dense Householder triangularisation of the scaled `m x n` rows, and the
+//! buffers are kept from program to program (the traversal: 3.19 to 2.09 billion
+//! instructions with the other changes of its session).
 //!
 //! The method is the infeasible-start path-following one with Nesterov-Todd scaling and
 //! Mehrotra's predictor-corrector (as in Vandenberghe's CVXOPT notes), on rows scaled to unit
-//! length. It answers only when primal and dual residuals and the duality gap are all within
-//! [`TOLERANCE`]; otherwise (an iteration cap, a factorisation that fails, a program it does
-//! not take) it returns `None` and the caller asks clarabel. Its answers certify nothing by
-//! themselves: the exact stage's bounds are checked against the original unknowns
-//! ([`crate::certify`]).
+//! length; the corrector's direction is refined against both rows of the KKT system. It
+//! answers only when the primal residual ([`PRIMAL_TOLERANCE`], row by row), the dual one
+//! ([`DUAL_TOLERANCE`]) and the duality gap ([`TOLERANCE`]) are all met; otherwise (an
+//! iteration cap, a factorisation that fails, a program it does not take) it returns `None`
+//! and the caller asks clarabel. Its answers certify nothing by themselves: the exact stage's
+//! bounds are checked against the original unknowns ([`crate::certify`]).
 
 #[cfg(test)]
 use crate::conic::ConicProgram;
@@ -28,10 +30,10 @@ pub(crate) const TOLERANCE: f64 = 1e-9;
 /// are checked with their own multipliers (`crate::certify`), not with this residual.
 const DUAL_TOLERANCE: f64 = 1e-8;
 
-/// Relative primal feasibility, row by row, at which a solve stops: far below the exact
-/// stage's validity test (1e-11 of a constraint's scale), so that the point answered keeps
-/// every constraint as a vertex from the dense LP does (a point 1e-9 out could not be used
-/// where the start sits on a torque limit).
+/// Relative primal feasibility, row by row, at which a solve stops: at the exact stage's
+/// validity test (`VALID_TOLERANCE`, 1e-12 of a constraint's scale), so that the point
+/// answered keeps the constraints nearly as a vertex from the dense LP does (a point 1e-9 out
+/// could not be used where the start sits on a torque limit).
 const PRIMAL_TOLERANCE: f64 = 1e-12;
 
 /// Iteration cap: a solve takes 10-25 iterations; more means trouble (the caller falls back).

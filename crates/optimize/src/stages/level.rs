@@ -15,8 +15,8 @@ use serde::{Deserialize, Serialize};
 pub enum LpBackend {
     /// The dense active-set solver for LPs, warm-started across the Dinkelbach steps, its
     /// answers checked (primal and dual feasibility, duality gap), and a dense interior-point
-    /// method for cone programs, its answers within 1e-9 in residuals and gap; clarabel when
-    /// either cannot decide.
+    /// method for cone programs, its answers within 1e-12 in primal residual (row by row),
+    /// 1e-8 in dual residual and 1e-9 in gap; clarabel when either cannot decide.
     #[default]
     Dense,
     /// clarabel for every program (the cross-check).
@@ -60,8 +60,9 @@ pub(crate) struct LevelSolver {
     ipm: ConeIpm,
     /// LPs decided by the dense solver.
     pub(crate) dense: usize,
-    /// Cone programs decided by the interior-point method, and its iterations.
+    /// Cone programs decided by the interior-point method.
     pub(crate) interior: usize,
+    /// The interior-point method's iterations, over every program it took.
     pub(crate) interior_iterations: usize,
     /// Programs that went to clarabel (the clarabel backend, or fallbacks).
     pub(crate) clarabel: usize,
