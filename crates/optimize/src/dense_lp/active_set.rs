@@ -81,13 +81,20 @@ impl Core {
             self.y.clear();
             return Ok(Ended::Optimal);
         }
-        // The hint's rows active at the start, as long as they stay independent.
         self.working.clear();
         self.factored = 0;
         self.in_working.clear();
         self.in_working.resize(m, false);
+        let at_vertex = self.vertex_start(lp, hint, tol);
+        if at_vertex {
+            for &i in &self.working {
+                self.in_working[i] = true;
+            }
+        }
+        // Else the hint's rows active at the start, as long as they stay independent.
         let x_scale = super::scale_of(&self.x);
-        for &i in hint {
+        let from_start = if at_vertex { &[][..] } else { hint };
+        for &i in from_start {
             if i >= m
                 || self.norms[i] == 0.0
                 || self.working.contains(&i)
@@ -181,6 +188,56 @@ impl Core {
                 }
             }
         }
+    }
+
+    /// Moves the start to the vertex of the hint, with the hint as the working set, when the
+    /// hint is `n` independent rows whose vertex keeps every row (to a hundredth of the
+    /// tolerance) and is no worse than the start: a program whose data moved a little from the
+    /// one the hint came from (the next Dinkelbach level, a re-linearisation) is then decided
+    /// from the old optimal vertex, usually without a step. False (and nothing changed)
+    /// otherwise.
+    fn vertex_start(&mut self, lp: &DenseLp, hint: &[usize], tol: f64) -> bool {
+        let n = lp.n;
+        if hint.len() != n || n == 0 {
+            return false;
+        }
+        for (j, &i) in hint.iter().enumerate() {
+            if i >= lp.rows() || self.norms[i] == 0.0 || hint[..j].contains(&i) {
+                return false;
+            }
+        }
+        self.working.extend_from_slice(hint);
+        if !self.factor(lp) {
+            self.working.clear();
+            self.factored = 0;
+            return false;
+        }
+        // The rows as columns: A_W' = Q R, so A_W x = b_W is R' w = b_W and x = Q w.
+        for j in 0..n {
+            let i = self.working[j];
+            let mut s = lp.row(i).1 / self.norms[i];
+            for l in 0..j {
+                s -= self.qr[j * n + l] * self.g[l];
+            }
+            self.g[j] = s / self.qr[j * n + j];
+        }
+        self.apply_q();
+        let vertex_scale = super::scale_of(&self.g);
+        let keeps = (0..lp.rows()).filter(|&i| self.norms[i] > 0.0).all(|i| {
+            let (a, b) = lp.row(i);
+            (super::dot(a, &self.g) - b) / self.norms[i] <= 1e-2 * tol * vertex_scale
+        });
+        let before = super::dot(&lp.c, &self.x);
+        let after = super::dot(&lp.c, &self.g);
+        if keeps && after.is_finite() && after <= before + tol * (1.0 + before.abs()) {
+            self.x.copy_from_slice(&self.g);
+            return true;
+        }
+        self.working.clear();
+        self.factored = 0;
+        self.qr.clear();
+        self.tau.clear();
+        false
     }
 
     /// `(b_i - a_i x) / |a_i|`.

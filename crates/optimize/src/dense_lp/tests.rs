@@ -246,3 +246,43 @@ fn badly_scaled_rows_are_solved_or_left_undecided_never_wrong() {
         }
     }
 }
+
+#[test]
+fn a_moved_program_starts_at_the_old_vertex() {
+    // Each random LP is solved cold, its bounds then moved by up to 1e-6 and solved again from
+    // the centre with the old working set: where the old vertex still keeps every row (a
+    // hundredth of the tolerance) the solve starts there and is optimal at once; every answer
+    // agrees with the cold solve of the moved program.
+    let mut rng = Rng::new(0x0DDB_1A5E_5BAD_5EED);
+    let mut solver = DenseLpSolver::new();
+    let mut at_once = 0;
+    for trial in 0..200 {
+        let n = 2 + trial % 6;
+        let (p, _, centre) = random_lp(&mut rng, n, 8 + trial % 20);
+        let old = solver.solve(&p, None, &[]).clone();
+        assert_certified(&p, &old, 1e-9);
+        let mut moved = DenseLp::new(n);
+        moved.set_objective(p.objective());
+        for i in 0..p.rows() {
+            let (a, b) = p.row(i);
+            moved.push_row(a, b + 1e-6 * rng.symmetric());
+        }
+        let cold = solver.solve(&moved, None, &[]).clone();
+        assert_certified(&moved, &cold, 1e-9);
+        let warm = solver
+            .solve(&moved, Some(&centre), &old.working_set)
+            .clone();
+        assert_certified(&moved, &warm, 1e-9);
+        assert!(
+            (warm.objective - cold.objective).abs() <= 1e-10 * (1.0 + cold.objective.abs()),
+            "trial {trial}: warm {} cold {}",
+            warm.objective,
+            cold.objective
+        );
+        if warm.working_set == old.working_set && warm.iterations == 1 {
+            at_once += 1;
+        }
+    }
+    // A move of 1e-6 keeps most vertices (the rest step away from it as before).
+    assert!(at_once >= 100, "{at_once} of 200 decided at the old vertex");
+}
