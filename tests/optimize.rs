@@ -574,7 +574,7 @@ fn rolling_resistance_torque_follows_hertz_foeppl() {
             .as_ref()
             .expect("the rocker-bogie has rolling data");
         assert!(
-            rolling.change <= 1e-8,
+            rolling.converged && rolling.change <= Chain::paper().settings.rolling.tolerance,
             "{name}: the linearisation settled ({})",
             rolling.change
         );

@@ -212,6 +212,7 @@ pub fn optimize_in(
         linearised = run(false)?;
     }
     scratch.relinearised = None;
+    scratch.provisional = false;
     workspace.put_stage_scratch(scratch);
     let Linearised {
         solved,
@@ -267,19 +268,38 @@ fn linearise(
     warm: bool,
 ) -> Result<Linearised, OptimizeError> {
     let mut rho = vec![0.0; bases.len()];
-    // The normal forces the current linearisation was made at (none before the first).
+    // The constant terms of a tangent linearisation (zero for a secant one).
+    let mut offsets = vec![0.0; bases.len()];
+    // Whether the current linearisation is a tangent (Newton) one: its solution only says
+    // where the next secant linearisation is made, and is never the answer.
+    let mut tangent = false;
+    // The normal forces the current secant linearisation was made at (none before the first).
     let mut linearised_at = vec![0.0; bases.len()];
+    let mut secant_rho = rho.clone();
     let mut rolling = None;
     let mut previous_change = f64::INFINITY;
+    let mut damping = false;
     let mut iterations = 0;
     // The contact forces of the last linearisation's optimum, where the next one starts.
     let mut previous: Option<Vec<f64>> = None;
     let solved = loop {
-        let (problem, _) = workspace.build(model, plan, state, &rho, &chain.settings)?;
+        // Re-linearisations change the rolling torques only: the reduction updates them.
+        let (problem, _) = workspace.build(
+            model,
+            plan,
+            state,
+            &rho,
+            &chain.settings,
+            (iterations > 0).then_some(&offsets[..]),
+        )?;
         scratch.relinearised = previous
             .take()
             .filter(|_| warm)
             .and_then(|forces| matching_forces(problem, &forces));
+        // The first linearisation (at no rolling resistance, a change of 1 from it) and the
+        // tangent ones are never the answer.
+        scratch.provisional = !bases.is_empty()
+            && (tangent || (iterations == 0 && chain.settings.rolling.tolerance < 1.0));
         // Without rolling resistance the reference is of this very problem; with it, the
         // intermediate linearisations need none, and the certificates are confirmed once
         // the last is known (by the caller).
@@ -300,6 +320,15 @@ fn linearise(
         let u = problem.unknowns(z);
         let normals: Vec<f64> = bases.iter().map(|(_, _, col)| u[*col].max(0.0)).collect();
         previous = Some(contact_forces(problem, z));
+        if tangent {
+            // The Newton step's normal forces: the next secant linearisation is made there.
+            tangent = false;
+            linearised_at.clone_from(&normals);
+            offsets.fill(0.0);
+            rho = secant(bases, &linearised_at);
+            secant_rho.clone_from(&rho);
+            continue;
+        }
         let scale = normals.iter().copied().fold(chain.settings.n_min, f64::max);
         let change = normals
             .iter()
@@ -321,24 +350,55 @@ fn linearise(
         if converged || iterations >= chain.settings.rolling.iterations {
             break solved;
         }
-        // A plain fixed-point step, or a damped one when the change stopped shrinking (the
-        // solution jumping between two vertices of the torque polytope).
-        let damped = iterations >= 3 && change > 0.5 * previous_change;
-        for (at, n) in linearised_at.iter_mut().zip(&normals) {
-            *at = if damped { 0.5 * (*at + n) } else { *n };
-        }
+        // The next step: after the first linearisation (no rolling resistance), a Newton
+        // step, a tangent linearisation `M_r(n) + M_r'(n) (N - n)` of the Hertz-Foeppl torque
+        // at the normal forces just found, whose solution is within the square of the change
+        // of the fixed point (its rate is the rolling torque's effect on the normal forces,
+        // 1e-3 on the shipped rovers: a plain step then leaves 1e-6, a Newton step 1e-8, and
+        // three linearisations settle instead of four). After it, plain fixed-point steps (a
+        // Newton step costs two linearisations, a plain one gains three digits); damped ones
+        // once the change stops shrinking (the solution jumping between two vertices of the
+        // torque polytope, or between points of a face of optima), and damping stays: a step
+        // from a point between two vertices jumps back to one of them.
+        damping |= iterations >= 3 && change > 0.5 * previous_change;
+        let damped = damping;
+        // (A Newton step needs a secant linearisation after it: the answer is never a tangent one.)
+        let plain = iterations > 1 || iterations + 1 >= chain.settings.rolling.iterations;
         previous_change = change;
-        rho = bases
-            .iter()
-            .zip(&linearised_at)
-            .map(|((_, base, _), n)| base * n.sqrt())
-            .collect();
+        if damped || plain {
+            for (at, n) in linearised_at.iter_mut().zip(&normals) {
+                *at = if damped { 0.5 * (*at + n) } else { *n };
+            }
+            rho = secant(bases, &linearised_at);
+            secant_rho.clone_from(&rho);
+        } else {
+            tangent = true;
+            for (((r, c), (_, base, _)), &n) in
+                rho.iter_mut().zip(&mut offsets).zip(bases).zip(&normals)
+            {
+                // M_r = base N^1.5: slope 1.5 base sqrt(n), value base n^1.5 at n.
+                *r = 1.5 * base * n.sqrt();
+                *c = -0.5 * base * n * n.sqrt();
+            }
+        }
     };
+    // The answer's rolling coefficients are those of its secant linearisation.
+    let rho = secant_rho;
     Ok(Linearised {
         solved,
         rolling,
         rho,
     })
+}
+
+/// The secant rolling coefficients `rho_i = base_i sqrt(n_i)` at the normal forces `n`: the
+/// Hertz-Foeppl torque `base N^1.5` is `rho N` at `N = n`.
+fn secant(bases: &[(String, f64, usize)], n: &[f64]) -> Vec<f64> {
+    bases
+        .iter()
+        .zip(n)
+        .map(|((_, base, _), n)| base * n.sqrt())
+        .collect()
 }
 
 /// The contact forces of `problem` at `z`: per wheel its normal and tangential forces, and its

@@ -59,10 +59,12 @@ impl Workspace {
         rolling: &[f64],
         settings: &ChainSettings,
     ) -> Result<&Problem, OptimizeError> {
-        Ok(self.build(model, plan, state, rolling, settings)?.0)
+        Ok(self.build(model, plan, state, rolling, settings, None)?.0)
     }
 
-    /// The problem and the reduced system at `state`.
+    /// The problem and the reduced system at `state`; with `relinearise = Some(offsets)`, at
+    /// the state of the last build with other rolling torques `rho N + offsets`
+    /// ([`ReductionPlan::relinearise_in`]).
     pub(crate) fn build(
         &mut self,
         model: &Model,
@@ -70,11 +72,17 @@ impl Workspace {
         state: &State,
         rolling: &[f64],
         settings: &ChainSettings,
+        relinearise: Option<&[f64]>,
     ) -> Result<(&Problem, &ReducedSystem), OptimizeError> {
         let key = (model.fingerprint(), settings.n_min.to_bits());
         let names = self.names_for != Some(key) || self.limits_for != plan.motor_limits();
         self.names_for = None;
-        let reduced = plan.reduce_in(model, state, rolling, &mut self.reduction)?;
+        let reduced = match relinearise {
+            Some(offsets) => {
+                plan.relinearise_in(model, state, rolling, offsets, &mut self.reduction)?
+            }
+            None => plan.reduce_in(model, state, rolling, &mut self.reduction)?,
+        };
         let unknowns = &plan.equations().unknowns()[..plan.interest()];
         let problem = self.problem.get_or_insert_with(|| {
             Problem::new(

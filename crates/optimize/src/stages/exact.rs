@@ -230,6 +230,7 @@ impl Exact {
     ) -> Result<StageReport, StageError> {
         let s = &self.0;
         let d = problem.dim;
+        let provisional = scratch.provisional;
         let mut solves = 0;
         let mut z = match Exact::start(problem, state, &mut solves, level, scratch)? {
             Start::Point(z) => z,
@@ -284,7 +285,7 @@ impl Exact {
             // `mu + s wmax / n_min` bounds the optimum from below, but only when `s` is the true
             // minimum: not when the artificial bound `s >= s_lower` is active, nor when the
             // solve reached reduced accuracy only.
-            if sol.status == ConicStatus::Solved && sk > s_lower * (1.0 - 1e-9) {
+            if sol.status == ConicStatus::Solved && sk > s_lower * (1.0 - 1e-9) && !provisional {
                 let wmax = weights.iter().copied().fold(0.0, f64::max);
                 let bound = mu + sk * wmax / n_min;
                 if bound > lower {
@@ -329,7 +330,7 @@ impl Exact {
         // already closed the gap: that bound is `mu + s w_max / n_min`, whose factor (up to 1e4)
         // turns the rounding slack of the check in the original unknowns into a gap, while
         // the separation's bound is `mu_lo` itself once proven.
-        if mu > s.absolute_tolerance && solves < s.max_solves + 1 {
+        if mu > s.absolute_tolerance && solves < s.max_solves + 1 && !provisional {
             let needed = !gap_ok(lower, mu);
             solves += 1;
             if let Some((mu_lo, dual, full)) = self.separate(problem, level, mu, &z, needed) {
@@ -340,7 +341,7 @@ impl Exact {
         }
         lower = lower.max(0.0).min(mu);
         let duals = descent.into_iter().chain(separation).collect();
-        Ok(self.report(
+        let mut report = self.report(
             problem,
             level,
             z,
@@ -348,7 +349,23 @@ impl Exact {
             (lower, mu),
             (status, accurate),
             duals,
-        ))
+        );
+        if provisional && let Some(c) = report.certificate.as_mut() {
+            // No bound was sought: the optimum is not certified, and need not be.
+            c.certified = false;
+            c.note = "a provisional linearisation: no lower bound sought".into();
+            if status == StageStatus::Solved && report.status == StageStatus::IterationLimit {
+                report.status = StageStatus::Solved;
+            }
+            report.note = format!(
+                "optimum {mu:.9} of a provisional linearisation (no lower bound sought){}",
+                report
+                    .note
+                    .find("; LPs")
+                    .map_or("", |at| &report.note[at..])
+            );
+        }
+        Ok(report)
     }
 
     /// Whether no point reaches just below `mu`: the level program at `mu_lo` with unit

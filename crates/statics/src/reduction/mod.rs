@@ -167,6 +167,9 @@ pub struct ReductionPlan {
     motor_limits: Vec<f64>,
     /// Rolling data, in the order of the rolling coefficients.
     rolling: Vec<RollingData>,
+    /// Per rolling coefficient, the output index of the moment coefficients it enters and of
+    /// its wheel's moment constants (see [`ReductionPlan::relinearise_in`]).
+    rolling_outputs: Vec<Option<(usize, usize)>>,
     tape: Tape,
     /// Number of model state variables; then rolling coefficients.
     n_state: usize,
@@ -254,6 +257,11 @@ pub struct ReductionWorkspace {
     numeric: numeric::NumericScratch,
     closure: quasistatic_model::closure::ClosureScratch,
     reduced: Option<ReducedSystem>,
+    /// True when `reduced` is the finished reduction at `input` (not one cut short by an error).
+    complete: bool,
+    /// The rolling torques' constant terms `reduced` holds (see
+    /// [`ReductionPlan::relinearise_in`]; none after a full reduction).
+    offsets: Vec<f64>,
 }
 
 impl ReductionWorkspace {
@@ -428,6 +436,9 @@ impl ReductionPlan {
     ) -> Result<&'w ReducedSystem, StaticsError> {
         self.check_model(model)?;
         let ws = workspace;
+        ws.complete = false;
+        ws.offsets.clear();
+        ws.offsets.resize(self.n_rolling, 0.0);
         model.check_state_in(state, &mut ws.closure)?;
         check_len("the rolling coefficients", rolling.len(), self.n_rolling)?;
         if ws.fingerprint != Some(self.fingerprint) {
@@ -449,6 +460,92 @@ impl ReductionPlan {
             return Err(self.degenerate(model, bad).into());
         }
         self.reduce_numeric(reduced, &mut ws.numeric);
+        ws.complete = true;
+        Ok(reduced)
+    }
+
+    /// [`ReductionPlan::reduce_in`] once more at the state `workspace` last reduced, with the
+    /// rolling torque about each wheel's axis affine in its normal force, `rho_i N_i + c_i`
+    /// (`offsets` the `c_i`, or empty for none): a rolling-resistance re-linearisation, secant
+    /// (`c = 0`, as [`ReductionPlan::reduce_with`]) or tangent. The torques enter the equations
+    /// linearly, as `-rho_i a_i` in the moment of wheel `i`'s normal force and `-c_i a_i` in its
+    /// known moment (`a_i` its axis), so the coefficients are updated in place and only the
+    /// numeric reduction runs again: no closure check, no tape. Anything else (another state or
+    /// plan, a reduction that ended in an error, a value that is not finite) takes the full
+    /// [`ReductionPlan::reduce_in`] first.
+    ///
+    /// ```
+    /// use quasistatic_model::examples::TWO_WHEELS;
+    /// use quasistatic_statics::{ReductionPlan, ReductionWorkspace};
+    /// let text = TWO_WHEELS.replace(
+    ///     "radius: \"r\",",
+    ///     "radius: \"r\", rolling: (contact_length: 0.02, wheel_modulus: 2e9, ground_modulus: 5e7),",
+    /// );
+    /// let model = quasistatic_model::load_str(&text, "two_wheels.ron")?;
+    /// let plan = ReductionPlan::new(&model);
+    /// let state = model.state(Some("slope"))?;
+    /// let mut workspace = ReductionWorkspace::default();
+    /// plan.reduce_in(&model, &state, &[0.0, 0.0], &mut workspace)?;
+    /// let again = plan.relinearise_in(&model, &state, &[0.01, 0.02], &[], &mut workspace)?.m();
+    /// let fresh = plan.reduce_with(&model, &state, &[0.01, 0.02])?.m();
+    /// assert_ne!(fresh, plan.reduce(&model, &state)?.m());
+    /// assert!(again.iter().zip(&fresh).all(|(a, b)| (a - b).abs() < 1e-14));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn relinearise_in<'w>(
+        &self,
+        model: &Model,
+        state: &State,
+        rolling: &[f64],
+        offsets: &[f64],
+        workspace: &'w mut ReductionWorkspace,
+    ) -> Result<&'w ReducedSystem, StaticsError> {
+        if !offsets.is_empty() {
+            check_len("the rolling offsets", offsets.len(), self.n_rolling)?;
+        }
+        let offset = |r: usize| offsets.get(r).copied().unwrap_or(0.0);
+        let ws = &*workspace;
+        let n = self.n_state;
+        let same = ws.complete
+            && ws.fingerprint == Some(self.fingerprint)
+            && model.fingerprint() == self.fingerprint
+            && state.values.len() == n
+            && rolling.len() == self.n_rolling
+            && ws.input.len() == n + self.n_rolling
+            && ws.offsets.len() == self.n_rolling
+            && rolling.iter().chain(offsets).all(|r| r.is_finite())
+            && ws.input[..n]
+                .iter()
+                .zip(&state.values)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        if !same {
+            self.reduce_in(model, state, rolling, workspace)?;
+        }
+        let ws = workspace;
+        let Some(reduced) = ws.reduced.as_mut() else {
+            return Err(StaticsError::Decomposition { rows: 0, cols: 0 });
+        };
+        ws.complete = false;
+        for (r, (&slots, &rho)) in self.rolling_outputs.iter().zip(rolling).enumerate() {
+            let slope = rho - ws.input[n + r];
+            let constant = offset(r) - ws.offsets[r];
+            ws.input[n + r] = rho;
+            ws.offsets[r] = offset(r);
+            let Some((entry, known)) = slots else {
+                continue;
+            };
+            let axis = self.joint_out + 12 * self.equations.rolling_symbols[r].0.0 + 6;
+            for k in 0..3 {
+                let a = reduced.coefficients[axis + k];
+                reduced.coefficients[entry + k] -= slope * a;
+                reduced.coefficients[known + k] -= constant * a;
+            }
+        }
+        if let Some(bad) = reduced.coefficients.iter().position(|x| !x.is_finite()) {
+            return Err(self.degenerate(model, bad).into());
+        }
+        self.reduce_numeric(reduced, &mut ws.numeric);
+        ws.complete = true;
         Ok(reduced)
     }
 
