@@ -707,3 +707,74 @@ fn friction_cone_optimum_is_never_below_the_traction_optimum() {
         );
     }
 }
+
+/// The rolling-resistance iteration at random rocker-bogie states, with both slip measures:
+/// every solved answer is a secant linearisation at its own normal forces (each motor balances
+/// its wheel's traction and the exact Hertz-Foeppl torque at the reported normal force, the
+/// full per-part equilibrium holds at the reported coefficients), and the Newton step after
+/// the first linearisation settles every state of the traction measure in three (the friction
+/// cone's optima, from the interior-point method, take one or two plain steps more).
+#[test]
+fn rolling_resistance_settles_at_random_states() {
+    use quasistatic::optimize::SlipMeasure;
+    let p = load("rocker_bogie");
+    let (r, l, e1, e2) = (0.10, 0.12, 7.0e10, 2.0e5);
+    let e = 2.0 * e1 * e2 / (e1 + e2);
+    let mut rng = Rng::new(0x005E_ED0F_2011);
+    let (mut solved, mut in_three, mut most) = (0, 0, 0);
+    for k in 0..60 {
+        let state = random_state(p.model(), &mut rng);
+        let mut chain = Chain::exact();
+        if k % 2 == 1 {
+            chain.settings.measure = SlipMeasure::FrictionCone;
+        }
+        let Ok(report) = p.optimize(&state, &chain) else {
+            continue;
+        };
+        let rolling = report.rolling.as_ref().expect("rolling data");
+        if report.status != ChainStatus::Solved {
+            assert!(!rolling.converged || report.reference.is_none());
+            continue;
+        }
+        solved += 1;
+        assert!(rolling.converged, "state {k}: {rolling:?}");
+        assert!(
+            rolling.change <= chain.settings.rolling.tolerance,
+            "state {k}"
+        );
+        most = most.max(rolling.iterations);
+        if k % 2 == 0 {
+            // The traction measure's optimum is a vertex: the Newton step lands on it.
+            assert!(rolling.iterations <= 3, "state {k}: {rolling:?}");
+            in_three += 1;
+        }
+        for w in &report.contacts {
+            let joint = w.wheel.replace("wheel_", "axle_");
+            let torque = report
+                .torques
+                .iter()
+                .find(|(j, _)| *j == joint)
+                .map(|(_, t)| *t)
+                .unwrap();
+            let m_r = 0.15 * (r * w.normal.powi(3) / (l * e)).sqrt();
+            let expected = r * w.tangential + m_r;
+            assert!(
+                (torque - expected).abs() <= 1e-5 * expected.abs().max(1e-2),
+                "state {k}, {}: motor {torque} vs r T + M_r = {expected}",
+                w.wheel
+            );
+        }
+        let worst = p
+            .internal_forces(&state, &report)
+            .unwrap()
+            .max_relative_residual;
+        assert!(worst <= 1e-9, "state {k}: per-part residual {worst}");
+        assert!(
+            report.reference.as_ref().is_some_and(|c| c.certified),
+            "state {k}"
+        );
+    }
+    assert!(solved >= 40, "{solved} of 60 random states solved");
+    assert!(in_three >= 20, "{in_three} traction-measure states solved");
+    assert!(most <= 6, "a state took {most} linearisations");
+}
