@@ -45,30 +45,26 @@ const ROUNDING: f64 = 1e-13;
 
 impl Core {
     /// Runs from `start` (feasible to the tolerance) with the rows of `hint` that are active
-    /// there as the initial working set.
+    /// there as the initial working set; `norms` are the rows' lengths as
+    /// [`row_norms`] gives them, when the caller has them.
     pub(super) fn run(
         &mut self,
         lp: &DenseLp,
+        norms: Option<&[f64]>,
         start: &[f64],
         hint: &[usize],
-        max_iter: usize,
-        tol: f64,
+        (max_iter, tol): (usize, f64),
     ) -> Result<Ended, Undecided> {
         let (n, m) = (lp.n, lp.rows());
         self.iterations = 0;
         self.x.clear();
         self.x.extend_from_slice(&start[..n]);
-        self.norms.clear();
-        let longest = (0..m)
-            .map(|i| super::norm(lp.row(i).0))
-            .fold(0.0f64, f64::max);
-        for i in 0..m {
-            let length = super::norm(lp.row(i).0);
-            self.norms.push(if length > 1e-14 * longest {
-                length
-            } else {
-                0.0
-            });
+        match norms {
+            Some(norms) => {
+                self.norms.clear();
+                self.norms.extend_from_slice(norms);
+            }
+            None => row_norms(lp, &mut self.norms),
         }
         self.d.clear();
         self.d.resize(n, 0.0);
@@ -345,6 +341,23 @@ impl Core {
         let n = self.g.len();
         for (l, &tau) in self.tau.iter().enumerate().rev() {
             apply_reflector(&self.qr[l * n..(l + 1) * n], tau, l, &mut self.g);
+        }
+    }
+}
+
+/// The length of every row of `lp` into `out`, zero for a row without a direction (shorter
+/// than 1e-14 of the longest): such a row never binds.
+pub(super) fn row_norms(lp: &DenseLp, out: &mut Vec<f64>) {
+    out.clear();
+    if lp.n == 0 {
+        out.resize(lp.rows(), 0.0);
+        return;
+    }
+    out.extend(lp.a.chunks_exact(lp.n).map(super::norm));
+    let longest = out.iter().copied().fold(0.0f64, f64::max);
+    for length in out.iter_mut() {
+        if !(*length > 1e-14 * longest) {
+            *length = 0.0;
         }
     }
 }

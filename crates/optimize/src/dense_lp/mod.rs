@@ -271,21 +271,14 @@ impl DenseLpSolver {
             return &self.solution;
         }
         // Unit rows; a row without a direction either always holds or proves infeasibility.
-        self.norms.clear();
-        let longest = (0..m).map(|i| norm(lp.row(i).0)).fold(0.0f64, f64::max);
+        active_set::row_norms(lp, &mut self.norms);
         for i in 0..m {
-            let (a, b) = lp.row(i);
-            let length = norm(a);
-            if !(length > 1e-14 * longest) {
-                if b < -tol * (1.0 + b.abs()) {
-                    sol.y[i] = 1.0;
-                    sol.status = LpStatus::Infeasible;
-                    sol.certificate.gap = -b;
-                    return &self.solution;
-                }
-                self.norms.push(0.0);
-            } else {
-                self.norms.push(length);
+            let b = lp.b[i];
+            if self.norms[i] == 0.0 && b < -tol * (1.0 + b.abs()) {
+                sol.y[i] = 1.0;
+                sol.status = LpStatus::Infeasible;
+                sol.certificate.gap = -b;
+                return &self.solution;
             }
         }
         self.start.clear();
@@ -304,7 +297,9 @@ impl DenseLpSolver {
             let t0 = violation.max(0.0) * 1.01 + tol;
             self.start.push(t0);
             let p1 = &self.phase1;
-            let outcome = self.core.run(p1, &self.start, &self.hint, max_iter, tol);
+            let outcome = self
+                .core
+                .run(p1, None, &self.start, &self.hint, (max_iter, tol));
             sol.iterations += self.core.iterations;
             match outcome {
                 Ok(active_set::Ended::Optimal) => {}
@@ -328,7 +323,13 @@ impl DenseLpSolver {
             self.hint
                 .extend(self.core.working.iter().copied().filter(|&i| i < m));
         }
-        let outcome = self.core.run(lp, &self.start, &self.hint, max_iter, tol);
+        let outcome = self.core.run(
+            lp,
+            Some(&self.norms),
+            &self.start,
+            &self.hint,
+            (max_iter, tol),
+        );
         let sol = &mut self.solution;
         sol.iterations += self.core.iterations;
         sol.x.copy_from_slice(&self.core.x[..n]);
