@@ -156,9 +156,10 @@ struct Solved {
 /// When the model's contacts give rolling-resistance data, the Hertz-Foeppl torque
 /// `M_r = 0.15 sqrt(R N^3 / (l E))` is linearised as `rho N` with
 /// `rho = alpha 0.15 sqrt(R / (l E))`, `alpha = sqrt(N)`, and the chain is re-run until the
-/// solution's normal forces are those the linearisation was made at (damped when the iteration
-/// oscillates); a run that does not settle is reported as [`ChainStatus::NotConverged`], never
-/// as solved. The reference is then the exact optimum of the problem linearised at its own
+/// solution's normal forces are those the linearisation was made at: after the first run
+/// (without resistance) one Newton step, the torque's tangent at the normal forces found,
+/// then plain steps, damped when the iteration oscillates. A run that does not settle is
+/// reported as [`ChainStatus::NotConverged`], never as solved. The reference is then the exact optimum of the problem linearised at its own
 /// normal forces, computed the same way whatever the chain, so that every chain reports the
 /// same bounds for a state.
 ///
@@ -354,8 +355,8 @@ fn linearise(
         // step, a tangent linearisation `M_r(n) + M_r'(n) (N - n)` of the Hertz-Foeppl torque
         // at the normal forces just found, whose solution is within the square of the change
         // of the fixed point (its rate is the rolling torque's effect on the normal forces,
-        // 1e-3 on the shipped rovers: a plain step then leaves 1e-6, a Newton step 1e-8, and
-        // three linearisations settle instead of four). After it, plain fixed-point steps (a
+        // 1e-3 on the shipped rovers: a plain step then leaves a few 1e-6, the Newton step
+        // 1e-7, and three linearisations settle instead of four). After it, plain steps (a
         // Newton step costs two linearisations, a plain one gains three digits); damped ones
         // once the change stops shrinking (the solution jumping between two vertices of the
         // torque polytope, or between points of a face of optima), and damping stays: a step
