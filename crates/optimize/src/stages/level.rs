@@ -2,7 +2,7 @@
 //! programs (the friction cone) on the dense interior-point method; clarabel as the fallback
 //! whenever either cannot decide.
 
-use super::rows::{Z_BOX, box_rows};
+use super::rows::{LevelRows, Z_BOX, box_rows, level_rows};
 use crate::cone_ipm::ConeIpm;
 use crate::conic::{ConicProgram, ConicSession, ConicStatus};
 use crate::dense_lp::{DenseLp, DenseLpSolver, LpStatus};
@@ -161,28 +161,8 @@ impl LevelSolver {
         let d = problem.dim;
         let ipm = &mut self.ipm;
         ipm.begin(d + 1, |k| if k == d { 1.0 } else { 0.0 });
-        linear_level_rows(problem, mu, weights, s_lower, |b, a| ipm.push_linear(b, a));
-        for (i, w) in problem.wheels.iter().enumerate() {
-            if !problem.uses_cone(i) {
-                continue;
-            }
-            let wi = weights[i];
-            // The bound row mu N + wi s, then T and L, as `b - a x`.
-            let bound = |k: usize| if k < d { -mu * w.normal.g[k] } else { -wi };
-            let traction = |k: usize| if k < d { -w.tangential.g[k] } else { 0.0 };
-            let (lateral, l0) = match &w.lateral {
-                Some(l) => (Some(&l.g), l.c0),
-                None => (None, 0.0),
-            };
-            let side = |k: usize| match lateral {
-                Some(g) if k < d => -g[k],
-                _ => 0.0,
-            };
-            ipm.push_cone(
-                [mu * w.normal.c0, w.tangential.c0, l0],
-                [&bound, &traction, &side],
-            );
-        }
+        // The rows come linear first, as the method wants them.
+        level_rows(problem, (mu, Some(weights), s_lower), ipm);
         self.start.clear();
         self.start.extend_from_slice(z);
         self.start.push(0.0);
@@ -300,49 +280,28 @@ impl LevelSolver {
         let d = problem.dim;
         let lp = &mut self.lp;
         lp.reset(d + 1);
-        linear_level_rows(problem, mu, weights, s_lower, |b, a| lp.push_row_with(b, a));
+        // Only called without friction cones (`dense_applies`): every row is linear.
+        level_rows(problem, (mu, Some(weights), s_lower), lp);
         lp.set_unit_objective(d);
     }
 }
 
-/// The linear rows of [`level_program`](super::rows::level_program) over `(z, s)`, in its
-/// order: the constraints, the artificial box where the torques do not bound `z`,
-/// `s >= s_lower`, and `±T_i - mu N_i - w_i s <= 0` for each wheel without a friction cone;
-/// each as its right-hand side and its entries, for the dense LP and the interior-point
-/// method to fill themselves with.
-fn linear_level_rows(
-    problem: &Problem,
-    mu: f64,
-    weights: &[f64],
-    s_lower: f64,
-    mut push: impl FnMut(f64, &dyn Fn(usize) -> f64),
-) {
-    let d = problem.dim;
-    for c in &problem.constraints {
-        push(c.b, &|k| if k < d { c.a[k] } else { 0.0 });
+impl LevelRows for DenseLp {
+    fn linear(&mut self, b: f64, a: &dyn Fn(usize) -> f64) {
+        self.push_row_with(b, a);
     }
-    if !problem.coordinates_bounded {
-        for k in 0..d {
-            for sign in [1.0, -1.0] {
-                push(Z_BOX, &|j| if j == k { sign } else { 0.0 });
-            }
-        }
+
+    /// The dense solver takes LPs only (see `LevelSolver::dense_applies`).
+    fn cone(&mut self, _: [f64; 3], _: [&dyn Fn(usize) -> f64; 3]) {}
+}
+
+impl LevelRows for ConeIpm {
+    fn linear(&mut self, b: f64, a: &dyn Fn(usize) -> f64) {
+        self.push_linear(b, a);
     }
-    push(-s_lower, &|k| if k == d { -1.0 } else { 0.0 });
-    for (i, w) in problem.wheels.iter().enumerate() {
-        if problem.uses_cone(i) {
-            continue;
-        }
-        let wi = weights[i];
-        for sign in [1.0, -1.0] {
-            push(mu * w.normal.c0 - sign * w.tangential.c0, &|k| {
-                if k < d {
-                    sign * w.tangential.g[k] - mu * w.normal.g[k]
-                } else {
-                    -wi
-                }
-            });
-        }
+
+    fn cone(&mut self, b: [f64; 3], a: [&dyn Fn(usize) -> f64; 3]) {
+        self.push_cone(b, a);
     }
 }
 

@@ -47,44 +47,88 @@ pub(crate) fn level_program(
     weights: Option<&[f64]>,
     s_lower: f64,
 ) -> ConicProgram {
-    let d = problem.dim;
-    let n = d + 1;
+    let n = problem.dim + 1;
     let mut q = vec![0.0; n];
-    q[d] = 1.0;
+    q[problem.dim] = 1.0;
     let mut p = ConicProgram::new(n, q);
-    p.inequalities = constraint_rows(problem, 1);
-    p.inequalities.extend(box_rows(problem, 1, Z_BOX));
-    let mut lower = vec![0.0; n];
-    lower[d] = -1.0;
-    p.inequalities.push((lower, -s_lower));
-    for (i, w) in problem.wheels.iter().enumerate() {
-        let wi = weights.map(|w| w[i]).unwrap_or(0.0);
-        // bound row: mu N_i(z) + s wi - |.| >= 0 ; written as b - a x with a = -(mu gN, wi), b = mu c0N.
-        let mut a0: Vec<f64> = w.normal.g.iter().map(|x| -mu * x).collect();
-        a0.push(-wi);
-        let b0 = mu * w.normal.c0;
-        if problem.uses_cone(i) {
-            let l = w
-                .lateral
-                .as_ref()
-                .map(|l| (l.g.clone(), l.c0))
-                .unwrap_or((vec![0.0; d], 0.0));
-            let mut a1: Vec<f64> = w.tangential.g.iter().map(|x| -x).collect();
-            a1.push(0.0);
-            let mut a2: Vec<f64> = l.0.iter().map(|x| -x).collect();
-            a2.push(0.0);
-            p.cones.push([(a0, b0), (a1, w.tangential.c0), (a2, l.1)]);
-        } else {
-            // ±T(z) - mu N(z) - s wi <= 0.
+    level_rows(problem, (mu, weights, s_lower), &mut p);
+    p
+}
+
+/// Where [`level_rows`] writes the level program's rows: each solver's own storage.
+pub(crate) trait LevelRows {
+    /// The row `a . x <= b`.
+    fn linear(&mut self, b: f64, a: &dyn Fn(usize) -> f64);
+    /// The three rows of `b - a x` in the second-order cone (the bound first).
+    fn cone(&mut self, b: [f64; 3], a: [&dyn Fn(usize) -> f64; 3]);
+}
+
+impl LevelRows for ConicProgram {
+    fn linear(&mut self, b: f64, a: &dyn Fn(usize) -> f64) {
+        self.inequalities.push(((0..self.n).map(a).collect(), b));
+    }
+
+    fn cone(&mut self, b: [f64; 3], a: [&dyn Fn(usize) -> f64; 3]) {
+        let n = self.n;
+        self.cones
+            .push(std::array::from_fn(|j| ((0..n).map(a[j]).collect(), b[j])));
+    }
+}
+
+/// The rows of [`level_program`] over `(z, s)`, in its order, for each solver to fill its
+/// own storage with: first the linear rows `a . x <= b` (the
+/// constraints, the artificial box where the torques do not bound `z`, `s >= s_lower`, and
+/// `±T_i - mu N_i - w_i s <= 0` for each wheel without a friction cone), then per wheel with
+/// one the three rows of `b - a x` in the cone (the bound
+/// `mu N_i + w_i s`, `T_i`, `L_i`).
+pub(crate) fn level_rows(
+    problem: &Problem,
+    (mu, weights, s_lower): (f64, Option<&[f64]>, f64),
+    out: &mut impl LevelRows,
+) {
+    let d = problem.dim;
+    let weight = |i: usize| weights.map_or(0.0, |w| w[i]);
+    for c in &problem.constraints {
+        out.linear(c.b, &|k| if k < d { c.a[k] } else { 0.0 });
+    }
+    if !problem.coordinates_bounded {
+        for k in 0..d {
             for sign in [1.0, -1.0] {
-                let mut a: Vec<f64> = (0..d)
-                    .map(|k| sign * w.tangential.g[k] - mu * w.normal.g[k])
-                    .collect();
-                a.push(-wi);
-                p.inequalities
-                    .push((a, mu * w.normal.c0 - sign * w.tangential.c0));
+                out.linear(Z_BOX, &|j| if j == k { sign } else { 0.0 });
             }
         }
     }
-    p
+    out.linear(-s_lower, &|k| if k == d { -1.0 } else { 0.0 });
+    for (i, w) in problem.wheels.iter().enumerate() {
+        if problem.uses_cone(i) {
+            continue;
+        }
+        let wi = weight(i);
+        for sign in [1.0, -1.0] {
+            out.linear(mu * w.normal.c0 - sign * w.tangential.c0, &|k| {
+                if k < d {
+                    sign * w.tangential.g[k] - mu * w.normal.g[k]
+                } else {
+                    -wi
+                }
+            });
+        }
+    }
+    for (i, w) in problem.wheels.iter().enumerate() {
+        if !problem.uses_cone(i) {
+            continue;
+        }
+        let wi = weight(i);
+        let bound = |k: usize| if k < d { -mu * w.normal.g[k] } else { -wi };
+        let traction = |k: usize| if k < d { -w.tangential.g[k] } else { 0.0 };
+        let side = |k: usize| match &w.lateral {
+            Some(l) if k < d => -l.g[k],
+            _ => 0.0,
+        };
+        let l0 = w.lateral.as_ref().map_or(0.0, |l| l.c0);
+        out.cone(
+            [mu * w.normal.c0, w.tangential.c0, l0],
+            [&bound, &traction, &side],
+        );
+    }
 }
