@@ -556,6 +556,32 @@ fn gradient_descends_from_the_simplex_vertex_to_near_the_optimum() {
     }
 }
 
+/// Each motor of a rocker-bogie `report` balances its wheel's traction and the exact
+/// Hertz-Foeppl torque `M_r = 0.15 sqrt(R N^3 / (l E))` at the reported normal force, to
+/// `relative` of the expected torque (or of `floor`, where that is larger), and the resistance
+/// is not zero.
+fn motors_follow_hertz_foeppl(report: &ChainReport, label: &str, (relative, floor): (f64, f64)) {
+    let (r, l, e1, e2) = (0.10, 0.12, 7.0e10, 2.0e5);
+    let e = 2.0 * e1 * e2 / (e1 + e2);
+    for w in &report.contacts {
+        let joint = w.wheel.replace("wheel_", "axle_");
+        let torque = report
+            .torques
+            .iter()
+            .find(|(j, _)| *j == joint)
+            .map(|(_, t)| *t)
+            .unwrap();
+        let m_r = 0.15 * (r * w.normal.powi(3) / (l * e)).sqrt();
+        let expected = r * w.tangential + m_r;
+        assert!(
+            (torque - expected).abs() <= relative * expected.abs().max(floor),
+            "{label}, {}: motor {torque} vs r T + M_r = {expected} (tolerance {relative:e} relative)",
+            w.wheel
+        );
+        assert!(m_r > 0.0, "{label}: the resistance is not zero");
+    }
+}
+
 /// Rolling resistance (Hertz-Foeppl, section II): after the re-linearisation settles, each
 /// motor balances its wheel's traction and the nonlinear resistance torque
 /// `M_r = 0.15 sqrt(R N^3 / (l E))`, `E = 2 E1 E2 / (E1 + E2)`, and the solution still satisfies
@@ -563,8 +589,6 @@ fn gradient_descends_from_the_simplex_vertex_to_near_the_optimum() {
 #[test]
 fn rolling_resistance_torque_follows_hertz_foeppl() {
     let p = load("rocker_bogie");
-    let (r, l, e1, e2) = (0.10, 0.12, 7.0e10, 2.0e5);
-    let e = 2.0 * e1 * e2 / (e1 + e2);
     for name in ["flat", "slope10"] {
         let state = p.state(Some(name), &[]).unwrap();
         let report = p.optimize(&state, &Chain::paper()).unwrap();
@@ -578,23 +602,7 @@ fn rolling_resistance_torque_follows_hertz_foeppl() {
             "{name}: the linearisation settled ({})",
             rolling.change
         );
-        for w in &report.contacts {
-            let joint = w.wheel.replace("wheel_", "axle_");
-            let torque = report
-                .torques
-                .iter()
-                .find(|(j, _)| *j == joint)
-                .map(|(_, t)| *t)
-                .unwrap();
-            let m_r = 0.15 * (r * w.normal.powi(3) / (l * e)).sqrt();
-            let expected = r * w.tangential + m_r;
-            assert!(
-                (torque - expected).abs() <= 1e-6 * expected.abs().max(1e-3),
-                "{name}, {}: motor {torque} vs r T + M_r = {expected} (tolerance 1e-6 relative)",
-                w.wheel
-            );
-            assert!(m_r > 0.0, "{name}: the resistance is not zero");
-        }
+        motors_follow_hertz_foeppl(&report, name, (1e-6, 1e-3));
         let worst = p
             .internal_forces(&state, &report)
             .unwrap()
@@ -718,8 +726,6 @@ fn friction_cone_optimum_is_never_below_the_traction_optimum() {
 fn rolling_resistance_settles_at_random_states() {
     use quasistatic::optimize::SlipMeasure;
     let p = load("rocker_bogie");
-    let (r, l, e1, e2) = (0.10, 0.12, 7.0e10, 2.0e5);
-    let e = 2.0 * e1 * e2 / (e1 + e2);
     let mut rng = Rng::new(0x005E_ED0F_2011);
     let (mut solved, mut in_three, mut most) = (0, 0, 0);
     for k in 0..60 {
@@ -748,22 +754,7 @@ fn rolling_resistance_settles_at_random_states() {
             assert!(rolling.iterations <= 3, "state {k}: {rolling:?}");
             in_three += 1;
         }
-        for w in &report.contacts {
-            let joint = w.wheel.replace("wheel_", "axle_");
-            let torque = report
-                .torques
-                .iter()
-                .find(|(j, _)| *j == joint)
-                .map(|(_, t)| *t)
-                .unwrap();
-            let m_r = 0.15 * (r * w.normal.powi(3) / (l * e)).sqrt();
-            let expected = r * w.tangential + m_r;
-            assert!(
-                (torque - expected).abs() <= 1e-5 * expected.abs().max(1e-2),
-                "state {k}, {}: motor {torque} vs r T + M_r = {expected}",
-                w.wheel
-            );
-        }
+        motors_follow_hertz_foeppl(&report, &format!("state {k}"), (1e-5, 1e-2));
         let worst = p
             .internal_forces(&state, &report)
             .unwrap()

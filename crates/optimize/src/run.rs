@@ -276,7 +276,6 @@ fn linearise(
     let mut tangent = false;
     // The normal forces the current secant linearisation was made at (none before the first).
     let mut linearised_at = vec![0.0; bases.len()];
-    let mut secant_rho = rho.clone();
     let mut rolling = None;
     let mut previous_change = f64::INFINITY;
     let mut damping = false;
@@ -327,7 +326,6 @@ fn linearise(
             linearised_at.clone_from(&normals);
             offsets.fill(0.0);
             rho = secant(bases, &linearised_at);
-            secant_rho.clone_from(&rho);
             continue;
         }
         let scale = normals.iter().copied().fold(chain.settings.n_min, f64::max);
@@ -362,16 +360,14 @@ fn linearise(
         // torque polytope, or between points of a face of optima), and damping stays: a step
         // from a point between two vertices jumps back to one of them.
         damping |= iterations >= 3 && change > 0.5 * previous_change;
-        let damped = damping;
         // (A Newton step needs a secant linearisation after it: the answer is never a tangent one.)
         let plain = iterations > 1 || iterations + 1 >= chain.settings.rolling.iterations;
         previous_change = change;
-        if damped || plain {
+        if damping || plain {
             for (at, n) in linearised_at.iter_mut().zip(&normals) {
-                *at = if damped { 0.5 * (*at + n) } else { *n };
+                *at = if damping { 0.5 * (*at + n) } else { *n };
             }
             rho = secant(bases, &linearised_at);
-            secant_rho.clone_from(&rho);
         } else {
             tangent = true;
             for (((r, c), (_, base, _)), &n) in
@@ -384,7 +380,7 @@ fn linearise(
         }
     };
     // The answer's rolling coefficients are those of its secant linearisation.
-    let rho = secant_rho;
+    let rho = secant(bases, &linearised_at);
     Ok(Linearised {
         solved,
         rolling,

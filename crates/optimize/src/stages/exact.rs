@@ -341,31 +341,15 @@ impl Exact {
         }
         lower = lower.max(0.0).min(mu);
         let duals = descent.into_iter().chain(separation).collect();
-        let mut report = self.report(
+        Ok(self.report(
             problem,
             level,
             z,
             solves,
             (lower, mu),
-            (status, accurate),
+            (status, accurate, provisional),
             duals,
-        );
-        if provisional && let Some(c) = report.certificate.as_mut() {
-            // No bound was sought: the optimum is not certified, and need not be.
-            c.certified = false;
-            c.note = "a provisional linearisation: no lower bound sought".into();
-            if status == StageStatus::Solved && report.status == StageStatus::IterationLimit {
-                report.status = StageStatus::Solved;
-            }
-            report.note = format!(
-                "optimum {mu:.9} of a provisional linearisation (no lower bound sought){}",
-                report
-                    .note
-                    .find("; LPs")
-                    .map_or("", |at| &report.note[at..])
-            );
-        }
-        Ok(report)
+        ))
     }
 
     /// Whether no point reaches just below `mu`: the level program at `mu_lo` with unit
@@ -420,7 +404,7 @@ impl Exact {
         z: Vec<f64>,
         solves: usize,
         (lower, mu): (f64, f64),
-        (status, accurate): (StageStatus, bool),
+        (status, accurate, provisional): (StageStatus, bool, bool),
         duals: Vec<LevelDual>,
     ) -> StageReport {
         let s = &self.0;
@@ -446,11 +430,21 @@ impl Exact {
             }
         );
         let mut note = String::new();
-        if !accurate {
+        if provisional {
+            // No bound was sought: the optimum is not certified, and need not be.
+            r.note =
+                format!("optimum {mu:.9} of a provisional linearisation (no lower bound sought)");
+            note = "a provisional linearisation: no lower bound sought".into();
+        } else if !accurate {
             r.note = format!("bounds [{lower:.9}, {mu:.9}], not certified");
             note = "a solve behind the bounds reached reduced accuracy only".into();
         }
-        if r.status == StageStatus::Solved && !gap {
+        // (A provisional optimum seeks no bound: only a Dinkelbach iteration that did not end
+        // says more than "solved" there.)
+        if r.status == StageStatus::Solved
+            && !gap
+            && !(provisional && status == StageStatus::Solved)
+        {
             // The point is valid but the bounds do not meet the tolerance: say so.
             r.status = if status == StageStatus::Solved {
                 StageStatus::IterationLimit
@@ -466,7 +460,7 @@ impl Exact {
         r.certificate = Some(Certificate {
             lower,
             upper: mu,
-            certified: accurate && gap,
+            certified: accurate && gap && !provisional,
             note,
             duals,
         });
