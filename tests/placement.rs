@@ -600,3 +600,43 @@ fn a_symmetric_rover_on_a_symmetric_obstacle_has_no_roll() {
         }
     }
 }
+
+#[test]
+fn the_sensitivities_of_a_closure_are_the_derivatives_of_its_dependent_angles() {
+    // Closing with sensitivities reuses the closure's last evaluation: the same numbers as a
+    // fresh one, and the derivatives of the dependent angles by central differences.
+    let p = pipeline("shrimp");
+    let model = p.model();
+    let mut state = model.default_state();
+    model.set(&mut state, "fork", 0.2).unwrap();
+    let mut plain = state.clone();
+    let (report, sensitivities) = model.close_with_sensitivities(&mut state).unwrap();
+    assert_eq!(report, model.close(&mut plain).unwrap());
+    assert_eq!(state.values, plain.values);
+    let groups = &model.closure().groups;
+    assert_eq!(sensitivities.len(), groups.len());
+    assert!(!groups.is_empty());
+    for (g, s) in groups.iter().zip(&sensitivities) {
+        assert_eq!(s, &g.sensitivity(&state.values));
+        for (c, &ind) in g.independent.iter().enumerate() {
+            let h = 1e-6;
+            let moved = |by: f64| {
+                let mut m = state.clone();
+                m.values[ind] += by;
+                model.close(&mut m).unwrap();
+                m
+            };
+            let (up, down) = (moved(h), moved(-h));
+            for (r, &dep) in g.dependent.iter().enumerate() {
+                let fd = (up.values[dep] - down.values[dep]) / (2.0 * h);
+                assert!(
+                    (fd - s[r][c]).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "d {} / d {}: {} against {fd}",
+                    model.state_variables()[dep].name,
+                    model.state_variables()[ind].name,
+                    s[r][c]
+                );
+            }
+        }
+    }
+}

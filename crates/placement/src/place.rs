@@ -52,8 +52,8 @@ pub(crate) fn snapshot(
     for (k, var) in rover.coordinates.iter().enumerate() {
         state.values[*var] = u[1 + na + k];
     }
-    model
-        .close(&mut state)
+    let (_, sensitivities) = model
+        .close_with_sensitivities(&mut state)
         .map_err(|source| PlaceFailure::Loops {
             station: None,
             source,
@@ -70,8 +70,7 @@ pub(crate) fn snapshot(
             d_moving[m][1 + na + c] = 1.0;
         }
     }
-    for g in &model.closure().groups {
-        let s = g.sensitivity(&state.values);
+    for (g, s) in model.closure().groups.iter().zip(&sensitivities) {
         for (r, dep) in g.dependent.iter().enumerate() {
             let Some(m) = rover.moving.iter().position(|v| v == dep) else {
                 continue;

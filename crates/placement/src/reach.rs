@@ -73,6 +73,18 @@ pub(crate) fn reachable(
 /// Points sampled on a wheel's rim to find it passing through the terrain.
 const RIM_SAMPLES: usize = 96;
 
+/// The cosines and sines of the rim samples' angles, computed once: at every placement of a
+/// traversal they were 4% of its instructions.
+fn rim_angles() -> &'static [(f64, f64); RIM_SAMPLES] {
+    static ANGLES: std::sync::OnceLock<[(f64, f64); RIM_SAMPLES]> = std::sync::OnceLock::new();
+    ANGLES.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let a = std::f64::consts::TAU * k as f64 / RIM_SAMPLES as f64;
+            (a.cos(), a.sin())
+        })
+    })
+}
+
 /// The deepest point of `w`'s rim under the terrain, with its world x and y, where it is
 /// deeper than a thousandth of the radius (rounding and the contact's own tolerance stay far
 /// below; a rim through a side wall is centimetres deep).
@@ -87,9 +99,8 @@ fn rim_through(terrain: &Terrain, w: &WheelPlacement) -> Option<(f64, f64, f64)>
     let u = axle.cross(&helper).normalize();
     let v = axle.cross(&u);
     let mut deepest: Option<(f64, f64, f64)> = None;
-    for k in 0..RIM_SAMPLES {
-        let a = std::f64::consts::TAU * k as f64 / RIM_SAMPLES as f64;
-        let p = w.centre + w.radius * (a.cos() * u + a.sin() * v);
+    for &(cos, sin) in rim_angles() {
+        let p = w.centre + w.radius * (cos * u + sin * v);
         let Ok(surface) = terrain.height(p.x, p.y) else {
             continue;
         };

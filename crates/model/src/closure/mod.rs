@@ -36,7 +36,7 @@ pub mod plan;
 pub(crate) mod solve;
 
 pub use plan::{ClosurePlan, LoopGroup};
-pub use solve::{ClosureFailure, ClosureReport, ClosureScratch};
+pub use solve::{ClosureFailure, ClosureReport, ClosureScratch, Sensitivities};
 
 /// Largest closure residual (m, or the sine of an angle) of a state that counts as closed.
 pub const CLOSURE_TOLERANCE: f64 = 1e-9;

@@ -23,6 +23,10 @@ pub struct ClosureScratch {
     out: Vec<f64>,
 }
 
+/// The derivatives of a loop group's dependent angles with respect to its independent ones:
+/// one row per dependent angle, one value per independent angle.
+pub type Sensitivities = Vec<Vec<f64>>;
+
 /// How a closure went.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ClosureReport {
@@ -152,20 +156,37 @@ pub(crate) fn rank(m: usize, n: usize, a: &[f64]) -> usize {
         .count()
 }
 
-/// The residuals and the Jacobian (column-major, one column per variable) of a compiled group.
+/// The residuals and the Jacobian (column-major, one column per variable) of a compiled group:
+/// the tape's outputs, in a buffer reused from evaluation to evaluation.
+#[derive(Default)]
 struct Evaluation {
-    residuals: Vec<f64>,
-    jacobian: Vec<f64>,
+    out: Vec<f64>,
+    equations: usize,
+}
+
+impl Evaluation {
+    fn residuals(&self) -> &[f64] {
+        &self.out[..self.equations]
+    }
+
+    fn jacobian(&self) -> &[f64] {
+        &self.out[self.equations..]
+    }
 }
 
 impl LoopGroup {
     fn evaluate(&self, values: &[f64]) -> Evaluation {
-        let out = self.tape.eval(values);
-        let m = self.equations;
-        Evaluation {
-            residuals: out[..m].to_vec(),
-            jacobian: out[m..].to_vec(),
-        }
+        let mut e = Evaluation::default();
+        self.evaluate_into(values, &mut Vec::new(), &mut e);
+        e
+    }
+
+    /// Evaluates the group's tape at `values` into `e` (registers in `scratch`).
+    fn evaluate_into(&self, values: &[f64], scratch: &mut Vec<f64>, e: &mut Evaluation) {
+        self.tape.scratch_into(scratch);
+        e.out.resize(self.tape.len(), 0.0);
+        self.tape.eval_into(values, scratch, &mut e.out);
+        e.equations = self.equations;
     }
 
     /// The Jacobian columns of `vars` (a subset of the group's variables).
@@ -174,7 +195,7 @@ impl LoopGroup {
         let mut out = Vec::with_capacity(m * vars.len());
         for v in vars {
             if let Some(k) = self.variables.iter().position(|x| x == v) {
-                out.extend_from_slice(&e.jacobian[k * m..(k + 1) * m]);
+                out.extend_from_slice(&e.jacobian()[k * m..(k + 1) * m]);
             }
         }
         out
@@ -192,21 +213,30 @@ impl LoopGroup {
     /// Solves for the dependent angles in `values` (warm-started from their values there) by
     /// Gauss-Newton with a backtracking step; returns the iterations.
     pub fn close(&self, values: &mut [f64]) -> Result<usize, ClosureFailure> {
+        self.close_to(values).map(|(iterations, _, _)| iterations)
+    }
+
+    /// [`LoopGroup::close`], also returning the residual at the closed angles and the
+    /// evaluation there (the last one, so that the caller need not evaluate the tape again).
+    fn close_to(&self, values: &mut [f64]) -> Result<(usize, f64, Evaluation), ClosureFailure> {
         let m = self.equations;
         let n = self.dependent.len();
         let mut e = self.evaluate(values);
-        let mut norm = max_abs(&e.residuals);
+        // The backtracking's trials, in buffers kept over the iterations.
+        let mut trial = Evaluation::default();
+        let mut registers = Vec::new();
+        let mut norm = max_abs(e.residuals());
         if !norm.is_finite() {
             return Err(ClosureFailure::OutOfReach { residual: norm });
         }
         for it in 0..MAX_ITERATIONS {
             let jd = self.columns(&e, &self.dependent);
-            let (step, conditioning) = least_squares(m, n, &jd, &e.residuals);
+            let (step, conditioning) = least_squares(m, n, &jd, e.residuals());
             if norm <= TARGET {
                 if conditioning < SINGULAR {
                     return Err(ClosureFailure::Singular);
                 }
-                return Ok(it);
+                return Ok((it, norm, e));
             }
             let start: Vec<f64> = self.dependent.iter().map(|&d| values[d]).collect();
             let mut t = 1.0;
@@ -215,10 +245,10 @@ impl LoopGroup {
                 for (k, &d) in self.dependent.iter().enumerate() {
                     values[d] = start[k] - t * step[k];
                 }
-                let trial = self.evaluate(values);
-                let trial_norm = max_abs(&trial.residuals);
+                self.evaluate_into(values, &mut registers, &mut trial);
+                let trial_norm = max_abs(trial.residuals());
                 if trial_norm < norm {
-                    e = trial;
+                    std::mem::swap(&mut e, &mut trial);
                     norm = trial_norm;
                     improved = true;
                     break;
@@ -236,7 +266,7 @@ impl LoopGroup {
             }
         }
         if norm <= TARGET {
-            return Ok(MAX_ITERATIONS);
+            return Ok((MAX_ITERATIONS, norm, e));
         }
         Err(ClosureFailure::OutOfReach { residual: norm })
     }
@@ -244,18 +274,22 @@ impl LoopGroup {
     /// The derivatives of the dependent angles with respect to the independent ones at a closed
     /// state: `dependent.len()` rows of `independent.len()` values,
     /// `-J_dependent^+ J_independent`.
-    pub fn sensitivity(&self, values: &[f64]) -> Vec<Vec<f64>> {
+    pub fn sensitivity(&self, values: &[f64]) -> Sensitivities {
+        self.sensitivity_at(&self.evaluate(values))
+    }
+
+    /// [`LoopGroup::sensitivity`] from the evaluation at the closed state.
+    fn sensitivity_at(&self, e: &Evaluation) -> Sensitivities {
         let m = self.equations;
         let n = self.dependent.len();
-        let e = self.evaluate(values);
-        let jd = self.columns(&e, &self.dependent);
+        let jd = self.columns(e, &self.dependent);
         let mut out = vec![vec![0.0; self.independent.len()]; n];
         // One decomposition for every independent angle's column.
         let Some(d) = (n > 0).then(|| Decomposition::new(m, n, &jd)).flatten() else {
             return out;
         };
         for (c, &ind) in self.independent.iter().enumerate() {
-            let x = d.solve(&self.columns(&e, &[ind]));
+            let x = d.solve(&self.columns(e, &[ind]));
             for r in 0..n {
                 out[r][c] = -x[r];
             }
@@ -289,7 +323,7 @@ pub(crate) fn choose(
     }
     let e = group.evaluate(&values);
     let m = group.equations;
-    let full = rank(m, variables.len(), &e.jacobian);
+    let full = rank(m, variables.len(), e.jacobian());
     match declared_independent {
         Some(ind) => {
             let dep: Vec<usize> = variables
@@ -332,17 +366,42 @@ impl ClosurePlan {
     /// their values in `state`), the independent ones are kept. A loop that cannot close is an
     /// error naming the loop and its joints, and `state` keeps its values.
     pub fn close(&self, model: &Model, state: &mut State) -> Result<ClosureReport, ModelError> {
+        self.close_each(model, state, |_, _| {})
+    }
+
+    /// [`ClosurePlan::close`], also returning each group's sensitivities at the closed state
+    /// ([`LoopGroup::sensitivity`], in the order of [`ClosurePlan::groups`]), from the
+    /// closure's last evaluation instead of a new one.
+    pub fn close_with_sensitivities(
+        &self,
+        model: &Model,
+        state: &mut State,
+    ) -> Result<(ClosureReport, Vec<Sensitivities>), ModelError> {
+        let mut sensitivities = Vec::with_capacity(self.groups.len());
+        let report =
+            self.close_each(model, state, |g, e| sensitivities.push(g.sensitivity_at(e)))?;
+        Ok((report, sensitivities))
+    }
+
+    /// Closes the groups in order, handing each group's last evaluation to `each`.
+    fn close_each(
+        &self,
+        model: &Model,
+        state: &mut State,
+        mut each: impl FnMut(&LoopGroup, &Evaluation),
+    ) -> Result<ClosureReport, ModelError> {
         model.check_values(state)?;
         let mut report = ClosureReport::default();
         let mut values = state.values.clone();
         for g in &self.groups {
-            match g.close(&mut values) {
-                Ok(it) => report.iterations += it,
+            match g.close_to(&mut values) {
+                Ok((it, residual, e)) => {
+                    report.iterations += it;
+                    report.residual = report.residual.max(residual);
+                    each(g, &e);
+                }
                 Err(failure) => return Err(failure_error(model, g, failure, &values)),
             }
-            report.residual = report
-                .residual
-                .max(g.residual(&values, &mut ClosureScratch::default()));
         }
         state.values = values;
         state.closed = (report.residual <= CLOSURE_TOLERANCE)
@@ -476,5 +535,15 @@ impl Model {
     /// [`ClosurePlan::close`](crate::closure::plan::ClosurePlan::close)).
     pub fn close(&self, state: &mut State) -> Result<ClosureReport, ModelError> {
         self.closure.close(self, state)
+    }
+
+    /// [`Model::close`], also returning each loop group's sensitivities at the closed state
+    /// (see
+    /// [`ClosurePlan::close_with_sensitivities`](crate::closure::plan::ClosurePlan::close_with_sensitivities)).
+    pub fn close_with_sensitivities(
+        &self,
+        state: &mut State,
+    ) -> Result<(ClosureReport, Vec<Sensitivities>), ModelError> {
+        self.closure.close_with_sensitivities(self, state)
     }
 }
