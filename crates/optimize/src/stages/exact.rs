@@ -285,19 +285,14 @@ impl Exact {
             // `mu + s wmax / n_min` bounds the optimum from below, but only when `s` is the true
             // minimum: not when the artificial bound `s >= s_lower` is active, nor when the
             // solve reached reduced accuracy only.
-            if sol.status == ConicStatus::Solved && sk > s_lower * (1.0 - 1e-9) && !provisional {
+            // A provisional linearisation keeps the bound only to stop at it (no evidence).
+            if sol.status == ConicStatus::Solved && sk > s_lower * (1.0 - 1e-9) {
                 let wmax = weights.iter().copied().fold(0.0, f64::max);
                 let bound = mu + sk * wmax / n_min;
                 if bound > lower {
                     lower = bound;
-                    descent = Some(evidence(
-                        mu,
-                        &weights,
-                        s_lower,
-                        BoundKind::Descent,
-                        &sol,
-                        bound,
-                    ));
+                    descent = (!provisional)
+                        .then(|| evidence(mu, &weights, s_lower, BoundKind::Descent, &sol, bound));
                 }
             }
             let mut candidate: Vec<f64> = sol.x[..d].to_vec();
@@ -431,16 +426,17 @@ impl Exact {
         );
         let mut note = String::new();
         if provisional {
-            // No bound was sought: the optimum is not certified, and need not be.
-            r.note =
-                format!("optimum {mu:.9} of a provisional linearisation (no lower bound sought)");
-            note = "a provisional linearisation: no lower bound sought".into();
+            // No bound was certified: the optimum is not certified, and need not be.
+            r.note = format!(
+                "optimum {mu:.9} of a provisional linearisation (no lower bound certified)"
+            );
+            note = "a provisional linearisation: no lower bound certified".into();
         } else if !accurate {
             r.note = format!("bounds [{lower:.9}, {mu:.9}], not certified");
             note = "a solve behind the bounds reached reduced accuracy only".into();
         }
-        // (A provisional optimum seeks no bound: only a Dinkelbach iteration that did not end
-        // says more than "solved" there.)
+        // (A provisional optimum certifies no bound: only a Dinkelbach iteration that did not
+        // end says more than "solved" there.)
         if r.status == StageStatus::Solved
             && !gap
             && !(provisional && status == StageStatus::Solved)
