@@ -157,7 +157,8 @@ struct Solved {
 /// `M_r = 0.15 sqrt(R N^3 / (l E))` is linearised as `rho N` with
 /// `rho = alpha 0.15 sqrt(R / (l E))`, `alpha = sqrt(N)`, and the chain is re-run until the
 /// solution's normal forces are those the linearisation was made at: after the first run
-/// (without resistance) one Newton step, the torque's tangent at the normal forces found,
+/// (without resistance) one Newton step, the torque's tangent at the normal forces found
+/// (solved on the first optimum's active set where that holds, with the traction measure),
 /// then plain steps, damped when the iteration oscillates. A run that does not settle is
 /// reported as [`ChainStatus::NotConverged`], never as solved. The reference is then the exact optimum of the problem linearised at its own
 /// normal forces, computed the same way whatever the chain, so that every chain reports the
@@ -369,13 +370,35 @@ fn linearise(
             }
             rho = secant(bases, &linearised_at);
         } else {
-            tangent = true;
             for (((r, c), (_, base, _)), &n) in
                 rho.iter_mut().zip(&mut offsets).zip(bases).zip(&normals)
             {
                 // M_r = base N^1.5: slope 1.5 base sqrt(n), value base n^1.5 at n.
                 *r = 1.5 * base * n.sqrt();
                 *c = -0.5 * base * n * n.sqrt();
+            }
+            // The Newton step on this optimum's active set where it holds (no torque problem
+            // of its own, see `rolling_step`); otherwise the tangent linearisation's problem.
+            let active = crate::rolling_step::ActiveSet::of(problem, z);
+            let step = active.and_then(|active| {
+                let reduced = workspace
+                    .relinearise(model, plan, state, &rho, &offsets)
+                    .ok()?;
+                let u = active.solve(reduced)?;
+                let n: Vec<f64> = bases.iter().map(|(_, _, col)| u[*col]).collect();
+                n.iter()
+                    .all(|v| *v > 0.0 && v.is_finite())
+                    .then(|| (n, active.contact_forces(&u)))
+            });
+            match step {
+                Some((n, forces)) => {
+                    iterations += 1;
+                    linearised_at = n;
+                    offsets.fill(0.0);
+                    rho = secant(bases, &linearised_at);
+                    previous = Some(forces);
+                }
+                None => tangent = true,
             }
         }
     };

@@ -42,6 +42,9 @@ pub struct Workspace {
     recovery: RecoveryScratch,
     /// The stages' solvers.
     stages: StageScratch,
+    /// True after [`Workspace::relinearise`] until the next build: the problem is not the
+    /// reduced system's.
+    stale: bool,
 }
 
 impl Workspace {
@@ -109,9 +112,25 @@ impl Workspace {
             names,
         );
         self.names_for = Some(key);
+        self.stale = false;
         self.limits_for.clear();
         self.limits_for.extend_from_slice(plan.motor_limits());
         Ok((problem, reduced))
+    }
+
+    /// The reduced system of the last [`Workspace::build`]'s state with other rolling torques
+    /// `rolling_i N_i + offsets_i` (see [`ReductionPlan::relinearise_in`]), without a torque
+    /// problem: until the next build, the workspace's problem is not this system's.
+    pub(crate) fn relinearise(
+        &mut self,
+        model: &Model,
+        plan: &ReductionPlan,
+        state: &State,
+        rolling: &[f64],
+        offsets: &[f64],
+    ) -> Result<&ReducedSystem, OptimizeError> {
+        self.stale = true;
+        Ok(plan.relinearise_in(model, state, rolling, offsets, &mut self.reduction)?)
     }
 
     /// The stages' buffers, taken out while a problem of this workspace is lent to them.
@@ -127,6 +146,9 @@ impl Workspace {
     /// The problem and reduced system of the last successful [`Workspace::build`], with the
     /// verification's buffers.
     pub(crate) fn current(&mut self) -> Option<Current<'_>> {
+        if self.stale {
+            return None;
+        }
         Some(Current {
             problem: self.problem.as_ref()?,
             reduced: self.reduction.reduced()?,
