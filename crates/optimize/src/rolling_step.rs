@@ -103,57 +103,83 @@ impl ActiveSet {
     /// iterations do not settle, or a row left inactive is violated at the answer.
     pub(crate) fn solve(&self, reduced: &ReducedSystem) -> Option<Vec<f64>> {
         let nu = self.u.len();
+        let m = reduced.rows();
         if reduced.cols() != nu {
             return None;
         }
-        let n = nu + 1;
-        let m = reduced.rows();
-        let rows = m + self.held.len() + self.level.len();
-        // Square only: dependent equilibrium rows (a loop's) leave it to the tangent problem.
-        if rows != n {
+        let mut u = self.u.clone();
+        // The held columns keep their value and the level wheels' tractions are `sign mu N`:
+        // what is left unknown is the other columns and `mu`, `m` of them where the system is
+        // square (dependent equilibrium rows, a loop's, leave it to the tangent problem).
+        const KNOWN: usize = usize::MAX;
+        let mut index = vec![0; nu];
+        for &(c, sign, value) in &self.held {
+            index[c] = KNOWN;
+            u[c] = sign * value;
+        }
+        for &(t, _, _) in &self.level {
+            if index[t] == KNOWN {
+                return None;
+            }
+            index[t] = KNOWN;
+        }
+        let mut k = 0;
+        for i in index.iter_mut().filter(|i| **i != KNOWN) {
+            *i = k;
+            k += 1;
+        }
+        let n = k + 1;
+        if n != m {
             return None;
         }
-        // The Jacobian at the previous optimum over `(U, mu)`, row-major.
-        let mut lu = vec![0.0; n * n];
-        for i in 0..m {
-            for &(c, a) in reduced.row(i) {
-                lu[i * n + c] += a;
+        let mut a = vec![0.0; m * nu];
+        for (i, row) in a.chunks_exact_mut(nu).enumerate() {
+            for &(c, v) in reduced.row(i) {
+                row[c] += v;
             }
         }
-        for (k, &(c, sign, _)) in self.held.iter().enumerate() {
-            lu[(m + k) * n + c] = sign;
-        }
-        let at = m + self.held.len();
-        for (k, &(t, nc, sign)) in self.level.iter().enumerate() {
-            let row = &mut lu[(at + k) * n..(at + k + 1) * n];
-            row[t] = sign;
-            row[nc] = -self.mu;
-            row[nu] = -self.u[nc];
+        // The Jacobian at the previous optimum over the unknown columns and `mu`.
+        let mut lu = vec![0.0; n * n];
+        for (row, j) in a.chunks_exact(nu).zip(lu.chunks_exact_mut(n)) {
+            for (c, &v) in row.iter().enumerate() {
+                if index[c] != KNOWN {
+                    j[index[c]] += v;
+                }
+            }
+            for &(t, nc, sign) in &self.level {
+                if index[nc] != KNOWN {
+                    j[index[nc]] += row[t] * sign * self.mu;
+                }
+                j[k] += row[t] * sign * self.u[nc];
+            }
         }
         let pivots = lu_factor(&mut lu, n)?;
-        let (mut u, mut mu) = (self.u.clone(), self.mu);
+        let mut mu = self.mu;
+        let traction = |u: &mut [f64], mu: f64| {
+            for &(t, nc, sign) in &self.level {
+                u[t] = sign * mu * u[nc];
+            }
+        };
+        traction(&mut u, mu);
         let mut step = vec![0.0; n];
         let scale = u.iter().fold(1e-12f64, |a, v| a.max(v.abs()));
         for _ in 0..ITERATIONS {
-            for (i, r) in step.iter_mut().enumerate().take(m) {
-                *r = reduced.row(i).iter().map(|&(c, a)| a * u[c]).sum::<f64>() - reduced.r()[i];
-            }
-            for (r, &(c, sign, value)) in step[m..].iter_mut().zip(&self.held) {
-                *r = sign * u[c] - value;
-            }
-            for (r, &(t, nc, sign)) in step[at..].iter_mut().zip(&self.level) {
-                *r = sign * u[t] - mu * u[nc];
+            for ((r, row), rhs) in step.iter_mut().zip(a.chunks_exact(nu)).zip(reduced.r()) {
+                *r = row.iter().zip(&u).map(|(a, x)| a * x).sum::<f64>() - rhs;
             }
             lu_solve(&lu, &pivots, &mut step);
             if !step.iter().all(|v| v.is_finite()) {
                 return None;
             }
-            for (x, d) in u.iter_mut().zip(&step) {
-                *x -= d;
+            for (x, i) in u.iter_mut().zip(&index) {
+                if *i != KNOWN {
+                    *x -= step[*i];
+                }
             }
-            mu -= step[nu];
-            let size = step[..nu].iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            if size <= CONVERGED * scale && step[nu].abs() <= CONVERGED * mu.abs() {
+            mu -= step[k];
+            traction(&mut u, mu);
+            let size = step[..k].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if size <= CONVERGED * scale && step[k].abs() <= CONVERGED * mu.abs() {
                 return self.holds(&u, mu).then_some(u);
             }
         }
