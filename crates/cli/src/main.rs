@@ -14,6 +14,7 @@ mod optimize;
 mod out;
 mod plot;
 mod relax;
+mod serve;
 mod space;
 mod sweep;
 mod table;
@@ -95,6 +96,10 @@ enum Command {
     Relax(args::RelaxArgs),
     /// Pictures of the slip measure over a 2-dimensional solution space (the paper's Fig. 6).
     Space(args::SpaceArgs),
+    /// The torque allocator as a process: one JSON state per line of standard input, one
+    /// line of torques, status, certificate and time per state on standard output, latency
+    /// statistics on standard error at the end.
+    Serve(args::ServeArgs),
 }
 
 /// How a command ended: the process exit status.
@@ -172,6 +177,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
         Command::Traverse(a) => a.run(out),
         Command::Relax(a) => a.run(out),
         Command::Space(a) => a.run(out),
+        Command::Serve(a) => a.run(),
     }
 }
 
@@ -188,10 +194,9 @@ fn parse_param(assignment: &str) -> Result<(String, f64)> {
     })
 }
 
-/// The model of `c` and its state.
-fn load(c: &Common) -> Result<(Pipeline, State)> {
-    let parameters = c
-        .param
+/// The model file `model` with the `--param` assignments `param`.
+fn load_pipeline(model: &std::path::Path, param: &[String]) -> Result<Pipeline> {
+    let parameters = param
         .iter()
         .map(|a| parse_param(a))
         .collect::<Result<Vec<_>>>()?;
@@ -204,7 +209,12 @@ fn load(c: &Common) -> Result<(Pipeline, State)> {
             ));
         }
     }
-    let pipeline = Pipeline::load_with(&c.model, &parameters)?;
+    Ok(Pipeline::load_with(model, &parameters)?)
+}
+
+/// The model of `c` and its state.
+fn load(c: &Common) -> Result<(Pipeline, State)> {
+    let pipeline = load_pipeline(&c.model, &c.param)?;
     // `--set VAR=VALUE` is the command line's syntax; the library takes numbers.
     let model = pipeline.model();
     for (part, joint) in model.wheels_without_contact() {
