@@ -720,14 +720,15 @@ fn friction_cone_optimum_is_never_below_the_traction_optimum() {
 /// every solved answer is a secant linearisation at its own normal forces (each motor balances
 /// its wheel's traction and the exact Hertz-Foeppl torque at the reported normal force, the
 /// full per-part equilibrium holds at the reported coefficients), and the Newton step after
-/// the first linearisation settles every state of the traction measure in three (the friction
+/// the first linearisation (on its active set, with the exact torques) lands nine in ten
+/// traction-measure states on the fixed point to 1e-10 and settles every one in three (the friction
 /// cone's optima, from the interior-point method, take one or two plain steps more).
 #[test]
 fn rolling_resistance_settles_at_random_states() {
     use quasistatic::optimize::SlipMeasure;
     let p = load("rocker_bogie");
     let mut rng = Rng::new(0x005E_ED0F_2011);
-    let (mut solved, mut in_three, mut most) = (0, 0, 0);
+    let (mut solved, mut in_three, mut most, mut exact) = (0, 0, 0, 0);
     for k in 0..60 {
         let state = random_state(p.model(), &mut rng);
         let mut chain = Chain::exact();
@@ -753,6 +754,8 @@ fn rolling_resistance_settles_at_random_states() {
             // The traction measure's optimum is a vertex: the Newton step lands on it.
             assert!(rolling.iterations <= 3, "state {k}: {rolling:?}");
             in_three += 1;
+            // ... on the exact Hertz-Foeppl torques' optimum, where its active set holds.
+            exact += usize::from(rolling.change <= 1e-10);
         }
         motors_follow_hertz_foeppl(&report, &format!("state {k}"), (1e-5, 1e-2));
         let worst = p
@@ -767,5 +770,9 @@ fn rolling_resistance_settles_at_random_states() {
     }
     assert!(solved >= 40, "{solved} of 60 random states solved");
     assert!(in_three >= 20, "{in_three} traction-measure states solved");
+    assert!(
+        exact * 10 >= in_three * 9,
+        "{exact} of {in_three} traction-measure states at the exact fixed point"
+    );
     assert!(most <= 6, "a state took {most} linearisations");
 }

@@ -2,21 +2,24 @@
 //! linearisation's optimum, in the original unknowns, instead of as a torque problem of its
 //! own with its LPs.
 //!
-//! The tangent linearisation of the Hertz-Foeppl torque changes the reduced system `M U = R`
-//! (the normal forces' columns and the constants) and nothing else. Where its optimum keeps
-//! the previous optimum's active rows (the usual case: the rolling torque moves the normal
-//! forces by about 1e-3 of themselves), that optimum solves the square system
+//! A rolling torque `r_i = rho_i N_i + c_i` enters the reduced system `M U = R` through one
+//! vector per wheel: `M(rho)` differs from `M(0)` by `-rho_i g_i` in the normal force's column
+//! and `R(c)` from `R(0)` by `c_i g_i`, so that the system reads `M(0) U - sum_i g_i r_i =
+//! R(0)`. The first linearisation (no resistance) gives `M(0)`, the tangent one `M_t`, and
+//! their difference `g_i`. Where the exact Hertz-Foeppl torque `r_i = base_i N_i^1.5` keeps the
+//! first optimum's active rows (the usual case: the rolling torque moves the normal forces by
+//! about 1e-3 of themselves), its optimum solves
 //!
 //! ```text
-//! M_t U = R_t,   sign_j U[c_j] = held_j (active limits),   sign_i T_i - mu N_i = 0 (wheels at mu)
+//! M(0) U - sum_i g_i base_i N_i^1.5 = R(0),   held limits at their values,   T_i = sign_i mu N_i
 //! ```
 //!
-//! in `(U, mu)`, bilinear only in `mu N_i`. It is solved by chord iterations on the Jacobian
-//! at the previous optimum (one factorisation; each iteration gains the size of the change).
-//! Its answer is only where the next secant linearisation is made: the next linearisation is
-//! a torque problem of its own, solved and certified by the chain, and a step whose active
-//! set does not hold (an inactive row violated) is refused, for the caller to take the
-//! tangent linearisation as a problem of its own.
+//! in the columns left unknown and `mu`, which chord iterations on the tangent's Jacobian
+//! solve to rounding. The answer is only where the next secant linearisation is made (which
+//! then has it as its optimum, so the exact stage certifies it without a Dinkelbach LP): the
+//! next linearisation is a torque problem of its own, solved and certified by the chain, and
+//! a step whose active set does not hold (an inactive row violated) is refused, for the
+//! caller to take the tangent linearisation as a problem of its own.
 
 use crate::problem::Problem;
 use quasistatic_statics::ReducedSystem;
@@ -28,10 +31,29 @@ const ACTIVE: f64 = 1e-9;
 const ITERATIONS: usize = 8;
 
 /// Relative step size at which the chord iterations stop.
-const CONVERGED: f64 = 1e-13;
+const CONVERGED: f64 = 1e-12;
+
+/// A column of `U` that the step does not solve for (held, or a level wheel's traction).
+const KNOWN: usize = usize::MAX;
+
+/// The columns of the step's square system (see [`ActiveSet::layout`]).
+struct Layout {
+    /// Per column of `U`, its place among the unknowns, or [`KNOWN`].
+    index: Vec<usize>,
+    /// Per column, the level wheel whose traction it is.
+    level_of: Vec<Option<usize>>,
+    /// Per column, the rolling contact whose normal force it is.
+    rolling_of: Vec<Option<usize>>,
+    /// The number of unknown columns (`mu` is the next unknown).
+    k: usize,
+}
 
 /// The previous optimum and the rows active there, in the original unknowns `U`.
 pub(crate) struct ActiveSet {
+    /// The first linearisation's `M` (its sparse rows' starts and entries) and `R`.
+    m0_start: Vec<usize>,
+    m0: Vec<(usize, f64)>,
+    r0: Vec<f64>,
     u: Vec<f64>,
     mu: f64,
     /// Active limits `sign U[column] <= ...`, held at their value: `(column, sign, value)`.
@@ -50,7 +72,7 @@ impl ActiveSet {
     /// The rows active at `problem`'s optimum `z`; `None` where the step does not apply: a
     /// friction cone (its active rows are not linear), an artificial bound of the LPs active,
     /// or an optimum of no slip.
-    pub(crate) fn of(problem: &Problem, z: &[f64]) -> Option<ActiveSet> {
+    pub(crate) fn of(problem: &Problem, reduced: &ReducedSystem, z: &[f64]) -> Option<ActiveSet> {
         let nw = problem.wheels.len();
         if (0..nw).any(|i| problem.uses_cone(i))
             || (!problem.coordinates_bounded
@@ -60,6 +82,12 @@ impl ActiveSet {
         }
         let u = problem.unknowns(z);
         let mu = problem.objective(z);
+        if reduced.cols() != u.len() {
+            return None;
+        }
+        let m0_start = reduced.row_start().to_vec();
+        let m0 = reduced.entries().to_vec();
+        let r0 = reduced.r().to_vec();
         if !(mu > 0.0 && mu.is_finite()) {
             return None;
         }
@@ -88,6 +116,9 @@ impl ActiveSet {
             .map(|w| (w.normal_col, w.tangential_col, w.lateral_col))
             .collect();
         Some(ActiveSet {
+            m0_start,
+            m0,
+            r0,
             u,
             mu,
             held,
@@ -98,60 +129,78 @@ impl ActiveSet {
         })
     }
 
-    /// The optimum of `reduced` (the next linearisation's `M U = R`) on this active set: its
-    /// unknowns `U`, or `None` where the system is not square and regular there, the
-    /// iterations do not settle, or a row left inactive is violated at the answer.
-    pub(crate) fn solve(&self, reduced: &ReducedSystem) -> Option<Vec<f64>> {
+    /// The optimum with the exact Hertz-Foeppl torques on this active set, from the tangent
+    /// linearisation's `M_t U = R_t` (`reduced`) and per rolling contact its normal force's
+    /// column, its base and the tangent's `(rho, c)`: its unknowns `U`, or `None` where the
+    /// system is not square and regular there, the tangent does not differ from the first
+    /// linearisation by the rolling torques alone, the iterations do not settle, or a row left
+    /// inactive is violated at the answer.
+    pub(crate) fn solve(
+        &self,
+        reduced: &ReducedSystem,
+        rolling: &[(usize, f64, f64, f64)],
+    ) -> Option<Vec<f64>> {
         let nu = self.u.len();
         let m = reduced.rows();
-        if reduced.cols() != nu {
+        if reduced.cols() != nu
+            || reduced.row_start() != self.m0_start.as_slice()
+            || m != self.r0.len()
+            || rolling.is_empty()
+        {
             return None;
         }
+        let nr = rolling.len();
         let mut u = self.u.clone();
-        // The held columns keep their value and the level wheels' tractions are `sign mu N`:
-        // what is left unknown is the other columns and `mu`, `m` of them where the system is
-        // square (dependent equilibrium rows, a loop's, leave it to the tangent problem).
-        const KNOWN: usize = usize::MAX;
-        let mut index = vec![0; nu];
+        let Layout {
+            index,
+            level_of,
+            rolling_of,
+            k,
+        } = self.layout(nu, rolling)?;
         for &(c, sign, value) in &self.held {
-            index[c] = KNOWN;
             u[c] = sign * value;
-        }
-        for &(t, _, _) in &self.level {
-            if index[t] == KNOWN {
-                return None;
-            }
-            index[t] = KNOWN;
-        }
-        let mut k = 0;
-        for i in index.iter_mut().filter(|i| **i != KNOWN) {
-            *i = k;
-            k += 1;
         }
         let n = k + 1;
         if n != m {
             return None;
         }
-        let mut a = vec![0.0; m * nu];
-        for (i, row) in a.chunks_exact_mut(nu).enumerate() {
-            for &(c, v) in reduced.row(i) {
-                row[c] += v;
-            }
-        }
-        // The Jacobian at the previous optimum over the unknown columns and `mu`.
+        // g_i, row by row (the tangent's rolling coefficients over the first's, none), and
+        // the Jacobian at the previous optimum over the unknown columns and `mu`.
+        let mut g = vec![0.0; m * nr];
         let mut lu = vec![0.0; n * n];
-        for (row, j) in a.chunks_exact(nu).zip(lu.chunks_exact_mut(n)) {
-            for (c, &v) in row.iter().enumerate() {
+        let (start, entries) = (reduced.row_start(), reduced.entries());
+        for i in 0..m {
+            let gi = &mut g[i * nr..(i + 1) * nr];
+            for (&(c0, v0), &(c, v)) in self.m0[start[i]..start[i + 1]]
+                .iter()
+                .zip(&entries[start[i]..start[i + 1]])
+            {
+                if c0 != c {
+                    return None;
+                }
+                if let Some(r) = rolling_of[c] {
+                    gi[r] += (v0 - v) / rolling[r].2;
+                }
+                let j = &mut lu[i * n..(i + 1) * n];
                 if index[c] != KNOWN {
                     j[index[c]] += v;
+                } else if let Some(l) = level_of[c] {
+                    let (_, nc, sign) = self.level[l];
+                    if index[nc] != KNOWN {
+                        j[index[nc]] += v * sign * self.mu;
+                    }
+                    j[k] += v * sign * self.u[nc];
                 }
             }
-            for &(t, nc, sign) in &self.level {
-                if index[nc] != KNOWN {
-                    j[index[nc]] += row[t] * sign * self.mu;
-                }
-                j[k] += row[t] * sign * self.u[nc];
-            }
+        }
+        // The constants must have moved by `sum c_i g_i` and nothing else.
+        let size = self.r0.iter().fold(1e-12f64, |s, v| s.max(v.abs()));
+        let consistent = g.chunks_exact(nr).enumerate().all(|(i, gi)| {
+            let moved: f64 = gi.iter().zip(rolling).map(|(x, r)| x * r.3).sum();
+            (reduced.r()[i] - self.r0[i] - moved).abs() <= 1e-9 * size
+        });
+        if !consistent {
+            return None;
         }
         let pivots = lu_factor(&mut lu, n)?;
         let mut mu = self.mu;
@@ -163,9 +212,24 @@ impl ActiveSet {
         traction(&mut u, mu);
         let mut step = vec![0.0; n];
         let scale = u.iter().fold(1e-12f64, |a, v| a.max(v.abs()));
+        // Per rolling contact, the tangent's torque less the exact one at the current forces.
+        let mut excess = vec![0.0; nr];
         for _ in 0..ITERATIONS {
-            for ((r, row), rhs) in step.iter_mut().zip(a.chunks_exact(nu)).zip(reduced.r()) {
-                *r = row.iter().zip(&u).map(|(a, x)| a * x).sum::<f64>() - rhs;
+            for (e, &(col, base, rho, c)) in excess.iter_mut().zip(rolling) {
+                let f = u[col];
+                if !(f > 0.0) {
+                    return None;
+                }
+                *e = rho * f + c - base * f * f.sqrt();
+            }
+            for (i, r) in step.iter_mut().enumerate() {
+                let tangent: f64 = entries[start[i]..start[i + 1]]
+                    .iter()
+                    .map(|&(c, a)| a * u[c])
+                    .sum();
+                let gi = &g[i * nr..(i + 1) * nr];
+                let rolled: f64 = gi.iter().zip(&excess).map(|(g, e)| g * e).sum();
+                *r = tangent - reduced.r()[i] + rolled;
             }
             lu_solve(&lu, &pivots, &mut step);
             if !step.iter().all(|v| v.is_finite()) {
@@ -184,6 +248,45 @@ impl ActiveSet {
             }
         }
         None
+    }
+
+    /// Which columns of `U` stay unknown (the square system's order) and which are a level
+    /// wheel's traction or a rolling contact's normal force; `None` where a traction is also
+    /// held or a rolling coefficient is not positive.
+    fn layout(&self, nu: usize, rolling: &[(usize, f64, f64, f64)]) -> Option<Layout> {
+        // The held columns keep their value and the level wheels' tractions are `sign mu N`:
+        // what is left unknown is the other columns and `mu`, `m` of them where the system is
+        // square (dependent equilibrium rows, a loop's, leave it to the tangent problem).
+        let mut index = vec![0; nu];
+        for &(c, _, _) in &self.held {
+            index[c] = KNOWN;
+        }
+        let mut level_of = vec![None; nu];
+        for (l, &(t, _, _)) in self.level.iter().enumerate() {
+            if index[t] == KNOWN {
+                return None;
+            }
+            index[t] = KNOWN;
+            level_of[t] = Some(l);
+        }
+        let mut rolling_of = vec![None; nu];
+        for (r, &(col, _, rho, _)) in rolling.iter().enumerate() {
+            if !(rho > 0.0) || col >= nu {
+                return None;
+            }
+            rolling_of[col] = Some(r);
+        }
+        let mut k = 0;
+        for i in index.iter_mut().filter(|i| **i != KNOWN) {
+            *i = k;
+            k += 1;
+        }
+        Some(Layout {
+            index,
+            level_of,
+            rolling_of,
+            k,
+        })
     }
 
     /// Whether the rows left inactive still hold at `(u, mu)` (to the rounding of the rows

@@ -158,8 +158,9 @@ struct Solved {
 /// `rho = alpha 0.15 sqrt(R / (l E))`, `alpha = sqrt(N)`, and the chain is re-run until the
 /// solution's normal forces are those the linearisation was made at: after the first run
 /// (without resistance) one Newton step, the torque's tangent at the normal forces found
-/// (solved on the first optimum's active set where that holds, with the traction measure),
-/// then plain steps, damped when the iteration oscillates. A run that does not settle is
+/// (with the traction measure, solved on the first optimum's active set with the exact
+/// torques where that holds, see `rolling_step`), then plain steps, damped when the iteration
+/// oscillates. A run that does not settle is
 /// reported as [`ChainStatus::NotConverged`], never as solved. The reference is then the exact optimum of the problem linearised at its own
 /// normal forces, computed the same way whatever the chain, so that every chain reports the
 /// same bounds for a state.
@@ -285,7 +286,7 @@ fn linearise(
     let mut previous: Option<Vec<f64>> = None;
     let solved = loop {
         // Re-linearisations change the rolling torques only: the reduction updates them.
-        let (problem, _) = workspace.build(
+        let (problem, reduced) = workspace.build(
             model,
             plan,
             state,
@@ -377,14 +378,20 @@ fn linearise(
                 *r = 1.5 * base * n.sqrt();
                 *c = -0.5 * base * n * n.sqrt();
             }
-            // The Newton step on this optimum's active set where it holds (no torque problem
-            // of its own, see `rolling_step`); otherwise the tangent linearisation's problem.
-            let active = crate::rolling_step::ActiveSet::of(problem, z);
+            // The Newton step on this optimum's active set where it holds, to the exact
+            // torques' optimum (no torque problem of its own, see `rolling_step`); otherwise
+            // the tangent linearisation's problem.
+            let active = crate::rolling_step::ActiveSet::of(problem, reduced, z);
             let step = active.and_then(|active| {
                 let reduced = workspace
                     .relinearise(model, plan, state, &rho, &offsets)
                     .ok()?;
-                let u = active.solve(reduced)?;
+                let rolling: Vec<_> = bases
+                    .iter()
+                    .zip(rho.iter().zip(&offsets))
+                    .map(|((_, base, col), (&r, &c))| (*col, *base, r, c))
+                    .collect();
+                let u = active.solve(reduced, &rolling)?;
                 let n: Vec<f64> = bases.iter().map(|(_, _, col)| u[*col]).collect();
                 n.iter()
                     .all(|v| *v > 0.0 && v.is_finite())
