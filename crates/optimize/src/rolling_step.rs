@@ -64,8 +64,6 @@ pub(crate) struct ActiveSet {
     level: Vec<(usize, usize, f64)>,
     /// Wheels below it, checked after the step: `(tangential column, normal column)`.
     below: Vec<(usize, usize)>,
-    /// Per wheel its normal, tangential and lateral columns (the contact forces' order).
-    wheels: Vec<(usize, usize, Option<usize>)>,
 }
 
 impl ActiveSet {
@@ -110,11 +108,6 @@ impl ActiveSet {
                 below.push((w.tangential_col, w.normal_col));
             }
         }
-        let wheels = problem
-            .wheels
-            .iter()
-            .map(|w| (w.normal_col, w.tangential_col, w.lateral_col))
-            .collect();
         Some(ActiveSet {
             m0_start,
             m0,
@@ -125,7 +118,6 @@ impl ActiveSet {
             free,
             level,
             below,
-            wheels,
         })
     }
 
@@ -300,20 +292,6 @@ impl ActiveSet {
             && self.below.iter().all(|&(t, nc)| {
                 u[nc] > 0.0 && u[t].abs() <= mu * u[nc] * (1.0 + ACTIVE) + ACTIVE * u[nc]
             })
-    }
-
-    /// The contact forces of `u`, as [`crate::run`]'s re-linearisations start from them:
-    /// per wheel its normal and tangential forces, and its lateral one where it has one.
-    pub(crate) fn contact_forces(&self, u: &[f64]) -> Vec<f64> {
-        let mut out = Vec::with_capacity(3 * self.wheels.len());
-        for &(n, t, l) in &self.wheels {
-            out.push(u[n]);
-            out.push(u[t]);
-            if let Some(l) = l {
-                out.push(u[l]);
-            }
-        }
-        out
     }
 }
 

@@ -282,8 +282,9 @@ fn linearise(
     let mut previous_change = f64::INFINITY;
     let mut damping = false;
     let mut iterations = 0;
-    // The contact forces of the last linearisation's optimum, where the next one starts.
-    let mut previous: Option<Vec<f64>> = None;
+    // Where the next linearisation starts: the last optimum's contact forces, or the Newton
+    // step's unknowns.
+    let mut previous: Option<Restart> = None;
     let solved = loop {
         // Re-linearisations change the rolling torques only: the reduction updates them.
         let (problem, reduced) = workspace.build(
@@ -297,7 +298,10 @@ fn linearise(
         scratch.relinearised = previous
             .take()
             .filter(|_| warm)
-            .and_then(|forces| matching_forces(problem, &forces));
+            .and_then(|start| match start {
+                Restart::Forces(forces) => matching_forces(problem, &forces),
+                Restart::Unknowns(u) => free_coordinates(problem, &u),
+            });
         // The first linearisation (at no rolling resistance, a change of 1 from it) and the
         // tangent ones are never the answer.
         scratch.provisional = !bases.is_empty()
@@ -321,7 +325,7 @@ fn linearise(
         };
         let u = problem.unknowns(z);
         let normals: Vec<f64> = bases.iter().map(|(_, _, col)| u[*col].max(0.0)).collect();
-        previous = Some(contact_forces(problem, z));
+        previous = Some(Restart::Forces(contact_forces(problem, z)));
         if tangent {
             // The Newton step's normal forces: the next secant linearisation is made there.
             tangent = false;
@@ -395,15 +399,17 @@ fn linearise(
                 let n: Vec<f64> = bases.iter().map(|(_, _, col)| u[*col]).collect();
                 n.iter()
                     .all(|v| *v > 0.0 && v.is_finite())
-                    .then(|| (n, active.contact_forces(&u)))
+                    .then_some((n, u))
             });
             match step {
-                Some((n, forces)) => {
+                Some((n, u)) => {
                     iterations += 1;
                     linearised_at = n;
                     offsets.fill(0.0);
                     rho = secant(bases, &linearised_at);
-                    previous = Some(forces);
+                    // The step's point balances the next linearisation exactly: it starts
+                    // there (its coordinates are its free unknowns), not near it.
+                    previous = Some(Restart::Unknowns(u));
                 }
                 None => tangent = true,
             }
@@ -426,6 +432,26 @@ fn secant(bases: &[(String, f64, usize)], n: &[f64]) -> Vec<f64> {
         .zip(n)
         .map(|((_, base, _), n)| base * n.sqrt())
         .collect()
+}
+
+/// Where a re-linearisation starts.
+enum Restart {
+    /// Near the previous optimum's contact forces (see [`matching_forces`]).
+    Forces(Vec<f64>),
+    /// At these unknowns of interest, which balance the new linearisation.
+    Unknowns(Vec<f64>),
+}
+
+/// The coordinates of `problem` of the unknowns `u`: the values of its free unknowns (see
+/// [`quasistatic_statics::SolutionSpace::basis`]); `None` where `u` does not have them.
+fn free_coordinates(problem: &Problem, u: &[f64]) -> Option<Vec<f64>> {
+    let z: Vec<f64> = problem
+        .space
+        .free
+        .iter()
+        .map(|&f| u.get(f).copied())
+        .collect::<Option<_>>()?;
+    (z.len() == problem.dim && z.iter().all(|v| v.is_finite())).then_some(z)
 }
 
 /// The contact forces of `problem` at `z`: per wheel its normal and tangential forces, and its
