@@ -30,6 +30,7 @@ mod dual;
 mod problem;
 mod redistribute;
 pub mod report;
+mod rolling;
 mod rolling_step;
 pub mod run;
 pub mod stages;
