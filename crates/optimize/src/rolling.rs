@@ -137,13 +137,12 @@ pub(crate) fn linearise(
             &chain.settings,
             (iterations > 0).then_some(&offsets[..]),
         )?;
-        scratch.relinearised = previous
-            .take()
-            .filter(|_| warm)
-            .and_then(|start| match start {
-                Restart::Forces(forces) => matching_forces(problem, &forces),
-                Restart::Unknowns(u) => free_coordinates(problem, &u),
-            });
+        let start = previous.take().filter(|_| warm);
+        scratch.relinearised_optimal = matches!(start, Some(Restart::Unknowns(_)));
+        scratch.relinearised = start.and_then(|start| match start {
+            Restart::Forces(forces) => matching_forces(problem, &forces),
+            Restart::Unknowns(u) => free_coordinates(problem, &u),
+        });
         // The first linearisation (at no rolling resistance, a change of 1 from it) and the
         // tangent ones are never the answer.
         scratch.provisional = !bases.is_empty()

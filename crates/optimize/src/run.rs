@@ -136,6 +136,7 @@ pub fn optimize_in(
         linearised = run(false)?;
     }
     scratch.relinearised = None;
+    scratch.relinearised_optimal = false;
     scratch.provisional = false;
     workspace.put_stage_scratch(scratch);
     let crate::rolling::Linearised {

@@ -73,8 +73,9 @@ const NEAR_ZERO: f64 = 1e-6;
 enum Start {
     /// A valid point.
     Point(Vec<f64>),
-    /// The previous linearisation's optimum, valid here (see [`StageScratch::relinearised`]).
-    Warm(Vec<f64>),
+    /// This problem's optimum, known before any LP (see
+    /// [`StageScratch::relinearised_optimal`]).
+    Optimal(Vec<f64>),
     /// No point satisfies the constraints (certified by the solver).
     Infeasible(String),
     /// No valid point was found, and infeasibility is not certified either.
@@ -100,9 +101,14 @@ impl Exact {
         // optimum. Where that optimum needs almost no friction (flat ground), the
         // equal-torques pair below may need none at all: the better of the two.
         let previous = scratch.relinearised.take();
+        let optimal = std::mem::take(&mut scratch.relinearised_optimal);
         let warm = previous.clone().filter(|z| problem.is_valid(z));
         if let Some(w) = warm.as_ref().filter(|w| problem.objective(w) > NEAR_ZERO) {
-            return Ok(Start::Warm(w.clone()));
+            return Ok(if optimal {
+                Start::Optimal(w.clone())
+            } else {
+                Start::Point(w.clone())
+            });
         }
         // The previous linearisation's optimum, where it no longer keeps the constraints (a
         // torque limit it sat on moved with the rolling resistance): the valid point nearest
@@ -234,9 +240,9 @@ impl Exact {
         let d = problem.dim;
         let provisional = scratch.provisional;
         let mut solves = 0;
-        let (mut z, warm) = match Exact::start(problem, state, &mut solves, level, scratch)? {
+        let (mut z, optimal) = match Exact::start(problem, state, &mut solves, level, scratch)? {
             Start::Point(z) => (z, false),
-            Start::Warm(z) => (z, true),
+            Start::Optimal(z) => (z, true),
             Start::Infeasible(note) => {
                 return Ok(StageReport {
                     iterations: solves,
@@ -267,10 +273,10 @@ impl Exact {
              claimed: f64| { evidence(s, (mu, weights, s_lower), kind, sol, claimed) };
         let gap_ok = |lo: f64, hi: f64| hi - lo <= s.tolerance * hi + s.absolute_tolerance;
         let n_min = problem.n_min.max(1e-12);
-        // The previous linearisation's optimum is usually this one's (after the rolling
-        // iteration's Newton step, to rounding): the separation alone then certifies it,
-        // without a Dinkelbach LP; where it does not, the iteration below runs.
-        if warm && !provisional && mu > s.absolute_tolerance && s.max_solves > 0 {
+        // A start that is this problem's optimum (the rolling iteration's Newton step solved
+        // it, to rounding): the separation alone certifies it, without a Dinkelbach LP; where
+        // it does not, the iteration below runs.
+        if optimal && !provisional && mu > s.absolute_tolerance && s.max_solves > 0 {
             solves += 1;
             if let Some((mu_lo, dual, true)) = self.separate(problem, level, mu, &z, true) {
                 return Ok(self.report(

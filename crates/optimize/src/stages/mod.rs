@@ -321,6 +321,10 @@ pub struct StageScratch {
     /// that problem's optimum in this problem's coordinates, where the exact stage starts
     /// when it is valid, its LPs warm-started with the last working set.
     pub(crate) relinearised: Option<Vec<f64>>,
+    /// True when [`StageScratch::relinearised`] is this problem's optimum itself (the rolling
+    /// iteration's Newton step solved it), not only a point near it: the exact stage then
+    /// tries to certify it before any Dinkelbach LP.
+    pub(crate) relinearised_optimal: bool,
     /// Set by the runner when the problem is a linearisation that cannot be the answer (the
     /// first of a rolling-resistance iteration, or a tangent one): its optimum only says where
     /// the next is made, so the exact stage skips the bounds that only certify it.
