@@ -31,7 +31,7 @@ const ACTIVE: f64 = 1e-9;
 const ITERATIONS: usize = 8;
 
 /// Relative step size at which the chord iterations stop.
-const CONVERGED: f64 = 1e-12;
+const CONVERGED: f64 = 1e-10;
 
 /// A column of `U` that the step does not solve for (held, or a level wheel's traction).
 const KNOWN: usize = usize::MAX;
@@ -89,8 +89,8 @@ impl ActiveSet {
         if !(mu > 0.0 && mu.is_finite()) {
             return None;
         }
-        let mut held = Vec::new();
-        let mut free = Vec::new();
+        let nc = problem.constraints.len();
+        let (mut held, mut free) = (Vec::with_capacity(nc), Vec::with_capacity(nc));
         for c in &problem.constraints {
             if -c.excess(z) <= ACTIVE * c.scale.max(1e-12) {
                 held.push((c.column, c.sign, c.sign * u[c.column]));
@@ -98,8 +98,7 @@ impl ActiveSet {
                 free.push((c.column, c.sign, c.bound));
             }
         }
-        let mut level = Vec::new();
-        let mut below = Vec::new();
+        let (mut level, mut below) = (Vec::with_capacity(nw), Vec::with_capacity(nw));
         for w in &problem.wheels {
             let (t, n) = (u[w.tangential_col], u[w.normal_col]);
             if mu * n - t.abs() <= ACTIVE * (mu * n.abs() + t.abs()) {
@@ -304,24 +303,29 @@ fn lu_factor(a: &mut [f64], n: usize) -> Option<Vec<usize>> {
     let size = a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
     let mut pivots = Vec::with_capacity(n);
     for k in 0..n {
-        let p = (k..n).max_by(|&i, &j| a[i * n + k].abs().total_cmp(&a[j * n + k].abs()))?;
-        if !(a[p * n + k].abs() > 1e-13 * size) {
+        let (mut p, mut best) = (k, a[k * n + k].abs());
+        for i in k + 1..n {
+            let v = a[i * n + k].abs();
+            if v > best {
+                (p, best) = (i, v);
+            }
+        }
+        if !(best > 1e-13 * size) {
             return None;
         }
         if p != k {
-            for j in 0..n {
-                a.swap(k * n + j, p * n + j);
-            }
+            let (upper, lower) = a.split_at_mut(p * n);
+            upper[k * n..(k + 1) * n].swap_with_slice(&mut lower[..n]);
         }
         pivots.push(p);
         let (top, below) = a.split_at_mut((k + 1) * n);
-        let row_k = &top[k * n..];
-        let pivot = row_k[k];
+        let row_k = &top[k * n + k..];
+        let inverse = 1.0 / row_k[0];
         for row in below.chunks_exact_mut(n) {
-            let f = row[k] / pivot;
+            let f = row[k] * inverse;
             row[k] = f;
             if f != 0.0 {
-                for (x, r) in row[k + 1..].iter_mut().zip(&row_k[k + 1..]) {
+                for (x, r) in row[k + 1..].iter_mut().zip(&row_k[1..]) {
                     *x -= f * r;
                 }
             }

@@ -430,6 +430,29 @@ impl Exact {
     ) -> StageReport {
         let s = &self.0;
         let gap = mu - lower <= s.tolerance * mu + s.absolute_tolerance;
+        if provisional {
+            // Only its point is used (where the next linearisation is made): no note to write.
+            let mut r = StageReport::with_point(
+                self.name(),
+                problem,
+                z,
+                solves,
+                "the optimum of a provisional linearisation (no lower bound certified)",
+            );
+            // (A provisional optimum certifies no bound: only a Dinkelbach iteration that did
+            // not end says more than "solved" there.)
+            if r.status == StageStatus::Solved && !gap && status != StageStatus::Solved {
+                r.status = status;
+            }
+            r.certificate = Some(Certificate {
+                lower,
+                upper: mu,
+                certified: false,
+                note: "a provisional linearisation: no lower bound certified".into(),
+                duals,
+            });
+            return r;
+        }
         let mut r = StageReport::with_point(
             self.name(),
             problem,
@@ -451,22 +474,11 @@ impl Exact {
             }
         );
         let mut note = String::new();
-        if provisional {
-            // No bound was certified: the optimum is not certified, and need not be.
-            r.note = format!(
-                "optimum {mu:.9} of a provisional linearisation (no lower bound certified)"
-            );
-            note = "a provisional linearisation: no lower bound certified".into();
-        } else if !accurate {
+        if !accurate {
             r.note = format!("bounds [{lower:.9}, {mu:.9}], not certified");
             note = "a solve behind the bounds reached reduced accuracy only".into();
         }
-        // (A provisional optimum certifies no bound: only a Dinkelbach iteration that did not
-        // end says more than "solved" there.)
-        if r.status == StageStatus::Solved
-            && !gap
-            && !(provisional && status == StageStatus::Solved)
-        {
+        if r.status == StageStatus::Solved && !gap {
             // The point is valid but the bounds do not meet the tolerance: say so.
             r.status = if status == StageStatus::Solved {
                 StageStatus::IterationLimit
@@ -482,7 +494,7 @@ impl Exact {
         r.certificate = Some(Certificate {
             lower,
             upper: mu,
-            certified: accurate && gap && !provisional,
+            certified: accurate && gap,
             note,
             duals,
         });
