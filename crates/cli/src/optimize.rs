@@ -26,10 +26,7 @@ pub fn optimize(
     let (p, state) = load(c)?;
     let mut chain = load_chain(chain)?;
     if let Some(m) = measure {
-        chain.settings.measure = match m {
-            Measure::Paper => SlipMeasure::Traction,
-            Measure::Cone => SlipMeasure::FrictionCone,
-        };
+        chain.settings.measure = m.into();
     }
     let mut warnings = structure_warnings(&p, &state);
     let report = p.optimize(&state, &chain)?;

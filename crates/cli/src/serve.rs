@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use miette::{IntoDiagnostic, Result};
 use quasistatic::Pipeline;
-use quasistatic::optimize::{Chain, ChainReport, ChainStatus, SlipMeasure};
+use quasistatic::optimize::{Chain, ChainReport, ChainStatus};
 use serde_json::{Map, Value, json};
 
 use crate::optimize::status_name;
@@ -54,10 +54,7 @@ impl Latency {
 /// `quasistatic serve`: answers every line of standard input on standard output.
 pub fn serve(p: &Pipeline, mut chain: Chain, measure: Option<Measure>) -> Result<Exit> {
     if let Some(m) = measure {
-        chain.settings.measure = match m {
-            Measure::Paper => SlipMeasure::Traction,
-            Measure::Cone => SlipMeasure::FrictionCone,
-        };
+        chain.settings.measure = m.into();
     }
     let stdin = io::stdin();
     let mut out = io::stdout().lock();

@@ -17,6 +17,15 @@ pub enum Measure {
     Cone,
 }
 
+impl From<Measure> for quasistatic::optimize::SlipMeasure {
+    fn from(m: Measure) -> Self {
+        match m {
+            Measure::Paper => quasistatic::optimize::SlipMeasure::Traction,
+            Measure::Cone => quasistatic::optimize::SlipMeasure::FrictionCone,
+        }
+    }
+}
+
 /// The obstacle `climb` climbs, of each height of `--heights`.
 #[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ClimbObstacle {
