@@ -7,7 +7,9 @@
 use crate::chain::{Chain, Condition, OptimizeError};
 use crate::problem::Problem;
 use crate::report::RollingReport;
-use crate::stages::{ChainState, Exact, Stage, StageReport, StageScratch, StageStatus, accept};
+use crate::stages::{
+    ChainState, Exact, Relinearised, Stage, StageReport, StageScratch, StageStatus, accept,
+};
 use crate::workspace::Workspace;
 use quasistatic_model::{Model, State};
 use quasistatic_statics::ReductionPlan;
@@ -22,8 +24,8 @@ pub(crate) struct Solved {
 /// Runs the steps of `chain` on `problem`; the chain, not the stages, decides what becomes
 /// current, and only the built-in exact stage's certificate becomes the reference. The
 /// certificates' lower bounds are not checked here: the caller confirms those of the last
-/// problem it runs (`run::confirm_certificates`; the rolling-resistance linearisations before it
-/// need none).
+/// problem it runs (`run::confirm_certificates`; the rolling-resistance linearisations before
+/// it need none).
 pub(crate) fn run_chain(
     problem: &Problem,
     chain: &Chain,
@@ -99,8 +101,8 @@ pub(crate) struct Linearised {
 }
 
 /// Runs `chain` at `state` until the rolling-resistance linearisation settles (see
-/// [`crate::run::optimize`]); without rolling data, once. With `warm`, each linearisation's exact stage
-/// may start from the optimum of the one before (`StageScratch::relinearised`).
+/// [`crate::run::optimize`]); without rolling data, once. With `warm`, each linearisation's
+/// exact stage may start from the optimum of the one before (`StageScratch::relinearised`).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn linearise(
     workspace: &mut Workspace,
@@ -109,7 +111,7 @@ pub(crate) fn linearise(
     plan: &ReductionPlan,
     state: &State,
     chain: &Chain,
-    bases: &[(String, f64, usize)],
+    bases: &[(&str, f64, usize)],
     warm: bool,
 ) -> Result<Linearised, OptimizeError> {
     let mut rho = vec![0.0; bases.len()];
@@ -137,12 +139,21 @@ pub(crate) fn linearise(
             &chain.settings,
             (iterations > 0).then_some(&offsets[..]),
         )?;
-        let start = previous.take().filter(|_| warm);
-        scratch.relinearised_optimal = matches!(start, Some(Restart::Unknowns(_)));
-        scratch.relinearised = start.and_then(|start| match start {
-            Restart::Forces(forces) => matching_forces(problem, &forces),
-            Restart::Unknowns(u) => free_coordinates(problem, &u),
-        });
+        scratch.relinearised = previous
+            .take()
+            .filter(|_| warm)
+            .and_then(|start| match start {
+                Restart::Forces(forces) => {
+                    matching_forces(problem, &forces).map(|point| Relinearised {
+                        point,
+                        optimal: false,
+                    })
+                }
+                Restart::Unknowns(u) => free_coordinates(problem, &u).map(|point| Relinearised {
+                    point,
+                    optimal: true,
+                }),
+            });
         // The first linearisation (at no rolling resistance, a change of 1 from it) and the
         // tangent ones are never the answer.
         scratch.provisional = !bases.is_empty()
@@ -190,7 +201,7 @@ pub(crate) fn linearise(
             alpha: bases
                 .iter()
                 .zip(&linearised_at)
-                .map(|((name, _, _), n)| (name.clone(), n.sqrt()))
+                .map(|((name, _, _), n)| (name.to_string(), n.sqrt()))
                 .collect(),
         });
         if converged || iterations >= chain.settings.rolling.iterations {
@@ -226,7 +237,7 @@ pub(crate) fn linearise(
             // The Newton step on this optimum's active set where it holds, to the exact
             // torques' optimum (no torque problem of its own, see `rolling_step`); otherwise
             // the tangent linearisation's problem.
-            let active = crate::rolling_step::ActiveSet::of(problem, reduced, z);
+            let active = crate::rolling_step::ActiveSet::of(problem, reduced, z, u);
             let step = active.and_then(|active| {
                 let reduced = workspace
                     .relinearise(model, plan, state, &rho, &offsets)
@@ -267,7 +278,7 @@ pub(crate) fn linearise(
 
 /// The secant rolling coefficients `rho_i = base_i sqrt(n_i)` at the normal forces `n`: the
 /// Hertz-Foeppl torque `base N^1.5` is `rho N` at `N = n`.
-fn secant(bases: &[(String, f64, usize)], n: &[f64]) -> Vec<f64> {
+fn secant(bases: &[(&str, f64, usize)], n: &[f64]) -> Vec<f64> {
     bases
         .iter()
         .zip(n)

@@ -56,8 +56,8 @@ pub(crate) struct ActiveSet {
     r0: Vec<f64>,
     u: Vec<f64>,
     mu: f64,
-    /// Active limits `sign U[column] <= ...`, held at their value: `(column, sign, value)`.
-    held: Vec<(usize, f64, f64)>,
+    /// The columns of the active limits, held at their value: `(column, U[column])`.
+    held: Vec<(usize, f64)>,
     /// Inactive limits, checked after the step: `(column, sign, true bound)`.
     free: Vec<(usize, f64, f64)>,
     /// Wheels at the level `mu`: `(tangential column, normal column, sign of the traction)`.
@@ -67,10 +67,16 @@ pub(crate) struct ActiveSet {
 }
 
 impl ActiveSet {
-    /// The rows active at `problem`'s optimum `z`; `None` where the step does not apply: a
-    /// friction cone (its active rows are not linear), an artificial bound of the LPs active,
-    /// or an optimum of no slip.
-    pub(crate) fn of(problem: &Problem, reduced: &ReducedSystem, z: &[f64]) -> Option<ActiveSet> {
+    /// The rows active at `problem`'s optimum `z` (its unknowns `u`), with `reduced` its
+    /// `M U = R` at no rolling resistance; `None` where the step does not apply: a friction
+    /// cone (its active rows are not linear), an artificial bound of the LPs active, or an
+    /// optimum of no slip.
+    pub(crate) fn of(
+        problem: &Problem,
+        reduced: &ReducedSystem,
+        z: &[f64],
+        u: Vec<f64>,
+    ) -> Option<ActiveSet> {
         let nw = problem.wheels.len();
         if (0..nw).any(|i| problem.uses_cone(i))
             || (!problem.coordinates_bounded
@@ -78,22 +84,18 @@ impl ActiveSet {
         {
             return None;
         }
-        let u = problem.unknowns(z);
         let mu = problem.objective(z);
-        if reduced.cols() != u.len() {
+        if reduced.cols() != u.len() || !(mu > 0.0 && mu.is_finite()) {
             return None;
         }
         let m0_start = reduced.row_start().to_vec();
         let m0 = reduced.entries().to_vec();
         let r0 = reduced.r().to_vec();
-        if !(mu > 0.0 && mu.is_finite()) {
-            return None;
-        }
         let nc = problem.constraints.len();
         let (mut held, mut free) = (Vec::with_capacity(nc), Vec::with_capacity(nc));
         for c in &problem.constraints {
             if -c.excess(z) <= ACTIVE * c.scale.max(1e-12) {
-                held.push((c.column, c.sign, c.sign * u[c.column]));
+                held.push((c.column, u[c.column]));
             } else {
                 free.push((c.column, c.sign, c.bound));
             }
@@ -148,8 +150,8 @@ impl ActiveSet {
             rolling_of,
             k,
         } = self.layout(nu, rolling)?;
-        for &(c, sign, value) in &self.held {
-            u[c] = sign * value;
+        for &(c, value) in &self.held {
+            u[c] = value;
         }
         let n = k + 1;
         if n != m {
@@ -249,7 +251,7 @@ impl ActiveSet {
         // what is left unknown is the other columns and `mu`, `m` of them where the system is
         // square (dependent equilibrium rows, a loop's, leave it to the tangent problem).
         let mut index = vec![0; nu];
-        for &(c, _, _) in &self.held {
+        for &(c, _) in &self.held {
             index[c] = KNOWN;
         }
         let mut level_of = vec![None; nu];
@@ -295,10 +297,10 @@ impl ActiveSet {
 }
 
 /// LU factorisation with partial pivoting of the row-major `n x n` matrix `a`, in place; the
-/// row chosen at each step, or `None` where a pivot is negligible against its column (a
-/// singular system). Hand-written for these 20-odd unknowns: faer's column-pivoted QR and its
-/// solves cost about 200,000 instructions per step on the rocker-bogie (callgrind), more than
-/// the LPs the step replaces; this is about a tenth of it.
+/// row chosen at each step, or `None` where a pivot is negligible against the largest entry
+/// (a singular system). Hand-written for these 15-odd unknowns: faer's column-pivoted QR and
+/// its solves cost about 200,000 instructions per step on the rocker-bogie (callgrind), more
+/// than the LPs the step replaces; this is about a tenth of it.
 fn lu_factor(a: &mut [f64], n: usize) -> Option<Vec<usize>> {
     let size = a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
     let mut pivots = Vec::with_capacity(n);

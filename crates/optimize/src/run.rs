@@ -58,13 +58,13 @@ pub fn problem_at(
 
 /// Per contact with rolling data: its name, its base coefficient `0.15 sqrt(R / (l E))` with
 /// `E = 2 E1 E2 / (E1 + E2)`, and the column of its normal force.
-fn rolling_bases(plan: &ReductionPlan) -> Vec<(String, f64, usize)> {
+fn rolling_bases(plan: &ReductionPlan) -> Vec<(&str, f64, usize)> {
     plan.rolling_data()
         .iter()
         .map(|r| {
             let e = 2.0 * r.wheel_modulus * r.ground_modulus / (r.wheel_modulus + r.ground_modulus);
             (
-                r.contact.clone(),
+                r.contact.as_str(),
                 0.15 * (r.radius / (r.contact_length * e)).sqrt(),
                 r.normal_col,
             )
@@ -81,8 +81,8 @@ fn rolling_bases(plan: &ReductionPlan) -> Vec<(String, f64, usize)> {
 /// (without resistance) one Newton step, the torque's tangent at the normal forces found
 /// (with the traction measure, solved on the first optimum's active set with the exact
 /// torques where that holds, see `rolling_step`), then plain steps, damped when the iteration
-/// oscillates. A run that does not settle is
-/// reported as [`ChainStatus::NotConverged`], never as solved. The reference is then the exact optimum of the problem linearised at its own
+/// oscillates. A run that does not settle is reported as [`ChainStatus::NotConverged`], never
+/// as solved. The reference is then the exact optimum of the problem linearised at its own
 /// normal forces, computed the same way whatever the chain, so that every chain reports the
 /// same bounds for a state.
 ///
@@ -136,7 +136,6 @@ pub fn optimize_in(
         linearised = run(false)?;
     }
     scratch.relinearised = None;
-    scratch.relinearised_optimal = false;
     scratch.provisional = false;
     workspace.put_stage_scratch(scratch);
     let crate::rolling::Linearised {
@@ -207,7 +206,7 @@ fn report(
     current: Current<'_>,
     solved: Solved,
     from_chain: bool,
-    bases: &[(String, f64, usize)],
+    bases: &[(&str, f64, usize)],
     rho: Vec<f64>,
     rolling: Option<RollingReport>,
     converged: bool,
@@ -394,7 +393,7 @@ fn outcome(
 fn contact_reports(
     problem: &Problem,
     z: &[f64],
-    bases: &[(String, f64, usize)],
+    bases: &[(&str, f64, usize)],
     rho: &[f64],
 ) -> Vec<ContactReport> {
     problem

@@ -74,7 +74,7 @@ enum Start {
     /// A valid point.
     Point(Vec<f64>),
     /// This problem's optimum, known before any LP (see
-    /// [`StageScratch::relinearised_optimal`]).
+    /// [`Relinearised::optimal`](super::Relinearised::optimal)).
     Optimal(Vec<f64>),
     /// No point satisfies the constraints (certified by the solver).
     Infeasible(String),
@@ -100,8 +100,10 @@ impl Exact {
         // the small change of the rolling coefficients usually leaves valid and near the new
         // optimum. Where that optimum needs almost no friction (flat ground), the
         // equal-torques pair below may need none at all: the better of the two.
-        let previous = scratch.relinearised.take();
-        let optimal = std::mem::take(&mut scratch.relinearised_optimal);
+        let (previous, optimal) = match scratch.relinearised.take() {
+            Some(r) => (Some(r.point), r.optimal),
+            None => (None, false),
+        };
         let warm = previous.clone().filter(|z| problem.is_valid(z));
         if let Some(w) = warm.as_ref().filter(|w| problem.objective(w) > NEAR_ZERO) {
             return Ok(if optimal {
@@ -285,7 +287,7 @@ impl Exact {
                     z,
                     solves,
                     (mu_lo.max(0.0).min(mu), mu),
-                    (StageStatus::Solved, true, provisional),
+                    (StageStatus::Solved, true, false),
                     vec![dual],
                 ));
             }

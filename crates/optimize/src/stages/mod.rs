@@ -318,17 +318,24 @@ pub struct StageScratch {
     pub(crate) gradient: gradient::Buffers,
     pub(crate) level: level::LevelSolver,
     /// Set by the runner when the problem re-linearises the one before (rolling resistance):
-    /// that problem's optimum in this problem's coordinates, where the exact stage starts
-    /// when it is valid, its LPs warm-started with the last working set.
-    pub(crate) relinearised: Option<Vec<f64>>,
-    /// True when [`StageScratch::relinearised`] is this problem's optimum itself (the rolling
-    /// iteration's Newton step solved it), not only a point near it: the exact stage then
-    /// tries to certify it before any Dinkelbach LP.
-    pub(crate) relinearised_optimal: bool,
+    /// where the exact stage starts when it is valid, its LPs warm-started with the last
+    /// working set.
+    pub(crate) relinearised: Option<Relinearised>,
     /// Set by the runner when the problem is a linearisation that cannot be the answer (the
     /// first of a rolling-resistance iteration, or a tangent one): its optimum only says where
     /// the next is made, so the exact stage skips the bounds that only certify it.
     pub(crate) provisional: bool,
+}
+
+/// The start of a re-linearised problem (see [`StageScratch::relinearised`]).
+#[derive(Debug)]
+pub(crate) struct Relinearised {
+    /// The point, in this problem's coordinates.
+    pub(crate) point: Vec<f64>,
+    /// True when the point is this problem's optimum itself (the rolling iteration's Newton
+    /// step solved it), not only the previous problem's optimum near it: the exact stage then
+    /// tries to certify it before any Dinkelbach LP.
+    pub(crate) optimal: bool,
 }
 
 impl StageScratch {
