@@ -596,3 +596,86 @@ fn shipped_models_round_trip_through_ron() {
         }
     }
 }
+
+/// The largest entry-wise difference of `a` and `b`.
+fn largest_difference(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Every contact of the shipped model `name` with Hertz-Foeppl rolling data.
+fn with_rolling(name: &str) -> Model {
+    let mut spec = load(name).model().spec().clone();
+    for contact in &mut spec.contacts {
+        contact.rolling = Some(quasistatic::model::schema::RollingSpec {
+            contact_length: 0.02.into(),
+            wheel_modulus: 2e9.into(),
+            ground_modulus: 5e7.into(),
+        });
+    }
+    quasistatic::model::from_spec(&spec).unwrap()
+}
+
+/// A re-linearisation moves the reduced system along the wheels' rolling images instead of
+/// reducing again: it must be the reduction of the re-linearised equations, on models with
+/// and without loops. Secant coefficients are checked against a fresh reduction (`M`, `R`
+/// and the recovered forces); tangent ones (with constant terms, which no fresh reduction
+/// takes) by the full per-part residual of the forces recovered from their `M U = R`.
+#[test]
+fn a_relinearised_reduction_is_the_reduction_of_the_relinearised_equations() {
+    let mut rng = Rng::new(17);
+    for name in ["shrimp", "rocker_bogie", "three_wheels"] {
+        let model = with_rolling(name);
+        let plan = ReductionPlan::new(&model);
+        let nr = plan.rolling_inputs();
+        assert!(nr > 0, "{name}");
+        let mut workspace = quasistatic::statics::ReductionWorkspace::default();
+        for trial in 0..20 {
+            let state = random_state(&model, &mut rng);
+            let first: Vec<f64> = (0..nr).map(|_| 0.01 * rng.within(1.0).abs()).collect();
+            plan.reduce_in(&model, &state, &first, &mut workspace)
+                .unwrap();
+            for step in 0..3 {
+                let rho: Vec<f64> = (0..nr).map(|_| 0.02 * rng.within(1.0).abs()).collect();
+                let offsets: Vec<f64> = if step == 1 {
+                    (0..nr).map(|_| rng.within(0.5)).collect()
+                } else {
+                    Vec::new()
+                };
+                let again = plan
+                    .relinearise_in(&model, &state, &rho, &offsets, &mut workspace)
+                    .unwrap()
+                    .clone();
+                let fresh = plan.reduce_with(&model, &state, &rho).unwrap();
+                let scale = 1.0f64.max(norm(&fresh.m()));
+                let dm = largest_difference(&again.m(), &fresh.m());
+                assert!(
+                    dm <= 1e-13 * scale,
+                    "{name} trial {trial}: M moved by {dm:e}"
+                );
+                let space = space_of(&plan, &again);
+                assert!(space.consistent, "{name} trial {trial}");
+                let u = &space.particular;
+                if offsets.is_empty() {
+                    let dr = largest_difference(again.r(), fresh.r());
+                    assert!(
+                        dr <= 1e-12 * 1.0f64.max(norm(fresh.r())),
+                        "{name}: R {dr:e}"
+                    );
+                    let x = plan.recover(&again, u).unwrap();
+                    let y = plan.recover(&fresh, u).unwrap();
+                    let dx = largest_difference(&x, &y);
+                    assert!(dx <= 1e-9 * 1.0f64.max(norm(&y)), "{name}: recovery {dx:e}");
+                }
+                let x = plan.recover(&again, u).unwrap();
+                let worst = plan.max_relative_residual(&again, &x).unwrap();
+                assert!(
+                    worst < 1e-10,
+                    "{name} trial {trial} step {step}: residual {worst:e}"
+                );
+            }
+        }
+    }
+}

@@ -21,6 +21,26 @@ pub(crate) fn householder_eliminate_in(
     eliminate(data, m, width, nc, perm, v, |_, _, _| {})
 }
 
+/// [`householder_eliminate_in`], with the reflectors applied to the `cols` more column-major
+/// `m`-row columns of `extra` too (columns eliminated along with the block's, kept apart).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn householder_eliminate_with(
+    data: &mut [f64],
+    m: usize,
+    width: usize,
+    nc: usize,
+    perm: &mut Vec<usize>,
+    v: &mut Vec<f64>,
+    extra: &mut [f64],
+    cols: usize,
+) -> usize {
+    eliminate(data, m, width, nc, perm, v, |k, v, vnorm2| {
+        for j in 0..cols {
+            reflect(&mut extra[j * m + k..(j + 1) * m], v, vnorm2);
+        }
+    })
+}
+
 /// [`householder_eliminate_in`], handing each reflector to `keep(k, v[k..m], |v|²)` as it is
 /// applied.
 fn eliminate(

@@ -19,6 +19,7 @@
 mod householder;
 mod numeric;
 mod plan;
+mod rolling;
 
 pub use householder::{LeastSquares, least_squares};
 pub use numeric::RecoveryScratch;
@@ -167,9 +168,8 @@ pub struct ReductionPlan {
     motor_limits: Vec<f64>,
     /// Rolling data, in the order of the rolling coefficients.
     rolling: Vec<RollingData>,
-    /// Per rolling coefficient, the output index of the moment coefficients it enters and of
-    /// its wheel's moment constants (see [`ReductionPlan::relinearise_in`]).
-    rolling_outputs: Vec<Option<(usize, usize)>>,
+    /// Per rolling coefficient, where its torque enters (see [`ReductionPlan::relinearise_in`]).
+    rolling_sites: Vec<Option<rolling::RollingSite>>,
     tape: Tape,
     /// Number of model state variables; then rolling coefficients.
     n_state: usize,
@@ -244,6 +244,9 @@ pub struct ReducedSystem {
     /// Per chord group: its rows before elimination, kept for the recovery.
     group_blocks: Vec<GroupBlock>,
     coefficients: Vec<f64>,
+    /// The rolling images (see [`ReductionPlan::relinearise_in`]): per row, one value per
+    /// rolling coefficient; empty for a model without rolling resistance.
+    images: Vec<f64>,
 }
 
 /// Reusable buffers of the reduction ([`ReductionPlan::reduce_in`]): the tape's scratch, the
@@ -283,6 +286,9 @@ struct GroupBlock {
     /// Numerical rank of the chord columns and their pivot order.
     rank: usize,
     perm: Vec<usize>,
+    /// The rolling images of its rows, reflected with them: column-major, one column per
+    /// rolling coefficient (empty without rolling resistance).
+    images: Vec<f64>,
 }
 
 impl ReducedSystem {
@@ -300,6 +306,7 @@ impl ReducedSystem {
             acc_const: Vec::new(),
             group_blocks: Vec::new(),
             coefficients: Vec::new(),
+            images: Vec::new(),
         }
     }
 
@@ -457,91 +464,6 @@ impl ReductionPlan {
         let coefficients = &reduced.coefficients;
         quasistatic_model::kinematics::check_conditions(model, &coefficients[self.cond_out..])?;
         if let Some(bad) = coefficients.iter().position(|x| !x.is_finite()) {
-            return Err(self.degenerate(model, bad).into());
-        }
-        self.reduce_numeric(reduced, &mut ws.numeric);
-        ws.complete = true;
-        Ok(reduced)
-    }
-
-    /// [`ReductionPlan::reduce_in`] once more at the state `workspace` last reduced, with the
-    /// rolling torque about each wheel's axis affine in its normal force, `rho_i N_i + c_i`
-    /// (`offsets` the `c_i`, or empty for none): a rolling-resistance re-linearisation, secant
-    /// (`c = 0`, as [`ReductionPlan::reduce_with`]) or tangent. The torques enter the equations
-    /// linearly, as `-rho_i a_i` in the moment of wheel `i`'s normal force and `-c_i a_i` in its
-    /// known moment (`a_i` its axis), so the coefficients are updated in place and only the
-    /// numeric reduction runs again: no closure check, no tape. Anything else (another state or
-    /// plan, a reduction that ended in an error, a value that is not finite) takes the full
-    /// [`ReductionPlan::reduce_in`] first.
-    ///
-    /// ```
-    /// use quasistatic_model::examples::TWO_WHEELS;
-    /// use quasistatic_statics::{ReductionPlan, ReductionWorkspace};
-    /// let text = TWO_WHEELS.replace(
-    ///     "radius: \"r\",",
-    ///     "radius: \"r\", rolling: (contact_length: 0.02, wheel_modulus: 2e9, ground_modulus: 5e7),",
-    /// );
-    /// let model = quasistatic_model::load_str(&text, "two_wheels.ron")?;
-    /// let plan = ReductionPlan::new(&model);
-    /// let state = model.state(Some("slope"))?;
-    /// let mut workspace = ReductionWorkspace::default();
-    /// plan.reduce_in(&model, &state, &[0.0, 0.0], &mut workspace)?;
-    /// let again = plan.relinearise_in(&model, &state, &[0.01, 0.02], &[], &mut workspace)?.m();
-    /// let fresh = plan.reduce_with(&model, &state, &[0.01, 0.02])?.m();
-    /// assert_ne!(fresh, plan.reduce(&model, &state)?.m());
-    /// assert!(again.iter().zip(&fresh).all(|(a, b)| (a - b).abs() < 1e-14));
-    /// # Ok::<(), Box<dyn std::error::Error>>(())
-    /// ```
-    pub fn relinearise_in<'w>(
-        &self,
-        model: &Model,
-        state: &State,
-        rolling: &[f64],
-        offsets: &[f64],
-        workspace: &'w mut ReductionWorkspace,
-    ) -> Result<&'w ReducedSystem, StaticsError> {
-        if !offsets.is_empty() {
-            check_len("the rolling offsets", offsets.len(), self.n_rolling)?;
-        }
-        let offset = |r: usize| offsets.get(r).copied().unwrap_or(0.0);
-        let ws = &*workspace;
-        let n = self.n_state;
-        let same = ws.complete
-            && ws.fingerprint == Some(self.fingerprint)
-            && model.fingerprint() == self.fingerprint
-            && state.values.len() == n
-            && rolling.len() == self.n_rolling
-            && ws.input.len() == n + self.n_rolling
-            && ws.offsets.len() == self.n_rolling
-            && rolling.iter().chain(offsets).all(|r| r.is_finite())
-            && ws.input[..n]
-                .iter()
-                .zip(&state.values)
-                .all(|(a, b)| a.to_bits() == b.to_bits());
-        if !same {
-            self.reduce_in(model, state, rolling, workspace)?;
-        }
-        let ws = workspace;
-        let Some(reduced) = ws.reduced.as_mut() else {
-            return Err(StaticsError::Decomposition { rows: 0, cols: 0 });
-        };
-        ws.complete = false;
-        for (r, (&slots, &rho)) in self.rolling_outputs.iter().zip(rolling).enumerate() {
-            let slope = rho - ws.input[n + r];
-            let constant = offset(r) - ws.offsets[r];
-            ws.input[n + r] = rho;
-            ws.offsets[r] = offset(r);
-            let Some((entry, known)) = slots else {
-                continue;
-            };
-            let axis = self.joint_out + 12 * self.equations.rolling_symbols[r].0.0 + 6;
-            for k in 0..3 {
-                let a = reduced.coefficients[axis + k];
-                reduced.coefficients[entry + k] -= slope * a;
-                reduced.coefficients[known + k] -= constant * a;
-            }
-        }
-        if let Some(bad) = reduced.coefficients.iter().position(|x| !x.is_finite()) {
             return Err(self.degenerate(model, bad).into());
         }
         self.reduce_numeric(reduced, &mut ws.numeric);

@@ -2,7 +2,8 @@
 //! eliminations, the recovery of every internal force, and the per-part residuals.
 
 use super::householder::{
-    back_substitute, householder_eliminate_in, least_squares_in, normal_solve_small,
+    back_substitute, householder_eliminate_in, householder_eliminate_with, least_squares_in,
+    normal_solve_small,
 };
 use super::{GroupBlock, ReducedSystem, ReductionPlan, RowSpec, StaticsError, check_len};
 use nalgebra::Vector3;
@@ -33,6 +34,10 @@ pub struct RecoveryScratch {
 pub(super) struct NumericScratch {
     row: Vec<(usize, f64)>,
     v: Vec<f64>,
+    /// The rolling images of the rows before the loops' elimination.
+    pre_images: Vec<f64>,
+    /// Where each rolling image meets `M`'s entries (see `ReductionPlan::relinearise_in`).
+    pub(super) slots: Vec<usize>,
 }
 
 impl ReductionPlan {
@@ -90,7 +95,7 @@ impl ReductionPlan {
         Vector3::new(v[i], v[i + 1], v[i + 2])
     }
 
-    fn joint_frame(&self, v: &[f64], j: usize) -> (Vector3<f64>, [Vector3<f64>; 3]) {
+    pub(super) fn joint_frame(&self, v: &[f64], j: usize) -> (Vector3<f64>, [Vector3<f64>; 3]) {
         let i = self.joint_out + 12 * j;
         let g = |k: usize| Vector3::new(v[i + k], v[i + k + 1], v[i + k + 2]);
         (g(0), [g(3), g(6), g(9)])
@@ -171,6 +176,14 @@ impl ReductionPlan {
             }
         };
         let nu = self.interest;
+        let nr = self.n_rolling;
+        let rolling = self.has_rolling_sites();
+        if rolling {
+            self.pre_images(v, &mut ws.pre_images);
+        }
+        let pre = &ws.pre_images;
+        let images = &mut out.images;
+        images.clear();
         let entries = &mut out.entries;
         entries.clear();
         let row_start = &mut out.row_start;
@@ -183,6 +196,9 @@ impl ReductionPlan {
             entries.extend(ws.row.iter().copied().filter(|&(c, _)| c < nu));
             row_start.push(entries.len());
             r.push(-cst);
+            if rolling {
+                images.extend_from_slice(&pre[ri * nr..(ri + 1) * nr]);
+            }
         }
         let group_blocks = &mut out.group_blocks;
         group_blocks.truncate(self.groups.len());
@@ -198,6 +214,7 @@ impl ReductionPlan {
                     data: Vec::new(),
                     rank: 0,
                     perm: Vec::new(),
+                    images: Vec::new(),
                 });
             }
             let block = &mut group_blocks[g];
@@ -221,7 +238,21 @@ impl ReductionPlan {
                 }
                 data[(width - 1) * m + i] = cst;
             }
-            let rank = householder_eliminate_in(data, m, width, nc, &mut block.perm, &mut ws.v);
+            let rank = if rolling {
+                let columns = &mut block.images;
+                columns.clear();
+                columns.resize(m * nr, 0.0);
+                for (i, &ri) in group.rows.iter().enumerate() {
+                    for k in 0..nr {
+                        columns[k * m + i] = pre[ri * nr + k];
+                    }
+                }
+                let perm = &mut block.perm;
+                householder_eliminate_with(data, m, width, nc, perm, &mut ws.v, columns, nr)
+            } else {
+                block.images.clear();
+                householder_eliminate_in(data, m, width, nc, &mut block.perm, &mut ws.v)
+            };
             block.rank = rank;
             deficit += nc - rank;
             for i in rank..m {
@@ -234,6 +265,9 @@ impl ReductionPlan {
                 );
                 row_start.push(entries.len());
                 r.push(-data[(width - 1) * m + i]);
+                if rolling {
+                    images.extend((0..nr).map(|k| block.images[k * m + i]));
+                }
             }
         }
         out.rows = out.r.len();

@@ -57,7 +57,14 @@ impl ReductionPlan {
             part_constant[plan.part] = plan.constant;
         }
         let (motor_limits, rolling) = numbers(model, &equations);
-        let rolling_outputs = rolling_outputs(model, &equations, &block_ranges);
+        let rolling_sites = super::rolling::rolling_sites(
+            model,
+            &equations,
+            &block_ranges,
+            joint_out,
+            &parts,
+            &rows,
+        );
         ReductionPlan {
             model_name: model.name().to_string(),
             fingerprint: model.fingerprint(),
@@ -65,7 +72,7 @@ impl ReductionPlan {
             block_ranges,
             motor_limits,
             rolling,
-            rolling_outputs,
+            rolling_sites,
             tape,
             n_state: model.state_variables().len(),
             n_rolling,
@@ -146,34 +153,6 @@ fn numbers(model: &Model, equations: &Equations) -> (Vec<f64>, Vec<RollingData>)
         })
         .collect();
     (motor_limits, rolling)
-}
-
-/// Per rolling coefficient (in [`Equations::rolling_symbols`] order), the output index of the
-/// moment (`Mx`, then `My`, `Mz`) coefficients of its wheel's normal force, the one entry into
-/// which it enters, as `-rho a` with `a` the contact's wheel axis (see `Equations::new`), and
-/// of the moment constants of that wheel.
-fn rolling_outputs(
-    model: &Model,
-    equations: &Equations,
-    block_ranges: &[(usize, usize)],
-) -> Vec<Option<(usize, usize)>> {
-    equations
-        .rolling_symbols
-        .iter()
-        .map(|&(j, _)| {
-            let wheel = model.joints()[j.0].contact.as_ref()?.wheel;
-            let col = equations
-                .unknowns
-                .iter()
-                .position(|u| u.joint_id == j.0 && u.kind == UnknownKind::Normal)?;
-            let k = equations.blocks[wheel.0]
-                .entries
-                .iter()
-                .position(|(c, _)| *c == col)?;
-            let (start, end) = block_ranges[wheel.0];
-            Some((start + 6 * k + 3, end - 3))
-        })
-        .collect()
 }
 
 /// The tape's outputs: coefficients block by block, then centres of mass, joint frames and
