@@ -17,6 +17,7 @@
 //! # Ok::<(), quasistatic::Error>(())
 //! ```
 
+pub mod compile;
 #[cfg(feature = "families")]
 pub mod families;
 mod on_terrain;
@@ -31,6 +32,7 @@ pub use quasistatic_capability as capability;
 pub use quasistatic_import as import;
 pub use quasistatic_mobility as mobility;
 pub use quasistatic_model as model;
+pub use quasistatic_onboard as onboard;
 pub use quasistatic_optimize as optimize;
 pub use quasistatic_placement as placement;
 pub use quasistatic_statics as statics;

@@ -3,8 +3,11 @@
 //! commands share are groups of [`shared`], documented there once; the typed values and the
 //! parsers of numbers are in [`values`].
 
+pub mod onboard;
 pub mod shared;
 pub mod values;
+
+pub use onboard::{CompileArgs, ServeArgs};
 
 use crate::out::Out;
 use crate::{
@@ -75,32 +78,6 @@ impl OptimizeArgs {
             internal,
         } = self;
         optimize::optimize(&common, &chain, measure, internal, out)
-    }
-}
-
-/// The arguments of `quasistatic serve`.
-#[derive(Args, Debug)]
-pub struct ServeArgs {
-    /// The model file (RON).
-    pub model: PathBuf,
-    /// Overrides a model parameter, NAME=VALUE (repeatable): a design variant without editing
-    /// the file.
-    #[arg(long = "param", value_name = "NAME=VALUE")]
-    pub param: Vec<String>,
-    /// `--chain` (default `exact`: a certified optimum at every step).
-    #[command(flatten)]
-    pub chain: Chain,
-    /// The slip measure to minimise [default: paper, or the chain file's `measure`].
-    #[arg(long, value_enum)]
-    pub measure: Option<Measure>,
-}
-
-impl ServeArgs {
-    /// Runs the command.
-    pub(crate) fn run(self) -> Result<Exit> {
-        let p = crate::load_pipeline(&self.model, &self.param)?;
-        let chain = crate::optimize::load_chain(&self.chain.chain)?;
-        crate::serve::serve(&p, chain, self.measure)
     }
 }
 

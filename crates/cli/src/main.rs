@@ -15,6 +15,7 @@ mod out;
 mod plot;
 mod relax;
 mod serve;
+mod serve_compiled;
 mod space;
 mod sweep;
 mod table;
@@ -100,6 +101,10 @@ enum Command {
     /// line of torques, status, certificate and time per state on standard output, latency
     /// statistics on standard error at the end.
     Serve(args::ServeArgs),
+    /// A model compiled for the onboard allocator: one versioned, checksummed `.qsc` blob
+    /// (the compiled tapes, the reduction's maps, the torque problem, the limits) that
+    /// `quasistatic-onboard` loads into caller-provided memory and `serve ROVER.qsc` answers.
+    Compile(args::CompileArgs),
 }
 
 /// How a command ended: the process exit status.
@@ -178,6 +183,7 @@ fn run(command: Command, out: &mut Out) -> Result<Exit> {
         Command::Relax(a) => a.run(out),
         Command::Space(a) => a.run(out),
         Command::Serve(a) => a.run(),
+        Command::Compile(a) => a.run(out),
     }
 }
 

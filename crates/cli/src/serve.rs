@@ -23,16 +23,16 @@ use crate::{Exit, Measure};
 
 /// How many states were answered and how long each step took.
 #[derive(Debug, Default)]
-struct Latency {
-    micros: Vec<f64>,
-    solved: usize,
-    errors: usize,
+pub(crate) struct Latency {
+    pub(crate) micros: Vec<f64>,
+    pub(crate) solved: usize,
+    pub(crate) errors: usize,
 }
 
 impl Latency {
     /// The statistics line written at the end: count, outcomes and percentiles of the time per
     /// step (state, closure and chain; not the JSON).
-    fn summary(&mut self) -> String {
+    pub(crate) fn summary(&mut self) -> String {
         let n = self.micros.len();
         if n == 0 {
             return format!("served 0 states ({} lines refused)", self.errors);
@@ -65,18 +65,25 @@ pub fn serve(p: &Pipeline, mut chain: Chain, measure: Option<Measure>) -> Result
             continue;
         }
         let answer = answer(p, &chain, k + 1, &line, &mut latency);
-        let written = serde_json::to_writer(&mut out, &answer)
-            .map_err(io::Error::from)
-            .and_then(|()| out.write_all(b"\n"))
-            .and_then(|()| out.flush());
-        match written {
-            // The reader went away: the service ends, as a pipe's writer does.
-            Err(e) if e.kind() == ErrorKind::BrokenPipe => break,
-            r => r.into_diagnostic()?,
+        if !write_line(&mut out, &answer)? {
+            break;
         }
     }
     crate::out::error_line(format_args!("{}", latency.summary()));
     Ok(Exit::Success)
+}
+
+/// Writes `answer` as one flushed line; false when the reader went away (the service then
+/// ends, as a pipe's writer does).
+pub(crate) fn write_line(out: &mut impl Write, answer: &Value) -> Result<bool> {
+    let written = serde_json::to_writer(&mut *out, answer)
+        .map_err(io::Error::from)
+        .and_then(|()| out.write_all(b"\n"))
+        .and_then(|()| out.flush());
+    match written {
+        Err(e) if e.kind() == ErrorKind::BrokenPipe => Ok(false),
+        r => r.into_diagnostic().map(|()| true),
+    }
 }
 
 /// The answer to line `number`: the step's result, or what is wrong with the line.

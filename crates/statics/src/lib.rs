@@ -29,7 +29,7 @@ pub mod solution;
 
 pub use equations::{Equation, Equations, Unknown, UnknownKind};
 pub use reduction::{
-    LeastSquares, RecoveryScratch, ReducedSystem, ReductionPlan, ReductionWorkspace, RowOrigin,
-    StaticsError, least_squares,
+    GroupExport, LeastSquares, PartExport, PlanExport, RecoveryScratch, ReducedSystem,
+    ReductionPlan, ReductionWorkspace, RowExport, RowOrigin, StaticsError, least_squares,
 };
 pub use solution::{AffineForm, SolutionScratch, SolutionSpace};

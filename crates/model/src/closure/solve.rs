@@ -201,6 +201,13 @@ impl LoopGroup {
         out
     }
 
+    /// The group's compiled residuals as plain data (for a compiled rover): outputs are the
+    /// [`LoopGroup::equations`] residuals, then for each variable of
+    /// [`LoopGroup::variables`] its column of the Jacobian.
+    pub fn export_tape(&self) -> crate::expr::TapeExport {
+        self.tape.export()
+    }
+
     /// Largest closure residual at `values`, evaluated in `buffers`.
     pub fn residual(&self, values: &[f64], buffers: &mut ClosureScratch) -> f64 {
         let ClosureScratch { scratch, out } = buffers;

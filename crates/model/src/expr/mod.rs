@@ -31,6 +31,7 @@ mod parse;
 mod print;
 mod simplify;
 mod tape;
+pub use tape::{TapeExport, TapeOp};
 
 pub use fold::SHORT_SUM;
 pub use parse::{ExprError, MAX_NESTING, did_you_mean, parse};

@@ -164,6 +164,72 @@ impl Tape {
     }
 }
 
+/// One state-dependent instruction of an exported tape ([`Tape::export`]): the operation, the
+/// destination register and the operands' registers (unused ones 0; for `State`, the first
+/// operand is the state variable's index).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TapeOp {
+    /// `d = state[a]`.
+    State,
+    /// `d = -a`.
+    Neg,
+    /// `d = a + b`.
+    Add,
+    /// `d = a * b`.
+    Mul,
+    /// `d = a / b`.
+    Div,
+    /// `d = a ^ b`.
+    Pow,
+    /// `d = f(a)`.
+    Call(Func),
+    /// `d = atan2(a, b)`.
+    Atan2,
+}
+
+/// A tape as plain data, for a compiled rover (`quasistatic compile`): the registers'
+/// initial values (every parameter-only node folded), the per-state instructions and the
+/// output registers. Running the instructions in order over a copy of `init` and reading
+/// `outputs` is [`Tape::eval_into`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TapeExport {
+    /// Initial register values.
+    pub init: Vec<f64>,
+    /// `(operation, destination, a, b)`, in order.
+    pub instrs: Vec<(TapeOp, u32, u32, u32)>,
+    /// The register of each output.
+    pub outputs: Vec<u32>,
+}
+
+impl Tape {
+    /// The tape as plain data (see [`TapeExport`]).
+    pub fn export(&self) -> TapeExport {
+        let instrs = self
+            .instrs
+            .iter()
+            .filter_map(|ins| {
+                Some(match *ins {
+                    Instr::State(d, k) => (TapeOp::State, d, k, 0),
+                    // Parameters are folded into `init` (they live in `parameter_instrs`).
+                    Instr::Parameter(..) => return None,
+                    Instr::Neg(d, a) => (TapeOp::Neg, d, a, 0),
+                    Instr::Add(d, a, b) => (TapeOp::Add, d, a, b),
+                    Instr::Mul(d, a, b) => (TapeOp::Mul, d, a, b),
+                    Instr::Div(d, a, b) => (TapeOp::Div, d, a, b),
+                    Instr::Pow(d, a, b) => (TapeOp::Pow, d, a, b),
+                    Instr::Call(f, d, a) => (TapeOp::Call(f), d, a, 0),
+                    Instr::Atan2(d, a, b) => (TapeOp::Atan2, d, a, b),
+                })
+            })
+            .collect();
+        TapeExport {
+            init: self.init.clone(),
+            instrs,
+            outputs: self.outputs.to_vec(),
+        }
+    }
+}
+
 /// Runs `instrs` over the registers `scratch`, with the state variables' values `state` and the
 /// parameters' values from `parameter`.
 fn run(instrs: &[Instr], scratch: &mut [f64], state: &[f64], parameter: impl Fn(u32) -> f64) {

@@ -16,11 +16,13 @@
 //! the work is one tape evaluation, the merges and the small QRs: linear in the number of parts
 //! for rovers whose subtrees have bounded width.
 
+mod export;
 mod householder;
 mod numeric;
 mod plan;
 mod rolling;
 
+pub use export::{GroupExport, PartExport, PlanExport, RowExport};
 pub use householder::{LeastSquares, least_squares};
 pub use numeric::RecoveryScratch;
 

@@ -1,0 +1,145 @@
+//! `quasistatic compile` and `serve ROVER.qsc`: a compiled rover answers as the library
+//! does (the same certified optimum), refuses what does not apply to it, and the compiler
+//! refuses what the onboard allocator does not compute.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use quasistatic::Pipeline;
+use quasistatic::optimize::{Chain, ChainStatus};
+use serde_json::Value;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+
+fn model(name: &str) -> String {
+    format!("{}/../../models/{name}.ron", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(args: &[&str], input: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quasistatic"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    child.wait_with_output().unwrap()
+}
+
+/// A fresh directory for this test's files.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("qs-compile-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn a_compiled_rover_serves_the_certified_optimum_of_the_library() {
+    let dir = scratch("serve");
+    let qsc = dir.join("shrimp.qsc");
+    let qsc = qsc.to_str().unwrap();
+    let out = run(&["compile", &model("shrimp"), "-o", qsc], "");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("bytes of memory"));
+    // Not written over without --force.
+    let again = run(&["compile", &model("shrimp"), "-o", qsc], "");
+    assert!(!again.status.success());
+    let p = Pipeline::load(model("shrimp")).unwrap();
+    let slope = p.state(Some("slope10"), &[]).unwrap();
+    let values: Vec<String> = slope.values.iter().map(|v| format!("{v:e}")).collect();
+    let input = format!(
+        "{{\"id\": 1, \"values\": [{}]}}\n{{\"id\": 2, \"state\": {{\"pitch\": 0.05}}}}\nnot json\n{{\"from\": \"slope10\"}}\n{{\"state\": {{\"pich\": 1}}}}\n{{\"values\": [1, 2]}}\n",
+        values.join(", ")
+    );
+    let out = run(&["serve", qsc], &input);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let answers: Vec<Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(answers.len(), 6);
+    let desktop = p.optimize(&slope, &Chain::exact()).unwrap();
+    assert_eq!(desktop.status, ChainStatus::Solved);
+    let reference = desktop.reference.unwrap();
+    let a = &answers[0];
+    assert_eq!(a["id"], 1);
+    assert_eq!(a["status"], "optimal");
+    assert_eq!(a["certified"], true);
+    let (lower, upper) = (a["lower"].as_f64().unwrap(), a["upper"].as_f64().unwrap());
+    assert!(
+        upper <= reference.upper + 1e-12 && lower <= reference.upper,
+        "[{lower}, {upper}] against {reference:?}"
+    );
+    assert!(reference.lower <= upper);
+    for (name, t) in &desktop.torques {
+        let onboard = a["torques"][name].as_f64().unwrap();
+        assert!(
+            (onboard - t).abs() <= 1e-6 * (1.0 + t.abs()),
+            "{name}: {onboard} against {t}"
+        );
+    }
+    assert_eq!(answers[1]["status"], "optimal");
+    for (k, what) in [
+        (2, "not JSON"),
+        (3, "unknown field `from`"),
+        (4, "no state variable `pich`"),
+        (5, "`values` is an array of the 19"),
+    ] {
+        assert_eq!(answers[k]["line"], k + 1, "{}", answers[k]);
+        assert!(
+            answers[k]["error"].as_str().unwrap().contains(what),
+            "{}",
+            answers[k]
+        );
+    }
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("served 2 states (2 solved, 4 lines refused)"),
+        "{stderr}"
+    );
+    // What does not apply to a compiled rover.
+    let refused = run(&["serve", qsc, "--chain", "paper"], "");
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("do not apply to a compiled rover"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn compile_refuses_rolling_resistance_and_names_the_way_out() {
+    let dir = scratch("rolling");
+    let qsc = dir.join("rb.qsc");
+    let out = run(
+        &[
+            "compile",
+            &model("rocker_bogie"),
+            "-o",
+            qsc.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("rolling resistance")
+            && stderr.contains("remove the contacts' `rolling` data"),
+        "{stderr}"
+    );
+    assert!(!qsc.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

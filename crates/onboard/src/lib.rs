@@ -1,0 +1,325 @@
+//! The onboard torque allocator: `#![no_std]`, no heap, bounded time. It loads a compiled rover
+//! (a `.qsc` blob from `quasistatic compile`) into memory the caller provides, and at each
+//! control step takes the state (the model's state variables: attitude, joint and contact
+//! angles, the loops closed) and returns the wheel torques that minimise the largest slip
+//! ratio `|T_i| / N_i` within the motor limits with every wheel loaded, the contact forces,
+//! and a certificate: an interval `[lower, upper]` with the torques' ratio `upper` and a proof
+//! that no torques do better than `lower`.
+//!
+//! The arithmetic is the desktop library's (`quasistatic-statics`' numeric reduction and
+//! solution space, the same instructions on the same compiled tape); the optimiser is its own:
+//! Dinkelbach iterations on small level LPs, solved by a dense two-phase simplex with a pivot
+//! cap, so that every step's work is bounded by the blob's sizes (see [`allocate()`]).
+//!
+//! ```
+//! # fn main() -> Result<(), quasistatic_onboard::LoadError> {
+//! # let blob: &[u8] = &[];
+//! # if blob.is_empty() { return Ok(()); }
+//! use quasistatic_onboard::{Allocator, required_f64s};
+//! let mut memory = [0.0f64; 65536];
+//! assert!(required_f64s(blob)? <= memory.len());
+//! let mut allocator = Allocator::new(blob, &mut memory)?;
+//! let state = [0.0; 8];
+//! let (mut torques, mut normals) = ([0.0; 6], [0.0; 6]);
+//! let report = allocator.allocate(&state, &mut torques, &mut normals);
+//! assert!(report.certified);
+//! # Ok(()) }
+//! ```
+
+#![no_std]
+
+pub mod allocate;
+pub mod blob;
+pub mod layout;
+pub mod lp;
+pub mod reduce;
+pub mod space;
+pub mod tape;
+
+pub use blob::{Blob, LoadError};
+pub use layout::Sizes;
+
+/// What a step returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Status {
+    /// Optimal torques, certified: no torques reach a ratio below `lower`.
+    Optimal = 0,
+    /// Valid torques (within the limits, every wheel loaded), the best found, not certified.
+    Uncertified = 1,
+    /// No torques of this step: the last certified torques, returned as they were (the
+    /// contact forces are not this step's).
+    LastCertified = 2,
+    /// No torques within the limits keep every wheel loaded at `n_min` (a result: the rover
+    /// cannot hold this state); no torques.
+    Infeasible = 3,
+    /// The state's loops are not closed (its dependent angles do not follow from the others).
+    StateOpen = 4,
+    /// The state's geometry is degenerate (a wheel axis vertical, a value not finite).
+    Degenerate = 5,
+    /// No torques balance the rover in this state: not a static equilibrium.
+    NotEquilibrium = 6,
+    /// The state has the wrong number of values or a value that is not finite.
+    BadInput = 7,
+    /// The optimiser stopped without valid torques and no certified torques are kept.
+    Failed = 8,
+}
+
+/// The outcome of one step (the torques and forces are written into the caller's slices).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Report {
+    /// What happened.
+    pub status: Status,
+    /// True when `lower` is proven.
+    pub certified: bool,
+    /// The proven lower bound on the least slip ratio (0 when none).
+    pub lower: f64,
+    /// The returned torques' slip ratio.
+    pub upper: f64,
+    /// LPs solved.
+    pub lps: u32,
+}
+
+impl Report {
+    fn failed(status: Status) -> Report {
+        Report {
+            status,
+            certified: false,
+            lower: 0.0,
+            upper: f64::INFINITY,
+            lps: 0,
+        }
+    }
+}
+
+/// The working memory, carved from the caller's.
+pub struct Work<'m> {
+    regs: &'m mut [f64],
+    out: &'m mut [f64],
+    reduce: reduce::Buffers<'m>,
+    space: space::Space<'m>,
+    lp: lp::Lp<'m>,
+    zbest: &'m mut [f64],
+    last: &'m mut [f64],
+    loop_regs: &'m mut [f64],
+    loop_out: &'m mut [f64],
+}
+
+/// The lengths of the pieces of the working memory, in carving order.
+fn pieces(s: &Sizes) -> [usize; 29] {
+    let nu = s.interest;
+    let n = nu + 1;
+    [
+        s.regs,
+        s.outputs,
+        6 * s.slots,
+        6 * s.parts,
+        s.reduced * nu,
+        s.reduced,
+        s.block,
+        s.block_rows,
+        s.chords,
+        s.total,
+        s.reduced * (nu + 1),
+        nu,
+        nu,
+        nu,
+        nu,
+        nu * (nu + 1),
+        nu,
+        s.lp_rows * n,
+        s.lp_rows,
+        s.tableau,
+        n,
+        n,
+        n,
+        s.lp_rows,
+        nu,
+        s.motors,
+        s.loop_regs,
+        s.loop_outputs,
+        0,
+    ]
+}
+
+fn carve<'m>(s: &Sizes, memory: &'m mut [f64]) -> Work<'m> {
+    let mut rest = memory;
+    let mut next = |len: usize| -> &'m mut [f64] {
+        let (head, tail) = core::mem::take(&mut rest).split_at_mut(len);
+        rest = tail;
+        head
+    };
+    let p = pieces(s);
+    let regs = next(p[0]);
+    let out = next(p[1]);
+    let reduce = reduce::Buffers {
+        acc: next(p[2]),
+        acc_const: next(p[3]),
+        m: next(p[4]),
+        r: next(p[5]),
+        block: next(p[6]),
+        v: next(p[7]),
+        perm: next(p[8]),
+        row: next(p[9]),
+    };
+    let space = space::Space {
+        a: next(p[10]),
+        order: next(p[11]),
+        position: next(p[12]),
+        skipped: next(p[13]),
+        pivot: next(p[14]),
+        affine: next(p[15]),
+        free: next(p[16]),
+    };
+    let lp = lp::Lp {
+        a: next(p[17]),
+        b: next(p[18]),
+        t: next(p[19]),
+        basis: next(p[20]),
+        sign: next(p[21]),
+        x: next(p[22]),
+        y: next(p[23]),
+    };
+    Work {
+        regs,
+        out,
+        reduce,
+        space,
+        lp,
+        zbest: next(p[24]),
+        last: next(p[25]),
+        loop_regs: next(p[26]),
+        loop_out: next(p[27]),
+    }
+}
+
+/// The working memory a blob needs, in `f64` values (its bytes: 8 times as many).
+pub fn required_f64s(blob: &[u8]) -> Result<usize, LoadError> {
+    let b = Blob::parse(blob)?;
+    let s = layout::validate(&b)?;
+    Ok(pieces(&s).iter().sum())
+}
+
+/// A loaded allocator: the blob (borrowed, validated) and its working memory (the caller's).
+pub struct Allocator<'a> {
+    blob: Blob<'a>,
+    sizes: Sizes,
+    work: Work<'a>,
+    /// True once `work.last` holds certified torques.
+    has_last: bool,
+}
+
+impl<'a> Allocator<'a> {
+    /// Loads `blob` into `memory` (at least [`required_f64s`] values): checks its header,
+    /// checksum and every index it holds.
+    pub fn new(blob: &'a [u8], memory: &'a mut [f64]) -> Result<Allocator<'a>, LoadError> {
+        let b = Blob::parse(blob)?;
+        let sizes = layout::validate(&b)?;
+        let needed: usize = pieces(&sizes).iter().sum();
+        if memory.len() < needed {
+            return Err(LoadError::Memory {
+                needed,
+                given: memory.len(),
+            });
+        }
+        let work = carve(&sizes, memory);
+        allocate::init_registers(&b, work.regs, work.loop_regs);
+        Ok(Allocator {
+            blob: b,
+            sizes,
+            work,
+            has_last: false,
+        })
+    }
+
+    /// The state variables' default values (a closed state), as compiled.
+    pub fn default_state(&self, out: &mut [f64]) {
+        for (k, v) in out.iter_mut().enumerate().take(self.sizes.states) {
+            *v = self.blob.f(blob::Tag::Defaults, k);
+        }
+    }
+
+    /// The blob's sizes (state variables, motors, wheels).
+    pub fn sizes(&self) -> &Sizes {
+        &self.sizes
+    }
+
+    /// The blob's names, newline-separated: the model, then `state:` each state variable,
+    /// `motor:` each motor, `contact:` each contact.
+    pub fn names(&self) -> &'a [u8] {
+        self.blob.bytes_of(blob::Tag::Names)
+    }
+
+    /// One control step at `state` (the model's state variables, in its order): the torques
+    /// into `torques` (one per motor) and the normal forces into `normals` (one per wheel).
+    /// On every status but [`Status::Optimal`], [`Status::Uncertified`] and
+    /// [`Status::LastCertified`] the torques are zero.
+    pub fn allocate(&mut self, state: &[f64], torques: &mut [f64], normals: &mut [f64]) -> Report {
+        let report = allocate(&self.blob, &self.sizes, &mut self.work, state);
+        let s = &self.sizes;
+        let w = &mut self.work;
+        torques.iter_mut().for_each(|t| *t = 0.0);
+        normals.iter_mut().for_each(|n| *n = 0.0);
+        match report.status {
+            Status::Optimal | Status::Uncertified => {
+                allocate::write_out(&self.blob, s, w.space.affine, w.zbest, torques, normals);
+                if report.certified {
+                    let n = s.motors.min(torques.len());
+                    w.last[..n].copy_from_slice(&torques[..n]);
+                    self.has_last = true;
+                }
+                report
+            }
+            Status::Failed if self.has_last => {
+                let n = s.motors.min(torques.len());
+                torques[..n].copy_from_slice(&w.last[..n]);
+                Report {
+                    status: Status::LastCertified,
+                    ..report
+                }
+            }
+            _ => report,
+        }
+    }
+}
+
+/// One step (see [`Allocator::allocate`]); the answer's free unknowns in `w.zbest`.
+///
+/// Bounded work: one closure tape per loop group, one coefficient tape, the reduction, one
+/// Gauss-Jordan elimination, at most `1 + MAX_ITERATIONS` LPs of `lp_rows` rows, each
+/// capped at `50 (lp_rows + interest + 1)` pivots; no recursion, no allocation.
+pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64]) -> Report {
+    if state.len() != s.states || !state.iter().all(|x| x.is_finite()) {
+        return Report::failed(Status::BadInput);
+    }
+    if !allocate::closed(blob, state, w.loop_regs, w.loop_out) {
+        return Report::failed(Status::StateOpen);
+    }
+    if !allocate::coefficients(blob, s, state, w.regs, w.out) {
+        return Report::failed(Status::Degenerate);
+    }
+    let rows = reduce::reduce(blob, s, w.out, &mut w.reduce);
+    let nu = s.interest;
+    let found = space::solve(
+        w.reduce.m,
+        w.reduce.r,
+        rows,
+        nu,
+        |c| allocate::is_torque(blob, c),
+        &mut w.space,
+    );
+    if !found.consistent {
+        return Report::failed(Status::NotEquilibrium);
+    }
+    let d = found.dimension;
+    let mut report = allocate::optimise(blob, s, w, d);
+    if matches!(report.status, Status::Optimal | Status::Uncertified) {
+        // The point's unused coordinates are zero; then the last check before torques leave.
+        w.zbest[d..].fill(0.0);
+        if !allocate::valid(blob, s, w.space.affine, &w.zbest[..d]) {
+            report.status = Status::Failed;
+            report.certified = false;
+        }
+    }
+    report
+}

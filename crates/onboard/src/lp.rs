@@ -1,0 +1,252 @@
+//! A small dense LP, `min x[n-1]` subject to `A x <= b` (`x` free, `A` of `rows x n`), solved
+//! through its dual in standard form, `min b·y` subject to `Aᵀ y = -e_{n-1}`, `y >= 0`, by a
+//! two-phase tableau simplex: the dual's basic solution is the multiplier vector that
+//! certifies a bound, and the primal point is read from the tableau's artificial columns.
+//! Dantzig's rule, Bland's after a run of degenerate pivots (no cycling), and a pivot cap
+//! derived from the size: the time is bounded whatever the data. Hand-written because the
+//! allocator must run without a heap and in bounded time; clarabel (the desktop's backend)
+//! needs both.
+
+/// How an LP ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LpStatus {
+    /// Solved: `x`, `y` and the objective are set.
+    Optimal,
+    /// No `x` satisfies `A x <= b` (the dual is unbounded).
+    Infeasible,
+    /// The objective is unbounded below, or the dual could not be made feasible.
+    Unbounded,
+    /// The pivot cap was reached.
+    IterationLimit,
+}
+
+/// The LP's buffers.
+pub struct Lp<'m> {
+    /// `A`, row-major, and `b`.
+    pub a: &'m mut [f64],
+    /// `b`.
+    pub b: &'m mut [f64],
+    /// The tableau.
+    pub t: &'m mut [f64],
+    /// The basis (column indices as `f64`), and the row signs.
+    pub basis: &'m mut [f64],
+    /// Row signs of the dual's equalities.
+    pub sign: &'m mut [f64],
+    /// The primal point.
+    pub x: &'m mut [f64],
+    /// The dual multipliers, one per row of `A`.
+    pub y: &'m mut [f64],
+}
+
+const TOL: f64 = 1e-11;
+
+/// Pivots the tableau (`n + 1` rows of width `w`, the objective last) on `(r, c)`.
+fn pivot(t: &mut [f64], n: usize, w: usize, r: usize, c: usize) {
+    let inv = 1.0 / t[r * w + c];
+    for j in 0..w {
+        t[r * w + j] *= inv;
+    }
+    t[r * w + c] = 1.0;
+    for i in (0..=n).filter(|&i| i != r) {
+        let f = t[i * w + c];
+        if f != 0.0 {
+            for j in 0..w {
+                t[i * w + j] -= f * t[r * w + j];
+            }
+            t[i * w + c] = 0.0;
+        }
+    }
+}
+
+/// Runs simplex pivots on the objective row over columns `0..enter` until optimal; returns
+/// false on unboundedness, `None` at the cap.
+fn iterate(
+    t: &mut [f64],
+    basis: &mut [f64],
+    n: usize,
+    w: usize,
+    enter: usize,
+    cap: &mut usize,
+) -> Option<bool> {
+    let obj = n * w;
+    let mut degenerate = 0;
+    loop {
+        let bland = degenerate > 2 * n;
+        let mut col = None;
+        let mut best = -TOL;
+        for j in 0..enter {
+            let d = t[obj + j];
+            if d < best {
+                col = Some(j);
+                if bland {
+                    break;
+                }
+                best = d;
+            }
+        }
+        let Some(c) = col else { return Some(true) };
+        let mut row = None;
+        let mut ratio = f64::INFINITY;
+        for i in 0..n {
+            let a = t[i * w + c];
+            if a > TOL {
+                let q = t[i * w + w - 1] / a;
+                let better =
+                    q < ratio || (q == ratio && row.is_some_and(|r: usize| basis[i] < basis[r]));
+                if better {
+                    (ratio, row) = (q, Some(i));
+                }
+            }
+        }
+        let Some(r) = row else { return Some(false) };
+        if *cap == 0 {
+            return None;
+        }
+        *cap -= 1;
+        degenerate = if ratio <= TOL { degenerate + 1 } else { 0 };
+        pivot(t, n, w, r, c);
+        basis[r] = c as f64;
+    }
+}
+
+/// Solves the LP over the first `rows` rows of `lp.a` (`n` columns); with `warm`, starting
+/// from the basis the last optimal solve left in `lp.basis` (the same rows and columns, other
+/// numbers: a Dinkelbach step's next level), which usually needs no phase 1 and a pivot or two
+/// in phase 2 instead of a dozen. A start that is singular or not feasible here falls back to
+/// the cold start.
+pub fn solve(lp: &mut Lp, rows: usize, n: usize, warm: bool) -> LpStatus {
+    if warm && warm_start(lp, rows, n) {
+        return finish(lp, rows, n, 50 * (rows + n));
+    }
+    cold(lp, rows, n)
+}
+
+/// Writes the dual's equalities into the tableau with the artificial basis; the signs make
+/// the right-hand sides non-negative.
+fn setup(lp: &mut Lp, rows: usize, n: usize) {
+    let w = rows + n + 1;
+    let t = &mut lp.t[..(n + 1) * w];
+    t.fill(0.0);
+    for k in 0..n {
+        let f = if k == n - 1 { -1.0 } else { 0.0 };
+        let sign = if f < 0.0 { -1.0 } else { 1.0 };
+        lp.sign[k] = sign;
+        for j in 0..rows {
+            t[k * w + j] = sign * lp.a[j * n + k];
+        }
+        t[k * w + rows + k] = 1.0;
+        t[k * w + w - 1] = sign * f;
+    }
+}
+
+/// Pivots the previous basis (in `lp.basis`) into a fresh tableau; false when a column has no
+/// usable pivot or the basic solution is not feasible.
+fn warm_start(lp: &mut Lp, rows: usize, n: usize) -> bool {
+    let mut previous = [0usize; MAX_WARM];
+    if n > MAX_WARM {
+        return false;
+    }
+    for k in 0..n {
+        previous[k] = lp.basis[k] as usize;
+        if previous[k] >= rows {
+            return false;
+        }
+    }
+    setup(lp, rows, n);
+    let w = rows + n + 1;
+    // Each row starts with its artificial; each previous column replaces one of them.
+    for k in 0..n {
+        lp.basis[k] = (rows + k) as f64;
+    }
+    for &c in &previous[..n] {
+        let mut best = (None, 1e-9);
+        for k in 0..n {
+            let v = libm::fabs(lp.t[k * w + c]);
+            if lp.basis[k] as usize >= rows && v > best.1 {
+                best = (Some(k), v);
+            }
+        }
+        let Some(r) = best.0 else { return false };
+        pivot(lp.t, n, w, r, c);
+        lp.basis[r] = c as f64;
+    }
+    (0..n).all(|k| lp.t[k * w + w - 1] >= -1e-12)
+}
+
+/// Largest LP width (variables) a warm start handles (its basis is copied to the stack).
+pub const MAX_WARM: usize = 64;
+
+/// The cold start: phase 1 on the artificials, then phase 2.
+fn cold(lp: &mut Lp, rows: usize, n: usize) -> LpStatus {
+    let w = rows + n + 1;
+    setup(lp, rows, n);
+    let t = &mut lp.t[..(n + 1) * w];
+    for k in 0..n {
+        lp.basis[k] = (rows + k) as f64;
+    }
+    // Phase 1: the artificials' sum.
+    let obj = n * w;
+    for k in 0..n {
+        for j in 0..rows {
+            t[obj + j] -= t[k * w + j];
+        }
+        t[obj + w - 1] -= t[k * w + w - 1];
+    }
+    let mut cap = 50 * (rows + n);
+    match iterate(t, lp.basis, n, w, rows, &mut cap) {
+        None => return LpStatus::IterationLimit,
+        Some(false) => return LpStatus::Unbounded,
+        Some(true) => {}
+    }
+    if t[obj + w - 1] < -1e-9 {
+        return LpStatus::Unbounded;
+    }
+    // Artificials left in the basis at zero: pivot them out where a row allows.
+    for k in 0..n {
+        if (lp.basis[k] as usize) < rows {
+            continue;
+        }
+        if let Some(c) = (0..rows).find(|&j| libm::fabs(t[k * w + j]) > 1e-9) {
+            pivot(t, n, w, k, c);
+            lp.basis[k] = c as f64;
+        }
+    }
+    finish(lp, rows, n, cap)
+}
+
+/// Phase 2 from a feasible basis of the tableau, and the solution.
+fn finish(lp: &mut Lp, rows: usize, n: usize, mut cap: usize) -> LpStatus {
+    let w = rows + n + 1;
+    let obj = n * w;
+    let t = &mut lp.t[..(n + 1) * w];
+    // Phase 2: the costs b.
+    for j in 0..w {
+        t[obj + j] = if j < rows { lp.b[j] } else { 0.0 };
+    }
+    for k in 0..n {
+        let bk = lp.basis[k] as usize;
+        let cost = if bk < rows { lp.b[bk] } else { 0.0 };
+        if cost != 0.0 {
+            for j in 0..w {
+                t[obj + j] -= cost * t[k * w + j];
+            }
+        }
+    }
+    match iterate(t, lp.basis, n, w, rows, &mut cap) {
+        None => return LpStatus::IterationLimit,
+        Some(false) => return LpStatus::Infeasible,
+        Some(true) => {}
+    }
+    lp.y[..rows].fill(0.0);
+    for k in 0..n {
+        let bk = lp.basis[k] as usize;
+        if bk < rows {
+            lp.y[bk] = t[k * w + w - 1].max(0.0);
+        }
+    }
+    // The primal point: the simplex multipliers, minus the artificials' reduced costs.
+    for k in 0..n {
+        lp.x[k] = -lp.sign[k] * t[obj + rows + k];
+    }
+    LpStatus::Optimal
+}

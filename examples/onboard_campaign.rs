@@ -1,0 +1,113 @@
+//! The onboard allocator over many random Shrimp states (issue 25's campaign): every step's
+//! status, the share certified, the time per step (p50, p99, p99.99, largest) and, on every
+//! hundredth state, the agreement with the desktop exact chain's certificate.
+//!
+//! `cargo run --release --example onboard_campaign -- [STATES] [MODEL]` (default 1,000,000
+//! states of `models/shrimp.ron`). The states are drawn and closed first (pitch and roll in
+//! ±0.3 rad, every independent joint and contact angle ±0.3 rad about its default); only the
+//! allocator's steps are timed.
+
+use quasistatic::Pipeline;
+use quasistatic::compile::{CompileSettings, compile};
+use quasistatic::optimize::{Chain, ChainStatus};
+use quasistatic_onboard::{Allocator, Status, required_f64s};
+use std::time::Instant;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let count: usize = args.next().map_or(Ok(1_000_000), |a| a.parse())?;
+    let path = args.next().unwrap_or_else(|| "models/shrimp.ron".into());
+    let p = Pipeline::load(&path)?;
+    let model = p.model();
+    let blob = compile(model, p.plan(), &CompileSettings::default())?;
+    let mut memory = vec![0.0; required_f64s(&blob)?];
+    let mut allocator = Allocator::new(&blob, &mut memory)?;
+    let (mut torques, mut normals) = (
+        vec![0.0; allocator.sizes().motors],
+        vec![0.0; allocator.sizes().wheels],
+    );
+    // A small deterministic generator (xorshift), so that runs are repeatable.
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let dependent: Vec<usize> = model.closure().dependent().collect();
+    let mut states = Vec::with_capacity(count);
+    while states.len() < count {
+        let mut s = model.default_state();
+        for k in 0..s.values.len() {
+            if !dependent.contains(&k) {
+                s.values[k] += 0.3 * uniform();
+            }
+        }
+        if model.close(&mut s).is_ok() {
+            states.push(s);
+        }
+    }
+    let mut micros = Vec::with_capacity(count);
+    let mut by_status = [0usize; 9];
+    let (mut certified, mut compared, mut agree) = (0, 0, 0);
+    let (mut lps, mut most_lps) = (0usize, 0u32);
+    let chain = Chain::exact();
+    for (k, s) in states.iter().enumerate() {
+        let t = Instant::now();
+        let r = allocator.allocate(&s.values, &mut torques, &mut normals);
+        micros.push(t.elapsed().as_secs_f64() * 1e6);
+        by_status[r.status as usize] += 1;
+        certified += usize::from(r.certified);
+        lps += r.lps as usize;
+        most_lps = most_lps.max(r.lps);
+        if k % 100 == 0 {
+            let desktop = p.optimize(s, &chain)?;
+            if desktop.status == ChainStatus::Solved
+                && let Some(c) = &desktop.reference
+            {
+                compared += 1;
+                let consistent = r.status == Status::Optimal
+                    && r.upper <= c.upper + 1e-9 * (1.0 + c.upper)
+                    && r.lower <= c.upper
+                    && c.lower <= r.upper;
+                agree += usize::from(consistent);
+            }
+        }
+    }
+    micros.sort_by(f64::total_cmp);
+    let at = |q: f64| micros[((q * count as f64).ceil() as usize).clamp(1, count) - 1];
+    let names = [
+        "optimal",
+        "uncertified",
+        "last_certified",
+        "infeasible",
+        "state_open",
+        "degenerate",
+        "not_equilibrium",
+        "bad_input",
+        "failed",
+    ];
+    println!("{count} states of {path}");
+    for (name, n) in names.iter().zip(by_status) {
+        if n > 0 {
+            println!("  {name}: {n}");
+        }
+    }
+    println!(
+        "  certified: {certified} ({:.4} %)",
+        100.0 * certified as f64 / count as f64
+    );
+    println!(
+        "  µs per step: p50 {:.1}, p99 {:.1}, p99.99 {:.1}, max {:.1}",
+        at(0.5),
+        at(0.99),
+        at(0.9999),
+        micros[count - 1]
+    );
+    println!(
+        "  LPs per step: mean {:.2}, most {most_lps}",
+        lps as f64 / count as f64
+    );
+    println!("  desktop exact chain on every 100th state: {agree} of {compared} consistent");
+    Ok(())
+}

@@ -1,0 +1,312 @@
+//! Compiling a rover for the onboard allocator (`quasistatic compile`): everything per model
+//! (the coefficient tape, the reduction's index maps, the closure's residual tapes, the
+//! torque problem's columns, the motor limits and `n_min`) into one `.qsc` blob for
+//! [`quasistatic_onboard::Allocator`].
+
+use quasistatic_model::Model;
+use quasistatic_model::expr::{Func, TapeExport, TapeOp};
+use quasistatic_onboard::blob::{NONE, Tag, write::Writer};
+use quasistatic_statics::{ReductionPlan, RowExport, UnknownKind};
+
+/// Why a model could not be compiled.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+#[non_exhaustive]
+pub enum CompileError {
+    /// The model uses something the onboard allocator does not compute.
+    #[error("model `{model}` has {what}, which the onboard allocator does not compute")]
+    #[diagnostic(help("{hint}"))]
+    Unsupported {
+        /// The model's name.
+        model: String,
+        /// What it uses.
+        what: String,
+        /// How to compile it anyway.
+        hint: String,
+    },
+    /// A setting is out of range.
+    #[error("{what} must be {expected}, got {value}")]
+    Setting {
+        /// The setting.
+        what: &'static str,
+        /// Its range.
+        expected: &'static str,
+        /// The value given.
+        value: f64,
+    },
+}
+
+/// The onboard allocator's settings, compiled into the blob.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompileSettings {
+    /// Least normal force of a valid solution, N (the desktop chain's `n_min`, default 0.01).
+    pub n_min: f64,
+    /// Relative gap of a certificate: the proven lower bound is the ratio times `1 - gap`
+    /// (widened up to 10,000 times where that fails). Default 1e-9.
+    pub gap: f64,
+    /// Bound on a free unknown that no motor limit bounds (default 1e6).
+    pub z_box: f64,
+}
+
+impl Default for CompileSettings {
+    fn default() -> Self {
+        CompileSettings {
+            n_min: 0.01,
+            gap: 1e-9,
+            z_box: 1e6,
+        }
+    }
+}
+
+fn op_code(op: TapeOp) -> u32 {
+    use quasistatic_onboard::tape::*;
+    match op {
+        TapeOp::State => STATE,
+        TapeOp::Neg => NEG,
+        TapeOp::Add => ADD,
+        TapeOp::Mul => MUL,
+        TapeOp::Div => DIV,
+        TapeOp::Pow => POW,
+        TapeOp::Atan2 => ATAN2,
+        TapeOp::Call(f) => {
+            CALL + match f {
+                Func::Sin => 0,
+                Func::Cos => 1,
+                Func::Tan => 2,
+                Func::Asin => 3,
+                Func::Acos => 4,
+                Func::Atan => 5,
+                Func::Sqrt => 6,
+                Func::Abs => 7,
+                Func::Exp => 8,
+                Func::Ln => 9,
+            }
+        }
+    }
+}
+
+fn code(tape: &TapeExport) -> Vec<u32> {
+    tape.instrs
+        .iter()
+        .flat_map(|&(op, d, a, b)| [op_code(op), d, a, b])
+        .collect()
+}
+
+fn u32s(v: impl IntoIterator<Item = usize>) -> Vec<u32> {
+    v.into_iter().map(|x| x as u32).collect()
+}
+
+/// The `.qsc` blob of `model` (whose plan is `plan`) with `settings`.
+///
+/// ```
+/// use quasistatic::compile::{CompileSettings, compile};
+/// let model = quasistatic::model::load_str(quasistatic::model::examples::TWO_WHEELS, "two_wheels.ron")?;
+/// let plan = quasistatic::statics::ReductionPlan::new(&model);
+/// let blob = compile(&model, &plan, &CompileSettings::default())?;
+/// assert!(quasistatic_onboard::required_f64s(&blob).is_ok());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn compile(
+    model: &Model,
+    plan: &ReductionPlan,
+    settings: &CompileSettings,
+) -> Result<Vec<u8>, CompileError> {
+    for (what, value, expected) in [
+        ("n_min", settings.n_min, "positive and finite"),
+        ("the certificate gap", settings.gap, "in (0, 1e-4]"),
+        (
+            "the box of free unknowns",
+            settings.z_box,
+            "positive and finite",
+        ),
+    ] {
+        let ok =
+            value > 0.0 && value.is_finite() && (what != "the certificate gap" || value <= 1e-4);
+        if !ok {
+            return Err(CompileError::Setting {
+                what,
+                expected,
+                value,
+            });
+        }
+    }
+    plan.check_model(model)
+        .map_err(|e| CompileError::Unsupported {
+            model: model.name().to_string(),
+            what: format!("a plan of another model ({e})"),
+            hint: "build the plan from this model".into(),
+        })?;
+    let e = plan.export();
+    if e.n_rolling > 0 {
+        return Err(CompileError::Unsupported {
+            model: model.name().to_string(),
+            what: "rolling resistance on its contacts".into(),
+            hint: "remove the contacts' `rolling` data to compile it (the onboard allocator computes without rolling resistance)".into(),
+        });
+    }
+    let unknowns = &plan.equations().unknowns()[..e.interest];
+    let mut w = Writer::new();
+    w.u32s(
+        Tag::Meta,
+        &u32s([
+            e.n_state,
+            e.n_rolling,
+            e.interest,
+            e.total,
+            e.com_out,
+            e.joint_out,
+            e.cond_out,
+        ]),
+    );
+    w.f64s(
+        Tag::Reals,
+        &[
+            settings.n_min,
+            quasistatic_model::closure::CLOSURE_TOLERANCE,
+            quasistatic_model::kinematics::DEGENERACY_LIMIT,
+            settings.z_box,
+            settings.gap,
+        ],
+    );
+    w.f64s(Tag::TapeInit, &e.tape.init);
+    w.u32s(Tag::TapeCode, &code(&e.tape));
+    w.u32s(Tag::TapeOut, &e.tape.outputs);
+    // Parts and their pools.
+    let (mut parts, mut columns, mut own, mut children, mut maps, mut skip, mut kept) =
+        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    for p in &e.parts {
+        let start = |v: &Vec<u32>| v.len() as u32;
+        let head = [
+            p.part as u32,
+            p.constant as u32,
+            p.joint.map_or(NONE, |j| j as u32),
+            start(&columns),
+            p.columns.len() as u32,
+            start(&own),
+            2 * p.own.len() as u32,
+            start(&children),
+            2 * p.children.len() as u32,
+            start(&skip),
+            p.skip.len() as u32,
+            start(&kept),
+            p.kept.len() as u32,
+        ];
+        parts.extend_from_slice(&head);
+        columns.extend(u32s(p.columns.iter().copied()));
+        own.extend(p.own.iter().flat_map(|&(o, s)| [o as u32, s as u32]));
+        for (child, map) in &p.children {
+            children.extend([*child as u32, maps.len() as u32]);
+            maps.extend(map.iter().map(|s| s.map_or(NONE, |s| s as u32)));
+        }
+        skip.extend(u32s(p.skip.iter().copied()));
+        kept.extend(u32s(p.kept.iter().copied()));
+    }
+    for (t, v) in [
+        (Tag::Parts, &parts),
+        (Tag::Columns, &columns),
+        (Tag::Own, &own),
+        (Tag::Children, &children),
+        (Tag::Maps, &maps),
+        (Tag::Skip, &skip),
+        (Tag::Kept, &kept),
+    ] {
+        w.u32s(t, v);
+    }
+    w.u32s(Tag::AccOffset, &u32s(e.acc_offset.iter().copied()));
+    let rows: Vec<u32> = e
+        .rows
+        .iter()
+        .flat_map(|r| match *r {
+            RowExport::Joint { pos, joint, dof } => [0, pos as u32, joint as u32, dof as u32],
+            RowExport::Global { pos, k } => [1, pos as u32, k as u32, 0],
+        })
+        .collect();
+    w.u32s(Tag::Rows, &rows);
+    w.u32s(Tag::Plain, &u32s(e.plain_rows.iter().copied()));
+    let (mut groups, mut pool) = (vec![], vec![]);
+    for g in &e.groups {
+        for list in [&g.rows, &g.chords, &g.ucols] {
+            groups.extend([pool.len() as u32, list.len() as u32]);
+            pool.extend(u32s(list.iter().copied()));
+        }
+    }
+    w.u32s(Tag::Groups, &groups);
+    w.u32s(Tag::GroupPool, &pool);
+    w.u32s(Tag::Active, &u32s(e.active.iter().copied()));
+    // The torque problem: wheels by their normal force's column, motors in column order.
+    w.u32s(
+        Tag::Torque,
+        &unknowns
+            .iter()
+            .map(|u| u32::from(u.kind == UnknownKind::Torque))
+            .collect::<Vec<_>>(),
+    );
+    let column = |joint: &str, kind: UnknownKind| {
+        unknowns
+            .iter()
+            .position(|u| u.joint == joint && u.kind == kind)
+            .map_or(NONE, |c| c as u32)
+    };
+    let mut wheels = vec![];
+    let mut contacts = vec![];
+    for u in unknowns.iter().filter(|u| u.kind == UnknownKind::Normal) {
+        wheels.extend([
+            column(&u.joint, UnknownKind::Normal),
+            column(&u.joint, UnknownKind::Tangential),
+            column(&u.joint, UnknownKind::Lateral),
+        ]);
+        contacts.push(u.joint.clone());
+    }
+    if wheels.chunks(3).any(|w| w[1] == NONE) {
+        return Err(CompileError::Unsupported {
+            model: model.name().to_string(),
+            what: "a contact without a tangential force".into(),
+            hint: "every contact needs its rolling direction constrained".into(),
+        });
+    }
+    w.u32s(Tag::Wheels, &wheels);
+    let motors: Vec<usize> = (0..e.interest)
+        .filter(|&c| unknowns[c].kind == UnknownKind::Torque)
+        .collect();
+    w.u32s(Tag::Motors, &u32s(motors.iter().copied()));
+    w.f64s(Tag::Limits, &e.motor_limits);
+    // The closure's residual tapes.
+    let (mut loops, mut init, mut lcode, mut lout) = (vec![], vec![], vec![], vec![]);
+    for g in &model.closure().groups {
+        let t = g.export_tape();
+        let c = code(&t);
+        loops.extend(u32s([
+            init.len(),
+            t.init.len(),
+            lcode.len(),
+            c.len(),
+            lout.len(),
+            t.outputs.len(),
+            g.equations,
+        ]));
+        init.extend_from_slice(&t.init);
+        lcode.extend(c);
+        lout.extend_from_slice(&t.outputs);
+    }
+    w.u32s(Tag::Loops, &loops);
+    w.f64s(Tag::LoopInit, &init);
+    w.u32s(Tag::LoopCode, &lcode);
+    w.u32s(Tag::LoopOut, &lout);
+    let mut names = model.name().to_string();
+    for v in model.state_variables() {
+        names.push_str(&format!("\nstate:{}", v.name));
+    }
+    for &c in &motors {
+        names.push_str(&format!("\nmotor:{}", unknowns[c].joint));
+    }
+    for c in &contacts {
+        names.push_str(&format!("\ncontact:{c}"));
+    }
+    w.bytes(Tag::Names, names.as_bytes());
+    // The defaults with their loops closed (as every other state the allocator takes).
+    let mut defaults = model.default_state();
+    if model.close(&mut defaults).is_err() {
+        defaults = model.default_state();
+    }
+    w.f64s(Tag::Defaults, &defaults.values);
+    Ok(w.finish())
+}

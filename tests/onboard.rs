@@ -1,0 +1,287 @@
+//! The onboard allocator (`quasistatic-onboard`, no_std) against the desktop library on the
+//! shipped models: the same reduced system, and a certified optimum that agrees with the
+//! desktop exact chain's certificate, over random closed states.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+use common::{Rng, load};
+use quasistatic::compile::{CompileSettings, compile};
+use quasistatic::model::{Model, State};
+use quasistatic::optimize::{Chain, ChainStatus};
+use quasistatic::statics::UnknownKind;
+use quasistatic_onboard::{Allocator, LoadError, Status, required_f64s};
+
+/// A shipped model without its rolling-resistance data (the onboard allocator has none).
+fn without_rolling(name: &str) -> quasistatic::Pipeline {
+    let mut spec = load(name).model().spec().clone();
+    for c in &mut spec.contacts {
+        c.rolling = None;
+    }
+    quasistatic::Pipeline::new(quasistatic::model::from_spec(&spec).unwrap())
+}
+
+fn random_state(model: &Model, rng: &mut Rng) -> Option<State> {
+    let mut state = model.default_state();
+    for var in model.state_variables() {
+        let base = state.values[model
+            .state_variables()
+            .iter()
+            .position(|v| v.name == var.name)
+            .unwrap()];
+        let range = match var.name.as_str() {
+            "pitch" | "roll" => 0.3,
+            _ => 0.3,
+        };
+        model
+            .set(&mut state, &var.name, base + rng.within(range))
+            .ok()?;
+    }
+    model.close(&mut state).ok()?;
+    Some(state)
+}
+
+/// The onboard torques checked by the desktop library: the unknowns of interest they fix
+/// (the free unknowns of the desktop's solution space are motor torques) carry the onboard
+/// normal forces, every internal force recovered balances every part, the limits and
+/// `n_min` hold, and the ratio is the one reported.
+fn verify(
+    pipeline: &quasistatic::Pipeline,
+    state: &State,
+    torques: &[f64],
+    normals: &[f64],
+    ratio: f64,
+) {
+    let plan = pipeline.plan();
+    let reduced = pipeline.reduce(state).unwrap();
+    let unknowns = &plan.equations().unknowns()[..plan.interest()];
+    let space = reduced.solution_space(unknowns).unwrap();
+    let motors: Vec<usize> = (0..unknowns.len())
+        .filter(|&c| unknowns[c].kind == UnknownKind::Torque)
+        .collect();
+    let z: Vec<f64> = space
+        .free
+        .iter()
+        .map(|c| {
+            torques[motors
+                .iter()
+                .position(|m| m == c)
+                .expect("free unknowns are torques")]
+        })
+        .collect();
+    let u = space.point(&z);
+    let scale = 1.0 + normals.iter().fold(0.0f64, |a, n| a.max(n.abs()));
+    let wheels: Vec<usize> = (0..unknowns.len())
+        .filter(|&c| unknowns[c].kind == UnknownKind::Normal)
+        .collect();
+    for (w, &c) in wheels.iter().enumerate() {
+        assert!(
+            (u[c] - normals[w]).abs() <= 1e-9 * scale,
+            "normal {w}: {} against {}",
+            u[c],
+            normals[w]
+        );
+        assert!(u[c] >= 0.01 * (1.0 - 1e-9), "normal {w} = {}", u[c]);
+    }
+    for (j, &c) in motors.iter().enumerate() {
+        assert!((u[c] - torques[j]).abs() <= 1e-9 * (1.0 + torques[j].abs()));
+        assert!(u[c].abs() <= plan.motor_limits()[j] * (1.0 + 1e-9));
+    }
+    let x = plan.recover(&reduced, &u).unwrap();
+    let residual = plan.max_relative_residual(&reduced, &x).unwrap();
+    assert!(residual < 1e-8, "per-part residual {residual:e}");
+    let worst = wheels
+        .iter()
+        .map(|&c| {
+            let t = unknowns
+                .iter()
+                .position(|v| v.joint == unknowns[c].joint && v.kind == UnknownKind::Tangential)
+                .unwrap();
+            u[t].abs() / u[c]
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        (worst - ratio).abs() <= 1e-9 * (1.0 + ratio),
+        "ratio {worst} against {ratio}"
+    );
+}
+
+#[test]
+fn the_onboard_allocator_certifies_the_desktop_optimum() {
+    let mut rng = Rng::new(2026);
+    for name in ["shrimp", "rocker_bogie", "three_wheels"] {
+        let pipeline = without_rolling(name);
+        let blob = compile(
+            pipeline.model(),
+            pipeline.plan(),
+            &CompileSettings::default(),
+        )
+        .unwrap();
+        let mut memory = vec![0.0; required_f64s(&blob).unwrap()];
+        let mut allocator = Allocator::new(&blob, &mut memory).unwrap();
+        let motors = allocator.sizes().motors;
+        let wheels = allocator.sizes().wheels;
+        let (mut torques, mut normals) = (vec![0.0; motors], vec![0.0; wheels]);
+        let chain = Chain::exact();
+        let (mut compared, mut certified) = (0, 0);
+        for trial in 0..200 {
+            let Some(state) = random_state(pipeline.model(), &mut rng) else {
+                continue;
+            };
+            let Ok(desktop) = pipeline.optimize(&state, &chain) else {
+                continue;
+            };
+            let onboard = allocator.allocate(&state.values, &mut torques, &mut normals);
+            if desktop.status != ChainStatus::Solved {
+                continue;
+            }
+            compared += 1;
+            let reference = desktop.reference.as_ref().unwrap();
+            assert!(
+                onboard.status == Status::Optimal || onboard.status == Status::Uncertified,
+                "{name} {trial}: {onboard:?}"
+            );
+            assert!(
+                onboard.upper <= reference.upper + 1e-9 * (1.0 + reference.upper),
+                "{name} {trial}: onboard {onboard:?} desktop {reference:?}"
+            );
+            verify(&pipeline, &state, &torques, &normals, onboard.upper);
+            if onboard.certified {
+                certified += 1;
+                assert!(
+                    onboard.lower <= reference.upper + 1e-12,
+                    "{name} {trial}: {onboard:?} {reference:?}"
+                );
+                assert!(
+                    reference.lower <= onboard.upper + 1e-12,
+                    "{name} {trial}: {onboard:?} {reference:?}"
+                );
+            }
+        }
+        eprintln!("{name}: {compared} compared, {certified} certified");
+        assert!(compared >= 50, "{name}: {compared}");
+        assert!(
+            certified * 100 >= compared * 99,
+            "{name}: {certified} of {compared}"
+        );
+    }
+}
+
+/// Bad input gets a status or a load error, never a panic or a guess.
+#[test]
+fn bad_states_and_blobs_are_refused_with_what_is_wrong() {
+    let pipeline = load("shrimp");
+    let blob = compile(
+        pipeline.model(),
+        pipeline.plan(),
+        &CompileSettings::default(),
+    )
+    .unwrap();
+    let needed = required_f64s(&blob).unwrap();
+    let mut small = vec![0.0; needed - 1];
+    assert_eq!(
+        Allocator::new(&blob, &mut small).err(),
+        Some(LoadError::Memory {
+            needed,
+            given: needed - 1
+        })
+    );
+    // A corrupted byte, a truncated file, another version, not a blob at all.
+    let mut bad = blob.clone();
+    let last = bad.len() - 9;
+    bad[last] ^= 1;
+    let mut memory = vec![0.0; needed];
+    assert_eq!(
+        Allocator::new(&bad, &mut memory).err(),
+        Some(LoadError::Checksum)
+    );
+    assert_eq!(
+        Allocator::new(&blob[..blob.len() - 8], &mut memory).err(),
+        Some(LoadError::Truncated)
+    );
+    let mut other = blob.clone();
+    other[4] = 9;
+    assert_eq!(
+        Allocator::new(&other, &mut memory).err(),
+        Some(LoadError::Version(9))
+    );
+    assert_eq!(
+        Allocator::new(b"{\"state\": 1}", &mut memory).err(),
+        Some(LoadError::NotABlob)
+    );
+    for e in [LoadError::Checksum, LoadError::Memory { needed, given: 1 }] {
+        assert!(
+            e.to_string().contains("qs_required_bytes")
+                || e.to_string().contains("compile it again"),
+            "{e}"
+        );
+    }
+    let mut allocator = Allocator::new(&blob, &mut memory).unwrap();
+    let (mut torques, mut normals) = ([0.0; 6], [0.0; 6]);
+    let state = pipeline.state(Some("slope10"), &[]).unwrap();
+    let good = allocator.allocate(&state.values, &mut torques, &mut normals);
+    assert_eq!(good.status, Status::Optimal);
+    assert!(good.certified);
+    let short = allocator.allocate(&state.values[1..], &mut torques, &mut normals);
+    assert_eq!(short.status, Status::BadInput);
+    assert!(torques.iter().all(|t| *t == 0.0));
+    let mut nan = state.values.clone();
+    nan[0] = f64::NAN;
+    assert_eq!(
+        allocator.allocate(&nan, &mut torques, &mut normals).status,
+        Status::BadInput
+    );
+    // A dependent loop angle moved by hand: the state is not closed.
+    let dependent = pipeline
+        .model()
+        .closure()
+        .dependent()
+        .next()
+        .expect("the Shrimp has loops");
+    let mut open = state.values.clone();
+    open[dependent] += 0.01;
+    assert_eq!(
+        allocator.allocate(&open, &mut torques, &mut normals).status,
+        Status::StateOpen
+    );
+    // The same state again: certified, the same torques.
+    let again = allocator.allocate(&state.values, &mut torques, &mut normals);
+    assert_eq!((again.status, again.upper), (good.status, good.upper));
+}
+
+/// Motor limits too small to hold the rover on a slope: infeasible is a result.
+#[test]
+fn limits_too_small_to_hold_the_rover_are_infeasible() {
+    let base = load("shrimp");
+    // The Shrimp's torque limit is its parameter `max_trq`.
+    let params = [("max_trq".to_string(), 1e-3)];
+    let pipeline = base.with_parameters(&params).unwrap();
+    let blob = compile(
+        pipeline.model(),
+        pipeline.plan(),
+        &CompileSettings::default(),
+    )
+    .unwrap();
+    let mut memory = vec![0.0; required_f64s(&blob).unwrap()];
+    let mut allocator = Allocator::new(&blob, &mut memory).unwrap();
+    let state = pipeline.state(Some("slope10"), &[]).unwrap();
+    let (mut torques, mut normals) = ([0.0; 6], [0.0; 6]);
+    let report = allocator.allocate(&state.values, &mut torques, &mut normals);
+    assert_eq!(report.status, Status::Infeasible);
+    assert!(!report.certified);
+    let desktop = pipeline.optimize(&state, &Chain::exact()).unwrap();
+    assert_ne!(desktop.status, ChainStatus::Solved);
+}
+
+/// A model the allocator does not compute is refused at compile time with the way out.
+#[test]
+fn rolling_resistance_is_refused_at_compile_time() {
+    let pipeline = load("rocker_bogie");
+    let err = compile(
+        pipeline.model(),
+        pipeline.plan(),
+        &CompileSettings::default(),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("rolling resistance"), "{err}");
+}
