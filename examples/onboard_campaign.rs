@@ -2,10 +2,12 @@
 //! status, the share certified, the time per step (p50, p99, p99.99, largest) and, on every
 //! hundredth state, the agreement with the desktop exact chain's certificate.
 //!
-//! `cargo run --release --example onboard_campaign -- [STATES] [MODEL]` (default 1,000,000
-//! states of `models/shrimp.ron`). The states are drawn and closed first (pitch and roll in
-//! ±0.3 rad, every independent joint and contact angle ±0.3 rad about its default); only the
-//! allocator's steps are timed.
+//! `cargo run --release --example onboard_campaign -- [STATES] [MODEL] [random|path]`
+//! (default 1,000,000 random states of `models/shrimp.ron`). The states are drawn and closed
+//! first (pitch and roll in ±0.3 rad, every independent joint and contact angle ±0.3 rad about
+//! its default; `path`: the same range swept slowly, each variable a sine of its own period of
+//! a few thousand steps, as a control loop sees them, each step starting from the last
+//! answer); only the allocator's steps are timed.
 
 use quasistatic::Pipeline;
 use quasistatic::compile::{CompileSettings, compile};
@@ -17,6 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let count: usize = args.next().map_or(Ok(1_000_000), |a| a.parse())?;
     let path = args.next().unwrap_or_else(|| "models/shrimp.ron".into());
+    let sweep = args.next().is_some_and(|m| m == "path");
     let p = Pipeline::load(&path)?;
     let model = p.model();
     let blob = compile(model, p.plan(), &CompileSettings::default())?;
@@ -36,11 +39,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let dependent: Vec<usize> = model.closure().dependent().collect();
     let mut states = Vec::with_capacity(count);
+    let phases: Vec<(f64, f64)> = (0..model.state_variables().len())
+        .map(|_| {
+            (
+                2000.0 + 1000.0 * uniform(),
+                std::f64::consts::PI * uniform(),
+            )
+        })
+        .collect();
+    let mut step = 0usize;
     while states.len() < count {
         let mut s = model.default_state();
+        step += 1;
         for k in 0..s.values.len() {
             if !dependent.contains(&k) {
-                s.values[k] += 0.3 * uniform();
+                s.values[k] += if sweep {
+                    let (period, phase) = phases[k];
+                    0.3 * (step as f64 * std::f64::consts::TAU / period + phase).sin()
+                } else {
+                    0.3 * uniform()
+                };
             }
         }
         if model.close(&mut s).is_ok() {
@@ -87,7 +105,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "bad_input",
         "failed",
     ];
-    println!("{count} states of {path}");
+    let kind = if sweep {
+        "states along a path"
+    } else {
+        "random states"
+    };
+    println!("{count} {kind} of {path}");
     for (name, n) in names.iter().zip(by_status) {
         if n > 0 {
             println!("  {name}: {n}");

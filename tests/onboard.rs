@@ -41,13 +41,14 @@ fn random_state(model: &Model, rng: &mut Rng) -> Option<State> {
     Some(state)
 }
 
-/// The onboard torques checked by the desktop library: the unknowns of interest they fix
-/// (the free unknowns of the desktop's solution space are motor torques) carry the onboard
-/// normal forces, every internal force recovered balances every part, the limits and
-/// `n_min` hold, and the ratio is the one reported.
+/// The onboard answer checked by the desktop library: its unknowns of interest satisfy the
+/// desktop's `M U = R`, every internal force recovered from them balances every part, they
+/// carry the reported torques and normal forces, within the limits and `n_min`, and their
+/// ratio is the one reported.
 fn verify(
     pipeline: &quasistatic::Pipeline,
     state: &State,
+    allocator: &Allocator,
     torques: &[f64],
     normals: &[f64],
     ratio: f64,
@@ -55,44 +56,33 @@ fn verify(
     let plan = pipeline.plan();
     let reduced = pipeline.reduce(state).unwrap();
     let unknowns = &plan.equations().unknowns()[..plan.interest()];
-    let space = reduced.solution_space(unknowns).unwrap();
-    let motors: Vec<usize> = (0..unknowns.len())
-        .filter(|&c| unknowns[c].kind == UnknownKind::Torque)
-        .collect();
-    let z: Vec<f64> = space
-        .free
-        .iter()
-        .map(|c| {
-            torques[motors
-                .iter()
-                .position(|m| m == c)
-                .expect("free unknowns are torques")]
-        })
-        .collect();
-    let u = space.point(&z);
-    let scale = 1.0 + normals.iter().fold(0.0f64, |a, n| a.max(n.abs()));
-    let wheels: Vec<usize> = (0..unknowns.len())
-        .filter(|&c| unknowns[c].kind == UnknownKind::Normal)
-        .collect();
-    for (w, &c) in wheels.iter().enumerate() {
+    let mut u = vec![0.0; unknowns.len()];
+    allocator.unknowns(&mut u);
+    let scale = 1.0 + u.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    assert!(
+        reduced.residual(&u) <= 1e-9 * scale,
+        "|M U - R| = {:e}",
+        reduced.residual(&u)
+    );
+    let x = plan.recover(&reduced, &u).unwrap();
+    let residual = plan.max_relative_residual(&reduced, &x).unwrap();
+    assert!(residual < 1e-8, "per-part residual {residual:e}");
+    let of = |kind: UnknownKind| (0..unknowns.len()).filter(move |&c| unknowns[c].kind == kind);
+    for (w, c) in of(UnknownKind::Normal).enumerate() {
         assert!(
-            (u[c] - normals[w]).abs() <= 1e-9 * scale,
+            (u[c] - normals[w]).abs() <= 1e-12 * scale,
             "normal {w}: {} against {}",
             u[c],
             normals[w]
         );
         assert!(u[c] >= 0.01 * (1.0 - 1e-9), "normal {w} = {}", u[c]);
     }
-    for (j, &c) in motors.iter().enumerate() {
-        assert!((u[c] - torques[j]).abs() <= 1e-9 * (1.0 + torques[j].abs()));
+    for (j, c) in of(UnknownKind::Torque).enumerate() {
+        assert!((u[c] - torques[j]).abs() <= 1e-12 * scale);
         assert!(u[c].abs() <= plan.motor_limits()[j] * (1.0 + 1e-9));
     }
-    let x = plan.recover(&reduced, &u).unwrap();
-    let residual = plan.max_relative_residual(&reduced, &x).unwrap();
-    assert!(residual < 1e-8, "per-part residual {residual:e}");
-    let worst = wheels
-        .iter()
-        .map(|&c| {
+    let worst = of(UnknownKind::Normal)
+        .map(|c| {
             let t = unknowns
                 .iter()
                 .position(|v| v.joint == unknowns[c].joint && v.kind == UnknownKind::Tangential)
@@ -109,7 +99,21 @@ fn verify(
 #[test]
 fn the_onboard_allocator_certifies_the_desktop_optimum() {
     let mut rng = Rng::new(2026);
-    for name in ["shrimp", "rocker_bogie", "three_wheels"] {
+    let mut names = vec![
+        "shrimp".to_string(),
+        "shrimp_rigid".to_string(),
+        "rocker_bogie".to_string(),
+        "three_wheels".to_string(),
+    ];
+    let zoo = format!("{}/models/zoo", env!("CARGO_MANIFEST_DIR"));
+    let mut imported: Vec<String> = std::fs::read_dir(&zoo)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter_map(|f| f.strip_suffix(".ron").map(|n| format!("zoo/{n}")))
+        .collect();
+    imported.sort();
+    names.extend(imported);
+    for name in &names {
         let pipeline = without_rolling(name);
         let blob = compile(
             pipeline.model(),
@@ -145,7 +149,14 @@ fn the_onboard_allocator_certifies_the_desktop_optimum() {
                 onboard.upper <= reference.upper + 1e-9 * (1.0 + reference.upper),
                 "{name} {trial}: onboard {onboard:?} desktop {reference:?}"
             );
-            verify(&pipeline, &state, &torques, &normals, onboard.upper);
+            verify(
+                &pipeline,
+                &state,
+                &allocator,
+                &torques,
+                &normals,
+                onboard.upper,
+            );
             if onboard.certified {
                 certified += 1;
                 assert!(
@@ -284,4 +295,45 @@ fn rolling_resistance_is_refused_at_compile_time() {
     )
     .unwrap_err();
     assert!(err.to_string().contains("rolling resistance"), "{err}");
+}
+
+/// Along a path (consecutive states near each other, as in a control loop) each step starts
+/// from the last answer: it must reach the same certified optimum as a cold start.
+#[test]
+fn a_step_started_from_the_last_answer_reaches_the_cold_optimum() {
+    let pipeline = load("shrimp");
+    let model = pipeline.model();
+    let blob = compile(model, pipeline.plan(), &CompileSettings::default()).unwrap();
+    let needed = required_f64s(&blob).unwrap();
+    let (mut warm_memory, mut cold_memory) = (vec![0.0; needed], vec![0.0; needed]);
+    let mut warm = Allocator::new(&blob, &mut warm_memory).unwrap();
+    let dependent: Vec<usize> = model.closure().dependent().collect();
+    let (mut torques, mut normals) = ([0.0; 6], [0.0; 6]);
+    let mut lps = (0, 0);
+    for step in 0..300 {
+        let mut s = model.default_state();
+        for k in (0..s.values.len()).filter(|k| !dependent.contains(k)) {
+            s.values[k] += 0.12 * (step as f64 * 0.01 + k as f64).sin();
+        }
+        model.close(&mut s).unwrap();
+        let w = warm.allocate(&s.values, &mut torques, &mut normals);
+        let mut cold = Allocator::new(&blob, &mut cold_memory).unwrap();
+        let c = cold.allocate(&s.values, &mut torques, &mut normals);
+        assert_eq!(
+            (w.status, c.status),
+            (Status::Optimal, Status::Optimal),
+            "step {step}"
+        );
+        assert!(w.certified && c.certified);
+        assert!(
+            w.lower <= c.upper && c.lower <= w.upper,
+            "step {step}: {w:?} {c:?}"
+        );
+        assert!(
+            (w.upper - c.upper).abs() <= 1e-8 * c.upper.max(1e-12),
+            "step {step}: {w:?} {c:?}"
+        );
+        lps = (lps.0 + w.lps, lps.1 + c.lps);
+    }
+    assert!(lps.0 < lps.1, "warm {} LPs, cold {}", lps.0, lps.1);
 }

@@ -166,7 +166,11 @@ pub fn optimise(blob: &Blob, s: &Sizes, w: &mut Work, d: usize) -> Report {
     let mut report = Report::failed(Status::Failed);
     let gap = blob.f(Tag::Reals, Reals::Gap as usize);
     let Work {
-        space, lp, zbest, ..
+        space,
+        lp,
+        zbest,
+        start,
+        ..
     } = w;
     let (affine, free) = (&*space.affine, &*space.free);
     let mut level = Level {
@@ -174,14 +178,19 @@ pub fn optimise(blob: &Blob, s: &Sizes, w: &mut Work, d: usize) -> Report {
         weights_at: None,
         s_box: 1.0,
     };
-    let rows = level_lp(blob, s, affine, free, d, &level, lp);
-    report.lps += 1;
-    match lp::solve(lp, rows, d + 1, false) {
-        LpStatus::Optimal => {}
-        LpStatus::Infeasible => return Report::failed(Status::Infeasible),
-        _ => return report,
+    // The last step's answer, where it is still valid here, is the first point (and its LP
+    // basis the first basis); otherwise the LP at level 0 gives one.
+    let warm = *start == Some(d) && valid(blob, s, affine, &zbest[..d]);
+    if !warm {
+        let rows = level_lp(blob, s, affine, free, d, &level, lp);
+        report.lps += 1;
+        match lp::solve(lp, rows, d + 1, false) {
+            LpStatus::Optimal => {}
+            LpStatus::Infeasible => return Report::failed(Status::Infeasible),
+            _ => return report,
+        }
+        zbest[..d].copy_from_slice(&lp.x[..d]);
     }
-    zbest[..d].copy_from_slice(&lp.x[..d]);
     let mut upper = ratio(blob, s, affine, &zbest[..d]);
     if !upper.is_finite() {
         return report;

@@ -103,6 +103,12 @@ pub struct Work<'m> {
     last: &'m mut [f64],
     loop_regs: &'m mut [f64],
     loop_out: &'m mut [f64],
+    /// The last answered state.
+    previous: &'m mut [f64],
+    /// The dimension of the last step's answer, whose free unknowns `zbest` and last LP basis
+    /// the next step starts from when its state is within [`NEAR`] of the last one (a control
+    /// loop's states are); `None` after a step without an answer.
+    start: Option<usize>,
 }
 
 /// The lengths of the pieces of the working memory, in carving order.
@@ -138,7 +144,7 @@ fn pieces(s: &Sizes) -> [usize; 29] {
         s.motors,
         s.loop_regs,
         s.loop_outputs,
-        0,
+        s.states,
     ]
 }
 
@@ -190,6 +196,8 @@ fn carve<'m>(s: &Sizes, memory: &'m mut [f64]) -> Work<'m> {
         last: next(p[25]),
         loop_regs: next(p[26]),
         loop_out: next(p[27]),
+        previous: next(p[28]),
+        start: None,
     }
 }
 
@@ -239,6 +247,23 @@ impl<'a> Allocator<'a> {
         }
     }
 
+    /// The unknowns of interest (contact forces and motor torques, in the model's column
+    /// order; [`Sizes::interest`] of them) of the last step's answer; meaningful after a step
+    /// whose status is [`Status::Optimal`] or [`Status::Uncertified`].
+    pub fn unknowns(&self, out: &mut [f64]) {
+        let nu = self.sizes.interest;
+        let w = &self.work;
+        for (c, u) in out.iter_mut().enumerate().take(nu) {
+            let form = &w.space.affine[c * (nu + 1)..(c + 1) * (nu + 1)];
+            *u = form[0]
+                + form[1..]
+                    .iter()
+                    .zip(&*w.zbest)
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>();
+        }
+    }
+
     /// The blob's sizes (state variables, motors, wheels).
     pub fn sizes(&self) -> &Sizes {
         &self.sizes
@@ -283,6 +308,11 @@ impl<'a> Allocator<'a> {
     }
 }
 
+/// How far (in every state variable, rad or m) a state may be from the last answered one for
+/// the step to start from the last answer: a control loop's consecutive states are much
+/// nearer; unrelated states start afresh, which bounds their LP count as a first step's.
+pub const NEAR: f64 = 0.05;
+
 /// One step (see [`Allocator::allocate`]); the answer's free unknowns in `w.zbest`.
 ///
 /// Bounded work: one closure tape per loop group, one coefficient tape, the reduction, one
@@ -292,6 +322,7 @@ pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64]) -> Report {
     if state.len() != s.states || !state.iter().all(|x| x.is_finite()) {
         return Report::failed(Status::BadInput);
     }
+    // A refused state keeps the last answer as the next start; a reduced one replaces it.
     if !allocate::closed(blob, state, w.loop_regs, w.loop_out) {
         return Report::failed(Status::StateOpen);
     }
@@ -312,11 +343,22 @@ pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64]) -> Report {
         return Report::failed(Status::NotEquilibrium);
     }
     let d = found.dimension;
+    let near = state
+        .iter()
+        .zip(&*w.previous)
+        .all(|(a, b)| libm::fabs(a - b) <= NEAR);
+    if !near {
+        w.start = None;
+    }
     let mut report = allocate::optimise(blob, s, w, d);
+    w.start = None;
+    w.previous[..state.len()].copy_from_slice(state);
     if matches!(report.status, Status::Optimal | Status::Uncertified) {
         // The point's unused coordinates are zero; then the last check before torques leave.
         w.zbest[d..].fill(0.0);
-        if !allocate::valid(blob, s, w.space.affine, &w.zbest[..d]) {
+        if allocate::valid(blob, s, w.space.affine, &w.zbest[..d]) {
+            w.start = Some(d);
+        } else {
             report.status = Status::Failed;
             report.certified = false;
         }
