@@ -170,6 +170,15 @@ pub fn compile(
     w.f64s(Tag::TapeInit, &e.tape.init);
     w.u32s(Tag::TapeCode, &code(&e.tape));
     w.u32s(Tag::TapeOut, &e.tape.outputs);
+    write_plan(&mut w, &e);
+    let (motors, contacts) = write_problem(&mut w, model, unknowns, &e)?;
+    write_closure(&mut w, model);
+    write_names(&mut w, model, unknowns, &motors, &contacts);
+    Ok(w.finish())
+}
+
+/// The reduction's index maps: the parts and their pools, the rows, the loop groups.
+fn write_plan(w: &mut Writer, e: &quasistatic_statics::PlanExport) {
     // Parts and their pools.
     let (mut parts, mut columns, mut own, mut children, mut maps, mut skip, mut kept) =
         (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
@@ -232,6 +241,17 @@ pub fn compile(
     w.u32s(Tag::Groups, &groups);
     w.u32s(Tag::GroupPool, &pool);
     w.u32s(Tag::Active, &u32s(e.active.iter().copied()));
+}
+
+/// The torque problem: wheels by their normal force's column (its normal, tangential and
+/// lateral columns), motors in column order with their limits; the motor columns and the
+/// contacts' names.
+fn write_problem(
+    w: &mut Writer,
+    model: &Model,
+    unknowns: &[quasistatic_statics::Unknown],
+    e: &quasistatic_statics::PlanExport,
+) -> Result<(Vec<usize>, Vec<String>), CompileError> {
     // The torque problem: wheels by their normal force's column, motors in column order.
     w.u32s(
         Tag::Torque,
@@ -269,6 +289,11 @@ pub fn compile(
         .collect();
     w.u32s(Tag::Motors, &u32s(motors.iter().copied()));
     w.f64s(Tag::Limits, &e.motor_limits);
+    Ok((motors, contacts))
+}
+
+/// The closure's residual tapes, one after the other.
+fn write_closure(w: &mut Writer, model: &Model) {
     // The closure's residual tapes.
     let (mut loops, mut init, mut lcode, mut lout) = (vec![], vec![], vec![], vec![]);
     for g in &model.closure().groups {
@@ -291,14 +316,24 @@ pub fn compile(
     w.f64s(Tag::LoopInit, &init);
     w.u32s(Tag::LoopCode, &lcode);
     w.u32s(Tag::LoopOut, &lout);
+}
+
+/// The names (model, state variables, motors, contacts) and the closed default state.
+fn write_names(
+    w: &mut Writer,
+    model: &Model,
+    unknowns: &[quasistatic_statics::Unknown],
+    motors: &[usize],
+    contacts: &[String],
+) {
     let mut names = model.name().to_string();
     for v in model.state_variables() {
         names.push_str(&format!("\nstate:{}", v.name));
     }
-    for &c in &motors {
+    for &c in motors {
         names.push_str(&format!("\nmotor:{}", unknowns[c].joint));
     }
-    for c in &contacts {
+    for c in contacts {
         names.push_str(&format!("\ncontact:{c}"));
     }
     w.bytes(Tag::Names, names.as_bytes());
@@ -308,5 +343,4 @@ pub fn compile(
         defaults = model.default_state();
     }
     w.f64s(Tag::Defaults, &defaults.values);
-    Ok(w.finish())
 }

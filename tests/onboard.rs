@@ -12,6 +12,18 @@ use quasistatic::optimize::{Chain, ChainStatus};
 use quasistatic::statics::UnknownKind;
 use quasistatic_onboard::{Allocator, LoadError, Status, required_f64s};
 
+/// The compiled rover of `pipeline` and the working memory it needs, in values.
+fn compiled(pipeline: &quasistatic::Pipeline) -> (Vec<u8>, usize) {
+    let blob = compile(
+        pipeline.model(),
+        pipeline.plan(),
+        &CompileSettings::default(),
+    )
+    .unwrap();
+    let needed = required_f64s(&blob).unwrap();
+    (blob, needed)
+}
+
 /// A shipped model without its rolling-resistance data (the onboard allocator has none).
 fn without_rolling(name: &str) -> quasistatic::Pipeline {
     let mut spec = load(name).model().spec().clone();
@@ -182,13 +194,7 @@ fn the_onboard_allocator_certifies_the_desktop_optimum() {
 #[test]
 fn bad_states_and_blobs_are_refused_with_what_is_wrong() {
     let pipeline = load("shrimp");
-    let blob = compile(
-        pipeline.model(),
-        pipeline.plan(),
-        &CompileSettings::default(),
-    )
-    .unwrap();
-    let needed = required_f64s(&blob).unwrap();
+    let (blob, needed) = compiled(&pipeline);
     let mut small = vec![0.0; needed - 1];
     assert_eq!(
         Allocator::new(&blob, &mut small).err(),
@@ -336,4 +342,41 @@ fn a_step_started_from_the_last_answer_reaches_the_cold_optimum() {
         lps = (lps.0 + w.lps, lps.1 + c.lps);
     }
     assert!(lps.0 < lps.1, "warm {} LPs, cold {}", lps.0, lps.1);
+}
+
+/// A step whose LP budget runs out says so and returns valid torques, never better than the
+/// certified optimum.
+#[test]
+fn a_step_out_of_budget_returns_valid_uncertified_torques() {
+    let pipeline = load("shrimp");
+    let (blob, needed) = compiled(&pipeline);
+    let (mut tight_memory, mut full_memory) = (vec![0.0; needed], vec![0.0; needed]);
+    let mut tight = Allocator::new(&blob, &mut tight_memory).unwrap();
+    tight.set_lp_budget(2);
+    let mut full = Allocator::new(&blob, &mut full_memory).unwrap();
+    let (mut torques, mut normals) = ([0.0; 6], [0.0; 6]);
+    let mut rng = Rng::new(7);
+    let mut uncertified = 0;
+    for _ in 0..100 {
+        let Some(state) = random_state(pipeline.model(), &mut rng) else {
+            continue;
+        };
+        let best = full.allocate(&state.values, &mut torques, &mut normals);
+        let r = tight.allocate(&state.values, &mut torques, &mut normals);
+        assert!(r.lps <= 2, "{r:?}");
+        match r.status {
+            Status::Optimal => assert!(r.certified),
+            Status::Uncertified => {
+                uncertified += 1;
+                assert!(!r.certified);
+                verify(&pipeline, &state, &tight, &torques, &normals, r.upper);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(r.upper >= best.lower, "{r:?} against {best:?}");
+    }
+    assert!(
+        uncertified > 0,
+        "two LPs certify every state: the test does not test the budget"
+    );
 }

@@ -216,6 +216,19 @@ pub unsafe extern "C" fn qs_default_state(
     a.inner.default_state(out);
 }
 
+/// Limits the LPs a step may solve (at least 2; see `Allocator::set_lp_budget`): a step
+/// whose budget runs out returns the best valid torques found, `QS_UNCERTIFIED`.
+///
+/// # Safety
+/// `allocator` must come from `qs_allocator_init` or be null.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn qs_set_lp_budget(allocator: *mut QsAllocator, lps: u32) {
+    // SAFETY: a pointer from `qs_allocator_init`, or null.
+    if let Some(a) = unsafe { allocator.as_mut() } {
+        a.inner.set_lp_budget(lps);
+    }
+}
+
 /// One control step: the torques (one per motor, in the model's order) into `torques`, the
 /// normal forces (one per wheel) into `normals`, the outcome into `*result`; returns the
 /// status. Arrays shorter than the sizes (`qs_sizes`) get the first values.

@@ -152,6 +152,15 @@ struct QsSizes qs_sizes(const struct QsAllocator *allocator);
 void qs_default_state(const struct QsAllocator *allocator, double *state, size_t n_state);
 
 /*
+ Limits the LPs a step may solve (at least 2; see `Allocator::set_lp_budget`): a step
+ whose budget runs out returns the best valid torques found, `QS_UNCERTIFIED`.
+
+ # Safety
+ `allocator` must come from `qs_allocator_init` or be null.
+ */
+void qs_set_lp_budget(struct QsAllocator *allocator, uint32_t lps);
+
+/*
  One control step: the torques (one per motor, in the model's order) into `torques`, the
  normal forces (one per wheel) into `normals`, the outcome into `*result`; returns the
  status. Arrays shorter than the sizes (`qs_sizes`) get the first values.

@@ -162,7 +162,7 @@ fn proven_bound(
 
 /// The least slip ratio over the solution space in `w.affine` (dimension `d`), into
 /// `w.zbest`; the report's status, interval and LP count.
-pub fn optimise(blob: &Blob, s: &Sizes, w: &mut Work, d: usize) -> Report {
+pub fn optimise(blob: &Blob, s: &Sizes, w: &mut Work, d: usize, budget: u32) -> Report {
     let mut report = Report::failed(Status::Failed);
     let gap = blob.f(Tag::Reals, Reals::Gap as usize);
     let Work {
@@ -212,6 +212,10 @@ pub fn optimise(blob: &Blob, s: &Sizes, w: &mut Work, d: usize) -> Report {
     let s_box = 1.0 + 10.0 * upper;
     let mut widen = 1.0;
     for _ in 0..MAX_ITERATIONS {
+        // The step's LP budget spent: the best torques found, uncertified.
+        if report.lps >= budget {
+            break;
+        }
         let t = upper * (1.0 - gap * widen);
         let weights = &zbest[..d];
         level = Level {

@@ -215,6 +215,8 @@ pub struct Allocator<'a> {
     work: Work<'a>,
     /// True once `work.last` holds certified torques.
     has_last: bool,
+    /// LPs a step may solve (see [`Allocator::set_lp_budget`]).
+    budget: u32,
 }
 
 impl<'a> Allocator<'a> {
@@ -237,7 +239,16 @@ impl<'a> Allocator<'a> {
             sizes,
             work,
             has_last: false,
+            budget: DEFAULT_LP_BUDGET,
         })
+    }
+
+    /// Limits the LPs a step may solve to `lps` (at least 2: a first point and a
+    /// certificate; the default, [`DEFAULT_LP_BUDGET`], is the iteration cap): a step whose
+    /// budget runs out returns the best valid torques found as [`Status::Uncertified`]. An LP
+    /// of the Shrimp is about 60,000 instructions.
+    pub fn set_lp_budget(&mut self, lps: u32) {
+        self.budget = lps.max(2);
     }
 
     /// The state variables' default values (a closed state), as compiled.
@@ -280,7 +291,7 @@ impl<'a> Allocator<'a> {
     /// On every status but [`Status::Optimal`], [`Status::Uncertified`] and
     /// [`Status::LastCertified`] the torques are zero.
     pub fn allocate(&mut self, state: &[f64], torques: &mut [f64], normals: &mut [f64]) -> Report {
-        let report = allocate(&self.blob, &self.sizes, &mut self.work, state);
+        let report = allocate(&self.blob, &self.sizes, &mut self.work, state, self.budget);
         let s = &self.sizes;
         let w = &mut self.work;
         torques.iter_mut().for_each(|t| *t = 0.0);
@@ -308,6 +319,10 @@ impl<'a> Allocator<'a> {
     }
 }
 
+/// The LPs a step may solve unless [`Allocator::set_lp_budget`] says otherwise: a first
+/// point and every Dinkelbach step the iteration cap allows.
+pub const DEFAULT_LP_BUDGET: u32 = 1 + allocate::MAX_ITERATIONS as u32;
+
 /// How far (in every state variable, rad or m) a state may be from the last answered one for
 /// the step to start from the last answer: a control loop's consecutive states are much
 /// nearer; unrelated states start afresh, which bounds their LP count as a first step's.
@@ -318,7 +333,7 @@ pub const NEAR: f64 = 0.05;
 /// Bounded work: one closure tape per loop group, one coefficient tape, the reduction, one
 /// Gauss-Jordan elimination, at most `1 + MAX_ITERATIONS` LPs of `lp_rows` rows, each
 /// capped at `50 (lp_rows + interest + 1)` pivots; no recursion, no allocation.
-pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64]) -> Report {
+pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64], budget: u32) -> Report {
     if state.len() != s.states || !state.iter().all(|x| x.is_finite()) {
         return Report::failed(Status::BadInput);
     }
@@ -350,7 +365,7 @@ pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64]) -> Report {
     if !near {
         w.start = None;
     }
-    let mut report = allocate::optimise(blob, s, w, d);
+    let mut report = allocate::optimise(blob, s, w, d, budget);
     w.start = None;
     w.previous[..state.len()].copy_from_slice(state);
     if matches!(report.status, Status::Optimal | Status::Uncertified) {
