@@ -69,6 +69,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut by_status = [0usize; 9];
     let (mut certified, mut compared, mut agree) = (0, 0, 0);
     let (mut lps, mut most_lps) = (0usize, 0u32);
+    // Every state the allocator does not solve, against the desktop's verdict.
+    let (mut unsolved, mut desktop_unsolved) = (0, 0);
     let chain = Chain::exact();
     for (k, s) in states.iter().enumerate() {
         let t = Instant::now();
@@ -78,6 +80,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         certified += usize::from(r.certified);
         lps += r.lps as usize;
         most_lps = most_lps.max(r.lps);
+        if r.status != Status::Optimal {
+            unsolved += 1;
+            let desktop = p.optimize(s, &chain)?;
+            desktop_unsolved += usize::from(desktop.status != ChainStatus::Solved);
+            println!(
+                "  state {k}: {:?} (desktop: {:?}, ratio {:e})",
+                r.status, desktop.status, desktop.max_ratio
+            );
+        }
         if k % 100 == 0 {
             let desktop = p.optimize(s, &chain)?;
             if desktop.status == ChainStatus::Solved
@@ -132,5 +143,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         lps as f64 / count as f64
     );
     println!("  desktop exact chain on every 100th state: {agree} of {compared} consistent");
+    println!(
+        "  states not solved here: {unsolved}, of which the desktop does not solve {desktop_unsolved}"
+    );
     Ok(())
 }

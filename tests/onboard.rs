@@ -380,3 +380,82 @@ fn a_step_out_of_budget_returns_valid_uncertified_torques() {
         "two LPs certify every state: the test does not test the budget"
     );
 }
+
+/// A blob altered after compiling (its checksum made to match again, so that only the
+/// validation stands between the bytes and the step) is refused or runs: never a panic.
+#[test]
+fn altered_blobs_are_refused_or_run_but_never_panic() {
+    use quasistatic_onboard::blob::{HEADER_BYTES, checksum};
+    let pipeline = load("shrimp");
+    let (blob, _) = compiled(&pipeline);
+    let state = pipeline.state(Some("slope10"), &[]).unwrap();
+    let mut rng = Rng::new(99);
+    let (mut refused, mut ran) = (0, 0);
+    for trial in 0..400 {
+        let mut bad = blob.clone();
+        for _ in 0..1 + trial % 3 {
+            let at =
+                HEADER_BYTES + (rng.within(1.0).abs() * (bad.len() - HEADER_BYTES) as f64) as usize;
+            let at = at.min(bad.len() - 1);
+            bad[at] = match trial % 4 {
+                0 => 0xff,
+                1 => 0,
+                2 => bad[at].wrapping_add(1),
+                _ => bad[at] ^ 0x80,
+            };
+        }
+        let sum = checksum(&bad[HEADER_BYTES..]);
+        bad[16..24].copy_from_slice(&sum.to_le_bytes());
+        let outcome = std::panic::catch_unwind(|| {
+            let Ok(needed) = required_f64s(&bad) else {
+                return false;
+            };
+            let mut memory = vec![0.0; needed.min(1 << 24)];
+            let Ok(mut a) = Allocator::new(&bad, &mut memory) else {
+                return false;
+            };
+            let (mut torques, mut normals) =
+                (vec![0.0; a.sizes().motors], vec![0.0; a.sizes().wheels]);
+            let mut values = state.values.clone();
+            values.resize(a.sizes().states, 0.0);
+            a.allocate(&values, &mut torques, &mut normals);
+            true
+        });
+        match outcome {
+            Ok(false) => refused += 1,
+            Ok(true) => ran += 1,
+            Err(_) => panic!("trial {trial}: an altered blob panicked"),
+        }
+    }
+    assert!(refused > 0 && ran > 0, "{refused} refused, {ran} ran");
+}
+
+/// Found by the alteration test: a closure tape starting inside an instruction was checked
+/// from one boundary and run from another (an instruction code out of range). Refused now.
+#[test]
+fn a_closure_tape_starting_inside_an_instruction_is_refused() {
+    use quasistatic_onboard::blob::{HEADER_BYTES, Tag, checksum};
+    let pipeline = load("shrimp");
+    let (mut blob, needed) = compiled(&pipeline);
+    // Walk the sections to the closure's table and move its second tape's code start by one
+    // word.
+    let word = |b: &[u8], at: usize| u32::from_le_bytes(b[at..at + 4].try_into().unwrap()) as usize;
+    let mut at = HEADER_BYTES;
+    let loops = loop {
+        let (tag, width, count) = (word(&blob, at), word(&blob, at + 4), word(&blob, at + 8));
+        if tag == Tag::Loops as usize {
+            break at + 16;
+        }
+        at += 16 + (count * width).div_ceil(8) * 8;
+    };
+    let start = loops + 4 * (7 + 2);
+    let moved = (word(&blob, start) + 1) as u32;
+    blob[start..start + 4].copy_from_slice(&moved.to_le_bytes());
+    let sum = checksum(&blob[HEADER_BYTES..]);
+    blob[16..24].copy_from_slice(&sum.to_le_bytes());
+    let mut memory = vec![0.0; needed];
+    assert_eq!(
+        Allocator::new(&blob, &mut memory).err(),
+        Some(LoadError::Malformed(Tag::Loops))
+    );
+}

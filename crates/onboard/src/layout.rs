@@ -337,7 +337,10 @@ pub fn validate(blob: &Blob) -> Result<Sizes, LoadError> {
         let (o0, ol) = range(blob, Tag::Loops, 7 * g + 4, Tag::LoopOut)?;
         let equations = blob.ix(Tag::Loops, 7 * g + 6);
         within(
-            cl.is_multiple_of(4) && equations <= ol && i0 <= blob.len(Tag::LoopInit),
+            c0.is_multiple_of(4)
+                && cl.is_multiple_of(4)
+                && equations <= ol
+                && i0 <= blob.len(Tag::LoopInit),
             Tag::Loops,
         )?;
         check_tape(

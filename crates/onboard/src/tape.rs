@@ -79,7 +79,8 @@ pub fn run(blob: &Blob, code: Tag, c0: usize, count: usize, regs: &mut [f64], st
             DIV => regs[a] / regs[b],
             POW => libm::pow(regs[a], regs[b]),
             ATAN2 => libm::atan2(regs[a], regs[b]),
-            f => call(f - CALL, regs[a]),
+            // (Validated: a call; an unknown code reads NaN all the same.)
+            f => call(f.wrapping_sub(CALL), regs[a]),
         };
         regs[d] = v;
     }
