@@ -85,8 +85,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let desktop = p.optimize(s, &chain)?;
             desktop_unsolved += usize::from(desktop.status != ChainStatus::Solved);
             println!(
-                "  state {k}: {:?} (desktop: {:?}, ratio {:e})",
-                r.status, desktop.status, desktop.max_ratio
+                "  state {k}: {:?} (desktop: {:?}, ratio {:e}), values {:?}",
+                r.status, desktop.status, desktop.max_ratio, s.values
             );
         }
         if k % 100 == 0 {

@@ -459,3 +459,49 @@ fn a_closure_tape_starting_inside_an_instruction_is_refused() {
         Some(LoadError::Malformed(Tag::Loops))
     );
 }
+
+/// Found by the million-state campaign (state 970,875): a pivot of 1e-11 against entries of
+/// 1 in a degenerate vertex turned the first LP's tableau into a false ray, and a feasible
+/// state was called infeasible. Pivots are now relative to their column, and an infeasibility
+/// is reported only with a Farkas ray checked against the LP's data.
+#[test]
+fn a_degenerate_vertex_does_not_make_a_feasible_state_infeasible() {
+    let pipeline = load("shrimp");
+    let (blob, needed) = compiled(&pipeline);
+    let mut memory = vec![0.0; needed];
+    let mut allocator = Allocator::new(&blob, &mut memory).unwrap();
+    let values = vec![
+        0.19026583544387626,
+        0.2315164405292617,
+        -0.04546857544041909,
+        0.26645316518879414,
+        0.17169550278661824,
+        -0.05374450325767307,
+        -0.024949180699275153,
+        -0.26645316518885986,
+        0.2664531651888627,
+        0.2664531651887255,
+        -0.17169550278661805,
+        0.17169550278661835,
+        0.17169550278661835,
+        -0.22802322409418702,
+        -0.23170024776551928,
+        -0.04712170196325027,
+        -0.15925066037131108,
+        0.06176944400294939,
+        0.12259749850844393,
+    ];
+    let (mut torques, mut normals) = ([0.0; 6], [0.0; 6]);
+    let r = allocator.allocate(&values, &mut torques, &mut normals);
+    let mut state = pipeline.model().default_state();
+    state.values = values;
+    let desktop = pipeline.optimize(&state, &Chain::exact()).unwrap();
+    assert_eq!(desktop.status, ChainStatus::Solved);
+    assert_eq!(r.status, Status::Optimal, "{r:?}");
+    let reference = desktop.reference.unwrap();
+    assert!(
+        r.upper <= reference.upper + 1e-12 && reference.lower <= r.upper,
+        "{r:?} {reference:?}"
+    );
+    verify(&pipeline, &state, &allocator, &torques, &normals, r.upper);
+}

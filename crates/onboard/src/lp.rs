@@ -58,8 +58,22 @@ fn pivot(t: &mut [f64], n: usize, w: usize, r: usize, c: usize) {
     }
 }
 
-/// Runs simplex pivots on the objective row over columns `0..enter` until optimal; returns
-/// false on unboundedness, `None` at the cap.
+/// How a run of pivots ended.
+enum Run {
+    /// No entering column: optimal for the current objective row.
+    Optimal,
+    /// Column `c` enters without a leaving row: a ray.
+    Ray(usize),
+    /// The pivot cap.
+    Cap,
+}
+
+/// Pivots are taken above this fraction of the entering column's largest entry: a pivot of
+/// 1e-11 against entries of 1 (a degenerate vertex's rounding) once turned a feasible LP's
+/// tableau into a false ray.
+const RELATIVE_PIVOT: f64 = 1e-9;
+
+/// Runs simplex pivots on the objective row over columns `0..enter` until optimal.
 fn iterate(
     t: &mut [f64],
     basis: &mut [f64],
@@ -67,7 +81,7 @@ fn iterate(
     w: usize,
     enter: usize,
     cap: &mut usize,
-) -> Option<bool> {
+) -> Run {
     let obj = n * w;
     let mut degenerate = 0;
     loop {
@@ -84,29 +98,80 @@ fn iterate(
                 best = d;
             }
         }
-        let Some(c) = col else { return Some(true) };
-        let mut row = None;
+        let Some(c) = col else { return Run::Optimal };
+        let largest = (0..n).fold(0.0f64, |m, i| m.max(libm::fabs(t[i * w + c])));
+        let threshold = TOL.max(RELATIVE_PIVOT * largest);
+        // The least ratio, then among the rows within rounding of it the largest pivot (the
+        // most accurate), ties to the lowest basic index (Bland).
         let mut ratio = f64::INFINITY;
         for i in 0..n {
             let a = t[i * w + c];
-            if a > TOL {
-                let q = t[i * w + w - 1] / a;
-                let better =
-                    q < ratio || (q == ratio && row.is_some_and(|r: usize| basis[i] < basis[r]));
+            if a > threshold {
+                ratio = ratio.min(t[i * w + w - 1] / a);
+            }
+        }
+        if !ratio.is_finite() {
+            return Run::Ray(c);
+        }
+        let slack = 1e-12 * (1.0 + libm::fabs(ratio));
+        let mut row: Option<usize> = None;
+        for i in 0..n {
+            let a = t[i * w + c];
+            if a > threshold && t[i * w + w - 1] / a <= ratio + slack {
+                let better = match row {
+                    None => true,
+                    Some(r) => {
+                        let b = t[r * w + c];
+                        if bland { basis[i] < basis[r] } else { a > b }
+                    }
+                };
                 if better {
-                    (ratio, row) = (q, Some(i));
+                    row = Some(i);
                 }
             }
         }
-        let Some(r) = row else { return Some(false) };
+        let Some(r) = row else { return Run::Ray(c) };
         if *cap == 0 {
-            return None;
+            return Run::Cap;
         }
         *cap -= 1;
         degenerate = if ratio <= TOL { degenerate + 1 } else { 0 };
         pivot(t, n, w, r, c);
         basis[r] = c as f64;
     }
+}
+
+/// True when the ray of entering column `c` (with the basic columns' changes) is a Farkas
+/// certificate of the primal's infeasibility: `r >= 0`, `Aᵀ r = 0` and `b·r < 0`, checked
+/// against the LP's own data, so that a tableau spoiled by rounding is not believed.
+fn is_ray(lp: &Lp, rows: usize, n: usize, c: usize) -> bool {
+    let w = rows + n + 1;
+    let weight = |j: usize| -> f64 {
+        if j == c {
+            return 1.0;
+        }
+        (0..n)
+            .find(|&k| lp.basis[k] as usize == j)
+            .map_or(0.0, |k| -lp.t[k * w + c])
+    };
+    let (mut br, mut scale) = (0.0, 0.0f64);
+    for j in 0..rows {
+        let r = weight(j);
+        if r < -1e-12 {
+            return false;
+        }
+        br += lp.b[j] * r;
+        scale = scale.max(libm::fabs(r));
+    }
+    // An artificial in the ray would leave the equalities.
+    if (0..n).any(|k| lp.basis[k] as usize >= rows && libm::fabs(lp.t[k * w + c]) > 1e-12) {
+        return false;
+    }
+    let balanced = (0..n).all(|k| {
+        let s: f64 = (0..rows).map(|j| lp.a[j * n + k] * weight(j)).sum();
+        libm::fabs(s) <= 1e-9 * scale.max(1.0)
+    });
+    balanced && br < 0.0
 }
 
 /// Solves the LP over the first `rows` rows of `lp.a` (`n` columns); with `warm`, starting
@@ -194,9 +259,10 @@ fn cold(lp: &mut Lp, rows: usize, n: usize) -> LpStatus {
     }
     let mut cap = 50 * (rows + n);
     match iterate(t, lp.basis, n, w, rows, &mut cap) {
-        None => return LpStatus::IterationLimit,
-        Some(false) => return LpStatus::Unbounded,
-        Some(true) => {}
+        Run::Cap => return LpStatus::IterationLimit,
+        // Phase 1 is bounded below by 0: a ray here is rounding.
+        Run::Ray(_) => return LpStatus::IterationLimit,
+        Run::Optimal => {}
     }
     if t[obj + w - 1] < -1e-9 {
         return LpStatus::Unbounded;
@@ -233,10 +299,18 @@ fn finish(lp: &mut Lp, rows: usize, n: usize, mut cap: usize) -> LpStatus {
         }
     }
     match iterate(t, lp.basis, n, w, rows, &mut cap) {
-        None => return LpStatus::IterationLimit,
-        Some(false) => return LpStatus::Infeasible,
-        Some(true) => {}
+        Run::Cap => return LpStatus::IterationLimit,
+        // Infeasible only with its proof; a ray the data refutes is a numerical failure.
+        Run::Ray(c) => {
+            return if is_ray(lp, rows, n, c) {
+                LpStatus::Infeasible
+            } else {
+                LpStatus::IterationLimit
+            };
+        }
+        Run::Optimal => {}
     }
+    let t = &lp.t[..(n + 1) * w];
     lp.y[..rows].fill(0.0);
     for k in 0..n {
         let bk = lp.basis[k] as usize;
