@@ -26,7 +26,7 @@
 //! # Ok(()) }
 //! ```
 
-#![no_std]
+#![cfg_attr(not(test), no_std)]
 
 pub mod allocate;
 pub mod blob;

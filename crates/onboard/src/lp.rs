@@ -324,3 +324,77 @@ fn finish(lp: &mut Lp, rows: usize, n: usize, mut cap: usize) -> LpStatus {
     }
     LpStatus::Optimal
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Solves `min x[n-1]` s.t. `A x <= b` for small data, in fixed buffers.
+    fn run(
+        a: &[f64],
+        b: &[f64],
+        n: usize,
+        warm_from: Option<&[f64]>,
+    ) -> (LpStatus, [f64; 4], [f64; 8]) {
+        let rows = b.len();
+        let (mut am, mut bm) = ([0.0; 32], [0.0; 8]);
+        am[..a.len()].copy_from_slice(a);
+        bm[..rows].copy_from_slice(b);
+        let (mut t, mut basis, mut sign, mut x, mut y) =
+            ([0.0; 128], [0.0; 4], [0.0; 4], [0.0; 4], [0.0; 8]);
+        if let Some(start) = warm_from {
+            basis[..n].copy_from_slice(start);
+        }
+        let mut lp = Lp {
+            a: &mut am,
+            b: &mut bm,
+            t: &mut t,
+            basis: &mut basis,
+            sign: &mut sign,
+            x: &mut x,
+            y: &mut y,
+        };
+        let status = solve(&mut lp, rows, n, warm_from.is_some());
+        (status, x, y)
+    }
+
+    #[test]
+    fn the_least_largest_distance_is_found_with_its_proof() {
+        // min s subject to |x - 1| <= s and |x + 1| <= s: x = 0, s = 1.
+        let a = [1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0];
+        let b = [1.0, -1.0, -1.0, 1.0];
+        let (status, x, y) = run(&a, &b, 2, None);
+        assert_eq!(status, LpStatus::Optimal);
+        assert!((x[0]).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12, "{x:?}");
+        // The multipliers prove s >= 1: -b·y = 1 with Aᵀ y = -e_s.
+        let bound: f64 = -(0..4).map(|i| b[i] * y[i]).sum::<f64>();
+        assert!((bound - 1.0).abs() < 1e-12, "{bound}");
+        for k in 0..2 {
+            let s: f64 = (0..4).map(|i| a[i * 2 + k] * y[i]).sum();
+            assert!((s + if k == 1 { 1.0 } else { 0.0 }).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn an_empty_feasible_set_is_infeasible_with_a_checked_ray() {
+        // x <= -1 and x >= 1, and s >= -10.
+        let a = [1.0, 0.0, -1.0, 0.0, 0.0, -1.0];
+        let b = [-1.0, -1.0, 10.0];
+        assert_eq!(run(&a, &b, 2, None).0, LpStatus::Infeasible);
+    }
+
+    #[test]
+    fn a_warm_start_from_the_optimal_basis_gives_the_same_optimum() {
+        let a = [1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0];
+        let b = [1.0, -1.0, -1.0, 1.0];
+        let (_, cold, y) = run(&a, &b, 2, None);
+        // The basis of the cold solve: the rows with positive multipliers.
+        let basic: [f64; 2] = {
+            let mut k = (0..4).filter(|&i| y[i] > 0.0).map(|i| i as f64);
+            [k.next().unwrap_or(0.0), k.next().unwrap_or(1.0)]
+        };
+        let (status, warm, _) = run(&a, &b, 2, Some(&basic));
+        assert_eq!(status, LpStatus::Optimal);
+        assert!((warm[1] - cold[1]).abs() < 1e-12, "{warm:?} {cold:?}");
+    }
+}
