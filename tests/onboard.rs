@@ -87,7 +87,8 @@ fn verify(
             u[c],
             normals[w]
         );
-        assert!(u[c] >= 0.01 * (1.0 - 1e-9), "normal {w} = {}", u[c]);
+        // n_min to the LPs' accuracy, 1e-9 of the largest force (the allocator's own last check).
+        assert!(u[c] >= 0.01 - 1e-9 * scale, "normal {w} = {}", u[c]);
     }
     for (j, c) in of(UnknownKind::Torque).enumerate() {
         assert!((u[c] - torques[j]).abs() <= 1e-12 * scale);
@@ -504,4 +505,91 @@ fn a_degenerate_vertex_does_not_make_a_feasible_state_infeasible() {
         "{r:?} {reference:?}"
     );
     verify(&pipeline, &state, &allocator, &torques, &normals, r.upper);
+}
+
+/// Found by the ten-thousand-state campaigns on the other shipped models: on Perseverance a
+/// phase 1 ending in a reduced cost of rounding size with no pivot was taken for a failure
+/// (the step then uncertified); on the hyperstatic Shrimp a certified answer 1e-11 below
+/// `n_min` was refused by the last check (the step then failed). Both certified now.
+#[test]
+fn states_the_campaigns_found_are_certified() {
+    let cases: [(&str, Vec<f64>); 2] = [
+        (
+            "zoo/m2020",
+            vec![
+                -0.2519596435038217,
+                0.22828034999003552,
+                -0.1170459905993692,
+                0.2527848746869512,
+                0.20420301390026077,
+                -0.19096993329254966,
+                0.27835147969156204,
+                -0.25152871413458855,
+                -0.16083529855160253,
+                -0.1784990265449126,
+                -0.24714814688814846,
+                -0.21530444472311835,
+                -0.006402320213930346,
+                -0.15372951888989322,
+                0.14160020296008838,
+                0.11713714105958628,
+                -0.1930721049273508,
+                0.2969548726145485,
+                0.2086633114939919,
+                0.0937580587000227,
+                -0.13678111183253822,
+                0.09019155517641231,
+                -0.22362190797603052,
+                -0.2868546233029988,
+                0.26781849425694865,
+                0.11767758598719706,
+                -0.2845423934891095,
+                -0.015312844142234059,
+                0.22002904132120307,
+                0.015060183408695527,
+                -0.03998886609859176,
+                -0.056371856709737274,
+                -0.20698628237956868,
+                -0.22531352823787895,
+                0.0004826989255958924,
+                -0.02117092931953086,
+            ],
+        ),
+        (
+            "shrimp_rigid",
+            vec![
+                0.25167423614013834,
+                -0.05944108104954893,
+                -0.25941585606687856,
+                -0.26970554841039984,
+                -0.17423190661847016,
+                -0.0859801741148875,
+                -0.09043318965731563,
+                -0.16528339250273005,
+            ],
+        ),
+    ];
+    for (name, values) in cases {
+        let pipeline = load(name);
+        let (blob, needed) = compiled(&pipeline);
+        let mut memory = vec![0.0; needed];
+        let mut allocator = Allocator::new(&blob, &mut memory).unwrap();
+        let (mut torques, mut normals) = (
+            vec![0.0; allocator.sizes().motors],
+            vec![0.0; allocator.sizes().wheels],
+        );
+        let r = allocator.allocate(&values, &mut torques, &mut normals);
+        let mut state = pipeline.model().default_state();
+        state.values = values;
+        let desktop = pipeline.optimize(&state, &Chain::exact()).unwrap();
+        assert_eq!(desktop.status, ChainStatus::Solved, "{name}");
+        assert_eq!(r.status, Status::Optimal, "{name}: {r:?}");
+        let reference = desktop.reference.unwrap();
+        assert!(
+            r.upper <= reference.upper + 1e-9 * (1.0 + reference.upper)
+                && reference.lower <= r.upper,
+            "{name}: {r:?} {reference:?}"
+        );
+        verify(&pipeline, &state, &allocator, &torques, &normals, r.upper);
+    }
 }

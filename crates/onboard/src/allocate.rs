@@ -236,13 +236,18 @@ pub fn optimise(blob: &Blob, s: &Sizes, w: &mut Work, d: usize, budget: u32) -> 
             break;
         }
         let next = ratio(blob, s, affine, &lp.x[..d]);
+        // A step that gains less than the gap is rounding at the optimum, not progress: it is
+        // kept, and the level widens (so that such steps cannot spend the iterations).
+        let stalled = next >= upper * (1.0 - gap * widen);
         if next < upper {
             upper = next;
             zbest[..d].copy_from_slice(&lp.x[..d]);
-        } else if widen < 1e4 {
+        }
+        if stalled {
+            if widen >= 1e4 {
+                break;
+            }
             widen *= 100.0;
-        } else {
-            break;
         }
     }
     report.upper = upper;
@@ -250,14 +255,17 @@ pub fn optimise(blob: &Blob, s: &Sizes, w: &mut Work, d: usize, budget: u32) -> 
 }
 
 /// Checks that the unknowns of interest at `z` keep every wheel loaded and every motor within
-/// its limit (the last check before torques leave the allocator).
+/// its limit (the last check before torques leave the allocator), to the LPs' accuracy: 1e-9
+/// of the largest normal force (or of 1 N) below `n_min`, 1e-9 of the limit above it.
 pub fn valid(blob: &Blob, s: &Sizes, affine: &[f64], z: &[f64]) -> bool {
     let nu = s.interest;
     let n_min = blob.f(Tag::Reals, Reals::NMin as usize);
-    let loaded = (0..s.wheels).all(|i| at(affine, nu, wheel(blob, i).0, z) >= n_min * (1.0 - 1e-9));
+    let normal = |i: usize| at(affine, nu, wheel(blob, i).0, z);
+    let scale = (0..s.wheels).fold(1.0f64, |m, i| m.max(libm::fabs(normal(i))));
+    let loaded = (0..s.wheels).all(|i| normal(i) >= n_min - 1e-9 * scale);
     let limited = (0..s.motors).all(|j| {
         let limit = blob.f(Tag::Limits, j);
-        !(libm::fabs(at(affine, nu, blob.ix(Tag::Motors, j), z)) > limit * (1.0 + 1e-9) + 1e-12)
+        !(libm::fabs(at(affine, nu, blob.ix(Tag::Motors, j), z)) > limit + 1e-9 * limit.max(1.0))
     });
     loaded && limited
 }

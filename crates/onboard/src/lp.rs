@@ -100,15 +100,20 @@ fn iterate(
         }
         let Some(c) = col else { return Run::Optimal };
         let largest = (0..n).fold(0.0f64, |m, i| m.max(libm::fabs(t[i * w + c])));
-        let threshold = TOL.max(RELATIVE_PIVOT * largest);
         // The least ratio, then among the rows within rounding of it the largest pivot (the
-        // most accurate), ties to the lowest basic index (Bland).
-        let mut ratio = f64::INFINITY;
-        for i in 0..n {
-            let a = t[i * w + c];
-            if a > threshold {
-                ratio = ratio.min(t[i * w + w - 1] / a);
-            }
+        // most accurate), ties to the lowest basic index (Bland). Pivots relative to the
+        // column first; only where none is, any above the absolute tolerance.
+        let least = |threshold: f64| {
+            (0..n)
+                .filter(|&i| t[i * w + c] > threshold)
+                .map(|i| t[i * w + w - 1] / t[i * w + c])
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut threshold = TOL.max(RELATIVE_PIVOT * largest);
+        let mut ratio = least(threshold);
+        if !ratio.is_finite() {
+            threshold = TOL;
+            ratio = least(threshold);
         }
         if !ratio.is_finite() {
             return Run::Ray(c);
@@ -181,7 +186,11 @@ fn is_ray(lp: &Lp, rows: usize, n: usize, c: usize) -> bool {
 /// the cold start.
 pub fn solve(lp: &mut Lp, rows: usize, n: usize, warm: bool) -> LpStatus {
     if warm && warm_start(lp, rows, n) {
-        return finish(lp, rows, n, 50 * (rows + n));
+        let status = finish(lp, rows, n, 50 * (rows + n));
+        // A warm start that went wrong numerically is tried once more from scratch.
+        if status != LpStatus::IterationLimit {
+            return status;
+        }
     }
     cold(lp, rows, n)
 }
@@ -260,9 +269,9 @@ fn cold(lp: &mut Lp, rows: usize, n: usize) -> LpStatus {
     let mut cap = 50 * (rows + n);
     match iterate(t, lp.basis, n, w, rows, &mut cap) {
         Run::Cap => return LpStatus::IterationLimit,
-        // Phase 1 is bounded below by 0: a ray here is rounding.
-        Run::Ray(_) => return LpStatus::IterationLimit,
-        Run::Optimal => {}
+        // Phase 1 is bounded below by 0: a ray here is a reduced cost of rounding size with
+        // no pivot, the end of phase 1 (whose objective then says whether it succeeded).
+        Run::Ray(_) | Run::Optimal => {}
     }
     if t[obj + w - 1] < -1e-9 {
         return LpStatus::Unbounded;
