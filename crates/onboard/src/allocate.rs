@@ -121,8 +121,16 @@ fn level_lp(
         push(lp, &|k| fm[1 + k], 0.0, limit - fm[0]);
         push(lp, &|k| -fm[1 + k], 0.0, limit + fm[0]);
     }
+    // The box on the free unknowns, where a motor's limit rows (the same rows, for a free
+    // torque) do not already bound them.
+    let z_box = blob.f(Tag::Reals, Reals::ZBox as usize);
     for k in 0..d {
         let x = free_bound(blob, s, free, k);
+        let limited = x < z_box
+            && (0..s.motors).any(|j| blob.ix(Tag::Motors, j) == free[k] as usize);
+        if limited {
+            continue;
+        }
         push(lp, &|q| if q == k { 1.0 } else { 0.0 }, 0.0, x);
         push(lp, &|q| if q == k { -1.0 } else { 0.0 }, 0.0, x);
     }
