@@ -294,11 +294,19 @@ fn write_problem(
 
 /// The closure's residual tapes, one after the other.
 fn write_closure(w: &mut Writer, model: &Model) {
-    // The closure's residual tapes.
-    let (mut loops, mut init, mut lcode, mut lout) = (vec![], vec![], vec![], vec![]);
+    let (mut loops, mut init, mut lcode, mut lout, mut vars) =
+        (vec![], vec![], vec![], vec![], vec![]);
     for g in &model.closure().groups {
         let t = g.export_tape();
         let c = code(&t);
+        let (v0, d0) = (vars.len(), vars.len() + g.variables.len());
+        vars.extend(u32s(g.variables.iter().copied()));
+        // The dependent angles as places among the variables (their Jacobian columns).
+        vars.extend(u32s(
+            g.dependent
+                .iter()
+                .filter_map(|d| g.variables.iter().position(|v| v == d)),
+        ));
         loops.extend(u32s([
             init.len(),
             t.init.len(),
@@ -307,6 +315,10 @@ fn write_closure(w: &mut Writer, model: &Model) {
             lout.len(),
             t.outputs.len(),
             g.equations,
+            v0,
+            g.variables.len(),
+            d0,
+            vars.len() - d0,
         ]));
         init.extend_from_slice(&t.init);
         lcode.extend(c);
@@ -316,6 +328,7 @@ fn write_closure(w: &mut Writer, model: &Model) {
     w.f64s(Tag::LoopInit, &init);
     w.u32s(Tag::LoopCode, &lcode);
     w.u32s(Tag::LoopOut, &lout);
+    w.u32s(Tag::LoopVars, &vars);
 }
 
 /// The names (model, state variables, motors, contacts) and the closed default state.

@@ -419,6 +419,7 @@ fn altered_blobs_are_refused_or_run_but_never_panic() {
                 (vec![0.0; a.sizes().motors], vec![0.0; a.sizes().wheels]);
             let mut values = state.values.clone();
             values.resize(a.sizes().states, 0.0);
+            a.close(&mut values);
             a.allocate(&values, &mut torques, &mut normals);
             true
         });
@@ -449,7 +450,7 @@ fn a_closure_tape_starting_inside_an_instruction_is_refused() {
         }
         at += 16 + (count * width).div_ceil(8) * 8;
     };
-    let start = loops + 4 * (7 + 2);
+    let start = loops + 4 * (quasistatic_onboard::closure::LOOP_WORDS + 2);
     let moved = (word(&blob, start) + 1) as u32;
     blob[start..start + 4].copy_from_slice(&moved.to_le_bytes());
     let sum = checksum(&blob[HEADER_BYTES..]);
@@ -592,4 +593,50 @@ fn states_the_campaigns_found_are_certified() {
         );
         verify(&pipeline, &state, &allocator, &torques, &normals, r.upper);
     }
+}
+
+/// The allocator closes a state's loops from its independent angles as the desktop does: the
+/// dependent angles moved off and solved again land on the desktop's closed values.
+#[test]
+fn the_allocator_closes_loops_as_the_desktop_does() {
+    let pipeline = load("shrimp");
+    let model = pipeline.model();
+    let (blob, needed) = compiled(&pipeline);
+    let mut memory = vec![0.0; needed];
+    let mut allocator = Allocator::new(&blob, &mut memory).unwrap();
+    let dependent: Vec<usize> = model.closure().dependent().collect();
+    assert!(!dependent.is_empty());
+    let mut rng = Rng::new(31);
+    let mut closed = 0;
+    for _ in 0..100 {
+        let Some(state) = random_state(model, &mut rng) else {
+            continue;
+        };
+        let mut values = state.values.clone();
+        for &d in &dependent {
+            values[d] += rng.within(0.05);
+        }
+        let (mut torques, mut normals) = ([0.0; 6], [0.0; 6]);
+        assert_eq!(
+            allocator
+                .allocate(&values, &mut torques, &mut normals)
+                .status,
+            Status::StateOpen
+        );
+        assert!(allocator.close(&mut values));
+        for &d in &dependent {
+            assert!(
+                (values[d] - state.values[d]).abs() < 1e-9,
+                "{} against {}",
+                values[d],
+                state.values[d]
+            );
+        }
+        let r = allocator.allocate(&values, &mut torques, &mut normals);
+        assert!(r.certified, "{r:?}");
+        closed += 1;
+    }
+    assert!(closed > 50, "{closed}");
+    // Not a state: refused.
+    assert!(!allocator.close(&mut vec![f64::NAN; model.state_variables().len()]));
 }

@@ -1,8 +1,8 @@
 //! `serve ROVER.qsc`: the onboard allocator as a process. A line in is
 //! `{"state": {"VAR": value, ...}, "values": [...], "id": ...}`, every field optional: `values`
 //! gives every state variable in the model's order, `state` sets some of them by name (over
-//! `values`, or over the compiled defaults); the state must be closed (the allocator checks
-//! its loops, it does not close them). A line out is `{"id", "status", "certified", "lower",
+//! `values`, or over the compiled defaults); the loops are closed from the angles given, as
+//! the model file's `serve` does (`micros` includes it). A line out is `{"id", "status", "certified", "lower",
 //! "upper", "torques", "normals", "lps", "micros"}`, or `{"id", "line", "error"}` for a line
 //! that is not a state.
 
@@ -97,6 +97,8 @@ pub fn serve_compiled(path: &Path, blob: &[u8]) -> Result<Exit> {
             }
             Ok(id) => {
                 let t = Instant::now();
+                // The loops closed from the angles given (an open loop is then `state_open`).
+                allocator.close(&mut state);
                 let r = allocator.allocate(&state, &mut torques, &mut normals);
                 let micros = t.elapsed().as_secs_f64() * 1e6;
                 latency.micros.push(micros);

@@ -59,7 +59,7 @@ fn a_compiled_rover_serves_the_certified_optimum_of_the_library() {
     let slope = p.state(Some("slope10"), &[]).unwrap();
     let values: Vec<String> = slope.values.iter().map(|v| format!("{v:e}")).collect();
     let input = format!(
-        "{{\"id\": 1, \"values\": [{}]}}\n{{\"id\": 2, \"state\": {{\"pitch\": 0.05}}}}\nnot json\n{{\"from\": \"slope10\"}}\n{{\"state\": {{\"pich\": 1}}}}\n{{\"values\": [1, 2]}}\n",
+        "{{\"id\": 1, \"values\": [{}]}}\n{{\"id\": 2, \"state\": {{\"pitch\": 0.05, \"bogie_left\": 0.1}}}}\nnot json\n{{\"from\": \"slope10\"}}\n{{\"state\": {{\"pich\": 1}}}}\n{{\"values\": [1, 2]}}\n",
         values.join(", ")
     );
     let out = run(&["serve", qsc], &input);
@@ -94,7 +94,8 @@ fn a_compiled_rover_serves_the_certified_optimum_of_the_library() {
             "{name}: {onboard} against {t}"
         );
     }
-    assert_eq!(answers[1]["status"], "optimal");
+    // A bogie angle given alone: its loop is closed from it before the step.
+    assert_eq!(answers[1]["status"], "optimal", "{}", answers[1]);
     for (k, what) in [
         (2, "not JSON"),
         (3, "unknown field `from`"),

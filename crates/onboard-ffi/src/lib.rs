@@ -216,6 +216,28 @@ pub unsafe extern "C" fn qs_default_state(
     a.inner.default_state(out);
 }
 
+/// Closes the loops of `state` (`n_state` values, the model's state variables) in place:
+/// the dependent angles solved from the others; 1 when every loop closed, 0 otherwise (a dead
+/// point, angles out of reach, a null pointer), `state` then holding the best angles found.
+///
+/// # Safety
+/// `allocator` must come from `qs_allocator_init`; `state` must point to `n_state` readable
+/// and writable doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn qs_close(
+    allocator: *mut QsAllocator,
+    state: *mut f64,
+    n_state: usize,
+) -> u32 {
+    // SAFETY: as the caller guarantees.
+    let (Some(a), false) = (unsafe { allocator.as_mut() }, state.is_null()) else {
+        return 0;
+    };
+    // SAFETY: `n_state` readable and writable doubles at `state`.
+    let values = unsafe { core::slice::from_raw_parts_mut(state, n_state) };
+    u32::from(a.inner.close(values))
+}
+
 /// Limits the LPs a step may solve (at least 2; see `Allocator::set_lp_budget`): a step
 /// whose budget runs out returns the best valid torques found, `QS_UNCERTIFIED`.
 ///

@@ -152,6 +152,17 @@ struct QsSizes qs_sizes(const struct QsAllocator *allocator);
 void qs_default_state(const struct QsAllocator *allocator, double *state, size_t n_state);
 
 /*
+ Closes the loops of `state` (`n_state` values, the model's state variables) in place:
+ the dependent angles solved from the others; 1 when every loop closed, 0 otherwise (a dead
+ point, angles out of reach, a null pointer), `state` then holding the best angles found.
+
+ # Safety
+ `allocator` must come from `qs_allocator_init`; `state` must point to `n_state` readable
+ and writable doubles.
+ */
+uint32_t qs_close(struct QsAllocator *allocator, double *state, size_t n_state);
+
+/*
  Limits the LPs a step may solve (at least 2; see `Allocator::set_lp_budget`): a step
  whose budget runs out returns the best valid torques found, `QS_UNCERTIFIED`.
 

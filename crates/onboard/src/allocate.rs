@@ -126,8 +126,8 @@ fn level_lp(
     let z_box = blob.f(Tag::Reals, Reals::ZBox as usize);
     for k in 0..d {
         let x = free_bound(blob, s, free, k);
-        let limited = x < z_box
-            && (0..s.motors).any(|j| blob.ix(Tag::Motors, j) == free[k] as usize);
+        let limited =
+            x < z_box && (0..s.motors).any(|j| blob.ix(Tag::Motors, j) == free[k] as usize);
         if limited {
             continue;
         }
@@ -295,32 +295,17 @@ pub fn write_out(
     }
 }
 
-/// The closure check: every loop group's residuals within the blob's tolerance. Each group
-/// has its registers in `regs` (after the previous groups'), set up by [`init_registers`].
-pub fn closed(blob: &Blob, state: &[f64], regs: &mut [f64], out: &mut [f64]) -> bool {
-    let tol = blob.f(Tag::Reals, Reals::ClosureTolerance as usize);
-    let mut base = 0;
-    for g in 0..blob.len(Tag::Loops) / 7 {
-        let q = |k: usize| blob.ix(Tag::Loops, 7 * g + k);
-        let (il, c0, cl, o0, equations) = (q(1), q(2), q(3), q(4), q(6));
-        let regs = &mut regs[base..base + il];
-        base += il;
-        crate::tape::run(blob, Tag::LoopCode, c0, cl / 4, regs, state);
-        crate::tape::outputs(blob, Tag::LoopOut, o0, regs, &mut out[..equations]);
-        if !out[..equations].iter().all(|r| libm::fabs(*r) <= tol) {
-            return false;
-        }
-    }
-    true
-}
-
 /// Sets every tape's registers to their constants, once when the blob is loaded: the
 /// coefficient tape's in `regs`, the closure tapes' one after the other in `loop_regs`.
 pub fn init_registers(blob: &Blob, regs: &mut [f64], loop_regs: &mut [f64]) {
     crate::tape::init(blob, Tag::TapeInit, 0, regs);
     let mut base = 0;
-    for g in 0..blob.len(Tag::Loops) / 7 {
-        let (i0, il) = (blob.ix(Tag::Loops, 7 * g), blob.ix(Tag::Loops, 7 * g + 1));
+    let words = crate::closure::LOOP_WORDS;
+    for g in 0..blob.len(Tag::Loops) / words {
+        let (i0, il) = (
+            blob.ix(Tag::Loops, words * g),
+            blob.ix(Tag::Loops, words * g + 1),
+        );
         crate::tape::init(blob, Tag::LoopInit, i0, &mut loop_regs[base..base + il]);
         base += il;
     }

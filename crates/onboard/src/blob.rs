@@ -66,8 +66,10 @@ pub enum Tag {
     Motors,
     /// The motors' torque limits (`f64`).
     Limits,
-    /// Per loop group of the closure, seven `u32`: starts and lengths of its tape's
-    /// registers, instructions and outputs, and its number of residuals.
+    /// Per loop group of the closure, eleven `u32` ([`crate::closure::LOOP_WORDS`]): starts
+    /// and lengths of its tape's registers, instructions and outputs, its number of residuals,
+    /// and start and length of its variables and of its dependent angles in
+    /// [`Tag::LoopVars`].
     Loops,
     /// The closure tapes' initial registers (`f64`).
     LoopInit,
@@ -80,10 +82,13 @@ pub enum Tag {
     Names,
     /// The state variables' default values (`f64`, a closed state).
     Defaults,
+    /// The loop groups' variables (state indices, the order of their Jacobian columns) and
+    /// dependent angles (places among those variables).
+    LoopVars,
 }
 
 /// Number of tags.
-pub const TAGS: usize = Tag::Defaults as usize;
+pub const TAGS: usize = Tag::LoopVars as usize;
 
 impl Tag {
     fn from_u32(t: u32) -> Option<Tag> {
@@ -116,6 +121,7 @@ impl Tag {
             Tag::LoopOut,
             Tag::Names,
             Tag::Defaults,
+            Tag::LoopVars,
         ];
         ALL.get((t as usize).checked_sub(1)?).copied()
     }

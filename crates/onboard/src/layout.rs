@@ -88,32 +88,8 @@ pub struct Sizes {
     pub loop_regs: usize,
     /// Largest closure output count.
     pub loop_outputs: usize,
-}
-
-impl Sizes {
-    /// Number of `f64` values of working memory ([`crate::required_f64s`]).
-    pub fn memory(&self) -> usize {
-        let nu = self.interest;
-        let n = nu + 1;
-        self.regs
-            + self.outputs
-            + 6 * self.slots
-            + 6 * self.parts
-            + self.reduced * (nu + 1)
-            + self.block
-            + self.block_rows
-            + self.chords
-            + self.total
-            + self.reduced * (nu + 1)
-            + 4 * nu
-            + nu * (nu + 1)
-            + self.tableau
-            + 2 * n
-            + 3 * nu
-            + self.motors
-            + self.loop_regs
-            + self.loop_outputs
-    }
+    /// Largest number of dependent angles of a loop group.
+    pub loop_dependent: usize,
 }
 
 fn within(ok: bool, t: Tag) -> Result<(), LoadError> {
@@ -330,19 +306,30 @@ pub fn validate(blob: &Blob) -> Result<Sizes, LoadError> {
     let n = s.interest + 1;
     s.tableau = (n + 1) * (s.lp_rows + n + 1);
     // The closure tapes.
-    within(blob.len(Tag::Loops).is_multiple_of(7), Tag::Loops)?;
-    for g in 0..blob.len(Tag::Loops) / 7 {
-        let (i0, il) = range(blob, Tag::Loops, 7 * g, Tag::LoopInit)?;
-        let (c0, cl) = range(blob, Tag::Loops, 7 * g + 2, Tag::LoopCode)?;
-        let (o0, ol) = range(blob, Tag::Loops, 7 * g + 4, Tag::LoopOut)?;
-        let equations = blob.ix(Tag::Loops, 7 * g + 6);
+    let words = crate::closure::LOOP_WORDS;
+    within(blob.len(Tag::Loops).is_multiple_of(words), Tag::Loops)?;
+    for g in 0..blob.len(Tag::Loops) / words {
+        let at = words * g;
+        let (i0, il) = range(blob, Tag::Loops, at, Tag::LoopInit)?;
+        let (c0, cl) = range(blob, Tag::Loops, at + 2, Tag::LoopCode)?;
+        let (o0, ol) = range(blob, Tag::Loops, at + 4, Tag::LoopOut)?;
+        let equations = blob.ix(Tag::Loops, at + 6);
+        let (v0, vl) = range(blob, Tag::Loops, at + 7, Tag::LoopVars)?;
+        let (d0, dl) = range(blob, Tag::Loops, at + 9, Tag::LoopVars)?;
         within(
             c0.is_multiple_of(4)
                 && cl.is_multiple_of(4)
-                && equations <= ol
-                && i0 <= blob.len(Tag::LoopInit),
+                && equations * (1 + vl) <= ol
+                && i0 <= blob.len(Tag::LoopInit)
+                && dl <= vl,
             Tag::Loops,
         )?;
+        for k in 0..vl {
+            within(blob.ix(Tag::LoopVars, v0 + k) < s.states, Tag::LoopVars)?;
+        }
+        for k in 0..dl {
+            within(blob.ix(Tag::LoopVars, d0 + k) < vl, Tag::LoopVars)?;
+        }
         check_tape(
             blob,
             (Tag::LoopCode, c0, cl / 4),
@@ -351,6 +338,7 @@ pub fn validate(blob: &Blob) -> Result<Sizes, LoadError> {
         )?;
         s.loop_regs += il;
         s.loop_outputs = s.loop_outputs.max(ol);
+        s.loop_dependent = s.loop_dependent.max(dl);
     }
     Ok(s)
 }

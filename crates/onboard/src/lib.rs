@@ -30,6 +30,7 @@
 
 pub mod allocate;
 pub mod blob;
+pub mod closure;
 pub mod layout;
 pub mod lp;
 pub mod reduce;
@@ -105,6 +106,8 @@ pub struct Work<'m> {
     loop_out: &'m mut [f64],
     /// The last answered state.
     previous: &'m mut [f64],
+    /// The closure's Gauss-Newton buffers.
+    closure: &'m mut [f64],
     /// The dimension of the last step's answer, whose free unknowns `zbest` and last LP basis
     /// the next step starts from when its state is within [`NEAR`] of the last one (a control
     /// loop's states are); `None` after a step without an answer.
@@ -112,7 +115,7 @@ pub struct Work<'m> {
 }
 
 /// The lengths of the pieces of the working memory, in carving order.
-fn pieces(s: &Sizes) -> [usize; 29] {
+fn pieces(s: &Sizes) -> [usize; 30] {
     let nu = s.interest;
     let n = nu + 1;
     [
@@ -145,6 +148,7 @@ fn pieces(s: &Sizes) -> [usize; 29] {
         s.loop_regs,
         s.loop_outputs,
         s.states,
+        s.loop_dependent * s.loop_dependent + 3 * s.loop_dependent,
     ]
 }
 
@@ -197,6 +201,7 @@ fn carve<'m>(s: &Sizes, memory: &'m mut [f64]) -> Work<'m> {
         loop_regs: next(p[26]),
         loop_out: next(p[27]),
         previous: next(p[28]),
+        closure: next(p[29]),
         start: None,
     }
 }
@@ -249,6 +254,20 @@ impl<'a> Allocator<'a> {
     /// of the Shrimp is about 60,000 instructions.
     pub fn set_lp_budget(&mut self, lps: u32) {
         self.budget = lps.max(2);
+    }
+
+    /// Closes the loops of `state` (the model's state variables, in its order): its dependent
+    /// angles (the ones the model's loops determine) solved from the others, warm-started at
+    /// their values in `state`; false where a loop does not close there (a dead point, angles
+    /// out of reach), `state` then holding the best angles found. A step needs a closed state
+    /// (and reports `StateOpen` otherwise): a caller whose sensors give the independent angles
+    /// closes first.
+    pub fn close(&mut self, state: &mut [f64]) -> bool {
+        if state.len() != self.sizes.states || !state.iter().all(|x| x.is_finite()) {
+            return false;
+        }
+        let w = &mut self.work;
+        closure::close(&self.blob, state, w.loop_regs, w.loop_out, w.closure)
     }
 
     /// The state variables' default values (a closed state), as compiled.
@@ -338,7 +357,7 @@ pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64], budget: u32
         return Report::failed(Status::BadInput);
     }
     // A refused state keeps the last answer as the next start; a reduced one replaces it.
-    if !allocate::closed(blob, state, w.loop_regs, w.loop_out) {
+    if !closure::closed(blob, state, w.loop_regs, w.loop_out) {
         return Report::failed(Status::StateOpen);
     }
     if !allocate::coefficients(blob, s, state, w.regs, w.out) {

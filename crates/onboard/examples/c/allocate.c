@@ -57,6 +57,10 @@ int main(int argc, char **argv) {
     for (int k = 2; k < argc && (size_t)(k - 2) < sizes.states; k++) {
         state[k - 2] = atof(argv[k]);
     }
+    /* The angles given, the loops closed from them (a sensed bogie angle moves its links). */
+    if (!qs_close(a, state, sizes.states)) {
+        fprintf(stderr, "the state's loops do not close\n");
+    }
     QsResult r;
     uint32_t status = qs_allocate(a, state, sizes.states, torques, sizes.motors, normals,
                                   sizes.wheels, &r);
