@@ -300,7 +300,7 @@ pub fn write_out(
 pub fn init_registers(blob: &Blob, regs: &mut [f64], loop_regs: &mut [f64]) {
     crate::tape::init(blob, Tag::TapeInit, 0, regs);
     let mut base = 0;
-    let words = crate::closure::LOOP_WORDS;
+    let words = crate::layout::LOOP_WORDS;
     for g in 0..blob.len(Tag::Loops) / words {
         let (i0, il) = (
             blob.ix(Tag::Loops, words * g),

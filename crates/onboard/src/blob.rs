@@ -66,7 +66,7 @@ pub enum Tag {
     Motors,
     /// The motors' torque limits (`f64`).
     Limits,
-    /// Per loop group of the closure, eleven `u32` ([`crate::closure::LOOP_WORDS`]): starts
+    /// Per loop group of the closure, eleven `u32` ([`crate::layout::LOOP_WORDS`]): starts
     /// and lengths of its tape's registers, instructions and outputs, its number of residuals,
     /// and start and length of its variables and of its dependent angles in
     /// [`Tag::LoopVars`].

@@ -5,10 +5,8 @@
 //! only the angles its sensors measure.
 
 use crate::blob::{Blob, Tag};
+pub use crate::layout::LOOP_WORDS;
 use crate::layout::Reals;
-
-/// Words per loop group in [`Tag::Loops`].
-pub const LOOP_WORDS: usize = 11;
 /// Largest residual of a closed loop, as the desktop's closure aims for.
 pub const TARGET: f64 = 1e-12;
 /// Gauss-Newton iterations per loop group at most.

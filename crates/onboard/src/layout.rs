@@ -45,6 +45,9 @@ pub enum Reals {
 /// Number of [`Reals`] values.
 pub const REALS: usize = 5;
 
+/// Words per loop group in [`Tag::Loops`] (see there).
+pub const LOOP_WORDS: usize = 11;
+
 /// Words per part position in [`Tag::Parts`]: part, constant, joint, then start and length of
 /// its columns, own entries, children, skipped and kept slots.
 pub const PART_WORDS: usize = 13;
@@ -306,7 +309,7 @@ pub fn validate(blob: &Blob) -> Result<Sizes, LoadError> {
     let n = s.interest + 1;
     s.tableau = (n + 1) * (s.lp_rows + n + 1);
     // The closure tapes.
-    let words = crate::closure::LOOP_WORDS;
+    let words = LOOP_WORDS;
     within(blob.len(Tag::Loops).is_multiple_of(words), Tag::Loops)?;
     for g in 0..blob.len(Tag::Loops) / words {
         let at = words * g;
