@@ -128,13 +128,8 @@ fn the_onboard_allocator_certifies_the_desktop_optimum() {
     names.extend(imported);
     for name in &names {
         let pipeline = without_rolling(name);
-        let blob = compile(
-            pipeline.model(),
-            pipeline.plan(),
-            &CompileSettings::default(),
-        )
-        .unwrap();
-        let mut memory = vec![0.0; required_f64s(&blob).unwrap()];
+        let (blob, needed) = compiled(&pipeline);
+        let mut memory = vec![0.0; needed];
         let mut allocator = Allocator::new(&blob, &mut memory).unwrap();
         let motors = allocator.sizes().motors;
         let wheels = allocator.sizes().wheels;
@@ -274,13 +269,8 @@ fn limits_too_small_to_hold_the_rover_are_infeasible() {
     // The Shrimp's torque limit is its parameter `max_trq`.
     let params = [("max_trq".to_string(), 1e-3)];
     let pipeline = base.with_parameters(&params).unwrap();
-    let blob = compile(
-        pipeline.model(),
-        pipeline.plan(),
-        &CompileSettings::default(),
-    )
-    .unwrap();
-    let mut memory = vec![0.0; required_f64s(&blob).unwrap()];
+    let (blob, needed) = compiled(&pipeline);
+    let mut memory = vec![0.0; needed];
     let mut allocator = Allocator::new(&blob, &mut memory).unwrap();
     let state = pipeline.state(Some("slope10"), &[]).unwrap();
     let (mut torques, mut normals) = ([0.0; 6], [0.0; 6]);

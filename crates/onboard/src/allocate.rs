@@ -12,7 +12,7 @@
 //! every feasible point in the box, `s >= -b·y - Σ_j |ρ_j| X_j` with `ρ = Aᵀ y + e_s`, and a
 //! positive bound proves that ratio `t` is out of reach.
 
-use crate::blob::{Blob, NONE, Tag};
+use crate::blob::{Blob, Tag};
 use crate::layout::{Meta, Reals, Sizes};
 use crate::lp::{self, Lp, LpStatus};
 use crate::{Report, Status, Work};
@@ -57,13 +57,16 @@ struct Level<'z> {
     s_box: f64,
 }
 
+/// The motor whose torque is free unknown `k`, if it is one.
+fn free_motor(blob: &Blob, s: &Sizes, free: &[f64], k: usize) -> Option<usize> {
+    let c = free[k] as usize;
+    (0..s.motors).find(|&j| blob.ix(Tag::Motors, j) == c)
+}
+
 /// The bound on free unknown `k` (its motor's limit, or the blob's box).
 fn free_bound(blob: &Blob, s: &Sizes, free: &[f64], k: usize) -> f64 {
-    let c = free[k] as usize;
     let z_box = blob.f(Tag::Reals, Reals::ZBox as usize);
-    (0..s.motors)
-        .find(|&j| blob.ix(Tag::Motors, j) == c)
-        .map_or(z_box, |j| blob.f(Tag::Limits, j).min(z_box))
+    free_motor(blob, s, free, k).map_or(z_box, |j| blob.f(Tag::Limits, j).min(z_box))
 }
 
 /// Writes the level LP into `lp` (rows scaled to unit norm); returns its row count.
@@ -126,9 +129,7 @@ fn level_lp(
     let z_box = blob.f(Tag::Reals, Reals::ZBox as usize);
     for k in 0..d {
         let x = free_bound(blob, s, free, k);
-        let limited =
-            x < z_box && (0..s.motors).any(|j| blob.ix(Tag::Motors, j) == free[k] as usize);
-        if limited {
+        if x < z_box && free_motor(blob, s, free, k).is_some() {
             continue;
         }
         push(lp, &|q| if q == k { 1.0 } else { 0.0 }, 0.0, x);
@@ -336,5 +337,5 @@ pub fn coefficients(
 
 /// The motor columns' marker for the solution space.
 pub fn is_torque(blob: &Blob, c: usize) -> bool {
-    blob.u(Tag::Torque, c) == 1 && blob.u(Tag::Torque, c) != NONE
+    blob.u(Tag::Torque, c) == 1
 }

@@ -73,17 +73,17 @@ pub struct Sizes {
     pub rows: usize,
     /// Largest number of reduced rows.
     pub reduced: usize,
-    /// Largest loop block (rows times width), its rows and its chords.
+    /// Largest loop block (rows times width).
     pub block: usize,
     /// Largest loop block's rows.
     pub block_rows: usize,
     /// Largest number of chords of a group.
     pub chords: usize,
-    /// Wheels and motors.
+    /// Wheels.
     pub wheels: usize,
     /// Motors.
     pub motors: usize,
-    /// LP rows and the tableau's size.
+    /// Rows of a level LP.
     pub lp_rows: usize,
     /// LP tableau values.
     pub tableau: usize,
