@@ -7,29 +7,14 @@
 use quasistatic::Pipeline;
 use quasistatic::optimize::{Chain, ChainStatus};
 use serde_json::Value;
-use std::io::Write;
 use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
-fn model(name: &str) -> String {
-    format!("{}/../../models/{name}.ron", env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+use common::model;
 
 fn run(args: &[&str], input: &str) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_quasistatic"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
-    child.wait_with_output().unwrap()
+    common::run_with_input(args, input)
 }
 
 /// A fresh directory for this test's files.

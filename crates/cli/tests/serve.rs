@@ -10,26 +10,12 @@ use serde_json::Value;
 use std::io::{BufRead, BufReader, Write};
 use std::process::{Command, Stdio};
 
-fn model(name: &str) -> String {
-    format!("{}/../../models/{name}.ron", env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+use common::{model, run_with_input};
 
 /// Runs `serve` on `input`: the answers (one JSON value per line) and standard error.
 fn serve(name: &str, input: &str) -> (Vec<Value>, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_quasistatic"))
-        .args(["serve", &model(name)])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
+    let out = run_with_input(&["serve", &model(name)], input);
     assert!(
         out.status.success(),
         "{}",

@@ -30,6 +30,25 @@ pub fn run(args: &[&str]) -> (Option<i32>, String, String) {
     )
 }
 
+/// Runs the binary with `input` on its standard input: its whole output.
+pub fn run_with_input(args: &[&str], input: &str) -> std::process::Output {
+    use std::io::Write;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quasistatic"))
+        .args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    child.wait_with_output().unwrap()
+}
+
 /// Runs the binary, which must succeed, and parses its JSON output.
 pub fn json(args: &[&str]) -> Value {
     let (code, stdout, stderr) = run(args);
