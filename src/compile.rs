@@ -3,8 +3,9 @@
 //! torque problem's columns, the motor limits and `n_min`) into one `.qsc` blob for
 //! [`quasistatic_onboard::Allocator`].
 
-use quasistatic_model::Model;
 use quasistatic_model::expr::{Func, TapeExport, TapeOp};
+use quasistatic_model::kinematics::odometry::OdometryKinematics;
+use quasistatic_model::{JointId, Model};
 use quasistatic_onboard::blob::{NONE, Tag, write::Writer};
 use quasistatic_statics::{ReductionPlan, RowExport, UnknownKind};
 
@@ -45,6 +46,13 @@ pub struct CompileSettings {
     pub gap: f64,
     /// Bound on a free unknown that no motor limit bounds (default 1e6).
     pub z_box: f64,
+    /// The contact-angle estimator's least travel, m: it estimates once some wheel has
+    /// rolled this far since its last estimate (`None`: 1 % of the smallest wheel radius).
+    pub min_travel: Option<f64>,
+    /// The estimator's slip tolerance: a wheel whose rolling conditions miss by more than
+    /// this fraction of its travel is taken as slipping and keeps its last angle (default
+    /// 0.25).
+    pub slip_tolerance: f64,
 }
 
 impl Default for CompileSettings {
@@ -53,6 +61,8 @@ impl Default for CompileSettings {
             n_min: 0.01,
             gap: 1e-9,
             z_box: 1e6,
+            min_travel: None,
+            slip_tolerance: 0.25,
         }
     }
 }
@@ -118,6 +128,16 @@ pub fn compile(
             settings.z_box,
             "positive and finite",
         ),
+        (
+            "the estimator's least travel",
+            settings.min_travel.unwrap_or(1.0),
+            "positive and finite",
+        ),
+        (
+            "the estimator's slip tolerance",
+            settings.slip_tolerance,
+            "positive and finite",
+        ),
     ] {
         let ok =
             value > 0.0 && value.is_finite() && (what != "the certificate gap" || value <= 1e-4);
@@ -173,7 +193,8 @@ pub fn compile(
     write_plan(&mut w, &e);
     let (motors, contacts) = write_problem(&mut w, model, unknowns, &e)?;
     write_closure(&mut w, model);
-    write_names(&mut w, model, unknowns, &motors, &contacts);
+    let encoders = write_odometry(&mut w, model, &contacts, settings);
+    write_names(&mut w, model, unknowns, &motors, &contacts, &encoders);
     Ok(w.finish())
 }
 
@@ -331,13 +352,63 @@ fn write_closure(w: &mut Writer, model: &Model) {
     w.u32s(Tag::LoopVars, &vars);
 }
 
-/// The names (model, state variables, motors, contacts) and the closed default state.
+/// The contact-angle estimator's kinematics tape, its wheels (in the order of `contacts`)
+/// and its settings; returns each wheel's encoder joint name (empty without one).
+fn write_odometry(
+    w: &mut Writer,
+    model: &Model,
+    contacts: &[String],
+    settings: &CompileSettings,
+) -> Vec<String> {
+    let joints = model.joints();
+    let ids: Vec<JointId> = contacts
+        .iter()
+        .filter_map(|c| joints.iter().position(|j| &j.name == c).map(JointId))
+        .collect();
+    let odo = OdometryKinematics::new(model, &ids);
+    let t = odo.tape.export();
+    w.f64s(Tag::OdoInit, &t.init);
+    w.u32s(Tag::OdoCode, &code(&t));
+    w.u32s(Tag::OdoOut, &t.outputs);
+    let mut wheels = vec![];
+    let mut names = vec![];
+    for wheel in &odo.wheels {
+        let sign = match wheel.encoder {
+            Some((_, s)) if s > 0.0 => 1,
+            Some(_) => 2,
+            None => 0,
+        };
+        wheels.extend([wheel.angle.map_or(NONE, |k| k as u32), sign]);
+        names.push(
+            wheel
+                .encoder
+                .map_or(String::new(), |(j, _)| joints[j.0].name.clone()),
+        );
+    }
+    w.u32s(Tag::OdoWheels, &wheels);
+    let smallest = model
+        .contacts()
+        .map(|(_, c)| model.constant_value(c.radius))
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let travel = settings.min_travel.unwrap_or(if smallest.is_finite() {
+        0.01 * smallest
+    } else {
+        1e-3
+    });
+    w.f64s(Tag::OdoReals, &[travel, settings.slip_tolerance]);
+    names
+}
+
+/// The names (model, state variables, motors, contacts, each contact's encoder joint) and the
+/// closed default state.
 fn write_names(
     w: &mut Writer,
     model: &Model,
     unknowns: &[quasistatic_statics::Unknown],
     motors: &[usize],
     contacts: &[String],
+    encoders: &[String],
 ) {
     let mut names = model.name().to_string();
     for v in model.state_variables() {
@@ -348,6 +419,9 @@ fn write_names(
     }
     for c in contacts {
         names.push_str(&format!("\ncontact:{c}"));
+    }
+    for e in encoders {
+        names.push_str(&format!("\nencoder:{e}"));
     }
     w.bytes(Tag::Names, names.as_bytes());
     // The defaults with their loops closed (as every other state the allocator takes).

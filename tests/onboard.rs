@@ -373,7 +373,8 @@ fn a_step_out_of_budget_returns_valid_uncertified_torques() {
 }
 
 /// A blob altered after compiling (its checksum made to match again, so that only the
-/// validation stands between the bytes and the step) is refused or runs: never a panic.
+/// validation stands between the bytes and the step) is refused or runs (its odometry and its
+/// step): never a panic.
 #[test]
 fn altered_blobs_are_refused_or_run_but_never_panic() {
     use quasistatic_onboard::blob::{HEADER_BYTES, checksum};
@@ -410,6 +411,11 @@ fn altered_blobs_are_refused_or_run_but_never_panic() {
             let mut values = state.values.clone();
             values.resize(a.sizes().states, 0.0);
             a.close(&mut values);
+            // Two samples of the odometry (a reference, then every wheel rolled a little).
+            let mut encoders = vec![0.0; a.sizes().wheels];
+            a.estimate(&mut values, &encoders);
+            encoders.iter_mut().for_each(|e| *e = 0.1);
+            a.estimate(&mut values, &encoders);
             a.allocate(&values, &mut torques, &mut normals);
             true
         });

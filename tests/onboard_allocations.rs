@@ -16,7 +16,7 @@ use std::alloc::System;
 static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
 
 #[test]
-fn an_onboard_step_allocates_nothing() {
+fn an_onboard_step_and_estimate_allocate_nothing() {
     let pipeline = load("shrimp");
     let model = pipeline.model();
     let blob = compile(model, pipeline.plan(), &CompileSettings::default()).unwrap();
@@ -42,10 +42,15 @@ fn an_onboard_step_allocates_nothing() {
     states.push(open);
     states.push(vec![f64::NAN; states[0].len()]);
     let (mut torques, mut normals) = ([0.0; 6], [0.0; 6]);
+    let mut sensed = states[0].clone();
+    let mut encoders = [0.0; 6];
     let region = Region::new(GLOBAL);
     let mut certified = 0;
-    for s in &states {
+    for (k, s) in states.iter().enumerate() {
         certified += usize::from(allocator.allocate(s, &mut torques, &mut normals).certified);
+        // The odometry too, a sample per step (every wheel rolled a little).
+        encoders.iter_mut().for_each(|e| *e = 0.01 * k as f64);
+        allocator.estimate(&mut sensed, &encoders);
     }
     let stats = region.change();
     assert_eq!(

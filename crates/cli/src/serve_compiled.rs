@@ -1,17 +1,24 @@
-//! `serve ROVER.qsc`: the onboard allocator as a process. A line in is
+//! `serve ROVER.qsc`: the onboard allocator as a process. A line in is either a state,
 //! `{"state": {"VAR": value, ...}, "values": [...], "id": ...}`, every field optional: `values`
 //! gives every state variable in the model's order, `state` sets some of them by name (over
-//! `values`, or over the compiled defaults); the loops are closed from the angles given, as
-//! the model file's `serve` does (`micros` includes it). A line out is `{"id", "status", "certified", "lower",
-//! "upper", "torques", "normals", "lps", "micros"}`, or `{"id", "line", "error"}` for a line
-//! that is not a state.
+//! `values`, or over the compiled defaults); or what the rover senses,
+//! `{"joints": {"VAR": angle, ..., "WHEEL_JOINT": encoder angle, ...}, "attitude": {"pitch": ...},
+//! "id": ...}`: the joint angles and attitude by their state variables' names (the others
+//! keep the last line's values) and each wheel's encoder by its motor joint's name, the
+//! contact angles then estimated from the motion since the last such line (the allocator's
+//! odometry; `estimate` and `wheels` in the answer say which angles are this line's and which
+//! are held). The loops are closed from the angles given, as the model file's `serve` does
+//! (`micros` includes the closure and the estimate). A line out is `{"id", "status",
+//! "certified", "lower", "upper", "torques", "normals", "lps", "micros"}` (with `estimate`,
+//! `angles` and `wheels` for a sensed line), or `{"id", "line", "error"}` for a line that is
+//! not a state.
 
 use std::io::{self, BufRead};
 use std::path::Path;
 use std::time::Instant;
 
 use miette::{IntoDiagnostic, Result};
-use quasistatic::onboard::{Allocator, Status, required_f64s};
+use quasistatic::onboard::{Allocator, Estimate, Status, WheelEstimate, required_f64s};
 use serde_json::{Map, Value, json};
 
 use crate::Exit;
@@ -49,11 +56,35 @@ fn status_name(s: Status) -> &'static str {
     }
 }
 
+fn estimate_name(e: Estimate) -> &'static str {
+    match e {
+        Estimate::Estimated => "estimated",
+        Estimate::Partial => "partial",
+        Estimate::Standing => "standing",
+        Estimate::Undetermined => "undetermined",
+        Estimate::BadInput => "bad_input",
+    }
+}
+
+fn wheel_name(e: WheelEstimate) -> &'static str {
+    match e {
+        WheelEstimate::Estimated => "estimated",
+        WheelEstimate::Held => "held",
+        WheelEstimate::Slipping => "slipping",
+        WheelEstimate::Default => "default",
+        WheelEstimate::NoAngle => "no_angle",
+    }
+}
+
 /// The names the blob carries, by kind.
 struct Names {
     states: Vec<String>,
     motors: Vec<String>,
     contacts: Vec<String>,
+    /// Each contact's encoder joint (empty without one).
+    encoders: Vec<String>,
+    /// The state variables the estimator writes (the contact angles).
+    angles: Vec<usize>,
 }
 
 fn names(a: &Allocator) -> Names {
@@ -63,11 +94,24 @@ fn names(a: &Allocator) -> Names {
             .filter_map(|l| l.strip_prefix(kind).map(str::to_string))
             .collect()
     };
+    let contacts: Vec<String> = of("contact:");
     Names {
         states: of("state:"),
         motors: of("motor:"),
-        contacts: of("contact:"),
+        encoders: of("encoder:"),
+        angles: (0..contacts.len())
+            .filter_map(|i| a.contact_angle_variable(i))
+            .collect(),
+        contacts,
     }
+}
+
+/// What a line asks for.
+enum Request {
+    /// A state (`state` and `values`).
+    State,
+    /// Sensed joint angles and attitude, with the wheels' encoders.
+    Sensed(Vec<f64>),
 }
 
 /// `quasistatic serve ROVER.qsc`.
@@ -90,15 +134,19 @@ pub fn serve_compiled(path: &Path, blob: &[u8]) -> Result<Exit> {
         if line.trim().is_empty() {
             continue;
         }
-        let answer = match parse(&line, &names.states, &defaults, &mut state) {
+        let answer = match parse(&line, &names, &defaults, &mut state) {
             Err((id, error)) => {
                 latency.errors += 1;
                 json!({"id": id, "line": k + 1, "error": error})
             }
-            Ok(id) => {
+            Ok((id, request)) => {
                 let t = Instant::now();
                 // The loops closed from the angles given (an open loop is then `state_open`).
                 allocator.close(&mut state);
+                let estimate = match &request {
+                    Request::State => None,
+                    Request::Sensed(encoders) => Some(allocator.estimate(&mut state, encoders)),
+                };
                 let r = allocator.allocate(&state, &mut torques, &mut normals);
                 let micros = t.elapsed().as_secs_f64() * 1e6;
                 latency.micros.push(micros);
@@ -115,7 +163,7 @@ pub fn serve_compiled(path: &Path, blob: &[u8]) -> Result<Exit> {
                             .collect::<Map<_, _>>(),
                     )
                 };
-                json!({
+                let mut answer = json!({
                     "id": id,
                     "status": status_name(r.status),
                     "certified": r.certified,
@@ -125,7 +173,26 @@ pub fn serve_compiled(path: &Path, blob: &[u8]) -> Result<Exit> {
                     "normals": if r.status == Status::Optimal || r.status == Status::Uncertified { named(&names.contacts, &normals) } else { Value::Null },
                     "lps": r.lps,
                     "micros": micros,
-                })
+                });
+                if let (Some(e), Some(map)) = (estimate, answer.as_object_mut()) {
+                    let angles: Vec<f64> = (0..names.contacts.len())
+                        .map(|i| {
+                            allocator
+                                .contact_angle_variable(i)
+                                .map_or(f64::NAN, |k| state[k])
+                        })
+                        .collect();
+                    let wheels: Map<String, Value> = names
+                        .contacts
+                        .iter()
+                        .enumerate()
+                        .map(|(i, c)| (c.clone(), json!(wheel_name(allocator.wheel_estimate(i)))))
+                        .collect();
+                    map.insert("estimate".into(), json!(estimate_name(e.status)));
+                    map.insert("angles".into(), named(&names.contacts, &angles));
+                    map.insert("wheels".into(), Value::Object(wheels));
+                }
+                answer
             }
         };
         if !crate::serve::write_line(&mut out, &answer)? {
@@ -136,13 +203,13 @@ pub fn serve_compiled(path: &Path, blob: &[u8]) -> Result<Exit> {
     Ok(Exit::Success)
 }
 
-/// Reads a line's state into `state`; its `id`, or the `id` and what is wrong.
+/// Reads a line into `state`; its `id` and request, or the `id` and what is wrong.
 fn parse(
     line: &str,
-    names: &[String],
+    names: &Names,
     defaults: &[f64],
     state: &mut [f64],
-) -> std::result::Result<Value, (Value, String)> {
+) -> std::result::Result<(Value, Request), (Value, String)> {
     let request: Value =
         serde_json::from_str(line).map_err(|e| (Value::Null, format!("not JSON: {e}")))?;
     let id = request.get("id").cloned().unwrap_or(Value::Null);
@@ -150,13 +217,26 @@ fn parse(
     let fields = request
         .as_object()
         .ok_or_else(|| fail("a line is a JSON object".into()))?;
-    if let Some(unknown) = fields
-        .keys()
-        .find(|k| !matches!(k.as_str(), "state" | "values" | "id"))
-    {
+    if let Some(unknown) = fields.keys().find(|k| {
+        !matches!(
+            k.as_str(),
+            "state" | "values" | "id" | "joints" | "attitude"
+        )
+    }) {
         return Err(fail(format!(
-            "unknown field `{unknown}`: a line has `state`, `values` and `id` (a compiled rover has no named states)"
+            "unknown field `{unknown}`: a line has `state` and `values`, or `joints` and `attitude`, and an `id` (a compiled rover has no named states)"
         )));
+    }
+    let sensed = fields.contains_key("joints") || fields.contains_key("attitude");
+    if sensed && (fields.contains_key("state") || fields.contains_key("values")) {
+        return Err(fail(
+            "a line is a state (`state`, `values`) or what the rover senses (`joints`, `attitude`), not both".into(),
+        ));
+    }
+    if sensed {
+        return parse_sensed(fields, names, state)
+            .map(|e| (id.clone(), Request::Sensed(e)))
+            .map_err(fail);
     }
     state.copy_from_slice(defaults);
     match fields.get("values") {
@@ -172,7 +252,7 @@ fn parse(
             return Err(fail(format!(
                 "`values` is an array of the {} state variables in order: {}",
                 state.len(),
-                names.join(", ")
+                names.states.join(", ")
             )));
         }
     }
@@ -180,13 +260,7 @@ fn parse(
         None | Some(Value::Null) => {}
         Some(Value::Object(vars)) => {
             for (name, v) in vars {
-                let k = names.iter().position(|n| n == name).ok_or_else(|| {
-                    fail(format!(
-                        "no state variable `{name}`: the rover's are {}",
-                        names.join(", ")
-                    ))
-                })?;
-                state[k] = v
+                state[variable(names, name).map_err(fail)?] = v
                     .as_f64()
                     .ok_or_else(|| fail(format!("`{name}` is not a number")))?;
             }
@@ -197,5 +271,73 @@ fn parse(
             ));
         }
     }
-    Ok(id)
+    Ok((id, Request::State))
+}
+
+/// The state variable `name`.
+fn variable(names: &Names, name: &str) -> std::result::Result<usize, String> {
+    names.states.iter().position(|n| n == name).ok_or_else(|| {
+        format!(
+            "no state variable `{name}`: the rover's are {}",
+            names.states.join(", ")
+        )
+    })
+}
+
+/// A sensed line's joint angles and attitude into `state` (over the last line's values); the
+/// wheels' encoder angles, in contact order.
+fn parse_sensed(
+    fields: &Map<String, Value>,
+    names: &Names,
+    state: &mut [f64],
+) -> std::result::Result<Vec<f64>, String> {
+    let mut encoders = vec![f64::NAN; names.contacts.len()];
+    for key in ["attitude", "joints"] {
+        let vars = match fields.get(key) {
+            None | Some(Value::Null) => continue,
+            Some(Value::Object(vars)) => vars,
+            Some(_) => {
+                return Err(format!(
+                    "`{key}` is an object of angles by name, such as {{\"pitch\": 0.1}}"
+                ));
+            }
+        };
+        for (name, v) in vars {
+            let x = v
+                .as_f64()
+                .ok_or_else(|| format!("`{name}` is not a number"))?;
+            if key == "joints"
+                && let Some(i) = names.encoders.iter().position(|e| e == name)
+            {
+                encoders[i] = x;
+                continue;
+            }
+            let k = variable(names, name)?;
+            if names.angles.contains(&k) {
+                return Err(format!(
+                    "`{name}` is a contact angle: on a sensed line the estimator gives it (send a `state` line to set it)"
+                ));
+            }
+            state[k] = x;
+        }
+    }
+    let missing: Vec<&str> = names
+        .encoders
+        .iter()
+        .zip(&encoders)
+        .filter(|(e, x)| !e.is_empty() && x.is_nan())
+        .map(|(e, _)| e.as_str())
+        .collect();
+    if !missing.is_empty() {
+        return Err(format!(
+            "`joints` needs every wheel's encoder angle: missing {}",
+            missing.join(", ")
+        ));
+    }
+    // A wheel without an encoder: its value is not read.
+    encoders
+        .iter_mut()
+        .filter(|x| x.is_nan())
+        .for_each(|x| *x = 0.0);
+    Ok(encoders)
 }

@@ -17,6 +17,22 @@ fn run(args: &[&str], input: &str) -> Output {
     common::run_with_input(args, input)
 }
 
+/// `serve ROVER.qsc` on `input`: its answers, one per line, and its standard error.
+fn serve(qsc: &str, input: &str) -> (Vec<Value>, String) {
+    let out = run(&["serve", qsc], input);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let answers = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    (answers, String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
 /// A fresh directory for this test's files.
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("qs-compile-{name}-{}", std::process::id()));
@@ -47,17 +63,7 @@ fn a_compiled_rover_serves_the_certified_optimum_of_the_library() {
         "{{\"id\": 1, \"values\": [{}]}}\n{{\"id\": 2, \"state\": {{\"pitch\": 0.05, \"bogie_left\": 0.1}}}}\nnot json\n{{\"from\": \"slope10\"}}\n{{\"state\": {{\"pich\": 1}}}}\n{{\"values\": [1, 2]}}\n",
         values.join(", ")
     );
-    let out = run(&["serve", qsc], &input);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let answers: Vec<Value> = String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let (answers, stderr) = serve(qsc, &input);
     assert_eq!(answers.len(), 6);
     let desktop = p.optimize(&slope, &Chain::exact()).unwrap();
     assert_eq!(desktop.status, ChainStatus::Solved);
@@ -94,7 +100,6 @@ fn a_compiled_rover_serves_the_certified_optimum_of_the_library() {
             answers[k]
         );
     }
-    let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         stderr.contains("served 2 states (2 solved, 4 lines refused)"),
         "{stderr}"
@@ -127,5 +132,76 @@ fn compile_refuses_rolling_resistance_and_names_the_way_out() {
         "{stderr}"
     );
     assert!(!qsc.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_compiled_rover_served_what_it_senses_estimates_its_contact_angles() {
+    let dir = scratch("sensed");
+    let qsc = dir.join("shrimp.qsc");
+    let qsc = qsc.to_str().unwrap();
+    let out = run(&["compile", &model("shrimp"), "-o", qsc], "");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let wheels = [
+        "axle_front",
+        "axle_rear",
+        "axle_left_front",
+        "axle_left_rear",
+        "axle_right_front",
+        "axle_right_rear",
+    ];
+    let line = |id: usize, turn: f64| {
+        let encoders: Vec<String> = wheels.iter().map(|w| format!("\"{w}\": {turn}")).collect();
+        format!(
+            "{{\"id\": {id}, \"attitude\": {{\"pitch\": 0.0, \"roll\": 0.0}}, \"joints\": {{\"fork\": 0.0, {}}}}}\n",
+            encoders.join(", ")
+        )
+    };
+    // Standing, then every wheel turned 0.05 rad on flat ground, then standing again; then
+    // what a sensed line may not say.
+    let input = [
+        line(1, 0.0),
+        line(2, 0.05),
+        line(3, 0.05),
+        "{\"joints\": {\"fork\": 0.0}}\n".to_string(),
+        "{\"joints\": {\"delta_front\": 0.1}}\n".to_string(),
+        "{\"joints\": {}, \"state\": {\"pitch\": 0.1}}\n".to_string(),
+    ]
+    .concat();
+    let (answers, _) = serve(qsc, &input);
+    assert_eq!(answers.len(), 6);
+    for (k, estimate) in [(0, "undetermined"), (1, "estimated"), (2, "standing")] {
+        let a = &answers[k];
+        assert_eq!(a["estimate"], estimate, "{a}");
+        assert_eq!(a["status"], "optimal", "{a}");
+        let angles = a["angles"].as_object().unwrap();
+        assert_eq!(angles.len(), 6, "{a}");
+        // Flat ground: every contact straight below its wheel.
+        for (c, v) in angles {
+            assert!(v.as_f64().unwrap().abs() < 1e-9, "{c}: {a}");
+        }
+    }
+    assert!(
+        answers[1]["wheels"]
+            .as_object()
+            .unwrap()
+            .values()
+            .all(|w| w == "estimated")
+    );
+    for (k, what) in [
+        (3, "needs every wheel's encoder angle: missing axle_front"),
+        (4, "`delta_front` is a contact angle"),
+        (5, "not both"),
+    ] {
+        assert!(
+            answers[k]["error"].as_str().unwrap().contains(what),
+            "{}",
+            answers[k]
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

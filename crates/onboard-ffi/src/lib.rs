@@ -1,4 +1,4 @@
-//! The C ABI of the onboard torque allocator ([`quasistatic_onboard`]): three calls, plain
+//! The C ABI of the onboard torque allocator ([`quasistatic_onboard`]): a few calls, plain
 //! structs, the caller's memory. The header is `crates/onboard/include/quasistatic.h`,
 //! generated from this file by cbindgen (`crates/onboard/cbindgen.toml`; CI checks that it is
 //! current).
@@ -8,6 +8,7 @@
 //! void *memory = aligned_alloc(16, bytes);                 /* or a static array */
 //! QsAllocator *a = qs_allocator_init(blob, blob_len, memory, bytes, &error);
 //! QsResult r;
+//! qs_estimate(a, state, n_state, encoders, n_wheels, NULL, NULL); /* contact angles, optional */
 //! qs_allocate(a, state, n_state, torques, n_motors, normals, n_wheels, &r);
 //! ```
 //!
@@ -302,6 +303,86 @@ pub unsafe extern "C" fn qs_allocate(
     r.status as u32
 }
 
+/// The outcome of one contact-angle estimate.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct QsEstimate {
+    /// `QS_ESTIMATED` (0), `QS_ESTIMATE_PARTIAL` (1), `QS_ESTIMATE_STANDING` (2),
+    /// `QS_ESTIMATE_UNDETERMINED` (3), `QS_ESTIMATE_BAD_INPUT` (4).
+    pub status: u32,
+    /// Wheels whose angle is this sample's estimate.
+    pub estimated: u32,
+    /// The largest wheel travel since the reference sample, m.
+    pub travel: f64,
+}
+
+/// Every wheel's contact angle is this sample's estimate.
+pub const QS_ESTIMATED: u32 = 0;
+/// Some wheels' angles are estimated, the others held (see `wheel_status`).
+pub const QS_ESTIMATE_PARTIAL: u32 = 1;
+/// The rover has not rolled far enough since the last estimate: angles held.
+pub const QS_ESTIMATE_STANDING: u32 = 2;
+/// A first sample, or a motion that does not determine the angles: angles held.
+pub const QS_ESTIMATE_UNDETERMINED: u32 = 3;
+/// Wrong lengths, a value not finite, or a null pointer.
+pub const QS_ESTIMATE_BAD_INPUT: u32 = 4;
+
+/// Estimates the contact angles from the sensed state and the wheel encoders, and writes them
+/// into `state` (see `Allocator::estimate`): `state` (`n_state` values) holds the attitude
+/// and joint angles, its loops closed; `encoders` each wheel's encoder angle (rad, `n_wheels`
+/// values, the order of `qs_sizes`' wheels). `wheel_status` (null, or `n_wheels` writable
+/// values) receives each wheel's part: estimated (0), held (1), slipping (2), the compiled
+/// default (3), no angle variable (4). Returns the status, also in `*estimate` when not null.
+///
+/// # Safety
+/// `allocator` must come from `qs_allocator_init`; `state` must point to `n_state` readable
+/// and writable doubles, `encoders` to `n_wheels` readable doubles, `wheel_status` to
+/// `n_wheels` writable `uint32_t` or be null, `estimate` to a writable `QsEstimate` or be null.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn qs_estimate(
+    allocator: *mut QsAllocator,
+    state: *mut f64,
+    n_state: usize,
+    encoders: *const f64,
+    n_wheels: usize,
+    wheel_status: *mut u32,
+    estimate: *mut QsEstimate,
+) -> u32 {
+    // SAFETY: as the caller guarantees.
+    let Some(a) = (unsafe { allocator.as_mut() }) else {
+        return QS_ESTIMATE_BAD_INPUT;
+    };
+    if state.is_null() || encoders.is_null() {
+        return QS_ESTIMATE_BAD_INPUT;
+    }
+    // SAFETY: the arrays' lengths are the caller's guarantee.
+    let (values, enc) = unsafe {
+        (
+            core::slice::from_raw_parts_mut(state, n_state),
+            core::slice::from_raw_parts(encoders, n_wheels),
+        )
+    };
+    let r = a.inner.estimate(values, enc);
+    if !wheel_status.is_null() {
+        // SAFETY: `n_wheels` writable values at `wheel_status`.
+        let out = unsafe { core::slice::from_raw_parts_mut(wheel_status, n_wheels) };
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = a.inner.wheel_estimate(i) as u32;
+        }
+    }
+    if !estimate.is_null() {
+        // SAFETY: a writable QsEstimate.
+        unsafe {
+            *estimate = QsEstimate {
+                status: r.status as u32,
+                estimated: r.estimated,
+                travel: r.travel,
+            };
+        }
+    }
+    r.status as u32
+}
+
 // The constants are numbers (cbindgen writes literals only); the test below keeps them equal
 // to the statuses.
 #[cfg(test)]
@@ -321,6 +402,16 @@ mod tests {
             (QS_NOT_EQUILIBRIUM, Status::NotEquilibrium),
             (QS_BAD_INPUT, Status::BadInput),
             (QS_FAILED, Status::Failed),
+        ] {
+            assert_eq!(c, s as u32);
+        }
+        use quasistatic_onboard::Estimate;
+        for (c, s) in [
+            (QS_ESTIMATED, Estimate::Estimated),
+            (QS_ESTIMATE_PARTIAL, Estimate::Partial),
+            (QS_ESTIMATE_STANDING, Estimate::Standing),
+            (QS_ESTIMATE_UNDETERMINED, Estimate::Undetermined),
+            (QS_ESTIMATE_BAD_INPUT, Estimate::BadInput),
         ] {
             assert_eq!(c, s as u32);
         }

@@ -54,6 +54,31 @@
 #define QS_FAILED 8
 
 /*
+ Every wheel's contact angle is this sample's estimate.
+ */
+#define QS_ESTIMATED 0
+
+/*
+ Some wheels' angles are estimated, the others held (see `wheel_status`).
+ */
+#define QS_ESTIMATE_PARTIAL 1
+
+/*
+ The rover has not rolled far enough since the last estimate: angles held.
+ */
+#define QS_ESTIMATE_STANDING 2
+
+/*
+ A first sample, or a motion that does not determine the angles: angles held.
+ */
+#define QS_ESTIMATE_UNDETERMINED 3
+
+/*
+ Wrong lengths, a value not finite, or a null pointer.
+ */
+#define QS_ESTIMATE_BAD_INPUT 4
+
+/*
  An allocator loaded into caller memory (opaque to C).
  */
 typedef struct QsAllocator QsAllocator;
@@ -103,6 +128,25 @@ typedef struct QsResult {
    */
   double upper;
 } QsResult;
+
+/*
+ The outcome of one contact-angle estimate.
+ */
+typedef struct QsEstimate {
+  /*
+   `QS_ESTIMATED` (0), `QS_ESTIMATE_PARTIAL` (1), `QS_ESTIMATE_STANDING` (2),
+   `QS_ESTIMATE_UNDETERMINED` (3), `QS_ESTIMATE_BAD_INPUT` (4).
+   */
+  uint32_t status;
+  /*
+   Wheels whose angle is this sample's estimate.
+   */
+  uint32_t estimated;
+  /*
+   The largest wheel travel since the reference sample, m.
+   */
+  double travel;
+} QsEstimate;
 
 #ifdef __cplusplus
 extern "C" {
@@ -189,6 +233,27 @@ uint32_t qs_allocate(struct QsAllocator *allocator,
                      double *normals,
                      size_t n_normals,
                      struct QsResult *result);
+
+/*
+ Estimates the contact angles from the sensed state and the wheel encoders, and writes them
+ into `state` (see `Allocator::estimate`): `state` (`n_state` values) holds the attitude
+ and joint angles, its loops closed; `encoders` each wheel's encoder angle (rad, `n_wheels`
+ values, the order of `qs_sizes`' wheels). `wheel_status` (null, or `n_wheels` writable
+ values) receives each wheel's part: estimated (0), held (1), slipping (2), the compiled
+ default (3), no angle variable (4). Returns the status, also in `*estimate` when not null.
+
+ # Safety
+ `allocator` must come from `qs_allocator_init`; `state` must point to `n_state` readable
+ and writable doubles, `encoders` to `n_wheels` readable doubles, `wheel_status` to
+ `n_wheels` writable `uint32_t` or be null, `estimate` to a writable `QsEstimate` or be null.
+ */
+uint32_t qs_estimate(struct QsAllocator *allocator,
+                     double *state,
+                     size_t n_state,
+                     const double *encoders,
+                     size_t n_wheels,
+                     uint32_t *wheel_status,
+                     struct QsEstimate *estimate);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -85,10 +85,22 @@ pub enum Tag {
     /// The loop groups' variables (state indices, the order of their Jacobian columns) and
     /// dependent angles (places among those variables).
     LoopVars,
+    /// The odometry tape's initial registers (`f64`; see [`crate::odometry`]).
+    OdoInit,
+    /// Its instructions.
+    OdoCode,
+    /// Its output registers: the attitude (9), then per wheel its centre, axle, spoke and
+    /// radius ([`crate::odometry::WHEEL_OUTPUTS`]).
+    OdoOut,
+    /// Per wheel, [`crate::odometry::WHEEL_WORDS`] `u32`: the state index of its contact angle
+    /// (`NONE` when it is not a variable of its own) and its encoder's sign.
+    OdoWheels,
+    /// The odometry's settings (`f64`): least travel of an estimate, slip tolerance.
+    OdoReals,
 }
 
 /// Number of tags.
-pub const TAGS: usize = Tag::LoopVars as usize;
+pub const TAGS: usize = Tag::OdoReals as usize;
 
 impl Tag {
     fn from_u32(t: u32) -> Option<Tag> {
@@ -122,6 +134,11 @@ impl Tag {
             Tag::Names,
             Tag::Defaults,
             Tag::LoopVars,
+            Tag::OdoInit,
+            Tag::OdoCode,
+            Tag::OdoOut,
+            Tag::OdoWheels,
+            Tag::OdoReals,
         ];
         ALL.get((t as usize).checked_sub(1)?).copied()
     }
@@ -129,7 +146,13 @@ impl Tag {
     /// The width in bytes of an element of this section.
     pub fn width(self) -> usize {
         match self {
-            Tag::Reals | Tag::TapeInit | Tag::Limits | Tag::LoopInit | Tag::Defaults => 8,
+            Tag::Reals
+            | Tag::TapeInit
+            | Tag::Limits
+            | Tag::LoopInit
+            | Tag::Defaults
+            | Tag::OdoInit
+            | Tag::OdoReals => 8,
             Tag::Names => 1,
             _ => 4,
         }

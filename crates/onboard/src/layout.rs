@@ -93,9 +93,13 @@ pub struct Sizes {
     pub loop_outputs: usize,
     /// Largest number of dependent angles of a loop group.
     pub loop_dependent: usize,
+    /// The odometry tape's registers.
+    pub odo_regs: usize,
+    /// Its outputs.
+    pub odo_outputs: usize,
 }
 
-fn within(ok: bool, t: Tag) -> Result<(), LoadError> {
+pub(crate) fn within(ok: bool, t: Tag) -> Result<(), LoadError> {
     if ok {
         Ok(())
     } else {
@@ -115,7 +119,7 @@ fn range(blob: &Blob, t: Tag, i: usize, pool: Tag) -> Result<(usize, usize), Loa
 
 /// Validates a tape (instructions in `code[c0..c0 + 4 cl]` over `regs` registers, outputs
 /// `out[o0..o0 + ol]`).
-fn check_tape(
+pub(crate) fn check_tape(
     blob: &Blob,
     (code, c0, cl): (Tag, usize, usize),
     (out, o0, ol): (Tag, usize, usize),

@@ -33,12 +33,14 @@ pub mod blob;
 pub mod closure;
 pub mod layout;
 pub mod lp;
+pub mod odometry;
 pub mod reduce;
 pub mod space;
 pub mod tape;
 
 pub use blob::{Blob, LoadError};
 pub use layout::Sizes;
+pub use odometry::{Estimate, EstimateReport, WheelEstimate};
 
 /// What a step returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -108,109 +110,92 @@ pub struct Work<'m> {
     previous: &'m mut [f64],
     /// The closure's Gauss-Newton buffers.
     closure: &'m mut [f64],
+    /// The contact-angle estimator's memory.
+    odometry: odometry::Odometry<'m>,
     /// The dimension of the last step's answer, whose free unknowns `zbest` and last LP basis
     /// the next step starts from when its state is within [`NEAR`] of the last one (a control
     /// loop's states are); `None` after a step without an answer.
     start: Option<usize>,
 }
 
-/// The lengths of the pieces of the working memory, in carving order.
-fn pieces(s: &Sizes) -> [usize; 30] {
+/// Carves the working memory for sizes `s` from `take`, which hands out each piece in turn:
+/// the one place that lists the pieces and their lengths (counting them is carving from a
+/// `take` that only adds up the lengths).
+fn carve<'m>(s: &Sizes, take: &mut dyn FnMut(usize) -> &'m mut [f64]) -> Work<'m> {
     let nu = s.interest;
     let n = nu + 1;
-    [
-        s.regs,
-        s.outputs,
-        6 * s.slots,
-        6 * s.parts,
-        s.reduced * nu,
-        s.reduced,
-        s.block,
-        s.block_rows,
-        s.chords,
-        s.total,
-        s.reduced * (nu + 1),
-        nu,
-        nu,
-        nu,
-        nu,
-        nu * (nu + 1),
-        nu,
-        s.lp_rows * n,
-        s.lp_rows,
-        s.tableau,
-        n,
-        n,
-        n,
-        s.lp_rows,
-        nu,
-        s.motors,
-        s.loop_regs,
-        s.loop_outputs,
-        s.states,
-        s.loop_dependent * s.loop_dependent + 3 * s.loop_dependent,
-    ]
-}
-
-fn carve<'m>(s: &Sizes, memory: &'m mut [f64]) -> Work<'m> {
-    let mut rest = memory;
-    let mut next = |len: usize| -> &'m mut [f64] {
-        let (head, tail) = core::mem::take(&mut rest).split_at_mut(len);
-        rest = tail;
-        head
-    };
-    let p = pieces(s);
-    let regs = next(p[0]);
-    let out = next(p[1]);
-    let reduce = reduce::Buffers {
-        acc: next(p[2]),
-        acc_const: next(p[3]),
-        m: next(p[4]),
-        r: next(p[5]),
-        block: next(p[6]),
-        v: next(p[7]),
-        perm: next(p[8]),
-        row: next(p[9]),
-    };
-    let space = space::Space {
-        a: next(p[10]),
-        order: next(p[11]),
-        position: next(p[12]),
-        skipped: next(p[13]),
-        pivot: next(p[14]),
-        affine: next(p[15]),
-        free: next(p[16]),
-    };
-    let lp = lp::Lp {
-        a: next(p[17]),
-        b: next(p[18]),
-        t: next(p[19]),
-        basis: next(p[20]),
-        sign: next(p[21]),
-        x: next(p[22]),
-        y: next(p[23]),
-    };
+    // Struct fields are evaluated in the order written: that is the carving order.
     Work {
-        regs,
-        out,
-        reduce,
-        space,
-        lp,
-        zbest: next(p[24]),
-        last: next(p[25]),
-        loop_regs: next(p[26]),
-        loop_out: next(p[27]),
-        previous: next(p[28]),
-        closure: next(p[29]),
+        regs: take(s.regs),
+        out: take(s.outputs),
+        reduce: reduce::Buffers {
+            acc: take(6 * s.slots),
+            acc_const: take(6 * s.parts),
+            m: take(s.reduced * nu),
+            r: take(s.reduced),
+            block: take(s.block),
+            v: take(s.block_rows),
+            perm: take(s.chords),
+            row: take(s.total),
+        },
+        space: space::Space {
+            a: take(s.reduced * (nu + 1)),
+            order: take(nu),
+            position: take(nu),
+            skipped: take(nu),
+            pivot: take(nu),
+            affine: take(nu * (nu + 1)),
+            free: take(nu),
+        },
+        lp: lp::Lp {
+            a: take(s.lp_rows * n),
+            b: take(s.lp_rows),
+            t: take(s.tableau),
+            basis: take(n),
+            sign: take(n),
+            x: take(n),
+            y: take(s.lp_rows),
+        },
+        zbest: take(nu),
+        last: take(s.motors),
+        loop_regs: take(s.loop_regs),
+        loop_out: take(s.loop_outputs),
+        previous: take(s.states),
+        closure: take(s.loop_dependent * s.loop_dependent + 3 * s.loop_dependent),
+        odometry: odometry::Odometry {
+            regs: take(s.odo_regs),
+            out: take(s.odo_outputs),
+            reference: take(7 * s.wheels),
+            angle: take(s.wheels),
+            status: take(s.wheels),
+            scratch: take(8 * s.wheels),
+            has_reference: false,
+        },
         start: None,
     }
+}
+
+/// The number of `f64` values [`carve`] takes for sizes `s`.
+fn needed(s: &Sizes) -> usize {
+    let mut count = 0;
+    let _ = carve(s, &mut |len| {
+        count += len;
+        &mut []
+    });
+    count
+}
+
+/// The blob's sizes, every section checked.
+fn sizes(b: &Blob) -> Result<Sizes, LoadError> {
+    let mut s = layout::validate(b)?;
+    odometry::validate(b, &mut s)?;
+    Ok(s)
 }
 
 /// The working memory a blob needs, in `f64` values (its bytes: 8 times as many).
 pub fn required_f64s(blob: &[u8]) -> Result<usize, LoadError> {
     let b = Blob::parse(blob)?;
-    let s = layout::validate(&b)?;
-    Ok(pieces(&s).iter().sum())
+    Ok(needed(&sizes(&b)?))
 }
 
 /// A loaded allocator: the blob (borrowed, validated) and its working memory (the caller's).
@@ -229,16 +214,22 @@ impl<'a> Allocator<'a> {
     /// checksum and every index it holds.
     pub fn new(blob: &'a [u8], memory: &'a mut [f64]) -> Result<Allocator<'a>, LoadError> {
         let b = Blob::parse(blob)?;
-        let sizes = layout::validate(&b)?;
-        let needed: usize = pieces(&sizes).iter().sum();
+        let sizes = sizes(&b)?;
+        let needed = needed(&sizes);
         if memory.len() < needed {
             return Err(LoadError::Memory {
                 needed,
                 given: memory.len(),
             });
         }
-        let work = carve(&sizes, memory);
+        let mut rest = memory;
+        let mut work = carve(&sizes, &mut |len| {
+            let (head, tail) = core::mem::take(&mut rest).split_at_mut(len);
+            rest = tail;
+            head
+        });
         allocate::init_registers(&b, work.regs, work.loop_regs);
+        work.odometry.init(&b);
         Ok(Allocator {
             blob: b,
             sizes,
@@ -268,6 +259,39 @@ impl<'a> Allocator<'a> {
         }
         let w = &mut self.work;
         closure::close(&self.blob, state, w.loop_regs, w.loop_out, w.closure)
+    }
+
+    /// Estimates the contact angles from what the rover senses (see [`odometry`]): `state`
+    /// holds the attitude and the joint angles (its loops closed, or closed first with
+    /// [`Allocator::close`]; its contact angles are not read), `encoders` each wheel's encoder
+    /// angle (rad, in the order of the blob's `contact:` names; any value for a wheel without
+    /// one). Writes every contact angle into `state`: this sample's estimate, or the last one
+    /// held, as the report and [`Allocator::wheel_estimate`] say. Call it once per control
+    /// step, before [`Allocator::allocate`].
+    pub fn estimate(&mut self, state: &mut [f64], encoders: &[f64]) -> EstimateReport {
+        self.work
+            .odometry
+            .estimate(&self.blob, &self.sizes, state, encoders)
+    }
+
+    /// Wheel `i`'s part in the last estimate.
+    pub fn wheel_estimate(&self, i: usize) -> WheelEstimate {
+        self.work.odometry.wheel(i)
+    }
+
+    /// The state variable of wheel `i`'s contact angle, if it is one of its own (the ones
+    /// [`Allocator::estimate`] writes).
+    pub fn contact_angle_variable(&self, i: usize) -> Option<usize> {
+        (i < self.sizes.wheels)
+            .then(|| self.blob.u(blob::Tag::OdoWheels, odometry::WHEEL_WORDS * i))
+            .filter(|&k| k != blob::NONE)
+            .map(|k| k as usize)
+    }
+
+    /// Forgets the estimator's reference sample: the next [`Allocator::estimate`] starts
+    /// afresh (after a pause, or a jump in the sensed state); the angles are kept.
+    pub fn reset_estimate(&mut self) {
+        self.work.odometry.reset();
     }
 
     /// The state variables' default values (a closed state), as compiled.

@@ -62,6 +62,14 @@ pub struct CompileArgs {
     /// Least normal force of a valid solution, N.
     #[arg(long, default_value_t = 0.01, value_parser = number::<f64>)]
     pub n_min: f64,
+    /// The contact-angle estimator's least travel, m: it estimates once a wheel has rolled
+    /// this far [default: 1 % of the smallest wheel radius].
+    #[arg(long, value_parser = number::<f64>)]
+    pub min_travel: Option<f64>,
+    /// The estimator's slip tolerance: a wheel whose rolling misses by more than this
+    /// fraction of its travel keeps its last angle.
+    #[arg(long, default_value_t = 0.25, value_parser = number::<f64>)]
+    pub slip_tolerance: f64,
     /// `--force`.
     #[command(flatten)]
     pub overwrite: Overwrite,
@@ -73,6 +81,8 @@ impl CompileArgs {
         let p = crate::load_pipeline(&self.model, &self.param)?;
         let settings = quasistatic::compile::CompileSettings {
             n_min: self.n_min,
+            min_travel: self.min_travel,
+            slip_tolerance: self.slip_tolerance,
             ..Default::default()
         };
         let blob = quasistatic::compile::compile(p.model(), p.plan(), &settings)?;

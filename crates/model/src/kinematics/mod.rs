@@ -11,6 +11,7 @@ use crate::expr::{ExprId, ExprPool, Func, Tape, short_labels};
 use crate::model::{Body, JointId, Model, PartId, State, Vec3};
 
 pub mod frames;
+pub mod odometry;
 
 pub use frames::{DEGENERACY_LIMIT, Kinematics, Mat3};
 

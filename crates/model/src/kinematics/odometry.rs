@@ -1,0 +1,140 @@
+//! What wheel odometry needs of the kinematics: for each contact's wheel, its centre, its axle
+//! and a spoke fixed to the part that carries it, with the body's attitude, so that a
+//! contact-angle estimator can follow each wheel centre's motion from the sensed joint angles,
+//! attitude and wheel encoders (`quasistatic-onboard`'s `odometry`).
+//!
+//! Rolling without slip on any profile moves a wheel's centre at `r` times the wheel's own
+//! rate in the world, along the terrain's tangent at the contact; so the direction of a
+//! centre's displacement is the contact angle, and its length is the wheel's radius times its
+//! rotation (the encoder's increment plus the rotation of the part that carries the wheel).
+
+use crate::expr::{ExprId, Tape};
+use crate::kinematics::{identity, mat_mul, mat_vec, norm, rotation};
+use crate::model::{Body, JointId, Model};
+
+/// Values per wheel among a tape's outputs after the attitude's nine: centre (3), unit axle
+/// (3), spoke (3), radius.
+pub const WHEEL_OUTPUTS: usize = 10;
+
+/// The odometry's compiled kinematics of a model.
+#[derive(Debug, Clone)]
+pub struct OdometryKinematics {
+    /// Outputs: the attitude (the root's rotation into the world, row-major, 9 values), then
+    /// per wheel [`WHEEL_OUTPUTS`] values in the root's frame: the wheel centre, its unit axle,
+    /// a spoke (a unit vector normal to the axle, turning with the part that carries the
+    /// wheel, not with the wheel's spin), its radius. The contact angles are inputs it does not
+    /// read.
+    pub tape: Tape,
+    /// The wheels, in the order asked for.
+    pub wheels: Vec<OdometryWheel>,
+}
+
+/// One wheel of [`OdometryKinematics`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct OdometryWheel {
+    /// Its contact.
+    pub contact: JointId,
+    /// The state variable of its contact angle, if the angle is one (an expression of other
+    /// variables cannot be estimated).
+    pub angle: Option<usize>,
+    /// The joint whose angle is the wheel's encoder (the motor joint between the wheel and the
+    /// part carrying it) and the sign that turns its angle into a rotation about the
+    /// contact's axle; `None` when the wheel has no such joint.
+    pub encoder: Option<(JointId, f64)>,
+}
+
+impl OdometryKinematics {
+    /// The odometry kinematics of `model` for the contacts `contacts`, in that order.
+    pub fn new(model: &Model, contacts: &[JointId]) -> OdometryKinematics {
+        let kin = model.kinematics();
+        let mut pool = model.pool().clone();
+        let mut att = identity(&mut pool);
+        for &(axis, angle) in model.attitude() {
+            let r = rotation(&mut pool, axis, angle);
+            att = mat_mul(&mut pool, &att, &r);
+        }
+        let mut outputs: Vec<ExprId> = att.iter().flatten().copied().collect();
+        let mut wheels = Vec::with_capacity(contacts.len());
+        for &j in contacts {
+            let Some(contact) = &model.joints()[j.0].contact else {
+                continue;
+            };
+            let w = contact.wheel.0;
+            let r = &kin.part_rotation[w];
+            let rc = mat_vec(&mut pool, r, contact.center);
+            let centre: [ExprId; 3] =
+                [0, 1, 2].map(|i| pool.add(rc[i], kin.part_translation[w][i]));
+            let a_raw = mat_vec(&mut pool, r, contact.axis);
+            let na = norm(&mut pool, a_raw);
+            let axle = a_raw.map(|x| pool.div(x, na));
+            // A spoke: the nominal axle crossed with the nominal direction least parallel to
+            // it, normalised, then turned with the part.
+            let nominal = contact.axis.map(|x| model.constant_value(x));
+            let pick = if nominal[0].abs() <= nominal[2].abs() {
+                [1.0, 0.0, 0.0]
+            } else {
+                [0.0, 0.0, 1.0]
+            };
+            let s = [
+                nominal[1] * pick[2] - nominal[2] * pick[1],
+                nominal[2] * pick[0] - nominal[0] * pick[2],
+                nominal[0] * pick[1] - nominal[1] * pick[0],
+            ];
+            let ns = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+            let s0 = s.map(|x| pool.constant(if ns > 0.0 { x / ns } else { f64::NAN }));
+            let spoke = mat_vec(&mut pool, r, s0);
+            outputs.extend(centre);
+            outputs.extend(axle);
+            outputs.extend(spoke);
+            outputs.push(contact.radius);
+            wheels.push(OdometryWheel {
+                contact: j,
+                angle: state_variable(model, contact.angle),
+                encoder: encoder(model, contact.wheel, nominal),
+            });
+        }
+        let tape = Tape::compile(&pool, &outputs, &model.parameter_values());
+        OdometryKinematics { tape, wheels }
+    }
+}
+
+/// The state variable `e` is, if it is a bare one.
+fn state_variable(model: &Model, e: ExprId) -> Option<usize> {
+    match model.pool().node(e) {
+        crate::expr::Node::Symbol(s) => match model.pool().symbols()[s as usize].kind {
+            crate::expr::SymbolKind::State(k) => Some(k),
+            crate::expr::SymbolKind::Parameter(_) => None,
+        },
+        _ => None,
+    }
+}
+
+/// The motor joint that turns `wheel` about an axis parallel to its axle `axle` (nominal),
+/// with the sign of its angle about the axle: positive when the joint's axis points along the
+/// axle and the wheel is the joint's second body.
+fn encoder(model: &Model, wheel: crate::model::PartId, axle: [f64; 3]) -> Option<(JointId, f64)> {
+    model.joints().iter().enumerate().find_map(|(i, joint)| {
+        let motor = joint.motor.as_ref()?;
+        // A wheel angle that is a coordinate of the state already turns the spoke.
+        if joint.contact.is_some() || !motor.axis.is_rotation() || !joint.coordinates.is_empty() {
+            return None;
+        }
+        let side = if joint.child == Body::Part(wheel) {
+            1.0
+        } else if joint.parent == Body::Part(wheel) {
+            -1.0
+        } else {
+            return None;
+        };
+        let u = joint.frame[motor.axis.axis()].map(|x| model.constant_value(x));
+        let dot = u[0] * axle[0] + u[1] * axle[1] + u[2] * axle[2];
+        let (nu, nl) = (norm3(u), norm3(axle));
+        // Only an axis parallel to the axle turns the wheel about it.
+        (nu > 0.0 && nl > 0.0 && (dot.abs() - nu * nl).abs() <= 1e-9 * nu * nl)
+            .then(|| (JointId(i), side * dot.signum()))
+    })
+}
+
+fn norm3(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}

@@ -1,0 +1,315 @@
+//! The onboard contact-angle estimator (`quasistatic-onboard`'s odometry) against the truth of
+//! the placement crate: each shipped model is placed along terrains (a slope, a step, a step
+//! under one side) every millimetre, the sensors a rover has are read off each placement (the
+//! attitude and joint angles of its state, and each wheel's encoder, which rolling without slip
+//! turns by the wheel centre's path over its radius, less the turn of the part carrying it),
+//! and the estimates are compared with the placed contact angles.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+use common::load;
+use quasistatic::compile::{CompileSettings, compile};
+use quasistatic::model::{Body, Model, PoseEvaluator};
+use quasistatic::placement::Vector3;
+use quasistatic::placement::{Placement, Rover, Station, place};
+use quasistatic::terrain::Terrain;
+use quasistatic_onboard::{Allocator, Estimate, WheelEstimate, required_f64s};
+
+/// A shipped model without its rolling-resistance data (the onboard allocator has none).
+fn without_rolling(name: &str) -> quasistatic::Pipeline {
+    let mut spec = load(name).model().spec().clone();
+    for c in &mut spec.contacts {
+        c.rolling = None;
+    }
+    quasistatic::Pipeline::new(quasistatic::model::from_spec(&spec).unwrap())
+}
+
+/// The placements of `p` along `terrain` from `from` to `to` every `step` metres.
+fn drive(
+    p: &quasistatic::Pipeline,
+    terrain: &str,
+    from: f64,
+    to: f64,
+    step: f64,
+) -> Vec<Placement> {
+    let model = p.model();
+    let rover = Rover::new(model).unwrap();
+    let ground = Terrain::parse_arg(terrain, std::path::Path::new(".")).unwrap();
+    let mut out: Vec<Placement> = Vec::new();
+    let n = ((to - from) / step).round() as usize;
+    for k in 0..=n {
+        let station = Station {
+            x: from + step * k as f64,
+            ..Station::default()
+        };
+        let start = out.last().map(|q| (&q.state, q.z));
+        // A warm start can stall where a cold one (which approaches the station) does not.
+        let placed = place(model, &rover, &ground, station, start)
+            .or_else(|_| place(model, &rover, &ground, station, None))
+            .unwrap_or_else(|e| panic!("{terrain} at {}: {e}", station.x));
+        out.push(placed);
+    }
+    out
+}
+
+/// Per blob wheel: the placement's wheel index, the motor joint turning it and the sign of
+/// that joint's angle about the axle (from the posed frames, not the compiled ones).
+struct Encoder {
+    wheel: usize,
+    motor: usize,
+    sign: f64,
+    /// The motor frame's axis normal to the axle (a spoke of the carrying part).
+    spoke: usize,
+}
+
+fn encoders(model: &Model, contacts: &[String], first: &Placement) -> Vec<Encoder> {
+    let poses = PoseEvaluator::new(model, model.kinematics());
+    let pose = poses.pose(model, &first.state).unwrap();
+    contacts
+        .iter()
+        .map(|c| {
+            let j = model.joints().iter().position(|j| &j.name == c).unwrap();
+            let wheel_part = model.joints()[j].contact.as_ref().unwrap().wheel;
+            let (m, joint) = model
+                .joints()
+                .iter()
+                .enumerate()
+                .find(|(_, jt)| {
+                    jt.motor.is_some()
+                        && jt.contact.is_none()
+                        && (jt.child == Body::Part(wheel_part)
+                            || jt.parent == Body::Part(wheel_part))
+                })
+                .unwrap();
+            let axis = joint.motor.as_ref().unwrap().axis.axis();
+            let u = Vector3::from(pose.joint_axes[m][axis]);
+            let axle = Vector3::from(pose.joint_axes[j][1]);
+            let side = if joint.child == Body::Part(wheel_part) {
+                1.0
+            } else {
+                -1.0
+            };
+            let spoke = (0..3)
+                .min_by(|&x, &y| {
+                    let d = |k: usize| Vector3::from(pose.joint_axes[m][k]).dot(&axle).abs();
+                    d(x).total_cmp(&d(y))
+                })
+                .unwrap();
+            Encoder {
+                wheel: first.wheels.iter().position(|w| &w.contact == c).unwrap(),
+                motor: m,
+                sign: side * u.dot(&axle).signum(),
+                spoke,
+            }
+        })
+        .collect()
+}
+
+/// The signed angle from `u` to `v` about the unit `axis`, both taken normal to it.
+fn turn(u: Vector3<f64>, v: Vector3<f64>, axis: Vector3<f64>) -> f64 {
+    let (u, v) = (u - axis * axis.dot(&u), v - axis * axis.dot(&v));
+    axis.dot(&u.cross(&v)).atan2(u.dot(&v))
+}
+
+/// What the estimator found along a drive.
+#[derive(Debug, Default)]
+struct Run {
+    estimates: usize,
+    checked: usize,
+    largest: f64,
+    slipping: usize,
+}
+
+/// Drives the estimator along `path`: the encoders from rolling without slip in the wheels'
+/// planes (or, for the
+/// blob wheel `slip`, twice that), the estimates checked against the placed angles to `tol`
+/// plus the angle's change over the sample (the estimate is the chord's direction).
+fn run_estimator(
+    p: &quasistatic::Pipeline,
+    path: &[Placement],
+    tol: f64,
+    slip: Option<usize>,
+) -> Run {
+    let model = p.model();
+    // Every millimetre sample estimates (the default least travel is 1 % of a radius).
+    let settings = CompileSettings {
+        min_travel: Some(2e-4),
+        ..CompileSettings::default()
+    };
+    let blob = compile(model, p.plan(), &settings).unwrap();
+    let mut memory = vec![0.0; required_f64s(&blob).unwrap()];
+    let mut a = Allocator::new(&blob, &mut memory).unwrap();
+    let names = String::from_utf8_lossy(a.names()).into_owned();
+    let contacts: Vec<String> = names
+        .lines()
+        .filter_map(|l| l.strip_prefix("contact:").map(str::to_string))
+        .collect();
+    let enc = encoders(model, &contacts, &path[0]);
+    let poses = PoseEvaluator::new(model, model.kinematics());
+    let spoke = |q: &Placement, e: &Encoder| -> Vector3<f64> {
+        let pose = poses.pose(model, &q.state).unwrap();
+        q.rotation * Vector3::from(pose.joint_axes[e.motor][e.spoke])
+    };
+    let mut readings = vec![0.0; contacts.len()];
+    let mut run = Run::default();
+    for k in 0..path.len() {
+        let q = &path[k];
+        if k > 0 {
+            let prev = &path[k - 1];
+            for (i, e) in enc.iter().enumerate() {
+                let (w0, w1) = (&prev.wheels[e.wheel], &q.wheels[e.wheel]);
+                // The centre's motion in the wheel's plane: a wheel does not turn for the part
+                // along its axle (the contact sliding sideways as the rover rolls).
+                let dc = w1.centre - w0.centre;
+                let axle = (w0.axle + w1.axle).normalize();
+                let dc = dc - axle * axle.dot(&dc);
+                let radial = ((w0.point - w0.centre) + (w1.point - w1.centre)) / (2.0 * w1.radius);
+                let tangent = radial.cross(&w1.axle);
+                let world = dc.dot(&tangent).signum() * dc.norm() / w1.radius;
+                let carrier = turn(spoke(prev, e), spoke(q, e), w1.axle);
+                let factor = if slip == Some(i) { 2.0 } else { 1.0 };
+                readings[i] += e.sign * (factor * world - carrier);
+            }
+        }
+        let mut state = q.state.values.clone();
+        for i in 0..contacts.len() {
+            if let Some(v) = a.contact_angle_variable(i) {
+                state[v] = 0.0;
+            }
+        }
+        let r = a.estimate(&mut state, &readings);
+        if k == 0 {
+            assert_eq!(r.status, Estimate::Undetermined);
+            continue;
+        }
+        assert!(
+            matches!(r.status, Estimate::Estimated | Estimate::Partial),
+            "station {}: {:?}",
+            q.station.x,
+            r
+        );
+        run.estimates += 1;
+        for (i, e) in enc.iter().enumerate() {
+            let v = a.contact_angle_variable(i).unwrap();
+            let (w0, w1) = (&path[k - 1].wheels[e.wheel], &q.wheels[e.wheel]);
+            match a.wheel_estimate(i) {
+                WheelEstimate::Estimated => {}
+                WheelEstimate::Slipping => {
+                    run.slipping += 1;
+                    continue;
+                }
+                other => panic!("station {}: wheel {} {other:?}", q.station.x, contacts[i]),
+            }
+            assert_ne!(
+                slip,
+                Some(i),
+                "the slipping wheel {} was not detected",
+                contacts[i]
+            );
+            if w0.lifted || w1.lifted {
+                continue;
+            }
+            // The placed angle as the model measures it (its state variable).
+            let (placed, before) = (q.state.values[v], path[k - 1].state.values[v]);
+            let err = (state[v] - placed).abs();
+            let allowance = (placed - before).abs();
+            assert!(
+                err <= tol + allowance,
+                "station {}: wheel {}: estimated {} placed {placed} (before {before})",
+                q.station.x,
+                contacts[i],
+                state[v],
+            );
+            run.checked += 1;
+            run.largest = run.largest.max(err - allowance);
+        }
+    }
+    run
+}
+
+const SLOPE: &str = "ramp:at=-3,length=6,rise=1.0579";
+
+#[test]
+fn contact_angles_estimated_from_the_sensors_follow_the_placed_rover_over_steps_and_slopes() {
+    for (name, terrain, from, to) in [
+        ("three_wheels", "step:at=0.7,height=0.05", 0.0, 0.3),
+        ("three_wheels", SLOPE, 0.0, 0.1),
+        (
+            "rocker_bogie",
+            "step:at=0.55,height=0.05,y_min=0,y_max=1",
+            0.0,
+            0.3,
+        ),
+        ("shrimp", "step:at=0.35,height=0.03", 0.0, 0.25),
+        (
+            "shrimp",
+            "step:at=0.2,height=0.03,y_min=0.08,y_max=1",
+            0.0,
+            0.25,
+        ),
+        ("shrimp", SLOPE, 0.0, 0.05),
+    ] {
+        let p = without_rolling(name);
+        let path = drive(&p, terrain, from, to, 1e-3);
+        let run = run_estimator(&p, &path, 2e-3, None);
+        eprintln!("{name} on {terrain}: {run:?}");
+        assert_eq!(run.estimates, path.len() - 1, "{name} on {terrain}");
+        assert!(
+            run.checked > 0 && run.slipping == 0,
+            "{name} on {terrain}: {run:?}"
+        );
+    }
+}
+
+#[test]
+fn a_wheel_whose_encoder_turns_twice_as_far_as_it_rolls_is_left_out_as_slipping() {
+    let p = without_rolling("shrimp");
+    let path = drive(&p, "step:at=0.35,height=0.03", 0.0, 0.05, 1e-3);
+    let run = run_estimator(&p, &path, 2e-3, Some(0));
+    assert_eq!(run.slipping, path.len() - 1, "{run:?}");
+}
+
+#[test]
+fn a_standing_rover_holds_its_angles_and_bad_input_is_refused() {
+    let p = without_rolling("shrimp");
+    let blob = compile(p.model(), p.plan(), &CompileSettings::default()).unwrap();
+    let mut memory = vec![0.0; required_f64s(&blob).unwrap()];
+    let mut a = Allocator::new(&blob, &mut memory).unwrap();
+    let mut state = vec![0.0; a.sizes().states];
+    a.default_state(&mut state);
+    let held = state.clone();
+    let encoders = vec![0.0; a.sizes().wheels];
+    assert_eq!(
+        a.estimate(&mut state, &encoders).status,
+        Estimate::Undetermined
+    );
+    // Standing still: every angle held, as compiled.
+    let r = a.estimate(&mut state, &encoders);
+    assert_eq!(r.status, Estimate::Standing);
+    assert_eq!(state, held);
+    for i in 0..a.sizes().wheels {
+        assert_eq!(a.wheel_estimate(i), WheelEstimate::Default);
+    }
+    // Wrong lengths and values that are not numbers.
+    assert_eq!(
+        a.estimate(&mut state, &encoders[1..]).status,
+        Estimate::BadInput
+    );
+    let mut short = state[1..].to_vec();
+    assert_eq!(a.estimate(&mut short, &encoders).status, Estimate::BadInput);
+    let mut nan = encoders.clone();
+    nan[0] = f64::NAN;
+    assert_eq!(a.estimate(&mut state, &nan).status, Estimate::BadInput);
+    // One wheel spinning while the rover stands (its encoder alone turns): that wheel is
+    // slipping, the others did not roll and hold their angles.
+    let mut spun = encoders.clone();
+    spun[2] = 1.0;
+    let r = a.estimate(&mut state, &spun);
+    assert_eq!(r.status, Estimate::Partial, "{r:?}");
+    assert_eq!(a.wheel_estimate(2), WheelEstimate::Slipping);
+    for i in (0..a.sizes().wheels).filter(|&i| i != 2) {
+        assert_eq!(a.wheel_estimate(i), WheelEstimate::Held, "wheel {i}");
+    }
+    assert_eq!(state, held);
+}
