@@ -1,5 +1,7 @@
 //! Benchmarks of the onboard allocator (`quasistatic-onboard`) per control step against the
-//! desktop exact chain on the same states: `onboard/MODEL/STATE/{onboard,desktop_exact}`.
+//! desktop exact chain on the same states: `onboard/MODEL/STATE/{onboard,desktop_exact}`; and
+//! the odometry's estimate per sample (`onboard/MODEL/STATE/estimate`: every wheel's encoder a
+//! little further at each sample, the rover on flat ground).
 
 #![allow(clippy::expect_used)]
 
@@ -30,6 +32,14 @@ fn per_state(c: &mut Criterion) {
         group.bench_function("onboard", |b| {
             b.iter(|| {
                 black_box(allocator.allocate(black_box(&s.values), &mut torques, &mut normals))
+            })
+        });
+        let mut sensed = s.values.clone();
+        let mut encoders = vec![0.0; allocator.sizes().wheels];
+        group.bench_function("estimate", |b| {
+            b.iter(|| {
+                encoders.iter_mut().for_each(|e| *e += 0.01);
+                black_box(allocator.estimate(black_box(&mut sensed), &encoders))
             })
         });
         let exact = Chain::exact();

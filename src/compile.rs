@@ -50,8 +50,8 @@ pub struct CompileSettings {
     /// rolled this far since its last estimate (`None`: 1 % of the smallest wheel radius).
     pub min_travel: Option<f64>,
     /// The estimator's slip tolerance: a wheel whose rolling conditions miss by more than
-    /// this fraction of its travel is taken as slipping and keeps its last angle (default
-    /// 0.25).
+    /// this fraction of the largest wheel travel is taken as slipping and keeps its last angle
+    /// (default 0.05).
     pub slip_tolerance: f64,
 }
 
@@ -62,7 +62,7 @@ impl Default for CompileSettings {
             gap: 1e-9,
             z_box: 1e6,
             min_travel: None,
-            slip_tolerance: 0.25,
+            slip_tolerance: 0.05,
         }
     }
 }

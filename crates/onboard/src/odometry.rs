@@ -14,10 +14,11 @@
 //! the tangent half a sample back: the estimate lags by half a sample's travel.
 //!
 //! When every wheel centre moves alike (rolling straight on flat ground or a uniform slope),
-//! their lengths say nothing, to first order, about the motion's component normal to them: a
-//! weak prior that each centre keeps moving along its last angle's tangent decides it, and
-//! only it (contact angles change continuously but at contact events, which move the wheels
-//! apart and so show in the lengths).
+//! their lengths say nothing, to first order, about the motion's component normal to them:
+//! then a weak prior decides it, and only it, each centre moving along its last angle's
+//! tangent (contact angles change continuously but at contact events, which move the wheels
+//! apart and so show in the lengths). A direction that puts a contact above its axle is not
+//! rolling: that wheel is left out.
 //!
 //! A wheel whose conditions disagree with the others' (slipping, lifted and spinning) is left
 //! out and keeps its last angle, as does one that did not move; so does every wheel while the
@@ -89,12 +90,12 @@ pub fn validate(blob: &Blob, s: &mut Sizes) -> Result<(), LoadError> {
 const ITERATIONS: usize = 30;
 /// The weight of the prior that each wheel centre keeps moving along its last angle's tangent,
 /// against the wheels' rolling conditions (weight 1 per metre of miss). It enters only where
-/// the conditions leave the motion open (their normal matrix has a pivot below
-/// [`DETERMINED`] of its largest): a wheel that has just jumped onto an edge moves far from
-/// its last tangent, and would otherwise pull the others' angles.
+/// the lengths leave the motion open (their normal matrix, without the variable projection's
+/// across rows, has a pivot below [`DETERMINED`] of its largest): elsewhere it would pull the
+/// angles of a wheel that has just jumped onto an edge.
 const PRIOR: f64 = 0.01;
 /// The least relative pivot of the wheels' conditions alone for the motion to be theirs
-/// (1e-6: wheel motions a twentieth of a degree apart).
+/// (1e-6: wheel motions more than about a twentieth of a degree apart).
 const DETERMINED: f64 = 1e-6;
 /// The least relative pivot with the prior (below it the motion is undetermined).
 const SINGULAR: f64 = 1e-10;
@@ -105,6 +106,10 @@ const SINGULAR: f64 = 1e-10;
 const SIDE: f64 = 0.01;
 /// Wheels an estimate may leave out as slipping, at most.
 const MAX_EXCLUDED: usize = 3;
+/// Wheels an estimate keeps at least: four, one more than the body's displacement has
+/// components, so that the wheels kept still check each other (three would fit any
+/// lengths).
+const MIN_KEPT: usize = 4;
 
 /// What an estimate found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -118,7 +123,8 @@ pub enum Estimate {
     /// The rover moved less than the least travel since the last estimate: angles held.
     Standing = 2,
     /// The first sample (the reference of the next), or a motion that does not determine the
-    /// body's displacement (too few wheels rolling): angles held.
+    /// body's displacement (too few wheels rolling, or more wheels disagreeing than an
+    /// estimate may leave out, as at an impact): angles held.
     Undetermined = 3,
     /// The state or the encoders have the wrong length or a value that is not finite.
     BadInput = 4,
@@ -293,29 +299,18 @@ impl Odometry<'_> {
         if !self.out.iter().all(|x| x.is_finite()) {
             return report(Estimate::BadInput, 0, 0.0);
         }
-        let att = |v: V3, o: &[f64]| -> V3 {
-            [0, 1, 2].map(|r| o[3 * r] * v[0] + o[3 * r + 1] * v[1] + o[3 * r + 2] * v[2])
-        };
-        let wheel = |o: &[f64], i: usize, k: usize| -> V3 {
-            let b = ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * i + 3 * k;
-            att([o[b], o[b + 1], o[b + 2]], o)
-        };
         let radius = |o: &[f64], i: usize| o[ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * i + 9];
         if !self.has_reference {
             self.guess_unknown(n);
             self.write_angles(blob, n, state);
-            self.set_reference(blob, n, encoders);
+            self.set_reference(n, encoders);
             self.has_reference = true;
             return report(Estimate::Undetermined, 0, 0.0);
         }
         // Per wheel: b, the world axle, the rotation psi and the travel r |psi|.
         let mut travel = 0.0f64;
         for i in 0..n {
-            let (c, a, e) = (
-                wheel(self.out, i, 0),
-                wheel(self.out, i, 1),
-                wheel(self.out, i, 2),
-            );
+            let (c, a, e) = (self.world(i, 0), self.world(i, 1), self.world(i, 2));
             let rf = &self.reference[7 * i..7 * i + 7];
             let b = sub(c, [rf[0], rf[1], rf[2]]);
             // The carrying part's turn about the axle: the spoke's, in the plane normal to it.
@@ -339,11 +334,15 @@ impl Odometry<'_> {
         }
         let min_travel = blob.f(Tag::OdoReals, 0);
         if travel < min_travel {
+            self.hold();
             return report(Estimate::Standing, 0, travel);
         }
-        let x = match self.solve(blob, n, travel) {
-            Some(x) => x,
-            None => return report(Estimate::Undetermined, 0, travel),
+        let Some(x) = self.solve(blob, n, travel) else {
+            // The next sample starts from this one: the motion since the reference told
+            // nothing, and a longer baseline would only add to it.
+            self.hold();
+            self.set_reference(n, encoders);
+            return report(Estimate::Undetermined, 0, travel);
         };
         // Each wheel's angle: the direction of its displacement in its plane.
         let mut estimated = 0;
@@ -380,11 +379,19 @@ impl Odometry<'_> {
             if flip {
                 theta = wrap(theta + core::f64::consts::PI);
             }
+            // A wheel rests on what is below its axle: a direction of motion that puts the
+            // contact above it (the centre moving backwards, or steeper than vertical) is not
+            // rolling.
+            if libm::fabs(theta) >= core::f64::consts::FRAC_PI_2 {
+                self.status[i] = WheelEstimate::Slipping as u32 as f64;
+                all = false;
+                continue;
+            }
             self.angle[i] = theta;
             self.status[i] = WheelEstimate::Estimated as u32 as f64;
             estimated += 1;
         }
-        self.set_reference(blob, n, encoders);
+        self.set_reference(n, encoders);
         self.write_angles(blob, n, state);
         let status = if all {
             Estimate::Estimated
@@ -415,8 +422,12 @@ impl Odometry<'_> {
                     worst = (miss, i);
                 }
             }
-            if worst.0 <= tolerance || excluded == MAX_EXCLUDED {
+            if worst.0 <= tolerance {
                 return Some(x);
+            }
+            // Wheels that disagree this much (an impact, every wheel slipping) tell nothing.
+            if excluded == MAX_EXCLUDED.min(n.saturating_sub(MIN_KEPT)) {
+                return None;
             }
             self.scratch[8 * worst.1 + 7] = 0.0;
             excluded += 1;
@@ -469,7 +480,11 @@ impl Odometry<'_> {
         }
         let (_, mut x) = best?;
         for _ in 0..ITERATIONS {
+            // `h`, `g`: the normal equations; `info`: their part that carries information
+            // on the motion (the lengths' rows, not the variable projection's across rows,
+            // which a misfit alone makes).
             let (mut h, mut g) = ([[0.0; 3]; 3], [0.0; 3]);
+            let mut info = [[0.0; 3]; 3];
             let (mut hp, mut gp) = ([[0.0; 3]; 3], [0.0; 3]);
             let mut scale_sq = 0.0f64;
             for i in 0..n {
@@ -480,15 +495,18 @@ impl Odometry<'_> {
                 let a = [sc[3], sc[4], sc[5]];
                 let (side, roll, t) = self.residuals(i, x);
                 scale_sq = scale_sq.max(t * t);
-                let mut row = |j: V3, res: f64| {
+                let mut row = |j: V3, res: f64, informs: bool| {
                     for p in 0..3 {
                         g[p] += j[p] * res;
                         for q in 0..3 {
                             h[p][q] += j[p] * j[q];
+                            if informs {
+                                info[p][q] += j[p] * j[q];
+                            }
                         }
                     }
                 };
-                row(scale(SIDE, a), SIDE * side);
+                row(scale(SIDE, a), SIDE * side, true);
                 let d = [x[0] + sc[0], x[1] + sc[1], x[2] + sc[2]];
                 // The prior: the centre keeps moving along its last angle's tangent (nothing
                 // along the last radial); used only where the wheels leave the motion open.
@@ -512,32 +530,38 @@ impl Odometry<'_> {
                 let np = norm(p);
                 if np > 1e-300 {
                     let u = scale(1.0 / np, p);
-                    row(u, roll);
-                    row(scale(roll / np, cross(a, u)), 0.0);
+                    row(u, roll, true);
+                    row(scale(roll / np, cross(a, u)), 0.0, false);
                 } else {
                     let (down, fwd) = plane(a).unwrap_or(([0.0; 3], [0.0; 3]));
-                    row(down, 0.0);
-                    row(fwd, 0.0);
+                    row(down, 0.0, true);
+                    row(fwd, 0.0, true);
                 }
             }
-            let step = match solve3(h, [-g[0], -g[1], -g[2]], DETERMINED) {
-                Some(step) => step,
-                None => {
-                    for p in 0..3 {
-                        g[p] += gp[p];
-                        for q in 0..3 {
-                            h[p][q] += hp[p][q];
-                        }
+            if solve3(info, [0.0; 3], DETERMINED).is_none() {
+                for p in 0..3 {
+                    g[p] += gp[p];
+                    for q in 0..3 {
+                        h[p][q] += hp[p][q];
                     }
-                    solve3(h, [-g[0], -g[1], -g[2]], SINGULAR)?
                 }
-            };
+            }
+            let step = solve3(h, [-g[0], -g[1], -g[2]], SINGULAR)?;
             x = [x[0] + step[0], x[1] + step[1], x[2] + step[2]];
             if norm(step) <= 1e-12 * libm::sqrt(scale_sq).max(1e-9) {
                 break;
             }
         }
         x.iter().all(|v| v.is_finite()).then_some(x)
+    }
+
+    /// Marks every estimated wheel held (no estimate this sample).
+    fn hold(&mut self) {
+        for st in self.status.iter_mut() {
+            if WheelEstimate::from_f64(*st) == WheelEstimate::Estimated {
+                *st = WheelEstimate::Held as u32 as f64;
+            }
+        }
     }
 
     /// The angle of every wheel never estimated: the one whose tangent is the body's forward
@@ -549,9 +573,7 @@ impl Odometry<'_> {
             if WheelEstimate::from_f64(self.status[i]) != WheelEstimate::Default {
                 continue;
             }
-            let b = ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * i + 3;
-            let v = [o[b], o[b + 1], o[b + 2]];
-            let a = [0, 1, 2].map(|r| o[3 * r] * v[0] + o[3 * r + 1] * v[1] + o[3 * r + 2] * v[2]);
+            let a = self.world(i, 1);
             if let Some((down, fwd)) = plane(a) {
                 let t = reject(forward, a);
                 if norm(t) > 1e-6 {
@@ -559,6 +581,14 @@ impl Odometry<'_> {
                 }
             }
         }
+    }
+
+    /// Wheel `i`'s vector `k` (0 centre, 1 axle, 2 spoke) in the world, this sample.
+    fn world(&self, i: usize, k: usize) -> V3 {
+        let o = &*self.out;
+        let b = ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * i + 3 * k;
+        let v = [o[b], o[b + 1], o[b + 2]];
+        [0, 1, 2].map(|r| o[3 * r] * v[0] + o[3 * r + 1] * v[1] + o[3 * r + 2] * v[2])
     }
 
     /// Wheel `i`'s radial (centre to contact) at its last angle, in the world, for the axle
@@ -569,16 +599,9 @@ impl Odometry<'_> {
         Some([0, 1, 2].map(|k| libm::sin(th) * fwd[k] + libm::cos(th) * down[k]))
     }
 
-    fn set_reference(&mut self, blob: &Blob, n: usize, encoders: &[f64]) {
-        let _ = blob;
+    fn set_reference(&mut self, n: usize, encoders: &[f64]) {
         for i in 0..n {
-            let o = &*self.out;
-            let at = |k: usize| -> V3 {
-                let b = ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * i + 3 * k;
-                let v = [o[b], o[b + 1], o[b + 2]];
-                [0, 1, 2].map(|r| o[3 * r] * v[0] + o[3 * r + 1] * v[1] + o[3 * r + 2] * v[2])
-            };
-            let (c, e) = (at(0), at(2));
+            let (c, e) = (self.world(i, 0), self.world(i, 2));
             let rf = &mut self.reference[7 * i..7 * i + 7];
             rf[..3].copy_from_slice(&c);
             rf[3..6].copy_from_slice(&e);

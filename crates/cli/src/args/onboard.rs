@@ -67,8 +67,8 @@ pub struct CompileArgs {
     #[arg(long, value_parser = number::<f64>)]
     pub min_travel: Option<f64>,
     /// The estimator's slip tolerance: a wheel whose rolling misses by more than this
-    /// fraction of its travel keeps its last angle.
-    #[arg(long, default_value_t = 0.25, value_parser = number::<f64>)]
+    /// fraction of the largest wheel travel keeps its last angle.
+    #[arg(long, default_value_t = 0.05, value_parser = number::<f64>)]
     pub slip_tolerance: f64,
     /// `--force`.
     #[command(flatten)]
