@@ -1,7 +1,7 @@
 //! Benchmarks of the onboard allocator (`quasistatic-onboard`) per control step against the
 //! desktop exact chain on the same states: `onboard/MODEL/STATE/{onboard,desktop_exact}`; and
-//! the odometry's estimate per sample (`onboard/MODEL/STATE/estimate`: every wheel's encoder a
-//! little further at each sample, the rover on flat ground).
+//! the odometry's estimate per sample (`onboard/MODEL/STATE/estimate`), every wheel's encoder
+//! 0.05 rad further at each sample, above the least travel, so that every sample estimates.
 
 #![allow(clippy::expect_used)]
 
@@ -38,7 +38,7 @@ fn per_state(c: &mut Criterion) {
         let mut encoders = vec![0.0; allocator.sizes().wheels];
         group.bench_function("estimate", |b| {
             b.iter(|| {
-                encoders.iter_mut().for_each(|e| *e += 0.01);
+                encoders.iter_mut().for_each(|e| *e += 0.05);
                 black_box(allocator.estimate(black_box(&mut sensed), &encoders))
             })
         });
