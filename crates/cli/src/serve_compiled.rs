@@ -7,7 +7,7 @@
 //! keep the last line's values) and each wheel's encoder by its motor joint's name, the
 //! contact angles then estimated from the motion since the last such line (the allocator's
 //! odometry; `estimate` and `wheels` in the answer say which angles are this line's and which
-//! are held). The loops are closed from the angles given, as the model file's `serve` does
+//! are held; a state line starts the next sensed line's estimate afresh). The loops are closed from the angles given, as the model file's `serve` does
 //! (`micros` includes the closure and the estimate). A line out is `{"id", "status",
 //! "certified", "lower", "upper", "torques", "normals", "lps", "micros"}` (with `estimate`,
 //! `angles` and `wheels` for a sensed line), or `{"id", "line", "error"}` for a line that is
@@ -144,7 +144,11 @@ pub fn serve_compiled(path: &Path, blob: &[u8]) -> Result<Exit> {
                 // The loops closed from the angles given (an open loop is then `state_open`).
                 allocator.close(&mut state);
                 let estimate = match &request {
-                    Request::State => None,
+                    // A state breaks the sensed sequence: the next sensed line starts afresh.
+                    Request::State => {
+                        allocator.reset_estimate();
+                        None
+                    }
                     Request::Sensed(encoders) => Some(allocator.estimate(&mut state, encoders)),
                 };
                 let r = allocator.allocate(&state, &mut torques, &mut normals);

@@ -170,10 +170,14 @@ fn a_compiled_rover_served_what_it_senses_estimates_its_contact_angles() {
         "{\"joints\": {\"fork\": 0.0}}\n".to_string(),
         "{\"joints\": {\"delta_front\": 0.1}}\n".to_string(),
         "{\"joints\": {}, \"state\": {\"pitch\": 0.1}}\n".to_string(),
+        // A state line, then a sensed line: the estimate starts afresh.
+        "{\"state\": {\"pitch\": 0.0}}\n".to_string(),
+        line(7, 0.05),
     ]
     .concat();
     let (answers, _) = serve(qsc, &input);
-    assert_eq!(answers.len(), 6);
+    assert_eq!(answers.len(), 8);
+    assert_eq!(answers[7]["estimate"], "undetermined", "{}", answers[7]);
     for (k, estimate) in [(0, "undetermined"), (1, "estimated"), (2, "standing")] {
         let a = &answers[k];
         assert_eq!(a["estimate"], estimate, "{a}");
