@@ -403,7 +403,8 @@ impl Odometry<'_> {
 
     /// The body's displacement from the wheels' conditions (Gauss-Newton on three unknowns),
     /// leaving out up to [`MAX_EXCLUDED`] wheels whose conditions miss (their scratch flag set
-    /// to 0); `None` when the wheels taking part do not determine it.
+    /// to 0) while at least [`MIN_KEPT`] remain (a rover of fewer wheels leaves none out);
+    /// `None` when the wheels taking part do not determine it, or still disagree.
     fn solve(&mut self, blob: &Blob, n: usize, travel: f64) -> Option<V3> {
         // Misses are measured against the largest travel: a wheel that stands while the others
         // roll misses as much as one that rolls while they stand.
