@@ -272,6 +272,17 @@ impl Model {
         self.parameters.iter().map(|p| p.value).collect()
     }
 
+    /// The state variable `e` is, if it is a bare one (not an expression of it).
+    pub fn bare_state_variable(&self, e: ExprId) -> Option<usize> {
+        match self.pool.node(e) {
+            crate::expr::Node::Symbol(s) => match self.pool.symbols()[s as usize].kind {
+                SymbolKind::State(k) => Some(k),
+                SymbolKind::Parameter(_) => None,
+            },
+            _ => None,
+        }
+    }
+
     /// Value of an expression that depends only on parameters (NaN when it depends on the state).
     pub fn constant_value(&self, e: ExprId) -> f64 {
         let mut values = vec![f64::NAN; self.pool.symbols().len()];

@@ -10,7 +10,7 @@
 
 use crate::PlacementError;
 use nalgebra::{Matrix3, Vector3};
-use quasistatic_model::expr::{ExprId, Node, SymbolKind, Tape};
+use quasistatic_model::expr::{ExprId, Tape};
 use quasistatic_model::kinematics::{add3, mat_vec};
 use quasistatic_model::{Model, State};
 
@@ -76,16 +76,6 @@ pub struct Evaluation {
     pub d_coms: Vec<Vec<Vector3<f64>>>,
 }
 
-fn bare(model: &Model, e: ExprId) -> Option<usize> {
-    match model.pool().node(e) {
-        Node::Symbol(s) => match model.pool().symbols()[s as usize].kind {
-            SymbolKind::State(k) => Some(k),
-            SymbolKind::Parameter(_) => None,
-        },
-        _ => None,
-    }
-}
-
 impl Rover {
     /// The attitude angles' state variables, outermost first, with their (unit) axes.
     pub fn attitude(&self) -> &[(usize, Vector3<f64>)] {
@@ -145,7 +135,7 @@ impl Rover {
     pub fn new(model: &Model) -> Result<Rover, PlacementError> {
         let mut attitude = Vec::new();
         for (axis, angle) in model.attitude() {
-            let Some(k) = bare(model, *angle) else {
+            let Some(k) = model.bare_state_variable(*angle) else {
                 return Err(PlacementError::AttitudeExpression {
                     model: model.name().to_string(),
                 });
@@ -163,7 +153,7 @@ impl Rover {
             .flat_map(|j| &j.coordinates)
             .filter(|c| !c.held)
         {
-            if let Some(k) = bare(model, c.value)
+            if let Some(k) = model.bare_state_variable(c.value)
                 && !moving.contains(&k)
             {
                 moving.push(k);
@@ -172,7 +162,7 @@ impl Rover {
         moving.sort();
         let contact_vars: Vec<usize> = model
             .contacts()
-            .filter_map(|(_, c)| bare(model, c.angle))
+            .filter_map(|(_, c)| model.bare_state_variable(c.angle))
             .collect();
         let coordinates: Vec<usize> = moving
             .iter()
@@ -187,7 +177,7 @@ impl Rover {
         let mut axles = Vec::new();
         for (j, c) in model.contacts() {
             let name = &model.joint(j).name;
-            let Some(angle_var) = bare(model, c.angle) else {
+            let Some(angle_var) = model.bare_state_variable(c.angle) else {
                 return Err(PlacementError::ContactAngleExpression {
                     contact: name.clone(),
                 });
@@ -225,7 +215,7 @@ impl Rover {
         for j in model.joints() {
             if let Some(s) = &j.spring
                 && let Some(c) = j.coordinates.iter().find(|c| c.axis == s.axis)
-                && let Some(k) = bare(model, c.value)
+                && let Some(k) = model.bare_state_variable(c.value)
             {
                 springs.push(k);
                 block_a.push(s.torque);

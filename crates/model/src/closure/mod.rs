@@ -26,7 +26,7 @@
 //! least squares and the rank decides the number of independent angles.
 
 use crate::dofs::Dof;
-use crate::expr::{ExprId, SymbolKind, Tape};
+use crate::expr::{ExprId, Tape};
 use crate::kinematics::{add3, dot, mat_vec, sub3};
 use crate::model::{Body, JointId, Model, PartId, Vec3};
 use crate::schema::Space;
@@ -121,17 +121,6 @@ fn tree_path(model: &Model, depth: &[usize], mut a: PartId, mut b: PartId) -> Ve
     path
 }
 
-/// The state variable an angle is, if it is a bare state variable.
-fn bare_variable(model: &Model, e: ExprId) -> Option<usize> {
-    match model.pool.node(e) {
-        crate::expr::Node::Symbol(s) => match model.pool.symbols()[s as usize].kind {
-            SymbolKind::State(k) => Some(k),
-            SymbolKind::Parameter(_) => None,
-        },
-        _ => None,
-    }
-}
-
 /// A loop without a state-dependent angle: its chord and its closure residuals.
 pub(crate) type RigidLoop = (JointId, Vec<ExprId>);
 
@@ -174,7 +163,8 @@ pub(crate) fn raw_groups(
                 if !model.pool.depends_on_state(coord.value) {
                     continue;
                 }
-                let v = bare_variable(model, coord.value)
+                let v = model
+                    .bare_state_variable(coord.value)
                     .ok_or(LoopSetupError::NotVariable { joint: j })?;
                 if !vars.contains(&v) {
                     vars.push(v);

@@ -20,6 +20,11 @@ pub struct Kinematics {
     pub joint_origin: Vec<Vec3>,
     /// Frame axes (x, y, z) of each joint; for contacts (tangent, lateral, normal).
     pub joint_axes: Vec<[Vec3; 3]>,
+    /// The root's attitude: its rotation into the world (the model's attitude rotations
+    /// composed, outermost first).
+    pub attitude: Mat3,
+    /// Per joint, for contacts the wheel centre (zeros for other joints).
+    pub wheel_centre: Vec<Vec3>,
     /// Gravity acceleration.
     pub gravity: Vec3,
     /// Unit downward vertical.

@@ -252,11 +252,13 @@ impl Kinematics {
         let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
         let labels = short_labels(&names);
         let mut joint_origin = Vec::with_capacity(model.joints.len());
+        let mut wheel_centre = vec![[zero; 3]; model.joints.len()];
         let mut joint_axes = Vec::with_capacity(model.joints.len());
         for (joint_index, joint) in model.joints.iter().enumerate() {
             let carrier = joint.carrier().unwrap_or(model.root);
             if let Some(contact) = &joint.contact {
                 let c = transform(pool, contact.wheel, contact.center);
+                wheel_centre[joint_index] = c;
                 let a_raw = mat_vec(pool, &rot[contact.wheel.0], contact.axis);
                 let na = norm(pool, a_raw);
                 // The rotations keep the length of the model's wheel axis, which is not zero
@@ -325,6 +327,8 @@ impl Kinematics {
             com,
             joint_origin,
             joint_axes,
+            attitude: att,
+            wheel_centre,
             gravity,
             down,
             conditions,

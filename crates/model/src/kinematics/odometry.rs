@@ -9,7 +9,7 @@
 //! rotation (the encoder's increment plus the rotation of the part that carries the wheel).
 
 use crate::expr::{ExprId, Tape};
-use crate::kinematics::{identity, mat_mul, mat_vec, norm, rotation};
+use crate::kinematics::mat_vec;
 use crate::model::{Body, JointId, Model};
 
 /// Values per wheel among a tape's outputs after the attitude's nine: centre (3), unit axle
@@ -47,26 +47,16 @@ impl OdometryKinematics {
     /// The odometry kinematics of `model` for the contacts `contacts`, in that order.
     pub fn new(model: &Model, contacts: &[JointId]) -> OdometryKinematics {
         let kin = model.kinematics();
+        // The pool gains the spokes' nodes only; the attitude, the centres and the axles are
+        // the kinematics' own.
         let mut pool = model.pool().clone();
-        let mut att = identity(&mut pool);
-        for &(axis, angle) in model.attitude() {
-            let r = rotation(&mut pool, axis, angle);
-            att = mat_mul(&mut pool, &att, &r);
-        }
-        let mut outputs: Vec<ExprId> = att.iter().flatten().copied().collect();
+        let mut outputs: Vec<ExprId> = kin.attitude.iter().flatten().copied().collect();
         let mut wheels = Vec::with_capacity(contacts.len());
         for &j in contacts {
             let Some(contact) = &model.joints()[j.0].contact else {
                 continue;
             };
-            let w = contact.wheel.0;
-            let r = &kin.part_rotation[w];
-            let rc = mat_vec(&mut pool, r, contact.center);
-            let centre: [ExprId; 3] =
-                [0, 1, 2].map(|i| pool.add(rc[i], kin.part_translation[w][i]));
-            let a_raw = mat_vec(&mut pool, r, contact.axis);
-            let na = norm(&mut pool, a_raw);
-            let axle = a_raw.map(|x| pool.div(x, na));
+            let r = &kin.part_rotation[contact.wheel.0];
             // A spoke: the nominal axle crossed with the nominal direction least parallel to
             // it, normalised, then turned with the part.
             let nominal = contact.axis.map(|x| model.constant_value(x));
@@ -83,29 +73,18 @@ impl OdometryKinematics {
             let ns = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
             let s0 = s.map(|x| pool.constant(if ns > 0.0 { x / ns } else { f64::NAN }));
             let spoke = mat_vec(&mut pool, r, s0);
-            outputs.extend(centre);
-            outputs.extend(axle);
+            outputs.extend(kin.wheel_centre[j.0]);
+            outputs.extend(kin.joint_axes[j.0][1]);
             outputs.extend(spoke);
             outputs.push(contact.radius);
             wheels.push(OdometryWheel {
                 contact: j,
-                angle: state_variable(model, contact.angle),
+                angle: model.bare_state_variable(contact.angle),
                 encoder: encoder(model, contact.wheel, nominal),
             });
         }
         let tape = Tape::compile(&pool, &outputs, &model.parameter_values());
         OdometryKinematics { tape, wheels }
-    }
-}
-
-/// The state variable `e` is, if it is a bare one.
-fn state_variable(model: &Model, e: ExprId) -> Option<usize> {
-    match model.pool().node(e) {
-        crate::expr::Node::Symbol(s) => match model.pool().symbols()[s as usize].kind {
-            crate::expr::SymbolKind::State(k) => Some(k),
-            crate::expr::SymbolKind::Parameter(_) => None,
-        },
-        _ => None,
     }
 }
 

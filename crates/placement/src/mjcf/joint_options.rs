@@ -1,7 +1,7 @@
 //! What a MuJoCo joint carries beside its axis: the model's spring, linearised at the
 //! exported pose, and the joint's range as MuJoCo's limits.
 
-use super::{Writer, bare_state, name, num};
+use super::{Writer, name, num};
 use quasistatic_model::Dof;
 
 impl Writer<'_> {
@@ -21,7 +21,7 @@ impl Writer<'_> {
             .coordinates
             .iter()
             .find(|c| c.axis == d)
-            .and_then(|c| bare_state(model, c.value));
+            .and_then(|c| model.bare_state_variable(c.value));
         let slope = var.map_or(0.0, |k| {
             let h = 1e-6;
             let mut plus = state.clone();

@@ -601,18 +601,6 @@ impl Writer<'_> {
     }
 }
 
-/// The state variable an expression is, if it is a bare one.
-fn bare_state(model: &Model, e: quasistatic_model::expr::ExprId) -> Option<usize> {
-    use quasistatic_model::expr::{Node, SymbolKind};
-    match model.pool().node(e) {
-        Node::Symbol(s) => match model.pool().symbols()[s as usize].kind {
-            SymbolKind::State(k) => Some(k),
-            SymbolKind::Parameter(_) => None,
-        },
-        _ => None,
-    }
-}
-
 /// The MJCF text of a rover in its pose on its ground, with the torques as the controls of
 /// the keyframe `qs_pose` (and in a comment).
 ///
