@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::{Rng, load};
+use common::{Rng, load, without_rolling};
 use quasistatic::compile::{CompileSettings, compile};
 use quasistatic::model::{Model, State};
 use quasistatic::optimize::{Chain, ChainStatus};
@@ -22,15 +22,6 @@ fn compiled(pipeline: &quasistatic::Pipeline) -> (Vec<u8>, usize) {
     .unwrap();
     let needed = required_f64s(&blob).unwrap();
     (blob, needed)
-}
-
-/// A shipped model without its rolling-resistance data (the onboard allocator has none).
-fn without_rolling(name: &str) -> quasistatic::Pipeline {
-    let mut spec = load(name).model().spec().clone();
-    for c in &mut spec.contacts {
-        c.rolling = None;
-    }
-    quasistatic::Pipeline::new(quasistatic::model::from_spec(&spec).unwrap())
 }
 
 fn random_state(model: &Model, rng: &mut Rng) -> Option<State> {

@@ -8,22 +8,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::load;
+use common::without_rolling;
 use quasistatic::compile::{CompileSettings, compile};
 use quasistatic::model::{Body, Model, PoseEvaluator};
 use quasistatic::placement::Vector3;
 use quasistatic::placement::{Placement, Rover, Station, place};
 use quasistatic::terrain::Terrain;
 use quasistatic_onboard::{Allocator, Estimate, WheelEstimate, required_f64s};
-
-/// A shipped model without its rolling-resistance data (the onboard allocator has none).
-fn without_rolling(name: &str) -> quasistatic::Pipeline {
-    let mut spec = load(name).model().spec().clone();
-    for c in &mut spec.contacts {
-        c.rolling = None;
-    }
-    quasistatic::Pipeline::new(quasistatic::model::from_spec(&spec).unwrap())
-}
 
 /// The placements of `p` along `terrain` from `from` to `to` every `step` metres.
 fn drive(

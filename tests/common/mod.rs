@@ -10,6 +10,15 @@ pub fn load(name: &str) -> Pipeline {
     Pipeline::load(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
+/// A shipped model without its rolling-resistance data (the onboard allocator has none).
+pub fn without_rolling(name: &str) -> Pipeline {
+    let mut spec = load(name).model().spec().clone();
+    for c in &mut spec.contacts {
+        c.rolling = None;
+    }
+    Pipeline::new(quasistatic::model::from_spec(&spec).unwrap())
+}
+
 /// The tests' one random number generator.
 pub use quasistatic_testkit::Rng;
 

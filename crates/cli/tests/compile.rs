@@ -19,18 +19,19 @@ fn run(args: &[&str], input: &str) -> Output {
 
 /// `serve ROVER.qsc` on `input`: its answers, one per line, and its standard error.
 fn serve(qsc: &str, input: &str) -> (Vec<Value>, String) {
-    let out = run(&["serve", qsc], input);
+    common::serve_lines(&[qsc], input)
+}
+
+/// The Shrimp compiled into `dir`: the compiled rover's path and `compile`'s output.
+fn compile_shrimp(dir: &std::path::Path) -> (String, Output) {
+    let qsc = dir.join("shrimp.qsc").to_str().unwrap().to_string();
+    let out = run(&["compile", &model("shrimp"), "-o", &qsc], "");
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let answers = String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    (answers, String::from_utf8_lossy(&out.stderr).into_owned())
+    (qsc, out)
 }
 
 /// A fresh directory for this test's files.
@@ -44,14 +45,8 @@ fn scratch(name: &str) -> PathBuf {
 #[test]
 fn a_compiled_rover_serves_the_certified_optimum_of_the_library() {
     let dir = scratch("serve");
-    let qsc = dir.join("shrimp.qsc");
-    let qsc = qsc.to_str().unwrap();
-    let out = run(&["compile", &model("shrimp"), "-o", qsc], "");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (qsc, out) = compile_shrimp(&dir);
+    let qsc = qsc.as_str();
     assert!(String::from_utf8_lossy(&out.stdout).contains("bytes of memory"));
     // Not written over without --force.
     let again = run(&["compile", &model("shrimp"), "-o", qsc], "");
@@ -138,14 +133,8 @@ fn compile_refuses_rolling_resistance_and_names_the_way_out() {
 #[test]
 fn a_compiled_rover_served_what_it_senses_estimates_its_contact_angles() {
     let dir = scratch("sensed");
-    let qsc = dir.join("shrimp.qsc");
-    let qsc = qsc.to_str().unwrap();
-    let out = run(&["compile", &model("shrimp"), "-o", qsc], "");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (qsc, _) = compile_shrimp(&dir);
+    let qsc = qsc.as_str();
     let wheels = [
         "axle_front",
         "axle_rear",

@@ -11,22 +11,11 @@ use std::io::{BufRead, BufReader, Write};
 use std::process::{Command, Stdio};
 
 mod common;
-use common::{model, run_with_input};
+use common::model;
 
-/// Runs `serve` on `input`: the answers (one JSON value per line) and standard error.
+/// Runs `serve` on model `name` with `input`: the answers and standard error.
 fn serve(name: &str, input: &str) -> (Vec<Value>, String) {
-    let out = run_with_input(&["serve", &model(name)], input);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let answers = String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))
-        .collect();
-    (answers, String::from_utf8(out.stderr).unwrap())
+    common::serve_lines(&[&model(name)], input)
 }
 
 #[test]

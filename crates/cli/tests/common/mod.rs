@@ -49,6 +49,24 @@ pub fn run_with_input(args: &[&str], input: &str) -> std::process::Output {
     child.wait_with_output().unwrap()
 }
 
+/// `serve` with `args` (its model or compiled rover and options) on `input`, which must
+/// succeed: its answers, one JSON value per line, and its standard error.
+pub fn serve_lines(args: &[&str], input: &str) -> (Vec<Value>, String) {
+    let args: Vec<&str> = ["serve"].into_iter().chain(args.iter().copied()).collect();
+    let out = run_with_input(&args, input);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let answers = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))
+        .collect();
+    (answers, String::from_utf8(out.stderr).unwrap())
+}
+
 /// Runs the binary, which must succeed, and parses its JSON output.
 pub fn json(args: &[&str]) -> Value {
     let (code, stdout, stderr) = run(args);
