@@ -112,10 +112,65 @@ struct Run {
     slipping: usize,
 }
 
-/// Drives the estimator along `path`: the encoders from rolling without slip in the wheels'
-/// planes (or, for the
-/// blob wheel `slip`, twice that), the estimates checked against the placed angles to `tol`
-/// plus the angle's change over the sample (the estimate is the chord's direction).
+/// The blob wheels' encoder readings at every placement of `path` (`contacts` in the blob's
+/// order): rolling without slip in the wheels' planes turns each by its centre's path over its
+/// radius, less the turn of the part carrying it (or, for the blob wheel `slip`, twice that).
+fn readings(
+    model: &Model,
+    contacts: &[String],
+    path: &[Placement],
+    slip: Option<usize>,
+) -> Vec<Vec<f64>> {
+    let enc = encoders(model, contacts, &path[0]);
+    let poses = PoseEvaluator::new(model, model.kinematics());
+    let spoke = |q: &Placement, e: &Encoder| -> Vector3<f64> {
+        let pose = poses.pose(model, &q.state).unwrap();
+        q.rotation * Vector3::from(pose.joint_axes[e.motor][e.spoke])
+    };
+    let mut now = vec![0.0; contacts.len()];
+    let mut out = vec![now.clone()];
+    for k in 1..path.len() {
+        let (prev, q) = (&path[k - 1], &path[k]);
+        for (i, e) in enc.iter().enumerate() {
+            let (w0, w1) = (&prev.wheels[e.wheel], &q.wheels[e.wheel]);
+            // The centre's motion in the wheel's plane: a wheel does not turn for the part
+            // along its axle (the contact sliding sideways as the rover rolls).
+            let dc = w1.centre - w0.centre;
+            let axle = (w0.axle + w1.axle).normalize();
+            let dc = dc - axle * axle.dot(&dc);
+            let radial = ((w0.point - w0.centre) + (w1.point - w1.centre)) / (2.0 * w1.radius);
+            let tangent = radial.cross(&w1.axle);
+            let world = dc.dot(&tangent).signum() * dc.norm() / w1.radius;
+            let carrier = turn(spoke(prev, e), spoke(q, e), w1.axle);
+            let factor = if slip == Some(i) { 2.0 } else { 1.0 };
+            now[i] += e.sign * (factor * world - carrier);
+        }
+        out.push(now.clone());
+    }
+    out
+}
+
+/// `p` compiled so that every millimetre's sample estimates (the default least travel is 1 %
+/// of a radius).
+fn compiled(p: &quasistatic::Pipeline) -> Vec<u8> {
+    let settings = CompileSettings {
+        min_travel: Some(2e-4),
+        ..CompileSettings::default()
+    };
+    compile(p.model(), p.plan(), &settings).unwrap()
+}
+
+/// The blob's contacts, in its wheel order.
+fn contacts(a: &Allocator) -> Vec<String> {
+    String::from_utf8_lossy(a.names())
+        .lines()
+        .filter_map(|l| l.strip_prefix("contact:").map(str::to_string))
+        .collect()
+}
+
+/// Drives the estimator along `path`: the encoders from [`readings`] (for the blob wheel
+/// `slip`, twice its rolling), the estimates checked against the placed angles to `tol` plus
+/// the angle's change over the sample (the estimate is the chord's direction).
 fn run_estimator(
     p: &quasistatic::Pipeline,
     path: &[Placement],
@@ -123,53 +178,20 @@ fn run_estimator(
     slip: Option<usize>,
 ) -> Run {
     let model = p.model();
-    // Every millimetre sample estimates (the default least travel is 1 % of a radius).
-    let settings = CompileSettings {
-        min_travel: Some(2e-4),
-        ..CompileSettings::default()
-    };
-    let blob = compile(model, p.plan(), &settings).unwrap();
+    let blob = compiled(p);
     let mut memory = vec![0.0; required_f64s(&blob).unwrap()];
     let mut a = Allocator::new(&blob, &mut memory).unwrap();
-    let names = String::from_utf8_lossy(a.names()).into_owned();
-    let contacts: Vec<String> = names
-        .lines()
-        .filter_map(|l| l.strip_prefix("contact:").map(str::to_string))
-        .collect();
-    let enc = encoders(model, &contacts, &path[0]);
-    let poses = PoseEvaluator::new(model, model.kinematics());
-    let spoke = |q: &Placement, e: &Encoder| -> Vector3<f64> {
-        let pose = poses.pose(model, &q.state).unwrap();
-        q.rotation * Vector3::from(pose.joint_axes[e.motor][e.spoke])
-    };
-    let mut readings = vec![0.0; contacts.len()];
+    let contacts = contacts(&a);
+    let readings = readings(model, &contacts, path, slip);
     let mut run = Run::default();
-    for k in 0..path.len() {
-        let q = &path[k];
-        if k > 0 {
-            let prev = &path[k - 1];
-            for (i, e) in enc.iter().enumerate() {
-                let (w0, w1) = (&prev.wheels[e.wheel], &q.wheels[e.wheel]);
-                // The centre's motion in the wheel's plane: a wheel does not turn for the part
-                // along its axle (the contact sliding sideways as the rover rolls).
-                let dc = w1.centre - w0.centre;
-                let axle = (w0.axle + w1.axle).normalize();
-                let dc = dc - axle * axle.dot(&dc);
-                let radial = ((w0.point - w0.centre) + (w1.point - w1.centre)) / (2.0 * w1.radius);
-                let tangent = radial.cross(&w1.axle);
-                let world = dc.dot(&tangent).signum() * dc.norm() / w1.radius;
-                let carrier = turn(spoke(prev, e), spoke(q, e), w1.axle);
-                let factor = if slip == Some(i) { 2.0 } else { 1.0 };
-                readings[i] += e.sign * (factor * world - carrier);
-            }
-        }
+    for (k, q) in path.iter().enumerate() {
         let mut state = q.state.values.clone();
         for i in 0..contacts.len() {
             if let Some(v) = a.contact_angle_variable(i) {
                 state[v] = 0.0;
             }
         }
-        let r = a.estimate(&mut state, &readings);
+        let r = a.estimate(&mut state, &readings[k]);
         if k == 0 {
             assert_eq!(r.status, Estimate::Undetermined);
             continue;
@@ -181,9 +203,10 @@ fn run_estimator(
             r
         );
         run.estimates += 1;
-        for (i, e) in enc.iter().enumerate() {
+        for (i, c) in contacts.iter().enumerate() {
             let v = a.contact_angle_variable(i).unwrap();
-            let (w0, w1) = (&path[k - 1].wheels[e.wheel], &q.wheels[e.wheel]);
+            let w = q.wheels.iter().position(|w| &w.contact == c).unwrap();
+            let (w0, w1) = (&path[k - 1].wheels[w], &q.wheels[w]);
             match a.wheel_estimate(i) {
                 WheelEstimate::Estimated => {}
                 WheelEstimate::Slipping => {
@@ -292,15 +315,80 @@ fn a_standing_rover_holds_its_angles_and_bad_input_is_refused() {
     let mut nan = encoders.clone();
     nan[0] = f64::NAN;
     assert_eq!(a.estimate(&mut state, &nan).status, Estimate::BadInput);
-    // One wheel spinning while the rover stands (its encoder alone turns): that wheel is
-    // slipping, the others did not roll and hold their angles.
+    // One wheel spinning while the rover stands (its encoder alone turns), or two creeping
+    // (as wheels pressed against an obstacle do): the rover stands, those wheels are
+    // slipping, the others did not roll, and every angle is held.
     let mut spun = encoders.clone();
     spun[2] = 1.0;
+    spun[4] = -0.5;
     let r = a.estimate(&mut state, &spun);
-    assert_eq!(r.status, Estimate::Partial, "{r:?}");
-    assert_eq!(a.wheel_estimate(2), WheelEstimate::Slipping);
-    for i in (0..a.sizes().wheels).filter(|&i| i != 2) {
-        assert_eq!(a.wheel_estimate(i), WheelEstimate::Held, "wheel {i}");
+    assert_eq!(r.status, Estimate::Standing, "{r:?}");
+    assert_eq!(r.travel, 0.0, "{r:?}");
+    for i in 0..a.sizes().wheels {
+        let expected = if i == 2 || i == 4 {
+            WheelEstimate::Slipping
+        } else {
+            WheelEstimate::Default
+        };
+        assert_eq!(a.wheel_estimate(i), expected, "wheel {i}");
     }
     assert_eq!(state, held);
+}
+
+/// Rolling bounds how fast a contact angle falls: by at most the wheel's turn (pivoting on an
+/// edge). A sample whose sensed pitch jumps while the encoders roll on as before (an impact,
+/// a lunge) has the wheels behind the pitch's axis dive along steep chords: they are not
+/// rolling and are left out, and without them too few wheels remain to trust the body's
+/// displacement that they pulled (the wheels ahead rose with it). So the jump and its undoing
+/// leave every angle where it was, on flat ground, and the samples after them are estimated.
+#[test]
+fn a_contact_angle_that_falls_faster_than_its_wheel_turns_is_not_rolling() {
+    let p = without_rolling("shrimp");
+    let model = p.model();
+    let path = drive(&p, "step:at=5,height=0.03", 0.0, 0.012, 1e-3);
+    let blob = compiled(&p);
+    let mut memory = vec![0.0; required_f64s(&blob).unwrap()];
+    let mut a = Allocator::new(&blob, &mut memory).unwrap();
+    let contacts = contacts(&a);
+    let readings = readings(model, &contacts, &path, None);
+    let pitch = model
+        .state_variables()
+        .iter()
+        .position(|v| v.name == "pitch")
+        .unwrap();
+    let (kick, delta) = (8, 1.5e-3);
+    let wheel_x = |i: usize| {
+        let w = path[0]
+            .wheels
+            .iter()
+            .find(|w| w.contact == contacts[i])
+            .unwrap();
+        w.centre.x - path[0].translation().x
+    };
+    for (k, q) in path.iter().enumerate() {
+        let mut state = q.state.values.clone();
+        if k == kick {
+            state[pitch] += delta;
+        }
+        let r = a.estimate(&mut state, &readings[k]);
+        for i in 0..contacts.len() {
+            let angle = state[a.contact_angle_variable(i).unwrap()];
+            assert!(angle.abs() < 2e-3, "sample {k}: {} at {angle}", contacts[i]);
+        }
+        match k {
+            0 => assert_eq!(r.status, Estimate::Undetermined),
+            k if k == kick => {
+                assert_ne!(r.status, Estimate::Estimated, "{r:?}");
+                for i in (0..contacts.len()).filter(|&i| wheel_x(i) < -0.02) {
+                    assert_ne!(a.wheel_estimate(i), WheelEstimate::Estimated);
+                }
+            }
+            k if k == kick + 1 => assert_ne!(r.status, Estimate::Estimated, "{r:?}"),
+            _ => assert_eq!(r.status, Estimate::Estimated, "sample {k}: {r:?}"),
+        }
+    }
+    assert!(
+        (0..contacts.len()).filter(|&i| wheel_x(i) < -0.02).count() >= 2,
+        "wheels behind the pitch's axis"
+    );
 }

@@ -168,6 +168,7 @@ fn carve<'m>(s: &Sizes, take: &mut dyn FnMut(usize) -> &'m mut [f64]) -> Work<'m
             reference: take(7 * s.wheels),
             angle: take(s.wheels),
             status: take(s.wheels),
+            turned: take(s.wheels),
             scratch: take(8 * s.wheels),
             has_reference: false,
         },

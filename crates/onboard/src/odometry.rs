@@ -22,10 +22,25 @@
 //!
 //! A wheel whose conditions disagree with the others' (slipping, lifted and spinning) is left
 //! out and keeps its last angle, as does one that did not move; so does every wheel while the
-//! rover stands (less travel than the least one compiled), until it has moved enough.
+//! rover stands (most of its wheels turned less than the least travel compiled), until it has
+//! moved enough.
+//!
+//! Rolling bounds how fast a contact angle can fall. Rolling forwards, the angle rises where
+//! the terrain is concave (a dip, a step's foot, where a contact can also jump ahead) and falls
+//! where it is convex, by `r k / (1 + r k)` of the wheel's turn on a curvature `k`: at most by
+//! the turn itself, pivoting on an edge (backwards, the other way round). An estimate whose
+//! angle falls by more than twice the wheel's turn since its angle was last estimated (the
+//! estimate is a chord, half a sample behind), plus a milliradian, is not rolling: the wheel
+//! is left out and the displacement solved again without it, since it pulled it (an impact's
+//! sample, encoders creeping while the rover is held against an
+//! obstacle, a lunge with wheels spinning, all of which once fitted angles of -1.5 rad on flat
+//! ground). An angle that rose by more than that bound (a contact event) is a chord across the
+//! event: the next estimate may fall back by the rise as well.
 
 use crate::blob::{Blob, LoadError, NONE, Tag};
 use crate::layout::{Sizes, check_tape, within};
+
+mod fit;
 
 /// The attitude's values at the start of the odometry tape's outputs.
 pub const ATTITUDE_OUTPUTS: usize = 9;
@@ -106,10 +121,13 @@ const SINGULAR: f64 = 1e-10;
 const SIDE: f64 = 0.01;
 /// Wheels an estimate may leave out as slipping, at most.
 const MAX_EXCLUDED: usize = 3;
-/// Wheels an estimate keeps at least: four, one more than the body's displacement has
-/// components, so that the wheels kept still check each other (three would fit any
-/// lengths).
-const MIN_KEPT: usize = 4;
+/// The absolute allowance of the rolling bound on a falling angle (rad): the estimate's noise.
+const ANGLE_SLACK: f64 = 1e-3;
+/// Wheels an estimate keeps at least: five, two more than the body's displacement has
+/// components, so that the wheels kept still check each other twice over (three fit any
+/// lengths; with four, two wheels spinning at once in a simulated lunge left a fit that gave
+/// the others angles of 1.5 rad on flat ground).
+const MIN_KEPT: usize = 5;
 
 /// What an estimate found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -139,7 +157,8 @@ pub enum WheelEstimate {
     /// It did not roll far enough to tell: its last angle is held.
     Held = 1,
     /// Its motion disagrees with its encoder and the other wheels (slipping, or lifted and
-    /// spinning): its last angle is held.
+    /// spinning), or its angle would fall faster than rolling on any terrain allows, or it
+    /// turned while the rover stood: its last angle is held.
     Slipping = 2,
     /// Never estimated: the compiled default angle, then (from the first sample) the angle
     /// whose tangent is the body's forward axis (right on flat ground and uniform slopes).
@@ -167,7 +186,9 @@ pub struct EstimateReport {
     pub status: Estimate,
     /// Wheels whose angle is this estimate's.
     pub estimated: u32,
-    /// The largest wheel travel since the reference sample, m.
+    /// The travel since the reference sample that decides whether the rover moved, m: the
+    /// wheels' `r |psi|` taken in decreasing order, the one at half of them (the third of six,
+    /// the second of three), so that one wheel spinning or creeping does not make a motion.
     pub travel: f64,
 }
 
@@ -181,6 +202,9 @@ pub struct Odometry<'m> {
     pub(crate) angle: &'m mut [f64],
     /// Each wheel's [`WheelEstimate`].
     pub(crate) status: &'m mut [f64],
+    /// Each wheel's world rotation (rad, absolute) since its angle was last estimated;
+    /// infinite while its angle is not an estimate (nothing bounds its change then).
+    pub(crate) turned: &'m mut [f64],
     /// Per wheel: `b` (3), world axle (3), rotation `psi`, 1 when it takes part.
     pub(crate) scratch: &'m mut [f64],
     pub(crate) has_reference: bool,
@@ -228,6 +252,7 @@ impl Odometry<'_> {
     /// Sets the registers and the angles to the blob's (at load).
     pub(crate) fn init(&mut self, blob: &Blob) {
         crate::tape::init(blob, Tag::OdoInit, 0, self.regs);
+        self.turned.fill(f64::INFINITY);
         for (i, (a, st)) in self
             .angle
             .iter_mut()
@@ -256,6 +281,8 @@ impl Odometry<'_> {
     /// Forgets the reference sample (the next estimate starts afresh; the angles are kept).
     pub fn reset(&mut self) {
         self.has_reference = false;
+        // The motion until the next reference is unknown: nothing bounds the angles' change.
+        self.turned.fill(f64::INFINITY);
     }
 
     /// One sample: `state` (the model's state variables; its contact angles are not read)
@@ -307,8 +334,8 @@ impl Odometry<'_> {
             self.has_reference = true;
             return report(Estimate::Undetermined, 0, 0.0);
         }
-        // Per wheel: b, the world axle, the rotation psi and the travel r |psi|.
-        let mut travel = 0.0f64;
+        // Per wheel: b, the world axle, the rotation psi and the largest travel r |psi|.
+        let mut largest = 0.0f64;
         for i in 0..n {
             let (c, a, e) = (self.world(i, 0), self.world(i, 1), self.world(i, 2));
             let rf = &self.reference[7 * i..7 * i + 7];
@@ -329,18 +356,28 @@ impl Odometry<'_> {
             sc[6] = psi;
             sc[7] = 1.0;
             if psi.is_finite() {
-                travel = travel.max(libm::fabs(psi) * radius(self.out, i));
+                largest = largest.max(libm::fabs(psi) * radius(self.out, i));
             }
         }
+        let travel = self.median_travel(n);
         let min_travel = blob.f(Tag::OdoReals, 0);
-        if travel < min_travel {
+        if !(travel >= min_travel) {
+            // Most wheels did not turn: the rover stands, and a wheel that did turn far
+            // enough (spinning, or creeping against an obstacle) is not rolling.
             self.hold();
+            for i in 0..n {
+                let sc = &self.scratch[8 * i..8 * i + 8];
+                if libm::fabs(sc[6]) * radius(self.out, i) >= min_travel {
+                    self.status[i] = WheelEstimate::Slipping as u32 as f64;
+                }
+            }
             return report(Estimate::Standing, 0, travel);
         }
-        let Some(x) = self.solve(blob, n, travel) else {
+        let Some(x) = self.solve(blob, n, largest, min_travel) else {
             // The next sample starts from this one: the motion since the reference told
             // nothing, and a longer baseline would only add to it.
             self.hold();
+            self.add_turns(n);
             self.set_reference(n, encoders);
             return report(Estimate::Undetermined, 0, travel);
         };
@@ -356,38 +393,25 @@ impl Odometry<'_> {
             }
             if sc[7] == 0.0 {
                 self.status[i] = WheelEstimate::Slipping as u32 as f64;
+                add_turn(&mut self.turned[i], sc[6]);
                 all = false;
                 continue;
             }
-            let a = [sc[3], sc[4], sc[5]];
-            let p = reject([x[0] + sc[0], x[1] + sc[1], x[2] + sc[2]], a);
-            let (Some((down, fwd)), true) = (plane(a), norm(p) >= 0.5 * min_travel) else {
-                self.status[i] = WheelEstimate::Held as u32 as f64;
-                all = false;
-                continue;
-            };
-            let (ps, pf) = (dot(p, down), dot(p, fwd));
-            // The centre moves along +tangent when the wheel turns positively about its axle;
-            // a wheel without an encoder takes the direction nearer its last angle.
-            let mut theta = libm::atan2(-ps, pf);
             let psi = sc[6];
-            let flip = if psi.is_finite() {
-                psi < 0.0
-            } else {
-                libm::fabs(wrap(theta - self.angle[i])) > core::f64::consts::FRAC_PI_2
-            };
-            if flip {
-                theta = wrap(theta + core::f64::consts::PI);
-            }
-            // A wheel rests on what is below its axle: a direction of motion that puts the
-            // contact above it (the centre moving backwards, or steeper than vertical) is not
-            // rolling.
-            if libm::fabs(theta) >= core::f64::consts::FRAC_PI_2 {
-                self.status[i] = WheelEstimate::Slipping as u32 as f64;
+            let Some(theta) = self.direction(i, x, min_travel) else {
+                self.status[i] = WheelEstimate::Held as u32 as f64;
+                add_turn(&mut self.turned[i], psi);
                 all = false;
                 continue;
-            }
+            };
+            // The solve left out the wheels whose angles break rolling's bounds.
+            let fall = self.fall(i, theta);
+            let bound = self.bound(i);
             self.angle[i] = theta;
+            // An angle that rose by more (a contact event: a face or an edge met) is the chord
+            // across the event, off the angle after it by up to the jump: the next estimate
+            // may fall back by the jump as well.
+            self.turned[i] = if -fall > bound { -0.5 * fall } else { 0.0 };
             self.status[i] = WheelEstimate::Estimated as u32 as f64;
             estimated += 1;
         }
@@ -401,159 +425,73 @@ impl Odometry<'_> {
         report(status, estimated, travel)
     }
 
-    /// The body's displacement from the wheels' conditions (Gauss-Newton on three unknowns),
-    /// leaving out up to [`MAX_EXCLUDED`] wheels whose conditions miss (their scratch flag set
-    /// to 0) while at least [`MIN_KEPT`] remain (a rover of fewer wheels leaves none out);
-    /// `None` when the wheels taking part do not determine it, or still disagree.
-    fn solve(&mut self, blob: &Blob, n: usize, travel: f64) -> Option<V3> {
-        // Misses are measured against the largest travel: a wheel that stands while the others
-        // roll misses as much as one that rolls while they stand.
-        let tolerance = blob.f(Tag::OdoReals, 1) * travel;
-        let mut excluded = 0;
-        loop {
-            let x = self.gauss_newton(n)?;
-            let mut worst = (0.0, n);
-            for i in 0..n {
-                if self.scratch[8 * i + 7] == 0.0 {
-                    continue;
-                }
-                let (_, roll, _) = self.residuals(i, x);
-                let miss = roll.map_or(0.0, libm::fabs);
-                if miss > worst.0 {
-                    worst = (miss, i);
-                }
-            }
-            if worst.0 <= tolerance {
-                return Some(x);
-            }
-            // Wheels that disagree this much (an impact, every wheel slipping) tell nothing.
-            if excluded == MAX_EXCLUDED.min(n.saturating_sub(MIN_KEPT)) {
-                return None;
-            }
-            self.scratch[8 * worst.1 + 7] = 0.0;
-            excluded += 1;
-        }
-    }
-
-    /// Wheel `i`'s conditions at the displacement `x`: along its axle, its in-plane length
-    /// against `r |psi|` (`None` without an encoder), and its travel `r |psi|` (0 without).
-    fn residuals(&self, i: usize, x: V3) -> (f64, Option<f64>, f64) {
+    /// Wheel `i`'s contact angle at the body displacement `x`: the direction of its centre's
+    /// motion in its plane, as the model measures it (`None` when it moved less than half the
+    /// least travel, or its axle is vertical).
+    fn direction(&self, i: usize, x: V3, min_travel: f64) -> Option<f64> {
         let sc = &self.scratch[8 * i..8 * i + 8];
-        let d = [x[0] + sc[0], x[1] + sc[1], x[2] + sc[2]];
         let a = [sc[3], sc[4], sc[5]];
-        let r = self.out[ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * i + 9];
-        let t = libm::fabs(sc[6]) * r;
-        let roll = sc[6].is_finite().then(|| norm(reject(d, a)) - t);
-        (dot(d, a), roll, if t.is_finite() { t } else { 0.0 })
+        let p = reject([x[0] + sc[0], x[1] + sc[1], x[2] + sc[2]], a);
+        let (down, fwd) = plane(a)?;
+        if !(norm(p) >= 0.5 * min_travel) {
+            return None;
+        }
+        // The centre moves along +tangent when the wheel turns positively about its axle;
+        // a wheel without an encoder takes the direction nearer its last angle.
+        let theta = libm::atan2(-dot(p, down), dot(p, fwd));
+        let psi = sc[6];
+        let flip = if psi.is_finite() {
+            psi < 0.0
+        } else {
+            libm::fabs(wrap(theta - self.angle[i])) > core::f64::consts::FRAC_PI_2
+        };
+        Some(if flip {
+            wrap(theta + core::f64::consts::PI)
+        } else {
+            theta
+        })
     }
 
-    /// The sum of the rolling misses at `x` (the start's merit).
-    fn misses(&self, n: usize, x: V3) -> f64 {
+    /// How far wheel `i`'s angle would fall to `theta` in its direction of rolling (rolling
+    /// backwards, how far it would rise).
+    fn fall(&self, i: usize, theta: f64) -> f64 {
+        if self.scratch[8 * i + 6] < 0.0 {
+            theta - self.angle[i]
+        } else {
+            self.angle[i] - theta
+        }
+    }
+
+    /// How far rolling lets wheel `i`'s angle fall this sample: twice its turn since its angle
+    /// was last estimated (NaN without an encoder: no bound).
+    fn bound(&self, i: usize) -> f64 {
+        2.0 * (self.turned[i] + libm::fabs(self.scratch[8 * i + 6])) + ANGLE_SLACK
+    }
+
+    /// The travel that decides a motion: of the wheels' `r |psi|` (those with an encoder) in
+    /// decreasing order, the one at half of them (0 without encoders).
+    fn median_travel(&self, n: usize) -> f64 {
+        let travel = |i: usize| {
+            let t = libm::fabs(self.scratch[8 * i + 6])
+                * self.out[ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * i + 9];
+            t.is_finite().then_some(t)
+        };
+        let with = (0..n).filter(|&i| travel(i).is_some()).count();
+        // The rank from the top: ceil(with / 2); the travel at it is the largest `t` with at
+        // least that many wheels at or above it (no sorting: the caller's memory is fixed).
+        let rank = with.div_ceil(2);
         (0..n)
-            .filter(|&i| self.scratch[8 * i + 7] != 0.0)
-            .filter_map(|i| self.residuals(i, x).1)
-            .map(libm::fabs)
-            .sum()
+            .filter_map(travel)
+            .filter(|&t| (0..n).filter_map(travel).filter(|&u| u >= t).count() >= rank)
+            .fold(0.0, f64::max)
     }
 
-    fn gauss_newton(&self, n: usize) -> Option<V3> {
-        // Start: of the displacements that move one wheel's centre along its last angle's
-        // tangent by its travel, the one the others agree with best (a wheel that jumped onto
-        // an edge does not pull the start away, as it would an average).
-        let mut best: Option<(f64, V3)> = None;
-        for j in 0..n {
-            let sc = &self.scratch[8 * j..8 * j + 8];
-            if sc[7] == 0.0 || !sc[6].is_finite() {
-                continue;
-            }
-            let a = [sc[3], sc[4], sc[5]];
-            let Some((down, fwd)) = plane(a) else {
-                continue;
-            };
-            let th = self.angle[j];
-            let tangent = sub(scale(libm::cos(th), fwd), scale(libm::sin(th), down));
-            let r = self.out[ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * j + 9];
-            let x = sub(scale(r * sc[6], tangent), [sc[0], sc[1], sc[2]]);
-            let merit = self.misses(n, x);
-            if best.is_none_or(|(m, _)| merit < m) {
-                best = Some((merit, x));
-            }
+    /// Adds each wheel's rotation of this sample to its turn since its last estimate (the
+    /// reference moves on without an estimate).
+    fn add_turns(&mut self, n: usize) {
+        for i in 0..n {
+            add_turn(&mut self.turned[i], self.scratch[8 * i + 6]);
         }
-        let (_, mut x) = best?;
-        for _ in 0..ITERATIONS {
-            // `h`, `g`: the normal equations; `info`: their part that carries information
-            // on the motion (the lengths' rows, not the variable projection's across rows,
-            // which a misfit alone makes).
-            let (mut h, mut g) = ([[0.0; 3]; 3], [0.0; 3]);
-            let mut info = [[0.0; 3]; 3];
-            let (mut hp, mut gp) = ([[0.0; 3]; 3], [0.0; 3]);
-            let mut scale_sq = 0.0f64;
-            for i in 0..n {
-                let sc = &self.scratch[8 * i..8 * i + 8];
-                if sc[7] == 0.0 {
-                    continue;
-                }
-                let a = [sc[3], sc[4], sc[5]];
-                let (side, roll, t) = self.residuals(i, x);
-                scale_sq = scale_sq.max(t * t);
-                let mut row = |j: V3, res: f64, informs: bool| {
-                    for p in 0..3 {
-                        g[p] += j[p] * res;
-                        for q in 0..3 {
-                            h[p][q] += j[p] * j[q];
-                            if informs {
-                                info[p][q] += j[p] * j[q];
-                            }
-                        }
-                    }
-                };
-                row(scale(SIDE, a), SIDE * side, true);
-                let d = [x[0] + sc[0], x[1] + sc[1], x[2] + sc[2]];
-                // The prior: the centre keeps moving along its last angle's tangent (nothing
-                // along the last radial); used only where the wheels leave the motion open.
-                if let Some(radial) = self.last_radial(i, a) {
-                    let res = dot(d, radial);
-                    for p in 0..3 {
-                        gp[p] += PRIOR * PRIOR * radial[p] * res;
-                        for q in 0..3 {
-                            hp[p][q] += PRIOR * PRIOR * radial[p] * radial[q];
-                        }
-                    }
-                }
-                let Some(roll) = roll else {
-                    continue;
-                };
-                // The in-plane miss `(|p| - t) p/|p|` with the wheel's direction at its best
-                // (variable projection): along `p` its length's miss, across it a row weighted
-                // by `(|p| - t)/|p|`, so that a wheel that stands (`t = 0`) holds its centre in
-                // both directions and the rows stay smooth where `p` vanishes.
-                let p = reject(d, a);
-                let np = norm(p);
-                if np > 1e-300 {
-                    let u = scale(1.0 / np, p);
-                    row(u, roll, true);
-                    row(scale(roll / np, cross(a, u)), 0.0, false);
-                } else {
-                    let (down, fwd) = plane(a).unwrap_or(([0.0; 3], [0.0; 3]));
-                    row(down, 0.0, true);
-                    row(fwd, 0.0, true);
-                }
-            }
-            if solve3(info, [0.0; 3], DETERMINED).is_none() {
-                for p in 0..3 {
-                    g[p] += gp[p];
-                    for q in 0..3 {
-                        h[p][q] += hp[p][q];
-                    }
-                }
-            }
-            let step = solve3(h, [-g[0], -g[1], -g[2]], SINGULAR)?;
-            x = [x[0] + step[0], x[1] + step[1], x[2] + step[2]];
-            if norm(step) <= 1e-12 * libm::sqrt(scale_sq).max(1e-9) {
-                break;
-            }
-        }
-        x.iter().all(|v| v.is_finite()).then_some(x)
     }
 
     /// Marks every estimated wheel held (no estimate this sample).
@@ -620,6 +558,16 @@ impl Odometry<'_> {
     }
 }
 
+/// Adds a wheel's rotation `psi` to its turn since its last estimate (unknown without an
+/// encoder: then nothing bounds its angle).
+fn add_turn(turned: &mut f64, psi: f64) {
+    *turned = if psi.is_finite() {
+        *turned + libm::fabs(psi)
+    } else {
+        f64::INFINITY
+    };
+}
+
 /// `x` wrapped into `(-pi, pi]`.
 fn wrap(x: f64) -> f64 {
     let tau = 2.0 * core::f64::consts::PI;
@@ -631,62 +579,9 @@ fn wrap(x: f64) -> f64 {
     }
 }
 
-/// `h x = g` for a symmetric positive semi-definite 3x3 `h` by Cholesky; `None` when a pivot
-/// is below `floor` times the largest diagonal.
-fn solve3(h: [[f64; 3]; 3], g: V3, floor: f64) -> Option<V3> {
-    let big = h[0][0].max(h[1][1]).max(h[2][2]);
-    if !(big > 0.0) {
-        return None;
-    }
-    let mut l = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..=i {
-            let s: f64 = h[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
-            if i == j {
-                if !(s > floor * big) {
-                    return None;
-                }
-                l[i][i] = libm::sqrt(s);
-            } else {
-                l[i][j] = s / l[j][j];
-            }
-        }
-    }
-    let mut y = [0.0; 3];
-    for i in 0..3 {
-        y[i] = (g[i] - (0..i).map(|k| l[i][k] * y[k]).sum::<f64>()) / l[i][i];
-    }
-    let mut x = [0.0; 3];
-    for i in (0..3).rev() {
-        x[i] = (y[i] - (i + 1..3).map(|k| l[k][i] * x[k]).sum::<f64>()) / l[i][i];
-    }
-    Some(x)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_cholesky_solve_recovers_its_right_hand_side_and_refuses_a_singular_matrix() {
-        let h = [[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]];
-        let x = [0.3, -1.2, 2.0];
-        let g = [0, 1, 2].map(|i| (0..3).map(|j| h[i][j] * x[j]).sum::<f64>());
-        let Some(got) = solve3(h, g, SINGULAR) else {
-            panic!("a regular matrix refused");
-        };
-        for k in 0..3 {
-            assert!((got[k] - x[k]).abs() < 1e-12);
-        }
-        assert!(
-            solve3(
-                [[1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-                g,
-                SINGULAR
-            )
-            .is_none()
-        );
-    }
 
     #[test]
     fn angles_wrap_into_the_half_open_circle() {
