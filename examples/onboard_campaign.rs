@@ -7,13 +7,18 @@
 //! first (pitch and roll in ±0.3 rad, every independent joint and contact angle ±0.3 rad about
 //! its default; `path`: the same range swept slowly, each variable a sine of its own period of
 //! a few thousand steps, as a control loop sees them, each step starting from the last
-//! answer); only the allocator's steps are timed.
+//! answer); only the allocator's steps are timed. Last, the step of most pivots is repeated
+//! cold a thousand times (its time, and under callgrind its instructions).
 
 use quasistatic::Pipeline;
 use quasistatic::compile::{CompileSettings, compile};
 use quasistatic::optimize::{Chain, ChainStatus};
 use quasistatic_onboard::{Allocator, Status, required_f64s};
 use std::time::Instant;
+
+#[path = "common/states.rs"]
+mod states;
+use states::{Uniform, closed_states};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -29,46 +34,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         vec![0.0; allocator.sizes().motors],
         vec![0.0; allocator.sizes().wheels],
     );
-    // A small deterministic generator (xorshift), so that runs are repeatable.
-    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-    let mut uniform = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
-    let dependent: Vec<usize> = model.closure().dependent().collect();
-    let mut states = Vec::with_capacity(count);
+    let mut uniform = Uniform::new();
     let phases: Vec<(f64, f64)> = (0..model.state_variables().len())
         .map(|_| {
             (
-                2000.0 + 1000.0 * uniform(),
-                std::f64::consts::PI * uniform(),
+                2000.0 + 1000.0 * uniform.next(),
+                std::f64::consts::PI * uniform.next(),
             )
         })
         .collect();
-    let mut step = 0usize;
-    while states.len() < count {
-        let mut s = model.default_state();
-        step += 1;
-        for k in 0..s.values.len() {
-            if !dependent.contains(&k) {
-                s.values[k] += if sweep {
-                    let (period, phase) = phases[k];
-                    0.3 * (step as f64 * std::f64::consts::TAU / period + phase).sin()
-                } else {
-                    0.3 * uniform()
-                };
-            }
+    let states = closed_states(model, count, |k, step| {
+        if sweep {
+            let (period, phase) = phases[k];
+            0.3 * (step as f64 * std::f64::consts::TAU / period + phase).sin()
+        } else {
+            0.3 * uniform.next()
         }
-        if model.close(&mut s).is_ok() {
-            states.push(s);
-        }
-    }
+    });
     let mut micros = Vec::with_capacity(count);
     let mut by_status = [0usize; 9];
     let (mut certified, mut compared, mut agree) = (0, 0, 0);
     let (mut lps, mut most_lps) = (0usize, 0u32);
+    let (mut pivots, mut most_pivots, mut hardest) = (0usize, 0u32, 0usize);
     // Every state the allocator does not solve, against the desktop's verdict.
     let (mut unsolved, mut desktop_unsolved) = (0, 0);
     let chain = Chain::exact();
@@ -80,6 +67,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         certified += usize::from(r.certified);
         lps += r.lps as usize;
         most_lps = most_lps.max(r.lps);
+        pivots += r.pivots as usize;
+        if r.pivots > most_pivots {
+            most_pivots = r.pivots;
+            hardest = k;
+        }
         if r.status != Status::Optimal {
             unsolved += 1;
             let desktop = p.optimize(s, &chain)?;
@@ -142,9 +134,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "  LPs per step: mean {:.2}, most {most_lps}",
         lps as f64 / count as f64
     );
+    println!(
+        "  pivots per step: mean {:.1}, most {most_pivots}",
+        pivots as f64 / count as f64
+    );
     println!("  desktop exact chain on every 100th state: {agree} of {compared} consistent");
     println!(
         "  states not solved here: {unsolved}, of which the desktop does not solve {desktop_unsolved}"
     );
+    let repeats = 1000;
+    let t = Instant::now();
+    hardest_cold(&mut allocator, &states[hardest].values, repeats);
+    println!(
+        "  the step of most pivots ({most_pivots}), cold, {repeats} times: {:.1} µs each \
+         (its instructions: `valgrind --tool=callgrind --toggle-collect='*hardest_cold*'`, Ir / {repeats})",
+        t.elapsed().as_secs_f64() * 1e6 / repeats as f64
+    );
     Ok(())
+}
+
+/// The step of most pivots, `repeats` times, each cold (no start from the last answer): its
+/// own function, so that callgrind can count its instructions alone.
+#[inline(never)]
+fn hardest_cold(allocator: &mut Allocator, state: &[f64], repeats: usize) {
+    let (mut torques, mut normals) = (
+        vec![0.0; allocator.sizes().motors],
+        vec![0.0; allocator.sizes().wheels],
+    );
+    for _ in 0..repeats {
+        allocator.cold_start();
+        std::hint::black_box(allocator.allocate(state, &mut torques, &mut normals));
+    }
 }

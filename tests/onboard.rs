@@ -363,6 +363,60 @@ fn a_step_out_of_budget_returns_valid_uncertified_torques() {
     );
 }
 
+/// A pivot budget bounds a step's time whatever the state. Too small for the first LP, the
+/// step has no torques of its own: it returns the last certified torques, unchanged, as
+/// `LastCertified` (before any certified step: `Failed` with zero torques); large enough for
+/// the first LP, every answer is valid (full equilibrium, limits, `n_min`) and never below
+/// the unbounded step's certificate.
+#[test]
+fn a_pivot_budget_falls_back_to_the_last_certified_torques_or_gives_valid_ones() {
+    let pipeline = load("shrimp");
+    let (blob, needed) = compiled(&pipeline);
+    let (mut memory, mut full_memory) = (vec![0.0; needed], vec![0.0; needed]);
+    let mut a = Allocator::new(&blob, &mut memory).unwrap();
+    let mut full = Allocator::new(&blob, &mut full_memory).unwrap();
+    let (mut torques, mut normals) = ([0.0; 6], [0.0; 6]);
+    let (slope, step) = (
+        pipeline.state(Some("slope10"), &[]).unwrap(),
+        pipeline.state(Some("step_front"), &[]).unwrap(),
+    );
+    a.set_pivot_budget(1);
+    let r = a.allocate(&slope.values, &mut torques, &mut normals);
+    assert_eq!(r.status, Status::Failed, "{r:?}");
+    assert_eq!(torques, [0.0; 6]);
+    a.set_pivot_budget(u32::MAX);
+    let r = a.allocate(&slope.values, &mut torques, &mut normals);
+    assert!(r.certified, "{r:?}");
+    let certified = torques;
+    a.set_pivot_budget(1);
+    let r = a.allocate(&step.values, &mut torques, &mut normals);
+    assert_eq!(r.status, Status::LastCertified, "{r:?}");
+    assert_eq!(torques, certified);
+    // Budgets from a few pivots up: valid torques whenever the step has its own.
+    let mut rng = Rng::new(11);
+    let (mut own, mut fallback) = (0, 0);
+    for budget in (4..60).step_by(4) {
+        a.set_pivot_budget(budget);
+        for _ in 0..5 {
+            let Some(state) = random_state(pipeline.model(), &mut rng) else {
+                continue;
+            };
+            let best = full.allocate(&state.values, &mut torques, &mut normals);
+            let r = a.allocate(&state.values, &mut torques, &mut normals);
+            match r.status {
+                Status::Optimal | Status::Uncertified => {
+                    own += 1;
+                    verify(&pipeline, &state, &a, &torques, &normals, r.upper);
+                    assert!(r.upper >= best.lower, "{r:?} against {best:?}");
+                }
+                Status::LastCertified => fallback += 1,
+                other => panic!("budget {budget}: {other:?}"),
+            }
+        }
+    }
+    assert!(own > 0 && fallback > 0, "own {own}, fallbacks {fallback}");
+}
+
 /// A blob altered after compiling (its checksum made to match again, so that only the
 /// validation stands between the bytes and the step) is refused or runs (its odometry and its
 /// step): never a panic.

@@ -9,7 +9,7 @@
 //! odometry; `estimate` and `wheels` in the answer say which angles are this line's and which
 //! are held; a state line starts the next sensed line's estimate afresh). The loops are closed from the angles given, as the model file's `serve` does
 //! (`micros` includes the closure and the estimate). A line out is `{"id", "status",
-//! "certified", "lower", "upper", "torques", "normals", "lps", "micros"}` (with `estimate`,
+//! "certified", "lower", "upper", "torques", "normals", "lps", "pivots", "micros"}` (with `estimate`,
 //! `angles` and `wheels` for a sensed line), or `{"id", "line", "error"}` for a line that is
 //! not a state.
 
@@ -176,6 +176,7 @@ pub fn serve_compiled(path: &Path, blob: &[u8]) -> Result<Exit> {
                     "torques": if valid { named(&names.motors, &torques) } else { Value::Null },
                     "normals": if r.status == Status::Optimal || r.status == Status::Uncertified { named(&names.contacts, &normals) } else { Value::Null },
                     "lps": r.lps,
+                    "pivots": r.pivots,
                     "micros": micros,
                 });
                 if let (Some(e), Some(map)) = (estimate, answer.as_object_mut()) {

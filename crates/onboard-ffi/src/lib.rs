@@ -42,6 +42,8 @@ pub struct QsResult {
     pub lower: f64,
     /// The returned torques' slip ratio.
     pub upper: f64,
+    /// Simplex pivots made (see `qs_set_pivot_budget`).
+    pub pivots: u32,
 }
 
 /// The sizes of a loaded allocator: what its state and result arrays hold.
@@ -252,6 +254,21 @@ pub unsafe extern "C" fn qs_set_lp_budget(allocator: *mut QsAllocator, lps: u32)
     }
 }
 
+/// Limits the simplex pivots a step may make over all its LPs (see
+/// `Allocator::set_pivot_budget`): a step whose first LP cannot finish returns the last
+/// certified torques (`QS_LAST_CERTIFIED`) or, before any, `QS_FAILED` with zero torques; one
+/// whose later LPs run out returns the best valid torques found, `QS_UNCERTIFIED`.
+///
+/// # Safety
+/// `allocator` must come from `qs_allocator_init` or be null.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn qs_set_pivot_budget(allocator: *mut QsAllocator, pivots: u32) {
+    // SAFETY: a pointer from `qs_allocator_init`, or null.
+    if let Some(a) = unsafe { allocator.as_mut() } {
+        a.inner.set_pivot_budget(pivots);
+    }
+}
+
 /// One control step: the torques (one per motor, in the model's order) into `torques`, the
 /// normal forces (one per wheel) into `normals`, the outcome into `*result`; returns the
 /// status. Arrays shorter than the sizes (`qs_sizes`) get the first values.
@@ -295,6 +312,7 @@ pub unsafe extern "C" fn qs_allocate(
                 status: r.status as u32,
                 certified: u32::from(r.certified),
                 lps: r.lps,
+                pivots: r.pivots,
                 lower: r.lower,
                 upper: r.upper,
             };

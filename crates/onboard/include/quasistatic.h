@@ -127,6 +127,10 @@ typedef struct QsResult {
    The returned torques' slip ratio.
    */
   double upper;
+  /*
+   Simplex pivots made (see `qs_set_pivot_budget`).
+   */
+  uint32_t pivots;
 } QsResult;
 
 /*
@@ -214,6 +218,17 @@ uint32_t qs_close(struct QsAllocator *allocator, double *state, size_t n_state);
  `allocator` must come from `qs_allocator_init` or be null.
  */
 void qs_set_lp_budget(struct QsAllocator *allocator, uint32_t lps);
+
+/*
+ Limits the simplex pivots a step may make over all its LPs (see
+ `Allocator::set_pivot_budget`): a step whose first LP cannot finish returns the last
+ certified torques (`QS_LAST_CERTIFIED`) or, before any, `QS_FAILED` with zero torques; one
+ whose later LPs run out returns the best valid torques found, `QS_UNCERTIFIED`.
+
+ # Safety
+ `allocator` must come from `qs_allocator_init` or be null.
+ */
+void qs_set_pivot_budget(struct QsAllocator *allocator, uint32_t pivots);
 
 /*
  One control step: the torques (one per motor, in the model's order) into `torques`, the

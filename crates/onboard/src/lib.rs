@@ -81,6 +81,9 @@ pub struct Report {
     pub upper: f64,
     /// LPs solved.
     pub lps: u32,
+    /// Simplex pivots made, over the step's LPs (what bounds its time; see
+    /// [`Allocator::set_pivot_budget`]).
+    pub pivots: u32,
 }
 
 impl Report {
@@ -91,6 +94,7 @@ impl Report {
             lower: 0.0,
             upper: f64::INFINITY,
             lps: 0,
+            pivots: 0,
         }
     }
 }
@@ -155,6 +159,7 @@ fn carve<'m>(s: &Sizes, take: &mut dyn FnMut(usize) -> &'m mut [f64]) -> Work<'m
             sign: take(n),
             x: take(n),
             y: take(s.lp_rows),
+            pivots: usize::MAX,
         },
         zbest: take(nu),
         last: take(s.motors),
@@ -208,6 +213,8 @@ pub struct Allocator<'a> {
     has_last: bool,
     /// LPs a step may solve (see [`Allocator::set_lp_budget`]).
     budget: u32,
+    /// Simplex pivots a step may make (see [`Allocator::set_pivot_budget`]).
+    pivots: u32,
 }
 
 impl<'a> Allocator<'a> {
@@ -237,7 +244,25 @@ impl<'a> Allocator<'a> {
             work,
             has_last: false,
             budget: DEFAULT_LP_BUDGET,
+            pivots: u32::MAX,
         })
+    }
+
+    /// Forgets the last answer: the next step starts from scratch (its first LP cold) rather
+    /// than from the last step's torques, as after a mode change, or to time the worst case.
+    pub fn cold_start(&mut self) {
+        self.work.start = None;
+    }
+
+    /// Limits the simplex pivots a step may make, over all its LPs (by default only each
+    /// LP's own cap, 50 times its rows and columns, bounds them): with [`Allocator::set_lp_budget`]
+    /// the bound on a step's time, a pivot of the Shrimp's LP being a few thousand
+    /// instructions. A step whose first LP cannot finish within it has no torques of its own
+    /// and returns [`Status::LastCertified`] (the last certified torques) or, before any,
+    /// [`Status::Failed`] with zero torques; one whose later LPs run out returns the best valid
+    /// torques found as [`Status::Uncertified`].
+    pub fn set_pivot_budget(&mut self, pivots: u32) {
+        self.pivots = pivots;
     }
 
     /// Limits the LPs a step may solve to `lps` (at least 2: a first point and a
@@ -335,7 +360,9 @@ impl<'a> Allocator<'a> {
     /// On every status but [`Status::Optimal`], [`Status::Uncertified`] and
     /// [`Status::LastCertified`] the torques are zero.
     pub fn allocate(&mut self, state: &[f64], torques: &mut [f64], normals: &mut [f64]) -> Report {
-        let report = allocate(&self.blob, &self.sizes, &mut self.work, state, self.budget);
+        self.work.lp.pivots = self.pivots as usize;
+        let mut report = allocate(&self.blob, &self.sizes, &mut self.work, state, self.budget);
+        report.pivots = (self.pivots as usize - self.work.lp.pivots) as u32;
         let s = &self.sizes;
         let w = &mut self.work;
         torques.iter_mut().for_each(|t| *t = 0.0);

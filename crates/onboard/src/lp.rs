@@ -36,6 +36,9 @@ pub struct Lp<'m> {
     pub x: &'m mut [f64],
     /// The dual multipliers, one per row of `A`.
     pub y: &'m mut [f64],
+    /// Pivots left to the caller's budget (a step's, see `Allocator::set_pivot_budget`):
+    /// each solve stops at the smaller of it and its own size's cap, and spends from it.
+    pub pivots: usize,
 }
 
 const TOL: f64 = 1e-11;
@@ -186,7 +189,8 @@ fn is_ray(lp: &Lp, rows: usize, n: usize, c: usize) -> bool {
 /// the cold start.
 pub fn solve(lp: &mut Lp, rows: usize, n: usize, warm: bool) -> LpStatus {
     if warm && warm_start(lp, rows, n) {
-        let status = finish(lp, rows, n, 50 * (rows + n));
+        let cap = (50 * (rows + n)).min(lp.pivots);
+        let status = finish(lp, rows, n, cap);
         // A warm start that went wrong numerically is tried once more from scratch.
         if status != LpStatus::IterationLimit {
             return status;
@@ -266,8 +270,11 @@ fn cold(lp: &mut Lp, rows: usize, n: usize) -> LpStatus {
         }
         t[obj + w - 1] -= t[k * w + w - 1];
     }
-    let mut cap = 50 * (rows + n);
-    match iterate(t, lp.basis, n, w, rows, &mut cap) {
+    let mut cap = (50 * (rows + n)).min(lp.pivots);
+    let before = cap;
+    let run = iterate(t, lp.basis, n, w, rows, &mut cap);
+    lp.pivots = lp.pivots.saturating_sub(before - cap);
+    match run {
         Run::Cap => return LpStatus::IterationLimit,
         // Phase 1 is bounded below by 0: a ray here is a reduced cost of rounding size with
         // no pivot, the end of phase 1 (whose objective then says whether it succeeded).
@@ -307,7 +314,10 @@ fn finish(lp: &mut Lp, rows: usize, n: usize, mut cap: usize) -> LpStatus {
             }
         }
     }
-    match iterate(t, lp.basis, n, w, rows, &mut cap) {
+    let before = cap;
+    let run = iterate(t, lp.basis, n, w, rows, &mut cap);
+    lp.pivots = lp.pivots.saturating_sub(before - cap);
+    match run {
         Run::Cap => return LpStatus::IterationLimit,
         // Infeasible only with its proof; a ray the data refutes is a numerical failure.
         Run::Ray(c) => {
@@ -355,6 +365,7 @@ mod tests {
             basis[..n].copy_from_slice(start);
         }
         let mut lp = Lp {
+            pivots: usize::MAX,
             a: &mut am,
             b: &mut bm,
             t: &mut t,
