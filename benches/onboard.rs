@@ -70,8 +70,8 @@ fn worst_step(c: &mut Criterion) {
     let (blob, mut memory) = compiled(&p);
     let mut allocator = Allocator::new(&blob, &mut memory).expect("loads");
     let (mut torques, mut normals) = outputs(&allocator);
-    let mut uniform = states::Uniform::new();
-    let candidates = states::closed_states(p.model(), 20_000, |_, _| 0.3 * uniform.next());
+    let mut uniform = states::generator();
+    let candidates = states::closed_states(p.model(), 20_000, |_, _| 0.3 * uniform.symmetric());
     // The steps' work beyond the fixed tape and reduction: their LPs and pivots (timing each
     // candidate would pick the one the host preempted).
     let reports: Vec<_> = candidates

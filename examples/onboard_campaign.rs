@@ -18,7 +18,7 @@ use std::time::Instant;
 
 #[path = "common/states.rs"]
 mod states;
-use states::{Uniform, closed_states};
+use states::{closed_states, generator};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -34,12 +34,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         vec![0.0; allocator.sizes().motors],
         vec![0.0; allocator.sizes().wheels],
     );
-    let mut uniform = Uniform::new();
+    let mut uniform = generator();
     let phases: Vec<(f64, f64)> = (0..model.state_variables().len())
         .map(|_| {
             (
-                2000.0 + 1000.0 * uniform.next(),
-                std::f64::consts::PI * uniform.next(),
+                2000.0 + 1000.0 * uniform.symmetric(),
+                std::f64::consts::PI * uniform.symmetric(),
             )
         })
         .collect();
@@ -48,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let (period, phase) = phases[k];
             0.3 * (step as f64 * std::f64::consts::TAU / period + phase).sin()
         } else {
-            0.3 * uniform.next()
+            0.3 * uniform.symmetric()
         }
     });
     let mut micros = Vec::with_capacity(count);

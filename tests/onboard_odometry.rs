@@ -8,7 +8,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::without_rolling;
+use common::{Rng, without_rolling};
 use quasistatic::compile::{CompileSettings, compile};
 use quasistatic::model::{Body, Model, PoseEvaluator};
 use quasistatic::placement::Vector3;
@@ -390,5 +390,51 @@ fn a_contact_angle_that_falls_faster_than_its_wheel_turns_is_not_rolling() {
     assert!(
         (0..contacts.len()).filter(|&i| wheel_x(i) < -0.02).count() >= 2,
         "wheels behind the pitch's axis"
+    );
+}
+
+/// Lengths with noise (each encoder's increment off by up to 2 % of a sample's turn, as tyre
+/// compliance and backlash make them) cannot tell directions of motion a degree apart. On flat
+/// ground with a sensed pitch jittering by 0.1 mrad (whose changes alone tilt a wheel's
+/// motion by up to 0.05 rad: the wheels move nearly, not exactly, alike), the direction the
+/// lengths leave uncertain is the last angles', and the estimates stay within 0.06 rad of the
+/// ground (without that, an angle wandered to 1.4 rad).
+#[test]
+fn noisy_encoders_on_flat_ground_keep_the_angles_on_the_ground() {
+    let p = without_rolling("shrimp");
+    let model = p.model();
+    let path = drive(&p, "step:at=5,height=0.03", 0.0, 0.06, 1e-3);
+    let blob = compiled(&p);
+    let mut memory = vec![0.0; required_f64s(&blob).unwrap()];
+    let mut a = Allocator::new(&blob, &mut memory).unwrap();
+    let contacts = contacts(&a);
+    let mut readings = readings(model, &contacts, &path, None);
+    let mut rng = Rng::new(0x2545_f491_4f6c_dd1d);
+    let mut noise = move || rng.symmetric();
+    let turn = 1e-3 / 0.05;
+    let mut offset = vec![0.0; contacts.len()];
+    for reading in readings.iter_mut().skip(1) {
+        for (r, o) in reading.iter_mut().zip(offset.iter_mut()) {
+            *o += 0.02 * turn * noise();
+            *r += *o;
+        }
+    }
+    let pitch = model
+        .state_variables()
+        .iter()
+        .position(|v| v.name == "pitch")
+        .unwrap();
+    let mut worst = 0.0f64;
+    for (k, q) in path.iter().enumerate() {
+        let mut state = q.state.values.clone();
+        state[pitch] += 1e-4 * noise();
+        a.estimate(&mut state, &readings[k]);
+        for i in 0..contacts.len() {
+            worst = worst.max(state[a.contact_angle_variable(i).unwrap()].abs());
+        }
+    }
+    assert!(
+        worst < 0.06,
+        "an angle wandered to {worst} rad on flat ground"
     );
 }

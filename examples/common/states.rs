@@ -1,26 +1,13 @@
 //! Random closed states of a model for the onboard campaign and benchmark: every independent
 //! state variable (attitude, joint and contact angles) within ±0.3 rad of its default, drawn
-//! by a small deterministic generator (xorshift) so that runs are repeatable, and the loops
+//! by the tests' seeded generator so that runs are repeatable, and the loops
 //! closed (draws whose loops do not close are skipped).
 
 use quasistatic::model::{Model, State};
 
-/// A repeatable generator of uniform numbers in [-1, 1).
-pub struct Uniform(u64);
-
-impl Uniform {
-    /// The generator with the campaign's seed.
-    pub fn new() -> Uniform {
-        Uniform(0x9e37_79b9_7f4a_7c15)
-    }
-
-    /// The next number.
-    pub fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
+/// The campaign's generator (its seed).
+pub fn generator() -> quasistatic_testkit::Rng {
+    quasistatic_testkit::Rng::new(0x9e37_79b9_7f4a_7c15)
 }
 
 /// `count` closed states: each independent variable its default plus `offset(k, step)` (rad),

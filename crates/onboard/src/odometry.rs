@@ -17,7 +17,10 @@
 //! their lengths say nothing, to first order, about the motion's component normal to them:
 //! then a weak prior decides it, and only it, each centre moving along its last angle's
 //! tangent (contact angles change continuously but at contact events, which move the wheels
-//! apart and so show in the lengths). A direction that puts a contact above its axle is not
+//! apart and so show in the lengths). With noisy encoders the same holds where they move
+//! nearly alike: a direction the lengths decide no better than a sample can change an angle
+//! (their misfit over the root of its eigenvalue of their information, against the typical
+//! travel times the typical turn) takes the last angles' component (`fit::settle_weak`). A direction that puts a contact above its axle is not
 //! rolling: that wheel is left out.
 //!
 //! A wheel whose conditions disagree with the others' (slipping, lifted and spinning) is left

@@ -26,6 +26,7 @@ impl Odometry<'_> {
         let mut excluded = 0;
         loop {
             let x = self.gauss_newton(n)?;
+            let x = self.settle_weak(n, x);
             let mut worst = (0.0, n);
             for i in 0..n {
                 if self.scratch[8 * i + 7] == 0.0 {
@@ -91,6 +92,78 @@ impl Odometry<'_> {
             .filter_map(|i| self.residuals(i, x).1)
             .map(libm::fabs)
             .sum()
+    }
+
+    /// `x` with its components along the directions its wheels' lengths decide no better than
+    /// the motion's own change over a sample taken from the prior instead (each centre
+    /// moving along its last angle's tangent). The lengths' noise is their misfit at `x` (over
+    /// the rows left after the three unknowns); a direction's uncertainty is that noise over
+    /// the root of its eigenvalue of the lengths' information, against the typical travel
+    /// times the typical wheel turn (rolling changes an angle by up to the turn). Exact
+    /// lengths (a misfit of rounding) keep every direction; a lunge's or an impact's, a few
+    /// per cent, cannot tell directions a degree apart, and then chose them at random.
+    fn settle_weak(&self, n: usize, x: V3) -> V3 {
+        let mut info = [[0.0; 3]; 3];
+        let (mut misfit, mut rows) = (0.0, 0usize);
+        let (mut travels, mut kept) = ([0.0f64; 2], 0usize);
+        for i in 0..n {
+            let sc = &self.scratch[8 * i..8 * i + 8];
+            if sc[7] == 0.0 {
+                continue;
+            }
+            let a = [sc[3], sc[4], sc[5]];
+            let (_, roll, t) = self.residuals(i, x);
+            let Some(roll) = roll else { continue };
+            let d = [x[0] + sc[0], x[1] + sc[1], x[2] + sc[2]];
+            let p = reject(d, a);
+            let np = norm(p);
+            if !(np > 0.0) {
+                continue;
+            }
+            let u = scale(1.0 / np, p);
+            for r in 0..3 {
+                for q in 0..3 {
+                    info[r][q] += u[r] * u[q];
+                }
+            }
+            misfit += roll * roll;
+            rows += 1;
+            travels[0] += t;
+            travels[1] += libm::fabs(sc[6]);
+            kept += 1;
+        }
+        if rows <= 3 || kept == 0 {
+            return x;
+        }
+        let noise = libm::sqrt(misfit / (rows - 3) as f64);
+        let (travel, turn) = (travels[0] / kept as f64, travels[1] / kept as f64);
+        let (lambda, v) = eigen3(info);
+        let mut x = x;
+        for k in 0..3 {
+            if !(noise > turn * travel * libm::sqrt(lambda[k].max(0.0))) {
+                continue;
+            }
+            // The prior's best component along v[k]: each centre's motion along its last
+            // radial, least squares.
+            let (mut num, mut den) = (0.0, 0.0);
+            for i in 0..n {
+                let sc = &self.scratch[8 * i..8 * i + 8];
+                if sc[7] == 0.0 {
+                    continue;
+                }
+                let Some(radial) = self.last_radial(i, [sc[3], sc[4], sc[5]]) else {
+                    continue;
+                };
+                let d = [x[0] + sc[0], x[1] + sc[1], x[2] + sc[2]];
+                let vr = dot(v[k], radial);
+                num += dot(d, radial) * vr;
+                den += vr * vr;
+            }
+            if den > 1e-6 * kept as f64 {
+                x = sub(x, scale(num / den, v[k]));
+            }
+        }
+        x
     }
 
     fn gauss_newton(&self, n: usize) -> Option<V3> {
@@ -194,6 +267,55 @@ impl Odometry<'_> {
     }
 }
 
+/// `a x` for a 3x3 `a`.
+#[cfg(test)]
+fn apply3(a: [[f64; 3]; 3], x: V3) -> V3 {
+    [0, 1, 2].map(|i| (0..3).map(|k| a[i][k] * x[k]).sum())
+}
+
+/// The eigenvalues of a symmetric 3x3 `h` and its unit eigenvectors (`v[k]` for `lambda[k]`),
+/// by cyclic Jacobi rotations (hand-written: the crate has no linear algebra library, and a
+/// 3x3 needs a few sweeps).
+fn eigen3(mut h: [[f64; 3]; 3]) -> (V3, [V3; 3]) {
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _ in 0..JACOBI_SWEEPS {
+        let off = h[0][1] * h[0][1] + h[0][2] * h[0][2] + h[1][2] * h[1][2];
+        let diag = h[0][0] * h[0][0] + h[1][1] * h[1][1] + h[2][2] * h[2][2];
+        if !(off > 1e-30 * diag) {
+            break;
+        }
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if h[p][q] == 0.0 {
+                continue;
+            }
+            // The rotation in the (p, q) plane that zeroes h[p][q].
+            let theta = 0.5 * libm::atan2(2.0 * h[p][q], h[q][q] - h[p][p]);
+            let (c, s) = (libm::cos(theta), libm::sin(theta));
+            for row in h.iter_mut() {
+                let (hp, hq) = (row[p], row[q]);
+                row[p] = c * hp - s * hq;
+                row[q] = s * hp + c * hq;
+            }
+            for k in 0..3 {
+                let (hp, hq) = (h[p][k], h[q][k]);
+                h[p][k] = c * hp - s * hq;
+                h[q][k] = s * hp + c * hq;
+            }
+            for row in v.iter_mut() {
+                let (vp, vq) = (row[p], row[q]);
+                row[p] = c * vp - s * vq;
+                row[q] = s * vp + c * vq;
+            }
+        }
+    }
+    // The accumulated rotation's columns are the eigenvectors.
+    let vectors = [0, 1, 2].map(|k| [v[0][k], v[1][k], v[2][k]]);
+    ([h[0][0], h[1][1], h[2][2]], vectors)
+}
+
+/// Jacobi sweeps of [`eigen3`], at most (a 3x3 converges to rounding in 4-6).
+const JACOBI_SWEEPS: usize = 12;
+
 /// `h x = g` for a symmetric positive semi-definite 3x3 `h` by Cholesky; `None` when a pivot
 /// is below `floor` times the largest diagonal.
 fn solve3(h: [[f64; 3]; 3], g: V3, floor: f64) -> Option<V3> {
@@ -229,6 +351,22 @@ fn solve3(h: [[f64; 3]; 3], g: V3, floor: f64) -> Option<V3> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn jacobi_eigenvectors_diagonalise_a_symmetric_matrix() {
+        let h = [[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 1e-9]];
+        let (lambda, v) = eigen3(h);
+        for k in 0..3 {
+            let hv = apply3(h, v[k]);
+            for p in 0..3 {
+                assert!((hv[p] - lambda[k] * v[k][p]).abs() < 1e-12, "{k}");
+            }
+            for j in 0..3 {
+                let d: f64 = (0..3).map(|p| v[k][p] * v[j][p]).sum();
+                assert!((d - f64::from(u8::from(j == k))).abs() < 1e-12);
+            }
+        }
+    }
 
     #[test]
     fn a_cholesky_solve_recovers_its_right_hand_side_and_refuses_a_singular_matrix() {
