@@ -438,3 +438,64 @@ fn noisy_encoders_on_flat_ground_keep_the_angles_on_the_ground() {
         "an angle wandered to {worst} rad on flat ground"
     );
 }
+
+/// A rover that turns: the Shrimp placed every millimetre along an arc of 1 m radius on flat
+/// ground, its heading the arc's. Given the heading, every sample is estimated and every angle
+/// is the placed one (0) to 2e-3 rad; without it the turn reads as wheels disagreeing (the
+/// inner and outer wheels roll 15 % apart) and the samples are not estimated.
+#[test]
+fn a_turning_rover_is_estimated_with_its_heading() {
+    let p = without_rolling("shrimp");
+    let model = p.model();
+    let rover = Rover::new(model).unwrap();
+    let ground = Terrain::parse_arg("step:at=5,height=0.03", std::path::Path::new(".")).unwrap();
+    let radius = 1.0;
+    let mut path: Vec<Placement> = Vec::new();
+    for k in 0..=40 {
+        let phi = 1e-3 * k as f64 / radius;
+        let station = Station {
+            x: radius * phi.sin(),
+            y: radius * (1.0 - phi.cos()),
+            heading: phi,
+        };
+        let start = path.last().map(|q| (&q.state, q.z));
+        path.push(place(model, &rover, &ground, station, start).unwrap());
+    }
+    let blob = compiled(&p);
+    let contacts = {
+        let mut memory = vec![0.0; required_f64s(&blob).unwrap()];
+        contacts(&Allocator::new(&blob, &mut memory).unwrap())
+    };
+    let readings = readings(model, &contacts, &path, None);
+    for with_heading in [true, false] {
+        let mut memory = vec![0.0; required_f64s(&blob).unwrap()];
+        let mut a = Allocator::new(&blob, &mut memory).unwrap();
+        let mut estimated = 0;
+        for (k, q) in path.iter().enumerate() {
+            let mut state = q.state.values.clone();
+            let r = if with_heading {
+                a.estimate_heading(&mut state, &readings[k], q.station.heading)
+            } else {
+                a.estimate(&mut state, &readings[k])
+            };
+            if k == 0 || r.status != Estimate::Estimated {
+                continue;
+            }
+            estimated += 1;
+            if with_heading {
+                for i in 0..contacts.len() {
+                    let angle = state[a.contact_angle_variable(i).unwrap()];
+                    assert!(angle.abs() < 2e-3, "sample {k}: {} at {angle}", contacts[i]);
+                }
+            }
+        }
+        if with_heading {
+            assert_eq!(estimated, path.len() - 1);
+        } else {
+            assert!(
+                estimated < (path.len() - 1) / 2,
+                "{estimated} estimated without the heading"
+            );
+        }
+    }
+}

@@ -2,9 +2,10 @@
 //! `{"state": {"VAR": value, ...}, "values": [...], "id": ...}`, every field optional: `values`
 //! gives every state variable in the model's order, `state` sets some of them by name (over
 //! `values`, or over the compiled defaults); or what the rover senses,
-//! `{"joints": {"VAR": angle, ..., "WHEEL_JOINT": encoder angle, ...}, "attitude": {"pitch": ...},
-//! "id": ...}`: the joint angles and attitude by their state variables' names (the others
-//! keep the last line's values) and each wheel's encoder by its motor joint's name, the
+//! `{"joints": {"VAR": angle, ..., "WHEEL_JOINT": encoder angle, ...}, "attitude": {"pitch": ...,
+//! "yaw": heading}, "id": ...}`: the joint angles and attitude by their state variables' names
+//! (the others keep the last line's values; `yaw`, the body's heading, for a rover that turns,
+//! is kept from the last line that gave it) and each wheel's encoder by its motor joint's name, the
 //! contact angles then estimated from the motion since the last such line (the allocator's
 //! odometry; `estimate` and `wheels` in the answer say which angles are this line's and which
 //! are held; a state line starts the next sensed line's estimate afresh). The loops are closed from the angles given, as the model file's `serve` does
@@ -110,8 +111,9 @@ fn names(a: &Allocator) -> Names {
 enum Request {
     /// A state (`state` and `values`).
     State,
-    /// Sensed joint angles and attitude, with the wheels' encoders.
-    Sensed(Vec<f64>),
+    /// Sensed joint angles and attitude, with the wheels' encoders and, if given, the heading
+    /// (`attitude.yaw`).
+    Sensed(Vec<f64>, Option<f64>),
 }
 
 /// `quasistatic serve ROVER.qsc`.
@@ -129,6 +131,9 @@ pub fn serve_compiled(path: &Path, blob: &[u8]) -> Result<Exit> {
     );
     let mut out = io::stdout().lock();
     let mut latency = Latency::default();
+    // The heading of the last sensed line that gave one (a rover that never gives it drives
+    // straight as far as the estimator knows).
+    let mut heading = 0.0;
     for (k, line) in io::stdin().lock().lines().enumerate() {
         let line = line.into_diagnostic()?;
         if line.trim().is_empty() {
@@ -149,7 +154,10 @@ pub fn serve_compiled(path: &Path, blob: &[u8]) -> Result<Exit> {
                         allocator.reset_estimate();
                         None
                     }
-                    Request::Sensed(encoders) => Some(allocator.estimate(&mut state, encoders)),
+                    Request::Sensed(encoders, yaw) => {
+                        heading = yaw.unwrap_or(heading);
+                        Some(allocator.estimate_heading(&mut state, encoders, heading))
+                    }
                 };
                 let r = allocator.allocate(&state, &mut torques, &mut normals);
                 let micros = t.elapsed().as_secs_f64() * 1e6;
@@ -240,7 +248,7 @@ fn parse(
     }
     if sensed {
         return parse_sensed(fields, names, state)
-            .map(|e| (id.clone(), Request::Sensed(e)))
+            .map(|(e, yaw)| (id.clone(), Request::Sensed(e, yaw)))
             .map_err(fail);
     }
     state.copy_from_slice(defaults);
@@ -295,8 +303,9 @@ fn parse_sensed(
     fields: &Map<String, Value>,
     names: &Names,
     state: &mut [f64],
-) -> std::result::Result<Vec<f64>, String> {
+) -> std::result::Result<(Vec<f64>, Option<f64>), String> {
     let mut encoders = vec![f64::NAN; names.contacts.len()];
+    let mut yaw = None;
     for key in ["attitude", "joints"] {
         let vars = match fields.get(key) {
             None | Some(Value::Null) => continue,
@@ -315,6 +324,11 @@ fn parse_sensed(
                 && let Some(i) = names.encoders.iter().position(|e| e == name)
             {
                 encoders[i] = x;
+                continue;
+            }
+            // The heading, unless the model has a state variable of that name.
+            if key == "attitude" && name == "yaw" && !names.states.iter().any(|v| v == "yaw") {
+                yaw = Some(x);
                 continue;
             }
             let k = variable(names, name)?;
@@ -344,5 +358,5 @@ fn parse_sensed(
         .iter_mut()
         .filter(|x| x.is_nan())
         .for_each(|x| *x = 0.0);
-    Ok(encoders)
+    Ok((encoders, yaw))
 }

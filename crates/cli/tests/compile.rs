@@ -162,11 +162,14 @@ fn a_compiled_rover_served_what_it_senses_estimates_its_contact_angles() {
         // A state line, then a sensed line: the estimate starts afresh.
         "{\"state\": {\"pitch\": 0.0}}\n".to_string(),
         line(7, 0.05),
+        // The heading (`yaw`, not a state variable of the Shrimp) is taken: standing, turned.
+        line(8, 0.05).replace("\"roll\": 0.0", "\"roll\": 0.0, \"yaw\": 0.3"),
     ]
     .concat();
     let (answers, _) = serve(qsc, &input);
-    assert_eq!(answers.len(), 8);
+    assert_eq!(answers.len(), 9);
     assert_eq!(answers[7]["estimate"], "undetermined", "{}", answers[7]);
+    assert_eq!(answers[8]["estimate"], "standing", "{}", answers[8]);
     for (k, estimate) in [(0, "undetermined"), (1, "estimated"), (2, "standing")] {
         let a = &answers[k];
         assert_eq!(a["estimate"], estimate, "{a}");

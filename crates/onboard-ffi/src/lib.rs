@@ -366,6 +366,40 @@ pub unsafe extern "C" fn qs_estimate(
     wheel_status: *mut u32,
     estimate: *mut QsEstimate,
 ) -> u32 {
+    // SAFETY: the caller's guarantees, passed on.
+    unsafe {
+        qs_estimate_heading(
+            allocator,
+            state,
+            n_state,
+            encoders,
+            n_wheels,
+            0.0,
+            wheel_status,
+            estimate,
+        )
+    }
+}
+
+/// `qs_estimate` for a rover that may turn (see `Allocator::estimate_heading`): `heading` is
+/// the body's yaw about the world's vertical (rad, from any origin; the state's pitch and roll
+/// in its frame), whose change between samples turns the last sample's wheel centres into this
+/// one's frame.
+///
+/// # Safety
+/// As `qs_estimate`.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn qs_estimate_heading(
+    allocator: *mut QsAllocator,
+    state: *mut f64,
+    n_state: usize,
+    encoders: *const f64,
+    n_wheels: usize,
+    heading: f64,
+    wheel_status: *mut u32,
+    estimate: *mut QsEstimate,
+) -> u32 {
     // SAFETY: as the caller guarantees.
     let Some(a) = (unsafe { allocator.as_mut() }) else {
         return QS_ESTIMATE_BAD_INPUT;
@@ -380,7 +414,7 @@ pub unsafe extern "C" fn qs_estimate(
             core::slice::from_raw_parts(encoders, n_wheels),
         )
     };
-    let r = a.inner.estimate(values, enc);
+    let r = a.inner.estimate_heading(values, enc, heading);
     if !wheel_status.is_null() {
         // SAFETY: `n_wheels` writable values at `wheel_status`.
         let out = unsafe { core::slice::from_raw_parts_mut(wheel_status, n_wheels) };

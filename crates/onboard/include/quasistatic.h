@@ -270,6 +270,24 @@ uint32_t qs_estimate(struct QsAllocator *allocator,
                      uint32_t *wheel_status,
                      struct QsEstimate *estimate);
 
+/*
+ `qs_estimate` for a rover that may turn (see `Allocator::estimate_heading`): `heading` is
+ the body's yaw about the world's vertical (rad, from any origin; the state's pitch and roll
+ in its frame), whose change between samples turns the last sample's wheel centres into this
+ one's frame.
+
+ # Safety
+ As `qs_estimate`.
+ */
+uint32_t qs_estimate_heading(struct QsAllocator *allocator,
+                             double *state,
+                             size_t n_state,
+                             const double *encoders,
+                             size_t n_wheels,
+                             double heading,
+                             uint32_t *wheel_status,
+                             struct QsEstimate *estimate);
+
 #ifdef __cplusplus
 }  // extern "C"
 #endif  // __cplusplus

@@ -176,6 +176,7 @@ fn carve<'m>(s: &Sizes, take: &mut dyn FnMut(usize) -> &'m mut [f64]) -> Work<'m
             turned: take(s.wheels),
             scratch: take(8 * s.wheels),
             has_reference: false,
+            heading: 0.0,
         },
         start: None,
     }
@@ -293,11 +294,26 @@ impl<'a> Allocator<'a> {
     /// angle (rad, in the order of the blob's `contact:` names; any value for a wheel without
     /// one). Writes every contact angle into `state`: this sample's estimate, or the last one
     /// held, as the report and [`Allocator::wheel_estimate`] say. Call it once per control
-    /// step, before [`Allocator::allocate`].
+    /// step, before [`Allocator::allocate`]. The heading is taken as constant (a rover driving
+    /// straight): one that turns gives it to [`Allocator::estimate_heading`].
     pub fn estimate(&mut self, state: &mut [f64], encoders: &[f64]) -> EstimateReport {
+        self.estimate_heading(state, encoders, 0.0)
+    }
+
+    /// [`Allocator::estimate`] for a rover that may turn: `heading` is the body's yaw about the
+    /// world's vertical (rad, from any origin, as an IMU or a compass gives it; the state's
+    /// pitch and roll are in the heading's frame), whose change between samples turns the
+    /// last sample's wheel centres into this one's frame. Without it (a constant heading) a
+    /// turn reads as wheels disagreeing.
+    pub fn estimate_heading(
+        &mut self,
+        state: &mut [f64],
+        encoders: &[f64],
+        heading: f64,
+    ) -> EstimateReport {
         self.work
             .odometry
-            .estimate(&self.blob, &self.sizes, state, encoders)
+            .estimate(&self.blob, &self.sizes, state, encoders, heading)
     }
 
     /// Wheel `i`'s part in the last estimate.

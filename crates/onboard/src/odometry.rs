@@ -1,6 +1,7 @@
 //! Contact angles from what a rover senses: the attitude, the joint angles and the wheel
 //! encoders over consecutive steps (wheel odometry in the manner of Lamon and Siegwart's 3D
-//! odometry, on the compiled kinematics).
+//! odometry, on the compiled kinematics). The body's heading, where the caller gives it,
+//! turns the last sample's frame into this one's: a rover may turn between samples.
 //!
 //! Rolling without slip on any profile (a slope, a step's edge) moves a wheel's centre at `r`
 //! times the wheel's rotation rate in the world, along the terrain's tangent at the contact,
@@ -211,6 +212,8 @@ pub struct Odometry<'m> {
     /// Per wheel: `b` (3), world axle (3), rotation `psi`, 1 when it takes part.
     pub(crate) scratch: &'m mut [f64],
     pub(crate) has_reference: bool,
+    /// The reference sample's heading.
+    pub(crate) heading: f64,
 }
 
 type V3 = [f64; 3];
@@ -288,9 +291,11 @@ impl Odometry<'_> {
         self.turned.fill(f64::INFINITY);
     }
 
-    /// One sample: `state` (the model's state variables; its contact angles are not read)
-    /// and `encoders` (each wheel's encoder angle, rad, in the blob's wheel order; any value
-    /// for a wheel without one). Writes every wheel's angle (estimated or held) into the
+    /// One sample: `state` (the model's state variables; its contact angles are not read),
+    /// `encoders` (each wheel's encoder angle, rad, in the blob's wheel order; any value for a
+    /// wheel without one) and `heading` (the body's yaw about the world's vertical, rad, from
+    /// any origin: only its change between samples counts; the attitude's pitch and roll are
+    /// taken in the heading's frame). Writes every wheel's angle (estimated or held) into the
     /// contact-angle variables of `state`.
     pub fn estimate(
         &mut self,
@@ -298,6 +303,7 @@ impl Odometry<'_> {
         s: &Sizes,
         state: &mut [f64],
         encoders: &[f64],
+        heading: f64,
     ) -> EstimateReport {
         let n = s.wheels;
         let report = |status, estimated, travel| EstimateReport {
@@ -311,6 +317,7 @@ impl Odometry<'_> {
         if state.len() != s.states
             || encoders.len() < n
             || !attitude_finite
+            || !heading.is_finite()
             || !encoders[..n].iter().all(|x| x.is_finite())
         {
             return report(Estimate::BadInput, 0, 0.0);
@@ -333,18 +340,22 @@ impl Odometry<'_> {
         if !self.has_reference {
             self.guess_unknown(n);
             self.write_angles(blob, n, state);
-            self.set_reference(n, encoders);
+            self.set_reference(n, encoders, heading);
             self.has_reference = true;
             return report(Estimate::Undetermined, 0, 0.0);
         }
         // Per wheel: b, the world axle, the rotation psi and the largest travel r |psi|.
         let mut largest = 0.0f64;
+        // The reference sample's frame turned into this one's: by the heading's change.
+        let turn = self.heading - heading;
+        let (cz, sz) = (libm::cos(turn), libm::sin(turn));
+        let yaw = |v: V3| [cz * v[0] - sz * v[1], sz * v[0] + cz * v[1], v[2]];
         for i in 0..n {
             let (c, a, e) = (self.world(i, 0), self.world(i, 1), self.world(i, 2));
             let rf = &self.reference[7 * i..7 * i + 7];
-            let b = sub(c, [rf[0], rf[1], rf[2]]);
+            let b = sub(c, yaw([rf[0], rf[1], rf[2]]));
             // The carrying part's turn about the axle: the spoke's, in the plane normal to it.
-            let (u, v) = (reject([rf[3], rf[4], rf[5]], a), e);
+            let (u, v) = (reject(yaw([rf[3], rf[4], rf[5]]), a), e);
             let v = reject(v, a);
             let carrier = libm::atan2(dot(a, cross(u, v)), dot(u, v));
             let sign = match blob.u(Tag::OdoWheels, WHEEL_WORDS * i + 1) {
@@ -381,7 +392,7 @@ impl Odometry<'_> {
             // nothing, and a longer baseline would only add to it.
             self.hold();
             self.add_turns(n);
-            self.set_reference(n, encoders);
+            self.set_reference(n, encoders, heading);
             return report(Estimate::Undetermined, 0, travel);
         };
         // Each wheel's angle: the direction of its displacement in its plane.
@@ -418,7 +429,7 @@ impl Odometry<'_> {
             self.status[i] = WheelEstimate::Estimated as u32 as f64;
             estimated += 1;
         }
-        self.set_reference(n, encoders);
+        self.set_reference(n, encoders, heading);
         self.write_angles(blob, n, state);
         let status = if all {
             Estimate::Estimated
@@ -541,7 +552,8 @@ impl Odometry<'_> {
         Some([0, 1, 2].map(|k| libm::sin(th) * fwd[k] + libm::cos(th) * down[k]))
     }
 
-    fn set_reference(&mut self, n: usize, encoders: &[f64]) {
+    fn set_reference(&mut self, n: usize, encoders: &[f64], heading: f64) {
+        self.heading = heading;
         for i in 0..n {
             let (c, e) = (self.world(i, 0), self.world(i, 2));
             let rf = &mut self.reference[7 * i..7 * i + 7];
