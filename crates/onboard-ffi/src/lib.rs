@@ -330,7 +330,8 @@ pub struct QsEstimate {
     pub status: u32,
     /// Wheels whose angle is this sample's estimate.
     pub estimated: u32,
-    /// The largest wheel travel since the reference sample, m.
+    /// The travel that decides whether the rover moved since the reference sample, m: the
+    /// wheels' `r |psi|` in decreasing order, the one at half of them.
     pub travel: f64,
 }
 

@@ -147,7 +147,8 @@ typedef struct QsEstimate {
    */
   uint32_t estimated;
   /*
-   The largest wheel travel since the reference sample, m.
+   The travel that decides whether the rover moved since the reference sample, m: the
+   wheels' `r |psi|` in decreasing order, the one at half of them.
    */
   double travel;
 } QsEstimate;
