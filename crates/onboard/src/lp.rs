@@ -36,8 +36,9 @@ pub struct Lp<'m> {
     pub x: &'m mut [f64],
     /// The dual multipliers, one per row of `A`.
     pub y: &'m mut [f64],
-    /// Pivots left to the caller's budget (a step's, see `Allocator::set_pivot_budget`):
-    /// each solve stops at the smaller of it and its own size's cap, and spends from it.
+    /// Pivots left to the caller's budget (a step's, see `Allocator::set_pivot_budget`): every
+    /// pivot of every solve spends from it, and a solve stops when it or its own size's cap is
+    /// out.
     pub pivots: usize,
 }
 
@@ -76,14 +77,15 @@ enum Run {
 /// tableau into a false ray.
 const RELATIVE_PIVOT: f64 = 1e-9;
 
-/// Runs simplex pivots on the objective row over columns `0..enter` until optimal.
+/// Runs simplex pivots on the objective row over columns `0..enter` until optimal, each
+/// spent from both the LP's own `cap` and the caller's `budget` (`Run::Cap` when either is
+/// out).
 fn iterate(
     t: &mut [f64],
     basis: &mut [f64],
-    n: usize,
-    w: usize,
-    enter: usize,
+    (n, w, enter): (usize, usize, usize),
     cap: &mut usize,
+    budget: &mut usize,
 ) -> Run {
     let obj = n * w;
     let mut degenerate = 0;
@@ -139,10 +141,11 @@ fn iterate(
             }
         }
         let Some(r) = row else { return Run::Ray(c) };
-        if *cap == 0 {
+        if *cap == 0 || *budget == 0 {
             return Run::Cap;
         }
         *cap -= 1;
+        *budget -= 1;
         degenerate = if ratio <= TOL { degenerate + 1 } else { 0 };
         pivot(t, n, w, r, c);
         basis[r] = c as f64;
@@ -189,8 +192,7 @@ fn is_ray(lp: &Lp, rows: usize, n: usize, c: usize) -> bool {
 /// the cold start.
 pub fn solve(lp: &mut Lp, rows: usize, n: usize, warm: bool) -> LpStatus {
     if warm && warm_start(lp, rows, n) {
-        let cap = (50 * (rows + n)).min(lp.pivots);
-        let status = finish(lp, rows, n, cap);
+        let status = finish(lp, rows, n, 50 * (rows + n));
         // A warm start that went wrong numerically is tried once more from scratch.
         if status != LpStatus::IterationLimit {
             return status;
@@ -270,11 +272,8 @@ fn cold(lp: &mut Lp, rows: usize, n: usize) -> LpStatus {
         }
         t[obj + w - 1] -= t[k * w + w - 1];
     }
-    let mut cap = (50 * (rows + n)).min(lp.pivots);
-    let before = cap;
-    let run = iterate(t, lp.basis, n, w, rows, &mut cap);
-    lp.pivots = lp.pivots.saturating_sub(before - cap);
-    match run {
+    let mut cap = 50 * (rows + n);
+    match iterate(t, lp.basis, (n, w, rows), &mut cap, &mut lp.pivots) {
         Run::Cap => return LpStatus::IterationLimit,
         // Phase 1 is bounded below by 0: a ray here is a reduced cost of rounding size with
         // no pivot, the end of phase 1 (whose objective then says whether it succeeded).
@@ -314,10 +313,7 @@ fn finish(lp: &mut Lp, rows: usize, n: usize, mut cap: usize) -> LpStatus {
             }
         }
     }
-    let before = cap;
-    let run = iterate(t, lp.basis, n, w, rows, &mut cap);
-    lp.pivots = lp.pivots.saturating_sub(before - cap);
-    match run {
+    match iterate(t, lp.basis, (n, w, rows), &mut cap, &mut lp.pivots) {
         Run::Cap => return LpStatus::IterationLimit,
         // Infeasible only with its proof; a ray the data refutes is a numerical failure.
         Run::Ray(c) => {
