@@ -339,7 +339,7 @@ pub struct QsEstimate {
 pub const QS_ESTIMATED: u32 = 0;
 /// Some wheels' angles are estimated, the others held (see `wheel_status`).
 pub const QS_ESTIMATE_PARTIAL: u32 = 1;
-/// The rover has not rolled far enough since the last estimate: angles held.
+/// Most wheels have not turned far enough since the last estimate: angles held.
 pub const QS_ESTIMATE_STANDING: u32 = 2;
 /// A first sample, or a motion that does not determine the angles: angles held.
 pub const QS_ESTIMATE_UNDETERMINED: u32 = 3;

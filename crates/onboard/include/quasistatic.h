@@ -64,7 +64,7 @@
 #define QS_ESTIMATE_PARTIAL 1
 
 /*
- The rover has not rolled far enough since the last estimate: angles held.
+ Most wheels have not turned far enough since the last estimate: angles held.
  */
 #define QS_ESTIMATE_STANDING 2
 

@@ -21,8 +21,8 @@
 //! apart and so show in the lengths). With noisy encoders the same holds where they move
 //! nearly alike: a direction the lengths decide no better than a sample can change an angle
 //! (their misfit over the root of its eigenvalue of their information, against the typical
-//! travel times the typical turn) takes the last angles' component (`fit::settle_weak`). A direction that puts a contact above its axle is not
-//! rolling: that wheel is left out.
+//! travel times the typical turn) takes the last angles' component (`fit::settle_weak`). A
+//! direction that puts a contact above its axle is not rolling: that wheel is left out.
 //!
 //! A wheel whose conditions disagree with the others' (slipping, lifted and spinning) is left
 //! out and keeps its last angle, as does one that did not move; so does every wheel while the
@@ -36,9 +36,8 @@
 //! angle falls by more than twice the wheel's turn since its angle was last estimated (the
 //! estimate is a chord, half a sample behind), plus a milliradian, is not rolling: the wheel
 //! is left out and the displacement solved again without it, since it pulled it (an impact's
-//! sample, encoders creeping while the rover is held against an
-//! obstacle, a lunge with wheels spinning, all of which once fitted angles of -1.5 rad on flat
-//! ground). An angle that rose by more than that bound (a contact event) is a chord across the
+//! sample, encoders creeping while the rover is held against an obstacle, a lunge with wheels
+//! spinning, all of which once fitted angles of -1.5 rad on flat ground). An angle that rose by more than that bound (a contact event) is a chord across the
 //! event: the next estimate may fall back by the rise as well.
 
 use crate::blob::{Blob, LoadError, NONE, Tag};
@@ -142,7 +141,8 @@ pub enum Estimate {
     /// Some wheels' angles follow from the motion; the others (slipping, lifted, not
     /// rolling, or without an angle variable) keep their last values.
     Partial = 1,
-    /// The rover moved less than the least travel since the last estimate: angles held.
+    /// Most of the rover's wheels turned less than the least travel since the last
+    /// estimate: angles held.
     Standing = 2,
     /// The first sample (the reference of the next), or a motion that does not determine the
     /// body's displacement (too few wheels rolling, or more wheels disagreeing than an
@@ -336,7 +336,6 @@ impl Odometry<'_> {
         if !self.out.iter().all(|x| x.is_finite()) {
             return report(Estimate::BadInput, 0, 0.0);
         }
-        let radius = |o: &[f64], i: usize| o[ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * i + 9];
         if !self.has_reference {
             self.guess_unknown(n);
             self.write_angles(blob, n, state);
@@ -344,8 +343,7 @@ impl Odometry<'_> {
             self.has_reference = true;
             return report(Estimate::Undetermined, 0, 0.0);
         }
-        // Per wheel: b, the world axle, the rotation psi and the largest travel r |psi|.
-        let mut largest = 0.0f64;
+        // Per wheel: b, the world axle and the rotation psi.
         // The reference sample's frame turned into this one's: by the heading's change.
         let turn = self.heading - heading;
         let (cz, sz) = (libm::cos(turn), libm::sin(turn));
@@ -369,9 +367,6 @@ impl Odometry<'_> {
             sc[3..6].copy_from_slice(&a);
             sc[6] = psi;
             sc[7] = 1.0;
-            if psi.is_finite() {
-                largest = largest.max(libm::fabs(psi) * radius(self.out, i));
-            }
         }
         let travel = self.median_travel(n);
         let min_travel = blob.f(Tag::OdoReals, 0);
@@ -380,13 +375,13 @@ impl Odometry<'_> {
             // enough (spinning, or creeping against an obstacle) is not rolling.
             self.hold();
             for i in 0..n {
-                let sc = &self.scratch[8 * i..8 * i + 8];
-                if libm::fabs(sc[6]) * radius(self.out, i) >= min_travel {
+                if self.travel(i).is_some_and(|t| t >= min_travel) {
                     self.status[i] = WheelEstimate::Slipping as u32 as f64;
                 }
             }
             return report(Estimate::Standing, 0, travel);
         }
+        let largest = (0..n).filter_map(|i| self.travel(i)).fold(0.0, f64::max);
         let Some(x) = self.solve(blob, n, largest, min_travel) else {
             // The next sample starts from this one: the motion since the reference told
             // nothing, and a longer baseline would only add to it.
@@ -482,14 +477,17 @@ impl Odometry<'_> {
         2.0 * (self.turned[i] + libm::fabs(self.scratch[8 * i + 6])) + ANGLE_SLACK
     }
 
+    /// Wheel `i`'s travel this sample, `r |psi|` (`None` without an encoder).
+    fn travel(&self, i: usize) -> Option<f64> {
+        let t = libm::fabs(self.scratch[8 * i + 6])
+            * self.out[ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * i + 9];
+        t.is_finite().then_some(t)
+    }
+
     /// The travel that decides a motion: of the wheels' `r |psi|` (those with an encoder) in
     /// decreasing order, the one at half of them (0 without encoders).
     fn median_travel(&self, n: usize) -> f64 {
-        let travel = |i: usize| {
-            let t = libm::fabs(self.scratch[8 * i + 6])
-                * self.out[ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * i + 9];
-            t.is_finite().then_some(t)
-        };
+        let travel = |i: usize| self.travel(i);
         let with = (0..n).filter(|&i| travel(i).is_some()).count();
         // The rank from the top: ceil(with / 2); the travel at it is the largest `t` with at
         // least that many wheels at or above it (no sorting: the caller's memory is fixed).

@@ -79,10 +79,9 @@ impl Odometry<'_> {
         let sc = &self.scratch[8 * i..8 * i + 8];
         let d = [x[0] + sc[0], x[1] + sc[1], x[2] + sc[2]];
         let a = [sc[3], sc[4], sc[5]];
-        let r = self.out[ATTITUDE_OUTPUTS + WHEEL_OUTPUTS * i + 9];
-        let t = libm::fabs(sc[6]) * r;
-        let roll = sc[6].is_finite().then(|| norm(reject(d, a)) - t);
-        (dot(d, a), roll, if t.is_finite() { t } else { 0.0 })
+        let t = self.travel(i);
+        let roll = t.map(|t| norm(reject(d, a)) - t);
+        (dot(d, a), roll, t.unwrap_or(0.0))
     }
 
     /// The sum of the rolling misses at `x` (the start's merit).
