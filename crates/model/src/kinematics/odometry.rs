@@ -11,6 +11,7 @@
 use crate::expr::{ExprId, Tape};
 use crate::kinematics::mat_vec;
 use crate::model::{Body, JointId, Model};
+use nalgebra::Vector3;
 
 /// Values per wheel among a tape's outputs after the attitude's nine: centre (3), unit axle
 /// (3), spoke (3), radius.
@@ -59,19 +60,17 @@ impl OdometryKinematics {
             let r = &kin.part_rotation[contact.wheel.0];
             // A spoke: the nominal axle crossed with the nominal direction least parallel to
             // it, normalised, then turned with the part.
-            let nominal = contact.axis.map(|x| model.constant_value(x));
-            let pick = if nominal[0].abs() <= nominal[2].abs() {
-                [1.0, 0.0, 0.0]
+            let nominal = Vector3::from(contact.axis.map(|x| model.constant_value(x)));
+            let pick = if nominal.x.abs() <= nominal.z.abs() {
+                Vector3::x()
             } else {
-                [0.0, 0.0, 1.0]
+                Vector3::z()
             };
-            let s = [
-                nominal[1] * pick[2] - nominal[2] * pick[1],
-                nominal[2] * pick[0] - nominal[0] * pick[2],
-                nominal[0] * pick[1] - nominal[1] * pick[0],
-            ];
-            let ns = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
-            let s0 = s.map(|x| pool.constant(if ns > 0.0 { x / ns } else { f64::NAN }));
+            let s = nominal
+                .cross(&pick)
+                .try_normalize(0.0)
+                .unwrap_or(Vector3::repeat(f64::NAN));
+            let s0 = [s.x, s.y, s.z].map(|x| pool.constant(x));
             let spoke = mat_vec(&mut pool, r, s0);
             outputs.extend(kin.wheel_centre[j.0]);
             outputs.extend(kin.joint_axes[j.0][1]);
@@ -91,7 +90,11 @@ impl OdometryKinematics {
 /// The motor joint that turns `wheel` about an axis parallel to its axle `axle` (nominal),
 /// with the sign of its angle about the axle: positive when the joint's axis points along the
 /// axle and the wheel is the joint's second body.
-fn encoder(model: &Model, wheel: crate::model::PartId, axle: [f64; 3]) -> Option<(JointId, f64)> {
+fn encoder(
+    model: &Model,
+    wheel: crate::model::PartId,
+    axle: Vector3<f64>,
+) -> Option<(JointId, f64)> {
     model.joints().iter().enumerate().find_map(|(i, joint)| {
         let motor = joint.motor.as_ref()?;
         // A wheel angle that is a coordinate of the state already turns the spoke.
@@ -105,15 +108,11 @@ fn encoder(model: &Model, wheel: crate::model::PartId, axle: [f64; 3]) -> Option
         } else {
             return None;
         };
-        let u = joint.frame[motor.axis.axis()].map(|x| model.constant_value(x));
-        let dot = u[0] * axle[0] + u[1] * axle[1] + u[2] * axle[2];
-        let (nu, nl) = (norm3(u), norm3(axle));
+        let u = Vector3::from(joint.frame[motor.axis.axis()].map(|x| model.constant_value(x)));
+        let dot = u.dot(&axle);
+        let (nu, nl) = (u.norm(), axle.norm());
         // Only an axis parallel to the axle turns the wheel about it.
         (nu > 0.0 && nl > 0.0 && (dot.abs() - nu * nl).abs() <= 1e-9 * nu * nl)
             .then(|| (JointId(i), side * dot.signum()))
     })
-}
-
-fn norm3(v: [f64; 3]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
