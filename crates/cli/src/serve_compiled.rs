@@ -1,18 +1,18 @@
 //! `serve ROVER.qsc`: the onboard allocator as a process. A line in is either a state,
 //! `{"state": {"VAR": value, ...}, "values": [...], "id": ...}`, every field optional: `values`
 //! gives every state variable in the model's order, `state` sets some of them by name (over
-//! `values`, or over the compiled defaults); or what the rover senses,
-//! `{"joints": {"VAR": angle, ..., "WHEEL_JOINT": encoder angle, ...}, "attitude": {"pitch": ...,
-//! "yaw": heading}, "id": ...}`: the joint angles and attitude by their state variables' names
-//! (the others keep the last line's values; `yaw`, the body's heading, for a rover that turns,
-//! is kept from the last line that gave it) and each wheel's encoder by its motor joint's name, the
-//! contact angles then estimated from the motion since the last such line (the allocator's
-//! odometry; `estimate` and `wheels` in the answer say which angles are this line's and which
-//! are held; a state line starts the next sensed line's estimate afresh). The loops are closed from the angles given, as the model file's `serve` does
-//! (`micros` includes the closure and the estimate). A line out is `{"id", "status",
-//! "certified", "lower", "upper", "torques", "normals", "lps", "pivots", "micros"}` (with `estimate`,
-//! `angles` and `wheels` for a sensed line), or `{"id", "line", "error"}` for a line that is
-//! not a state.
+//! `values`, or over the compiled defaults); or what the rover senses, `{"joints": {"VAR":
+//! angle, ..., "WHEEL_JOINT": encoder angle, ...}, "attitude": {"pitch": ..., "yaw": heading},
+//! "id": ...}`: the joint angles and attitude by their state variables' names (the others keep
+//! the last line's values; `yaw`, the body's heading, for a rover that turns, is kept from the
+//! last line that gave it) and each wheel's encoder by its motor joint's name, the contact
+//! angles then estimated from the motion since the last such line (the allocator's odometry;
+//! `estimate` and `wheels` in the answer say which angles are this line's and which are held;
+//! a state line starts the next sensed line's estimate afresh). The loops are closed from the
+//! angles given, as the model file's `serve` does (`micros` includes the closure and the
+//! estimate). A line out is `{"id", "status", "certified", "lower", "upper", "torques",
+//! "normals", "lps", "pivots", "micros"}` (with `estimate`, `angles` and `wheels` for a sensed
+//! line), or `{"id", "line", "error"}` for a line that is not a state.
 
 use std::io::{self, BufRead};
 use std::path::Path;
@@ -84,8 +84,11 @@ struct Names {
     contacts: Vec<String>,
     /// Each contact's encoder joint (empty without one).
     encoders: Vec<String>,
-    /// The state variables the estimator writes (the contact angles).
-    angles: Vec<usize>,
+    /// Per contact, the state variable of its angle, which the estimator writes (`None`
+    /// when the angle is not a variable of its own).
+    angles: Vec<Option<usize>>,
+    /// Whether `yaw` is a state variable (otherwise, on a sensed line, the heading).
+    yaw_is_state: bool,
 }
 
 fn names(a: &Allocator) -> Names {
@@ -96,12 +99,14 @@ fn names(a: &Allocator) -> Names {
             .collect()
     };
     let contacts: Vec<String> = of("contact:");
+    let states: Vec<String> = of("state:");
     Names {
-        states: of("state:"),
+        yaw_is_state: states.iter().any(|v| v == "yaw"),
+        states,
         motors: of("motor:"),
         encoders: of("encoder:"),
         angles: (0..contacts.len())
-            .filter_map(|i| a.contact_angle_variable(i))
+            .map(|i| a.contact_angle_variable(i))
             .collect(),
         contacts,
     }
@@ -188,12 +193,10 @@ pub fn serve_compiled(path: &Path, blob: &[u8]) -> Result<Exit> {
                     "micros": micros,
                 });
                 if let (Some(e), Some(map)) = (estimate, answer.as_object_mut()) {
-                    let angles: Vec<f64> = (0..names.contacts.len())
-                        .map(|i| {
-                            allocator
-                                .contact_angle_variable(i)
-                                .map_or(f64::NAN, |k| state[k])
-                        })
+                    let angles: Vec<f64> = names
+                        .angles
+                        .iter()
+                        .map(|k| k.map_or(f64::NAN, |k| state[k]))
                         .collect();
                     let wheels: Map<String, Value> = names
                         .contacts
@@ -327,12 +330,12 @@ fn parse_sensed(
                 continue;
             }
             // The heading, unless the model has a state variable of that name.
-            if key == "attitude" && name == "yaw" && !names.states.iter().any(|v| v == "yaw") {
+            if key == "attitude" && name == "yaw" && !names.yaw_is_state {
                 yaw = Some(x);
                 continue;
             }
             let k = variable(names, name)?;
-            if names.angles.contains(&k) {
+            if names.angles.contains(&Some(k)) {
                 return Err(format!(
                     "`{name}` is a contact angle: on a sensed line the estimator gives it (send a `state` line to set it)"
                 ));
