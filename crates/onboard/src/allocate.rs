@@ -69,6 +69,30 @@ fn free_bound(blob: &Blob, s: &Sizes, free: &[f64], k: usize) -> f64 {
     free_motor(blob, s, free, k).map_or(z_box, |j| blob.f(Tag::Limits, j).min(z_box))
 }
 
+/// Appends row `rows` to the level LP: `fill` writes its coefficients over the free unknowns,
+/// then the level's coefficient and the right-hand side, the whole row scaled to unit norm.
+/// Generic in `fill` (inlined per row kind): a closure called per coefficient through `dyn`
+/// was a tenth of a step's instructions.
+fn push(
+    lp: &mut Lp,
+    rows: &mut usize,
+    d: usize,
+    (level_coef, rhs): (f64, f64),
+    fill: impl FnOnce(&mut [f64]),
+) {
+    let n = d + 1;
+    let row = &mut lp.a[*rows * n..(*rows + 1) * n];
+    fill(&mut row[..d]);
+    row[d] = level_coef;
+    let norm = libm::sqrt(row.iter().map(|x| x * x).sum::<f64>());
+    let scale = if norm > 0.0 { 1.0 / norm } else { 1.0 };
+    for x in row.iter_mut() {
+        *x *= scale;
+    }
+    lp.b[*rows] = rhs * scale;
+    *rows += 1;
+}
+
 /// Writes the level LP into `lp` (rows scaled to unit norm); returns its row count.
 fn level_lp(
     blob: &Blob,
@@ -80,23 +104,8 @@ fn level_lp(
     lp: &mut Lp,
 ) -> usize {
     let nu = s.interest;
-    let n = d + 1;
     let n_min = blob.f(Tag::Reals, Reals::NMin as usize);
     let mut rows = 0;
-    let mut push = |lp: &mut Lp, coef: &dyn Fn(usize) -> f64, level_coef: f64, rhs: f64| {
-        let row = &mut lp.a[rows * n..(rows + 1) * n];
-        for (k, x) in row[..d].iter_mut().enumerate() {
-            *x = coef(k);
-        }
-        row[d] = level_coef;
-        let norm = libm::sqrt(row.iter().map(|x| x * x).sum::<f64>());
-        let scale = if norm > 0.0 { 1.0 / norm } else { 1.0 };
-        for x in row.iter_mut() {
-            *x *= scale;
-        }
-        lp.b[rows] = rhs * scale;
-        rows += 1;
-    };
     let form = |c: usize| &affine[c * (nu + 1)..(c + 1) * (nu + 1)];
     let t = level.t;
     for i in 0..s.wheels {
@@ -106,14 +115,22 @@ fn level_lp(
             Some(z) => at(affine, nu, nc, z).max(n_min),
             None => 1.0,
         };
-        push(
-            lp,
-            &|k| ft[1 + k] - t * fn_[1 + k],
-            -w,
-            -(ft[0] - t * fn_[0]),
-        );
-        push(lp, &|k| -ft[1 + k] - t * fn_[1 + k], -w, ft[0] + t * fn_[0]);
-        push(lp, &|k| -fn_[1 + k], 0.0, fn_[0] - n_min);
+        let (fn_, n0, ft, t0) = (&fn_[1..], fn_[0], &ft[1..], ft[0]);
+        push(lp, &mut rows, d, (-w, -(t0 - t * n0)), |row| {
+            for ((x, a), b) in row.iter_mut().zip(ft).zip(fn_) {
+                *x = a - t * b;
+            }
+        });
+        push(lp, &mut rows, d, (-w, t0 + t * n0), |row| {
+            for ((x, a), b) in row.iter_mut().zip(ft).zip(fn_) {
+                *x = -a - t * b;
+            }
+        });
+        push(lp, &mut rows, d, (0.0, n0 - n_min), |row| {
+            for (x, b) in row.iter_mut().zip(fn_) {
+                *x = -b;
+            }
+        });
     }
     for j in 0..s.motors {
         let limit = blob.f(Tag::Limits, j);
@@ -121,8 +138,14 @@ fn level_lp(
             continue;
         }
         let fm = form(blob.ix(Tag::Motors, j));
-        push(lp, &|k| fm[1 + k], 0.0, limit - fm[0]);
-        push(lp, &|k| -fm[1 + k], 0.0, limit + fm[0]);
+        push(lp, &mut rows, d, (0.0, limit - fm[0]), |row| {
+            row.copy_from_slice(&fm[1..=d]);
+        });
+        push(lp, &mut rows, d, (0.0, limit + fm[0]), |row| {
+            for (x, a) in row.iter_mut().zip(&fm[1..]) {
+                *x = -a;
+            }
+        });
     }
     // The box on the free unknowns, where a motor's limit rows (the same rows, for a free
     // torque) do not already bound them.
@@ -132,10 +155,14 @@ fn level_lp(
         if x < z_box && free_motor(blob, s, free, k).is_some() {
             continue;
         }
-        push(lp, &|q| if q == k { 1.0 } else { 0.0 }, 0.0, x);
-        push(lp, &|q| if q == k { -1.0 } else { 0.0 }, 0.0, x);
+        for sign in [1.0, -1.0] {
+            push(lp, &mut rows, d, (0.0, x), |row| {
+                row.fill(0.0);
+                row[k] = sign;
+            });
+        }
     }
-    push(lp, &|_| 0.0, -1.0, level.s_box);
+    push(lp, &mut rows, d, (-1.0, level.s_box), |row| row.fill(0.0));
     rows
 }
 

@@ -44,20 +44,24 @@ pub struct Lp<'m> {
 
 const TOL: f64 = 1e-11;
 
-/// Pivots the tableau (`n + 1` rows of width `w`, the objective last) on `(r, c)`.
+/// Pivots the tableau (`n + 1` rows of width `w`, the objective last) on `(r, c)`. Over row
+/// slices, split around the pivot row (no bounds check per entry: a third of a step's
+/// instructions were this loop's index arithmetic).
 fn pivot(t: &mut [f64], n: usize, w: usize, r: usize, c: usize) {
-    let inv = 1.0 / t[r * w + c];
-    for j in 0..w {
-        t[r * w + j] *= inv;
+    let (before, rest) = t[..(n + 1) * w].split_at_mut(r * w);
+    let (prow, after) = rest.split_at_mut(w);
+    let inv = 1.0 / prow[c];
+    for x in prow.iter_mut() {
+        *x *= inv;
     }
-    t[r * w + c] = 1.0;
-    for i in (0..=n).filter(|&i| i != r) {
-        let f = t[i * w + c];
+    prow[c] = 1.0;
+    for row in before.chunks_exact_mut(w).chain(after.chunks_exact_mut(w)) {
+        let f = row[c];
         if f != 0.0 {
-            for j in 0..w {
-                t[i * w + j] -= f * t[r * w + j];
+            for (x, p) in row.iter_mut().zip(prow.iter()) {
+                *x -= f * p;
             }
-            t[i * w + c] = 0.0;
+            row[c] = 0.0;
         }
     }
 }
@@ -205,17 +209,22 @@ pub fn solve(lp: &mut Lp, rows: usize, n: usize, warm: bool) -> LpStatus {
 /// the right-hand sides non-negative.
 fn setup(lp: &mut Lp, rows: usize, n: usize) {
     let w = rows + n + 1;
-    let t = &mut lp.t[..(n + 1) * w];
-    t.fill(0.0);
-    for k in 0..n {
+    let (t, a) = (&mut lp.t[..(n + 1) * w], &lp.a[..rows * n]);
+    for (k, row) in t.chunks_exact_mut(w).enumerate() {
+        if k == n {
+            // The objective row, written by each phase.
+            row.fill(0.0);
+            break;
+        }
         let f = if k == n - 1 { -1.0 } else { 0.0 };
         let sign = if f < 0.0 { -1.0 } else { 1.0 };
         lp.sign[k] = sign;
-        for j in 0..rows {
-            t[k * w + j] = sign * lp.a[j * n + k];
+        for (x, ak) in row[..rows].iter_mut().zip(a.iter().skip(k).step_by(n)) {
+            *x = sign * ak;
         }
-        t[k * w + rows + k] = 1.0;
-        t[k * w + w - 1] = sign * f;
+        row[rows..].fill(0.0);
+        row[rows + k] = 1.0;
+        row[w - 1] = sign * f;
     }
 }
 

@@ -84,26 +84,29 @@ pub fn solve(
                 a.swap(row * w + c, p * w + c);
             }
         }
-        let inv = 1.0 / a[row * w + j];
-        for c in j + 1..w {
-            a[row * w + c] *= inv;
+        // Over row slices split around the pivot row (no bounds check per entry).
+        let (before, rest) = a.split_at_mut(row * w);
+        let (prow, after) = rest.split_at_mut(w);
+        let inv = 1.0 / prow[j];
+        for x in prow[j + 1..].iter_mut() {
+            *x *= inv;
         }
         for s in &sp.skipped[..skipped] {
-            a[row * w + *s as usize] *= inv;
+            prow[*s as usize] *= inv;
         }
-        a[row * w + j] = 1.0;
-        for i in (0..rows).filter(|&i| i != row) {
-            let f = a[i * w + j];
+        prow[j] = 1.0;
+        for other in before.chunks_exact_mut(w).chain(after.chunks_exact_mut(w)) {
+            let f = other[j];
             if f == 0.0 {
                 continue;
             }
-            a[i * w + j] = 0.0;
-            for c in j + 1..w {
-                a[i * w + c] -= f * a[row * w + c];
+            other[j] = 0.0;
+            for (x, p) in other[j + 1..].iter_mut().zip(&prow[j + 1..]) {
+                *x -= f * p;
             }
             for s in &sp.skipped[..skipped] {
                 let s = *s as usize;
-                a[i * w + s] -= f * a[row * w + s];
+                other[s] -= f * prow[s];
             }
         }
         sp.pivot[sp.order[j] as usize] = row as f64;
