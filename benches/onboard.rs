@@ -1,5 +1,7 @@
 //! Benchmarks of the onboard allocator (`quasistatic-onboard`) per control step against the
-//! desktop exact chain on the same states: `onboard/MODEL/STATE/{onboard,desktop_exact}`; and
+//! desktop exact chain on the same states: `onboard/MODEL/STATE/{onboard,desktop_exact}` (and
+//! `onboard_cold` for the rocker-bogie, whose rolling resistance a cold step linearises from
+//! none); and
 //! the odometry's estimate per sample (`onboard/MODEL/STATE/estimate`), every wheel's encoder
 //! 0.05 rad further at each sample, above the least travel, so that every sample estimates;
 //! and the worst steps found (`onboard/shrimp/{most_pivots,most_lps}_of_20000/cold`): of
@@ -35,6 +37,7 @@ fn per_state(c: &mut Criterion) {
         ("shrimp", "slope10"),
         ("shrimp", "step_front"),
         ("three_wheels", "slope10"),
+        ("rocker_bogie", "slope10"),
     ] {
         let p = Pipeline::load(format!("{}/models/{name}.ron", env!("CARGO_MANIFEST_DIR")))
             .expect("loads");
@@ -48,6 +51,16 @@ fn per_state(c: &mut Criterion) {
                 black_box(allocator.allocate(black_box(&s.values), &mut torques, &mut normals))
             })
         });
+        if allocator.sizes().rolling > 0 {
+            // With rolling resistance a cold step linearises from none (a warm one from the
+            // last answer's normal forces, once here).
+            group.bench_function("onboard_cold", |b| {
+                b.iter(|| {
+                    allocator.cold_start();
+                    black_box(allocator.allocate(black_box(&s.values), &mut torques, &mut normals))
+                })
+            });
+        }
         let mut sensed = s.values.clone();
         let mut encoders = vec![0.0; allocator.sizes().wheels];
         group.bench_function("estimate", |b| {

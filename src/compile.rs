@@ -156,13 +156,6 @@ pub fn compile(
             hint: "build the plan from this model".into(),
         })?;
     let e = plan.export();
-    if e.n_rolling > 0 {
-        return Err(CompileError::Unsupported {
-            model: model.name().to_string(),
-            what: "rolling resistance on its contacts".into(),
-            hint: "remove the contacts' `rolling` data to compile it (the onboard allocator computes without rolling resistance)".into(),
-        });
-    }
     let unknowns = &plan.equations().unknowns()[..e.interest];
     let mut w = Writer::new();
     w.u32s(
@@ -190,6 +183,17 @@ pub fn compile(
     w.f64s(Tag::TapeInit, &e.tape.init);
     w.u32s(Tag::TapeCode, &code(&e.tape));
     w.u32s(Tag::TapeOut, &e.tape.outputs);
+    // Rolling resistance: the tape's inputs after the state are the coefficients `rho` of
+    // the contacts with rolling data, in the plan's order.
+    let rolling = plan.rolling_data();
+    if !rolling.is_empty() {
+        let bases: Vec<f64> = rolling.iter().map(|r| r.base()).collect();
+        w.f64s(Tag::RollingBase, &bases);
+        w.u32s(
+            Tag::RollingNormal,
+            &u32s(rolling.iter().map(|r| r.normal_col)),
+        );
+    }
     write_plan(&mut w, &e);
     let (motors, contacts) = write_problem(&mut w, model, unknowns, &e)?;
     write_closure(&mut w, model);

@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::{Rng, load, without_rolling};
+use common::{Rng, load};
 use quasistatic::compile::{CompileSettings, compile};
 use quasistatic::model::{Model, State};
 use quasistatic::optimize::{Chain, ChainStatus};
@@ -57,7 +57,10 @@ fn verify(
     ratio: f64,
 ) {
     let plan = pipeline.plan();
-    let reduced = pipeline.reduce(state).unwrap();
+    // With rolling resistance, at the coefficients the answer balances.
+    let mut rho = vec![0.0; allocator.sizes().rolling];
+    allocator.rolling_coefficients(&mut rho);
+    let reduced = plan.reduce_with(pipeline.model(), state, &rho).unwrap();
     let unknowns = &plan.equations().unknowns()[..plan.interest()];
     let mut u = vec![0.0; unknowns.len()];
     allocator.unknowns(&mut u);
@@ -118,14 +121,18 @@ fn the_onboard_allocator_certifies_the_desktop_optimum() {
     imported.sort();
     names.extend(imported);
     for name in &names {
-        let pipeline = without_rolling(name);
+        let pipeline = load(name);
         let (blob, needed) = compiled(&pipeline);
         let mut memory = vec![0.0; needed];
         let mut allocator = Allocator::new(&blob, &mut memory).unwrap();
         let motors = allocator.sizes().motors;
         let wheels = allocator.sizes().wheels;
         let (mut torques, mut normals) = (vec![0.0; motors], vec![0.0; wheels]);
-        let chain = Chain::exact();
+        // With rolling resistance (the rocker-bogie's), both converge on the linearisation at
+        // the optimum's own normal forces: the desktop to 1e-11 (its default is 1e-6), so that
+        // its fixed point is the one the allocator's 1e-9 settles on.
+        let mut chain = Chain::exact();
+        chain.settings.rolling.tolerance = 1e-11;
         let (mut compared, mut certified) = (0, 0);
         for trial in 0..200 {
             let Some(state) = random_state(pipeline.model(), &mut rng) else {
@@ -272,17 +279,80 @@ fn limits_too_small_to_hold_the_rover_are_infeasible() {
     assert_ne!(desktop.status, ChainStatus::Solved);
 }
 
-/// A model the allocator does not compute is refused at compile time with the way out.
+/// Rolling resistance onboard (the rocker-bogie's Hertz-Foeppl data): each answer is the
+/// fixed point of its linearisation (every rolling coefficient `base sqrt(N)` at the answer's
+/// own normal forces, from the plan's data, not the allocator's), its torques overcome the
+/// rolling torques (on flat ground, where none are needed without them, they are not zero),
+/// and a step starts from the last one's normal forces: the same state again takes one
+/// linearisation, a step along a path fewer than a cold start.
 #[test]
-fn rolling_resistance_is_refused_at_compile_time() {
+fn rolling_resistance_is_linearised_at_the_answers_own_normal_forces() {
     let pipeline = load("rocker_bogie");
-    let err = compile(
-        pipeline.model(),
-        pipeline.plan(),
-        &CompileSettings::default(),
-    )
-    .unwrap_err();
-    assert!(err.to_string().contains("rolling resistance"), "{err}");
+    let plan = pipeline.plan();
+    let (blob, needed) = compiled(&pipeline);
+    let mut memory = vec![0.0; needed];
+    let mut allocator = Allocator::new(&blob, &mut memory).unwrap();
+    let rolling = plan.rolling_data();
+    assert_eq!(allocator.sizes().rolling, rolling.len());
+    assert!(!rolling.is_empty());
+    let unknowns = &plan.equations().unknowns()[..plan.interest()];
+    let (mut torques, mut normals) = ([0.0; 6], [0.0; 6]);
+    let mut u = vec![0.0; unknowns.len()];
+    let mut rho = vec![0.0; rolling.len()];
+    for name in ["flat", "slope10", "step_front"] {
+        let Ok(state) = pipeline.state(Some(name), &[]) else {
+            continue;
+        };
+        allocator.cold_start();
+        let cold = allocator.allocate(&state.values, &mut torques, &mut normals);
+        assert_eq!(cold.status, Status::Optimal, "{name}: {cold:?}");
+        assert!(
+            cold.certified && cold.linearisations >= 3,
+            "{name}: {cold:?}"
+        );
+        allocator.unknowns(&mut u);
+        allocator.rolling_coefficients(&mut rho);
+        let scale = u.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        for (r, data) in rolling.iter().enumerate() {
+            let n = u[data.normal_col];
+            let expected = data.base() * n.max(0.0).sqrt();
+            assert!(
+                (rho[r] - expected).abs() <= 1e-8 * expected.max(1e-12),
+                "{name} {}: rho {} against base sqrt(N) {expected} (N {n}, scale {scale})",
+                data.contact,
+                rho[r]
+            );
+            assert!(rho[r] > 0.0, "{name} {}: {}", data.contact, rho[r]);
+        }
+        if name == "flat" {
+            assert!(
+                torques.iter().all(|t| t.abs() > 1e-6),
+                "{name}: torques {torques:?} do not overcome the rolling resistance"
+            );
+        }
+        // The same state again, then a step along a path: from the last normal forces.
+        let warm = allocator.allocate(&state.values, &mut torques, &mut normals);
+        assert!(
+            warm.status == Status::Optimal && warm.linearisations == 1,
+            "{name}: {warm:?}"
+        );
+        let mut next = state.clone();
+        if let Some(k) = pipeline
+            .model()
+            .state_variables()
+            .iter()
+            .position(|v| v.name == "pitch")
+        {
+            next.values[k] += 1e-3;
+        }
+        if pipeline.model().close(&mut next).is_ok() {
+            let r = allocator.allocate(&next.values, &mut torques, &mut normals);
+            assert!(
+                r.status == Status::Optimal && r.linearisations < cold.linearisations,
+                "{name} along the path: {r:?}, cold {cold:?}"
+            );
+        }
+    }
 }
 
 /// Along a path (consecutive states near each other, as in a control loop) each step starts

@@ -11,8 +11,8 @@
 //! a state line starts the next sensed line's estimate afresh). The loops are closed from the
 //! angles given, as the model file's `serve` does (`micros` includes the closure and the
 //! estimate). A line out is `{"id", "status", "certified", "lower", "upper", "torques",
-//! "normals", "lps", "pivots", "micros"}` (with `estimate`, `angles` and `wheels` for a sensed
-//! line), or `{"id", "line", "error"}` for a line that is not a state.
+//! "normals", "lps", "pivots", "linearisations", "micros"}` (with `estimate`, `angles` and
+//! `wheels` for a sensed line), or `{"id", "line", "error"}` for a line that is not a state.
 
 use std::io::{self, BufRead};
 use std::path::Path;
@@ -190,6 +190,7 @@ pub fn serve_compiled(path: &Path, blob: &[u8]) -> Result<Exit> {
                     "normals": if r.status == Status::Optimal || r.status == Status::Uncertified { named(&names.contacts, &normals) } else { Value::Null },
                     "lps": r.lps,
                     "pivots": r.pivots,
+                    "linearisations": r.linearisations,
                     "micros": micros,
                 });
                 if let (Some(e), Some(map)) = (estimate, answer.as_object_mut()) {

@@ -1,6 +1,6 @@
 //! `quasistatic compile` and `serve ROVER.qsc`: a compiled rover answers as the library
-//! does (the same certified optimum), refuses what does not apply to it, and the compiler
-//! refuses what the onboard allocator does not compute.
+//! does (the same certified optimum, with rolling resistance too) and refuses what does not
+//! apply to it.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -107,26 +107,43 @@ fn a_compiled_rover_serves_the_certified_optimum_of_the_library() {
 }
 
 #[test]
-fn compile_refuses_rolling_resistance_and_names_the_way_out() {
+fn a_compiled_rover_with_rolling_resistance_serves_the_library_optimum() {
+    // The rocker-bogie's contacts carry Hertz-Foeppl data: the compiled rover linearises the
+    // rolling torque at its answer's own normal forces, as the library does.
     let dir = scratch("rolling");
     let qsc = dir.join("rb.qsc");
-    let out = run(
-        &[
-            "compile",
-            &model("rocker_bogie"),
-            "-o",
-            qsc.to_str().unwrap(),
-        ],
-        "",
-    );
-    assert!(!out.status.success());
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let qsc = qsc.to_str().unwrap();
+    let out = run(&["compile", &model("rocker_bogie"), "-o", qsc], "");
     assert!(
-        stderr.contains("rolling resistance")
-            && stderr.contains("remove the contacts' `rolling` data"),
-        "{stderr}"
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
     );
-    assert!(!qsc.exists());
+    let p = Pipeline::load(model("rocker_bogie")).unwrap();
+    let slope = p.state(Some("slope10"), &[]).unwrap();
+    let values: Vec<String> = slope.values.iter().map(|v| format!("{v:e}")).collect();
+    let line = format!("{{\"id\": 1, \"values\": [{}]}}\n", values.join(", "));
+    let (answers, stderr) = serve(qsc, &line);
+    let a = &answers[0];
+    assert_eq!(a["status"], "optimal", "{a} {stderr}");
+    assert!(a["linearisations"].as_u64().unwrap() >= 2, "{a}");
+    let mut chain = Chain::exact();
+    chain.settings.rolling.tolerance = 1e-11;
+    let desktop = p.optimize(&slope, &chain).unwrap();
+    assert_eq!(desktop.status, ChainStatus::Solved);
+    let reference = desktop.reference.unwrap();
+    let (lower, upper) = (a["lower"].as_f64().unwrap(), a["upper"].as_f64().unwrap());
+    assert!(
+        upper <= reference.upper + 1e-9 && lower <= reference.upper && reference.lower <= upper,
+        "[{lower}, {upper}] against {reference:?}"
+    );
+    for (name, t) in &desktop.torques {
+        let onboard = a["torques"][name].as_f64().unwrap();
+        assert!(
+            (onboard - t).abs() <= 1e-6 * (1.0 + t.abs()),
+            "{name}: {onboard} against {t}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -44,6 +44,8 @@ pub struct QsResult {
     pub upper: f64,
     /// Simplex pivots made (see `qs_set_pivot_budget`).
     pub pivots: u32,
+    /// Problems solved: 1, or with rolling resistance the linearisations of its torque.
+    pub linearisations: u32,
 }
 
 /// The sizes of a loaded allocator: what its state and result arrays hold.
@@ -313,6 +315,7 @@ pub unsafe extern "C" fn qs_allocate(
                 certified: u32::from(r.certified),
                 lps: r.lps,
                 pivots: r.pivots,
+                linearisations: r.linearisations,
                 lower: r.lower,
                 upper: r.upper,
             };

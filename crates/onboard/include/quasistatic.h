@@ -131,6 +131,10 @@ typedef struct QsResult {
    Simplex pivots made (see `qs_set_pivot_budget`).
    */
   uint32_t pivots;
+  /*
+   Problems solved: 1, or with rolling resistance the linearisations of its torque.
+   */
+  uint32_t linearisations;
 } QsResult;
 
 /*

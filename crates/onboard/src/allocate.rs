@@ -278,6 +278,12 @@ pub fn optimise(blob: &Blob, s: &Sizes, w: &mut Work, d: usize, budget: u32) -> 
         if next < upper {
             upper = next;
             zbest[..d].copy_from_slice(&lp.x[..d]);
+            // Within rounding of zero, 0 is the bound (as before the first level).
+            if upper <= ZERO_RATIO {
+                report.status = Status::Optimal;
+                report.certified = true;
+                break;
+            }
         }
         if stalled {
             if widen >= 1e4 {
@@ -304,6 +310,11 @@ pub fn valid(blob: &Blob, s: &Sizes, affine: &[f64], z: &[f64]) -> bool {
         !(libm::fabs(at(affine, nu, blob.ix(Tag::Motors, j), z)) > limit + 1e-9 * limit.max(1.0))
     });
     loaded && limited
+}
+
+/// The normal force at `z` of the contact of rolling-resistance input `r`.
+pub fn rolling_normal(blob: &Blob, s: &Sizes, affine: &[f64], z: &[f64], r: usize) -> f64 {
+    at(affine, s.interest, blob.ix(Tag::RollingNormal, r), z)
 }
 
 /// The torques and normal forces at `z`.
@@ -339,12 +350,12 @@ pub fn init_registers(blob: &Blob, regs: &mut [f64], loop_regs: &mut [f64]) {
     }
 }
 
-/// The coefficient tape at `state` into `out`; false where a value is not finite or a
-/// geometric condition fails.
+/// The coefficient tape at `input` (the state, then the rolling-resistance coefficients) into
+/// `out`; false where a value is not finite or a geometric condition fails.
 pub fn coefficients(
     blob: &Blob,
     s: &Sizes,
-    state: &[f64],
+    input: &[f64],
     regs: &mut [f64],
     out: &mut [f64],
 ) -> bool {
@@ -354,7 +365,7 @@ pub fn coefficients(
         0,
         blob.len(Tag::TapeCode) / 4,
         regs,
-        state,
+        input,
     );
     crate::tape::outputs(blob, Tag::TapeOut, 0, regs, out);
     let limit = blob.f(Tag::Reals, Reals::Degeneracy as usize);

@@ -15,147 +15,125 @@ pub const HEADER_BYTES: usize = 24;
 /// The marker of an absent index (a contact without lateral force, a joint-less root).
 pub const NONE: u32 = u32::MAX;
 
-/// The sections of a blob (see [`crate::layout`] for their contents).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum Tag {
+/// Declares the section tags once: the enum (numbered from 1 in the order written), the table
+/// that reads a tag back and each section's element width in bytes.
+macro_rules! tags {
+    ($(#[$first_doc:meta])* $first:ident : $first_width:literal,
+     $($(#[$doc:meta])* $name:ident : $width:literal,)*) => {
+        /// The sections of a blob (see [`crate::layout`] for their contents).
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        #[repr(u32)]
+        pub enum Tag {
+            $(#[$first_doc])* $first = 1,
+            $($(#[$doc])* $name,)*
+        }
+
+        const ALL: &[Tag] = &[Tag::$first, $(Tag::$name,)*];
+
+        impl Tag {
+            /// The width in bytes of an element of this section.
+            pub fn width(self) -> usize {
+                match self {
+                    Tag::$first => $first_width,
+                    $(Tag::$name => $width,)*
+                }
+            }
+        }
+    };
+}
+
+tags! {
     /// Sizes and offsets (`u32`, [`crate::layout::Meta`] order).
-    Meta = 1,
+    Meta: 4,
     /// Real settings (`f64`, [`crate::layout::Reals`] order).
-    Reals,
+    Reals: 8,
     /// The coefficient tape's initial registers (`f64`).
-    TapeInit,
+    TapeInit: 8,
     /// Its instructions (`u32`, four each: operation, destination, a, b).
-    TapeCode,
+    TapeCode: 4,
     /// Its output registers (`u32`).
-    TapeOut,
+    TapeOut: 4,
     /// Per part position, 13 `u32` (see [`crate::layout::PART_WORDS`]).
-    Parts,
+    Parts: 4,
     /// The accumulated columns of every part, concatenated.
-    Columns,
+    Columns: 4,
     /// Own entries, pairs (output index, slot).
-    Own,
+    Own: 4,
     /// Children, pairs (child position, start of its slot map in [`Tag::Maps`]).
-    Children,
+    Children: 4,
     /// Slot maps of the children (`NONE` for a slot that does not land).
-    Maps,
+    Maps: 4,
     /// Skipped slots of every part.
-    Skip,
+    Skip: 4,
     /// Kept slots of every part.
-    Kept,
+    Kept: 4,
     /// Start of each position's slots in the accumulator.
-    AccOffset,
+    AccOffset: 4,
     /// Rows, four `u32` each: kind (0 a joint's axis, 1 a global component), position, joint
     /// or component, degree of freedom.
-    Rows,
+    Rows: 4,
     /// The rows that meet no chord.
-    Plain,
+    Plain: 4,
     /// Loop groups, six `u32` each: starts and lengths of its rows, chords and columns in
     /// [`Tag::GroupPool`].
-    Groups,
+    Groups: 4,
     /// The groups' rows, chords and columns.
-    GroupPool,
+    GroupPool: 4,
     /// The active balance components.
-    Active,
+    Active: 4,
     /// Per column of interest, 1 for a motor torque.
-    Torque,
+    Torque: 4,
     /// Per wheel, three `u32`: the columns of its normal, tangential and lateral (or `NONE`)
     /// forces.
-    Wheels,
+    Wheels: 4,
     /// The motor columns.
-    Motors,
+    Motors: 4,
     /// The motors' torque limits (`f64`).
-    Limits,
+    Limits: 8,
     /// Per loop group of the closure, eleven `u32` ([`crate::layout::LOOP_WORDS`]): starts
     /// and lengths of its tape's registers, instructions and outputs, its number of residuals,
     /// and start and length of its variables and of its dependent angles in
     /// [`Tag::LoopVars`].
-    Loops,
+    Loops: 4,
     /// The closure tapes' initial registers (`f64`).
-    LoopInit,
+    LoopInit: 8,
     /// Their instructions.
-    LoopCode,
+    LoopCode: 4,
     /// Their output registers.
-    LoopOut,
+    LoopOut: 4,
     /// Names, newline-separated (`u8`): the model, the state variables, the motors, the
     /// contacts.
-    Names,
+    Names: 1,
     /// The state variables' default values (`f64`, a closed state).
-    Defaults,
+    Defaults: 8,
     /// The loop groups' variables (state indices, the order of their Jacobian columns) and
     /// dependent angles (places among those variables).
-    LoopVars,
+    LoopVars: 4,
     /// The odometry tape's initial registers (`f64`; see [`crate::odometry`]).
-    OdoInit,
+    OdoInit: 8,
     /// Its instructions.
-    OdoCode,
+    OdoCode: 4,
     /// Its output registers: the attitude (9), then per wheel its centre, axle, spoke and
     /// radius ([`crate::odometry::WHEEL_OUTPUTS`]).
-    OdoOut,
+    OdoOut: 4,
     /// Per wheel, [`crate::odometry::WHEEL_WORDS`] `u32`: the state index of its contact angle
     /// (`NONE` when it is not a variable of its own) and its encoder's sign.
-    OdoWheels,
+    OdoWheels: 4,
     /// The odometry's settings (`f64`): least travel of an estimate, slip tolerance.
-    OdoReals,
+    OdoReals: 8,
+    /// Per rolling-resistance input (the coefficient tape's inputs after the state), the
+    /// Hertz-Foeppl coefficient `base` of its contact's torque `base N^1.5` (`f64`).
+    RollingBase: 8,
+    /// Per rolling-resistance input, the column of its contact's normal force.
+    RollingNormal: 4,
 }
 
 /// Number of tags.
-pub const TAGS: usize = Tag::OdoReals as usize;
+pub const TAGS: usize = ALL.len();
 
 impl Tag {
     fn from_u32(t: u32) -> Option<Tag> {
-        const ALL: [Tag; TAGS] = [
-            Tag::Meta,
-            Tag::Reals,
-            Tag::TapeInit,
-            Tag::TapeCode,
-            Tag::TapeOut,
-            Tag::Parts,
-            Tag::Columns,
-            Tag::Own,
-            Tag::Children,
-            Tag::Maps,
-            Tag::Skip,
-            Tag::Kept,
-            Tag::AccOffset,
-            Tag::Rows,
-            Tag::Plain,
-            Tag::Groups,
-            Tag::GroupPool,
-            Tag::Active,
-            Tag::Torque,
-            Tag::Wheels,
-            Tag::Motors,
-            Tag::Limits,
-            Tag::Loops,
-            Tag::LoopInit,
-            Tag::LoopCode,
-            Tag::LoopOut,
-            Tag::Names,
-            Tag::Defaults,
-            Tag::LoopVars,
-            Tag::OdoInit,
-            Tag::OdoCode,
-            Tag::OdoOut,
-            Tag::OdoWheels,
-            Tag::OdoReals,
-        ];
         ALL.get((t as usize).checked_sub(1)?).copied()
-    }
-
-    /// The width in bytes of an element of this section.
-    pub fn width(self) -> usize {
-        match self {
-            Tag::Reals
-            | Tag::TapeInit
-            | Tag::Limits
-            | Tag::LoopInit
-            | Tag::Defaults
-            | Tag::OdoInit
-            | Tag::OdoReals => 8,
-            Tag::Names => 1,
-            _ => 4,
-        }
     }
 }
 
@@ -181,8 +159,8 @@ pub enum LoadError {
         /// Values given.
         given: usize,
     },
-    /// The model uses something this allocator does not compute (such as rolling
-    /// resistance): compile without it.
+    /// The model uses something this allocator does not compute: compile without it. (No
+    /// blob this version writes is refused so; rolling resistance, once, was.)
     Unsupported(&'static str),
 }
 

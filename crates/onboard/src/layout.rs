@@ -10,8 +10,8 @@ use crate::blob::{Blob, LoadError, NONE, Tag};
 pub enum Meta {
     /// Number of state variables.
     States,
-    /// Number of rolling-resistance inputs (0: the onboard allocator has no rolling
-    /// resistance).
+    /// Number of rolling-resistance inputs (the coefficient tape's inputs after the state;
+    /// see [`Tag::RollingBase`]).
     Rolling,
     /// Number of unknowns of interest.
     Interest,
@@ -57,6 +57,8 @@ pub const PART_WORDS: usize = 13;
 pub struct Sizes {
     /// State variables.
     pub states: usize,
+    /// Rolling-resistance inputs (the coefficient tape's inputs after the state).
+    pub rolling: usize,
     /// Unknowns of interest.
     pub interest: usize,
     /// Unknowns.
@@ -165,11 +167,9 @@ pub fn validate(blob: &Blob) -> Result<Sizes, LoadError> {
     within(blob.len(Tag::Meta) == META_WORDS, Tag::Meta)?;
     within(blob.len(Tag::Reals) == REALS, Tag::Reals)?;
     let meta = |m: Meta| blob.ix(Tag::Meta, m as usize);
-    if meta(Meta::Rolling) != 0 {
-        return Err(LoadError::Unsupported("rolling resistance"));
-    }
     let mut s = Sizes {
         states: meta(Meta::States),
+        rolling: meta(Meta::Rolling),
         interest: meta(Meta::Interest),
         total: meta(Meta::Total),
         regs: blob.len(Tag::TapeInit),
@@ -177,6 +177,23 @@ pub fn validate(blob: &Blob) -> Result<Sizes, LoadError> {
         ..Sizes::default()
     };
     within(s.interest <= s.total && s.interest > 0, Tag::Meta)?;
+    // Rolling resistance: per input of the tape after the state, a positive coefficient and
+    // the column of a normal force of interest.
+    if s.rolling > 0 {
+        within(blob.len(Tag::RollingBase) == s.rolling, Tag::RollingBase)?;
+        within(
+            blob.len(Tag::RollingNormal) == s.rolling,
+            Tag::RollingNormal,
+        )?;
+        for r in 0..s.rolling {
+            let base = blob.f(Tag::RollingBase, r);
+            within(base.is_finite() && base >= 0.0, Tag::RollingBase)?;
+            within(
+                blob.ix(Tag::RollingNormal, r) < s.interest,
+                Tag::RollingNormal,
+            )?;
+        }
+    }
     within(
         !blob.has(Tag::Defaults) || blob.len(Tag::Defaults) == s.states,
         Tag::Defaults,

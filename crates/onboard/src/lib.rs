@@ -84,6 +84,9 @@ pub struct Report {
     /// Simplex pivots made, over the step's LPs (what bounds its time; see
     /// [`Allocator::set_pivot_budget`]).
     pub pivots: u32,
+    /// Problems solved: 1, or with rolling resistance the linearisations of its torque (see
+    /// [`MAX_LINEARISATIONS`]).
+    pub linearisations: u32,
 }
 
 impl Report {
@@ -95,6 +98,7 @@ impl Report {
             upper: f64::INFINITY,
             lps: 0,
             pivots: 0,
+            linearisations: 0,
         }
     }
 }
@@ -112,6 +116,14 @@ pub struct Work<'m> {
     loop_out: &'m mut [f64],
     /// The last answered state.
     previous: &'m mut [f64],
+    /// The coefficient tape's inputs: the state, then the rolling-resistance coefficients.
+    input: &'m mut [f64],
+    /// The normal forces of the rolling contacts that the current linearisation of their
+    /// torque is made at.
+    linearised_at: &'m mut [f64],
+    /// True when `linearised_at` holds the last step's converged normal forces (where the
+    /// next step near it starts).
+    rolling_warm: bool,
     /// The closure's Gauss-Newton buffers.
     closure: &'m mut [f64],
     /// The contact-angle estimator's memory.
@@ -166,6 +178,9 @@ fn carve<'m>(s: &Sizes, take: &mut dyn FnMut(usize) -> &'m mut [f64]) -> Work<'m
         loop_regs: take(s.loop_regs),
         loop_out: take(s.loop_outputs),
         previous: take(s.states),
+        input: take(s.states + s.rolling),
+        linearised_at: take(s.rolling),
+        rolling_warm: false,
         closure: take(s.loop_dependent * s.loop_dependent + 3 * s.loop_dependent),
         odometry: odometry::Odometry {
             regs: take(s.odo_regs),
@@ -253,6 +268,7 @@ impl<'a> Allocator<'a> {
     /// than from the last step's torques, as after a mode change, or to time the worst case.
     pub fn cold_start(&mut self) {
         self.work.start = None;
+        self.work.rolling_warm = false;
     }
 
     /// Limits the simplex pivots a step may make, over all its LPs (by default only each
@@ -360,6 +376,16 @@ impl<'a> Allocator<'a> {
         }
     }
 
+    /// The rolling-resistance coefficients `rho` (one per contact with rolling data, in the
+    /// plan's order; [`Sizes::rolling`] of them) that the last step's answer balances: its
+    /// contacts' rolling torques are `rho N`.
+    pub fn rolling_coefficients(&self, out: &mut [f64]) {
+        let s = &self.sizes;
+        for (o, r) in out.iter_mut().zip(&self.work.input[s.states..]) {
+            *o = *r;
+        }
+    }
+
     /// The blob's sizes (state variables, motors, wheels).
     pub fn sizes(&self) -> &Sizes {
         &self.sizes
@@ -419,7 +445,9 @@ pub const NEAR: f64 = 0.05;
 ///
 /// Bounded work: one closure tape per loop group, one coefficient tape, the reduction, one
 /// Gauss-Jordan elimination, at most `1 + MAX_ITERATIONS` LPs of `lp_rows` rows, each
-/// capped at `50 (lp_rows + interest + 1)` pivots; no recursion, no allocation.
+/// capped at `50 (lp_rows + interest + 1)` pivots; with rolling resistance the tape, the
+/// reduction and the elimination once per linearisation, at most [`MAX_LINEARISATIONS`], and
+/// the LPs of all of them within the step's budget; no recursion, no allocation.
 pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64], budget: u32) -> Report {
     if state.len() != s.states || !state.iter().all(|x| x.is_finite()) {
         return Report::failed(Status::BadInput);
@@ -428,7 +456,100 @@ pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64], budget: u32
     if !closure::closed(blob, state, w.loop_regs, w.loop_out) {
         return Report::failed(Status::StateOpen);
     }
-    if !allocate::coefficients(blob, s, state, w.regs, w.out) {
+    let near = state
+        .iter()
+        .zip(&*w.previous)
+        .all(|(a, b)| libm::fabs(a - b) <= NEAR);
+    let kept = (w.start, w.rolling_warm);
+    if !near {
+        w.start = None;
+        w.rolling_warm = false;
+    }
+    w.input[..s.states].copy_from_slice(state);
+    let report = if s.rolling == 0 {
+        let mut report = linearisation(blob, s, w, budget);
+        report.linearisations = 1;
+        report
+    } else {
+        rolling(blob, s, w, budget)
+    };
+    if matches!(report.status, Status::Degenerate | Status::NotEquilibrium) {
+        // Refused like an open state: the last answer stays the next start.
+        (w.start, w.rolling_warm) = kept;
+    } else {
+        w.previous[..state.len()].copy_from_slice(state);
+    }
+    report
+}
+
+/// Rolling-resistance linearisations a step makes at most (the desktop's default cap).
+pub const MAX_LINEARISATIONS: u32 = 30;
+
+/// A linearisation has converged when the normal forces of its optimum differ from those it
+/// was made at by at most this, relative to the largest normal force (or `n_min`): tighter
+/// than the desktop's default (1e-6), so that the fixed point is the desktop's to 1e-9.
+pub const ROLLING_TOLERANCE: f64 = 1e-9;
+
+/// A step with rolling resistance: the Hertz-Foeppl torque `base N^1.5` of each rolling
+/// contact linearised as `rho N`, `rho = base sqrt(n)`, at the normal forces `n` of the last
+/// linearisation's optimum (at none the first time, or at the last step's where the state is
+/// near it), until they are those it was made at; halfway steps once the change stops
+/// shrinking (an optimum jumping between two vertices). The answer is the last
+/// linearisation's, certified as the desktop's is: for the torque linearised at its own
+/// normal forces. One that does not converge within [`MAX_LINEARISATIONS`] or the step's LP
+/// budget is `Uncertified` (its torques balance its last linearisation).
+fn rolling(blob: &Blob, s: &Sizes, w: &mut Work, budget: u32) -> Report {
+    if !w.rolling_warm {
+        w.linearised_at.fill(0.0);
+    }
+    w.rolling_warm = false;
+    let n_min = blob.f(blob::Tag::Reals, layout::Reals::NMin as usize);
+    let (mut lps, mut previous_change, mut damping) = (0, f64::INFINITY, false);
+    let mut report = Report::failed(Status::Failed);
+    for k in 0..MAX_LINEARISATIONS {
+        for r in 0..s.rolling {
+            let base = blob.f(blob::Tag::RollingBase, r);
+            w.input[s.states + r] = base * libm::sqrt(w.linearised_at[r].max(0.0));
+        }
+        report = linearisation(blob, s, w, budget.saturating_sub(lps));
+        lps += report.lps;
+        report.lps = lps;
+        report.linearisations = k + 1;
+        if !matches!(report.status, Status::Optimal | Status::Uncertified) {
+            return report;
+        }
+        let (mut change, mut scale) = (0.0f64, n_min);
+        for r in 0..s.rolling {
+            let n = allocate::rolling_normal(blob, s, w.space.affine, w.zbest, r);
+            change = change.max(libm::fabs(n - w.linearised_at[r]));
+            scale = scale.max(n);
+        }
+        change /= scale;
+        if change <= ROLLING_TOLERANCE {
+            w.rolling_warm = true;
+            return report;
+        }
+        if lps >= budget {
+            break;
+        }
+        damping |= k >= 2 && change > 0.5 * previous_change;
+        previous_change = change;
+        for r in 0..s.rolling {
+            let n = allocate::rolling_normal(blob, s, w.space.affine, w.zbest, r);
+            let at = &mut w.linearised_at[r];
+            *at = if damping { 0.5 * (*at + n) } else { n };
+        }
+    }
+    report.status = Status::Uncertified;
+    report.certified = false;
+    report.lower = 0.0;
+    report
+}
+
+/// One problem: the coefficients at `w.input`, `M U = R` reduced and its solution space, and
+/// the least slip ratio over it.
+fn linearisation(blob: &Blob, s: &Sizes, w: &mut Work, budget: u32) -> Report {
+    if !allocate::coefficients(blob, s, w.input, w.regs, w.out) {
         return Report::failed(Status::Degenerate);
     }
     let rows = reduce::reduce(blob, s, w.out, &mut w.reduce);
@@ -445,16 +566,8 @@ pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64], budget: u32
         return Report::failed(Status::NotEquilibrium);
     }
     let d = found.dimension;
-    let near = state
-        .iter()
-        .zip(&*w.previous)
-        .all(|(a, b)| libm::fabs(a - b) <= NEAR);
-    if !near {
-        w.start = None;
-    }
     let mut report = allocate::optimise(blob, s, w, d, budget);
     w.start = None;
-    w.previous[..state.len()].copy_from_slice(state);
     if matches!(report.status, Status::Optimal | Status::Uncertified) {
         // The point's unused coordinates are zero; then the last check before torques leave.
         w.zbest[d..].fill(0.0);

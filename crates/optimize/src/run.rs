@@ -61,14 +61,7 @@ pub fn problem_at(
 fn rolling_bases(plan: &ReductionPlan) -> Vec<(&str, f64, usize)> {
     plan.rolling_data()
         .iter()
-        .map(|r| {
-            let e = 2.0 * r.wheel_modulus * r.ground_modulus / (r.wheel_modulus + r.ground_modulus);
-            (
-                r.contact.as_str(),
-                0.15 * (r.radius / (r.contact_length * e)).sqrt(),
-                r.normal_col,
-            )
-        })
+        .map(|r| (r.contact.as_str(), r.base(), r.normal_col))
         .collect()
 }
 

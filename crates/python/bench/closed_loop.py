@@ -3,9 +3,10 @@ allocator (`quasistatic serve ROVER.qsc`) in the loop or with equal torques; use
 bench/test_closed_loop.py.
 
 The rover is exported placed on its terrain (`quasistatic export`) and compiled for the
-allocator (`quasistatic compile`) from the same model text (without rolling resistance, which
-`compile` refuses). Every CONTROL seconds of simulated time (50 Hz) the controller samples what
-a rover senses and sets the wheel torques, held until the next sample:
+allocator (`quasistatic compile`) from the same model text, without rolling resistance (MuJoCo
+has no Hertz-Foeppl rolling torque: the export would apply the statics' as fixed actuators).
+Every CONTROL seconds of simulated time (50 Hz) the controller samples what a rover senses and
+sets the wheel torques, held until the next sample:
 
 - sensed: the body's pitch and roll (the root's rotation with the yaw removed, in the models'
   convention: body-to-world R = Rot([0,-1,0], pitch) Rot([1,0,0], roll)); the suspension's
@@ -117,7 +118,7 @@ SHRIMP = Rover(
 
 
 def without_rolling(text: str) -> str:
-    """The model text without its contacts' rolling-resistance data (`compile` refuses it)."""
+    """The model text without its contacts' rolling-resistance data (see the module's doc)."""
     return re.sub(r",\s*rolling:\s*\([^()]*\)", "", text)
 
 

@@ -140,6 +140,16 @@ pub struct RollingData {
     pub ground_modulus: f64,
 }
 
+impl RollingData {
+    /// The Hertz-Foeppl coefficient `0.15 sqrt(R / (l E))`, `E = 2 E1 E2 / (E1 + E2)`: the
+    /// rolling torque is `base N^1.5`, linearised as `rho N` with `rho = base sqrt(N)`.
+    pub fn base(&self) -> f64 {
+        let e = 2.0 * self.wheel_modulus * self.ground_modulus
+            / (self.wheel_modulus + self.ground_modulus);
+        0.15 * (self.radius / (self.contact_length * e)).sqrt()
+    }
+}
+
 /// The model-only structure of the elimination, built once per model; [`ReductionPlan::reduce`]
 /// then turns a state into `M U = R`. A plan refuses a model other than its own.
 ///
