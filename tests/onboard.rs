@@ -622,10 +622,13 @@ fn a_degenerate_vertex_does_not_make_a_feasible_state_infeasible() {
 /// Found by the ten-thousand-state campaigns on the other shipped models: on Perseverance a
 /// phase 1 ending in a reduced cost of rounding size with no pivot was taken for a failure
 /// (the step then uncertified); on the hyperstatic Shrimp a certified answer 1e-11 below
-/// `n_min` was refused by the last check (the step then failed). Both certified now.
+/// `n_min` was refused by the last check (the step then failed); on the rocker-bogie with
+/// its rolling resistance, an optimum with a wheel at `n_min` made every linearisation after
+/// the first start cold (the last one's point just below `n_min` in the next), twelve LPs
+/// each, and the step ran out of its LP budget uncertified. All certified now.
 #[test]
 fn states_the_campaigns_found_are_certified() {
-    let cases: [(&str, Vec<f64>); 2] = [
+    let cases: [(&str, Vec<f64>); 3] = [
         (
             "zoo/m2020",
             vec![
@@ -680,6 +683,28 @@ fn states_the_campaigns_found_are_certified() {
                 -0.16528339250273005,
             ],
         ),
+        (
+            "rocker_bogie",
+            vec![
+                -0.17766652513153564,
+                0.19733637689291908,
+                -0.2941794820230815,
+                -0.2716713233278369,
+                0.25775541262075585,
+                0.2869907238671637,
+                -0.13407256856011007,
+                0.26413031584797936,
+                -0.013876260897720094,
+                -0.3155480360633148,
+                0.014090755032634614,
+                -0.1128528007789655,
+                0.29273226482095543,
+                -0.27048839046801715,
+                -0.2722190191812777,
+                -0.28875725363808,
+                -0.2869823225356732,
+            ],
+        ),
     ];
     for (name, values) in cases {
         let pipeline = load(name);
@@ -693,7 +718,9 @@ fn states_the_campaigns_found_are_certified() {
         let r = allocator.allocate(&values, &mut torques, &mut normals);
         let mut state = pipeline.model().default_state();
         state.values = values;
-        let desktop = pipeline.optimize(&state, &Chain::exact()).unwrap();
+        let mut chain = Chain::exact();
+        chain.settings.rolling.tolerance = 1e-11;
+        let desktop = pipeline.optimize(&state, &chain).unwrap();
         assert_eq!(desktop.status, ChainStatus::Solved, "{name}");
         assert_eq!(r.status, Status::Optimal, "{name}: {r:?}");
         let reference = desktop.reference.unwrap();

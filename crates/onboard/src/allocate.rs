@@ -198,7 +198,21 @@ fn proven_bound(
 
 /// The least slip ratio over the solution space in `w.affine` (dimension `d`), into
 /// `w.zbest`; the report's status, interval and LP count.
-pub fn optimise(blob: &Blob, s: &Sizes, w: &mut Work, d: usize, budget: u32) -> Report {
+///
+/// With `hint`, the ratio of the optimum of a problem next to this one (the previous
+/// linearisation of its rolling torques, its point in `w.zbest`): where that point is not
+/// valid here (a wheel at `n_min` there is just below it here), the first LP is at a level
+/// just above `hint`, weighted at that point, instead of at level 0: a point next to the
+/// optimum, not one of the least torques (a dozen Dinkelbach steps fewer in a state whose
+/// optimum has a wheel at `n_min`).
+pub fn optimise(
+    blob: &Blob,
+    s: &Sizes,
+    w: &mut Work,
+    d: usize,
+    budget: u32,
+    hint: Option<f64>,
+) -> Report {
     let mut report = Report::failed(Status::Failed);
     let gap = blob.f(Tag::Reals, Reals::Gap as usize);
     let Work {
@@ -218,9 +232,25 @@ pub fn optimise(blob: &Blob, s: &Sizes, w: &mut Work, d: usize, budget: u32) -> 
     // basis the first basis); otherwise the LP at level 0 gives one.
     let warm = *start == Some(d) && valid(blob, s, affine, &zbest[..d]);
     if !warm {
-        let rows = level_lp(blob, s, affine, free, d, &level, lp);
+        let near = hint.filter(|h| *start == Some(d) && h.is_finite());
+        let rows = match near {
+            Some(h) => level_lp(
+                blob,
+                s,
+                affine,
+                free,
+                d,
+                &Level {
+                    t: h * (1.0 + gap),
+                    weights_at: Some(&zbest[..d]),
+                    s_box: 1.0 + 10.0 * h,
+                },
+                lp,
+            ),
+            None => level_lp(blob, s, affine, free, d, &level, lp),
+        };
         report.lps += 1;
-        match lp::solve(lp, rows, d + 1, false) {
+        match lp::solve(lp, rows, d + 1, near.is_some()) {
             LpStatus::Optimal => {}
             LpStatus::Infeasible => return Report::failed(Status::Infeasible),
             _ => return report,

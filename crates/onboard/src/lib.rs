@@ -467,7 +467,7 @@ pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64], budget: u32
     }
     w.input[..s.states].copy_from_slice(state);
     let report = if s.rolling == 0 {
-        let mut report = linearisation(blob, s, w, budget);
+        let mut report = linearisation(blob, s, w, budget, None);
         report.linearisations = 1;
         report
     } else {
@@ -511,7 +511,9 @@ fn rolling(blob: &Blob, s: &Sizes, w: &mut Work, budget: u32) -> Report {
             let base = blob.f(blob::Tag::RollingBase, r);
             w.input[s.states + r] = base * libm::sqrt(w.linearised_at[r].max(0.0));
         }
-        report = linearisation(blob, s, w, budget.saturating_sub(lps));
+        // After the first, each starts next to the last one's optimum.
+        let hint = (k > 0).then_some(report.upper);
+        report = linearisation(blob, s, w, budget.saturating_sub(lps), hint);
         lps += report.lps;
         report.lps = lps;
         report.linearisations = k + 1;
@@ -548,7 +550,7 @@ fn rolling(blob: &Blob, s: &Sizes, w: &mut Work, budget: u32) -> Report {
 
 /// One problem: the coefficients at `w.input`, `M U = R` reduced and its solution space, and
 /// the least slip ratio over it.
-fn linearisation(blob: &Blob, s: &Sizes, w: &mut Work, budget: u32) -> Report {
+fn linearisation(blob: &Blob, s: &Sizes, w: &mut Work, budget: u32, hint: Option<f64>) -> Report {
     if !allocate::coefficients(blob, s, w.input, w.regs, w.out) {
         return Report::failed(Status::Degenerate);
     }
@@ -566,7 +568,7 @@ fn linearisation(blob: &Blob, s: &Sizes, w: &mut Work, budget: u32) -> Report {
         return Report::failed(Status::NotEquilibrium);
     }
     let d = found.dimension;
-    let mut report = allocate::optimise(blob, s, w, d, budget);
+    let mut report = allocate::optimise(blob, s, w, d, budget, hint);
     w.start = None;
     if matches!(report.status, Status::Optimal | Status::Uncertified) {
         // The point's unused coordinates are zero; then the last check before torques leave.
