@@ -35,4 +35,9 @@ cc -std=c11 -Wall -Wextra -Werror -I crates/onboard/include crates/onboard/examp
 "$out/allocate" "$out/shrimp.qsc" | tee "$out/allocate.txt"
 grep -q "^status optimal, certified 1" "$out/allocate.txt"
 grep -q "^torque 5: " "$out/allocate.txt"
+# A rover with rolling resistance (the rocker-bogie's): its torques linearised (several times
+# from a cold start), certified.
+target/debug/quasistatic compile models/rocker_bogie.ron -o "$out/rocker_bogie.qsc" --force
+"$out/allocate" "$out/rocker_bogie.qsc" | tee "$out/allocate_rb.txt"
+grep -Eq "^status optimal, certified 1, .*, [2-9][0-9]* linearisations" "$out/allocate_rb.txt"
 echo "onboard checks passed"

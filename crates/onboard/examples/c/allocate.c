@@ -64,8 +64,9 @@ int main(int argc, char **argv) {
     QsResult r;
     uint32_t status = qs_allocate(a, state, sizes.states, torques, sizes.motors, normals,
                                   sizes.wheels, &r);
-    printf("status %s, certified %u, ratio in [%.12g, %.12g], %u LPs, %zu bytes of memory\n",
-           status_name(status), r.certified, r.lower, r.upper, r.lps, bytes);
+    printf("status %s, certified %u, ratio in [%.12g, %.12g], %u LPs, %u linearisations, "
+           "%zu bytes of memory\n",
+           status_name(status), r.certified, r.lower, r.upper, r.lps, r.linearisations, bytes);
     for (size_t j = 0; j < sizes.motors; j++) {
         printf("torque %zu: %.9g N m\n", j, torques[j]);
     }
