@@ -543,6 +543,83 @@ fn altered_blobs_are_refused_or_run_but_never_panic() {
     assert!(refused > 0 && ran > 0, "{refused} refused, {ran} ran");
 }
 
+/// The byte range of section `tag`'s elements in `blob` (walking the section headers: tag,
+/// width, count, 0, then the elements padded to 8 bytes).
+fn section_range(blob: &[u8], tag: u32) -> Option<std::ops::Range<usize>> {
+    use quasistatic_onboard::blob::HEADER_BYTES;
+    let word = |at: usize| u32::from_le_bytes(blob[at..at + 4].try_into().unwrap()) as usize;
+    let mut at = HEADER_BYTES;
+    while at + 16 <= blob.len() {
+        let (t, width, count) = (word(at), word(at + 4), word(at + 8));
+        let data = at + 16;
+        if t == tag as usize {
+            return Some(data..data + width * count);
+        }
+        at = data + (width * count).div_ceil(8) * 8;
+    }
+    None
+}
+
+/// The rolling-resistance sections altered where the random flips above seldom land: each
+/// coefficient not finite, negative or huge, each normal-force column out of range or another
+/// column, the count in `Meta` off by one. Each blob is refused at load or runs its step
+/// without a panic (an altered column answers for another force, not out of bounds).
+#[test]
+fn altered_rolling_sections_are_refused_or_run_but_never_panic() {
+    use quasistatic_onboard::blob::{HEADER_BYTES, Tag, checksum};
+    let pipeline = load("rocker_bogie");
+    let (blob, _) = compiled(&pipeline);
+    let state = pipeline.state(Some("slope10"), &[]).unwrap();
+    let bases = section_range(&blob, Tag::RollingBase as u32).unwrap();
+    let normals = section_range(&blob, Tag::RollingNormal as u32).unwrap();
+    let meta = section_range(&blob, Tag::Meta as u32).unwrap();
+    let mut variants: Vec<Vec<u8>> = Vec::new();
+    for value in [f64::NAN, f64::INFINITY, -1.0, 1e300, 0.0] {
+        let mut bad = blob.clone();
+        bad[bases.start..bases.start + 8].copy_from_slice(&value.to_le_bytes());
+        variants.push(bad);
+    }
+    for value in [u32::MAX, 24, 1000, 0, 5] {
+        let mut bad = blob.clone();
+        bad[normals.start + 4..normals.start + 8].copy_from_slice(&value.to_le_bytes());
+        variants.push(bad);
+    }
+    for delta in [1i64, -1] {
+        let mut bad = blob.clone();
+        let at = meta.start + 4; // Meta's second word: the rolling inputs.
+        let n = u32::from_le_bytes(bad[at..at + 4].try_into().unwrap()) as i64 + delta;
+        bad[at..at + 4].copy_from_slice(&(n as u32).to_le_bytes());
+        variants.push(bad);
+    }
+    let (mut refused, mut ran) = (0, 0);
+    for (k, mut bad) in variants.into_iter().enumerate() {
+        let sum = checksum(&bad[HEADER_BYTES..]);
+        bad[16..24].copy_from_slice(&sum.to_le_bytes());
+        let outcome = std::panic::catch_unwind(|| {
+            let Ok(needed) = required_f64s(&bad) else {
+                return false;
+            };
+            let mut memory = vec![0.0; needed];
+            let Ok(mut a) = Allocator::new(&bad, &mut memory) else {
+                return false;
+            };
+            let (mut torques, mut normals) =
+                (vec![0.0; a.sizes().motors], vec![0.0; a.sizes().wheels]);
+            let mut values = state.values.clone();
+            values.resize(a.sizes().states, 0.0);
+            a.allocate(&values, &mut torques, &mut normals);
+            true
+        });
+        match outcome {
+            Ok(false) => refused += 1,
+            Ok(true) => ran += 1,
+            Err(_) => panic!("variant {k}: an altered rolling section panicked"),
+        }
+    }
+    // Not finite or negative coefficients, columns out of range and a wrong count are refused.
+    assert!(refused >= 8, "{refused} refused, {ran} ran");
+}
+
 /// Found by the alteration test: a closure tape starting inside an instruction was checked
 /// from one boundary and run from another (an instruction code out of range). Refused now.
 #[test]
