@@ -35,12 +35,14 @@ pub mod layout;
 pub mod lp;
 pub mod odometry;
 pub mod reduce;
+pub mod rolling;
 pub mod space;
 pub mod tape;
 
 pub use blob::{Blob, LoadError};
 pub use layout::Sizes;
 pub use odometry::{Estimate, EstimateReport, WheelEstimate};
+pub use rolling::{MAX_LINEARISATIONS, ROLLING_TOLERANCE};
 
 /// What a step returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -124,6 +126,8 @@ pub struct Work<'m> {
     /// True when `linearised_at` holds the last step's converged normal forces (where the
     /// next step near it starts).
     rolling_warm: bool,
+    /// The reduced system's dependence on the rolling coefficients, once per step.
+    images: rolling::Images<'m>,
     /// The closure's Gauss-Newton buffers.
     closure: &'m mut [f64],
     /// The contact-angle estimator's memory.
@@ -181,6 +185,11 @@ fn carve<'m>(s: &Sizes, take: &mut dyn FnMut(usize) -> &'m mut [f64]) -> Work<'m
         input: take(s.states + s.rolling),
         linearised_at: take(s.rolling),
         rolling_warm: false,
+        images: rolling::Images {
+            m: take(if s.rolling > 0 { s.reduced * nu } else { 0 }),
+            r: take(if s.rolling > 0 { s.reduced } else { 0 }),
+            slopes: take(s.reduced * s.rolling),
+        },
         closure: take(s.loop_dependent * s.loop_dependent + 3 * s.loop_dependent),
         odometry: odometry::Odometry {
             regs: take(s.odo_regs),
@@ -445,9 +454,10 @@ pub const NEAR: f64 = 0.05;
 ///
 /// Bounded work: one closure tape per loop group, one coefficient tape, the reduction, one
 /// Gauss-Jordan elimination, at most `1 + MAX_ITERATIONS` LPs of `lp_rows` rows, each
-/// capped at `50 (lp_rows + interest + 1)` pivots; with rolling resistance the tape, the
-/// reduction and the elimination once per linearisation, at most [`MAX_LINEARISATIONS`], and
-/// the LPs of all of them within the step's budget; no recursion, no allocation.
+/// capped at `50 (lp_rows + interest + 1)` pivots; with rolling resistance (see [`rolling`])
+/// the tape and the reduction twice, the elimination once per linearisation, at most
+/// [`MAX_LINEARISATIONS`], and the LPs of all of them within the step's budget; no recursion,
+/// no allocation.
 pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64], budget: u32) -> Report {
     if state.len() != s.states || !state.iter().all(|x| x.is_finite()) {
         return Report::failed(Status::BadInput);
@@ -467,11 +477,15 @@ pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64], budget: u32
     }
     w.input[..s.states].copy_from_slice(state);
     let report = if s.rolling == 0 {
-        let mut report = linearisation(blob, s, w, budget, None);
-        report.linearisations = 1;
-        report
+        match reduced(blob, s, w) {
+            Ok(rows) => Report {
+                linearisations: 1,
+                ..solved(blob, s, w, rows, budget, None)
+            },
+            Err(status) => Report::failed(status),
+        }
     } else {
-        rolling(blob, s, w, budget)
+        rolling::rolling(blob, s, w, budget)
     };
     if matches!(report.status, Status::Degenerate | Status::NotEquilibrium) {
         // Refused like an open state: the last answer stays the next start.
@@ -482,79 +496,25 @@ pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64], budget: u32
     report
 }
 
-/// Rolling-resistance linearisations a step makes at most (the desktop's default cap).
-pub const MAX_LINEARISATIONS: u32 = 30;
-
-/// A linearisation has converged when the normal forces of its optimum differ from those it
-/// was made at by at most this, relative to the largest normal force (or `n_min`): tighter
-/// than the desktop's default (1e-6), so that the fixed point is the desktop's to 1e-9.
-pub const ROLLING_TOLERANCE: f64 = 1e-9;
-
-/// A step with rolling resistance: the Hertz-Foeppl torque `base N^1.5` of each rolling
-/// contact linearised as `rho N`, `rho = base sqrt(n)`, at the normal forces `n` of the last
-/// linearisation's optimum (at none the first time, or at the last step's where the state is
-/// near it), until they are those it was made at; halfway steps once the change stops
-/// shrinking (an optimum jumping between two vertices). The answer is the last
-/// linearisation's, certified as the desktop's is: for the torque linearised at its own
-/// normal forces. One that does not converge within [`MAX_LINEARISATIONS`] or the step's LP
-/// budget is `Uncertified` (its torques balance its last linearisation).
-fn rolling(blob: &Blob, s: &Sizes, w: &mut Work, budget: u32) -> Report {
-    if !w.rolling_warm {
-        w.linearised_at.fill(0.0);
+/// The coefficients at `w.input` and `M U = R` reduced into `w.reduce`: its row count, or
+/// the status that refuses the state.
+fn reduced(blob: &Blob, s: &Sizes, w: &mut Work) -> Result<usize, Status> {
+    if !allocate::coefficients(blob, s, w.input, w.regs, w.out) {
+        return Err(Status::Degenerate);
     }
-    w.rolling_warm = false;
-    let n_min = blob.f(blob::Tag::Reals, layout::Reals::NMin as usize);
-    let (mut lps, mut previous_change, mut damping) = (0, f64::INFINITY, false);
-    let mut report = Report::failed(Status::Failed);
-    for k in 0..MAX_LINEARISATIONS {
-        for r in 0..s.rolling {
-            let base = blob.f(blob::Tag::RollingBase, r);
-            w.input[s.states + r] = base * libm::sqrt(w.linearised_at[r].max(0.0));
-        }
-        // After the first, each starts next to the last one's optimum.
-        let hint = (k > 0).then_some(report.upper);
-        report = linearisation(blob, s, w, budget.saturating_sub(lps), hint);
-        lps += report.lps;
-        report.lps = lps;
-        report.linearisations = k + 1;
-        if !matches!(report.status, Status::Optimal | Status::Uncertified) {
-            return report;
-        }
-        let (mut change, mut scale) = (0.0f64, n_min);
-        for r in 0..s.rolling {
-            let n = allocate::rolling_normal(blob, s, w.space.affine, w.zbest, r);
-            change = change.max(libm::fabs(n - w.linearised_at[r]));
-            scale = scale.max(n);
-        }
-        change /= scale;
-        if change <= ROLLING_TOLERANCE {
-            w.rolling_warm = true;
-            return report;
-        }
-        if lps >= budget {
-            break;
-        }
-        damping |= k >= 2 && change > 0.5 * previous_change;
-        previous_change = change;
-        for r in 0..s.rolling {
-            let n = allocate::rolling_normal(blob, s, w.space.affine, w.zbest, r);
-            let at = &mut w.linearised_at[r];
-            *at = if damping { 0.5 * (*at + n) } else { n };
-        }
-    }
-    report.status = Status::Uncertified;
-    report.certified = false;
-    report.lower = 0.0;
-    report
+    Ok(reduce::reduce(blob, s, w.out, &mut w.reduce))
 }
 
-/// One problem: the coefficients at `w.input`, `M U = R` reduced and its solution space, and
-/// the least slip ratio over it.
-fn linearisation(blob: &Blob, s: &Sizes, w: &mut Work, budget: u32, hint: Option<f64>) -> Report {
-    if !allocate::coefficients(blob, s, w.input, w.regs, w.out) {
-        return Report::failed(Status::Degenerate);
-    }
-    let rows = reduce::reduce(blob, s, w.out, &mut w.reduce);
+/// The solution space of the `rows` reduced rows in `w.reduce`, and the least slip ratio
+/// over it (the last check of validity included).
+fn solved(
+    blob: &Blob,
+    s: &Sizes,
+    w: &mut Work,
+    rows: usize,
+    budget: u32,
+    hint: Option<f64>,
+) -> Report {
     let nu = s.interest;
     let found = space::solve(
         w.reduce.m,

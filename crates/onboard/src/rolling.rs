@@ -1,0 +1,154 @@
+//! Rolling resistance in a step: the Hertz-Foeppl torque `base N^1.5` of each contact with
+//! rolling data, linearised as `rho N` with `rho = base sqrt(n)` at normal forces `n`, until
+//! the optimum's normal forces are those the linearisation was made at.
+//!
+//! The coefficients `rho` are the coefficient tape's inputs after the state, and each enters
+//! `M U = R` only in its contact's normal-force column, linearly (the rolling torque is a
+//! couple on the wheel, proportional to its normal force; the loop elimination's reflections
+//! depend on the chord columns alone): so a step reduces twice, at `rho = 0` and `rho = 1`,
+//! and every linearisation's system is `M(0)` with those columns moved along their images,
+//! instead of the tape and the reduction once per linearisation (they are most of a
+//! linearisation's work). Where anything else differs between the two reductions, each
+//! linearisation reduces in full.
+
+use crate::blob::{Blob, Tag};
+use crate::layout::{Reals, Sizes};
+use crate::{Report, Status, Work, allocate};
+
+/// Rolling-resistance linearisations a step makes at most (the desktop's default cap).
+pub const MAX_LINEARISATIONS: u32 = 30;
+
+/// A linearisation has converged when the normal forces of its optimum differ from those it
+/// was made at by at most this, relative to the largest normal force (or `n_min`): tighter
+/// than the desktop's default (1e-6), so that the fixed point is the desktop's to 1e-9.
+pub const ROLLING_TOLERANCE: f64 = 1e-9;
+
+/// The reduced system at `rho = 0` and the images of the rolling columns.
+pub struct Images<'m> {
+    /// `M(0)`, row-major, `reduced x interest`.
+    pub m: &'m mut [f64],
+    /// `R` (which `rho` does not change).
+    pub r: &'m mut [f64],
+    /// Per row, per rolling input `k`, `M(e_k) - M(0)` in its normal-force column.
+    pub slopes: &'m mut [f64],
+}
+
+/// Writes `rho_k = base_k sqrt(n_k)` at the normal forces `linearised_at` into the tape's
+/// inputs after the state.
+fn set_coefficients(blob: &Blob, s: &Sizes, w: &mut Work) {
+    for k in 0..s.rolling {
+        let base = blob.f(Tag::RollingBase, k);
+        w.input[s.states + k] = base * libm::sqrt(w.linearised_at[k].max(0.0));
+    }
+}
+
+/// Reduces at `rho = 0` (kept in `w.images`) and at `rho = 1`: the rolling columns' images,
+/// and whether everything else is the same in both (`Some(rows)`: the system is affine in
+/// `rho` as it should be; `None`: each linearisation reduces in full). `Err` when the state
+/// is refused.
+fn images(blob: &Blob, s: &Sizes, w: &mut Work) -> Result<Option<usize>, Status> {
+    let nu = s.interest;
+    w.input[s.states..s.states + s.rolling].fill(0.0);
+    let rows = crate::reduced(blob, s, w)?;
+    w.images.m[..rows * nu].copy_from_slice(&w.reduce.m[..rows * nu]);
+    w.images.r[..rows].copy_from_slice(&w.reduce.r[..rows]);
+    w.input[s.states..s.states + s.rolling].fill(1.0);
+    if crate::reduced(blob, s, w)? != rows || w.reduce.r[..rows] != w.images.r[..rows] {
+        return Ok(None);
+    }
+    let column = |k: usize| blob.ix(Tag::RollingNormal, k);
+    for i in 0..rows {
+        for c in 0..nu {
+            let (one, zero) = (w.reduce.m[i * nu + c], w.images.m[i * nu + c]);
+            match (0..s.rolling).find(|&k| column(k) == c) {
+                Some(k) => w.images.slopes[i * s.rolling + k] = one - zero,
+                None if one != zero => return Ok(None),
+                None => {}
+            }
+        }
+    }
+    Ok(Some(rows))
+}
+
+/// `M(rho) = M(0)` with each rolling column moved by `rho_k` times its image, and `R`, into
+/// `w.reduce` (from the coefficients in the tape's inputs).
+fn at_coefficients(blob: &Blob, s: &Sizes, w: &mut Work, rows: usize) {
+    let nu = s.interest;
+    w.reduce.m[..rows * nu].copy_from_slice(&w.images.m[..rows * nu]);
+    w.reduce.r[..rows].copy_from_slice(&w.images.r[..rows]);
+    for k in 0..s.rolling {
+        let (c, rho) = (blob.ix(Tag::RollingNormal, k), w.input[s.states + k]);
+        for i in 0..rows {
+            w.reduce.m[i * nu + c] += rho * w.images.slopes[i * s.rolling + k];
+        }
+    }
+}
+
+/// A step with rolling resistance: linearised at the normal forces of the last
+/// linearisation's optimum (at none the first time, or at the last step's where the state is
+/// near it), until they are those it was made at; halfway steps once the change stops
+/// shrinking (an optimum jumping between two vertices); each linearisation after the first
+/// starts next to the last one's optimum. The answer is the last linearisation's, certified
+/// as the desktop's is: for the torque linearised at its own normal forces. One that does not
+/// converge within [`MAX_LINEARISATIONS`] or the step's LP budget is `Uncertified` (its
+/// torques balance its last linearisation).
+pub(crate) fn rolling(blob: &Blob, s: &Sizes, w: &mut Work, budget: u32) -> Report {
+    if !w.rolling_warm {
+        w.linearised_at.fill(0.0);
+    }
+    w.rolling_warm = false;
+    let affine = match images(blob, s, w) {
+        Ok(affine) => affine,
+        Err(status) => return Report::failed(status),
+    };
+    let n_min = blob.f(Tag::Reals, Reals::NMin as usize);
+    let (mut lps, mut previous_change, mut damping) = (0, f64::INFINITY, false);
+    let mut report = Report::failed(Status::Failed);
+    for k in 0..MAX_LINEARISATIONS {
+        set_coefficients(blob, s, w);
+        let rows = match affine {
+            Some(rows) => {
+                at_coefficients(blob, s, w, rows);
+                rows
+            }
+            None => match crate::reduced(blob, s, w) {
+                Ok(rows) => rows,
+                Err(status) => return Report::failed(status),
+            },
+        };
+        // After the first, each starts next to the last one's optimum.
+        let hint = (k > 0).then_some(report.upper);
+        report = crate::solved(blob, s, w, rows, budget.saturating_sub(lps), hint);
+        lps += report.lps;
+        report.lps = lps;
+        report.linearisations = k + 1;
+        if !matches!(report.status, Status::Optimal | Status::Uncertified) {
+            return report;
+        }
+        let (mut change, mut scale) = (0.0f64, n_min);
+        for r in 0..s.rolling {
+            let n = allocate::rolling_normal(blob, s, w.space.affine, w.zbest, r);
+            change = change.max(libm::fabs(n - w.linearised_at[r]));
+            scale = scale.max(n);
+        }
+        change /= scale;
+        if change <= ROLLING_TOLERANCE {
+            w.rolling_warm = true;
+            return report;
+        }
+        if lps >= budget {
+            break;
+        }
+        damping |= k >= 2 && change > 0.5 * previous_change;
+        previous_change = change;
+        for r in 0..s.rolling {
+            let n = allocate::rolling_normal(blob, s, w.space.affine, w.zbest, r);
+            let at = &mut w.linearised_at[r];
+            *at = if damping { 0.5 * (*at + n) } else { n };
+        }
+    }
+    report.status = Status::Uncertified;
+    report.certified = false;
+    report.lower = 0.0;
+    report
+}
