@@ -7,8 +7,9 @@
 //! first (pitch and roll in ±0.3 rad, every independent joint and contact angle ±0.3 rad about
 //! its default; `path`: the same range swept slowly, each variable a sine of its own period of
 //! a few thousand steps, as a control loop sees them, each step starting from the last
-//! answer); only the allocator's steps are timed. Last, the step of most pivots is repeated
-//! cold a thousand times (its time, and under callgrind its instructions).
+//! answer); only the allocator's steps are timed. Last, the steps of most pivots and of most
+//! LPs are repeated cold in nine batches (the least batch's mean is the step's time without
+//! the host's other tenants; under callgrind, their instructions).
 
 use quasistatic::Pipeline;
 use quasistatic::compile::{CompileSettings, compile};
@@ -54,7 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut micros = Vec::with_capacity(count);
     let mut by_status = [0usize; 9];
     let (mut certified, mut compared, mut agree) = (0, 0, 0);
-    let (mut lps, mut most_lps) = (0usize, 0u32);
+    let (mut lps, mut most_lps, mut longest) = (0usize, 0u32, 0usize);
     let (mut pivots, mut most_pivots, mut hardest) = (0usize, 0u32, 0usize);
     // Every state the allocator does not solve, against the desktop's verdict.
     let (mut unsolved, mut desktop_unsolved) = (0, 0);
@@ -66,7 +67,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         by_status[r.status as usize] += 1;
         certified += usize::from(r.certified);
         lps += r.lps as usize;
-        most_lps = most_lps.max(r.lps);
+        if r.lps > most_lps {
+            most_lps = r.lps;
+            longest = k;
+        }
         pivots += r.pivots as usize;
         if r.pivots > most_pivots {
             most_pivots = r.pivots;
@@ -142,13 +146,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "  states not solved here: {unsolved}, of which the desktop does not solve {desktop_unsolved}"
     );
-    let repeats = 1000;
-    let t = Instant::now();
-    hardest_cold(&mut allocator, &states[hardest].values, repeats);
+    // The hardest steps repeated cold, in batches: the least batch's mean is the step's time
+    // on this core with the host's other tenants out of it (the percentiles above are not).
+    let (repeats, batches) = (1000, 9);
+    for (what, k, work) in [
+        ("most pivots", hardest, format!("{most_pivots} pivots")),
+        ("most LPs", longest, format!("{most_lps} LPs")),
+    ] {
+        let mut means: Vec<f64> = (0..batches)
+            .map(|_| {
+                let t = Instant::now();
+                hardest_cold(&mut allocator, &states[k].values, repeats / batches);
+                t.elapsed().as_secs_f64() * 1e6 / (repeats / batches) as f64
+            })
+            .collect();
+        means.sort_by(f64::total_cmp);
+        println!(
+            "  the step of {what} ({work}), cold, {batches} batches of {}: {:.1} µs (least batch), {:.1} µs (median batch)",
+            repeats / batches,
+            means[0],
+            means[batches / 2]
+        );
+    }
     println!(
-        "  the step of most pivots ({most_pivots}), cold, {repeats} times: {:.1} µs each \
-         (its instructions: `valgrind --tool=callgrind --toggle-collect='*hardest_cold*'`, Ir / {repeats})",
-        t.elapsed().as_secs_f64() * 1e6 / repeats as f64
+        "  (their instructions: `valgrind --tool=callgrind --toggle-collect='*hardest_cold*'`, Ir / {})",
+        2 * (repeats / batches) * batches
     );
     Ok(())
 }
