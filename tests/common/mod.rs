@@ -335,3 +335,16 @@ pub fn position_defects(
     }
     defects
 }
+
+/// The compiled rover of `pipeline` and the working memory it needs, in values.
+pub fn compiled(pipeline: &quasistatic::Pipeline) -> (Vec<u8>, usize) {
+    use quasistatic::compile::{CompileSettings, compile};
+    let blob = compile(
+        pipeline.model(),
+        pipeline.plan(),
+        &CompileSettings::default(),
+    )
+    .unwrap();
+    let needed = quasistatic_onboard::required_f64s(&blob).unwrap();
+    (blob, needed)
+}

@@ -177,8 +177,8 @@ pub fn validate(blob: &Blob) -> Result<Sizes, LoadError> {
         ..Sizes::default()
     };
     within(s.interest <= s.total && s.interest > 0, Tag::Meta)?;
-    // Rolling resistance: per input of the tape after the state, a positive coefficient and
-    // the column of a normal force of interest.
+    // Rolling resistance: per input of the tape after the state, a finite coefficient (not
+    // negative) and the column of a normal force of interest.
     if s.rolling > 0 {
         within(blob.len(Tag::RollingBase) == s.rolling, Tag::RollingBase)?;
         within(
