@@ -188,6 +188,7 @@ fn carve<'m>(s: &Sizes, take: &mut dyn FnMut(usize) -> &'m mut [f64]) -> Work<'m
         images: rolling::Images {
             m: take(if s.rolling > 0 { s.reduced * nu } else { 0 }),
             r: take(if s.rolling > 0 { s.reduced } else { 0 }),
+            at: take(s.rolling),
             slopes: take(s.reduced * s.rolling),
         },
         closure: take(s.loop_dependent * s.loop_dependent + 3 * s.loop_dependent),
@@ -455,7 +456,7 @@ pub const NEAR: f64 = 0.05;
 /// Bounded work: one closure tape per loop group, one coefficient tape, the reduction, one
 /// Gauss-Jordan elimination, at most `1 + MAX_ITERATIONS` LPs of `lp_rows` rows, each
 /// capped at `50 (lp_rows + interest + 1)` pivots; with rolling resistance (see [`rolling`])
-/// the tape and the reduction twice, the elimination once per linearisation, at most
+/// the tape and the reduction at most twice, the elimination once per linearisation, at most
 /// [`MAX_LINEARISATIONS`], and the LPs of all of them within the step's budget; no recursion,
 /// no allocation.
 pub fn allocate(blob: &Blob, s: &Sizes, w: &mut Work, state: &[f64], budget: u32) -> Report {

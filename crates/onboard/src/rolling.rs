@@ -5,11 +5,11 @@
 //! The coefficients `rho` are the coefficient tape's inputs after the state, and each enters
 //! `M U = R` only in its contact's normal-force column, linearly (the rolling torque is a
 //! couple on the wheel, proportional to its normal force; the loop elimination's reflections
-//! depend on the chord columns alone): so a step reduces twice, at `rho = 0` and `rho = 1`,
-//! and every linearisation's system is `M(0)` with those columns moved along their images,
-//! instead of the tape and the reduction once per linearisation (they are most of a
-//! linearisation's work). Where anything else differs between the two reductions, each
-//! linearisation reduces in full.
+//! depend on the chord columns alone): so a step that needs a second linearisation reduces
+//! once more, every `rho` one higher, and each later system is the first with those columns
+//! moved along their images, instead of the tape and the reduction once per linearisation
+//! (they are most of a linearisation's work). Where anything else differs between the two
+//! reductions, each linearisation reduces in full.
 
 use crate::blob::{Blob, Tag};
 use crate::layout::{Reals, Sizes};
@@ -23,13 +23,15 @@ pub const MAX_LINEARISATIONS: u32 = 30;
 /// than the desktop's default (1e-6), so that the fixed point is the desktop's to 1e-9.
 pub const ROLLING_TOLERANCE: f64 = 1e-9;
 
-/// The reduced system at `rho = 0` and the images of the rolling columns.
+/// The reduced system of a step's first linearisation and the images of the rolling columns.
 pub struct Images<'m> {
-    /// `M(0)`, row-major, `reduced x interest`.
+    /// `M(rho_0)`, row-major, `reduced x interest`.
     pub m: &'m mut [f64],
     /// `R` (which `rho` does not change).
     pub r: &'m mut [f64],
-    /// Per row, per rolling input `k`, `M(e_k) - M(0)` in its normal-force column.
+    /// `rho_0`, the first linearisation's coefficients.
+    pub at: &'m mut [f64],
+    /// Per row, per rolling input `k`, `M(rho_0 + 1) - M(rho_0)` in its normal-force column.
     pub slopes: &'m mut [f64],
 }
 
@@ -42,27 +44,31 @@ fn set_coefficients(blob: &Blob, s: &Sizes, w: &mut Work) {
     }
 }
 
-/// Reduces at `rho = 0` (kept in `w.images`) and at `rho = 1`: the rolling columns' images,
-/// and whether everything else is the same in both (`Some(rows)`: the system is affine in
-/// `rho` as it should be; `None`: each linearisation reduces in full). `Err` when the state
-/// is refused.
-fn images(blob: &Blob, s: &Sizes, w: &mut Work) -> Result<Option<usize>, Status> {
+/// After the first linearisation (whose `rows` reduced rows are still in `w.reduce`, at the
+/// coefficients in `w.images.at`): keeps them, reduces again with every coefficient one
+/// higher, and keeps the rolling columns' images. `Some(rows)` when everything else is the
+/// same in both (the system is affine in `rho`, as it should be); `None` when not (each
+/// linearisation then reduces in full); `Err` when the state is refused. The tape's inputs are
+/// left at the next linearisation's coefficients.
+fn images(blob: &Blob, s: &Sizes, w: &mut Work, rows: usize) -> Result<Option<usize>, Status> {
     let nu = s.interest;
-    w.input[s.states..s.states + s.rolling].fill(0.0);
-    let rows = crate::reduced(blob, s, w)?;
     w.images.m[..rows * nu].copy_from_slice(&w.reduce.m[..rows * nu]);
     w.images.r[..rows].copy_from_slice(&w.reduce.r[..rows]);
-    w.input[s.states..s.states + s.rolling].fill(1.0);
-    if crate::reduced(blob, s, w)? != rows || w.reduce.r[..rows] != w.images.r[..rows] {
+    for k in 0..s.rolling {
+        w.input[s.states + k] = w.images.at[k] + 1.0;
+    }
+    let probe = crate::reduced(blob, s, w);
+    set_coefficients(blob, s, w);
+    if probe? != rows || w.reduce.r[..rows] != w.images.r[..rows] {
         return Ok(None);
     }
     let column = |k: usize| blob.ix(Tag::RollingNormal, k);
     for i in 0..rows {
         for c in 0..nu {
-            let (one, zero) = (w.reduce.m[i * nu + c], w.images.m[i * nu + c]);
+            let (moved, first) = (w.reduce.m[i * nu + c], w.images.m[i * nu + c]);
             match (0..s.rolling).find(|&k| column(k) == c) {
-                Some(k) => w.images.slopes[i * s.rolling + k] = one - zero,
-                None if one != zero => return Ok(None),
+                Some(k) => w.images.slopes[i * s.rolling + k] = moved - first,
+                None if moved != first => return Ok(None),
                 None => {}
             }
         }
@@ -70,16 +76,17 @@ fn images(blob: &Blob, s: &Sizes, w: &mut Work) -> Result<Option<usize>, Status>
     Ok(Some(rows))
 }
 
-/// `M(rho) = M(0)` with each rolling column moved by `rho_k` times its image, and `R`, into
-/// `w.reduce` (from the coefficients in the tape's inputs).
+/// `M(rho)`: the first linearisation's with each rolling column moved by `rho_k - rho_0k`
+/// times its image, and `R`, into `w.reduce` (from the coefficients in the tape's inputs).
 fn at_coefficients(blob: &Blob, s: &Sizes, w: &mut Work, rows: usize) {
     let nu = s.interest;
     w.reduce.m[..rows * nu].copy_from_slice(&w.images.m[..rows * nu]);
     w.reduce.r[..rows].copy_from_slice(&w.images.r[..rows]);
     for k in 0..s.rolling {
-        let (c, rho) = (blob.ix(Tag::RollingNormal, k), w.input[s.states + k]);
+        let c = blob.ix(Tag::RollingNormal, k);
+        let step = w.input[s.states + k] - w.images.at[k];
         for i in 0..rows {
-            w.reduce.m[i * nu + c] += rho * w.images.slopes[i * s.rolling + k];
+            w.reduce.m[i * nu + c] += step * w.images.slopes[i * s.rolling + k];
         }
     }
 }
@@ -97,24 +104,40 @@ pub(crate) fn rolling(blob: &Blob, s: &Sizes, w: &mut Work, budget: u32) -> Repo
         w.linearised_at.fill(0.0);
     }
     w.rolling_warm = false;
-    let affine = match images(blob, s, w) {
-        Ok(affine) => affine,
-        Err(status) => return Report::failed(status),
-    };
     let n_min = blob.f(Tag::Reals, Reals::NMin as usize);
     let (mut lps, mut previous_change, mut damping) = (0, f64::INFINITY, false);
     let mut report = Report::failed(Status::Failed);
+    // The first linearisation's rows, and (from the second on) whether the later ones move
+    // its rolling columns (`Some(Some(rows))`) or reduce in full (`Some(None)`).
+    let (mut first_rows, mut affine) = (0, None);
     for k in 0..MAX_LINEARISATIONS {
         set_coefficients(blob, s, w);
-        let rows = match affine {
-            Some(rows) => {
+        let step = match (k, affine) {
+            (0, _) => crate::reduced(blob, s, w).inspect(|&rows| {
+                first_rows = rows;
+                w.images
+                    .at
+                    .copy_from_slice(&w.input[s.states..s.states + s.rolling]);
+            }),
+            (_, None) => images(blob, s, w, first_rows).and_then(|found| {
+                affine = Some(found);
+                match found {
+                    Some(rows) => {
+                        at_coefficients(blob, s, w, rows);
+                        Ok(rows)
+                    }
+                    None => crate::reduced(blob, s, w),
+                }
+            }),
+            (_, Some(Some(rows))) => {
                 at_coefficients(blob, s, w, rows);
-                rows
+                Ok(rows)
             }
-            None => match crate::reduced(blob, s, w) {
-                Ok(rows) => rows,
-                Err(status) => return Report::failed(status),
-            },
+            (_, Some(None)) => crate::reduced(blob, s, w),
+        };
+        let rows = match step {
+            Ok(rows) => rows,
+            Err(status) => return Report::failed(status),
         };
         // After the first, each starts next to the last one's optimum.
         let hint = (k > 0).then_some(report.upper);
