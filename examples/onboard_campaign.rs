@@ -59,7 +59,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut pivots, mut most_pivots, mut hardest) = (0usize, 0u32, 0usize);
     // Every state the allocator does not solve, against the desktop's verdict.
     let (mut unsolved, mut desktop_unsolved) = (0, 0);
-    let chain = Chain::exact();
+    // With rolling resistance both settle on the linearisation at the optimum's own normal
+    // forces, the allocator to 1e-9 of them: the desktop to 1e-11 (its default, 1e-6, leaves
+    // its certificate of a linearisation 1e-7 away, which can exclude the allocator's).
+    let mut chain = Chain::exact();
+    chain.settings.rolling.tolerance = 1e-11;
     for (k, s) in states.iter().enumerate() {
         let t = Instant::now();
         let r = allocator.allocate(&s.values, &mut torques, &mut normals);
