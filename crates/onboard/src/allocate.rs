@@ -264,13 +264,6 @@ pub fn optimise(
     report.status = Status::Uncertified;
     report.upper = upper;
     report.lower = 0.0;
-    // A ratio within rounding of zero (flat ground, no traction needed): 0 bounds every
-    // ratio, and the interval is that narrow.
-    if upper <= ZERO_RATIO {
-        report.status = Status::Optimal;
-        report.certified = true;
-        return report;
-    }
     // Dinkelbach steps at a level just below the best ratio found, `t = upper (1 - gap)`:
     // each LP either proves that level out of reach (the certificate) or, its level value
     // negative, gives torques of a ratio below it (the next step). Where the LPs stop
@@ -278,8 +271,9 @@ pub fn optimise(
     let s_box = 1.0 + 10.0 * upper;
     let mut widen = 1.0;
     for _ in 0..MAX_ITERATIONS {
-        // The step's LP budget spent: the best torques found, uncertified.
-        if report.lps >= budget {
+        // A ratio within rounding of zero needs no level (see below); the step's LP budget
+        // spent: the best torques found, uncertified.
+        if upper <= ZERO_RATIO || report.lps >= budget {
             break;
         }
         let t = upper * (1.0 - gap * widen);
@@ -308,12 +302,6 @@ pub fn optimise(
         if next < upper {
             upper = next;
             zbest[..d].copy_from_slice(&lp.x[..d]);
-            // Within rounding of zero, 0 is the bound (as before the first level).
-            if upper <= ZERO_RATIO {
-                report.status = Status::Optimal;
-                report.certified = true;
-                break;
-            }
         }
         if stalled {
             if widen >= 1e4 {
@@ -321,6 +309,13 @@ pub fn optimise(
             }
             widen *= 100.0;
         }
+    }
+    // A ratio within rounding of zero (flat ground, no traction needed), found first or by a
+    // level: 0 bounds every ratio, and the interval is that narrow.
+    if upper <= ZERO_RATIO {
+        report.status = Status::Optimal;
+        report.certified = true;
+        report.lower = 0.0;
     }
     report.upper = upper;
     report
