@@ -84,36 +84,23 @@ fn rolling_resistance_is_linearised_at_the_answers_own_normal_forces() {
     }
 }
 
-/// The byte range of section `tag`'s elements in `blob` (walking the section headers: tag,
-/// width, count, 0, then the elements padded to 8 bytes).
-fn section_range(blob: &[u8], tag: u32) -> Option<std::ops::Range<usize>> {
-    use quasistatic_onboard::blob::HEADER_BYTES;
-    let word = |at: usize| u32::from_le_bytes(blob[at..at + 4].try_into().unwrap()) as usize;
-    let mut at = HEADER_BYTES;
-    while at + 16 <= blob.len() {
-        let (t, width, count) = (word(at), word(at + 4), word(at + 8));
-        let data = at + 16;
-        if t == tag as usize {
-            return Some(data..data + width * count);
-        }
-        at = data + (width * count).div_ceil(8) * 8;
-    }
-    None
-}
-
 /// The rolling-resistance sections altered where the random flips above seldom land: each
 /// coefficient not finite, negative or huge, each normal-force column out of range or another
 /// column, the count in `Meta` off by one. Each blob is refused at load or runs its step
 /// without a panic (an altered column answers for another force, not out of bounds).
 #[test]
 fn altered_rolling_sections_are_refused_or_run_but_never_panic() {
-    use quasistatic_onboard::blob::{HEADER_BYTES, Tag, checksum};
+    use quasistatic_onboard::blob::{Blob, HEADER_BYTES, Tag, checksum};
     let pipeline = load("rocker_bogie");
     let (blob, _) = compiled(&pipeline);
     let state = pipeline.state(Some("slope10"), &[]).unwrap();
-    let bases = section_range(&blob, Tag::RollingBase as u32).unwrap();
-    let normals = section_range(&blob, Tag::RollingNormal as u32).unwrap();
-    let meta = section_range(&blob, Tag::Meta as u32).unwrap();
+    let parsed = Blob::parse(&blob).unwrap();
+    let section = |t: Tag| parsed.range(t).unwrap();
+    let (bases, normals, meta) = (
+        section(Tag::RollingBase),
+        section(Tag::RollingNormal),
+        section(Tag::Meta),
+    );
     let mut variants: Vec<Vec<u8>> = Vec::new();
     for value in [f64::NAN, f64::INFINITY, -1.0, 1e300, 0.0] {
         let mut bad = blob.clone();

@@ -328,6 +328,13 @@ impl<'a> Blob<'a> {
         self.bytes.get(at..at + count * t.width()).unwrap_or(&[])
     }
 
+    /// Where the elements of section `t` lie in the blob's bytes (`None` when absent): for
+    /// tools that inspect or alter a compiled rover.
+    pub fn range(&self, t: Tag) -> Option<core::ops::Range<usize>> {
+        let (at, count) = self.sections[t as usize - 1];
+        (at != usize::MAX).then(|| at..at + count * t.width())
+    }
+
     /// The bytes of the `u8` section `t`.
     pub fn bytes_of(&self, t: Tag) -> &'a [u8] {
         let (at, count) = self.sections[t as usize - 1];
