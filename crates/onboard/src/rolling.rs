@@ -62,15 +62,18 @@ fn images(blob: &Blob, s: &Sizes, w: &mut Work, rows: usize) -> Result<Option<us
     if probe? != rows || w.reduce.r[..rows] != w.images.r[..rows] {
         return Ok(None);
     }
-    let column = |k: usize| blob.ix(Tag::RollingNormal, k);
+    // Per row: each rolling column's image taken out (the moved row then overwritten by
+    // `at_coefficients`), the rest must be the first's.
     for i in 0..rows {
-        for c in 0..nu {
-            let (moved, first) = (w.reduce.m[i * nu + c], w.images.m[i * nu + c]);
-            match (0..s.rolling).find(|&k| column(k) == c) {
-                Some(k) => w.images.slopes[i * s.rolling + k] = moved - first,
-                None if moved != first => return Ok(None),
-                None => {}
-            }
+        let moved = &mut w.reduce.m[i * nu..(i + 1) * nu];
+        let first = &w.images.m[i * nu..(i + 1) * nu];
+        for k in 0..s.rolling {
+            let c = blob.ix(Tag::RollingNormal, k);
+            w.images.slopes[i * s.rolling + k] = moved[c] - first[c];
+            moved[c] = first[c];
+        }
+        if moved != first {
+            return Ok(None);
         }
     }
     Ok(Some(rows))
